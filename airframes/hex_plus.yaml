@@ -1,0 +1,19 @@
+# hex_plus: hexarotor in + configuration (PX4 hex_plus).
+# Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (shared/reference/px4_layouts.md).
+# Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.
+# Inertia: component model of scripts/airframe_inertia.py (central box + arm rods + motor point masses).
+name: hex_plus
+description: "hexarotor in + configuration (PX4 hex_plus)"
+mass: 0.7                   # kg
+inertia: [2.4403e-03, 2.6016e-03, 4.9273e-03]   # kg m^2 about the COG, principal axes (FLU)
+layout: hex_plus
+arm_length: 0.14            # m: rotor centre to COG
+propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
+  b: 9.336e-07              # N s^2: UIUC gwsdd 5.0x3.0 static C_T = 0.1157 (shared/reference/propeller_candidates.csv)
+  d: 7.680e-09              # N m s^2: same source, C_P = 0.0471
+  omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
+  motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
+  rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
+simulation:
+  timestep: 0.001           # s
+  integrator: rk4           # rk4 | euler | implicitfast

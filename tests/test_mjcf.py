@@ -1,0 +1,53 @@
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import ROOT, SHIPPED
+
+import mjrotor
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_model_structure(name):
+    af = mjrotor.load_airframe(name)
+    model = mjrotor.build_model(af)
+    assert model.nbody == 2 and model.nv == 6 and model.nu == af.n_rotors
+    assert model.body_mass[1] == af.mass  # exact: floats are written with repr
+    assert np.all(model.body_ipos[1] == 0)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert np.allclose(model.actuator_ctrlrange[:, 1], af.omega_max**2, rtol=0, atol=0)
+    for i, rotor in enumerate(af.rotors):
+        assert np.array_equal(model.site_pos[i], rotor.position)
+        assert model.actuator_gear[i, 2] == rotor.propulsion.b
+        assert model.actuator_gear[i, 5] == rotor.spin * rotor.propulsion.d
+        assert model.actuator_dynprm[i, 0] == rotor.propulsion.motor_time_constant
+    # visual geoms add no mass and make no contacts
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+
+
+def test_names_escaped():
+    spec = {
+        "name": 'quote"<&>', "mass": 0.5, "inertia": [1e-3, 1e-3, 2e-3],
+        "rotors": [{"name": f'r<{i}>&"', "angle_deg": a, "arm": 0.1, "spin": s}
+                   for i, (a, s) in enumerate([(45, "ccw"), (135, "cw"), (225, "ccw"), (315, "cw")])],
+        "propulsion": {"b": 1e-6, "d": 1e-8, "omega_max": 2000},
+    }
+    model = mjrotor.build_model(mjrotor.parse_airframe(spec))
+    assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, 0) == 'r<0>&"'
+
+
+def test_cli_writes_file(tmp_path):
+    out = tmp_path / "h6.xml"
+    r = subprocess.run([sys.executable, "-m", "mjrotor.mjcf", "h6", "-o", str(out)], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.nu == 6
+
+
+def test_cli_bad_airframe_exit_2(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mjrotor.mjcf", "nosuch"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and "known airframes" in r.stderr and "h6" in r.stderr
