@@ -86,6 +86,16 @@ def get_scenario(name: str) -> Scenario:
     return SCENARIOS[name]
 
 
+OPEN_LOOP_DEFAULT = "demo"
+CLOSED_LOOP_DEFAULT = "mission"  # registered by mjrotor.control when it is present
+
+
+def default_scenario_name() -> str:
+    """The flight ``python -m mjrotor.run AIRFRAME`` flies: closed-loop when available."""
+    _load_closed_loop()
+    return CLOSED_LOOP_DEFAULT if CLOSED_LOOP_DEFAULT in SCENARIOS else OPEN_LOOP_DEFAULT
+
+
 def scenario_names() -> list[str]:
     _load_closed_loop()
     return list(SCENARIOS)
