@@ -114,6 +114,22 @@ class Simulator:
             d.qpos[:3].copy(), d.qpos[3:7].copy(), d.qvel[:3].copy(), d.qvel[3:6].copy(), omega2, float(d.time)
         )
 
+    def accelerations(self, state: VehicleState, omega2: np.ndarray | None = None,
+                      disturbance: np.ndarray | None = None) -> np.ndarray:
+        """qacc (linear E-frame, angular B-frame) at ``state`` with every applied term of a step:
+        rotor forces at the state's (lagged) rotor speeds, gyroscopic torque, drag, disturbance."""
+        self.set_state(state)
+        d = self.data
+        d.ctrl[:] = state.rotor_omega2 if omega2 is None else omega2
+        d.qfrc_applied[:] = 0.0 if disturbance is None else disturbance
+        if self.gyroscopic:
+            h = self.gyro_matrix @ np.sqrt(np.clip(state.rotor_omega2, 0.0, None))
+            d.qfrc_applied[3:6] -= np.cross(d.qvel[3:6], h)
+        if self.drag is not None:
+            self._apply_drag(d.qfrc_applied)
+        mujoco.mj_forward(self.model, d)
+        return d.qacc.copy()
+
     # -- running ------------------------------------------------------------------------------
     @property
     def needs_step_loop(self) -> bool:
@@ -214,6 +230,11 @@ class Simulator:
                 cmd = np.asarray(policy(float(d.time), self.get_state()), dtype=float)
                 if cmd.shape != (self.n_rotors,):
                     raise InputError(f"policy returned shape {cmd.shape}, expected ({self.n_rotors},)")
+                if not np.all(np.isfinite(cmd)):
+                    raise SimulationError(
+                        f"the controller returned a non-finite rotor command at t = {d.time:.6g} s: {cmd.tolist()}",
+                        time=float(d.time),
+                    )
                 np.clip(cmd, 0.0, self.omega2_max, out=cmd)
                 ctrl[start:stop] = cmd
                 d_ctrl[:] = cmd
