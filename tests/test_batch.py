@@ -1,0 +1,72 @@
+"""Batched simulation: B vehicles in one mujoco.batch give the trajectories of B single runs."""
+
+import copy
+
+import numpy as np
+import pytest
+
+import mjrotor
+from mjrotor.batch import BatchSimulator
+from mjrotor.commands import HeldCommands
+from mjrotor.disturbance import Disturbance
+from mjrotor.errors import InputError
+from mjrotor.sim import Simulator
+from mjrotor.state import VehicleState
+
+
+def varied(name: str, n: int) -> list:
+    base = mjrotor.load_airframe(name)
+    out = []
+    for i in range(n):
+        spec = copy.deepcopy(base.spec)
+        spec["mass"] = base.mass * (0.9 + 0.05 * i)
+        spec["inertia"] = [x * (1.0 + 0.1 * i) for x in np.diag(base.inertia)]
+        spec["propulsion"]["omega_max"] = base.omega_max[0] * (1.0 + 0.02 * i)
+        out.append(mjrotor.parse_airframe(spec, source=f"<{name} variant {i}>"))
+    return out
+
+
+@pytest.mark.parametrize("name", ["x4", "hex_tilted", "x8"])
+def test_batch_equals_single_runs(name):
+    afs = varied(name, 4)
+    B, N = len(afs), afs[0].n_rotors
+    rng = np.random.default_rng(5)
+    hover = mjrotor.hover_allocation(afs[0]).omega2
+    cmds = hover * rng.uniform(0.8, 1.2, size=(B, 600, N))
+    init = VehicleState(rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)), rng.normal(size=(B, 3)),
+                        rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
+    gust = Disturbance(force=(0.5, -0.2, 0.1), torque=(0.001, 0.0, -0.002), profile="gust", start=0.1, duration=0.3)
+    batch = BatchSimulator(afs).run(cmds, 0.6, init, gust)
+    for i, af in enumerate(afs):
+        one = VehicleState(init.position[i], init.quaternion[i], init.velocity[i], init.omega_body[i],
+                           init.rotor_omega2[i])
+        single = Simulator(af).run(HeldCommands(cmds[i], 0.001), 0.6, one, gust)
+        mine = batch.vehicle(i)
+        assert np.max(np.abs(mine.position - single.position)) < 1e-12
+        assert np.max(np.abs(mine.quaternion - single.quaternion)) < 1e-12
+        assert np.max(np.abs(mine.omega_body - single.omega_body)) < 1e-12
+        assert np.max(np.abs(mine.omega - single.omega)) < 1e-9
+        assert np.array_equal(mine.disturbance, single.disturbance)
+
+
+def test_batched_policy_gets_batched_state():
+    af = mjrotor.load_airframe("h6")
+    hover = mjrotor.hover_allocation(af).omega2
+    seen = []
+
+    class Hold:
+        period = 0.002
+
+        def __call__(self, t, state):
+            seen.append(state.position.shape)
+            return np.tile(hover, (state.position.shape[0], 1))
+
+    init = VehicleState.at_rest(6, rotor_omega2=hover)
+    bt = BatchSimulator(af, 3).run(Hold(), 0.1, init)
+    assert seen[0] == (3, 3) and len(seen) == 50
+    assert np.max(np.abs(bt.qpos[:, :, :3] - bt.qpos[:, :1, :3])) < 1e-9
+
+
+def test_mixed_rotor_counts_rejected():
+    with pytest.raises(InputError, match="share a rotor count"):
+        BatchSimulator([mjrotor.load_airframe("x4"), mjrotor.load_airframe("h6")])
