@@ -16,11 +16,24 @@ rotors:
   - {name: rotor5, angle_deg: -30.0, arm: 0.14, spin: ccw, tilt_deg: -20.0}
   - {name: rotor6, angle_deg: 150.0, arm: 0.14, spin: cw, tilt_deg: 20.0}
 propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
-  b: 9.336e-07              # N s^2: UIUC gwsdd 5.0x3.0 static C_T = 0.1157 (shared/reference/propeller_candidates.csv)
-  d: 7.680e-09              # N m s^2: same source, C_P = 0.0471
+  propeller: "5030_2"       # assets/propellers.yaml: UIUC gwsdd 5.0x3.0, C_T 0.1157, C_P 0.0471
+                            #   -> b 9.3395e-07 N s^2 (eq. 13), d 7.6849e-09 N m s^2 (eq. 14)
   omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
   motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
+power:                      # shared/DESIGN.md: motor x ESC 0.6-0.7 measured on 5-inch thrust stands
+  motor_efficiency: 0.75    # shaft power / motor electrical power
+  esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)
+  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (DESIGN.md: 1-5 W)
+battery:                    # 3S LiPo sized by a stated rule, not a measured pack: about 25 % of the
+                            #   all-up mass at 0.085 kg per Ah (0.72 kg -> 2100 mAh)
+  cells: 3
+  capacity_mah: 2100
+  usable_fraction: 0.8      # land with 20 % left (DESIGN.md)
+  cell_resistance: 0.0071   # ohm per cell: 0.015 ohm Ah / capacity, typical of new LiPo packs
+  cutoff_cell_voltage: 3.3  # V per cell under load
+  nominal_cell_voltage: 3.7 # V per cell: omega_max above holds at the nominal 11.1 V
+  peukert_exponent: 1.0     # DESIGN.md: 1.0-1.1 matters little at 3-5 C
 simulation:
   timestep: 0.001           # s
   integrator: rk4           # rk4 | euler | implicitfast

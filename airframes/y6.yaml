@@ -10,11 +10,29 @@ layout: hex_cox
 arm_length: 0.12            # m: rotor centre to COG
 coax_spacing: 0.04         # m: vertical distance between the rotors of a coaxial pair
 propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
-  b: 9.336e-07              # N s^2: UIUC gwsdd 5.0x3.0 static C_T = 0.1157 (shared/reference/propeller_candidates.csv)
-  d: 7.680e-09              # N m s^2: same source, C_P = 0.0471
+  propeller: "5030_2"       # assets/propellers.yaml: UIUC gwsdd 5.0x3.0, C_T 0.1157, C_P 0.0471
+                            #   -> b 9.3395e-07 N s^2 (eq. 13), d 7.6849e-09 N m s^2 (eq. 14)
   omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
   motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
+coax:                       # lower rotor in the upper one's wake (mjrotor/propulsion/coax.py)
+  model: none               # off in this file, so Gamma_B is the geometric (PX4) matrix; the physical
+                            #   choice is 'momentum' (momentum theory at torque balance, bottom-rotor
+                            #   b x 0.696, shared/reference/coax_models.csv), which scripts/paper_tables.py
+                            #   and `python -m mjrotor.analyze y6 --coax momentum` apply
+power:                      # shared/DESIGN.md: motor x ESC 0.6-0.7 measured on 5-inch thrust stands
+  motor_efficiency: 0.75    # shaft power / motor electrical power
+  esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)
+  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (DESIGN.md: 1-5 W)
+battery:                    # 3S LiPo sized by a stated rule, not a measured pack: about 25 % of the
+                            #   all-up mass at 0.085 kg per Ah (0.62 kg -> 1800 mAh)
+  cells: 3
+  capacity_mah: 1800
+  usable_fraction: 0.8      # land with 20 % left (DESIGN.md)
+  cell_resistance: 0.0083   # ohm per cell: 0.015 ohm Ah / capacity, typical of new LiPo packs
+  cutoff_cell_voltage: 3.3  # V per cell under load
+  nominal_cell_voltage: 3.7 # V per cell: omega_max above holds at the nominal 11.1 V
+  peukert_exponent: 1.0     # DESIGN.md: 1.0-1.1 matters little at 3-5 C
 simulation:
   timestep: 0.001           # s
   integrator: rk4           # rk4 | euler | implicitfast

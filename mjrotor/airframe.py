@@ -20,6 +20,9 @@ import numpy as np
 
 from .errors import AirframeError
 from .layouts import COAXIAL, LAYOUTS, cos_sin_deg, resolve_layout
+from .propulsion.battery import LIPO_OCV, Battery
+from .propulsion.coax import COAX_MODELS, DEFAULT_COAX_MODEL, CoaxModel
+from .propulsion.powertrain import PowerTrain
 from .specio import Fields, LineMap, SpecError, load_yaml
 
 INTEGRATORS = ("rk4", "euler", "implicitfast")
@@ -38,11 +41,33 @@ TOP_KEYS = (
     "rotor_z",
     "rotors",
     "propulsion",
+    "propulsion_bottom",
+    "coax",
+    "power",
+    "battery",
     "simulation",
     "drag",
 )
 PROPULSION_KEYS = ("propeller", "b", "d", "omega_max", "motor_time_constant", "rotor_inertia")
-ROTOR_KEYS = ("name", "position", "angle_deg", "arm", "z", "spin", "axis", "tilt_deg", "propulsion")
+ROTOR_KEYS = ("name", "position", "angle_deg", "arm", "z", "spin", "axis", "tilt_deg", "level", "propulsion")
+LEVELS = ("mid", "top", "bottom")
+# wake model of coaxial pairs when the spec has no 'coax' section: none, so that Gamma_B of a bare
+# spec is the geometric (PX4) matrix; shipped coaxial airframes say 'coax: {model: momentum}', and a
+# 'coax' section without a model uses DEFAULT_COAX_MODEL (momentum theory)
+ABSENT_COAX_MODEL = "none"
+COAX_KEYS = ("model", "thrust_factor", "torque_factor")
+POWER_KEYS = ("motor_efficiency", "esc_efficiency", "avionics_power")
+BATTERY_KEYS = (
+    "cells",
+    "capacity_mah",
+    "usable_fraction",
+    "cell_resistance",
+    "cutoff_cell_voltage",
+    "nominal_cell_voltage",
+    "peukert_exponent",
+    "peukert_reference_current",
+    "ocv",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +80,18 @@ class Propulsion:
     motor_time_constant: float = 0.0  # s; first-order lag on w^2 (0: none)
     rotor_inertia: float = 0.0  # J_TP, kg m^2, propeller + motor bell about the spin axis
     propeller: str | None = None  # name in the propeller database, when b, d came from there
+    # coaxial lower rotor: b, d of the propeller in free air, before the wake penalty that b, d
+    # above include (mjrotor.propulsion.coax); None when b, d are free-air values
+    b_isolated: float | None = None
+    d_isolated: float | None = None
+
+    @property
+    def free_air(self) -> tuple[float, float]:
+        """(b, d) of the propeller in free air, without any coaxial wake penalty."""
+        return (
+            self.b if self.b_isolated is None else self.b_isolated,
+            self.d if self.d_isolated is None else self.d_isolated,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +142,9 @@ class Airframe:
     description: str = ""
     source: str = "<dict>"
     spec: dict = field(default_factory=dict)  # the mapping it was built from
+    coax: CoaxModel | None = None  # wake penalty applied to the bottom rotors (None: no bottom rotors)
+    power: PowerTrain | None = None  # motor/ESC efficiency, avionics power (None: not given)
+    battery: Battery | None = None  # None: not given
 
     @property
     def n_rotors(self) -> int:
@@ -136,6 +176,15 @@ class Airframe:
     @cached_property
     def omega_max(self) -> np.ndarray:
         return self._prop("omega_max")
+
+    @cached_property
+    def b_isolated(self) -> np.ndarray:
+        """Per-rotor b in free air (before the coaxial wake penalty of the bottom rotors)."""
+        return np.array([r.propulsion.free_air[0] for r in self.rotors], dtype=float)
+
+    @cached_property
+    def d_isolated(self) -> np.ndarray:
+        return np.array([r.propulsion.free_air[1] for r in self.rotors], dtype=float)
 
     @cached_property
     def time_constants(self) -> np.ndarray:
@@ -242,8 +291,11 @@ def _build(data: Any, source: str, lines: LineMap, default_name: str | None) -> 
     mass = top.number("mass", required=True, positive=True, unit="kg")
     inertia = _inertia(top)
     base_prop = _propulsion(top, "propulsion", None, required=True)
+    bottom_prop = _propulsion(top, "propulsion_bottom", base_prop, required=False)
     sim = _simulation(top)
     drag = _drag(top)
+    power = _power(top)
+    battery = _battery(top)
 
     has_layout, has_rotors = top.has("layout"), top.has("rotors")
     if has_layout and has_rotors:
@@ -251,16 +303,18 @@ def _build(data: Any, source: str, lines: LineMap, default_name: str | None) -> 
     layout = None
     arm_length = None
     if has_layout:
-        layout, arm_length, rotors = _layout_rotors(top, base_prop)
+        layout, arm_length, rotors = _layout_rotors(top, base_prop, bottom_prop)
     elif has_rotors:
         for key in ("arm_length", "coax_spacing", "rotor_z"):
             if top.has(key):
                 raise top.error(key, f"'{key}' applies to a named 'layout'; explicit rotors give their own positions")
-        rotors = _explicit_rotors(top, base_prop)
+        rotors = _explicit_rotors(top, base_prop, bottom_prop)
     else:
         raise top.error(None, "no rotors: give 'layout' (e.g. hex_x) with 'arm_length', or a 'rotors' list")
 
     _check_separation(rotors, top)
+    coax = _coax(top, rotors)
+    rotors = [_in_wake(r, coax) if r.level == "bottom" and coax is not None else r for r in rotors]
     assert mass is not None
     return Airframe(
         name=name,
@@ -274,6 +328,9 @@ def _build(data: Any, source: str, lines: LineMap, default_name: str | None) -> 
         description=description,
         source=source,
         spec=copy.deepcopy(dict(data)),
+        coax=coax,
+        power=power,
+        battery=battery,
     )
 
 
@@ -361,16 +418,139 @@ def _propulsion(parent: Fields, key: str, base: Propulsion | None, *, required: 
 
 def _propeller_coefficients(f: Fields) -> dict[str, Any]:
     """b and d of a named propeller from the propeller database (propulsion module)."""
-    name = f.string("propeller")
+    raw = f.raw("propeller")
+    if isinstance(raw, bool) or not isinstance(raw, (str, int)):
+        raise f.error("propeller", f"expected a propeller name such as 5030_2, got {raw!r}")
     try:
-        from .propulsion import propeller_coefficients  # type: ignore[attr-defined]
+        from .propulsion import get_propeller
     except ImportError:
         raise f.error("propeller", "no propeller database is installed; give b and d explicitly") from None
     try:
-        b, d = propeller_coefficients(name)
+        prop = get_propeller(raw)  # an unquoted 5030_2 reaches here as the int 50302
     except KeyError as exc:
-        raise f.error("propeller", str(exc.args[0]) if exc.args else f"unknown propeller {name!r}") from None
-    return {"b": b, "d": d, "propeller": name}
+        raise f.error("propeller", str(exc.args[0]) if exc.args else f"unknown propeller {raw!r}") from None
+    return {"b": prop.b, "d": prop.d, "propeller": prop.name}
+
+
+def _in_wake(rotor: Rotor, coax: CoaxModel) -> Rotor:
+    """The bottom rotor of a coaxial pair with the wake penalty on its b and d (mjrotor.propulsion.coax)."""
+    p = rotor.propulsion
+    b0, d0 = p.free_air
+    prop = replace(p, b=b0 * coax.thrust_factor, d=d0 * coax.torque_factor, b_isolated=b0, d_isolated=d0)
+    return replace(rotor, propulsion=prop)
+
+
+def _coax(top: Fields, rotors: list[Rotor]) -> CoaxModel | None:
+    has_bottom = any(r.level == "bottom" for r in rotors)
+    for key in ("coax", "propulsion_bottom"):
+        if top.has(key) and not has_bottom:
+            raise top.error(key, "applies to coaxial pairs only: this airframe has no bottom rotors")
+    if not has_bottom:
+        top.raw("coax")
+        return None
+    if not top.has("coax"):
+        top.raw("coax")
+        return COAX_MODELS[ABSENT_COAX_MODEL]
+    f = Fields(top.raw("coax"), "coax", top.lines, what="a mapping with model or thrust_factor/torque_factor")
+    f.done(COAX_KEYS)
+    name = f.string("model", None)
+    base = COAX_MODELS[DEFAULT_COAX_MODEL]
+    if name is not None:
+        if name not in COAX_MODELS:
+            from .specio import suggest
+
+            hint = suggest(name, list(COAX_MODELS))
+            raise f.error("model", f"unknown coax model {name!r}{hint}; expected one of {', '.join(COAX_MODELS)}")
+        base = COAX_MODELS[name]
+    kt = f.number("thrust_factor", None, positive=True, unit="lower-rotor b multiplier, <= 1")
+    kq = f.number("torque_factor", None, positive=True, unit="lower-rotor d multiplier, <= 2")
+    if kt is not None and kt > 1.0:
+        raise f.error("thrust_factor", f"expected a factor in (0, 1] (the wake cannot add thrust), got {kt}")
+    if kq is not None and kq > 2.0:
+        raise f.error("torque_factor", f"expected a factor in (0, 2], got {kq}")
+    if kt is None and kq is None:
+        return base
+    return CoaxModel(
+        "custom" if name is None else f"{name} (custom factors)",
+        base.thrust_factor if kt is None else kt,
+        base.torque_factor if kq is None else kq,
+        "given in the airframe's coax section",
+    )
+
+
+def _power(top: Fields) -> PowerTrain | None:
+    if not top.has("power"):
+        top.raw("power")
+        return None
+    f = Fields(top.raw("power"), "power", top.lines, what="a mapping with motor_efficiency, esc_efficiency")
+    f.done(POWER_KEYS)
+    eff = {}
+    for key in ("motor_efficiency", "esc_efficiency"):
+        value = f.number(key, required=True, positive=True, unit="fraction in (0, 1]")
+        assert value is not None
+        if value > 1.0:
+            raise f.error(key, f"expected an efficiency in (0, 1], got {value}")
+        eff[key] = value
+    avionics = f.number("avionics_power", 0.0, nonnegative=True, unit="W") or 0.0
+    return PowerTrain(eff["motor_efficiency"], eff["esc_efficiency"], avionics)
+
+
+def _battery(top: Fields) -> Battery | None:
+    if not top.has("battery"):
+        top.raw("battery")
+        return None
+    f = Fields(top.raw("battery"), "battery", top.lines, what="a battery mapping (cells, capacity_mah, ...)")
+    f.done(BATTERY_KEYS)
+    cells = f.require("cells", "a whole number of cells in series >= 1")
+    if isinstance(cells, bool) or not isinstance(cells, int) or cells < 1:
+        raise f.error("cells", f"expected a whole number of cells in series >= 1, got {cells!r}")
+    capacity = f.number("capacity_mah", required=True, positive=True, unit="mAh")
+    usable = f.number("usable_fraction", 0.8, positive=True, unit="fraction of the capacity in (0, 1]")
+    r_cell = f.number("cell_resistance", 0.0, nonnegative=True, unit="ohm per cell")
+    cutoff = f.number("cutoff_cell_voltage", 3.3, positive=True, unit="V per cell, under load")
+    nominal = f.number("nominal_cell_voltage", 3.7, positive=True, unit="V per cell, at which omega_max holds")
+    peukert = f.number("peukert_exponent", 1.0, positive=True, unit="k >= 1")
+    i_ref = f.number("peukert_reference_current", None, positive=True, unit="A")
+    assert capacity is not None and usable is not None and r_cell is not None
+    assert cutoff is not None and nominal is not None and peukert is not None
+    if usable > 1.0:
+        raise f.error("usable_fraction", f"expected a fraction in (0, 1], got {usable}")
+    if not 1.0 <= peukert <= 1.5:
+        raise f.error("peukert_exponent", f"expected a Peukert exponent in [1, 1.5], got {peukert}")
+    soc, ocv = _ocv_table(f)
+    if cutoff >= ocv[-1]:
+        raise f.error("cutoff_cell_voltage", f"{cutoff} V is not below the full-charge cell voltage {ocv[-1]} V")
+    return Battery(
+        cells=cells,
+        capacity=capacity * 3.6,
+        usable_fraction=usable,
+        cell_resistance=r_cell,
+        cutoff_cell_voltage=cutoff,
+        nominal_cell_voltage=nominal,
+        peukert_exponent=peukert,
+        peukert_reference_current=i_ref,
+        ocv_soc=soc,
+        ocv_cell=ocv,
+    )
+
+
+def _ocv_table(f: Fields) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The battery's open-circuit cell voltage table [[soc, V], ...] (default: typical LiPo)."""
+    if not f.has("ocv"):
+        f.raw("ocv")
+        return tuple(p[0] for p in LIPO_OCV), tuple(p[1] for p in LIPO_OCV)
+    what = "a list of [state_of_charge, cell_voltage] pairs, SOC rising from 0 to 1, voltage not falling"
+    rows = f.raw("ocv")
+    if not isinstance(rows, list) or len(rows) < 2:
+        raise f.error("ocv", f"expected {what}")
+    pairs = [top_vector(f, "ocv", row, 2, what) for row in rows]
+    soc = tuple(p[0] for p in pairs)
+    volts = tuple(p[1] for p in pairs)
+    if soc[0] != 0.0 or soc[-1] != 1.0 or any(b <= a for a, b in zip(soc, soc[1:], strict=False)):
+        raise f.error("ocv", f"state of charge must rise strictly from 0 to 1; got {list(soc)}")
+    if min(volts) <= 0 or any(b < a for a, b in zip(volts, volts[1:], strict=False)):
+        raise f.error("ocv", f"cell voltages must be positive and must not fall as SOC rises; got {list(volts)}")
+    return soc, volts
 
 
 def _simulation(top: Fields) -> SimSettings:
@@ -403,7 +583,9 @@ def _drag(top: Fields) -> BodyDrag:
     return BodyDrag(np.array(lin, dtype=float), np.array(ang, dtype=float))
 
 
-def _layout_rotors(top: Fields, prop: Propulsion | None) -> tuple[str, float, list[Rotor]]:
+def _layout_rotors(
+    top: Fields, prop: Propulsion | None, bottom_prop: Propulsion | None
+) -> tuple[str, float, list[Rotor]]:
     raw = top.raw("layout")
     if not isinstance(raw, str):
         raise top.error("layout", "expected a layout name such as hex_x")
@@ -433,11 +615,12 @@ def _layout_rotors(top: Fields, prop: Propulsion | None) -> tuple[str, float, li
         z = z0 + {"top": 0.5 * spacing, "bottom": -0.5 * spacing}.get(lr.level, 0.0)
         c, s = lr.unit_xy()
         pos = np.array([arm * c, arm * s, z])
-        rotors.append(Rotor(lr.name, pos, np.array([0.0, 0.0, 1.0]), SPINS[lr.spin], prop, lr.level))
+        rprop = bottom_prop if lr.level == "bottom" and bottom_prop is not None else prop
+        rotors.append(Rotor(lr.name, pos, np.array([0.0, 0.0, 1.0]), SPINS[lr.spin], rprop, lr.level))
     return layout, arm, rotors
 
 
-def _explicit_rotors(top: Fields, prop: Propulsion | None) -> list[Rotor]:
+def _explicit_rotors(top: Fields, prop: Propulsion | None, bottom_prop: Propulsion | None) -> list[Rotor]:
     items = top.raw("rotors")
     if not isinstance(items, list) or not items:
         raise top.error("rotors", "no rotors: expected a non-empty list of rotors")
@@ -464,9 +647,13 @@ def _explicit_rotors(top: Fields, prop: Propulsion | None) -> list[Rotor]:
         if not isinstance(spin_raw, str) or spin_raw.lower() not in SPINS:
             raise f.error("spin", f"expected cw or ccw, got {spin_raw!r}")
         axis = _rotor_axis(f, pos)
-        rprop = _propulsion(f, "propulsion", prop, required=prop is None)
+        level = f.string("level", "mid") or "mid"
+        if level not in LEVELS:
+            raise f.error("level", f"expected one of {', '.join(LEVELS)} (coaxial pairs: top/bottom), got {level!r}")
+        base = bottom_prop if level == "bottom" and bottom_prop is not None else prop
+        rprop = _propulsion(f, "propulsion", base, required=base is None)
         assert rprop is not None
-        rotors.append(Rotor(name, pos, axis, SPINS[spin_raw.lower()], rprop))
+        rotors.append(Rotor(name, pos, axis, SPINS[spin_raw.lower()], rprop, level))
     return rotors
 
 
