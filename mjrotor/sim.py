@@ -223,6 +223,8 @@ class Simulator:
             changes[1:] = np.any(ctrl[1:] != ctrl[:-1], axis=1)
         step, get_state, sqrt, dot = mujoco.mj_step, mujoco.mj_getState, np.sqrt, np.dot
         chunk = k if policy is not None else 200
+        check_every = 200  # steps between divergence checks (a closed loop checks every ~200 steps, not every tick)
+        checked = 0
         qfrc[:] = 0.0
         for start in range(0, n_steps, chunk):
             stop = min(start + chunk, n_steps)
@@ -266,7 +268,9 @@ class Simulator:
                     self._apply_drag(qfrc)
                 step(m, d)
                 get_state(m, d, states[i + 1], STATE_SPEC)
-            self._check(states, ctrl, stop, start)
+            if stop - checked >= check_every or stop == n_steps:
+                self._check(states, ctrl, stop, checked)
+                checked = stop
         return states
 
     def _apply_drag(self, qfrc: np.ndarray) -> None:
