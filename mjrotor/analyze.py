@@ -1,0 +1,72 @@
+"""Command line: design analyses of an airframe (hover, power, autonomy, T/W, payload, agility).
+
+    python -m mjrotor.analyze h6
+    python -m mjrotor.analyze x4 --prop 5040_2 --json
+    python -m mjrotor.analyze y6 --prop 5030_2 --prop-bottom 5040_2 --coax momentum
+
+``--prop`` puts that propeller on every rotor (``--prop-bottom`` on the bottom rotors of coaxial
+pairs); ``--coax`` picks the wake model of coaxial pairs. Bad input prints one line, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from .airframe import load_airframe
+from .analysis import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coax, with_propeller
+from .errors import MjrotorError
+from .propulsion.coax import COAX_MODELS
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m mjrotor.analyze", description=__doc__.splitlines()[0])
+    parser.add_argument("airframe", help="shipped airframe name (h6) or path to a YAML file")
+    parser.add_argument("--prop", help="propeller (database name) for every rotor, e.g. 5040_2")
+    parser.add_argument("--prop-bottom", help="propeller for the bottom rotors of coaxial pairs")
+    parser.add_argument("--coax", choices=sorted(COAX_MODELS), help="wake model of coaxial pairs")
+    parser.add_argument(
+        "--min-tw",
+        type=_positive,
+        default=DEFAULT_MIN_THRUST_TO_WEIGHT,
+        help=f"minimum thrust-to-weight for the payload figure (default {DEFAULT_MIN_THRUST_TO_WEIGHT:g})",
+    )
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    args = parser.parse_args(argv)
+    try:
+        af = load_airframe(args.airframe)
+        if args.prop or args.prop_bottom:
+            top = args.prop or next(
+                (r.propulsion.propeller for r in af.rotors if r.level != "bottom" and r.propulsion.propeller), None
+            )
+            if top is None:
+                print("error: --prop-bottom needs --prop: this airframe names no propeller", file=sys.stderr)
+                return 2
+            af = with_propeller(af, top, args.prop_bottom)
+        if args.coax:
+            af = with_coax(af, args.coax)
+        result = analyze(af, args.min_tw)
+    except (MjrotorError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.describe())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
