@@ -33,12 +33,27 @@ from .trajectory import Trajectory
 SINGULARITY_MARGIN_DEG = 0.05  # refuse |theta| closer than this to 90 deg
 
 
+INTEGRATORS = ("rk4", "euler")
+
+
 class AnalyticModel:
-    """RK4 integration of eqs. (1)-(11) for one airframe, over B vehicles at once."""
+    """Integration of eqs. (1)-(11) for one airframe, over B vehicles at once.
+
+    ``integrator="rk4"`` (classical, 4th order: the cross-check) or ``"euler"`` (explicit,
+    first order, one derivative per step: the fastest fleet path)."""
 
     def __init__(
-        self, airframe: Airframe, timestep: float | None = None, *, gyroscopic: bool = True, drag: bool = True
+        self,
+        airframe: Airframe,
+        timestep: float | None = None,
+        *,
+        gyroscopic: bool = True,
+        drag: bool = True,
+        integrator: str = "rk4",
     ) -> None:
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"unknown analytic integrator {integrator!r}; expected one of {', '.join(INTEGRATORS)}")
+        self.integrator = integrator
         self.airframe = airframe
         self.dt = float(timestep if timestep is not None else airframe.simulation.timestep)
         self.gamma = cas_matrix(airframe)
@@ -179,6 +194,8 @@ class AnalyticModel:
     def _rk4(self, y: list, cmd: list, fw: list, tb: list, xp) -> list:
         h = self.dt
         f = self._components
+        if self.integrator == "euler":
+            return [a + h * b for a, b in zip(y, f(y, cmd, fw, tb, xp), strict=True)]
         k1 = f(y, cmd, fw, tb, xp)
         k2 = f([a + 0.5 * h * b for a, b in zip(y, k1, strict=True)], cmd, fw, tb, xp)
         k3 = f([a + 0.5 * h * b for a, b in zip(y, k2, strict=True)], cmd, fw, tb, xp)

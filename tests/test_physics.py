@@ -96,9 +96,10 @@ def test_gyroscopic_pitch_acceleration_eq10():
 def aggressive_run(af: mjrotor.Airframe, integrator: str = "rk4", timestep: float = 0.001, gyroscopic: bool = True):
     rng = np.random.default_rng(42)
     hover = mjrotor.hover_allocation(af).omega2
-    # uneven commands: +-25 % around hover, changing every 50 ms, capped at w_max
-    rows = np.clip(hover * rng.uniform(0.75, 1.25, size=(40, af.n_rotors)), 0, af.omega_max**2)
-    init = VehicleState.at_rest(af.n_rotors, omega_body=(0.6, -0.4, 0.5), velocity=(0.3, -0.2, 0.1),
+    # uneven commands: +-12 % around hover, changing every 50 ms, capped at w_max; tumbles the
+    # vehicle by tens of degrees while staying clear of the Euler singularity at |theta| = 90 deg
+    rows = np.clip(hover * rng.uniform(0.88, 1.12, size=(40, af.n_rotors)), 0, af.omega_max**2)
+    init = VehicleState.at_rest(af.n_rotors, omega_body=(0.5, -0.4, 0.5), velocity=(0.3, -0.2, 0.1),
                                 rotor_omega2=hover * 0.9)
     sim = Simulator(af, integrator=integrator, timestep=timestep, gyroscopic=gyroscopic)
     return sim.run(HeldCommands(rows, 0.05), 2.0, init)
@@ -109,8 +110,8 @@ def test_crosscheck_aggressive_manoeuvre(name):
     af = mjrotor.load_airframe(name)
     tr = aggressive_run(af)
     assert tr.meta["gyroscopic"] and af.time_constants.min() > 0
-    moved = np.degrees(np.abs(tr.euler).max())
-    assert moved > 5  # the manoeuvre really turns the vehicle
+    roll, pitch = np.degrees(np.abs(tr.euler[:, :2]).max(axis=0))
+    assert max(roll, pitch) > 20 and pitch < 75  # it really turns, short of the Euler singularity
     cc = crosscheck(af, tr)
     assert cc.max_position_error_m < 1e-6
     assert cc.max_attitude_error_rad < 1e-6
