@@ -93,7 +93,7 @@ def test_gyroscopic_pitch_acceleration_eq10():
     assert Simulator(af, gyroscopic=False).accelerations(state)[4] == pytest.approx(u[4] / af.inertia[1, 1], abs=1e-12)
 
 
-def aggressive_run(af: mjrotor.Airframe, integrator: str = "rk4", timestep: float = 0.001, gyroscopic: bool = True):
+def aggressive_inputs(af: mjrotor.Airframe) -> tuple[HeldCommands, VehicleState]:
     rng = np.random.default_rng(42)
     hover = mjrotor.hover_allocation(af).omega2
     # uneven commands: +-12 % around hover, changing every 50 ms, capped at w_max; tumbles the
@@ -101,8 +101,13 @@ def aggressive_run(af: mjrotor.Airframe, integrator: str = "rk4", timestep: floa
     rows = np.clip(hover * rng.uniform(0.88, 1.12, size=(40, af.n_rotors)), 0, af.omega_max**2)
     init = VehicleState.at_rest(af.n_rotors, omega_body=(0.5, -0.4, 0.5), velocity=(0.3, -0.2, 0.1),
                                 rotor_omega2=hover * 0.9)
+    return HeldCommands(rows, 0.05), init
+
+
+def aggressive_run(af: mjrotor.Airframe, integrator: str = "rk4", timestep: float = 0.001, gyroscopic: bool = True):
+    commands, init = aggressive_inputs(af)
     sim = Simulator(af, integrator=integrator, timestep=timestep, gyroscopic=gyroscopic)
-    return sim.run(HeldCommands(rows, 0.05), 2.0, init)
+    return sim.run(commands, 2.0, init)
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -138,14 +143,10 @@ def test_rollout_path_equals_step_loop():
     sim = Simulator(af)
     assert not sim.needs_step_loop
     fast = aggressive_run(af)  # one mujoco.rollout call
-    rng = np.random.default_rng(42)
-    hover = mjrotor.hover_allocation(af).omega2
-    rows = np.clip(hover * rng.uniform(0.75, 1.25, size=(40, af.n_rotors)), 0, af.omega_max**2)
-    init = VehicleState.at_rest(af.n_rotors, omega_body=(0.6, -0.4, 0.5), velocity=(0.3, -0.2, 0.1),
-                                rotor_omega2=hover * 0.9)
+    commands, init = aggressive_inputs(af)
     sim.set_state(init)
-    ctrl = HeldCommands(rows, 0.05).per_step(2000, sim.dt)
-    loop_states = sim._loop(2000, ctrl, np.zeros((2000, 6)), None, 1)
+    ctrl = commands.per_step(2000, sim.dt)
+    loop_states = sim._loop(2000, ctrl, np.zeros((2000, 6)), None, 1)  # the general loop, forced
     assert np.array_equal(loop_states[:, 1:8], np.c_[fast.position, fast.quaternion])
 
 
