@@ -48,3 +48,8 @@ class SimulationError(MjrotorError, RuntimeError):
 
 class InputError(MjrotorError, ValueError):
     """A bad command-line argument, scenario parameter or data file (not an airframe)."""
+
+
+class ControlError(MjrotorError, RuntimeError):
+    """A controller cannot do what is asked: e.g. the rotors left after a failure cannot control
+    the vehicle (the message names the controls that are lost)."""
