@@ -1,0 +1,7 @@
+"""``python -m mjrotor AIRFRAME`` is ``python -m mjrotor.run AIRFRAME``."""
+
+import sys
+
+from .run import main
+
+sys.exit(main())

@@ -1,0 +1,16 @@
+"""Rerun recordings of flights (``.rrd``): the 3D scene, time series, events, documents, blueprint.
+
+    from mjrotor.recording import write_recording
+    write_recording("runs/h6_demo.rrd", airframe, trajectory, reference=analytic)
+
+Entity paths are in :mod:`mjrotor.recording.entities`; one module per part of the recording
+(scene, series, events, documents, blueprint) and :mod:`.writer` to put them in a file.
+"""
+
+from __future__ import annotations
+
+from .entities import TIMELINE
+from .events import Event, flight_events
+from .writer import APP_ID, recording_id_for, write_recording
+
+__all__ = ["APP_ID", "TIMELINE", "Event", "flight_events", "recording_id_for", "write_recording"]

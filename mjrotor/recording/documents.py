@@ -1,0 +1,69 @@
+"""Static documents of a recording: the airframe YAML, Gamma_B, the run parameters, the summary."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import rerun as rr
+import yaml
+
+from ..airframe import Airframe
+from ..allocation import ROW_NAMES, summarize
+from ..summary import jsonable
+from .entities import DOC_AIRFRAME, DOC_CAS, DOC_RUN, DOC_SUMMARY
+
+
+def airframe_yaml(airframe: Airframe) -> str:
+    """The airframe's YAML: the file's own text (comments and sources kept) when it came from a
+    readable file, else the mapping it was built from."""
+    path = Path(airframe.source)
+    try:
+        if path.is_file():
+            return path.read_text(encoding="utf-8")
+    except OSError:
+        pass
+    return yaml.safe_dump(airframe.spec, sort_keys=False) if airframe.spec else f"# {airframe.name}: no spec kept\n"
+
+
+def cas_markdown(airframe: Airframe) -> str:
+    """Gamma_B as a markdown table (rows Fx .. Tpsi, one column per rotor) with its rank."""
+    s = summarize(airframe)
+    gamma = s.gamma
+    header = (
+        "| row | "
+        + " | ".join(f"{i + 1} ({r.name}, {'cw' if r.spin > 0 else 'ccw'})" for i, r in enumerate(airframe.rotors))
+        + " |"
+    )
+    rule = "|---|" + "---|" * gamma.shape[1]
+    rows = [f"| {ROW_NAMES[k]} | " + " | ".join(f"{v:.6g}" for v in gamma[k]) + " |" for k in range(6)]
+    return "\n".join(
+        [
+            f"# CAS matrix Γ_B of {airframe.name}",
+            "",
+            "u_B = Γ_B Ω, Ω = [ω_1² … ω_N²] (eq. 16); rows in the body frame (FLU), units N and N m per (rad/s)².",
+            "",
+            header,
+            rule,
+            *rows,
+            "",
+            "```",
+            s.describe(),
+            "```",
+        ]
+    )
+
+
+def run_markdown(run_info: dict) -> str:
+    return "# Run parameters\n\n```json\n" + json.dumps(jsonable(run_info), indent=2, default=str) + "\n```\n"
+
+
+def log_documents(
+    rec: rr.RecordingStream, airframe: Airframe, run_info: dict | None = None, summary_text: str | None = None
+) -> None:
+    md = rr.MediaType.MARKDOWN
+    rec.log(DOC_AIRFRAME, rr.TextDocument(airframe_yaml(airframe), media_type=rr.MediaType.TEXT), static=True)
+    rec.log(DOC_CAS, rr.TextDocument(cas_markdown(airframe), media_type=md), static=True)
+    rec.log(DOC_RUN, rr.TextDocument(run_markdown(run_info or {}), media_type=md), static=True)
+    if summary_text:
+        rec.log(DOC_SUMMARY, rr.TextDocument("```\n" + summary_text + "\n```\n", media_type=md), static=True)

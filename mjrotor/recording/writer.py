@@ -1,0 +1,100 @@
+"""Write one flight to an ``.rrd`` file, atomically.
+
+The recording reads a :class:`~mjrotor.trajectory.Trajectory` and the
+:class:`~mjrotor.airframe.Airframe`; it never touches MuJoCo. The file is written to a temporary
+file beside the target and renamed into place once Rerun has closed it, so an interrupt or a
+failure leaves no partial ``.rrd`` under the final name. Wall-clock time is not logged and the
+recording id is derived from the run parameters, so the same run gives the same data.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import uuid
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from ..airframe import Airframe
+from ..fileio import atomic_path
+from ..summary import jsonable
+from ..trajectory import Trajectory
+from .blueprint import make_blueprint
+from .documents import log_documents
+from .entities import EVENTS, TIMELINE
+from .events import Event, flight_events
+from .scene import log_scene
+from .series import send_series
+
+APP_ID = "mjrotor"
+RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed: ids are reproducible
+
+
+def recording_id_for(run_info: dict) -> str:
+    """A UUID derived from the run parameters: the same run always gets the same id."""
+    text = json.dumps(jsonable(run_info), sort_keys=True, default=str)
+    return str(uuid.uuid5(RECORDING_NAMESPACE, hashlib.sha256(text.encode()).hexdigest()))
+
+
+def send_events(rec: rr.RecordingStream, events: Iterable[Event]) -> None:
+    events = sorted(events, key=lambda e: e.time)
+    if not events:
+        return
+    rec.send_columns(
+        EVENTS,
+        indexes=[rr.TimeColumn(TIMELINE, duration=np.array([e.time for e in events]))],
+        columns=rr.TextLog.columns(text=[e.text for e in events], level=[e.level for e in events]),
+    )
+
+
+def write_recording(
+    path: str | Path,
+    airframe: Airframe,
+    traj: Trajectory,
+    *,
+    reference: Trajectory | None = None,
+    electrical_power: np.ndarray | None = None,
+    run_info: dict | None = None,
+    summary_text: str | None = None,
+    events: Iterable[Event] = (),
+    recording_id: str | None = None,
+) -> Path:
+    """Write the flight to ``path`` (an ``.rrd``) and return it.
+
+    ``reference`` is the analytic model's trajectory on the same commands (the cross-check
+    error series come from it); ``electrical_power`` a (T,) series in W when known; ``events``
+    are added to those derived from the trajectory.
+    """
+    path = Path(path)
+    if traj.n_samples == 0:
+        raise ValueError("cannot record an empty trajectory")
+    if electrical_power is not None and np.shape(electrical_power) != (traj.n_samples,):
+        raise ValueError(f"electrical power has shape {np.shape(electrical_power)}, expected ({traj.n_samples},)")
+    run_info = dict(run_info or {})
+    rid = recording_id or recording_id_for(run_info)
+    blueprint = make_blueprint(power=True, crosscheck=reference is not None, disturbance=bool(np.any(traj.disturbance)))
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
+        try:
+            rec.set_log_time_enabled(False)
+            rec.save(tmp, default_blueprint=blueprint)
+            log_documents(rec, airframe, run_info, summary_text)
+            log_scene(rec, airframe, traj)
+            send_series(rec, airframe, traj, reference=reference, electrical_power=electrical_power)
+            send_events(rec, [*flight_events(airframe, traj), *events])
+            rec.flush()
+        finally:
+            rec.disconnect()  # closes the file and writes its footer (also on an interrupt)
+        _default_permissions(tmp)
+    return path
+
+
+def _default_permissions(path: Path) -> None:
+    """Give the file the mode a plain ``open`` would (mkstemp makes it private, 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)

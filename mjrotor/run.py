@@ -1,0 +1,238 @@
+"""``python -m mjrotor.run AIRFRAME``: fly an airframe's default flight, print a summary, record it.
+
+    python -m mjrotor.run h6                      # the default scenario, recorded to runs/h6_<scenario>.rrd
+    python -m mjrotor.run airframes/x4.yaml --scenario climb_max --duration 1
+    python -m mjrotor.run h6 --json --no-record   # one JSON object on stdout
+    python -m mjrotor.run --list                  # airframes and scenarios
+
+Exit status: 0 ok; 2 bad input (the message says what); 1 the simulation failed (diverged);
+130 interrupted (no recording is left under its final name). User errors never print a
+traceback. With ``--json``, stdout holds exactly one JSON object (or nothing, on an error);
+everything else goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import math
+import os
+import shlex
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError, MjrotorError, SimulationError
+
+EXIT_OK, EXIT_SIM_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _positive_float(flag: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number of seconds, got {text!r}") from None
+        if not math.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"{flag} must be a positive number of seconds, got {text}")
+        return value
+
+    return parse
+
+
+def _param(text: str) -> tuple[str, Any]:
+    key, sep, raw = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"--param takes KEY=VALUE, got {text!r}")
+    try:
+        value = json.loads(raw)  # numbers, true/false, quoted strings
+    except ValueError:
+        value = raw
+    return key.strip(), value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .airframe import INTEGRATORS
+    from .runner import DEFAULT_OUT
+
+    p = argparse.ArgumentParser(
+        prog="python -m mjrotor.run",
+        description="Fly an airframe in MuJoCo, cross-check it against the analytic model, print a summary "
+        "and write a Rerun recording.",
+        epilog="Exit status: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted.",
+    )
+    p.add_argument("airframe", nargs="?", help="shipped airframe name (see --list) or path to a YAML file")
+    p.add_argument("--scenario", help="scenario to fly (default: the closed-loop mission if available, else demo)")
+    p.add_argument("--duration", type=_positive_float("--duration"), help="seconds (default: the scenario's)")
+    p.add_argument("--dt", type=_positive_float("--dt"), help="physics timestep in s (default: the airframe's)")
+    p.add_argument("--integrator", choices=INTEGRATORS, help="MuJoCo integrator (default: the airframe's)")
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
+    p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")
+    p.add_argument("--no-crosscheck", action="store_true", help="skip the analytic-model cross-check")
+    p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random generator (default: 0)")
+    p.add_argument(
+        "--param",
+        action="append",
+        type=_param,
+        default=[],
+        metavar="KEY=VALUE",
+        help="scenario parameter (repeatable); --list shows each scenario's parameters",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
+    p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# --list
+
+
+def listing() -> dict[str, list[dict[str, Any]]]:
+    """Shipped airframes and registered scenarios, with one line of description each."""
+    from .airframe import load_airframe, shipped_airframes
+    from .scenarios import default_scenario_name, get_scenario, scenario_names
+
+    airframes = []
+    for name, path in shipped_airframes().items():
+        try:
+            af = load_airframe(path)
+            airframes.append({"name": name, "rotors": af.n_rotors, "mass_kg": af.mass, "description": af.description})
+        except MjrotorError as exc:
+            airframes.append({"name": name, "error": str(exc)})
+    default = default_scenario_name()
+    scenarios = []
+    for name in scenario_names():
+        sc = get_scenario(name)
+        scenarios.append(
+            {
+                "name": name,
+                "duration_s": sc.duration,
+                "closed_loop": sc.closed_loop,
+                "default": name == default,
+                "description": sc.description,
+                "params": sc.defaults,
+            }
+        )
+    return {"airframes": airframes, "scenarios": scenarios}
+
+
+def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
+    lines = ["airframes:"]
+    for a in data["airframes"]:
+        if "error" in a:
+            lines.append(f"  {a['name']:<11} (invalid: {a['error']})")
+        else:
+            lines.append(f"  {a['name']:<11} {a['rotors']} rotors, {a['mass_kg']:.3f} kg  {a['description']}")
+    lines.append("scenarios:")
+    for s in data["scenarios"]:
+        mark = " (default)" if s["default"] else ""
+        params = ", ".join(f"{k}={v}" for k, v in s["params"].items())
+        lines.append(
+            f"  {s['name']:<11} {s['duration_s']:g} s  {s['description']}{mark}" + (f"  [{params}]" if params else "")
+        )
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# main
+
+
+@contextlib.contextmanager
+def stdout_to_stderr() -> Iterator[None]:
+    """Send everything written to stdout - Python's and the C libraries' - to stderr."""
+    sys.stdout.flush()
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, io.UnsupportedOperation):
+        fd = None
+    if fd is None:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+        return
+    saved = os.dup(fd)
+    try:
+        os.dup2(sys.stderr.fileno(), fd)
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+def options_from(args: argparse.Namespace, argv: Sequence[str]):
+    from .runner import RunOptions
+    from .scenarios import default_scenario_name
+
+    params = dict(args.param)
+    return RunOptions(
+        airframe=args.airframe,
+        scenario=args.scenario or default_scenario_name(),
+        duration=args.duration,
+        timestep=args.dt,
+        integrator=args.integrator,
+        out=Path(args.out),
+        name=args.name,
+        crosscheck=not args.no_crosscheck,
+        record=not args.no_record,
+        seed=args.seed,
+        params=params,
+        command="python -m mjrotor.run " + " ".join(shlex.quote(a) for a in argv),
+    )
+
+
+def _error(message: str) -> None:
+    print(f"error: {message}", file=sys.stderr, flush=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed usage and the message
+        return int(exc.code or 0)
+    quiet = contextlib.nullcontext() if not args.json else stdout_to_stderr()
+    try:
+        with quiet:
+            if args.list:
+                data = listing()
+                text = None if args.json else format_listing(data)
+            else:
+                if not args.airframe:
+                    parser.print_usage(sys.stderr)
+                    raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
+                from .runner import execute, open_command
+
+                data = execute(options_from(args, argv))
+                text = None
+                if not args.json:
+                    from .summary import format_summary
+
+                    cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
+                    text = format_summary(data, cmd)
+    except KeyboardInterrupt:
+        _error("interrupted; no recording was written")
+        return EXIT_INTERRUPTED
+    except SimulationError as exc:
+        _error(f"simulation failed: {exc}")
+        return EXIT_SIM_FAILED
+    except MjrotorError as exc:
+        _error(str(exc))
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # e.g. the disk filled while writing the recording
+        _error(f"cannot write: {exc}")
+        return EXIT_SIM_FAILED
+    if args.json:
+        print(json.dumps(data, allow_nan=False))
+    else:
+        print(text)
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

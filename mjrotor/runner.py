@@ -1,0 +1,206 @@
+"""One run of the run command: fly, cross-check, record, report.
+
+:func:`execute` is what ``python -m mjrotor.run`` does once its arguments are checked, and what
+``scripts/bench_run.py`` times. It returns the run's report (:func:`mjrotor.summary.report`).
+Physics and recording stay where they live: the flight is :func:`mjrotor.flight.fly`, the
+cross-check :mod:`mjrotor.crosscheck`, the file :mod:`mjrotor.recording`.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import shlex
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .airframe import Airframe, load_airframe
+from .crosscheck import CrossCheck, analytic_replay
+from .errors import InputError
+from .flight import FlightResult, fly
+from .scenarios import get_scenario
+from .summary import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+
+DEFAULT_OUT = "runs"
+
+
+@dataclass
+class RunOptions:
+    """A checked request for one run (the command's flags)."""
+
+    airframe: str  # shipped name or YAML path
+    scenario: str
+    duration: float | None = None  # s; None: the scenario's default
+    timestep: float | None = None  # s; None: the airframe's
+    integrator: str | None = None  # None: the airframe's
+    out: Path = Path(DEFAULT_OUT)
+    name: str | None = None  # recording file stem; None: <airframe>_<scenario>
+    crosscheck: bool = True
+    record: bool = True
+    seed: int = 0
+    params: dict[str, Any] = field(default_factory=dict)
+    command: str = ""  # the command line, for the run document
+
+
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def check_writable_dir(out: Path) -> Path:
+    """Create ``out`` if needed and prove a file can be written there; InputError if not."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".mjrotor-probe-", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+    return out
+
+
+def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
+    """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or ``<airframe>_<scenario>``."""
+    name = options.name if options.name is not None else f"{airframe.name}_{scenario}"
+    if name.endswith(".rrd"):
+        name = name[:-4]
+    if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
+        raise InputError(f"--name {options.name!r}: give a file name without a folder (use --out for the folder)")
+    return name
+
+
+def seed_everything(seed: int) -> None:
+    """Seed the random generators a scenario might use (Python's and numpy's global ones)."""
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+
+
+def scenario_params(options: RunOptions) -> dict[str, Any]:
+    """``--param`` values, plus ``--seed`` for scenarios that take a seed parameter."""
+    sc = get_scenario(options.scenario)
+    params = dict(options.params)
+    if "seed" in sc.defaults and "seed" not in params:
+        params["seed"] = options.seed
+    sc.params(params)  # unknown keys and bad numbers fail here, before any work
+    return params
+
+
+def open_command(path: Path) -> str:
+    p = shlex.quote(str(path))
+    return f"rerun {p}   (no display: rerun {p} --web-viewer, or --serve-web)"
+
+
+def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> dict[str, Any]:
+    """The run parameters stored in the recording (and the seed of its id)."""
+    meta = result.trajectory.meta
+    return {
+        "airframe": airframe.name,
+        "airframe_source": airframe.source,
+        "scenario": result.scenario.name,
+        "scenario_description": result.scenario.description,
+        "params": result.params,
+        "duration_s": flown_duration(result.trajectory),
+        "timestep_s": meta.get("timestep"),
+        "integrator": meta.get("integrator"),
+        "steps": meta.get("n_steps"),
+        "seed": options.seed,
+        "crosscheck": options.crosscheck,
+        "versions": _versions(),
+    }
+
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for pkg in ("mjrotor", "mujoco", "rerun-sdk", "numpy"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "?"
+    return out
+
+
+def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
+    """Fly, cross-check and record one run; return its report (see :func:`mjrotor.summary.report`).
+
+    Raises :class:`~mjrotor.errors.AirframeError` / :class:`~mjrotor.errors.InputError` for bad
+    input (before any simulation where it can be told), and
+    :class:`~mjrotor.errors.SimulationError` when the flight diverges.
+    """
+    start = time.perf_counter()
+    airframe = load_airframe(options.airframe)
+    params = scenario_params(options)
+    out_path = None
+    if options.record:
+        name = recording_name(options, airframe, options.scenario)
+        out_path = check_writable_dir(options.out) / f"{name}.rrd"
+    seed_everything(options.seed)
+    timings: dict[str, float] = {"setup": time.perf_counter() - start}
+
+    log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ...")
+    result = fly(
+        airframe,
+        options.scenario,
+        duration=options.duration,
+        params=params,
+        integrator=options.integrator,
+        timestep=options.timestep,
+        with_crosscheck=False,
+    )
+    traj = result.trajectory
+    timings["simulation"] = result.wall_time_s
+
+    reference = None
+    crosscheck = None
+    if options.crosscheck:
+        t0 = time.perf_counter()
+        reference = analytic_replay(airframe, traj)
+        crosscheck = CrossCheck.compare(traj, reference).as_dict()
+        timings["crosscheck"] = time.perf_counter() - t0
+
+    figures = airframe_figures(airframe)
+
+    def make_report(recording: str | None) -> dict[str, Any]:
+        timings["total"] = time.perf_counter() - start
+        return report(
+            airframe=airframe,
+            figures=figures,
+            scenario=result.scenario.name,
+            params=result.params,
+            traj=traj,
+            crosscheck=crosscheck,
+            metrics=result.metrics,
+            recording=recording,
+            timings=dict(timings),
+            run={"seed": options.seed},
+        )
+
+    if out_path is not None:
+        from .recording import recording_id_for, write_recording  # rerun is imported only when recording
+
+        t0 = time.perf_counter()
+        info = run_info(options, airframe, result)
+        rid = recording_id_for({**info, "name": out_path.name})
+        info["command"] = options.command
+        in_file = make_report(str(out_path))
+        write_recording(
+            out_path,
+            airframe,
+            traj,
+            reference=reference,
+            electrical_power=electrical_power_series(airframe, traj.omega),
+            run_info=info,
+            summary_text=format_summary(in_file, timings=False),
+            recording_id=rid,
+        )
+        timings["recording"] = time.perf_counter() - t0
+    return make_report(None if out_path is None else str(out_path))

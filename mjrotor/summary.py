@@ -1,0 +1,281 @@
+"""What a run says about an airframe and a flight: the figures of the summary, as data and as text.
+
+:func:`airframe_figures` gathers the design figures (CAS rank and authority, hover rotor speed,
+power, max vertical acceleration), using :mod:`mjrotor.analysis` when it is importable and the
+airframe's own arrays otherwise. :func:`report` builds the run's report (the ``--json`` object)
+and :func:`format_summary` the short text a person reads.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .airframe import Airframe
+from .allocation import CasSummary, hover_allocation, summarize
+from .constants import GRAVITY
+from .trajectory import Trajectory
+
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+
+
+@dataclass(frozen=True)
+class AirframeFigures:
+    """Design figures of an airframe, from Gamma_B, w_max and (when given) its power train."""
+
+    cas: CasSummary
+    hover_omega: np.ndarray  # (N,) rad/s, from Omega = Gamma^+ [0 0 m g 0 0 0] (eq. 20)
+    hover_feasible: bool  # 0 <= w_i <= w_max,i for every rotor
+    max_vertical_accel: float  # m/s^2: sum b_i w_max,i^2 / m - g (Fz row of Gamma_B)
+    thrust_to_weight: float
+    hover_shaft_power_w: float  # sum d_i w_i^3 at hover
+    hover_electrical_power_w: float | None  # None without a power train
+    hover_autonomy_min: float | None  # None without power train and battery
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def _power_train(airframe: Airframe) -> Any:
+    return getattr(airframe, "power", None)
+
+
+def electrical_power_series(airframe: Airframe, omega: np.ndarray) -> np.ndarray | None:
+    """(T,) electrical power (W) for rotor speeds (T, N): sum d_i w_i^3 / (eta_motor eta_ESC) +
+    P_avionics; None when the airframe has no power train (or the propulsion module is absent)."""
+    power = _power_train(airframe)
+    if power is None or not hasattr(power, "electrical_power"):
+        return None
+    shaft = np.sum(airframe.d[None, :] * np.abs(np.asarray(omega)) ** 3, axis=1)
+    return np.asarray(power.electrical_power(shaft), dtype=float)
+
+
+def _from_analysis(airframe: Airframe, cas: CasSummary) -> AirframeFigures | None:
+    try:
+        from .analysis import analyze
+    except ImportError:
+        return None
+    try:
+        a = analyze(airframe)
+    except ValueError:  # e.g. hover needs a negative w^2: fall back to the plain figures
+        return None
+    return AirframeFigures(
+        cas=cas,
+        hover_omega=np.asarray(a.hover.omega, dtype=float),
+        hover_feasible=bool(a.hover.feasible),
+        max_vertical_accel=float(a.max_vertical_acceleration),
+        thrust_to_weight=float(a.thrust_to_weight),
+        hover_shaft_power_w=float(a.hover.shaft_power_total),
+        hover_electrical_power_w=None if a.electrical_power is None else float(a.electrical_power),
+        hover_autonomy_min=None if a.autonomy_min is None else float(a.autonomy_min),
+        notes=tuple(a.notes),
+    )
+
+
+def _plain(airframe: Airframe, cas: CasSummary) -> AirframeFigures:
+    omega2 = hover_allocation(airframe, cas.gamma).omega2
+    notes = []
+    if np.any(omega2 < 0):
+        notes.append("hover needs a negative w^2 on some rotor")
+    omega = np.sqrt(np.clip(omega2, 0.0, None))
+    feasible = bool(np.all(omega2 >= 0) and np.all(omega <= airframe.omega_max * (1 + 1e-12)))
+    if not feasible and not notes:
+        notes.append(f"cannot hover: needs {100 * float(np.max(omega / airframe.omega_max)):.0f} % of omega_max")
+    max_thrust = cas.authority.max_thrust_n
+    p_el = electrical_power_series(airframe, omega[None, :])
+    return AirframeFigures(
+        cas=cas,
+        hover_omega=omega,
+        hover_feasible=feasible,
+        max_vertical_accel=max_thrust / airframe.mass - GRAVITY,
+        thrust_to_weight=max_thrust / airframe.weight,
+        hover_shaft_power_w=float(np.sum(airframe.d * omega**3)),
+        hover_electrical_power_w=None if p_el is None else float(p_el[0]),
+        hover_autonomy_min=None,
+        notes=tuple(notes),
+    )
+
+
+def airframe_figures(airframe: Airframe) -> AirframeFigures:
+    """The design figures of the summary; :mod:`mjrotor.analysis` supplies power and autonomy."""
+    cas = summarize(airframe)
+    return _from_analysis(airframe, cas) or _plain(airframe, cas)
+
+
+def flown_duration(traj: Trajectory) -> float:
+    """Seconds flown: steps x timestep when the trajectory says both (no round-off), else the span."""
+    meta = traj.meta
+    if "n_steps" in meta and "timestep" in meta:
+        return float(meta["n_steps"]) * float(meta["timestep"])
+    return float(traj.time[-1] - traj.time[0])
+
+
+def final_state(traj: Trajectory) -> dict[str, list[float]]:
+    return {
+        "time_s": float(traj.time[-1]),
+        "position": traj.position[-1].tolist(),
+        "velocity": traj.velocity[-1].tolist(),
+        "euler": traj.euler[-1].tolist(),
+        "omega_body": traj.omega_body[-1].tolist(),
+    }
+
+
+def jsonable(value: Any) -> Any:
+    """Numpy arrays and scalars (nested in dicts and lists) as plain Python; non-finite floats as None."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def report(
+    *,
+    airframe: Airframe,
+    figures: AirframeFigures,
+    scenario: str,
+    params: dict,
+    traj: Trajectory,
+    crosscheck: dict | None,
+    metrics: dict,
+    recording: str | None,
+    timings: dict[str, float],
+    run: dict,
+) -> dict[str, Any]:
+    """The run's report: every figure of the summary, JSON-ready (the ``--json`` object)."""
+    meta = traj.meta
+    cas = figures.cas
+    a = cas.authority
+    return jsonable(
+        {
+            "airframe": airframe.name,
+            "airframe_source": airframe.source,
+            "n_rotors": airframe.n_rotors,
+            "mass_kg": airframe.mass,
+            "scenario": scenario,
+            "params": params,
+            "duration_s": flown_duration(traj),
+            "steps": int(meta.get("n_steps", traj.n_samples - 1)),
+            "timestep_s": meta.get("timestep"),
+            "integrator": meta.get("integrator"),
+            "seed": run.get("seed"),
+            "cas_rank": cas.rank,
+            "cas_controls": list(cas.controls),
+            "cas_missing": list(cas.missing),
+            "authority": {
+                "max_thrust_n": a.max_thrust_n,
+                "max_roll_torque_nm": a.max_roll_torque_nm,
+                "max_pitch_torque_nm": a.max_pitch_torque_nm,
+                "max_yaw_torque_nm": a.max_yaw_torque_nm,
+            },
+            "hover_omega_rad_s": float(np.mean(figures.hover_omega)),
+            "hover_omega_per_rotor_rad_s": figures.hover_omega,
+            "hover_feasible": figures.hover_feasible,
+            "hover_throttle": float(np.max(figures.hover_omega / airframe.omega_max)),
+            "hover_shaft_power_w": figures.hover_shaft_power_w,
+            "hover_electrical_power_w": figures.hover_electrical_power_w,
+            "hover_autonomy_min": figures.hover_autonomy_min,
+            "max_vertical_accel_m_s2": figures.max_vertical_accel,
+            "thrust_to_weight": figures.thrust_to_weight,
+            "final_state": final_state(traj),
+            "crosscheck": crosscheck,
+            "metrics": metrics,
+            "recording": recording,
+            "wall_time_s": timings.get("total"),
+            "timings_s": timings,
+            "notes": list(figures.notes),
+        }
+    )
+
+
+def _vec(values: list[float] | None, digits: int = 3) -> str:
+    if values is None:
+        return "-"
+    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
+
+
+def _num(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    if isinstance(value, int):
+        return str(value)
+    return f"{value:.4g}"
+
+
+def format_metrics(metrics: dict) -> str:
+    parts = []
+    for key, value in metrics.items():
+        if isinstance(value, list) and all(isinstance(v, (int, float)) for v in value):
+            parts.append(f"{key} [{', '.join(_num(v) for v in value)}]")
+        else:
+            parts.append(f"{key} {_num(value)}")
+    return ", ".join(parts) or "none"
+
+
+def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
+    """The short text summary of a run's report (``timings=False``: without the wall-time line,
+    as stored in a recording, which must not depend on the machine's speed)."""
+    lines = [
+        f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
+        f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
+        f"{rep['timestep_s']} s ({rep['integrator']})",
+    ]
+    controls = ", ".join(rep["cas_controls"]) or "none"
+    cas = f"CAS: Gamma_B 6 x {rep['n_rotors']}, rank {rep['cas_rank']}; independent controls {controls}"
+    if rep["cas_missing"]:
+        cas += f"; cannot set {', '.join(rep['cas_missing'])}"
+    lines.append(cas)
+    a = rep["authority"]
+    lines.append(
+        f"authority: max thrust {a['max_thrust_n']:.2f} N, |Tphi| {a['max_roll_torque_nm']:.3f}, "
+        f"|Ttheta| {a['max_pitch_torque_nm']:.3f}, |Tpsi| {a['max_yaw_torque_nm']:.3f} N m"
+    )
+    w = rep["hover_omega_per_rotor_rad_s"]
+    w_text = f"{min(w):.0f}" if max(w) - min(w) <= 1e-9 * max(max(w), 1.0) else f"{min(w):.0f}-{max(w):.0f}"
+    rpm = min(w) * RPM_PER_RAD_S
+    hover = f"hover: omega {w_text} rad/s ({rpm:.0f} rpm, {100 * rep['hover_throttle']:.0f} % of omega_max)"
+    if not rep["hover_feasible"]:
+        hover += " - NOT FEASIBLE within omega_max"
+    hover += f", shaft power {rep['hover_shaft_power_w']:.1f} W"
+    if rep["hover_electrical_power_w"] is not None:
+        hover += f", electrical power {rep['hover_electrical_power_w']:.1f} W"
+    if rep["hover_autonomy_min"] is not None:
+        hover += f", hover autonomy {rep['hover_autonomy_min']:.1f} min"
+    lines.append(hover)
+    lines.append(
+        f"max vertical acceleration: {rep['max_vertical_accel_m_s2']:.2f} m/s^2 "
+        f"(sum b w_max^2 / m - g; thrust-to-weight {rep['thrust_to_weight']:.2f})"
+    )
+    fs = rep["final_state"]
+    lines.append(
+        f"final state: position {_vec(fs['position'])} m, velocity {_vec(fs['velocity'])} m/s, "
+        f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
+    )
+    lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    cc = rep["crosscheck"]
+    if cc is None:
+        lines.append("cross-check: off")
+    else:
+        lines.append(
+            f"cross-check vs the analytic model: max position error {cc['max_position_error_m']:.2e} m, "
+            f"max attitude error {cc['max_attitude_error_rad']:.2e} rad"
+        )
+    if timings:
+        t = rep["timings_s"]
+        parts = [f"{k} {v:.2f} s" for k, v in t.items() if k != "total" and v is not None]
+        lines.append(f"wall time: {t['total']:.2f} s ({', '.join(parts)})")
+    lines.extend(f"note: {n}" for n in rep.get("notes", []))
+    if rep["recording"] is None:
+        lines.append("recording: off")
+    else:
+        lines.append(f"recording: {rep['recording']}")
+        if open_command:
+            lines.append(f"open it: {open_command}")
+    return "\n".join(lines)

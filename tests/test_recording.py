@@ -1,0 +1,235 @@
+"""The Rerun recording: read back with rerun.chunk.RrdReader, it holds exactly what was flown."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjrotor.airframe import load_airframe
+from mjrotor.crosscheck import analytic_replay
+from mjrotor.flight import fly
+from mjrotor.recording import entities as E
+from mjrotor.recording import write_recording
+from mjrotor.recording.convert import quat_wxyz_to_xyzw
+from mjrotor.recording.events import flight_events
+from mjrotor.recording.reader import blueprint_views, read_recording
+from mjrotor.recording.scene import rotor_thrust, thrust_scale
+from mjrotor.recording.series import crosscheck_errors
+from mjrotor.summary import electrical_power_series
+
+RERUN = Path(sys.executable).with_name("rerun")
+RUN_INFO = {"airframe": "x4", "scenario": "demo", "seed": 0}
+
+
+def rerun_cli(*args: str, tmp: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, XDG_CONFIG_HOME=str(tmp / "cfg"), XDG_DATA_HOME=str(tmp / "data"), HOME=str(tmp))
+    return subprocess.run([str(RERUN), *args], capture_output=True, text=True, env=env, timeout=60)
+
+
+@pytest.fixture(scope="module")
+def flight():
+    af = load_airframe("x4")
+    # 2.8 s of a shortened demo: hover, a max-thrust climb (rotors at w_max), the brake, the roll doublet
+    result = fly(af, "demo", duration=2.8, params={"climb_duration": 0.1}, with_crosscheck=False)
+    return af, result.trajectory, analytic_replay(af, result.trajectory)
+
+
+@pytest.fixture(scope="module")
+def recorded(flight, tmp_path_factory):
+    af, traj, ref = flight
+    path = tmp_path_factory.mktemp("rec") / "x4_demo.rrd"
+    power = electrical_power_series(af, traj.omega)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("mjrotor.recording.blocks.BLOCK_ROWS", 1000)  # a few blocks for this short flight
+        out = write_recording(
+            path, af, traj, reference=ref, electrical_power=power, run_info=RUN_INFO, summary_text="summary text"
+        )
+    return out, read_recording(out)
+
+
+def test_file_written_atomically_and_alone(recorded):
+    path, _ = recorded
+    assert path.is_file() and path.stat().st_size > 0
+    assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary file left beside it
+
+
+def test_entity_paths_exist(recorded, flight):
+    _, rec = recorded
+    af, _, _ = flight
+    expected = {
+        E.WORLD, E.VEHICLE, E.VEHICLE_MESH, E.THRUST, E.PATH, E.POSITION, E.EULER, E.VELOCITY,
+        E.VELOCITY_BODY, E.RATES, E.ROTOR_CMD, E.ROTOR_ACTUAL, E.FORCE, E.TORQUE, E.SHAFT_POWER,
+        E.POSITION_ERROR, E.ATTITUDE_ERROR, E.EVENTS, E.DOC_AIRFRAME, E.DOC_CAS, E.DOC_RUN, E.DOC_SUMMARY,
+    }  # fmt: skip
+    if af.power is not None:
+        expected.add(E.ELECTRICAL_POWER)
+    missing = {"/" + e for e in expected} - rec.entities
+    assert not missing
+
+
+TEMPORAL = (
+    E.VEHICLE, E.THRUST, E.POSITION, E.EULER, E.VELOCITY, E.VELOCITY_BODY, E.RATES, E.ROTOR_CMD,
+    E.ROTOR_ACTUAL, E.FORCE, E.TORQUE, E.SHAFT_POWER, E.POSITION_ERROR, E.ATTITUDE_ERROR,
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("entity", TEMPORAL)
+def test_row_counts_equal_logged_steps(recorded, flight, entity):
+    _, rec = recorded
+    _, traj, _ = flight
+    assert rec.n_rows(entity) == traj.n_samples == traj.meta["n_steps"] + 1
+    sizes = [b.num_rows for b in rec.temporal["/" + entity]]
+    assert len(sizes) == -(-traj.n_samples // 1000) and max(sizes) <= 1000  # sent in blocks of 1000 rows
+
+
+@pytest.mark.parametrize(
+    "entity, field",
+    [
+        (E.POSITION, "position"),
+        (E.EULER, "euler"),
+        (E.VELOCITY, "velocity"),
+        (E.VELOCITY_BODY, "velocity_body"),
+        (E.RATES, "omega_body"),
+        (E.ROTOR_CMD, "omega_cmd"),
+        (E.ROTOR_ACTUAL, "omega"),
+        (E.FORCE, "force_body"),
+        (E.TORQUE, "torque_body"),
+    ],
+)
+def test_series_equal_trajectory_exactly(recorded, flight, entity, field):
+    _, rec = recorded
+    _, traj, _ = flight
+    t, values = rec.scalars(entity)
+    assert values.dtype == np.float64
+    np.testing.assert_array_equal(values, getattr(traj, field))
+    np.testing.assert_allclose(t, traj.time, rtol=0, atol=1e-9)  # the timeline is in ns
+
+
+def test_flight_is_not_trivial(flight):
+    """The fixture flies something worth checking: rotors leave hover and hit w_max."""
+    af, traj, _ = flight
+    assert np.any(traj.omega_cmd >= af.omega_max) and np.ptp(traj.position[:, 2]) > 0.1
+
+
+def test_crosscheck_and_power_series(recorded, flight):
+    _, rec = recorded
+    af, traj, ref = flight
+    pos_err, att_err = crosscheck_errors(traj, ref)
+    np.testing.assert_array_equal(rec.scalars(E.POSITION_ERROR)[1][:, 0], pos_err)
+    np.testing.assert_array_equal(rec.scalars(E.ATTITUDE_ERROR)[1][:, 0], att_err)
+    shaft = rec.scalars(E.SHAFT_POWER)[1][:, 0]
+    np.testing.assert_allclose(shaft, np.sum(af.d * traj.omega**3, axis=1), rtol=1e-12)
+    power = electrical_power_series(af, traj.omega)
+    if power is not None:
+        np.testing.assert_array_equal(rec.scalars(E.ELECTRICAL_POWER)[1][:, 0], power)
+        assert np.all(power > shaft)  # losses and avionics
+
+
+def test_pose_is_the_trajectory_in_rerun_quaternion_order(recorded, flight):
+    _, rec = recorded
+    _, traj, _ = flight
+    _, quat = rec.column(E.VEHICLE, "Transform3D:quaternion")
+    _, trans = rec.column(E.VEHICLE, "Transform3D:translation")
+    quat = np.array([q[0] for q in quat])
+    trans = np.array([p[0] for p in trans])
+    np.testing.assert_allclose(trans, traj.position, rtol=1e-6, atol=1e-6)  # stored as float32
+    np.testing.assert_allclose(quat, traj.quaternion[:, [1, 2, 3, 0]], atol=1e-7)
+    assert np.any(np.abs(traj.quaternion[:, 1:]) > 1e-3)  # the vehicle did rotate: the order matters
+
+
+def test_thrust_arrows_in_body_frame(recorded, flight):
+    _, rec = recorded
+    af, traj, _ = flight
+    _, rows = rec.column(E.THRUST, "Arrows3D:vectors")
+    vectors = np.array(rows)  # (T, N, 3)
+    assert vectors.shape == (traj.n_samples, af.n_rotors, 3)
+    expected = thrust_scale(af) * rotor_thrust(af, traj)[:, :, None] * af.axes[None]
+    np.testing.assert_allclose(vectors, expected, rtol=1e-6, atol=1e-9)
+    origins = np.array(rec.static["/" + E.THRUST]["Arrows3D:origins"])
+    np.testing.assert_allclose(origins, af.positions, atol=1e-7)
+    # at hover the arrows are half an arm long, by construction of the scale
+    hover_len = np.linalg.norm(vectors[0], axis=1)
+    np.testing.assert_allclose(hover_len, 0.5 * np.max(np.linalg.norm(af.positions[:, :2], axis=1)), rtol=1e-5)
+
+
+def test_static_content(recorded, flight):
+    _, rec = recorded
+    af, traj, _ = flight
+    static = rec.static
+    assert static["/" + E.WORLD]["ViewCoordinates:xyz"]  # Z-up world
+    mesh = static["/" + E.VEHICLE_MESH]
+    n_vertices = len(mesh["Mesh3D:vertex_positions"])
+    assert n_vertices > 100 and len(mesh["Mesh3D:vertex_colors"]) == n_vertices
+    assert len(static["/" + E.PATH]["LineStrips3D:strips"][0]) == traj.n_samples
+    assert static["/" + E.DOC_AIRFRAME]["TextDocument:text"][0] == Path(af.source).read_text(encoding="utf-8")
+    cas = static["/" + E.DOC_CAS]["TextDocument:text"][0]
+    assert "rank 4" in cas and f"{af.b[0]:.6g}" in cas
+    assert '"scenario": "demo"' in static["/" + E.DOC_RUN]["TextDocument:text"][0]
+
+
+def test_only_the_sim_time_timeline(recorded):
+    _, rec = recorded
+    for entity, batches in rec.temporal.items():
+        for b in batches:
+            timelines = [f.name for f in b.schema if f.metadata and f.metadata.get(b"rerun:kind") == b"index"]
+            assert timelines == [E.TIMELINE], entity  # no log_time / log_tick: reproducible
+
+
+def test_events_logged(recorded, flight):
+    _, rec = recorded
+    af, traj, _ = flight
+    t, texts = rec.column(E.EVENTS, "TextLog:text")
+    texts = [x[0] for x in texts]
+    assert texts[0].startswith("start") and texts[-1].startswith("end")
+    assert any("at w_max" in x for x in texts)  # the climb saturates every rotor
+    assert len(texts) == len(flight_events(af, traj))
+    assert np.all(np.diff(t) >= 0)
+
+
+def test_blueprint_opens_on_3d_beside_time_series(recorded):
+    path, _ = recorded
+    views = blueprint_views(path)
+    classes = {v["class"] for v in views}
+    assert {"3D", "TimeSeries", "TextLog", "TextDocument"} <= classes
+    assert any(v["class"] == "3D" and v["origin"].strip("/") == E.WORLD for v in views)
+
+
+def test_rerun_rrd_verify_accepts_it(recorded, tmp_path):
+    path, _ = recorded
+    res = rerun_cli("rrd", "verify", str(path), tmp=tmp_path)
+    assert res.returncode == 0, res.stderr
+
+
+def test_same_run_same_data(flight, tmp_path):
+    af, traj, _ = flight
+    a = write_recording(tmp_path / "a.rrd", af, traj, run_info=RUN_INFO)
+    b = write_recording(tmp_path / "b.rrd", af, traj, run_info=RUN_INFO)
+    res = rerun_cli("rrd", "compare", str(a), str(b), tmp=tmp_path)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+
+
+def test_interrupt_leaves_no_partial_file(flight, tmp_path, monkeypatch):
+    af, traj, _ = flight
+    target = tmp_path / "x4.rrd"
+    target.write_bytes(b"previous recording")
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("mjrotor.recording.writer.send_series", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_recording(target, af, traj, run_info=RUN_INFO)
+    assert target.read_bytes() == b"previous recording"  # the old file is untouched
+    assert [p.name for p in tmp_path.iterdir()] == ["x4.rrd"]  # and no .part file is left
+
+
+def test_quaternion_order_conversion():
+    q = np.array([[0.5, 0.1, 0.2, 0.3], [1.0, 0.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(quat_wxyz_to_xyzw(q), [[0.1, 0.2, 0.3, 0.5], [0.0, 0.0, 0.0, 1.0]])
+    with pytest.raises(ValueError):
+        quat_wxyz_to_xyzw(np.zeros((2, 3)))

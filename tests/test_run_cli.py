@@ -1,0 +1,181 @@
+"""``python -m mjrotor.run``: the JSON report, the text summary, bad input, failure and interrupt."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mjrotor import run
+from mjrotor.airframe import load_airframe, shipped_airframes
+from mjrotor.allocation import cas_matrix, hover_allocation
+from mjrotor.constants import GRAVITY
+from mjrotor.recording.reader import read_recording
+from mjrotor.scenarios import scenario_names
+
+REQUIRED_KEYS = {
+    "airframe", "scenario", "duration_s", "steps", "cas_rank", "hover_omega_rad_s", "max_vertical_accel_m_s2",
+    "final_state", "crosscheck", "metrics", "recording", "wall_time_s",
+}  # fmt: skip
+
+
+def cli(*args: str, cwd: Path, code: str | None = None) -> subprocess.CompletedProcess:
+    """Run the command in a fresh interpreter (``code`` replaces ``-m mjrotor.run`` when given)."""
+    cmd = [sys.executable, "-c", code, *args] if code else [sys.executable, "-m", "mjrotor.run", *args]
+    return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def json_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("run")
+    args = ["--scenario", "step_roll", "--duration", "0.3", "--param", "step_time=0.1", "--out", "out", "--json"]
+    res = cli("x4", *args, cwd=tmp)
+    return tmp, res
+
+
+def test_json_is_one_object_with_the_keys(json_run):
+    tmp, res = json_run
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)  # the whole of stdout is one JSON object
+    assert isinstance(data, dict) and REQUIRED_KEYS <= set(data)
+    assert res.stdout.strip().count("\n") == 0  # and nothing else on stdout
+    assert "flying" in res.stderr  # progress goes to stderr
+    assert data["airframe"] == "x4" and data["scenario"] == "step_roll"
+    assert data["steps"] == 300 and data["duration_s"] == pytest.approx(0.3)
+    assert set(data["final_state"]) >= {"position", "velocity", "euler"}
+    assert set(data["crosscheck"]) >= {"max_position_error_m", "max_attitude_error_rad"}
+    assert data["crosscheck"]["max_position_error_m"] < 1e-6  # RK4 at 1 ms agrees with the analytic model
+    assert "step_torque_nm" in data["metrics"]
+
+
+def test_json_figures_come_from_the_airframe(json_run):
+    _, res = json_run
+    data = json.loads(res.stdout)
+    af = load_airframe("x4")
+    assert data["cas_rank"] == 4
+    assert data["hover_omega_rad_s"] == pytest.approx(float(np.sqrt(hover_allocation(af).omega2).mean()))
+    expected = float(cas_matrix(af)[2] @ af.omega_max**2) / af.mass - GRAVITY
+    assert data["max_vertical_accel_m_s2"] == pytest.approx(expected, rel=1e-12)
+    assert data["final_state"]["euler"][0] > 0  # a positive roll torque step rolled it positive
+
+
+def test_json_recording_is_written(json_run):
+    tmp, res = json_run
+    data = json.loads(res.stdout)
+    path = tmp / data["recording"]
+    assert path == tmp / "out" / "x4_step_roll.rrd" and path.is_file()
+    assert read_recording(path).n_rows("timeseries/position") == data["steps"] + 1
+    assert sorted(p.name for p in path.parent.iterdir()) == ["x4_step_roll.rrd"]
+
+
+def test_text_summary(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = run.main(["x4", "--scenario", "hover", "--duration", "0.2", "--out", str(out), "--name", "mine"])
+    text = capsys.readouterr().out
+    assert code == 0
+    for needle in ("rank 4", "hover: omega", "max vertical acceleration", "cross-check", "wall time", "open it: rerun"):
+        assert needle in text
+    assert (out / "mine.rrd").is_file() and str(out / "mine.rrd") in text
+
+
+def test_no_record_no_crosscheck(tmp_path, capsys):
+    code = run.main(["x4", "--scenario", "hover", "--duration", "0.1", "--out", str(tmp_path / "o"),
+                     "--no-record", "--no-crosscheck", "--json"])  # fmt: skip
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["recording"] is None and data["crosscheck"] is None
+    assert not (tmp_path / "o").exists()
+
+
+def test_options_reach_the_simulator(tmp_path, capsys):
+    code = run.main(["x4", "--scenario", "step_pitch", "--duration", "0.1", "--dt", "0.002", "--integrator", "euler",
+                     "--param", "fraction=0.2", "--seed", "7", "--no-record", "--json"])  # fmt: skip
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert data["steps"] == 50 and data["timestep_s"] == 0.002 and data["integrator"] == "euler"
+    assert data["params"]["fraction"] == 0.2 and data["seed"] == 7
+
+
+def test_list(capsys):
+    assert run.main(["--list"]) == 0
+    text = capsys.readouterr().out
+    for name in [*shipped_airframes(), *scenario_names()]:
+        assert f"  {name} " in text
+    assert run.main(["--list", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [a["name"] for a in data["airframes"]] == list(shipped_airframes())
+    assert sum(s["default"] for s in data["scenarios"]) == 1
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["nosuch"], "known airframes: h6"),
+        (["x4", "--duration", "-1"], "--duration must be a positive number"),
+        (["x4", "--out", "FILE/sub"], "--out FILE/sub: cannot write there"),
+    ],
+)
+def test_bad_input_exits_2_without_traceback(tmp_path, args, needle):
+    (tmp_path / "FILE").write_text("a file, not a folder")
+    res = cli(*args, "--json", cwd=tmp_path)
+    assert res.returncode == 2
+    assert needle in res.stderr and "Traceback" not in res.stderr
+    assert res.stdout == ""
+    assert not list(tmp_path.rglob("*.rrd"))
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["x4", "--scenario", "nope"], "unknown scenario 'nope'"),
+        (["x4", "--param", "nope=1"], "has no parameter 'nope'"),
+        (["x4", "--param", "fraction=abc"], "expected a number"),
+        (["x4", "--name", "a/b"], "--name 'a/b'"),
+        (["x4", "--dt", "0"], "--dt must be a positive number"),
+        (["x4", "--duration", "nan"], "--duration must be a positive number"),
+        (["x4", "--integrator", "rk5"], "invalid choice"),
+        (["missing.yaml"], "missing.yaml: no such file"),
+        ([], "give an airframe"),
+    ],
+)
+def test_more_bad_input(tmp_path, capsys, args, needle):
+    code = run.main([*args, "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and "Traceback" not in err
+    assert not list(tmp_path.iterdir())
+
+
+def test_simulation_failure_exits_1(capsys):
+    code = run.main(["x4", "--scenario", "climb_max", "--duration", "40", "--dt", "0.01", "--integrator", "euler",
+                     "--no-record", "--no-crosscheck"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 1 and "simulation failed" in err and "bounding box" in err and "Traceback" not in err
+
+
+INTERRUPT = """
+import os, signal, sys
+import mjrotor.recording.writer as w
+real = w.send_series
+def send_then_interrupt(*a, **k):
+    real(*a, **k)
+    os.kill(os.getpid(), signal.SIGINT)   # Ctrl-C in the middle of writing the file
+    real(*a, **k)
+w.send_series = send_then_interrupt
+from mjrotor.run import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_ctrl_c_while_recording_leaves_no_rrd(tmp_path):
+    res = cli("x4", "--scenario", "hover", "--duration", "0.5", "--out", "out", cwd=tmp_path, code=INTERRUPT)
+    assert res.returncode == 130, res.stderr
+    assert "interrupted" in res.stderr and "Traceback" not in res.stderr
+    assert list((tmp_path / "out").iterdir()) == []  # neither the .rrd nor its temporary file
+
+
+def test_python_dash_m_mjrotor(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "mjrotor", "--list"], capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 0 and "scenarios:" in res.stdout
