@@ -1,0 +1,1 @@
+"""Closed-loop flight: a cascaded controller and a saturating allocator for any airframe."""

@@ -1,0 +1,242 @@
+"""Saturating control allocation: Omega = Gamma^+ u (eq. 20) within [0, w_max^2], any N.
+
+The pseudo-inverse of the controllable rows of Gamma_B (eq. 16) is computed once, when the
+allocator is built or a rotor fails (PX4's ControlAllocationPseudoInverse). Saturation is handled
+by sequential desaturation, after PX4's ControlAllocationSequentialDesaturation:
+
+1. Omega = P u. If every rotor is inside its box, that is the answer: the pseudo-inverse exactly.
+2. Otherwise mix thrust, roll and pitch alone; slide along the thrust column of P to pull
+   saturated rotors back (thrust yields, roll/pitch are kept), then along the roll and pitch
+   columns (only if thrust alone could not).
+3. Add the lateral forces Fx, Fy (fully actuated frames only), each desaturated along its column.
+4. Add yaw last and desaturate along the yaw column: yaw gives way first.
+5. Clip to the box and report the control actually achieved, Gamma Omega.
+
+Each slide is PX4's: the gain that removes the worst saturation on both sides (k_min + k_max of
+the per-rotor gains), applied, then half the gain recomputed, applied again. Rotor entries of a
+column below 20 % of its largest are not used to desaturate (large gains otherwise).
+
+Batch: ``u`` of shape (B, 6) gives Omega (B, N), each vehicle saturating on its own, in one call.
+A single vehicle takes a pure-Python path (:meth:`Allocator.allocate_list`) with the same
+operations in the same order, so both give identical numbers.
+
+After a rotor failure (:meth:`Allocator.fail`) its column is removed and P rebuilt; where the
+rotors left cannot set Fz, Tphi, Ttheta and Tpsi independently, :class:`~mjrotor.errors.ControlError`
+names the controls that are lost (rank and controls from :func:`mjrotor.allocation.independent_rows`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..airframe import Airframe
+from ..allocation import ROW_LABELS, ROW_NAMES, cas_matrix, independent_rows, matrix_rank
+from ..errors import ControlError, InputError
+
+FZ, TPHI, TTHETA, TPSI, FX, FY = 2, 3, 4, 5, 0, 1
+REQUIRED = (FZ, TPHI, TTHETA, TPSI)  # what a flat frame needs to hold a position
+WEAK_ENTRY = 0.2  # PX4: ignore rotors whose share of a column is below this fraction
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    """Omega (..., N) within the box, the control it gives (..., 6), and which calls saturated."""
+
+    omega2: np.ndarray
+    achieved: np.ndarray
+    saturated: np.ndarray  # (...,) bool
+
+
+class Allocator:
+    """Sequential-desaturation allocator for one airframe's CAS matrix (see module docstring)."""
+
+    def __init__(self, gamma: np.ndarray, omega2_max: np.ndarray, *, name: str = "airframe") -> None:
+        gamma = np.asarray(gamma, dtype=float)
+        if gamma.ndim != 2 or gamma.shape[0] != 6:
+            raise InputError(f"Gamma_B must be 6 x N, got shape {gamma.shape}")
+        self.name = name
+        self.gamma = gamma
+        self.n_rotors = gamma.shape[1]
+        self.omega2_max = np.broadcast_to(np.asarray(omega2_max, dtype=float), (self.n_rotors,)).copy()
+        self.failed: tuple[int, ...] = ()
+        self._build()
+
+    @classmethod
+    def for_airframe(cls, airframe: Airframe) -> Allocator:
+        return cls(cas_matrix(airframe), airframe.omega_max**2, name=airframe.name)
+
+    # -- building -------------------------------------------------------------------------------
+    def _build(self) -> None:
+        active = tuple(i for i in range(self.n_rotors) if i not in self.failed)
+        if not active:
+            raise ControlError(f"{self.name}: every rotor has failed")
+        sub = self.gamma[:, list(active)]
+        rows = independent_rows(sub)
+        self.active = active
+        self.rank = matrix_rank(sub)
+        self.rows = rows
+        self.lost = tuple(ROW_NAMES[r] for r in REQUIRED if r not in rows)
+        mix = np.zeros((len(active), 6))
+        if rows:
+            mix[:, list(rows)] = np.linalg.pinv(sub[list(rows)])
+        self.mix = mix  # P: (n_active, 6), zero columns for rows that cannot be set
+        self.gamma_active = sub
+        self.box_max = self.omega2_max[list(active)]
+        # desaturation directions: per control, the reciprocal of each usable entry (0 = unused)
+        inv = np.zeros_like(mix)
+        for j in rows:
+            col = mix[:, j]
+            big = np.abs(col) >= WEAK_ENTRY * np.max(np.abs(col))
+            inv[big, j] = 1.0 / col[big]
+        self._inv = inv
+        top = [j for j in (FZ, TPHI, TTHETA) if j in rows]
+        self._top = top
+        self._steps = [j for j in (FZ, TPHI, TTHETA) if j in rows]  # slides of step 2, in order
+        self._later = [j for j in (FX, FY, TPSI) if j in rows]  # added and slid one by one
+        # the same numbers as Python lists for the one-vehicle path
+        self._mix_l = [[(j, float(mix[i, j])) for j in rows] for i in range(len(active))]
+        self._col_l = {j: [float(x) for x in mix[:, j]] for j in rows}
+        self._inv_l = {j: [(i, float(inv[i, j])) for i in range(len(active)) if inv[i, j] != 0.0] for j in rows}
+        self._top_l = [[(j, float(mix[i, j])) for j in top] for i in range(len(active))]
+        self._max_l = [float(x) for x in self.box_max]
+
+    def fail(self, rotor: int) -> None:
+        """Remove rotor ``rotor`` (0-based) and rebuild P. Raises ControlError if controls are lost."""
+        if not 0 <= rotor < self.n_rotors:
+            raise InputError(f"{self.name} has rotors 1..{self.n_rotors}; no rotor {rotor + 1}")
+        if rotor not in self.failed:
+            self.failed = tuple(sorted(self.failed + (rotor,)))
+            self._build()
+        self.require_control()
+
+    def require_control(self) -> None:
+        if self.lost:
+            raise ControlError(self.loss_message())
+
+    def loss_message(self) -> str:
+        out = ", ".join(str(i + 1) for i in self.failed) or "none"
+        kept = ", ".join(ROW_NAMES[r] for r in self.rows) or "none"
+        lost = ", ".join(ROW_LABELS[name] for name in self.lost)
+        return (
+            f"{self.name} with rotor {out} failed cannot be controlled: the {len(self.active)} rotors left "
+            f"cannot set {lost} (CAS matrix rank {self.rank}; independent controls left: {kept}); "
+            "it cannot hold a position"
+        )
+
+    # -- allocating, a batch ----------------------------------------------------------------------
+    def allocate(
+        self, u: np.ndarray, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+    ) -> AllocationResult:
+        """Omega for u (6,) or (B, 6) within [lower, upper] (default [0, w_max^2]); failed rotors get 0.
+
+        ``lower``/``upper`` are (N,) or (B, N) over all rotors (failed ones ignored)."""
+        u = np.asarray(u, dtype=float)
+        single = u.ndim == 1
+        u2 = np.atleast_2d(u)
+        if u2.shape[-1] != 6 or u2.ndim != 2:
+            raise InputError(f"u must be (6,) or (B, 6), got shape {u.shape}")
+        B = u2.shape[0]
+        idx = list(self.active)
+        shape = (B, len(idx))
+        lo = np.zeros(shape) if lower is None else np.broadcast_to(np.asarray(lower, float)[..., idx], shape)
+        hi = self.box_max if upper is None else np.asarray(upper, float)[..., idx]
+        hi = np.broadcast_to(hi, shape)
+        om, sat = self.allocate_active(u2, lo, hi)
+        full = np.zeros((B, self.n_rotors))
+        full[:, idx] = om
+        achieved = om @ self.gamma_active.T
+        if single:
+            return AllocationResult(full[0], achieved[0], sat[0])
+        return AllocationResult(full, achieved, sat)
+
+    def allocate_active(self, u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The batch core: u (B, 6), box (B, n_active) -> (Omega of the active rotors, saturated (B,))."""
+        mix = self.mix
+        om = None
+        for j in self.rows:
+            term = u[:, j : j + 1] * mix[:, j]
+            om = term if om is None else om + term
+        if om is None:
+            om = np.zeros(lo.shape)
+        ok = np.all((om >= lo) & (om <= hi), axis=1)
+        if ok.all():
+            return om, ~ok
+        seq = None
+        for j in self._top:
+            term = u[:, j : j + 1] * mix[:, j]
+            seq = term if seq is None else seq + term
+        if seq is None:
+            seq = np.zeros(lo.shape)
+        for j in self._steps:
+            seq = self._slide(seq, j, lo, hi)
+        for j in self._later:
+            seq = seq + u[:, j : j + 1] * mix[:, j]
+            seq = self._slide(seq, j, lo, hi)
+        seq = np.minimum(np.maximum(seq, lo), hi)
+        return np.where(ok[:, None], om, seq), ~ok
+
+    def _gain(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        excess = np.minimum(om - lo, 0.0) + np.maximum(om - hi, 0.0)
+        k = -excess * self._inv[:, j]
+        return np.minimum(k.min(axis=1), 0.0) + np.maximum(k.max(axis=1), 0.0)
+
+    def _slide(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        col = self.mix[:, j]
+        om = om + self._gain(om, j, lo, hi)[:, None] * col
+        return om + (0.5 * self._gain(om, j, lo, hi))[:, None] * col
+
+    # -- allocating, one vehicle (pure Python, same operations) -----------------------------------
+    def allocate_list(self, u: list[float], lo: list[float], hi: list[float]) -> list[float]:
+        """One vehicle: u (6 floats), box of the active rotors -> Omega of the active rotors."""
+        om = []
+        for entries in self._mix_l:
+            acc = None
+            for j, p in entries:
+                term = u[j] * p
+                acc = term if acc is None else acc + term
+            om.append(0.0 if acc is None else acc)
+        for o, a, b in zip(om, lo, hi, strict=True):
+            if o < a or o > b:
+                break
+        else:
+            return om
+        seq = []
+        for entries in self._top_l:
+            acc = None
+            for j, p in entries:
+                term = u[j] * p
+                acc = term if acc is None else acc + term
+            seq.append(0.0 if acc is None else acc)
+        for j in self._steps:
+            self._slide_list(seq, j, lo, hi)
+        for j in self._later:
+            col, uj = self._col_l[j], u[j]
+            for i in range(len(seq)):
+                seq[i] = seq[i] + uj * col[i]
+            self._slide_list(seq, j, lo, hi)
+        return [min(max(o, a), b) for o, a, b in zip(seq, lo, hi, strict=True)]
+
+    def _gain_list(self, om: list[float], j: int, lo: list[float], hi: list[float]) -> float:
+        k_min = k_max = 0.0
+        for i, inv in self._inv_l[j]:
+            o = om[i]
+            excess = min(o - lo[i], 0.0) + max(o - hi[i], 0.0)
+            k = -excess * inv
+            if k < k_min:
+                k_min = k
+            if k > k_max:
+                k_max = k
+        return k_min + k_max
+
+    def _slide_list(self, om: list[float], j: int, lo: list[float], hi: list[float]) -> None:
+        col = self._col_l[j]
+        g = self._gain_list(om, j, lo, hi)
+        if g != 0.0:
+            for i in range(len(om)):
+                om[i] = om[i] + g * col[i]
+        g = 0.5 * self._gain_list(om, j, lo, hi)
+        if g != 0.0:
+            for i in range(len(om)):
+                om[i] = om[i] + g * col[i]

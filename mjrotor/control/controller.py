@@ -1,0 +1,254 @@
+"""Cascaded multirotor controller for any airframe: position -> velocity -> attitude -> rate.
+
+One text of math serves one vehicle (Python floats, fast) and a batch (numpy arrays (B,), one
+call, no loop over vehicles); see :mod:`mjrotor.control.ops`. Each control period:
+
+1. position error -> velocity setpoint by a square-root law (linear near the setpoint, then
+   sqrt(2 a d): it decelerates within the acceleration limit, so large steps do not overshoot),
+   plus the reference velocity;
+2. velocity error -> acceleration setpoint (plus the reference acceleration), limited to
+   g tan(tilt_max) horizontally; desired force f = m (a_sp + g e3);
+3. desired attitude R_d: body z along f, heading from the reference yaw (geometric construction,
+   Lee et al. 2010); collective thrust Fz = f . R e3. A fully actuated frame (rank 6, e.g.
+   hex_tilted) also gets the lateral body forces R^T f, so it translates without waiting for tilt;
+4. attitude error phi = log(R_d^T R) (rotation vector) -> body-rate setpoint by a square-root
+   law within the angular acceleration each axis has at hover, plus the yaw-rate reference;
+5. rate error -> angular acceleration -> torque T = I alpha + omega x I omega + omega x h
+   (h the rotors' angular momentum: cancels the gyroscopic torque of eq. 10);
+6. [Fx Fy Fz Tphi Ttheta Tpsi] -> Omega_des in [0, w_max^2] by the saturating allocator
+   (eq. 20 with limits; yaw gives way first);
+7. motor-lag compensation: Omega_cmd = Omega_act + k (Omega_des - Omega_act), clipped to
+   [0, w_max^2], Omega_act the measured (lagged) rotor speeds, so every rotor follows Omega_des
+   with the virtual lag tau_v the gains were designed for (:mod:`mjrotor.control.gains`); a
+   rotor asked to change faster than its motor can simply gets its limit command (0 or w_max^2),
+   which is the fastest it can go. (Treating that rate limit as a hard box for the allocator
+   was tried: it made the allocator raise thrust to honour it, and lost height and yaw.)
+
+The controller sees only :class:`~mjrotor.state.VehicleState`. It is a closed-loop policy for
+:meth:`mjrotor.sim.Simulator.run`: ``period`` and ``__call__(t, state) -> Omega``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..airframe import Airframe
+from ..allocation import cas_matrix
+from ..constants import GRAVITY
+from ..errors import InputError
+from ..state import VehicleState
+from .allocator import FX, FY, Allocator
+from .gains import Gains, derive_gains
+from .ops import SCALAR, VECTOR
+from .reference import Hold, Reference
+
+EPS = 1e-12
+CONTROL_PERIOD = 0.002  # s: 500 Hz
+
+
+def _law(k: float, a: float) -> tuple[float, float, float, float]:
+    """Constants of the square-root law v(d) = k d for d <= a/k^2, else sqrt(2 a (d - a/(2 k^2)))."""
+    lin = a / (k * k) if k > 0 else math.inf
+    return k, lin, 2.0 * a, 0.5 * lin
+
+
+class CascadeController:
+    """Position controller with gains derived from the airframe (see module docstring).
+
+    ``reference``: a :class:`~mjrotor.control.reference.Reference` (default: hold the position
+    (0, 0, 1)). ``period``: control period in s (default 0.002, 500 Hz).
+    """
+
+    def __init__(
+        self,
+        airframe: Airframe,
+        reference: Reference | None = None,
+        *,
+        period: float = CONTROL_PERIOD,
+        gains: Gains | None = None,
+        **gain_options: Any,
+    ) -> None:
+        self.airframe = airframe
+        self.period = float(period)
+        self.gains = gains or derive_gains(airframe, self.period, **gain_options)
+        self.reference = reference or Hold((0.0, 0.0, 1.0))
+        self.gamma = cas_matrix(airframe)
+        self.allocator = Allocator(self.gamma, airframe.omega_max**2, name=airframe.name)
+        self.allocator.require_control()
+        self.n_rotors = airframe.n_rotors
+        self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows
+        g = self.gains
+        k_xy = _law(g.pos_xy, 0.5 * g.acc_xy_max)
+        k_z = _law(g.pos_z, 0.5 * min(g.acc_up_max, g.acc_down_max))
+        laws = [_law(float(g.att[i]), 0.5 * float(g.ang_acc_max[i])) for i in range(3)]
+        I = airframe.inertia
+        self._c = (
+            airframe.mass,
+            GRAVITY,
+            *k_xy,
+            g.vel_xy_max,
+            *k_z,
+            g.vel_z_max,
+            g.vel_xy,
+            g.vel_z,
+            g.acc_xy_max,
+            g.acc_up_max,
+            g.acc_down_max,
+            math.tan(g.tilt_max),
+            *[x for law in laws for x in law],
+            *[float(x) for x in g.rate_max],
+            *[float(x) for x in g.rate],
+            *[float(x) for x in I.reshape(-1)],
+        )
+        # rotor angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i (eq. 10 generalised)
+        coef = airframe.rotor_inertias * -airframe.spins
+        self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
+        self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
+        self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
+        self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
+        self._rebuild_lag()
+
+    # -- rotor failure ------------------------------------------------------------------------
+    def fail_rotor(self, rotor: int) -> None:
+        """Rebuild the allocation without rotor ``rotor`` (0-based), as failure detection would.
+
+        Raises :class:`~mjrotor.errors.ControlError` when the rotors left cannot control the
+        vehicle; the message names the controls that are lost."""
+        self.allocator.fail(rotor)
+        self._rebuild_lag()
+
+    def _rebuild_lag(self) -> None:
+        act = list(self.allocator.active)
+        k = self.gains.overdrive[act]
+        top = self.allocator.box_max
+        self._act = act
+        self._k = k
+        self._top = top
+        self._lag_l = [(i, float(a), float(t)) for i, a, t in zip(act, k, top, strict=True)]
+        self._lo_l = [0.0] * len(act)
+        self._hi_l = [float(t) for t in top]
+
+    # -- the policy -----------------------------------------------------------------------------
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        return self.command(state, self.reference.evaluate(t))
+
+    def command(self, state: VehicleState, ref: tuple) -> np.ndarray:
+        """Omega (N,) or (B, N) for ``state`` (one vehicle or a batch) and a reference sample
+        ``(px, py, pz, vx, vy, vz, ax, ay, az, yaw, yaw_rate)`` (floats, or (B,) arrays)."""
+        if np.ndim(state.position) == 1:
+            return self._command_one(state, ref)
+        return self._command_batch(state, ref)
+
+    def _command_one(self, state: VehicleState, ref: tuple) -> np.ndarray:
+        s = (*state.position.tolist(), *state.quaternion.tolist(), *state.velocity.tolist(),
+             *state.omega_body.tolist())
+        oa = state.rotor_omega2.tolist()
+        sqrt = math.sqrt
+        hx = hy = hz = 0.0
+        for i, gx, gy, gz in self._gyro_l:
+            w = sqrt(max(oa[i], 0.0))
+            hx, hy, hz = hx + gx * w, hy + gy * w, hz + gz * w
+        yaw = ref[9]
+        r = (*ref[:9], math.cos(yaw), math.sin(yaw), ref[10])
+        u = self._core(SCALAR, s, r, hx, hy, hz)
+        des = self.allocator.allocate_list(u, self._lo_l, self._hi_l)
+        out = [0.0] * self.n_rotors
+        for (i, k, top), d in zip(self._lag_l, des, strict=True):
+            a = oa[i]
+            out[i] = min(max(a + k * (d - a), 0.0), top)
+        self.last_u, self.last_omega2_des = u, des
+        return np.array(out)
+
+    def _command_batch(self, state: VehicleState, ref: tuple) -> np.ndarray:
+        pos, q = np.asarray(state.position, float), np.asarray(state.quaternion, float)
+        vel, w = np.asarray(state.velocity, float), np.asarray(state.omega_body, float)
+        oa = np.asarray(state.rotor_omega2, float)
+        if pos.ndim != 2 or oa.shape != (pos.shape[0], self.n_rotors):
+            raise InputError(f"batched state: expected position (B, 3) and rotor_omega2 (B, {self.n_rotors})")
+        s = (*pos.T, *q.T, *vel.T, *w.T)
+        h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
+        yaw = ref[9]
+        r = (*ref[:9], np.cos(yaw), np.sin(yaw), ref[10])
+        u = self._core(VECTOR, s, r, h[:, 0], h[:, 1], h[:, 2])
+        B = pos.shape[0]
+        u_arr = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=1)
+        a = oa[:, self._act]
+        box = (B, len(self._act))
+        des, _ = self.allocator.allocate_active(u_arr, np.zeros(box), np.broadcast_to(self._top, box))
+        out = np.zeros((B, self.n_rotors))
+        out[:, self._act] = np.minimum(np.maximum(a + self._k * (des - a), 0.0), self._top)
+        self.last_u, self.last_omega2_des = u_arr, des
+        return out
+
+    # -- the math, once for both paths ------------------------------------------------------------
+    def _core(self, xp, s: tuple, r: tuple, hx, hy, hz) -> list:
+        (m, g, kxy, dlxy, a2xy, hdxy, vmxy, kz, dlz, a2z, hdz, vmz, kvxy, kvz, amxy, aup, adown, tan_tilt,
+         k0, dl0, a20, hd0, k1, dl1, a21, hd1, k2, dl2, a22, hd2, rm0, rm1, rm2, kw0, kw1, kw2,
+         i00, i01, i02, i10, i11, i12, i20, i21, i22) = self._c
+        px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = s
+        rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, cy, sy, yaw_rate = r
+        sqrt, where, mn, mx = xp.sqrt, xp.where, xp.minimum, xp.maximum
+        # attitude R (body -> E-frame) from the quaternion
+        xx, yy, zz = qx * qx, qy * qy, qz * qz
+        xy, xz, yz, wxq, wyq, wzq = qx * qy, qx * qz, qy * qz, qw * qx, qw * qy, qw * qz
+        R00, R01, R02 = 1.0 - 2.0 * (yy + zz), 2.0 * (xy - wzq), 2.0 * (xz + wyq)
+        R10, R11, R12 = 2.0 * (xy + wzq), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wxq)
+        R20, R21, R22 = 2.0 * (xz - wyq), 2.0 * (yz + wxq), 1.0 - 2.0 * (xx + yy)
+        # 1. position -> velocity setpoint (square-root law, horizontal and vertical)
+        ex, ey, ez = rpx - px, rpy - py, rpz - pz
+        d = sqrt(ex * ex + ey * ey)
+        spd = mn(where(d <= dlxy, kxy * d, sqrt(mx(a2xy * (d - hdxy), 0.0))), vmxy) / mx(d, EPS)
+        dz = abs(ez)
+        spz = mn(where(dz <= dlz, kz * dz, sqrt(mx(a2z * (dz - hdz), 0.0))), vmz) / mx(dz, EPS)
+        # 2. velocity -> acceleration setpoint -> desired force
+        asx = rax + kvxy * (rvx + spd * ex - vx)
+        asy = ray + kvxy * (rvy + spd * ey - vy)
+        asz = mn(mx(raz + kvz * (rvz + spz * ez - vz), -adown), aup)
+        scale = mn(amxy / mx(sqrt(asx * asx + asy * asy), EPS), 1.0)
+        fz = m * (asz + g)
+        fx, fy = m * asx * scale, m * asy * scale
+        scale = mn(tan_tilt * fz / mx(sqrt(fx * fx + fy * fy), EPS), 1.0)
+        fx, fy = fx * scale, fy * scale
+        # 3. desired attitude: b3 along f, b1 towards the reference heading
+        fn = sqrt(fx * fx + fy * fy + fz * fz)
+        b3x, b3y, b3z = fx / fn, fy / fn, fz / fn
+        c2x, c2y, c2z = -b3z * sy, b3z * cy, b3x * sy - b3y * cy  # b3 x (cos yaw, sin yaw, 0)
+        n2 = sqrt(c2x * c2x + c2y * c2y + c2z * c2z)
+        b2x, b2y, b2z = c2x / n2, c2y / n2, c2z / n2
+        b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+        # 4. attitude error: rotation vector of M = R_d^T R (body frame)
+        M00 = b1x * R00 + b1y * R10 + b1z * R20
+        M01 = b1x * R01 + b1y * R11 + b1z * R21
+        M02 = b1x * R02 + b1y * R12 + b1z * R22
+        M10 = b2x * R00 + b2y * R10 + b2z * R20
+        M11 = b2x * R01 + b2y * R11 + b2z * R21
+        M12 = b2x * R02 + b2y * R12 + b2z * R22
+        M20 = b3x * R00 + b3y * R10 + b3z * R20
+        M21 = b3x * R01 + b3y * R11 + b3z * R21
+        M22 = b3x * R02 + b3y * R12 + b3z * R22
+        e0, e1, e2 = 0.5 * (M21 - M12), 0.5 * (M02 - M20), 0.5 * (M10 - M01)
+        sn = sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        ratio = xp.atan2(sn, 0.5 * (M00 + M11 + M22 - 1.0)) / mx(sn, EPS)
+        ratio = where(sn > 1e-9, ratio, 1.0)
+        e0, e1, e2 = e0 * ratio, e1 * ratio, e2 * ratio
+        a0, a1, a2 = abs(e0), abs(e1), abs(e2)
+        w0 = -mn(where(a0 <= dl0, k0 * a0, sqrt(mx(a20 * (a0 - hd0), 0.0))), rm0) * e0 / mx(a0, EPS)
+        w1 = -mn(where(a1 <= dl1, k1 * a1, sqrt(mx(a21 * (a1 - hd1), 0.0))), rm1) * e1 / mx(a1, EPS)
+        w2 = -mn(where(a2 <= dl2, k2 * a2, sqrt(mx(a22 * (a2 - hd2), 0.0))), rm2) * e2 / mx(a2, EPS)
+        w0, w1, w2 = w0 + yaw_rate * R20, w1 + yaw_rate * R21, w2 + yaw_rate * R22
+        # 5. rate error -> angular acceleration -> torque (Euler and gyroscopic terms cancelled)
+        al0, al1, al2 = kw0 * (w0 - wx), kw1 * (w1 - wy), kw2 * (w2 - wz)
+        Iw0 = i00 * wx + i01 * wy + i02 * wz
+        Iw1 = i10 * wx + i11 * wy + i12 * wz
+        Iw2 = i20 * wx + i21 * wy + i22 * wz
+        Lx, Ly, Lz = Iw0 + hx, Iw1 + hy, Iw2 + hz
+        tx = i00 * al0 + i01 * al1 + i02 * al2 + (wy * Lz - wz * Ly)
+        ty = i10 * al0 + i11 * al1 + i12 * al2 + (wz * Lx - wx * Lz)
+        tz = i20 * al0 + i21 * al1 + i22 * al2 + (wx * Ly - wy * Lx)
+        thrust = fx * R02 + fy * R12 + fz * R22
+        if self.full_actuation:
+            return [fx * R00 + fy * R10 + fz * R20, fx * R01 + fy * R11 + fz * R21, thrust, tx, ty, tz]
+        return [0.0, 0.0, thrust, tx, ty, tz]

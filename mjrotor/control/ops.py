@@ -1,0 +1,40 @@
+"""Two namespaces of elementwise operations, so one text of controller math serves both paths.
+
+``SCALAR`` works on Python floats (one vehicle: a few tens of nanoseconds per operation, no
+numpy call overhead); ``VECTOR`` works on numpy arrays of shape (B,) (a batch of vehicles in
+one call). The operations used are exactly rounded in both (``+ - * /`` and ``sqrt``), so a
+batch gives the same numbers as B single calls; ``atan2`` may differ in the last bit.
+(The same idea as the ``xp`` argument of :mod:`mjrotor.analytic`.)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _select(cond, a, b):
+    return a if cond else b
+
+
+class _Scalar:
+    sqrt = staticmethod(math.sqrt)
+    atan2 = staticmethod(math.atan2)
+    minimum = staticmethod(min)
+    maximum = staticmethod(max)
+    where = staticmethod(_select)
+    batched = False
+
+
+class _Vector:
+    sqrt = staticmethod(np.sqrt)
+    atan2 = staticmethod(np.arctan2)
+    minimum = staticmethod(np.minimum)
+    maximum = staticmethod(np.maximum)
+    where = staticmethod(np.where)
+    batched = True
+
+
+SCALAR = _Scalar()
+VECTOR = _Vector()
