@@ -3,6 +3,7 @@
     python -m mjrotor.analyze h6
     python -m mjrotor.analyze x4 --prop 5040_2 --json
     python -m mjrotor.analyze y6 --prop 5030_2 --prop-bottom 5040_2 --coax momentum
+    python -m mjrotor.analyze x4 --simulate       # also fly the hover until the battery ends it
 
 ``--prop`` puts that propeller on every rotor (``--prop-bottom`` on the bottom rotors of coaxial
 pairs); ``--coax`` picks the wake model of coaxial pairs. Bad input prints one line, exit status 2.
@@ -44,6 +45,11 @@ def main(argv: list[str] | None = None) -> int:
         help=f"minimum thrust-to-weight for the payload figure (default {DEFAULT_MIN_THRUST_TO_WEIGHT:g})",
     )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also fly the hover in MuJoCo until the battery ends it, and compare with the analytic autonomy",
+    )
     args = parser.parse_args(argv)
     try:
         af = load_airframe(args.airframe)
@@ -58,13 +64,29 @@ def main(argv: list[str] | None = None) -> int:
         if args.coax:
             af = with_coax(af, args.coax)
         result = analyze(af, args.min_tw)
+        endurance = None
+        if args.simulate:
+            from .propulsion.endurance import simulate_hover_endurance
+
+            endurance = simulate_hover_endurance(af)
     except (MjrotorError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        out = result.to_dict()
+        if endurance is not None:
+            out["simulated_autonomy_s"] = endurance.time
+            out["simulated_autonomy_end"] = endurance.reason
+            out["simulated_vs_analytic"] = endurance.relative_difference
+        print(json.dumps(out, indent=2))
     else:
         print(result.describe())
+        if endurance is not None:
+            print(
+                f"simulated hover (MuJoCo, battery every 0.1 s): {endurance.time / 60:.2f} min, ended by "
+                f"{endurance.reason}; {100 * endurance.relative_difference:+.2f} % against the analytic "
+                f"{endurance.analytic.time / 60:.2f} min ({endurance.physics_steps} physics steps)"
+            )
     return 0
 
 
