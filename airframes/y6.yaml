@@ -16,10 +16,10 @@ propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
   motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
 coax:                       # lower rotor in the upper one's wake (mjrotor/propulsion/coax.py)
-  model: none               # off in this file, so Gamma_B is the geometric (PX4) matrix; the physical
-                            #   choice is 'momentum' (momentum theory at torque balance, bottom-rotor
-                            #   b x 0.696, shared/reference/coax_models.csv), which scripts/paper_tables.py
-                            #   and `python -m mjrotor.analyze y6 --coax momentum` apply
+  model: momentum           # momentum theory at torque balance: bottom-rotor thrust x 0.696
+                            #   (shared/reference/coax_models.csv); Gamma_B, the MJCF, the analytic model and
+                            #   the analyses all use the penalised b, d; 'model: none' gives the geometric
+                            #   (PX4) matrix; `python -m mjrotor.analyze y6 --coax none` compares
 power:                      # shared/DESIGN.md: motor x ESC 0.6-0.7 measured on 5-inch thrust stands
   motor_efficiency: 0.75    # shaft power / motor electrical power
   esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)

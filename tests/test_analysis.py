@@ -36,7 +36,7 @@ def test_x4_closed_forms():
 def test_coax_penalty_raises_hover_power_by_the_pair_ratio():
     """Y6 pairs run at equal speed (yaw balance), so the momentum model costs exactly
     (2 / (1 + 0.696))^1.5 in shaft power against no interference."""
-    free = analyze(mjrotor.load_airframe("y6"))
+    free = analyze(with_coax(mjrotor.load_airframe("y6"), "none"))
     wake = with_coax(mjrotor.load_airframe("y6"), "momentum")
     penal = analyze(wake)
     assert wake.coax.name == "momentum"

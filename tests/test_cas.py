@@ -128,7 +128,13 @@ def test_single_spin_direction_lacks_yaw():
 def test_hover_equal_speeds_and_still(name):
     af = mjrotor.load_airframe(name)
     hover = hover_allocation(af)
-    assert np.allclose(hover.omega2, hover.omega2[0], rtol=1e-12)
+    if np.all(af.b == af.b[0]):
+        assert np.allclose(hover.omega2, hover.omega2[0], rtol=1e-12)
+    else:  # coaxial wake: the bottom rotors' b is penalised; each level spins at its own equal speed
+        assert name in ("y6", "x8") and af.coax is not None
+        for level in ("top", "bottom"):
+            w2 = hover.omega2[[r.level == level for r in af.rotors]]
+            assert np.allclose(w2, w2[0], rtol=1e-12)
     assert np.allclose(hover.achieved, [0, 0, af.weight, 0, 0, 0], atol=1e-12 * af.weight)
     model = mjrotor.build_model(af)
     data = mujoco.MjData(model)
