@@ -129,6 +129,22 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def target_position(result: FlightResult) -> np.ndarray | None:
+    """(T, 3) the position a closed-loop scenario's controller was asked to follow, sampled at the
+    trajectory's times; None for open-loop flights (no ``reference`` with ``sample`` in the setup)."""
+    ref = result.setup.info.get("reference")
+    sample = getattr(ref, "sample", None)
+    if sample is None:
+        return None
+    positions, _yaw = sample(result.trajectory.time)
+    positions = np.asarray(positions, dtype=float)
+    return positions if positions.shape == (result.trajectory.n_samples, 3) else None
+
+
+def _text(value: Any) -> str | None:
+    return value if isinstance(value, str) and value else None
+
+
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
     """Fly, cross-check and record one run; return its report (see :func:`mjrotor.summary.report`).
 
@@ -159,12 +175,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     traj = result.trajectory
     timings["simulation"] = result.wall_time_s
 
-    reference = None
+    analytic = None
     crosscheck = None
     if options.crosscheck:
         t0 = time.perf_counter()
-        reference = analytic_replay(airframe, traj)
-        crosscheck = CrossCheck.compare(traj, reference).as_dict()
+        analytic = analytic_replay(airframe, traj)
+        crosscheck = CrossCheck.compare(traj, analytic).as_dict()
         timings["crosscheck"] = time.perf_counter() - t0
 
     figures = airframe_figures(airframe)
@@ -196,7 +212,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             out_path,
             airframe,
             traj,
-            reference=reference,
+            analytic=analytic,
+            target_position=target_position(result),
+            controller_text=_text(result.setup.info.get("gains")),
             electrical_power=electrical_power_series(airframe, traj.omega),
             run_info=info,
             summary_text=format_summary(in_file, timings=False),

@@ -47,7 +47,7 @@ def recorded(flight, tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("mjrotor.recording.blocks.BLOCK_ROWS", 1000)  # a few blocks for this short flight
         out = write_recording(
-            path, af, traj, reference=ref, electrical_power=power, run_info=RUN_INFO, summary_text="summary text"
+            path, af, traj, analytic=ref, electrical_power=power, run_info=RUN_INFO, summary_text="summary text"
         )
     return out, read_recording(out)
 
@@ -62,7 +62,7 @@ def test_entity_paths_exist(recorded, flight):
     _, rec = recorded
     af, _, _ = flight
     expected = {
-        E.WORLD, E.VEHICLE, E.VEHICLE_MESH, E.THRUST, E.PATH, E.POSITION, E.EULER, E.VELOCITY,
+        E.WORLD, E.VEHICLE, E.VEHICLE_MESH, E.VEHICLE_MARKER, E.THRUST, E.PATH, E.POSITION, E.EULER, E.VELOCITY,
         E.VELOCITY_BODY, E.RATES, E.ROTOR_CMD, E.ROTOR_ACTUAL, E.FORCE, E.TORQUE, E.SHAFT_POWER,
         E.POSITION_ERROR, E.ATTITUDE_ERROR, E.EVENTS, E.DOC_AIRFRAME, E.DOC_CAS, E.DOC_RUN, E.DOC_SUMMARY,
     }  # fmt: skip
@@ -196,7 +196,10 @@ def test_blueprint_opens_on_3d_beside_time_series(recorded):
     views = blueprint_views(path)
     classes = {v["class"] for v in views}
     assert {"3D", "TimeSeries", "TextLog", "TextDocument"} <= classes
-    assert any(v["class"] == "3D" and v["origin"].strip("/") == E.WORLD for v in views)
+    origins_3d = {v["origin"].strip("/") for v in views if v["class"] == "3D"}
+    assert origins_3d == {E.WORLD, E.VEHICLE}  # the flight in the world, the vehicle in its body frame
+    series = {v["origin"].strip("/") for v in views if v["class"] == "TimeSeries"}
+    assert {E.POSITION, E.EULER, E.ROTOR_SPEED, E.CROSSCHECK, E.POWER} <= series
 
 
 def test_rerun_rrd_verify_accepts_it(recorded, tmp_path):
@@ -233,3 +236,21 @@ def test_quaternion_order_conversion():
     np.testing.assert_array_equal(quat_wxyz_to_xyzw(q), [[0.1, 0.2, 0.3, 0.5], [0.0, 0.0, 0.0, 1.0]])
     with pytest.raises(ValueError):
         quat_wxyz_to_xyzw(np.zeros((2, 3)))
+
+
+def test_target_path_and_controller_document(flight, tmp_path):
+    """Closed-loop extras: the target position series and path, the controller's description."""
+    af, traj, _ = flight
+    target = traj.position + np.array([0.1, -0.2, 0.3])
+    path = write_recording(
+        tmp_path / "t.rrd", af, traj, target_position=target, controller_text="gains pos 1/2", run_info=RUN_INFO
+    )
+    rec = read_recording(path)
+    np.testing.assert_array_equal(rec.scalars(E.POSITION_TARGET)[1], target)
+    strip = np.array(rec.static["/" + E.TARGET_PATH]["LineStrips3D:strips"][0])
+    np.testing.assert_allclose(strip, target, atol=1e-5)
+    assert rec.static["/" + E.DOC_CONTROLLER]["TextDocument:text"] == ["gains pos 1/2"]
+    assert {"name": "controller", "class": "TextDocument", "origin": E.DOC_CONTROLLER} in blueprint_views(path)
+    with pytest.raises(ValueError, match="target position"):
+        write_recording(tmp_path / "bad.rrd", af, traj, target_position=target[:-1])
+    assert not (tmp_path / "bad.rrd").exists()

@@ -132,7 +132,7 @@ def test_bad_input_exits_2_without_traceback(tmp_path, args, needle):
     [
         (["x4", "--scenario", "nope"], "unknown scenario 'nope'"),
         (["x4", "--param", "nope=1"], "has no parameter 'nope'"),
-        (["x4", "--param", "fraction=abc"], "expected a number"),
+        (["x4", "--scenario", "demo", "--param", "fraction=abc"], "expected a number"),
         (["x4", "--name", "a/b"], "--name 'a/b'"),
         (["x4", "--dt", "0"], "--dt must be a positive number"),
         (["x4", "--duration", "nan"], "--duration must be a positive number"),
@@ -179,3 +179,14 @@ def test_ctrl_c_while_recording_leaves_no_rrd(tmp_path):
 def test_python_dash_m_mjrotor(tmp_path):
     res = subprocess.run([sys.executable, "-m", "mjrotor", "--list"], capture_output=True, text=True, cwd=tmp_path)
     assert res.returncode == 0 and "scenarios:" in res.stdout
+
+
+@pytest.mark.skipif("hover_hold" not in scenario_names(), reason="no closed-loop scenarios (mjrotor.control)")
+def test_closed_loop_run_records_its_target(tmp_path, capsys):
+    code = run.main(["x4", "--scenario", "hover_hold", "--duration", "0.2", "--out", str(tmp_path), "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["scenario"] == "hover_hold"
+    rec = read_recording(data["recording"])
+    t, target = rec.scalars("timeseries/position/target")
+    assert target.shape == (data["steps"] + 1, 3) and np.all(np.isfinite(target))
+    assert "/docs/controller" in rec.entities

@@ -1,7 +1,7 @@
 """Rerun recordings of flights (``.rrd``): the 3D scene, time series, events, documents, blueprint.
 
     from mjrotor.recording import write_recording
-    write_recording("runs/h6_demo.rrd", airframe, trajectory, reference=analytic)
+    write_recording("runs/h6_demo.rrd", airframe, trajectory, analytic=analytic_trajectory)
 
 Entity paths are in :mod:`mjrotor.recording.entities`; one module per part of the recording
 (scene, series, events, documents, blueprint) and :mod:`.writer` to put them in a file.

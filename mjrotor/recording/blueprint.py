@@ -1,6 +1,7 @@
 """The layout stored in every recording: the 3D view beside the time series.
 
-Left, large: the 3D scene (vehicle, path, thrust arrows) over the events and documents. Right:
+Left, large: the 3D scene in the world frame (path, moving vehicle) beside the vehicle at its own
+scale in its body frame (mesh, thrust arrows), over the events and documents. Right:
 position, attitude and rotor speeds stacked, and a tab set with the other series.
 """
 
@@ -10,15 +11,24 @@ import rerun.blueprint as rrb
 
 from . import entities as E
 
-VIEW_3D_NAME = "3D"
+VIEW_3D_NAME = "3D"  # the flight in the world frame
+VIEW_BODY_NAME = "vehicle (body frame)"  # the vehicle and its thrust arrows, at its own scale
 
 
 def series_view(origin: str, name: str) -> rrb.TimeSeriesView:
     return rrb.TimeSeriesView(origin=origin, name=name)
 
 
-def make_blueprint(*, power: bool = True, crosscheck: bool = True, disturbance: bool = False) -> rrb.Blueprint:
-    """The default blueprint; views for data a run did not log are left out."""
+def make_blueprint(
+    *,
+    arm: float = 0.1,
+    power: bool = True,
+    crosscheck: bool = True,
+    disturbance: bool = False,
+    controller: bool = False,
+) -> rrb.Blueprint:
+    """The default blueprint; views for data a run did not log are left out. ``arm`` (m, the
+    rotors' distance from the COG) places the body-frame camera."""
     extra = [
         series_view(E.VELOCITY, "velocity (E)"),
         series_view(E.VELOCITY_BODY, "velocity (B)"),
@@ -33,13 +43,25 @@ def make_blueprint(*, power: bool = True, crosscheck: bool = True, disturbance: 
     if disturbance:
         extra.append(series_view(E.DISTURBANCE, "disturbance"))
     left = rrb.Vertical(
-        rrb.Spatial3DView(origin=E.WORLD, name=VIEW_3D_NAME),
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin=E.WORLD, name=VIEW_3D_NAME),
+            rrb.Spatial3DView(
+                origin=E.VEHICLE,
+                contents=["+ $origin/**", f"- /{E.VEHICLE_MARKER}"],
+                name=VIEW_BODY_NAME,
+                eye_controls=rrb.archetypes.EyeControls3D(
+                    position=(-3.5 * arm, -3.5 * arm, 2.5 * arm), look_target=(0.0, 0.0, 0.4 * arm)
+                ),
+            ),
+            column_shares=[3, 2],
+        ),
         rrb.Tabs(
             rrb.TextLogView(origin=E.EVENTS, name="events"),
             rrb.TextDocumentView(origin=E.DOC_SUMMARY, name="summary"),
             rrb.TextDocumentView(origin=E.DOC_RUN, name="run"),
             rrb.TextDocumentView(origin=E.DOC_AIRFRAME, name="airframe"),
             rrb.TextDocumentView(origin=E.DOC_CAS, name="Γ_B"),
+            *([rrb.TextDocumentView(origin=E.DOC_CONTROLLER, name="controller")] if controller else []),
         ),
         row_shares=[3, 1],
     )
@@ -53,6 +75,6 @@ def make_blueprint(*, power: bool = True, crosscheck: bool = True, disturbance: 
         rrb.Horizontal(left, right, column_shares=[3, 2]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="expanded", timeline=E.TIMELINE),
+        rrb.TimePanel(state="collapsed", timeline=E.TIMELINE),
         collapse_panels=False,
     )

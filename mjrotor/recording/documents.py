@@ -11,7 +11,7 @@ import yaml
 from ..airframe import Airframe
 from ..allocation import ROW_NAMES, summarize
 from ..summary import jsonable
-from .entities import DOC_AIRFRAME, DOC_CAS, DOC_RUN, DOC_SUMMARY
+from .entities import DOC_AIRFRAME, DOC_CAS, DOC_CONTROLLER, DOC_RUN, DOC_SUMMARY
 
 
 def airframe_yaml(airframe: Airframe) -> str:
@@ -59,7 +59,11 @@ def run_markdown(run_info: dict) -> str:
 
 
 def log_documents(
-    rec: rr.RecordingStream, airframe: Airframe, run_info: dict | None = None, summary_text: str | None = None
+    rec: rr.RecordingStream,
+    airframe: Airframe,
+    run_info: dict | None = None,
+    summary_text: str | None = None,
+    controller_text: str | None = None,
 ) -> None:
     md = rr.MediaType.MARKDOWN
     rec.log(DOC_AIRFRAME, rr.TextDocument(airframe_yaml(airframe), media_type=rr.MediaType.TEXT), static=True)
@@ -67,3 +71,5 @@ def log_documents(
     rec.log(DOC_RUN, rr.TextDocument(run_markdown(run_info or {}), media_type=md), static=True)
     if summary_text:
         rec.log(DOC_SUMMARY, rr.TextDocument("```\n" + summary_text + "\n```\n", media_type=md), static=True)
+    if controller_text:
+        rec.log(DOC_CONTROLLER, rr.TextDocument(controller_text, media_type=rr.MediaType.TEXT), static=True)

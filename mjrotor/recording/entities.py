@@ -12,11 +12,14 @@ TIMELINE = "sim_time"  # the one timeline: simulated time, a duration in seconds
 WORLD = "world"
 VEHICLE = "world/vehicle"  # Transform3D over time: translation = xi, rotation = body attitude
 VEHICLE_MESH = "world/vehicle/mesh"  # static Mesh3D, body frame
+VEHICLE_MARKER = "world/vehicle/marker"  # static Points3D at the COG, sized in screen points: findable from afar
 THRUST = "world/vehicle/thrust"  # Arrows3D over time, body frame, one arrow per rotor
 PATH = "world/path"  # static LineStrips3D: the flown path
+TARGET_PATH = "world/target_path"  # static LineStrips3D: the controller's reference path (closed loop only)
 
 SERIES = "timeseries"
 POSITION = "timeseries/position"  # xi, m (E-frame)
+POSITION_TARGET = "timeseries/position/target"  # the controller's reference position, m (closed loop only)
 EULER = "timeseries/euler"  # eta = [phi theta psi], rad
 VELOCITY = "timeseries/velocity"  # xi_dot, m/s (E-frame)
 VELOCITY_BODY = "timeseries/velocity_body"  # v^B, m/s
@@ -41,3 +44,4 @@ DOC_SUMMARY = "docs/summary"
 DOC_RUN = "docs/run"
 DOC_AIRFRAME = "docs/airframe"
 DOC_CAS = "docs/cas_matrix"
+DOC_CONTROLLER = "docs/controller"  # the controller's gains (closed loop only)

@@ -12,13 +12,14 @@ import numpy as np
 import rerun as rr
 
 from ..airframe import Airframe
-from ..geometry import CCW_RGBA, CW_RGBA, vehicle_meshes
+from ..geometry import CCW_RGBA, CW_RGBA, NOSE_RGBA, vehicle_meshes
 from ..trajectory import Trajectory
 from .blocks import row_blocks
 from .convert import quat_wxyz_to_xyzw
-from .entities import PATH, THRUST, TIMELINE, VEHICLE, VEHICLE_MESH, WORLD
+from .entities import PATH, TARGET_PATH, THRUST, TIMELINE, VEHICLE, VEHICLE_MARKER, VEHICLE_MESH, WORLD
 
 PATH_RGBA = (0.9, 0.9, 0.9, 1.0)
+TARGET_RGBA = (0.3, 0.85, 0.4, 1.0)
 
 
 def arm_length(airframe: Airframe) -> float:
@@ -73,6 +74,15 @@ def log_vehicle_mesh(rec: rr.RecordingStream, airframe: Airframe) -> None:
     )
 
 
+def log_vehicle_marker(rec: rr.RecordingStream) -> None:
+    """A dot of constant screen size at the COG, so the vehicle stays visible when the flight is large."""
+    rec.log(
+        VEHICLE_MARKER,
+        rr.Points3D([[0.0, 0.0, 0.0]], radii=rr.components.Radius.ui_points(5.0), colors=[_rgba8(NOSE_RGBA)]),
+        static=True,
+    )
+
+
 def send_pose(rec: rr.RecordingStream, traj: Trajectory) -> None:
     """The vehicle's pose over time: translation xi, rotation body -> E-frame (x y z w for Rerun)."""
     quat = quat_wxyz_to_xyzw(traj.quaternion)
@@ -84,10 +94,10 @@ def send_pose(rec: rr.RecordingStream, traj: Trajectory) -> None:
         )
 
 
-def log_path(rec: rr.RecordingStream, traj: Trajectory) -> None:
+def log_path(rec: rr.RecordingStream, entity: str, positions: np.ndarray, rgba: tuple[float, ...]) -> None:
     rec.log(
-        PATH,
-        rr.LineStrips3D([traj.position.astype(np.float32)], colors=[_rgba8(PATH_RGBA)], radii=[0.004]),
+        entity,
+        rr.LineStrips3D([np.asarray(positions, dtype=np.float32)], colors=[_rgba8(rgba)], radii=[0.004]),
         static=True,
     )
 
@@ -123,10 +133,15 @@ def send_thrust_arrows(rec: rr.RecordingStream, airframe: Airframe, traj: Trajec
     return scale
 
 
-def log_scene(rec: rr.RecordingStream, airframe: Airframe, traj: Trajectory) -> float:
-    """Everything in the 3D view; returns the thrust arrow scale (m/N)."""
+def log_scene(
+    rec: rr.RecordingStream, airframe: Airframe, traj: Trajectory, target_position: np.ndarray | None = None
+) -> float:
+    """Everything in the 3D views; returns the thrust arrow scale (m/N)."""
     log_world(rec)
     log_vehicle_mesh(rec, airframe)
+    log_vehicle_marker(rec)
     send_pose(rec, traj)
-    log_path(rec, traj)
+    log_path(rec, PATH, traj.position, PATH_RGBA)
+    if target_position is not None:
+        log_path(rec, TARGET_PATH, target_position, TARGET_RGBA)
     return send_thrust_arrows(rec, airframe, traj)

@@ -17,6 +17,7 @@ from . import entities as E
 from .blocks import send_scalars
 
 XYZ_COLORS = ([230, 60, 60], [60, 180, 75], [60, 110, 230])  # x red, y green, z blue
+TARGET_COLORS = ([255, 170, 170], [170, 235, 180], [170, 195, 255])  # the same, paler
 
 
 def _log_lines(rec: rr.RecordingStream, entity: str, names: list[str], colors: list | tuple | None = None) -> None:
@@ -32,12 +33,13 @@ def rotor_colors(airframe: Airframe, shade: float) -> list[list[int]]:
     return [[int(255 * shade * c) for c in colorsys.hsv_to_rgb(i / max(n, 1), 0.75, 0.95)] for i in range(n)]
 
 
-def crosscheck_errors(traj: Trajectory, reference: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-    """(T,) position error |xi - xi_ref| (m) and attitude error angle (rad) against ``reference``."""
-    if reference.n_samples != traj.n_samples:
-        raise ValueError(f"reference has {reference.n_samples} samples, the trajectory {traj.n_samples}")
-    pos = np.linalg.norm(traj.position - reference.position, axis=1)
-    att = rotation_angle_between(traj.quaternion, reference.quaternion)
+def crosscheck_errors(traj: Trajectory, analytic: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """(T,) position error |xi - xi_analytic| (m) and attitude error angle (rad) against the
+    analytic model's trajectory on the same commands."""
+    if analytic.n_samples != traj.n_samples:
+        raise ValueError(f"the analytic trajectory has {analytic.n_samples} samples, the flight {traj.n_samples}")
+    pos = np.linalg.norm(traj.position - analytic.position, axis=1)
+    att = rotation_angle_between(traj.quaternion, analytic.quaternion)
     return pos, att
 
 
@@ -81,8 +83,8 @@ def send_power(rec: rr.RecordingStream, airframe: Airframe, traj: Trajectory, el
         send_scalars(rec, E.ELECTRICAL_POWER, traj.time, electrical)
 
 
-def send_crosscheck(rec: rr.RecordingStream, traj: Trajectory, reference: Trajectory) -> None:
-    pos, att = crosscheck_errors(traj, reference)
+def send_crosscheck(rec: rr.RecordingStream, traj: Trajectory, analytic: Trajectory) -> None:
+    pos, att = crosscheck_errors(traj, analytic)
     _log_lines(rec, E.POSITION_ERROR, ["position error [m]"], [[200, 60, 200]])
     _log_lines(rec, E.ATTITUDE_ERROR, ["attitude error [rad]"], [[60, 200, 200]])
     send_scalars(rec, E.POSITION_ERROR, traj.time, pos)
@@ -94,12 +96,17 @@ def send_series(
     airframe: Airframe,
     traj: Trajectory,
     *,
-    reference: Trajectory | None = None,
+    analytic: Trajectory | None = None,
     electrical_power: np.ndarray | None = None,
+    target_position: np.ndarray | None = None,
 ) -> None:
-    """All time series; the cross-check error only when a reference trajectory is given."""
+    """All time series; the cross-check error only with the analytic trajectory, the target
+    position only when a controller flew to one."""
     send_state(rec, traj)
+    if target_position is not None:
+        _log_lines(rec, E.POSITION_TARGET, ["x target [m]", "y target [m]", "z target [m]"], TARGET_COLORS)
+        send_scalars(rec, E.POSITION_TARGET, traj.time, target_position)
     send_rotors(rec, airframe, traj)
     send_power(rec, airframe, traj, electrical_power)
-    if reference is not None:
-        send_crosscheck(rec, traj, reference)
+    if analytic is not None:
+        send_crosscheck(rec, traj, analytic)

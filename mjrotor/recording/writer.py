@@ -27,7 +27,7 @@ from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
 from .events import Event, flight_events
-from .scene import log_scene
+from .scene import arm_length, log_scene
 from .series import send_series
 
 APP_ID = "mjrotor"
@@ -56,8 +56,10 @@ def write_recording(
     airframe: Airframe,
     traj: Trajectory,
     *,
-    reference: Trajectory | None = None,
+    analytic: Trajectory | None = None,
     electrical_power: np.ndarray | None = None,
+    target_position: np.ndarray | None = None,
+    controller_text: str | None = None,
     run_info: dict | None = None,
     summary_text: str | None = None,
     events: Iterable[Event] = (),
@@ -65,26 +67,45 @@ def write_recording(
 ) -> Path:
     """Write the flight to ``path`` (an ``.rrd``) and return it.
 
-    ``reference`` is the analytic model's trajectory on the same commands (the cross-check
-    error series come from it); ``electrical_power`` a (T,) series in W when known; ``events``
-    are added to those derived from the trajectory.
+    ``analytic`` is the analytic model's trajectory on the same commands (the cross-check
+    error series come from it); ``electrical_power`` a (T,) series in W when known;
+    ``target_position`` (T, 3) the position a controller was asked to follow and
+    ``controller_text`` its description (closed-loop flights); ``events`` are added to those
+    derived from the trajectory.
     """
     path = Path(path)
     if traj.n_samples == 0:
         raise ValueError("cannot record an empty trajectory")
-    if electrical_power is not None and np.shape(electrical_power) != (traj.n_samples,):
-        raise ValueError(f"electrical power has shape {np.shape(electrical_power)}, expected ({traj.n_samples},)")
+    for what, arr, shape in (
+        ("electrical power", electrical_power, (traj.n_samples,)),
+        ("target position", target_position, (traj.n_samples, 3)),
+    ):
+        if arr is not None and np.shape(arr) != shape:
+            raise ValueError(f"{what} has shape {np.shape(arr)}, expected {shape}")
     run_info = dict(run_info or {})
     rid = recording_id or recording_id_for(run_info)
-    blueprint = make_blueprint(power=True, crosscheck=reference is not None, disturbance=bool(np.any(traj.disturbance)))
+    blueprint = make_blueprint(
+        arm=arm_length(airframe),
+        power=True,
+        crosscheck=analytic is not None,
+        disturbance=bool(np.any(traj.disturbance)),
+        controller=bool(controller_text),
+    )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
         try:
             rec.set_log_time_enabled(False)
             rec.save(tmp, default_blueprint=blueprint)
-            log_documents(rec, airframe, run_info, summary_text)
-            log_scene(rec, airframe, traj)
-            send_series(rec, airframe, traj, reference=reference, electrical_power=electrical_power)
+            log_documents(rec, airframe, run_info, summary_text, controller_text)
+            log_scene(rec, airframe, traj, target_position)
+            send_series(
+                rec,
+                airframe,
+                traj,
+                analytic=analytic,
+                electrical_power=electrical_power,
+                target_position=target_position,
+            )
             send_events(rec, [*flight_events(airframe, traj), *events])
             rec.flush()
         finally:
