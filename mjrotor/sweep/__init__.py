@@ -1,0 +1,25 @@
+"""Headless batch sweeps: grids of runs, parallel on one machine or distributed on Ray, resumable.
+
+    python -m mjrotor.sweep scripts/sweeps/paper.yaml --jobs 2 --out sweeps/paper
+
+One module per job:
+
+* :mod:`.spec` - the sweep file: validation (file:line: field: message) and expansion to runs;
+* :mod:`.paths` - airframe field paths (``rotors[*].tilt_deg``): parse, check, set;
+* :mod:`.points` - a run's resolved inputs and its stable ``run_id``;
+* :mod:`.batching` - which points fly together (mujoco.rollout, mjrotor.batch) and flying them;
+* :mod:`.runner` - one task's points in a worker: analyses, flight, metrics, cross-check, .rrd;
+* :mod:`.plan` - cutting the runs to do into tasks;
+* :mod:`.local`, :mod:`.ray_executor` - the executors;
+* :mod:`.results` - crash-safe parts, the compacted Parquet table and its CSV;
+* :mod:`.tables`, :mod:`.summary`, :mod:`.plot` - what a person reads at the end;
+* :mod:`.driver` - :func:`run_sweep`, tying it together; :mod:`.cli` - the command line.
+"""
+
+from __future__ import annotations
+
+from .driver import SweepReport, run_sweep
+from .points import RunPoint
+from .spec import SweepError, SweepSpec, expand, load_sweep, parse_sweep
+
+__all__ = ["RunPoint", "SweepError", "SweepReport", "SweepSpec", "expand", "load_sweep", "parse_sweep", "run_sweep"]

@@ -1,0 +1,83 @@
+"""Command line: ``python -m mjrotor.sweep SPEC.yaml [--jobs N] [--executor local|ray] ...``.
+
+Exit status: 0 every run ok; 1 the sweep finished but some runs failed (they are in the table
+with their messages); 2 bad input (one line on stderr, nothing run); 130 interrupted (what
+finished is kept; the same command resumes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import MjrotorError
+from .plan import DEFAULT_BATCH_SIZE
+from .runner import RECORD_MODES
+
+EXIT_OK, EXIT_FAILED_RUNS, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m mjrotor.sweep",
+        description="Run a grid of headless flights (airframes x propellers x batteries x fields x scenarios "
+        "x seeds) into a Parquet table; rerunning the same command resumes.",
+    )
+    p.add_argument("spec", help="sweep file (YAML), e.g. scripts/sweeps/paper.yaml")
+    p.add_argument("--jobs", "-j", type=int, default=None, help="parallel workers (default: every core)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local", help="process pool or a Ray cluster")
+    p.add_argument("--address", default=None, help="Ray cluster address for ray.init (default: start a local one)")
+    p.add_argument("--out", "-o", default=None, help="output folder (default: sweeps/<sweep name>)")
+    p.add_argument("--record", choices=RECORD_MODES, default="none", help="write per-run .rrd recordings")
+    p.add_argument("--retry-failed", action="store_true", help="run the failed runs of an earlier invocation again")
+    p.add_argument("--no-batch", action="store_true", help="fly every point on its own (no mujoco.rollout/batch)")
+    p.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, help="most points flown in one batch")
+    p.add_argument("--no-plot", action="store_true", help="skip summary.png")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument("--dry-run", action="store_true", help="validate and list the runs, run nothing")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.dry_run:
+            return _dry_run(args.spec)
+        from .driver import run_sweep
+        from .summary import summary_text
+
+        report = run_sweep(
+            args.spec,
+            args.out,
+            jobs=args.jobs,
+            executor=args.executor,
+            address=args.address,
+            record=args.record,
+            retry_failed=args.retry_failed,
+            batch=not args.no_batch,
+            batch_size=args.batch_size,
+            progress=not args.quiet,
+            plot=not args.no_plot,
+        )
+    except MjrotorError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(summary_text(report))
+    if report.interrupted:
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED_RUNS if report.n_failed else EXIT_OK
+
+
+def _dry_run(spec_path: str) -> int:
+    from .spec import expand, load_sweep
+
+    spec = load_sweep(spec_path)
+    points = expand(spec)
+    for p in points:
+        inputs = " ".join(f"{k}={v}" for k, v in p.inputs.items() if v is not None and not k.startswith("param."))
+        print(f"{p.run_id}  {p.backend:<7}  {inputs}")
+    print(f"{len(points)} runs in {len(spec.grids)} grid(s); nothing run (--dry-run)")
+    return EXIT_OK

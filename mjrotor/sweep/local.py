@@ -1,0 +1,110 @@
+"""The local executor: a process pool on this machine (all cores by default).
+
+Workers are started with ``spawn`` (no state inherited from the driver; safe with threads and
+with MuJoCo) and rebuild every airframe from its spec themselves. ``jobs = 1`` runs the tasks
+in this process. A worker that dies (a crash in native code, out of memory) breaks the pool: a
+new one is started for the tasks left, the tasks that were in flight are retried point by
+point, and a point that kills its worker twice is recorded as failed.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from .runner import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
+
+OnResult = Callable[[Task, TaskResult], None]
+MAX_ATTEMPTS = 2  # a single point that kills its worker this many times is recorded as failed
+# keep numerical libraries single-threaded in workers: the pool already uses every core
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def default_jobs() -> int:
+    """The cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class LocalExecutor:
+    name = "local"
+
+    def __init__(self, jobs: int | None = None) -> None:
+        self.jobs = max(1, jobs or default_jobs())
+
+    def describe(self) -> str:
+        return f"local, {self.jobs} job{'s' if self.jobs != 1 else ''}"
+
+    def run(self, tasks: Sequence[Task], on_result: OnResult) -> None:
+        if self.jobs == 1 or len(tasks) <= 1:
+            for task in tasks:
+                on_result(task, _run_inline(task))
+            return
+        for key, value in WORKER_ENV.items():
+            os.environ.setdefault(key, value)
+        attempts: dict[int, int] = {}
+        pending = list(tasks)
+        while pending:
+            pending = self._pool_round(pending, attempts, on_result)
+
+    def _pool_round(self, tasks: list[Task], attempts: dict[int, int], on_result: OnResult) -> list[Task]:
+        """Run tasks until done or the pool breaks; return the tasks still to run."""
+        ctx = multiprocessing.get_context("spawn")
+        pool = ProcessPoolExecutor(max_workers=min(self.jobs, len(tasks)), mp_context=ctx)
+        futures = {pool.submit(run_task, t): t for t in tasks}
+        left: list[Task] = []
+        try:
+            not_done = set(futures)
+            while not_done:
+                done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    task = futures[fut]
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        left.extend(self._retry(task, attempts, on_result))
+                        continue
+                    except EnvironmentMismatch:
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - a bug outside a run's own handling
+                        result = failed_result(task, f"worker error: {type(exc).__name__}: {exc}")
+                    on_result(task, result)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+        return left
+
+    def _retry(self, task: Task, attempts: dict[int, int], on_result: OnResult) -> list[Task]:
+        """A task lost with a broken pool: retry it point by point, give up on a point after
+        MAX_ATTEMPTS losses."""
+        out = []
+        for p in task.points:
+            n = attempts.get(p.index, 0) + 1
+            attempts[p.index] = n
+            single = Task((p,), task.backend, task.record, task.nthread, task.fingerprint)
+            if n >= MAX_ATTEMPTS and len(task.points) == 1:
+                on_result(
+                    single,
+                    failed_result(
+                        single,
+                        "the worker process died running this point (a crash in native code or out of memory), twice",
+                    ),
+                )
+            else:
+                out.append(single)
+        return out
+
+
+def _run_inline(task: Task) -> TaskResult:
+    try:
+        return run_task(task)
+    except EnvironmentMismatch:
+        raise
+    except Exception as exc:  # noqa: BLE001
+        return failed_result(task, f"worker error: {type(exc).__name__}: {exc}")

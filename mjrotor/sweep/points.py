@@ -1,0 +1,69 @@
+"""One point of a sweep: the fully resolved inputs of one run, and its stable ``run_id``.
+
+A :class:`RunPoint` is plain data (picklable, JSON-able): the resolved airframe spec dict (the
+airframe's YAML with the sweep's overrides applied, already validated), the scenario, its
+parameters, duration and seed. Workers rebuild the airframe from the spec themselves.
+
+``run_id`` is the first 16 hex digits of the SHA-256 of the canonical JSON (sorted keys, no
+spaces, integers written as floats so ``mass: 1`` and ``mass: 1.0`` agree) of everything that
+determines the run: the resolved airframe spec, the per-rotor b, d, omega_max it resolves to (so
+a changed propeller database gives new ids), integrator and timestep, scenario, parameters,
+duration, seed, perturbation and whether the cross-check runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+RUN_ID_VERSION = 1
+RUN_ID_LENGTH = 16
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    index: int  # position in the grid (the order of the results table)
+    run_id: str
+    inputs: dict  # the row's input columns, in order (grid, airframe, propeller, ..., seed)
+    airframe_spec: dict  # resolved and validated
+    airframe_source: str  # for messages: the airframe file and the overrides
+    scenario: str
+    duration: float  # s
+    params: dict  # every scenario parameter (defaults filled in)
+    seed: int
+    perturb: dict = field(default_factory=dict)  # initial-state noise, standard deviations
+    crosscheck: bool = True
+    backend: str = "single"  # "single" | "rollout" | "batch": how the flight is simulated
+    batch_key: tuple | None = None  # points with equal keys may be simulated together
+
+
+def _canonical(value: Any) -> Any:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return float(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return repr(value)
+        return value
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy scalars and arrays
+        return _canonical(value.tolist())
+    raise TypeError(f"cannot hash a value of type {type(value).__name__}: {value!r}")
+
+
+def canonical_json(value: Any) -> str:
+    """Sorted-key, compact JSON with integers as floats: equal inputs give equal text."""
+    return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def run_id_for(resolved: dict) -> str:
+    """The run id of a fully resolved run description (see the module docstring)."""
+    text = canonical_json({"version": RUN_ID_VERSION, **resolved})
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:RUN_ID_LENGTH]

@@ -1,0 +1,390 @@
+"""Run the points of one task in this process: airframe, analyses, flight, metrics, cross-check.
+
+:func:`run_task` is what every executor calls (in a worker process, a Ray task, or inline).
+Each point becomes one result row (a flat dict: ``run_id``, inputs, ``analysis.*``,
+``metric.*``, ``crosscheck.*``, status, error, timings). A failing run never stops the task:
+its row says ``failed`` with the message. With ``record`` set, the run's ``.rrd`` bytes come
+back with the rows (the driver writes them), so remote workers need no shared disk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..airframe import Airframe, parse_airframe
+from ..errors import MjrotorError, SimulationError
+from ..scenarios import Scenario, ScenarioSetup, get_scenario
+from ..trajectory import Trajectory
+from .batching import Flown, fly_batch_group, fly_rollout_group
+from .environment import fingerprint
+from .points import RunPoint
+
+RECORD_MODES = ("none", "failed", "all")
+STATUS_OK, STATUS_FAILED = "ok", "failed"
+
+
+@dataclass(frozen=True)
+class Task:
+    """Points run together (one result part): a batch group's chunk or a few single points."""
+
+    points: tuple[RunPoint, ...]
+    backend: str = "single"
+    record: str = "none"
+    nthread: int = 1
+    fingerprint: str | None = None  # the driver's; a worker with another refuses to run
+
+
+@dataclass
+class TaskResult:
+    rows: list[dict]
+    recordings: dict[str, bytes] = field(default_factory=dict)  # run_id -> .rrd bytes
+
+
+class EnvironmentMismatch(MjrotorError):
+    """A worker's mjrotor/MuJoCo/propeller database differs from the driver's."""
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Prepared:
+    point: RunPoint
+    row: dict
+    started: float
+    airframe: Airframe | None = None
+    scenario: Scenario | None = None
+    setup: ScenarioSetup | None = None
+    errors: list[str] = field(default_factory=list)
+
+
+def run_task(task: Task) -> TaskResult:
+    """Run every point of ``task``; one row per point, in the task's order."""
+    if task.fingerprint is not None and task.fingerprint != fingerprint():
+        raise EnvironmentMismatch(
+            f"this worker's environment ({fingerprint()}) differs from the driver's ({task.fingerprint}): "
+            "install the same mjrotor, MuJoCo and propeller database on every node"
+        )
+    preps = [_prepare(p) for p in task.points]
+    ready = [p for p in preps if p.setup is not None]
+    flown: dict[int, Flown] = {}
+    if task.backend in ("rollout", "batch") and len(ready) > 0:
+        fly_group = fly_rollout_group if task.backend == "rollout" else fly_batch_group
+        try:
+            results = fly_group(
+                [p.airframe for p in ready],  # type: ignore[misc]
+                [p.setup for p in ready],  # type: ignore[misc]
+                [p.point.duration for p in ready],
+                [_meta(p) for p in ready],
+                task.nthread,
+            )
+            flown = {id(p): f for p, f in zip(ready, results, strict=True)}
+        except Exception:  # noqa: BLE001 - a group that cannot fly together flies one by one
+            flown = {}
+    out = TaskResult([])
+    for p in preps:
+        if p.setup is not None and id(p) not in flown:
+            flown[id(p)] = _fly_single(p)
+        row, rrd = _finish(p, flown.get(id(p)), task.record)
+        out.rows.append(row)
+        if rrd is not None:
+            out.recordings[p.point.run_id] = rrd
+    return out
+
+
+def failed_result(task: Task, message: str) -> TaskResult:
+    """Rows saying ``failed`` for every point of a task that could not run at all."""
+    rows = []
+    for p in task.points:
+        rows.append(
+            {
+                "run_id": p.run_id,
+                **p.inputs,
+                "status": STATUS_FAILED,
+                "error": message,
+                "sim_path": None,
+                "recording": None,
+                "time_sim_s": 0.0,
+                "time_crosscheck_s": 0.0,
+                "time_record_s": 0.0,
+                "time_total_s": 0.0,
+            }
+        )
+    return TaskResult(rows)
+
+
+def _meta(p: _Prepared) -> dict:
+    return {"scenario": p.point.scenario, "params": p.point.params}
+
+
+def _prepare(point: RunPoint) -> _Prepared:
+    """Airframe, analyses and scenario setup of a point (errors are noted, not raised)."""
+    prep = _Prepared(point, {"run_id": point.run_id, **point.inputs}, time.perf_counter())
+    try:
+        prep.airframe = parse_airframe(point.airframe_spec, source=point.airframe_source)
+    except MjrotorError as exc:
+        prep.errors.append(str(exc))
+        return prep
+    prep.row.update(analysis_columns(prep.airframe, prep.errors))
+    try:
+        sc = perturbed(get_scenario(point.scenario), point.perturb, point.seed)
+        prep.scenario = sc
+        prep.setup = sc.build(prep.airframe, sc.params(point.params), point.duration)
+    except Exception as exc:  # noqa: BLE001 - recorded as the run's error
+        prep.errors.append(_message(exc))
+    return prep
+
+
+def _fly_single(p: _Prepared) -> Flown:
+    """The per-point path: exactly what :func:`mjrotor.flight.fly` does."""
+    from ..sim import Simulator
+
+    t0 = time.perf_counter()
+    try:
+        sim = Simulator(p.airframe)  # type: ignore[arg-type]
+        setup = p.setup
+        assert setup is not None
+        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p))
+        return Flown(traj, None, time.perf_counter() - t0)
+    except Exception as exc:  # noqa: BLE001
+        return Flown(None, exc, time.perf_counter() - t0)
+
+
+def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes | None]:
+    row = p.row
+    row["sim_path"] = flown.path if flown is not None else None
+    time_cc = 0.0
+    reference: Trajectory | None = None
+    traj = flown.trajectory if flown is not None else None
+    if flown is not None and flown.error is not None:
+        p.errors.append(_message(flown.error))
+    if traj is not None:
+        try:
+            sc = p.scenario
+            assert sc is not None and p.setup is not None and p.airframe is not None
+            if sc.metrics:
+                row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
+        except Exception as exc:  # noqa: BLE001
+            p.errors.append(f"metrics: {_message(exc)}")
+        if p.point.crosscheck:
+            t0 = time.perf_counter()
+            try:
+                from ..crosscheck import CrossCheck, analytic_replay
+
+                reference = analytic_replay(p.airframe, traj)  # type: ignore[arg-type]
+                row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
+            except Exception as exc:  # noqa: BLE001
+                p.errors.append(f"cross-check: {_message(exc)}")
+            time_cc = time.perf_counter() - t0
+    failed = bool(p.errors)
+    row["status"] = STATUS_FAILED if failed else STATUS_OK
+    row["error"] = "; ".join(p.errors) if failed else None
+    rrd = None
+    t_rec = 0.0
+    if record == "all" or (record == "failed" and failed):
+        t0 = time.perf_counter()
+        rrd, note = _record(p, traj, reference, flown)
+        t_rec = time.perf_counter() - t0
+        row["recording"] = f"recordings/{p.point.run_id}.rrd" if rrd is not None else None
+        if note:
+            row["recording_note"] = note
+    else:
+        row["recording"] = None
+    row["time_sim_s"] = flown.sim_time_s if flown is not None else 0.0
+    row["time_crosscheck_s"] = time_cc
+    row["time_record_s"] = t_rec
+    row["time_total_s"] = time.perf_counter() - p.started
+    return row, rrd
+
+
+def _message(exc: BaseException) -> str:
+    if isinstance(exc, MjrotorError):
+        return str(exc)
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+# ---------------------------------------------------------------------------------------------
+# columns
+
+
+def flatten(values: dict, prefix: str) -> dict:
+    """A flat mapping of scalar columns: nested dicts dotted, lists of numbers as name[i]."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        elif isinstance(value, (list, tuple)):
+            if all(_is_number(v) for v in value):
+                out.update({f"{name}[{i}]": float(v) for i, v in enumerate(value)})
+            else:
+                out[name] = "; ".join(str(v) for v in value)
+        else:
+            out[name] = _scalar(value)
+    return out
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+def _scalar(v: Any) -> Any:
+    if v is None or isinstance(v, (bool, str)):
+        return v
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if _is_number(v):
+        return float(v)
+    return str(v)
+
+
+def analysis_columns(af: Airframe, errors: list[str]) -> dict:
+    """The design analyses of :mod:`mjrotor.analysis` as ``analysis.*`` columns."""
+    try:
+        from ..analysis import analyze
+    except ImportError:
+        return {}
+    try:
+        a = analyze(af).to_dict()
+    except Exception as exc:  # noqa: BLE001
+        errors.append(f"analysis: {_message(exc)}")
+        return {}
+    hover = a.get("hover") or {}
+    acc = a.get("max_angular_acceleration_rad_s2") or [math.nan] * 3
+    cur = a.get("battery_current_a") or [None, None]
+    volt = a.get("battery_voltage_v") or [None, None]
+    cols = {
+        "mass_kg": a.get("mass_kg"),
+        "coax_model": a.get("coax_model"),
+        "hover_feasible": hover.get("feasible"),
+        "hover_omega_max_rad_s": _max(hover.get("omega_rad_s")),
+        "hover_throttle_max": _max(hover.get("throttle")),
+        "hover_shaft_power_w": hover.get("shaft_power_total_w"),
+        "electrical_power_w": a.get("electrical_power_w"),
+        "grams_per_watt": a.get("grams_per_watt"),
+        "grams_per_shaft_watt": a.get("grams_per_shaft_watt"),
+        "autonomy_s": a.get("autonomy_s"),
+        "autonomy_min": a.get("autonomy_min"),
+        "autonomy_end": a.get("autonomy_end"),
+        "battery_current_start_a": cur[0],
+        "battery_current_end_a": cur[1],
+        "battery_voltage_start_v": volt[0],
+        "battery_voltage_end_v": volt[1],
+        "thrust_to_weight": a.get("thrust_to_weight"),
+        "payload_kg": a.get("payload_kg"),
+        "max_vertical_acceleration_m_s2": a.get("max_vertical_acceleration_m_s2"),
+        "max_roll_acceleration_rad_s2": acc[0],
+        "max_pitch_acceleration_rad_s2": acc[1],
+        "max_yaw_acceleration_rad_s2": acc[2],
+        "notes": "; ".join(a.get("notes") or []) or None,
+    }
+    return {f"analysis.{k}": _scalar(v) for k, v in cols.items()}
+
+
+def _max(values: Any) -> float | None:
+    return None if not values else float(np.max(values))
+
+
+# ---------------------------------------------------------------------------------------------
+# seeds: initial-state perturbation
+
+
+def perturbed(sc: Scenario, perturb: dict, seed: int) -> Scenario:
+    """The scenario with its initial state perturbed by noise drawn from ``seed`` (or as is)."""
+    if not perturb or not any(perturb.values()):
+        return sc
+    build = sc.build
+
+    def build_perturbed(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+        setup = build(af, p, duration)
+        setup.initial = perturb_state(setup.initial, perturb, seed)
+        return setup
+
+    return dataclasses.replace(sc, build=build_perturbed)
+
+
+def perturb_state(state: Any, perturb: dict, seed: int) -> Any:
+    """Normal noise with the given standard deviations on position, Euler angles, velocity and
+    body rates; always 12 draws in that order, so one deviation does not change the others."""
+    from ..rotations import euler_to_quat, quat_to_euler
+
+    n = np.random.default_rng(seed).standard_normal(12)
+    s = state.copy()
+    s.position = s.position + perturb.get("position_m", 0.0) * n[0:3]
+    euler = quat_to_euler(s.quaternion) + np.radians(perturb.get("euler_deg", 0.0)) * n[3:6]
+    s.quaternion = euler_to_quat(euler)
+    s.velocity = s.velocity + perturb.get("velocity_m_s", 0.0) * n[6:9]
+    s.omega_body = s.omega_body + perturb.get("omega_body_rad_s", 0.0) * n[9:12]
+    return s
+
+
+# ---------------------------------------------------------------------------------------------
+# recordings
+
+
+def _record(
+    p: _Prepared, traj: Trajectory | None, reference: Trajectory | None, flown: Flown | None
+) -> tuple[bytes | None, str | None]:
+    """The run's .rrd as bytes (or None and why not). A diverged run is flown again up to its
+    last good state, so its recording shows the way there."""
+    try:
+        from ..recording import write_recording
+        from ..recording.events import Event
+    except ImportError:
+        return None, "mjrotor.recording is not available"
+    if p.airframe is None or p.setup is None:
+        return None, "no flight: the run failed before it started"
+    events = []
+    if traj is None:
+        err = flown.error if flown is not None else None
+        if not isinstance(err, SimulationError) or err.time is None:
+            return None, "no trajectory to record"
+        traj = _partial(p, err.time)
+        if traj is None:
+            return None, "diverged in its first step: nothing to record"
+        events.append(Event(float(traj.time[-1]), f"run failed: {err}", "ERROR"))
+    info = {"run_id": p.point.run_id, **p.point.inputs, "params": p.point.params}
+    kwargs: dict[str, Any] = {"run_info": info, "events": events}
+    accepted = inspect.signature(write_recording).parameters
+    for name in ("analytic", "reference"):  # the analytic model's trajectory (name differs by version)
+        if name in accepted and reference is not None:
+            kwargs[name] = reference
+            break
+    with tempfile.TemporaryDirectory(prefix="mjrotor-rrd-") as tmp:
+        path = Path(tmp) / f"{p.point.run_id}.rrd"
+        try:
+            write_recording(path, p.airframe, traj, **kwargs)
+        except Exception as exc:  # noqa: BLE001
+            return None, f"recording failed: {_message(exc)}"
+        return path.read_bytes(), None
+
+
+def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
+    from ..sim import Simulator
+
+    assert p.airframe is not None and p.scenario is not None
+    sim = Simulator(p.airframe)
+    setup = p.scenario.build(p.airframe, p.scenario.params(p.point.params), p.point.duration)
+    n = int(math.floor((t_fail - setup.initial.time) / sim.dt + 1e-9)) - 1
+    if n < 1:
+        return None
+    try:
+        return sim.run(setup.commands, n * sim.dt, setup.initial, setup.disturbance, meta=_meta(p))
+    except MjrotorError:
+        return None
