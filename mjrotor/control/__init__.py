@@ -1,1 +1,23 @@
-"""Closed-loop flight: a cascaded controller and a saturating allocator for any airframe."""
+"""Closed-loop flight: a cascaded controller and a saturating allocator for any airframe.
+
+Importing this package registers the closed-loop scenarios (:mod:`mjrotor.control.scenarios`).
+
+    from mjrotor.control import CascadeController, Waypoints, Waypoint
+    ctrl = CascadeController(airframe, reference)        # a Policy for Simulator.run
+    Simulator(airframe).run(ctrl, 10.0, initial)
+"""
+
+from __future__ import annotations
+
+from . import scenarios as _scenarios  # noqa: F401  (registers the closed-loop scenarios)
+from .allocator import AllocationResult, Allocator
+from .controller import CascadeController
+from .failure import RotorFailure
+from .gains import Gains, derive_gains
+from .reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints
+from .refspec import load_reference
+
+__all__ = [
+    "AllocationResult", "Allocator", "CascadeController", "Chain", "FigureEight", "Gains", "Hold", "Reference",
+    "RotorFailure", "Steps", "Waypoint", "Waypoints", "derive_gains", "load_reference",
+]

@@ -5,12 +5,20 @@ allocator is built or a rotor fails (PX4's ControlAllocationPseudoInverse). Satu
 by sequential desaturation, after PX4's ControlAllocationSequentialDesaturation:
 
 1. Omega = P u. If every rotor is inside its box, that is the answer: the pseudo-inverse exactly.
-2. Otherwise mix thrust, roll and pitch alone; slide along the thrust column of P to pull
-   saturated rotors back (thrust yields, roll/pitch are kept), then along the roll and pitch
-   columns (only if thrust alone could not).
-3. Add the lateral forces Fx, Fy (fully actuated frames only), each desaturated along its column.
-4. Add yaw last and desaturate along the yaw column: yaw gives way first.
-5. Clip to the box and report the control actually achieved, Gamma Omega.
+2. Otherwise mix thrust, roll and pitch alone with the pseudo-inverse P_top of those three rows
+   (yaw left free); slide along P_top's thrust column to pull saturated rotors back (thrust
+   yields, roll/pitch are kept), then along its roll and pitch columns (only if thrust alone
+   could not).
+3. Then each lower-priority control in turn - Fx, Fy (fully actuated frames only), yaw last -
+   is set to its demand along the direction that changes it and none of the controls above it
+   (d_j = N Gamma_j^T / (Gamma_j N Gamma_j^T), N the projector onto the null space of the rows
+   above), and desaturated along that same direction: yaw gives way first.
+4. Clip to the box and report the control actually achieved, Gamma Omega.
+
+Step 2 differs from PX4, whose roll and pitch columns come from the full pseudo-inverse and so
+hold yaw at its demand while they slide. Leaving yaw free there is what keeps a hexarotor with a
+failed rotor (PNPNPN spins: hover only with the opposite rotor at 0, Du et al. 2015) upright: it
+keeps roll and pitch and yields yaw. Unsaturated, steps 2-3 give exactly P u again.
 
 Each slide is PX4's: the gain that removes the worst saturation on both sides (k_min + k_max of
 the per-rotor gains), applied, then half the gain recomputed, applied again. Rotor entries of a
@@ -84,23 +92,33 @@ class Allocator:
         self.mix = mix  # P: (n_active, 6), zero columns for rows that cannot be set
         self.gamma_active = sub
         self.box_max = self.omega2_max[list(active)]
-        # desaturation directions: per control, the reciprocal of each usable entry (0 = unused)
-        inv = np.zeros_like(mix)
-        for j in rows:
-            col = mix[:, j]
-            big = np.abs(col) >= WEAK_ENTRY * np.max(np.abs(col))
-            inv[big, j] = 1.0 / col[big]
-        self._inv = inv
+        n = len(active)
         top = [j for j in (FZ, TPHI, TTHETA) if j in rows]
+        top_mix = np.zeros((n, 6))
+        if top:
+            top_mix[:, top] = np.linalg.pinv(sub[top])
+        self.top_mix = top_mix  # P_top: the top rows alone, lower ones free
+        # per lower-priority control: the direction that moves it and none of the rows above it
+        later, above = [], list(top)
+        for j in (FX, FY, TPSI):
+            if j not in rows:
+                continue
+            null = np.eye(n) - (np.linalg.pinv(sub[above]) @ sub[above] if above else 0.0)
+            g = null @ sub[j]
+            later.append((j, sub[j].copy(), g / float(sub[j] @ g)))
+            above.append(j)
         self._top = top
-        self._steps = [j for j in (FZ, TPHI, TTHETA) if j in rows]  # slides of step 2, in order
-        self._later = [j for j in (FX, FY, TPSI) if j in rows]  # added and slid one by one
+        self._later = later
+        # the directions each slide moves along: P_top's columns, then each d_j
+        slides = {j: top_mix[:, j] for j in top} | {j: d for j, _, d in later}
+        self._dirs = slides
+        self._inv = {j: _reciprocals(d) for j, d in slides.items()}
         # the same numbers as Python lists for the one-vehicle path
-        self._mix_l = [[(j, float(mix[i, j])) for j in rows] for i in range(len(active))]
-        self._col_l = {j: [float(x) for x in mix[:, j]] for j in rows}
-        self._inv_l = {j: [(i, float(inv[i, j])) for i in range(len(active)) if inv[i, j] != 0.0] for j in rows}
-        self._top_l = [[(j, float(mix[i, j])) for j in top] for i in range(len(active))]
-        self._max_l = [float(x) for x in self.box_max]
+        self._mix_l = [[(j, float(mix[i, j])) for j in rows] for i in range(n)]
+        self._top_l = [[(j, float(top_mix[i, j])) for j in top] for i in range(n)]
+        self._later_l = [(j, [float(x) for x in row], [float(x) for x in d]) for j, row, d in later]
+        self._dir_l = {j: [float(x) for x in d] for j, d in slides.items()}
+        self._inv_l = {j: [(i, float(x)) for i, x in enumerate(inv) if x != 0.0] for j, inv in self._inv.items()}
 
     def fail(self, rotor: int) -> None:
         """Remove rotor ``rotor`` (0-based) and rebuild P. Raises ControlError if controls are lost."""
@@ -165,25 +183,29 @@ class Allocator:
             return om, ~ok
         seq = None
         for j in self._top:
-            term = u[:, j : j + 1] * mix[:, j]
+            term = u[:, j : j + 1] * self.top_mix[:, j]
             seq = term if seq is None else seq + term
         if seq is None:
             seq = np.zeros(lo.shape)
-        for j in self._steps:
+        for j in self._top:
             seq = self._slide(seq, j, lo, hi)
-        for j in self._later:
-            seq = seq + u[:, j : j + 1] * mix[:, j]
+        for j, row, d in self._later:
+            have = None
+            for i in range(len(row)):
+                term = seq[:, i] * row[i]
+                have = term if have is None else have + term
+            seq = seq + (u[:, j] - have)[:, None] * d
             seq = self._slide(seq, j, lo, hi)
         seq = np.minimum(np.maximum(seq, lo), hi)
         return np.where(ok[:, None], om, seq), ~ok
 
     def _gain(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         excess = np.minimum(om - lo, 0.0) + np.maximum(om - hi, 0.0)
-        k = -excess * self._inv[:, j]
+        k = -excess * self._inv[j]
         return np.minimum(k.min(axis=1), 0.0) + np.maximum(k.max(axis=1), 0.0)
 
     def _slide(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        col = self.mix[:, j]
+        col = self._dirs[j]
         om = om + self._gain(om, j, lo, hi)[:, None] * col
         return om + (0.5 * self._gain(om, j, lo, hi))[:, None] * col
 
@@ -209,12 +231,16 @@ class Allocator:
                 term = u[j] * p
                 acc = term if acc is None else acc + term
             seq.append(0.0 if acc is None else acc)
-        for j in self._steps:
+        for j in self._top:
             self._slide_list(seq, j, lo, hi)
-        for j in self._later:
-            col, uj = self._col_l[j], u[j]
+        for j, row, d in self._later_l:
+            have = None
+            for o, r in zip(seq, row, strict=True):
+                term = o * r
+                have = term if have is None else have + term
+            miss = u[j] - have
             for i in range(len(seq)):
-                seq[i] = seq[i] + uj * col[i]
+                seq[i] = seq[i] + miss * d[i]
             self._slide_list(seq, j, lo, hi)
         return [min(max(o, a), b) for o, a, b in zip(seq, lo, hi, strict=True)]
 
@@ -222,16 +248,20 @@ class Allocator:
         k_min = k_max = 0.0
         for i, inv in self._inv_l[j]:
             o = om[i]
-            excess = min(o - lo[i], 0.0) + max(o - hi[i], 0.0)
-            k = -excess * inv
+            if o < lo[i]:
+                k = (lo[i] - o) * inv  # the same number as the batch path's -(o - lo) * inv
+            elif o > hi[i]:
+                k = (hi[i] - o) * inv
+            else:
+                continue
             if k < k_min:
                 k_min = k
-            if k > k_max:
+            elif k > k_max:
                 k_max = k
         return k_min + k_max
 
     def _slide_list(self, om: list[float], j: int, lo: list[float], hi: list[float]) -> None:
-        col = self._col_l[j]
+        col = self._dir_l[j]
         g = self._gain_list(om, j, lo, hi)
         if g != 0.0:
             for i in range(len(om)):
@@ -240,3 +270,11 @@ class Allocator:
         if g != 0.0:
             for i in range(len(om)):
                 om[i] = om[i] + g * col[i]
+
+
+def _reciprocals(direction: np.ndarray) -> np.ndarray:
+    """1 / entry for the entries a slide may use (|entry| >= WEAK_ENTRY of the largest), else 0."""
+    out = np.zeros_like(direction)
+    big = np.abs(direction) >= WEAK_ENTRY * np.max(np.abs(direction))
+    out[big] = 1.0 / direction[big]
+    return out

@@ -118,6 +118,7 @@ class CascadeController:
         Raises :class:`~mjrotor.errors.ControlError` when the rotors left cannot control the
         vehicle; the message names the controls that are lost."""
         self.allocator.fail(rotor)
+        self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows
         self._rebuild_lag()
 
     def _rebuild_lag(self) -> None:

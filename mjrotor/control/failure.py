@@ -1,0 +1,39 @@
+"""A rotor failure, injected honestly into a closed-loop run.
+
+:class:`RotorFailure` wraps the controller as the policy the simulator calls. From ``time`` on,
+the failed rotor's command is forced to 0 *after* the controller has spoken (the plant side:
+the recorded commands, which the cross-check replays, carry the 0; the rotor's speed then
+decays with its motor lag). At ``time + detect_delay`` the controller is told, as failure
+detection would tell it, and rebuilds its allocation without that column
+(:meth:`~mjrotor.control.controller.CascadeController.fail_rotor`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..state import VehicleState
+from .controller import CascadeController
+
+TICK_TOLERANCE = 1e-9  # s
+
+
+class RotorFailure:
+    """Policy: ``controller`` with rotor ``rotor`` (0-based) failing at ``time`` (s)."""
+
+    def __init__(self, controller: CascadeController, rotor: int, time: float, detect_delay: float = 0.0) -> None:
+        self.controller = controller
+        self.period = controller.period
+        self.rotor = int(rotor)
+        self.time = float(time)
+        self.detect_time = self.time + float(detect_delay)
+        self.detected = False
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        if not self.detected and t >= self.detect_time - TICK_TOLERANCE:
+            self.controller.fail_rotor(self.rotor)
+            self.detected = True
+        out = self.controller(t, state)
+        if t >= self.time - TICK_TOLERANCE:
+            out[..., self.rotor] = 0.0
+        return out

@@ -1,0 +1,216 @@
+"""Closed-loop scenarios, registered with :func:`mjrotor.scenarios.register` on import.
+
+Every one flies :class:`~mjrotor.control.controller.CascadeController` at ``rate`` Hz (500 by
+default) on the airframe's physics step (1 kHz RK4 in the shipped files):
+
+* ``hover_hold`` - hold a hover under a 1 - cos gust of ``gust_force`` N (peak) lasting ``gust_duration`` s;
+* ``step_xyz`` - the setpoint jumps by (dx, dy, dz) = (1, 1, 1) m; per-axis step metrics;
+* ``step_yaw`` - the yaw setpoint jumps by ``yaw_deg``;
+* ``figure8`` - a figure-eight (lemniscate) at ``size`` m and ``period`` s per lap, ramped in and out;
+* ``motor_failure`` - rotor ``rotor`` (default: the highest-numbered) fails at ``fail_time``;
+* ``mission`` - take-off, a figure-eight, descent to a landing-height hover (the closed-loop default);
+* ``track`` - any reference: ``reference=FILE.yaml``, ``waypoints="x,y,z;..."`` or ``setpoint="x,y,z"``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..airframe import Airframe
+from ..disturbance import Disturbance
+from ..errors import InputError
+from ..scenarios import Scenario, ScenarioSetup, hover_start, register
+from ..trajectory import Trajectory
+from .allocator import Allocator
+from .controller import CascadeController
+from .failure import RotorFailure
+from .metrics import step_response, tilt_deg, tracking
+from .reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
+from .refspec import load_reference, setpoint_from_text, waypoints_from_text
+
+
+def _period(p: dict) -> float:
+    rate = p["rate"]
+    if not (math.isfinite(rate) and rate > 0):
+        raise InputError(f"rate must be a positive control rate in Hz, got {rate!r}")
+    return 1.0 / rate
+
+
+def _controller(af: Airframe, ref: Reference, p: dict) -> CascadeController:
+    return CascadeController(af, ref, period=_period(p))
+
+
+def _setup(af: Airframe, ref: Reference, p: dict, start=None, policy=None, **info) -> ScenarioSetup:
+    ctrl = _controller(af, ref, p)
+    initial = start or hover_start(af, p["height"])
+    info.update(reference=ref, controller=ctrl, gains=ctrl.gains.describe())
+    return ScenarioSetup(initial, policy(ctrl) if policy else ctrl, info.pop("disturbance", None), info)
+
+
+def _common(traj: Trajectory) -> dict:
+    return {"max_tilt_deg": float(tilt_deg(traj).max())}
+
+
+# -- hover_hold ----------------------------------------------------------------------------------
+def _hover_hold(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    gust = Disturbance(
+        force=(p["gust_force"] * math.cos(math.radians(p["gust_heading_deg"])),
+               p["gust_force"] * math.sin(math.radians(p["gust_heading_deg"])), 0.0),
+        profile="gust", start=p["gust_start"], duration=p["gust_duration"],
+    )
+    return _setup(af, Hold((0.0, 0.0, p["height"])), p, disturbance=gust)
+
+
+def _tracking_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    return {**tracking(traj, setup.info["reference"]), **_common(traj)}
+
+
+# -- steps ---------------------------------------------------------------------------------------
+def _step_xyz(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    h, t = p["height"], p["step_time"]
+    target = (p["dx"], p["dy"], h + p["dz"])
+    ref = Steps([(0.0, (0.0, 0.0, h), 0.0), (t, target, 0.0)])
+    return _setup(af, ref, p, start_point=(0.0, 0.0, h), target=target)
+
+
+def _step_xyz_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    start, target = setup.info["start_point"], setup.info["target"]
+    out: dict = {}
+    axes = [i for i in range(3) if target[i] != start[i]]
+    if not axes:
+        raise InputError("step_xyz: dx, dy and dz are all 0; nothing to step")
+    for i in axes:
+        r = step_response(traj.time, traj.position[:, i], p["step_time"], start[i], target[i])
+        for key, value in r.items():
+            out[f"{key}_{'xyz'[i]}"] = value
+    for key in ("overshoot_pct", "rise_time_s", "settling_time_s"):
+        out[key] = max(out[f"{key}_{'xyz'[i]}"] for i in axes)  # the worst axis (nan if one never settled)
+    out["final_position_error_m"] = float(np.linalg.norm(traj.position[-1] - np.array(target)))
+    return {**out, **_common(traj)}
+
+
+def _step_yaw(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    h, t = p["height"], p["step_time"]
+    yaw = math.radians(p["yaw_deg"])
+    if yaw == 0 or abs(p["yaw_deg"]) >= 180:
+        raise InputError(f"step_yaw: yaw_deg must be non-zero and within (-180, 180), got {p['yaw_deg']}")
+    ref = Steps([(0.0, (0.0, 0.0, h), 0.0), (t, (0.0, 0.0, h), yaw)])
+    return _setup(af, ref, p, target_yaw=yaw)
+
+
+def _step_yaw_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    yaw = np.unwrap(traj.euler[:, 2])
+    out = step_response(traj.time, yaw, p["step_time"], 0.0, setup.info["target_yaw"])
+    out["max_position_error_m"] = tracking(traj, setup.info["reference"])["max_position_error_m"]
+    return {**out, **_common(traj)}
+
+
+# -- figure8 -------------------------------------------------------------------------------------
+def _figure(p: dict, center) -> FigureEight:
+    return FigureEight(center, size=p["size"], period=p["period"], laps=p["laps"], ramp=p["ramp"])
+
+
+def _figure8(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    return _setup(af, _figure(p, (0.0, 0.0, p["height"])), p)
+
+
+def _figure8_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    out = _tracking_metrics(af, traj, setup, p)
+    out["max_speed_m_s"] = float(np.linalg.norm(traj.velocity, axis=1).max())
+    return out
+
+
+# -- motor_failure -------------------------------------------------------------------------------
+def _motor_failure(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    k = int(p["rotor"]) or af.n_rotors
+    if not 1 <= k <= af.n_rotors or k != p["rotor"] and p["rotor"] != 0:
+        raise InputError(f"motor_failure: rotor must be 1..{af.n_rotors} for {af.name} (0: the last), got {p['rotor']}")
+    # say so plainly before flying when the rotors left cannot control the vehicle (raises ControlError)
+    Allocator.for_airframe(af).fail(k - 1)
+    if p["fail_time"] < 0 or p["detect_delay"] < 0:
+        raise InputError("motor_failure: fail_time and detect_delay must be >= 0 s")
+    ref = Hold((0.0, 0.0, p["height"]))
+    return _setup(
+        af, ref, p, policy=lambda c: RotorFailure(c, k - 1, p["fail_time"], p["detect_delay"]), failed_rotor=k
+    )
+
+
+def _motor_failure_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    after = tracking(traj, setup.info["reference"], since=p["fail_time"])
+    i0 = int(np.searchsorted(traj.time, p["fail_time"] - 1e-12))
+    yaw = np.unwrap(traj.euler[:, 2])
+    return {
+        "failed_rotor": setup.info["failed_rotor"],
+        **after,
+        "yaw_drift_deg": float(np.degrees(np.max(np.abs(yaw[i0:] - yaw[i0])))),
+        "final_speed_m_s": float(np.linalg.norm(traj.velocity[-1])),
+        **_common(traj),
+    }
+
+
+# -- mission (the closed-loop default) -----------------------------------------------------------
+def mission_reference(p: dict) -> Reference:
+    """Take-off from the ground to ``height``, a figure-eight there, descent to ``land_height``."""
+    h, low = p["height"], p["land_height"]
+    up = Waypoints((0.0, 0.0, 0.0), [Waypoint((0.0, 0.0, h), duration=p["climb_time"], hold=0.5)])
+    fig = _figure(p, (0.0, 0.0, h))
+    down = Waypoints((0.0, 0.0, h), [Waypoint((0.0, 0.0, low), duration=p["climb_time"])])
+    return Chain([up, fig, down, Hold((0.0, 0.0, low))])
+
+
+def _mission(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    ref = mission_reference(p)
+    return _setup(af, ref, p, start=hover_start(af, 0.0))
+
+
+# -- track: any reference ------------------------------------------------------------------------
+def _track(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    start = (0.0, 0.0, p["height"])
+    given = [k for k in ("reference", "waypoints", "setpoint") if p[k]]
+    if len(given) != 1:
+        raise InputError("track: give exactly one of reference=FILE.yaml, waypoints='x,y,z;...' or setpoint='x,y,z'")
+    if p["reference"]:
+        ref = load_reference(p["reference"], start)
+    elif p["waypoints"]:
+        ref = waypoints_from_text(p["waypoints"], start, speed=p["speed"], hold=p["hold"])
+    else:
+        ref = setpoint_from_text(p["setpoint"])
+    return _setup(af, ref, p, end=end_point(ref))
+
+
+BASE = {"height": 1.0, "rate": 500.0}
+
+register(Scenario(
+    "hover_hold", "closed loop: hold a hover under a 1 N, 0.5 s (1 - cos) gust", 2.5, _hover_hold,
+    {**BASE, "gust_force": 1.0, "gust_heading_deg": 0.0, "gust_start": 0.5, "gust_duration": 0.5},
+    _tracking_metrics, closed_loop=True,
+))
+register(Scenario(
+    "step_xyz", "closed loop: setpoint step of (dx, dy, dz) = (1, 1, 1) m", 3.0, _step_xyz,
+    {**BASE, "dx": 1.0, "dy": 1.0, "dz": 1.0, "step_time": 0.5}, _step_xyz_metrics, closed_loop=True,
+))
+register(Scenario(
+    "step_yaw", "closed loop: yaw setpoint step", 3.0, _step_yaw,
+    {**BASE, "yaw_deg": 90.0, "step_time": 0.5}, _step_yaw_metrics, closed_loop=True,
+))
+register(Scenario(
+    "figure8", "closed loop: figure-eight tracking", 8.0, _figure8,
+    {**BASE, "size": 1.0, "period": 5.0, "laps": 1.0, "ramp": 2.0}, _figure8_metrics, closed_loop=True,
+))
+register(Scenario(
+    "motor_failure", "closed loop: a rotor fails (default the highest-numbered) at fail_time", 5.0, _motor_failure,
+    {**BASE, "rotor": 0, "fail_time": 2.0, "detect_delay": 0.05}, _motor_failure_metrics, closed_loop=True,
+))
+register(Scenario(
+    "mission", "closed loop: take-off, figure-eight, descent to landing-height hover", 14.0, _mission,
+    {**BASE, "height": 1.5, "land_height": 0.3, "climb_time": 2.5, "size": 1.0, "period": 5.0, "laps": 1.0,
+     "ramp": 2.0},
+    _tracking_metrics, closed_loop=True,
+))
+register(Scenario(
+    "track", "closed loop: a reference from reference=FILE.yaml, waypoints='x,y,z;...' or setpoint='x,y,z'", 10.0,
+    _track, {**BASE, "reference": "", "waypoints": "", "setpoint": "", "speed": 1.0, "hold": 0.0},
+    _tracking_metrics, closed_loop=True,
+))
