@@ -125,7 +125,7 @@ def _figure8_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: di
 # -- motor_failure -------------------------------------------------------------------------------
 def _motor_failure(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     k = int(p["rotor"]) or af.n_rotors
-    if not 1 <= k <= af.n_rotors or k != p["rotor"] and p["rotor"] != 0:
+    if not 1 <= k <= af.n_rotors:
         raise InputError(f"motor_failure: rotor must be 1..{af.n_rotors} for {af.name} (0: the last), got {p['rotor']}")
     # say so plainly before flying when the rotors left cannot control the vehicle (raises ControlError)
     Allocator.for_airframe(af).fail(k - 1)
