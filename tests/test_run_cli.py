@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -190,3 +191,19 @@ def test_closed_loop_run_records_its_target(tmp_path, capsys):
     t, target = rec.scalars("timeseries/position/target")
     assert target.shape == (data["steps"] + 1, 3) and np.all(np.isfinite(target))
     assert "/docs/controller" in rec.entities
+
+
+def test_same_command_same_recording(tmp_path, capsys):
+    args = ["x4", "--scenario", "spin_up", "--duration", "0.2", "--out", str(tmp_path / "o"), "--no-crosscheck"]
+    assert run.main(args) == 0
+    first = tmp_path / "first.rrd"
+    (tmp_path / "o" / "x4_spin_up.rrd").rename(first)
+    assert run.main(args) == 0
+    capsys.readouterr()
+    rerun = Path(sys.executable).with_name("rerun")
+    env = {"XDG_CONFIG_HOME": str(tmp_path / "cfg"), "XDG_DATA_HOME": str(tmp_path / "data"), "HOME": str(tmp_path)}
+    res = subprocess.run(
+        [str(rerun), "rrd", "compare", str(first), str(tmp_path / "o" / "x4_spin_up.rrd")],
+        capture_output=True, text=True, env={**os.environ, **env}, timeout=60,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout[-1500:] + res.stderr[-1500:]
