@@ -5,8 +5,9 @@
 #     battery discharge with voltage sag);
 #   * Fig. 7: the open-loop max-thrust climb (metric.climb_height_m against the closed form
 #     metric.predicted_climb_height_m, and analysis.max_vertical_acceleration_m_s2);
-#   * agility: open-loop torque steps about each axis (metric.measured_mean_angular_accel_rad_s2)
-#     and the torque authority over the inertia (analysis.max_*_acceleration_rad_s2).
+#   * agility: open-loop torque steps in roll and pitch (metric.measured_mean_angular_accel_rad_s2),
+#     a yaw spin-up (metric.measured_yaw_accel_rad_s2) and the torque authority over the inertia
+#     (analysis.max_*_acceleration_rad_s2).
 # Every flight is cross-checked against the analytic Newton-Euler model (crosscheck.*).
 #
 #   python -m mjrotor.sweep scripts/sweeps/paper.yaml --out sweeps/paper
@@ -29,4 +30,4 @@ scenarios:
   - {name: climb_max, duration: 1.0}  # Fig. 7
   - {name: step_roll, duration: 1.0}
   - {name: step_pitch, duration: 1.0}
-  - {name: step_yaw, duration: 1.0}
+  - {name: spin_up, duration: 1.0}    # yaw: constant allocated yaw torque from rest (open loop)

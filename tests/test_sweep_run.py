@@ -1,0 +1,196 @@
+"""Sweeps end to end: the (reduced) paper sweep, SIGKILL and resume, Ray against local, batches.
+
+The paper sweep here is scripts/sweeps/paper.yaml reduced to keep the suite fast on two cores:
+2 single layouts x 2 propellers and 1 coaxial layout x 2 pairs, 0.3 s flights (the full sweep:
+5 layouts, 20 designs, 80 runs of 1 s, ~20 s on this machine; README, "Sweeps").
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.csv as pcsv
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from mjrotor.sweep import expand, load_sweep, run_sweep
+from mjrotor.sweep.results import comparable
+from mjrotor.sweep.runner import Task, run_task
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scripts" / "sweeps" / "paper.yaml"
+N_REDUCED = (2 * 2 + 1 * 2) * 4
+
+
+def reduced_paper(folder: Path) -> Path:
+    data = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    single, coax = data["grids"]
+    single.update(airframes=["x4", "h6"], propellers=["4045_2_BN", "5030_2"])
+    coax.update(airframes=["y6"], propellers=["5030_2/5030_2", "5030_2/5040_2"])
+    for s in data["scenarios"]:
+        s["duration"] = 0.3
+        if s["name"].startswith("step_"):
+            s["params"] = {"step_time": 0.1}
+    path = folder / "paper_reduced.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def sweep_cmd(spec: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "mjrotor.sweep", str(spec), "--out", str(out), "--jobs", "2", *extra]
+
+
+def same_rows(a, b) -> None:
+    """Equal tables (timings aside), NaN equal to NaN: bit-identical metrics."""
+    a, b = comparable(a), comparable(b)
+    assert a.column_names == b.column_names
+    assert a.num_rows == b.num_rows
+    for name in a.column_names:
+        for x, y in zip(a[name].to_pylist(), b[name].to_pylist(), strict=True):
+            both_nan = isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)
+            assert both_nan or x == y, (name, x, y)
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("paper")
+    spec = reduced_paper(folder)
+    out = folder / "out"
+    proc = subprocess.run(sweep_cmd(spec, out, "-q"), capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return spec, out, proc
+
+
+def test_paper_sweep_end_to_end(paper_run):
+    spec, out, proc = paper_run
+    assert proc.returncode == 0, proc.stderr
+    table = pq.read_table(out / "results.parquet")
+    assert table.num_rows == N_REDUCED
+    assert table.column_names[0] == "run_id"
+    assert len(set(table["run_id"].to_pylist())) == N_REDUCED
+    assert set(table["status"].to_pylist()) == {"ok"}
+    assert pcsv.read_csv(out / "results.csv").num_rows == N_REDUCED
+    assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "hover autonomy" in proc.stdout and "hover autonomy" in (out / "summary.txt").read_text()
+    rows = table.to_pylist()
+    # every flight agrees with the analytic Newton-Euler model
+    assert max(r["crosscheck.max_position_error_m"] for r in rows) < 1e-9
+    # Fig. 7: the simulated max-thrust climb is the closed form with motor lag
+    for r in (r for r in rows if r["scenario"] == "climb_max"):
+        assert r["metric.climb_height_m"] == pytest.approx(r["metric.predicted_climb_height_m"], rel=1e-6)
+        assert r["metric.climb_height_m"] > 0.1
+    # Tables 2-3: the shape the paper reports - with the same propeller, the flat hexarotor
+    # hovers longer than the coaxial Y6 (six motors each)
+    auto = {(r["airframe"], r["propeller"], r["propeller_bottom"]): r["analysis.autonomy_min"] for r in rows}
+    assert auto[("h6", "5030_2", None)] > auto[("y6", "5030_2", "5030_2")] > 0
+    # the torque steps turn the vehicle about the commanded axis
+    roll = [r for r in rows if r["scenario"] == "step_roll"]
+    assert all(r["metric.measured_mean_angular_accel_rad_s2"] > 0 for r in roll)
+
+
+def test_sigkill_half_way_then_resume_gives_the_same_table(paper_run, tmp_path):
+    spec, full_out, _ = paper_run
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        sweep_cmd(spec, out, "-q", "--no-plot"),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((out / "parts").glob("part-*.parquet"))) < 2:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # the pool's workers too
+        except ProcessLookupError:
+            pass
+    done = sum(pq.read_table(p).num_rows for p in (out / "parts").glob("part-*.parquet"))
+    assert 0 < done < N_REDUCED, f"killed after {done} of {N_REDUCED} runs: not half-way"
+    again = subprocess.run(sweep_cmd(spec, out, "-q"), capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert again.returncode == 0, again.stderr
+    ran, skipped = map(int, re.search(r"ran (\d+) \(0 failed\), (\d+) already done", again.stdout).groups())
+    assert (ran, skipped) == (N_REDUCED - done, done)
+    resumed = pq.read_table(out / "results.parquet")
+    assert sorted(resumed["run_id"].to_pylist()) == sorted(set(resumed["run_id"].to_pylist()))
+    same_rows(resumed, pq.read_table(full_out / "results.parquet"))
+    assert not list(out.rglob(".*.part"))  # no temporary file left behind
+
+
+def test_ray_results_equal_local(paper_run, tmp_path):
+    ray = pytest.importorskip("ray")
+    spec, full_out, _ = paper_run
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        report = run_sweep(spec, tmp_path / "ray", executor="ray", jobs=2, progress=False, plot=False)
+    finally:
+        ray.shutdown()
+    assert report.executor.startswith("ray") and report.ran == N_REDUCED
+    same_rows(report.table, pq.read_table(full_out / "results.parquet"))
+
+
+def _rows(points, backend: str, chunk: int) -> list[dict]:
+    rows = []
+    for i in range(0, len(points), chunk):
+        rows += run_task(Task(tuple(points[i : i + chunk]), backend)).rows
+    return [{k: v for k, v in r.items() if not k.startswith("time_")} for r in rows]
+
+
+def test_batched_groups_match_single_runs(tmp_path):
+    spec = tmp_path / "b.yaml"
+    spec.write_text(
+        "airframes: [x4]\npropellers: ['5030_2', '5040_2', '4045_3_BN']\n"
+        "fields: {propulsion.rotor_inertia: [0.0, 5.0e-6]}\n"
+        "scenarios: [{name: gust, duration: 0.3}, {name: step_roll, duration: 0.3}]\n"
+    )
+    points = expand(load_sweep(spec))
+    roll = [p for p in points if p.backend == "rollout"]
+    batch = [p for p in points if p.backend == "batch"]
+    assert len(roll) == len(batch) == 6  # J_TP = 0: one mujoco.rollout; J_TP > 0: mujoco.batch
+    # mujoco.rollout over several models gives exactly the Simulator's own single rollout
+    singles = _rows(roll, "single", 1)
+    assert _rows(roll, "rollout", 6) == [{**r, "sim_path": "rollout"} for r in singles]
+    # a batch's results do not depend on its companions, so chunking and resuming are free
+    gust = [p for p in batch if p.scenario == "gust"]
+    assert _rows(gust, "batch", 3) == _rows(gust, "batch", 1)
+    # and agree with single runs to rounding (MuJoCo accumulates time, a batch computes t0 + k dt)
+    for b, s in zip(_rows(batch, "batch", 3), _rows(batch, "single", 1), strict=True):
+        assert b["sim_path"] == "batch" and s["sim_path"] == "single"
+        for k, v in b.items():
+            if isinstance(v, float) and k.startswith("metric."):
+                assert np.isclose(v, s[k], rtol=1e-9, atol=1e-12), k
+
+
+def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    spec = tmp_path / "fail.yaml"
+    spec.write_text(
+        "airframes: [x4]\nfields: {mass: [0.5, 0.01]}\n"  # 10 g: T/W 184 leaves the 10 km box
+        "scenarios: [{name: climb_max, duration: 1.0}]\n"
+    )
+    out = tmp_path / "out"
+    report = run_sweep(spec, out, jobs=1, record="failed", progress=False, plot=False)
+    rows = {r["field.mass"]: r for r in report.table.to_pylist()}
+    assert rows[0.5]["status"] == "ok" and rows[0.5]["recording"] is None
+    bad = rows[0.01]
+    assert bad["status"] == "failed" and "diverged" in bad["error"] and "bounding box" in bad["error"]
+    assert bad["analysis.thrust_to_weight"] > 100  # the analyses still ran
+    assert (out / bad["recording"]).stat().st_size > 0  # the way to the divergence, as .rrd
+    assert report.n_failed == 1
+    again = run_sweep(spec, out, jobs=1, progress=False, plot=False)
+    assert (again.ran, again.skipped) == (0, 2)
+    retry = run_sweep(spec, out, jobs=1, retry_failed=True, progress=False, plot=False)
+    assert (retry.ran, retry.table.num_rows) == (1, 2)
