@@ -43,15 +43,12 @@ def _positive_float(flag: str):
     return parse
 
 
-def _param(text: str) -> tuple[str, Any]:
+def _param(text: str) -> tuple[str, str]:
+    """KEY=VALUE; the value stays text here and takes the type of the parameter's default later."""
     key, sep, raw = text.partition("=")
     if not sep or not key.strip():
         raise argparse.ArgumentTypeError(f"--param takes KEY=VALUE, got {text!r}")
-    try:
-        value = json.loads(raw)  # numbers, true/false, quoted strings
-    except ValueError:
-        value = raw
-    return key.strip(), value
+    return key.strip(), raw
 
 
 def build_parser() -> argparse.ArgumentParser:

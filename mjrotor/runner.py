@@ -8,6 +8,7 @@ cross-check :mod:`mjrotor.crosscheck`, the file :mod:`mjrotor.recording`.
 
 from __future__ import annotations
 
+import json
 import os
 import random
 import shlex
@@ -83,10 +84,32 @@ def seed_everything(seed: int) -> None:
     np.random.seed(seed % 2**32)
 
 
+TRUE_WORDS, FALSE_WORDS = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+
+
+def coerce_param(scenario: str, key: str, default: Any, text: str) -> Any:
+    """A ``--param`` text as the type of the parameter's default: bool words, numbers (converted by
+    :meth:`~mjrotor.scenarios.Scenario.params`), strings kept as typed; JSON for anything else."""
+    if isinstance(default, bool):
+        word = text.strip().lower()
+        if word in TRUE_WORDS or word in FALSE_WORDS:
+            return word in TRUE_WORDS
+        raise InputError(f"scenario {scenario!r} parameter {key!r}: expected true or false, got {text!r}")
+    if isinstance(default, (int, float, str)):
+        return text
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
 def scenario_params(options: RunOptions) -> dict[str, Any]:
     """``--param`` values, plus ``--seed`` for scenarios that take a seed parameter."""
     sc = get_scenario(options.scenario)
-    params = dict(options.params)
+    params = {
+        key: coerce_param(sc.name, key, sc.defaults.get(key), value) if isinstance(value, str) else value
+        for key, value in options.params.items()
+    }
     if "seed" in sc.defaults and "seed" not in params:
         params["seed"] = options.seed
     sc.params(params)  # unknown keys and bad numbers fail here, before any work

@@ -207,3 +207,15 @@ def test_same_command_same_recording(tmp_path, capsys):
         capture_output=True, text=True, env={**os.environ, **env}, timeout=60,
     )  # fmt: skip
     assert res.returncode == 0, res.stdout[-1500:] + res.stderr[-1500:]
+
+
+def test_param_text_takes_the_default_type():
+    from mjrotor.errors import InputError
+    from mjrotor.runner import coerce_param
+
+    assert coerce_param("s", "flag", False, "yes") is True and coerce_param("s", "flag", True, "0") is False
+    with pytest.raises(InputError, match="expected true or false"):
+        coerce_param("s", "flag", False, "maybe")
+    assert coerce_param("s", "setpoint", "", "1") == "1"  # a string parameter stays a string
+    assert coerce_param("s", "height", 1.0, "2.5") == "2.5"  # numbers: converted by Scenario.params
+    assert coerce_param("s", "gains", None, "[1, 2]") == [1, 2]
