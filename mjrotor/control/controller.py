@@ -85,6 +85,7 @@ class CascadeController:
         k_z = _law(g.pos_z, 0.5 * min(g.acc_up_max, g.acc_down_max))
         laws = [_law(float(g.att[i]), 0.5 * float(g.ang_acc_max[i])) for i in range(3)]
         I = airframe.inertia
+        self._diagonal_inertia = not np.any(I - np.diag(np.diag(I)))
         self._c = (
             airframe.mass,
             GRAVITY,
@@ -107,6 +108,9 @@ class CascadeController:
         coef = airframe.rotor_inertias * -airframe.spins
         self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
         self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
+        self._gyro_flat = not np.any(self._gyro[:2])
+        self._gyro_z = [(i, gz) for i, _, _, gz in self._gyro_l]
+        self._yaw, self._cy, self._sy = 0.0, 1.0, 0.0
         self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
         self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
         self._rebuild_lag()
@@ -149,17 +153,26 @@ class CascadeController:
         oa = state.rotor_omega2.tolist()
         sqrt = math.sqrt
         hx = hy = hz = 0.0
-        for i, gx, gy, gz in self._gyro_l:
-            w = sqrt(max(oa[i], 0.0))
-            hx, hy, hz = hx + gx * w, hy + gy * w, hz + gz * w
+        if self._gyro_flat:
+            for i, gz in self._gyro_z:
+                o = oa[i]
+                hz += gz * sqrt(o if o > 0.0 else 0.0)
+        else:
+            for i, gx, gy, gz in self._gyro_l:
+                o = oa[i]
+                w = sqrt(o if o > 0.0 else 0.0)
+                hx, hy, hz = hx + gx * w, hy + gy * w, hz + gz * w
         yaw = ref[9]
-        r = (*ref[:9], math.cos(yaw), math.sin(yaw), ref[10])
+        if yaw != self._yaw:  # cos/sin of the reference yaw, cached while it holds
+            self._yaw, self._cy, self._sy = yaw, math.cos(yaw), math.sin(yaw)
+        r = (*ref[:9], self._cy, self._sy, ref[10])
         u = self._core(SCALAR, s, r, hx, hy, hz)
         des = self.allocator.allocate_list(u, self._lo_l, self._hi_l)
         out = [0.0] * self.n_rotors
         for (i, k, top), d in zip(self._lag_l, des, strict=True):
             a = oa[i]
-            out[i] = min(max(a + k * (d - a), 0.0), top)
+            v = a + k * (d - a)
+            out[i] = 0.0 if v < 0.0 else (top if v > top else v)
         self.last_u, self.last_omega2_des = u, des
         return np.array(out)
 
@@ -191,7 +204,7 @@ class CascadeController:
          i00, i01, i02, i10, i11, i12, i20, i21, i22) = self._c
         px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = s
         rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, cy, sy, yaw_rate = r
-        sqrt, where, mn, mx = xp.sqrt, xp.where, xp.minimum, xp.maximum
+        sqrt, where, mn, mx, law = xp.sqrt, xp.where, xp.minimum, xp.maximum, xp.law
         # attitude R (body -> E-frame) from the quaternion
         xx, yy, zz = qx * qx, qy * qy, qz * qz
         xy, xz, yz, wxq, wyq, wzq = qx * qy, qx * qz, qy * qz, qw * qx, qw * qy, qw * qz
@@ -201,13 +214,11 @@ class CascadeController:
         # 1. position -> velocity setpoint (square-root law, horizontal and vertical)
         ex, ey, ez = rpx - px, rpy - py, rpz - pz
         d = sqrt(ex * ex + ey * ey)
-        spd = mn(where(d <= dlxy, kxy * d, sqrt(mx(a2xy * (d - hdxy), 0.0))), vmxy) / mx(d, EPS)
-        dz = abs(ez)
-        spz = mn(where(dz <= dlz, kz * dz, sqrt(mx(a2z * (dz - hdz), 0.0))), vmz) / mx(dz, EPS)
+        spd = law(d, kxy, dlxy, a2xy, hdxy, vmxy) / mx(d, EPS)
         # 2. velocity -> acceleration setpoint -> desired force
         asx = rax + kvxy * (rvx + spd * ex - vx)
         asy = ray + kvxy * (rvy + spd * ey - vy)
-        asz = mn(mx(raz + kvz * (rvz + spz * ez - vz), -adown), aup)
+        asz = mn(mx(raz + kvz * (rvz + law(ez, kz, dlz, a2z, hdz, vmz) - vz), -adown), aup)
         scale = mn(amxy / mx(sqrt(asx * asx + asy * asy), EPS), 1.0)
         fz = m * (asz + g)
         fx, fy = m * asx * scale, m * asy * scale
@@ -235,20 +246,23 @@ class CascadeController:
         ratio = xp.atan2(sn, 0.5 * (M00 + M11 + M22 - 1.0)) / mx(sn, EPS)
         ratio = where(sn > 1e-9, ratio, 1.0)
         e0, e1, e2 = e0 * ratio, e1 * ratio, e2 * ratio
-        a0, a1, a2 = abs(e0), abs(e1), abs(e2)
-        w0 = -mn(where(a0 <= dl0, k0 * a0, sqrt(mx(a20 * (a0 - hd0), 0.0))), rm0) * e0 / mx(a0, EPS)
-        w1 = -mn(where(a1 <= dl1, k1 * a1, sqrt(mx(a21 * (a1 - hd1), 0.0))), rm1) * e1 / mx(a1, EPS)
-        w2 = -mn(where(a2 <= dl2, k2 * a2, sqrt(mx(a22 * (a2 - hd2), 0.0))), rm2) * e2 / mx(a2, EPS)
-        w0, w1, w2 = w0 + yaw_rate * R20, w1 + yaw_rate * R21, w2 + yaw_rate * R22
+        w0 = yaw_rate * R20 - law(e0, k0, dl0, a20, hd0, rm0)
+        w1 = yaw_rate * R21 - law(e1, k1, dl1, a21, hd1, rm1)
+        w2 = yaw_rate * R22 - law(e2, k2, dl2, a22, hd2, rm2)
         # 5. rate error -> angular acceleration -> torque (Euler and gyroscopic terms cancelled)
         al0, al1, al2 = kw0 * (w0 - wx), kw1 * (w1 - wy), kw2 * (w2 - wz)
-        Iw0 = i00 * wx + i01 * wy + i02 * wz
-        Iw1 = i10 * wx + i11 * wy + i12 * wz
-        Iw2 = i20 * wx + i21 * wy + i22 * wz
-        Lx, Ly, Lz = Iw0 + hx, Iw1 + hy, Iw2 + hz
-        tx = i00 * al0 + i01 * al1 + i02 * al2 + (wy * Lz - wz * Ly)
-        ty = i10 * al0 + i11 * al1 + i12 * al2 + (wz * Lx - wx * Lz)
-        tz = i20 * al0 + i21 * al1 + i22 * al2 + (wx * Ly - wy * Lx)
+        if self._diagonal_inertia:  # principal axes (every shipped airframe): 12 products fewer
+            Lx, Ly, Lz = i00 * wx + hx, i11 * wy + hy, i22 * wz + hz
+            tx = i00 * al0 + (wy * Lz - wz * Ly)
+            ty = i11 * al1 + (wz * Lx - wx * Lz)
+            tz = i22 * al2 + (wx * Ly - wy * Lx)
+        else:
+            Lx = i00 * wx + i01 * wy + i02 * wz + hx
+            Ly = i10 * wx + i11 * wy + i12 * wz + hy
+            Lz = i20 * wx + i21 * wy + i22 * wz + hz
+            tx = i00 * al0 + i01 * al1 + i02 * al2 + (wy * Lz - wz * Ly)
+            ty = i10 * al0 + i11 * al1 + i12 * al2 + (wz * Lx - wx * Lz)
+            tz = i20 * al0 + i21 * al1 + i22 * al2 + (wx * Ly - wy * Lx)
         thrust = fx * R02 + fy * R12 + fz * R22
         if self.full_actuation:
             return [fx * R00 + fy * R10 + fz * R20, fx * R01 + fy * R11 + fz * R21, thrust, tx, ty, tz]
