@@ -169,45 +169,68 @@ class Allocator:
             return AllocationResult(full[0], achieved[0], sat[0])
         return AllocationResult(full, achieved, sat)
 
-    def allocate_active(self, u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The batch core: u (B, 6), box (B, n_active) -> (Omega of the active rotors, saturated (B,))."""
-        mix = self.mix
+    def allocate_active(
+        self, u: np.ndarray, lo: np.ndarray | None = None, hi: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The batch core: u (B, 6), box (B, n_active) (None: [0, w_max^2]) -> (Omega of the active
+        rotors (B, n_active), saturated (B,))."""
+        B, n = u.shape[0], len(self.active)
+        lo_t = None if lo is None else np.ascontiguousarray(np.broadcast_to(lo, (B, n)).T)
+        hi_t = None if hi is None else np.ascontiguousarray(np.broadcast_to(hi, (B, n)).T)
+        om_t, sat = self.allocate_t(np.ascontiguousarray(u.T), lo_t, hi_t)
+        return om_t.T, sat
+
+    def allocate_t(
+        self, u_t: np.ndarray, lo_t: np.ndarray | None = None, hi_t: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The same on transposed arrays, rotor-major: u_t (6, B), box (n_active, B) -> (n_active, B).
+
+        Rotor-major keeps every per-rotor row contiguous and every reduction over rotors fast
+        (numpy reduces a short inner axis some 20x slower than a leading one)."""
+        lo = 0.0 if lo_t is None else lo_t
+        hi = self.box_max[:, None] if hi_t is None else hi_t
         om = None
         for j in self.rows:
-            term = u[:, j : j + 1] * mix[:, j]
+            term = self.mix[:, j, None] * u_t[j]
             om = term if om is None else om + term
         if om is None:
-            om = np.zeros(lo.shape)
-        ok = np.all((om >= lo) & (om <= hi), axis=1)
+            om = np.zeros((len(self.active), u_t.shape[1]))
+        ok = np.logical_and.reduce((om >= lo) & (om <= hi), axis=0)
         if ok.all():
             return om, ~ok
+        bad = np.flatnonzero(~ok)  # desaturate only the vehicles that need it
+        pick = lambda box: box if np.ndim(box) == 0 or box.shape[1] == 1 else box[:, bad]  # noqa: E731
+        om[:, bad] = self._sequential(u_t[:, bad], pick(lo), pick(hi))
+        return om, ~ok
+
+    def _sequential(self, u: np.ndarray, lo, hi) -> np.ndarray:
+        """Steps 2-4 of the module docstring, rotor-major: u (6, b) -> Omega (n_active, b)."""
         seq = None
         for j in self._top:
-            term = u[:, j : j + 1] * self.top_mix[:, j]
+            term = self.top_mix[:, j, None] * u[j]
             seq = term if seq is None else seq + term
         if seq is None:
-            seq = np.zeros(lo.shape)
+            seq = np.zeros((len(self.active), u.shape[1]))
         for j in self._top:
             seq = self._slide(seq, j, lo, hi)
         for j, row, d in self._later:
             have = None
             for i in range(len(row)):
-                term = seq[:, i] * row[i]
+                term = seq[i] * row[i]
                 have = term if have is None else have + term
-            seq = seq + (u[:, j] - have)[:, None] * d
+            seq = seq + (u[j] - have) * d[:, None]
             seq = self._slide(seq, j, lo, hi)
-        seq = np.minimum(np.maximum(seq, lo), hi)
-        return np.where(ok[:, None], om, seq), ~ok
+        return np.minimum(np.maximum(seq, lo), hi)
 
-    def _gain(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    def _gain(self, om: np.ndarray, j: int, lo, hi) -> np.ndarray:
         excess = np.minimum(om - lo, 0.0) + np.maximum(om - hi, 0.0)
-        k = -excess * self._inv[j]
-        return np.minimum(k.min(axis=1), 0.0) + np.maximum(k.max(axis=1), 0.0)
+        k = -excess * self._inv[j][:, None]
+        return np.minimum(np.minimum.reduce(k, axis=0), 0.0) + np.maximum(np.maximum.reduce(k, axis=0), 0.0)
 
-    def _slide(self, om: np.ndarray, j: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        col = self._dirs[j]
-        om = om + self._gain(om, j, lo, hi)[:, None] * col
-        return om + (0.5 * self._gain(om, j, lo, hi))[:, None] * col
+    def _slide(self, om: np.ndarray, j: int, lo, hi) -> np.ndarray:
+        col = self._dirs[j][:, None]
+        om = om + self._gain(om, j, lo, hi) * col
+        return om + (0.5 * self._gain(om, j, lo, hi)) * col
 
     # -- allocating, one vehicle (pure Python, same operations) -----------------------------------
     def allocate_list(self, u: list[float], lo: list[float], hi: list[float]) -> list[float]:

@@ -188,13 +188,12 @@ class CascadeController:
         r = (*ref[:9], np.cos(yaw), np.sin(yaw), ref[10])
         u = self._core(VECTOR, s, r, h[:, 0], h[:, 1], h[:, 2])
         B = pos.shape[0]
-        u_arr = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=1)
-        a = oa[:, self._act]
-        box = (B, len(self._act))
-        des, _ = self.allocator.allocate_active(u_arr, np.zeros(box), np.broadcast_to(self._top, box))
+        u_t = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=0)  # (6, B)
+        des, _ = self.allocator.allocate_t(u_t)  # (n_active, B)
+        a = oa[:, self._act].T
         out = np.zeros((B, self.n_rotors))
-        out[:, self._act] = np.minimum(np.maximum(a + self._k * (des - a), 0.0), self._top)
-        self.last_u, self.last_omega2_des = u_arr, des
+        out[:, self._act] = np.minimum(np.maximum(a + self._k[:, None] * (des - a), 0.0), self._top[:, None]).T
+        self.last_u, self.last_omega2_des = u_t.T, des.T
         return out
 
     # -- the math, once for both paths ------------------------------------------------------------

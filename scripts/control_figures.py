@@ -1,0 +1,49 @@
+"""The closed-loop figures of the README, for every shipped airframe (one controller, no tuning).
+
+    python scripts/control_figures.py            # a Markdown table
+"""
+
+from __future__ import annotations
+
+import sys
+
+import mjrotor
+from mjrotor.airframe import shipped_airframes
+from mjrotor.errors import MjrotorError
+from mjrotor.flight import fly
+
+
+def row(name: str) -> list[str]:
+    af = mjrotor.load_airframe(name)
+    hover = fly(af, "hover_hold", with_crosscheck=False).metrics
+    step = fly(af, "step_xyz", with_crosscheck=False).metrics
+    fig = fly(af, "figure8", with_crosscheck=False).metrics
+    try:
+        fail = fly(af, "motor_failure", with_crosscheck=False).metrics
+        failure = f"{100 * fail['max_position_error_m']:.1f} cm, yaw drift {fail['yaw_drift_deg']:.0f} deg"
+        if fail["final_position_error_m"] > 0.5:
+            failure = f"lost: {fail['final_position_error_m']:.0f} m off at the end"
+    except MjrotorError as exc:
+        failure = "refused: " + str(exc).split(": ", 1)[1].split(" (")[0]
+    return [
+        name,
+        f"{100 * hover['max_position_error_m']:.1f} cm",
+        f"{step['overshoot_pct']:.1f} %",
+        f"{step['rise_time_s']:.2f} / {step['settling_time_s']:.2f} s",
+        f"{1000 * fig['rmse_position_m']:.1f} mm",
+        failure,
+    ]
+
+
+def main() -> int:
+    head = ["airframe", "hover_hold max error", "step_xyz overshoot", "rise / 2 % settling", "figure8 RMSE",
+            "motor_failure (last rotor, 50 ms detection)"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for name in shipped_airframes():
+        print("| " + " | ".join(row(name)) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
