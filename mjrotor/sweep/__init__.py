@@ -14,12 +14,37 @@ One module per job:
 * :mod:`.results` - crash-safe parts, the compacted Parquet table and its CSV;
 * :mod:`.tables`, :mod:`.summary`, :mod:`.plot` - what a person reads at the end;
 * :mod:`.driver` - :func:`run_sweep`, tying it together; :mod:`.cli` - the command line.
+
+Names are imported lazily (PEP 562): a worker process imports only what it runs.
 """
 
 from __future__ import annotations
 
-from .driver import SweepReport, run_sweep
-from .points import RunPoint
-from .spec import SweepError, SweepSpec, expand, load_sweep, parse_sweep
+import importlib
+from typing import Any
 
-__all__ = ["RunPoint", "SweepError", "SweepReport", "SweepSpec", "expand", "load_sweep", "parse_sweep", "run_sweep"]
+_EXPORTS = {
+    "RunPoint": "points",
+    "SweepError": "spec",
+    "SweepReport": "driver",
+    "SweepSpec": "spec",
+    "expand": "spec",
+    "load_sweep": "spec",
+    "parse_sweep": "spec",
+    "run_sweep": "driver",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mjrotor.sweep' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -94,7 +94,11 @@ def fly_rollout_group(
     one model). A point whose states look wrong (non-finite, out of bounds) is flown again by
     the Simulator itself, which raises its usual :class:`SimulationError`.
     """
-    sims = [Simulator(af) for af in airframes]
+    built: dict[int, Simulator] = {}  # one model per distinct airframe
+    for af in airframes:
+        if id(af) not in built:
+            built[id(af)] = Simulator(af)
+    sims = [built[id(af)] for af in airframes]
     n_steps = {steps_for(dur, sim.dt) for dur, sim in zip(durations, sims, strict=True)}
     if len(n_steps) != 1:
         raise ValueError("a rollout group needs one number of steps")

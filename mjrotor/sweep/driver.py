@@ -94,9 +94,9 @@ def run_sweep(
             raise InputError("--record needs mjrotor.recording, which is not installed") from None
     from .local import default_jobs
 
-    jobs = jobs or default_jobs()
-    if jobs < 1:
+    if jobs is not None and jobs < 1:
         raise InputError(f"--jobs must be >= 1, got {jobs}")
+    jobs = jobs or default_jobs()
     runner = make_executor(executor, jobs, address)
     out = Path(out) if out is not None else Path("sweeps") / spec.name
     with ResultStore(out) as store:

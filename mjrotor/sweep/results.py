@@ -129,7 +129,7 @@ class ResultStore:
         tables = [t for t in (_read(p) for p in self.part_files()) if t is not None and t.num_rows]
         if not tables:
             return None
-        table = pa.concat_tables(tables, promote_options="permissive")
+        table = _unify(tables)
         ids = table["run_id"].to_pylist()
         last = {rid: i for i, rid in enumerate(ids)}
         if len(last) != len(ids):
@@ -167,17 +167,46 @@ def rows_to_table(rows: Sequence[dict]) -> pa.Table:
     columns = {}
     for name in names:
         values = [row.get(name) for row in rows]
-        columns[name] = pa.array(values, type=_type(values))
+        kind = _type(values)
+        if kind == pa.string():
+            values = [None if v is None else str(v) for v in values]
+        columns[name] = pa.array(values, type=kind)
     return pa.table(columns)
 
 
-def _type(values: list) -> pa.DataType | None:
+def _type(values: list) -> pa.DataType:
+    """One Arrow type for a column's Python values: mixed numbers are floats, anything else text."""
     kinds = {type(v) for v in values if v is not None}
     if not kinds:
         return pa.null()
-    if kinds <= {int, float} and float in kinds:
+    if kinds == {bool}:
+        return pa.bool_()
+    if kinds == {int}:
+        return pa.int64()
+    if kinds <= {int, float}:
         return pa.float64()
-    return None  # inferred
+    return pa.string()
+
+
+def _unify(tables: list[pa.Table]) -> pa.Table:
+    """Concatenate parts whose columns may differ: missing columns null, ints with floats as
+    floats, a column that is text in one part and a number in another as text."""
+    try:
+        return pa.concat_tables(tables, promote_options="permissive")
+    except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
+        pass
+    types: dict[str, set] = {}
+    for t in tables:
+        for field in t.schema:
+            types.setdefault(field.name, set()).add(field.type)
+    text = {n for n, ts in types.items() if pa.string() in ts and len(ts - {pa.string(), pa.null()}) > 0}
+    fixed = []
+    for t in tables:
+        for n in text & set(t.column_names):
+            i = t.column_names.index(n)
+            t = t.set_column(i, n, pc.cast(t[n], pa.string()))
+        fixed.append(t)
+    return pa.concat_tables(fixed, promote_options="permissive")
 
 
 def column_order(names: Iterable[str], points: Sequence[RunPoint]) -> list[str]:

@@ -27,7 +27,7 @@ from ..scenarios import Scenario, ScenarioSetup, get_scenario
 from ..trajectory import Trajectory
 from .batching import Flown, fly_batch_group, fly_rollout_group
 from .environment import fingerprint
-from .points import RunPoint
+from .points import RunPoint, canonical_json
 
 RECORD_MODES = ("none", "failed", "all")
 STATUS_OK, STATUS_FAILED = "ok", "failed"
@@ -75,7 +75,8 @@ def run_task(task: Task) -> TaskResult:
             f"this worker's environment ({fingerprint()}) differs from the driver's ({task.fingerprint}): "
             "install the same mjrotor, MuJoCo and propeller database on every node"
         )
-    preps = [_prepare(p) for p in task.points]
+    cache: dict[str, tuple[Airframe, dict]] = {}  # points of a task often share an airframe
+    preps = [_prepare(p, cache) for p in task.points]
     ready = [p for p in preps if p.setup is not None]
     flown: dict[int, Flown] = {}
     if task.backend in ("rollout", "batch") and len(ready) > 0:
@@ -127,15 +128,21 @@ def _meta(p: _Prepared) -> dict:
     return {"scenario": p.point.scenario, "params": p.point.params}
 
 
-def _prepare(point: RunPoint) -> _Prepared:
+def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepared:
     """Airframe, analyses and scenario setup of a point (errors are noted, not raised)."""
     prep = _Prepared(point, {"run_id": point.run_id, **point.inputs}, time.perf_counter())
-    try:
-        prep.airframe = parse_airframe(point.airframe_spec, source=point.airframe_source)
-    except MjrotorError as exc:
-        prep.errors.append(str(exc))
-        return prep
-    prep.row.update(analysis_columns(prep.airframe, prep.errors))
+    key = canonical_json(point.airframe_spec)
+    if key not in cache:
+        try:
+            af = parse_airframe(point.airframe_spec, source=point.airframe_source)
+        except MjrotorError as exc:
+            prep.errors.append(str(exc))
+            return prep
+        errors: list[str] = []
+        cache[key] = (af, {"columns": analysis_columns(af, errors), "errors": errors})
+    prep.airframe, analysis = cache[key]
+    prep.row.update(analysis["columns"])
+    prep.errors.extend(analysis["errors"])
     try:
         sc = perturbed(get_scenario(point.scenario), point.perturb, point.seed)
         prep.scenario = sc

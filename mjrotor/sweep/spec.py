@@ -558,7 +558,9 @@ class Expander:
                         axis.where, f"{value!r} on airframe {choice.label!r}: {exc.path}: {exc.detail}"
                     ) from None
             if bat is not None and (exc.path or "").startswith("battery"):
-                raise self.spec.error(bat.where, f"battery {bat.label!r} on airframe {choice.label!r}: {exc}") from None
+                raise self.spec.error(
+                    bat.where, f"battery {bat.label!r} on airframe {choice.label!r}: {exc.path}: {exc.detail}"
+                ) from None
             raise self.spec.error(
                 choice.where, f"airframe {choice.label!r} with the sweep's overrides: {exc}"
             ) from None

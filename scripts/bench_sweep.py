@@ -1,0 +1,185 @@
+"""Sweep throughput, from one run of this script:
+
+1. runs/s of one sweep with ``--jobs 2`` against ``--jobs 1`` (end to end: expansion, workers,
+   analyses, flights, metrics, cross-checks, result parts and the table; target >= 1.7x on two cores);
+2. world-steps/s of the sweep's batched open-loop path (``mujoco.rollout`` over the group's models,
+   with its own set-up and trajectories) against a bare ``mujoco.rollout`` call on the same models,
+   initial states and controls, at the same thread count (target >= 0.8x); and the same for the
+   ``mujoco.batch`` path (rotor inertia J_TP > 0, gyroscopic torque each step), whose bare
+   reference is again ``mujoco.rollout`` on the same models (which cannot apply that torque).
+
+    python scripts/bench_sweep.py [--runs 48] [--duration 1.0] [--vehicles 64] [--steps 2000] [--json]
+
+Timings are best of ``--repeat``; the machine is shared, so expect some noise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import yaml
+from mujoco import rollout
+
+from mjrotor.airframe import load_airframe, parse_airframe
+from mjrotor.scenarios import get_scenario
+from mjrotor.sim import CONTROL_SPEC, Simulator
+from mjrotor.sweep import run_sweep
+from mjrotor.sweep.batching import fly_batch_group, fly_rollout_group
+from mjrotor.sweep.runner import perturb_state
+
+
+def best_of(repeat: int, fn) -> float:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. runs/s, 2 jobs against 1
+
+
+def sweep_spec(folder: Path, runs: int, duration: float) -> Path:
+    """A paper-like grid of about ``runs`` runs: layouts x propellers x open-loop flights."""
+    airframes = ["x4", "h6", "o8"]
+    props = ["4045_2_BN", "4045_3_BN", "5030_2", "5040_2"]
+    scenarios = ["climb_max", "step_roll", "step_pitch", "spin_up"]
+    n_props = max(1, min(len(props), round(runs / (len(airframes) * len(scenarios)))))
+    spec = {
+        "name": "bench",
+        "airframes": airframes,
+        "propellers": props[:n_props],
+        "scenarios": [{"name": s, "duration": duration} for s in scenarios],
+    }
+    path = folder / "bench.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def bench_jobs(runs: int, duration: float, repeat: int) -> dict:
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
+        spec = sweep_spec(Path(tmp), runs, duration)
+        for jobs in (1, 2):
+            walls = []
+            for r in range(repeat):
+                t = time.perf_counter()
+                report = run_sweep(spec, Path(tmp) / f"out{jobs}-{r}", jobs=jobs, progress=False, plot=False)
+                walls.append(time.perf_counter() - t)
+                assert report.ran == len(report.points) and report.n_failed == 0
+            n = len(report.points)
+            out[f"jobs{jobs}"] = {"runs": n, "wall_s": min(walls), "runs_per_s": n / min(walls)}
+    out["speedup_2_vs_1"] = out["jobs2"]["runs_per_s"] / out["jobs1"]["runs_per_s"]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. world-steps/s, batched open-loop path against bare mujoco.rollout
+
+
+def group(vehicles: int, steps: int, rotor_inertia: float):
+    """``vehicles`` hover points of one airframe (as a seeds x perturb grid gives), J_TP set."""
+    base = load_airframe("x4")
+    spec = copy.deepcopy(base.spec)
+    spec["propulsion"] = {**spec["propulsion"], "rotor_inertia": rotor_inertia}
+    af = parse_airframe(spec, source="x4 (bench)")
+    sc = get_scenario("gust")  # open loop, a disturbance: the rollout carries qfrc_applied too
+    params = sc.params()
+    duration = steps * af.simulation.timestep
+    setups = []
+    for seed in range(vehicles):
+        setup = sc.build(af, params, duration)
+        setup.initial = perturb_state(setup.initial, {"euler_deg": 1.0, "omega_body_rad_s": 0.1}, seed)
+        setups.append(setup)
+    return [af] * vehicles, setups, [duration] * vehicles
+
+
+def bare_rollout_inputs(airframes, setups, durations):
+    """Models, initial states and controls exactly as the sweep's path builds them."""
+    sims = {id(a): Simulator(a) for a in airframes}
+    models, inits, controls = [], [], []
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    for af, setup, dur in zip(airframes, setups, durations, strict=True):
+        sim = sims[id(af)]
+        n = int(round(dur / sim.dt))
+        sim.set_state(setup.initial)
+        init = np.empty(mujoco.mj_stateSize(sim.model, full))
+        mujoco.mj_getState(sim.model, sim.data, init, full)
+        ctrl = np.clip(setup.commands.per_step(n, sim.dt), 0.0, sim.omega2_max)
+        dist = setup.disturbance.sample(setup.initial.time + np.arange(n) * sim.dt)
+        models.append(sim.model)
+        inits.append(init)
+        controls.append(np.concatenate([ctrl, dist], axis=1))
+    return models, np.stack(inits), np.stack(controls)
+
+
+def bench_batched(vehicles: int, steps: int, repeat: int) -> dict:
+    return {f"nthread{n}": bench_batched_at(n, vehicles, steps, repeat) for n in (1, 2)}
+
+
+def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> dict:
+    world_steps = vehicles * steps
+    afs, setups, durs = group(vehicles, steps, 0.0)
+    models, inits, controls = bare_rollout_inputs(afs, setups, durs)
+    datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+    bare = best_of(repeat, lambda: rollout.rollout(models, datas, inits, controls, control_spec=CONTROL_SPEC))
+    path = best_of(repeat, lambda: fly_rollout_group(afs, setups, durs, [{}] * vehicles, nthread))
+    afs_j, setups_j, durs_j = group(vehicles, steps, 5.0e-6)
+    batch = best_of(repeat, lambda: fly_batch_group(afs_j, setups_j, durs_j, [{}] * vehicles, nthread))
+    return {
+        "bare_rollout_world_steps_s": world_steps / bare,
+        "sweep_rollout_path_world_steps_s": world_steps / path,
+        "ratio_rollout_path_vs_bare": bare / path,
+        "sweep_batch_path_world_steps_s": world_steps / batch,
+        "ratio_batch_path_vs_bare": bare / batch,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=48, help="about this many runs in the jobs benchmark")
+    ap.add_argument("--duration", type=float, default=1.0, help="s per flight in the jobs benchmark")
+    ap.add_argument("--vehicles", type=int, default=64, help="points in the batched group")
+    ap.add_argument("--steps", type=int, default=2000, help="physics steps per point in the batched group")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    result = {
+        "jobs": bench_jobs(args.runs, args.duration, args.repeat),
+        "batched_open_loop": bench_batched(args.vehicles, args.steps, max(args.repeat, 3)),
+        "vehicles": args.vehicles,
+        "steps": args.steps,
+    }
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    j = result["jobs"]
+    print(
+        f"sweep of {j['jobs1']['runs']} runs ({args.duration:g} s flights, cross-checked): "
+        f"1 job {j['jobs1']['runs_per_s']:.2f} runs/s ({j['jobs1']['wall_s']:.1f} s), "
+        f"2 jobs {j['jobs2']['runs_per_s']:.2f} runs/s ({j['jobs2']['wall_s']:.1f} s): "
+        f"{j['speedup_2_vs_1']:.2f}x (target >= 1.7x)"
+    )
+    for key, b in result["batched_open_loop"].items():
+        print(
+            f"batched open loop, {args.vehicles} x {args.steps} steps, {key}: bare mujoco.rollout "
+            f"{b['bare_rollout_world_steps_s'] / 1e3:.0f}k world-steps/s; sweep rollout path "
+            f"{b['sweep_rollout_path_world_steps_s'] / 1e3:.0f}k ({b['ratio_rollout_path_vs_bare']:.2f}x, "
+            f"target >= 0.8x); mujoco.batch path with J_TP > 0 {b['sweep_batch_path_world_steps_s'] / 1e3:.0f}k "
+            f"({b['ratio_batch_path_vs_bare']:.2f}x)"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
