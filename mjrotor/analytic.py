@@ -186,10 +186,30 @@ class AnalyticModel:
                 [self._rk4(y[0].tolist(), cmd[0].tolist(), force_world[0].tolist(), torque[0].tolist(), math)]
             )
         else:
-            y_next = np.stack(self._rk4(list(y.T), list(cmd.T), list(force_world.T), list(torque.T), np), axis=1)
+            cols = list(np.ascontiguousarray(y.T))  # one contiguous (B,) row per state component
+            fw, tb = list(np.ascontiguousarray(force_world.T)), list(np.ascontiguousarray(torque.T))
+            y_next = np.stack(self._rk4(cols, list(np.ascontiguousarray(cmd.T)), fw, tb, np), axis=1)
         if not np.all(self.lagged):
             y_next[:, 12:] = np.where(self.lagged, y_next[:, 12:], cmd)
         return y_next
+
+    def _held_cols(self, cols: list) -> tuple[list, list]:
+        """:meth:`_held_terms` on component rows (batch path of :meth:`fly`); zeros as 0.0."""
+        zero3 = [0.0, 0.0, 0.0]
+        if not self.gyroscopic:
+            return zero3, zero3
+        p, q, r = cols[9], cols[10], cols[11]
+        h = [0.0, 0.0, 0.0]
+        for i in range(self.n):
+            g = self.gyro_matrix[:, i]
+            if not np.any(g):
+                continue
+            w = np.sqrt(np.maximum(cols[12 + i], 0.0))
+            for k in range(3):
+                if g[k]:
+                    h[k] = h[k] + g[k] * w
+        # tau = -omega^B x h  (eq. 10)
+        return zero3, [-(q * h[2] - r * h[1]), -(r * h[0] - p * h[2]), -(p * h[1] - q * h[0])]
 
     def _rk4(self, y: list, cmd: list, fw: list, tb: list, xp) -> list:
         h = self.dt
@@ -235,6 +255,75 @@ class AnalyticModel:
                 )
             out[:, i + 1] = y
         return out
+
+    def state_of(self, y: np.ndarray, time: float = 0.0) -> VehicleState:
+        """The batched VehicleState a controller sees, from packed states (B, 12 + N)."""
+        R = euler_to_matrix(y[:, 3:6])
+        velocity = np.einsum("bij,bj->bi", R, y[:, 6:9])
+        return VehicleState(
+            y[:, 0:3].copy(), euler_to_quat(y[:, 3:6]), velocity, y[:, 9:12].copy(), y[:, 12:].copy(), time
+        )
+
+    def fly(
+        self,
+        policy,
+        duration: float,
+        initial: VehicleState,
+        n_vehicles: int | None = None,
+        record_every: int | None = None,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Closed loop over a batch: ``policy(t, state) -> Omega (B, N)`` every ``policy.period``.
+
+        Returns the final packed states (B, 12 + N) and, with ``record_every``, the states every
+        that many steps (T, B, 12 + N)."""
+        from .sim import steps_for
+
+        n_steps = steps_for(duration, self.dt)
+        k = max(1, int(round(policy.period / self.dt)))
+        y = self.pack(initial)
+        if n_vehicles and y.shape[0] == 1 and n_vehicles > 1:
+            y = np.repeat(y, n_vehicles, axis=0)
+        B = y.shape[0]
+        records = [y] if record_every else None
+        t0 = float(initial.time)
+        t = t0
+        if B == 1 or self.drag is not None or not np.all(self.lagged):
+            zeros = np.zeros((B, 6))
+            cmd = None
+            for i in range(n_steps):
+                if i % k == 0:
+                    state = self.state_of(y, t)
+                    if B == 1:  # a one-vehicle policy takes and returns unbatched arrays
+                        state = VehicleState(
+                            state.position[0],
+                            state.quaternion[0],
+                            state.velocity[0],
+                            state.omega_body[0],
+                            state.rotor_omega2[0],
+                            t,
+                        )
+                    cmd = np.asarray(policy(t, state), dtype=float).reshape(B, self.n)
+                y = self.step(y, cmd, zeros, t)
+                t = t0 + (i + 1) * self.dt
+                if records is not None and (i + 1) % record_every == 0:
+                    records.append(y)
+        else:  # a batch on component rows: contiguous (B,) arrays, converted only at control ticks
+            cols = list(np.ascontiguousarray(y.T))
+            cmd_cols: list = []
+            for i in range(n_steps):
+                if i % k == 0:
+                    y = np.stack(cols, axis=1)
+                    cmd = np.clip(np.asarray(policy(t, self.state_of(y, t)), dtype=float), 0.0, self.omega2_max)
+                    cmd_cols = list(np.ascontiguousarray(cmd.reshape(B, self.n).T))
+                fw, tb = self._held_cols(cols)
+                cols = self._rk4(cols, cmd_cols, fw, tb, np)
+                t = t0 + (i + 1) * self.dt
+                if records is not None and (i + 1) % record_every == 0:
+                    records.append(np.stack(cols, axis=1))
+            y = np.stack(cols, axis=1)
+        if not np.all(np.isfinite(y)):
+            raise SimulationError(f"analytic model: non-finite state by t = {t:.6g} s", time=t)
+        return y, (np.stack(records) if records is not None else None)
 
     def trajectory(
         self,

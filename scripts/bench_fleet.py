@@ -1,0 +1,196 @@
+"""Fleet-scale speed: world-steps/s of B vehicles hovering closed-loop, all paths in one run.
+
+For B = 1, 64, 1024 and three rate sets (500 Hz Euler physics with the controller at 500 Hz
+or 100 Hz, and 1 kHz RK4 physics with the controller at 500 Hz), this times, one after the
+other in this process:
+
+* ``bare``: the bare batched MuJoCo rollout of the same model at the same rate (``mujoco.rollout``
+  with hover commands, one MjData per core) — the baseline;
+* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.batch.BatchSimulator`:
+  cascaded controller and saturating allocator vectorised over B, gyroscopic torque per step);
+* ``analytic``: the same controller on mjrotor's batched numpy Newton-Euler model
+  (:meth:`mjrotor.analytic.AnalyticModel.fly`, explicit Euler or RK4 to match the rate set);
+* ``crazyflow``: crazyflow 0.4's own hover (JAX, its Crazyflie, Mellinger state controller at
+  100 Hz, explicit Euler at 500 Hz), when a Python with crazyflow is given by
+  ``--crazyflow-python`` or ``$MJROTOR_CRAZYFLOW_PYTHON`` (``pip install crazyflow`` in its own
+  environment: it pins its own JAX). It is compared with mjrotor's 500 Hz Euler set with the
+  whole controller at 500 Hz (crazyflow runs its position loop at only 100 Hz).
+
+A world-step is one vehicle advanced by one physics step. Memory per vehicle is stated.
+
+    python scripts/bench_fleet.py [--airframe x4] [--sizes 1 64 1024] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+import mjrotor
+from mjrotor.analytic import AnalyticModel
+from mjrotor.batch import BatchSimulator
+from mjrotor.control import CascadeController, Hold
+from mjrotor.scenarios import hover_start
+
+RATE_SETS = {  # physics integrator and step, controller period
+    "euler_500hz_ctrl500": {"integrator": "euler", "timestep": 0.002, "control_period": 0.002},
+    "euler_500hz_ctrl100": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01},
+    "rk4_1khz_ctrl500": {"integrator": "rk4", "timestep": 0.001, "control_period": 0.002},
+}
+CRAZYFLOW_SET = "euler_500hz_ctrl500"  # crazyflow: 500 Hz Euler, attitude at 500 Hz, state at 100 Hz
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def n_steps_for(B: int, integrator: str) -> int:
+    budget = 300_000 if integrator == "euler" else 150_000  # world-steps per measurement
+    return int(min(2000, max(100, budget // B)))
+
+
+def timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def bare_rollout(af, rates: dict, B: int, n: int) -> float:
+    model = mjrotor.build_model(af, integrator=rates["integrator"], timestep=rates["timestep"])
+    nthread = 1 if B == 1 else os.cpu_count() or 1
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    hover = mjrotor.hover_allocation(af).omega2
+    d = datas[0]
+    d.qpos[:3] = (0, 0, 1)
+    d.act[:] = hover
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    init = np.empty(mujoco.mj_stateSize(model, full))
+    mujoco.mj_getState(model, d, init, full)
+    init = np.tile(init, (B, 1))
+    ctrl = np.broadcast_to(hover, (B, n, af.n_rotors)).copy()
+    state = np.empty((B, n, init.shape[1]))
+    rollout.rollout(model, datas, init, ctrl[:, :10], state=state[:, :10])  # warm the pool
+    return B * n / timed(lambda: rollout.rollout(model, datas, init, ctrl, state=state))
+
+
+def mujoco_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
+    sim = BatchSimulator(af, B, integrator=rates["integrator"], timestep=rates["timestep"],
+                         nthread=1 if B == 1 else 0)
+    ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=rates["control_period"])
+    init = hover_start(af)
+    duration = n * sim.dt
+    result = {}
+
+    def go():
+        result["traj"] = sim.run(ctrl, duration, init, record_every=None)
+
+    seconds = timed(go)
+    final_z = result["traj"].qpos[:, -1, 2]
+    return B * n / seconds, float(np.max(np.abs(final_z - 1.0)))
+
+
+def analytic_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
+    model = AnalyticModel(af, rates["timestep"], integrator=rates["integrator"])
+    ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=rates["control_period"])
+    init = hover_start(af)
+    result = {}
+
+    def go():
+        result["y"], _ = model.fly(ctrl, n * rates["timestep"], init, n_vehicles=B)
+
+    seconds = timed(go)
+    return B * n / seconds, float(np.max(np.abs(result["y"][:, 2] - 1.0)))
+
+
+def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
+    script = ROOT / "scripts" / "crazyflow_hover.py"
+    out = subprocess.run([python, str(script), "--worlds", *map(str, sizes), "--steps", "1000"],
+                         capture_output=True, text=True, timeout=1800)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "crazyflow failed")
+    rows = json.loads(out.stdout.strip().splitlines()[-1])
+    return {r["worlds"]: r for r in rows}
+
+
+def find_crazyflow(explicit: str | None) -> str | None:
+    cand = explicit or os.environ.get("MJROTOR_CRAZYFLOW_PYTHON")
+    if cand:
+        return cand
+    try:
+        import crazyflow  # noqa: F401
+
+        return sys.executable
+    except ImportError:
+        return None
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--airframe", default="x4")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024])
+    ap.add_argument("--crazyflow-python", help="a Python that has crazyflow installed")
+    ap.add_argument("--repeat", type=int, default=2, help="interleaved repetitions; the best of each is kept")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    af = mjrotor.load_airframe(args.airframe)
+    log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+    result: dict = {"airframe": af.name, "n_rotors": af.n_rotors, "cpu_count": os.cpu_count(),
+                    "mjrotor_world_steps_s": {}, "bare_rollout_world_steps_s": {}, "ratio_vs_bare": {},
+                    "max_hover_error_m": {}}
+    for name, rates in RATE_SETS.items():
+        for key in ("mjrotor_world_steps_s", "bare_rollout_world_steps_s", "ratio_vs_bare", "max_hover_error_m"):
+            result[key][name] = {}
+        for B in args.sizes:
+            n = n_steps_for(B, rates["integrator"])
+            # interleaved, best of `repeat`: this machine is shared and noisy
+            bares, fleets, ans = [], [], []
+            for _ in range(args.repeat):
+                bares.append(bare_rollout(af, rates, B, n))
+                fleet, err_m = mujoco_fleet(af, rates, B, n)
+                an, err_a = analytic_fleet(af, rates, B, n)
+                fleets.append(fleet)
+                ans.append(an)
+            bare, fleet, an = max(bares), max(fleets), max(ans)
+            result["bare_rollout_world_steps_s"][name][B] = bare
+            result["mjrotor_world_steps_s"][name][B] = {"mujoco": fleet, "analytic": an}
+            result["ratio_vs_bare"][name][B] = {"mujoco": fleet / bare, "analytic": an / bare}
+            result["max_hover_error_m"][name][B] = {"mujoco": err_m, "analytic": err_a}
+            log(f"{name:20s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
+                f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s")
+    sim = BatchSimulator(af, 1024)
+    row = sim.batch.state.nbytes / sim.B
+    result["memory_per_vehicle_bytes"] = {
+        "mujoco_state_row": int(row),
+        "analytic_state": int((12 + af.n_rotors) * 8),
+        "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
+    }
+    log(f"memory per vehicle: MuJoCo state row {int(row)} B (+ one MjData per thread, shared), analytic state "
+        f"{(12 + af.n_rotors) * 8} B, each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
+    python = find_crazyflow(args.crazyflow_python)
+    if python:
+        try:
+            cf = crazyflow_rates(python, args.sizes)
+            result["crazyflow_world_steps_s"] = {B: r["world_steps_s"] for B, r in cf.items()}
+            for B, r in cf.items():
+                ours = result["mjrotor_world_steps_s"][CRAZYFLOW_SET][B]
+                best = max(ours.values())
+                log(f"crazyflow    B={B:5d}  {r['world_steps_s']:11.0f} world-steps/s (JAX {r['jax']}, 500 Hz Euler)"
+                    f"   mjrotor fastest at the same rates {best:11.0f}  ratio {best / r['world_steps_s']:.2f}x")
+                result.setdefault("ratio_vs_crazyflow", {})[B] = best / r["world_steps_s"]
+        except (OSError, RuntimeError, subprocess.TimeoutExpired, json.JSONDecodeError) as exc:
+            log(f"crazyflow: not timed ({exc})")
+    else:
+        log("crazyflow: not installed here (give --crazyflow-python or $MJROTOR_CRAZYFLOW_PYTHON)")
+    if args.json:
+        print(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
