@@ -165,3 +165,20 @@ def test_tilt_metric_matches_euler_for_a_pure_roll():
     pitch = np.degrees(np.abs(r.trajectory.euler[:, 1]))
     np.testing.assert_allclose(tilt, pitch, atol=1e-6)
     assert math.isclose(r.metrics["max_tilt_deg"], tilt.max())
+
+
+def test_batched_closed_loop_equals_single_runs():
+    from mjrotor.batch import BatchSimulator
+    from mjrotor.state import VehicleState
+
+    af = mjrotor.load_airframe("h6")
+    B = 4
+    init = hover_start(af)
+    fields = ("position", "quaternion", "velocity", "omega_body", "rotor_omega2")
+    batch = VehicleState(*(np.repeat(getattr(init, f)[None], B, axis=0) for f in fields))
+    batch.position[:, 0] += np.linspace(-0.5, 0.5, B)  # the far ones saturate at first
+    traj = BatchSimulator(af, B).run(CascadeController(af, Hold((0.0, 0.0, 1.0))), 1.0, batch)
+    for i in range(B):
+        one = VehicleState(*(getattr(batch, f)[i].copy() for f in fields))
+        single = Simulator(af).run(CascadeController(af, Hold((0.0, 0.0, 1.0))), 1.0, one)
+        np.testing.assert_allclose(traj.vehicle(i).position, single.position, rtol=0, atol=1e-12)
