@@ -70,6 +70,37 @@ class BatchTrajectory:
         )
 
 
+class GroupedPolicy:
+    """One batched policy from several: policy g drives the vehicles ``groups[g]`` (index arrays).
+
+    For a batch of different airframes, each flown by its own controller (gains derived from
+    its own mass and inertia). The loop runs over the groups, not the vehicles; vehicles that
+    share an airframe share one call."""
+
+    def __init__(self, policies: Sequence, groups: Sequence[Sequence[int]], n_vehicles: int, n_rotors: int) -> None:
+        periods = {float(p.period) for p in policies}
+        if len(periods) != 1:
+            raise InputError(f"grouped policies must share a control period, got {sorted(periods)}")
+        self.period = periods.pop()
+        self.policies = list(policies)
+        self.groups = [np.asarray(g, dtype=int) for g in groups]
+        self.shape = (n_vehicles, n_rotors)
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        out = np.empty(self.shape)
+        for policy, idx in zip(self.policies, self.groups, strict=True):
+            sub = VehicleState(
+                state.position[idx],
+                state.quaternion[idx],
+                state.velocity[idx],
+                state.omega_body[idx],
+                state.rotor_omega2[idx],
+                state.time,
+            )
+            out[idx] = policy(t, sub)
+        return out
+
+
 class BatchSimulator:
     """B vehicles of one rotor count in one ``mujoco.batch.Batch``."""
 

@@ -70,3 +70,47 @@ def test_batched_policy_gets_batched_state():
 def test_mixed_rotor_counts_rejected():
     with pytest.raises(InputError, match="share a rotor count"):
         BatchSimulator([mjrotor.load_airframe("x4"), mjrotor.load_airframe("h6")])
+
+
+def test_closed_loop_batch_equals_single_runs():
+    from mjrotor.batch import GroupedPolicy
+    from mjrotor.control import CascadeController, Hold
+
+    afs = varied("h6", 3)
+    B = len(afs)
+    rng = np.random.default_rng(0)
+    hover = mjrotor.hover_allocation(afs[0]).omega2
+    init = VehicleState(np.array([0.0, 0.0, 1.0]) + 0.1 * rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)),
+                        np.zeros((B, 3)), 0.2 * rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
+    target = Hold((0.3, -0.2, 1.5))
+    policy = GroupedPolicy([CascadeController(af, target) for af in afs], [[i] for i in range(B)], B, 6)
+    batch = BatchSimulator(afs).run(policy, 1.0, init)
+    for i, af in enumerate(afs):
+        one = VehicleState(init.position[i], init.quaternion[i], init.velocity[i], init.omega_body[i],
+                           init.rotor_omega2[i])
+        single = Simulator(af).run(CascadeController(af, target), 1.0, one)
+        mine = batch.vehicle(i)
+        assert np.max(np.abs(mine.position - single.position)) < 1e-12
+        assert np.max(np.abs(mine.quaternion - single.quaternion)) < 1e-12
+        assert np.linalg.norm(mine.position[-1] - [0.3, -0.2, 1.5]) < 0.05  # it flies to the target
+
+
+def test_analytic_fleet_batch_equals_single():
+    from mjrotor.analytic import AnalyticModel
+    from mjrotor.control import CascadeController, Hold
+
+    af = mjrotor.load_airframe("x8")
+    model = AnalyticModel(af, 0.002, integrator="euler")
+    B = 3
+    rng = np.random.default_rng(1)
+    hover = mjrotor.hover_allocation(af).omega2
+    init = VehicleState(np.array([0.0, 0.0, 1.0]) + 0.1 * rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)),
+                        np.zeros((B, 3)), 0.2 * rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
+    target = Hold((0.0, 0.0, 1.2))
+    yb, _ = model.fly(CascadeController(af, target), 1.0, init)
+    for i in range(B):
+        one = VehicleState(init.position[i], init.quaternion[i], init.velocity[i], init.omega_body[i],
+                           init.rotor_omega2[i])
+        y1, _ = model.fly(CascadeController(af, target), 1.0, one)
+        assert np.max(np.abs(yb[i, :12] - y1[0, :12])) < 1e-12
+        assert np.max(np.abs(yb[i, 12:] - y1[0, 12:]) / hover) < 1e-12
