@@ -243,6 +243,8 @@ class AnalyticModel:
         out = np.empty((B, n_steps + 1, y.shape[1]))
         out[:, 0] = y
         t0 = float(initial.time)
+        if B == 1 and self.drag is None:
+            return self._simulate_one(y[0], cmd[0], dist[0], t0, out)
         for i in range(n_steps):
             try:
                 y = self.step(y, cmd[:, i], dist[:, i], t0 + i * self.dt)
@@ -254,6 +256,43 @@ class AnalyticModel:
                     time=t0 + (i + 1) * self.dt,
                 )
             out[:, i + 1] = y
+        return out
+
+    def _simulate_one(self, y0: np.ndarray, cmd: np.ndarray, dist: np.ndarray, t0: float, out: np.ndarray):
+        """:meth:`simulate` for one vehicle, all in Python floats (the cross-check's path)."""
+        cmds = np.minimum(np.maximum(cmd, 0.0), self.omega2_max).tolist()
+        dists = dist.tolist()
+        lagged = self.lagged.tolist()
+        all_lagged = all(lagged)
+        gyro = [(i, *map(float, self.gyro_matrix[:, i])) for i in range(self.n) if np.any(self.gyro_matrix[:, i])]
+        gyro = gyro if self.gyroscopic else []
+        sqrt, rk4 = math.sqrt, self._rk4
+        y = y0.tolist()
+        rows = out[0]
+        for i, (c, d) in enumerate(zip(cmds, dists, strict=True)):
+            if not all_lagged:
+                y = y[:12] + [o if lag else ci for o, lag, ci in zip(y[12:], lagged, c, strict=True)]
+            tx, ty, tz = d[3], d[4], d[5]
+            if gyro:  # eq. (10), held over the step: tau = -omega^B x h
+                hx = hy = hz = 0.0
+                for k, gx, gy, gz in gyro:
+                    o = y[12 + k]
+                    w = sqrt(o) if o > 0.0 else 0.0
+                    hx, hy, hz = hx + gx * w, hy + gy * w, hz + gz * w
+                p, q, r = y[9], y[10], y[11]
+                tx, ty, tz = tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx)
+            t = t0 + i * self.dt
+            try:
+                y = rk4(y, c, d[:3], [tx, ty, tz], math)
+            except SimulationError as exc:
+                raise SimulationError(f"{exc} (at t = {t:.6g} s)", time=t) from None
+            if not all_lagged:
+                y = y[:12] + [o if lag else ci for o, lag, ci in zip(y[12:], lagged, c, strict=True)]
+            rows[i + 1] = y
+        if not np.all(np.isfinite(rows)):
+            bad = int(np.argmax(~np.all(np.isfinite(rows), axis=1)))
+            t = t0 + bad * self.dt
+            raise SimulationError(f"analytic model: non-finite state at t = {t:.6g} s", time=t)
         return out
 
     def state_of(self, y: np.ndarray, time: float = 0.0) -> VehicleState:
