@@ -25,8 +25,9 @@ def airframe(request):
     return mjrotor.load_airframe(request.param)
 
 
-def test_hover_hold_under_gust(airframe):
-    r = fly(airframe, "hover_hold", duration=1.6, with_crosscheck=False)
+@pytest.mark.parametrize("profile", ["gust", "pulse"])  # 1 - cos with a 1 N peak, or 1 N held for 0.5 s
+def test_hover_hold_under_gust(airframe, profile):
+    r = fly(airframe, "hover_hold", duration=1.6, params={"gust_profile": profile}, with_crosscheck=False)
     assert r.metrics["max_position_error_m"] < 0.05
     assert r.metrics["max_position_error_m"] > 1e-3  # the gust really pushed
 

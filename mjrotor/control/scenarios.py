@@ -3,7 +3,8 @@
 Every one flies :class:`~mjrotor.control.controller.CascadeController` at ``rate`` Hz (500 by
 default) on the airframe's physics step (1 kHz RK4 in the shipped files):
 
-* ``hover_hold`` - hold a hover under a 1 - cos gust of ``gust_force`` N (peak) lasting ``gust_duration`` s;
+* ``hover_hold`` - hold a hover under a 1 - cos gust of ``gust_force`` N (peak) lasting ``gust_duration`` s
+  (``gust_profile=pulse``: a square pulse of that force instead);
 * ``step_xyz`` - the setpoint jumps by (dx, dy, dz) = (1, 1, 1) m; per-axis step metrics;
 * ``step_yaw`` - the yaw setpoint jumps by ``yaw_deg`` (the open-loop yaw torque step of
   :mod:`mjrotor.scenarios` that had this name stays available as ``torque_step_yaw``);
@@ -57,10 +58,12 @@ def _common(traj: Trajectory) -> dict:
 
 # -- hover_hold ----------------------------------------------------------------------------------
 def _hover_hold(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    if p["gust_profile"] not in ("gust", "pulse"):
+        raise InputError(f"hover_hold: gust_profile must be gust (1 - cos) or pulse, got {p['gust_profile']!r}")
     gust = Disturbance(
         force=(p["gust_force"] * math.cos(math.radians(p["gust_heading_deg"])),
                p["gust_force"] * math.sin(math.radians(p["gust_heading_deg"])), 0.0),
-        profile="gust", start=p["gust_start"], duration=p["gust_duration"],
+        profile=p["gust_profile"], start=p["gust_start"], duration=p["gust_duration"],
     )
     return _setup(af, Hold((0.0, 0.0, p["height"])), p, disturbance=gust)
 
@@ -186,7 +189,8 @@ BASE = {"height": 1.0, "rate": 500.0}
 
 register(Scenario(
     "hover_hold", "closed loop: hold a hover under a 1 N, 0.5 s (1 - cos) gust", 2.5, _hover_hold,
-    {**BASE, "gust_force": 1.0, "gust_heading_deg": 0.0, "gust_start": 0.5, "gust_duration": 0.5},
+    {**BASE, "gust_force": 1.0, "gust_heading_deg": 0.0, "gust_start": 0.5, "gust_duration": 0.5,
+     "gust_profile": "gust"},
     _tracking_metrics, closed_loop=True,
 ))
 register(Scenario(
