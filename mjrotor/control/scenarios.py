@@ -75,6 +75,8 @@ def _tracking_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
 # -- steps ---------------------------------------------------------------------------------------
 def _step_xyz(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     h, t = p["height"], p["step_time"]
+    if p["dx"] == p["dy"] == p["dz"] == 0:
+        raise InputError("step_xyz: dx, dy and dz are all 0; nothing to step")
     target = (p["dx"], p["dy"], h + p["dz"])
     ref = Steps([(0.0, (0.0, 0.0, h), 0.0), (t, target, 0.0)])
     return _setup(af, ref, p, start_point=(0.0, 0.0, h), target=target)
@@ -84,8 +86,6 @@ def _step_xyz_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
     start, target = setup.info["start_point"], setup.info["target"]
     out: dict = {}
     axes = [i for i in range(3) if target[i] != start[i]]
-    if not axes:
-        raise InputError("step_xyz: dx, dy and dz are all 0; nothing to step")
     for i in axes:
         r = step_response(traj.time, traj.position[:, i], p["step_time"], start[i], target[i])
         for key, value in r.items():
