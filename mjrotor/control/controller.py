@@ -31,6 +31,7 @@ The controller sees only :class:`~mjrotor.state.VehicleState`. It is a closed-lo
 from __future__ import annotations
 
 import math
+from operator import mul
 from typing import Any
 
 import numpy as np
@@ -109,7 +110,7 @@ class CascadeController:
         self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
         self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
         self._gyro_flat = not np.any(self._gyro[:2])
-        self._gyro_z = [(i, gz) for i, _, _, gz in self._gyro_l]
+        self._gz_all = [float(x) for x in self._gyro[2]]  # every rotor's, failed ones too (they still spin down)
         self._yaw, self._cy, self._sy = 0.0, 1.0, 0.0
         self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
         self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
@@ -135,6 +136,8 @@ class CascadeController:
         self._lag_l = [(i, float(a), float(t)) for i, a, t in zip(act, k, top, strict=True)]
         self._lo_l = [0.0] * len(act)
         self._hi_l = [float(t) for t in top]
+        self._k_l = [float(x) for x in k]
+        self._all_active = len(act) == self.n_rotors
 
     # -- the policy -----------------------------------------------------------------------------
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
@@ -154,9 +157,8 @@ class CascadeController:
         sqrt = math.sqrt
         hx = hy = hz = 0.0
         if self._gyro_flat:
-            for i, gz in self._gyro_z:
-                o = oa[i]
-                hz += gz * sqrt(o if o > 0.0 else 0.0)
+            if min(oa) >= 0.0:
+                hz = sum(map(mul, self._gz_all, map(sqrt, oa)))
         else:
             for i, gx, gy, gz in self._gyro_l:
                 o = oa[i]
@@ -168,12 +170,15 @@ class CascadeController:
         r = (*ref[:9], self._cy, self._sy, ref[10])
         u = self._core(SCALAR, s, r, hx, hy, hz)
         des = self.allocator.allocate_list(u, self._lo_l, self._hi_l)
+        self.last_u, self.last_omega2_des = u, des
+        if self._all_active:
+            cmd = [a + k * (d - a) for a, k, d in zip(oa, self._k_l, des, strict=True)]
+            return np.array([0.0 if v < 0.0 else (t if v > t else v) for v, t in zip(cmd, self._hi_l, strict=True)])
         out = [0.0] * self.n_rotors
         for (i, k, top), d in zip(self._lag_l, des, strict=True):
             a = oa[i]
             v = a + k * (d - a)
             out[i] = 0.0 if v < 0.0 else (top if v > top else v)
-        self.last_u, self.last_omega2_des = u, des
         return np.array(out)
 
     def _command_batch(self, state: VehicleState, ref: tuple) -> np.ndarray:
