@@ -18,7 +18,7 @@ by sequential desaturation, after PX4's ControlAllocationSequentialDesaturation:
 Step 2 differs from PX4, whose roll and pitch columns come from the full pseudo-inverse and so
 hold yaw at its demand while they slide. Leaving yaw free there is what keeps a hexarotor with a
 failed rotor (PNPNPN spins: hover only with the opposite rotor at 0, Du et al. 2015) upright: it
-keeps roll and pitch and yields yaw. Unsaturated, steps 2-3 give exactly P u again.
+keeps roll and pitch and yields yaw. (Unsaturated, steps 2-3 would give P u again in exact arithmetic.)
 
 Each slide is PX4's: the gain that removes the worst saturation on both sides (k_min + k_max of
 the per-rotor gains), applied, then half the gain recomputed, applied again. Rotor entries of a
