@@ -8,7 +8,7 @@
    ``mujoco.batch`` path (rotor inertia J_TP > 0, gyroscopic torque each step), whose bare
    reference is again ``mujoco.rollout`` on the same models (which cannot apply that torque).
 
-    python scripts/bench_sweep.py [--runs 48] [--duration 1.0] [--vehicles 64] [--steps 2000] [--json]
+    python scripts/bench_sweep.py [--runs 192] [--duration 1.0] [--vehicles 64] [--steps 2000] [--json]
 
 Timings are best of ``--repeat``; the machine is shared, so expect some noise.
 """
@@ -36,13 +36,16 @@ from mjrotor.sweep.batching import fly_batch_group, fly_rollout_group
 from mjrotor.sweep.runner import perturb_state
 
 
-def best_of(repeat: int, fn) -> float:
-    times = []
+def best_of(repeat: int, *fns) -> list[float]:
+    """Best wall time of each function, timed in turn ``repeat`` times (interleaved, so a load
+    that comes and goes on a shared machine affects each alike)."""
+    times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        for fn, out in zip(fns, times, strict=True):
+            t = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t)
+    return [min(t) for t in times]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -54,13 +57,17 @@ def sweep_spec(folder: Path, runs: int, duration: float) -> Path:
     airframes = ["x4", "h6", "o8"]
     props = ["4045_2_BN", "4045_3_BN", "5030_2", "5040_2"]
     scenarios = ["climb_max", "step_roll", "step_pitch", "spin_up"]
-    n_props = max(1, min(len(props), round(runs / (len(airframes) * len(scenarios)))))
+    per_design = len(airframes) * len(scenarios)
+    n_props = max(1, min(len(props), round(runs / per_design)))
+    n_mass = max(1, round(runs / (per_design * n_props)))  # then masses 0.45, 0.455, ... kg
     spec = {
         "name": "bench",
         "airframes": airframes,
         "propellers": props[:n_props],
         "scenarios": [{"name": s, "duration": duration} for s in scenarios],
     }
+    if n_mass > 1:
+        spec["fields"] = {"mass": [round(0.45 + 0.005 * i, 6) for i in range(n_mass)]}
     path = folder / "bench.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
     return path
@@ -70,15 +77,27 @@ def bench_jobs(runs: int, duration: float, repeat: int) -> dict:
     out: dict = {}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         spec = sweep_spec(Path(tmp), runs, duration)
-        for jobs in (1, 2):
-            walls = []
-            for r in range(repeat):
-                t = time.perf_counter()
-                report = run_sweep(spec, Path(tmp) / f"out{jobs}-{r}", jobs=jobs, progress=False, plot=False)
-                walls.append(time.perf_counter() - t)
+        runs = {}
+
+        def sweep(jobs: int):
+            def go():
+                report = run_sweep(
+                    spec, Path(tmp) / f"out{jobs}-{time.time_ns()}", jobs=jobs, progress=False, plot=False
+                )
                 assert report.ran == len(report.points) and report.n_failed == 0
-            n = len(report.points)
-            out[f"jobs{jobs}"] = {"runs": n, "wall_s": min(walls), "runs_per_s": n / min(walls)}
+                runs[jobs] = len(report.points)
+
+            return go
+
+        walls = best_of(repeat, sweep(1), sweep(2))
+        for jobs, wall in zip((1, 2), walls, strict=True):
+            out[f"jobs{jobs}"] = {"runs": runs[jobs], "wall_s": wall, "runs_per_s": runs[jobs] / wall}
+        # the fixed cost of an invocation: the same sweep again with every run done (resume)
+        done = Path(tmp) / "done"
+        run_sweep(spec, done, jobs=2, progress=False, plot=False)
+        (out["resume_nothing_left_s"],) = best_of(
+            repeat, lambda: run_sweep(spec, done, jobs=2, progress=False, plot=False)
+        )
     out["speedup_2_vs_1"] = out["jobs2"]["runs_per_s"] / out["jobs1"]["runs_per_s"]
     return out
 
@@ -132,10 +151,13 @@ def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> di
     afs, setups, durs = group(vehicles, steps, 0.0)
     models, inits, controls = bare_rollout_inputs(afs, setups, durs)
     datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
-    bare = best_of(repeat, lambda: rollout.rollout(models, datas, inits, controls, control_spec=CONTROL_SPEC))
-    path = best_of(repeat, lambda: fly_rollout_group(afs, setups, durs, [{}] * vehicles, nthread))
     afs_j, setups_j, durs_j = group(vehicles, steps, 5.0e-6)
-    batch = best_of(repeat, lambda: fly_batch_group(afs_j, setups_j, durs_j, [{}] * vehicles, nthread))
+    bare, path, batch = best_of(
+        repeat,
+        lambda: rollout.rollout(models, datas, inits, controls, control_spec=CONTROL_SPEC),
+        lambda: fly_rollout_group(afs, setups, durs, [{}] * vehicles, nthread),
+        lambda: fly_batch_group(afs_j, setups_j, durs_j, [{}] * vehicles, nthread),
+    )
     return {
         "bare_rollout_world_steps_s": world_steps / bare,
         "sweep_rollout_path_world_steps_s": world_steps / path,
@@ -147,7 +169,7 @@ def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> di
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=48, help="about this many runs in the jobs benchmark")
+    ap.add_argument("--runs", type=int, default=192, help="about this many runs in the jobs benchmark")
     ap.add_argument("--duration", type=float, default=1.0, help="s per flight in the jobs benchmark")
     ap.add_argument("--vehicles", type=int, default=64, help="points in the batched group")
     ap.add_argument("--steps", type=int, default=2000, help="physics steps per point in the batched group")
@@ -168,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         f"sweep of {j['jobs1']['runs']} runs ({args.duration:g} s flights, cross-checked): "
         f"1 job {j['jobs1']['runs_per_s']:.2f} runs/s ({j['jobs1']['wall_s']:.1f} s), "
         f"2 jobs {j['jobs2']['runs_per_s']:.2f} runs/s ({j['jobs2']['wall_s']:.1f} s): "
-        f"{j['speedup_2_vs_1']:.2f}x (target >= 1.7x)"
+        f"{j['speedup_2_vs_1']:.2f}x (target >= 1.7x); an invocation with nothing left to run takes "
+        f"{j['resume_nothing_left_s']:.2f} s"
     )
     for key, b in result["batched_open_loop"].items():
         print(

@@ -85,6 +85,22 @@ def run_sweep(
         raise InputError(f"unknown --record {record!r}; expected one of {', '.join(RECORD_MODES)}")
     if batch_size < 1:
         raise InputError(f"--batch-size must be >= 1, got {batch_size}")
+    from .local import default_jobs
+
+    if jobs is not None and jobs < 1:
+        raise InputError(f"--jobs must be >= 1, got {jobs}")
+    jobs = jobs or default_jobs()
+    runner = make_executor(executor, jobs, address)
+    if hasattr(runner, "warm"):
+        runner.warm()  # workers start while the grid is validated
+    try:
+        return _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, progress, plot)
+    finally:
+        if hasattr(runner, "close"):
+            runner.close()
+
+
+def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, progress, plot) -> SweepReport:
     spec = load_sweep(spec_path)
     points = expand(spec)
     if record != "none":
@@ -92,12 +108,6 @@ def run_sweep(
             import mjrotor.recording  # noqa: F401
         except ImportError:
             raise InputError("--record needs mjrotor.recording, which is not installed") from None
-    from .local import default_jobs
-
-    if jobs is not None and jobs < 1:
-        raise InputError(f"--jobs must be >= 1, got {jobs}")
-    jobs = jobs or default_jobs()
-    runner = make_executor(executor, jobs, address)
     out = Path(out) if out is not None else Path("sweeps") / spec.name
     with ResultStore(out) as store:
         done = store.done(retry_failed)

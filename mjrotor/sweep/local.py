@@ -36,26 +36,43 @@ class LocalExecutor:
 
     def __init__(self, jobs: int | None = None) -> None:
         self.jobs = max(1, jobs or default_jobs())
+        self._pool: ProcessPoolExecutor | None = None
 
     def describe(self) -> str:
         return f"local, {self.jobs} job{'s' if self.jobs != 1 else ''}"
 
+    def warm(self) -> None:
+        """Start the workers now (they import MuJoCo and mjrotor while the driver validates)."""
+        if self.jobs > 1 and self._pool is None:
+            self._pool = self._new_pool(self.jobs)
+            for _ in range(self.jobs):
+                self._pool.submit(_warm_worker)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
     def run(self, tasks: Sequence[Task], on_result: OnResult) -> None:
         if self.jobs == 1 or len(tasks) <= 1:
+            self.close()
             for task in tasks:
                 on_result(task, _run_inline(task))
             return
-        for key, value in WORKER_ENV.items():
-            os.environ.setdefault(key, value)
         attempts: dict[int, int] = {}
         pending = list(tasks)
         while pending:
             pending = self._pool_round(pending, attempts, on_result)
 
+    @staticmethod
+    def _new_pool(workers: int) -> ProcessPoolExecutor:
+        for key, value in WORKER_ENV.items():
+            os.environ.setdefault(key, value)
+        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+
     def _pool_round(self, tasks: list[Task], attempts: dict[int, int], on_result: OnResult) -> list[Task]:
         """Run tasks until done or the pool breaks; return the tasks still to run."""
-        ctx = multiprocessing.get_context("spawn")
-        pool = ProcessPoolExecutor(max_workers=min(self.jobs, len(tasks)), mp_context=ctx)
+        pool, self._pool = self._pool or self._new_pool(min(self.jobs, len(tasks))), None
         futures = {pool.submit(run_task, t): t for t in tasks}
         left: list[Task] = []
         try:
@@ -99,6 +116,20 @@ class LocalExecutor:
             else:
                 out.append(single)
         return out
+
+
+def _warm_worker() -> None:
+    """Import what every run needs (MuJoCo, the scenarios and controllers, the propeller database)."""
+    from ..analysis import analyze  # noqa: F401
+    from ..scenarios import scenario_names
+
+    scenario_names()
+    try:
+        from ..propulsion import load_database
+
+        load_database()
+    except Exception:  # noqa: BLE001 - a run will report it
+        pass
 
 
 def _run_inline(task: Task) -> TaskResult:

@@ -66,6 +66,7 @@ class _Prepared:
     scenario: Scenario | None = None
     setup: ScenarioSetup | None = None
     errors: list[str] = field(default_factory=list)
+    prepare_s: float = 0.0  # its own set-up time (a batch's points are prepared one after another)
 
 
 def run_task(task: Task) -> TaskResult:
@@ -137,6 +138,7 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
             af = parse_airframe(point.airframe_spec, source=point.airframe_source)
         except MjrotorError as exc:
             prep.errors.append(str(exc))
+            prep.prepare_s = time.perf_counter() - prep.started
             return prep
         errors: list[str] = []
         cache[key] = (af, {"columns": analysis_columns(af, errors), "errors": errors})
@@ -149,6 +151,7 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         prep.setup = sc.build(prep.airframe, sc.params(point.params), point.duration)
     except Exception as exc:  # noqa: BLE001 - recorded as the run's error
         prep.errors.append(_message(exc))
+    prep.prepare_s = time.perf_counter() - prep.started
     return prep
 
 
@@ -168,6 +171,7 @@ def _fly_single(p: _Prepared) -> Flown:
 
 
 def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes | None]:
+    started = time.perf_counter()
     row = p.row
     row["sim_path"] = flown.path if flown is not None else None
     time_cc = 0.0
@@ -210,7 +214,8 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
     row["time_sim_s"] = flown.sim_time_s if flown is not None else 0.0
     row["time_crosscheck_s"] = time_cc
     row["time_record_s"] = t_rec
-    row["time_total_s"] = time.perf_counter() - p.started
+    # its own set-up, flight (a batch's share) and evaluation; not the wait for batch companions
+    row["time_total_s"] = p.prepare_s + row["time_sim_s"] + (time.perf_counter() - started)
     return row, rrd
 
 
