@@ -61,6 +61,16 @@ def test_survives_single_motor_failure(name):
     assert r.trajectory.omega[-1, -1] < 0.01 * r.trajectory.omega[0, -1]
 
 
+@pytest.mark.parametrize("name", ["h6", "o8", "x8"])
+def test_survives_any_single_rotor_failure_with_slow_detection(name):
+    af = mjrotor.load_airframe(name)
+    for rotor in range(1, af.n_rotors + 1):
+        params = {"fail_time": 0.3, "rotor": rotor, "detect_delay": 0.15}  # 150 ms flying on a dead rotor
+        m = fly(af, "motor_failure", duration=2.0, params=params, with_crosscheck=False).metrics
+        assert m["max_position_error_m"] < 0.5, (rotor, m)
+        assert m["final_position_error_m"] < 0.05, (rotor, m)
+
+
 def test_x4_motor_failure_says_yaw_is_lost_without_traceback():
     with pytest.raises(ControlError, match="cannot set yaw torque Tpsi"):
         fly(mjrotor.load_airframe("x4"), "motor_failure")

@@ -60,7 +60,9 @@ class CascadeController:
     """Position controller with gains derived from the airframe (see module docstring).
 
     ``reference``: a :class:`~mjrotor.control.reference.Reference` (default: hold the position
-    (0, 0, 1)). ``period``: control period in s (default 0.002, 500 Hz).
+    (0, 0, 1)). ``period``: control period in s (default 0.002, 500 Hz). ``gain_options`` go to
+    :func:`~mjrotor.control.gains.derive_gains`; after a rotor failure the gains are derived again
+    with ``max_overdrive=failure_overdrive`` (default 1: no overdrive, the plain motor lag).
     """
 
     def __init__(
@@ -70,23 +72,40 @@ class CascadeController:
         *,
         period: float = CONTROL_PERIOD,
         gains: Gains | None = None,
+        failure_overdrive: float = 1.0,
         **gain_options: Any,
     ) -> None:
         self.airframe = airframe
         self.period = float(period)
-        self.gains = gains or derive_gains(airframe, self.period, **gain_options)
+        self.failure_overdrive = float(failure_overdrive)
+        self._gain_options = gain_options
         self.reference = reference or Hold((0.0, 0.0, 1.0))
         self.gamma = cas_matrix(airframe)
         self.allocator = Allocator(self.gamma, airframe.omega_max**2, name=airframe.name)
         self.allocator.require_control()
         self.n_rotors = airframe.n_rotors
         self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows
-        g = self.gains
+        I = airframe.inertia
+        self._diagonal_inertia = not np.any(I - np.diag(np.diag(I)))
+        # rotor angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i (eq. 10 generalised)
+        coef = airframe.rotor_inertias * -airframe.spins
+        self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
+        self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
+        self._gyro_flat = not np.any(self._gyro[:2])
+        self._gz_all = [float(x) for x in self._gyro[2]]  # every rotor's, failed ones too (they still spin down)
+        self._yaw, self._cy, self._sy = 0.0, 1.0, 0.0
+        self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
+        self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
+        self.set_gains(gains or derive_gains(airframe, self.period, **gain_options))
+
+    def set_gains(self, gains: Gains) -> None:
+        """Use ``gains`` from the next call on (the constants of :meth:`_core` and the overdrive)."""
+        self.gains = g = gains
+        airframe = self.airframe
         k_xy = _law(g.pos_xy, 0.5 * g.acc_xy_max)
         k_z = _law(g.pos_z, 0.5 * min(g.acc_up_max, g.acc_down_max))
         laws = [_law(float(g.att[i]), 0.5 * float(g.ang_acc_max[i])) for i in range(3)]
         I = airframe.inertia
-        self._diagonal_inertia = not np.any(I - np.diag(np.diag(I)))
         self._c = (
             airframe.mass,
             GRAVITY,
@@ -105,15 +124,6 @@ class CascadeController:
             *[float(x) for x in g.rate],
             *[float(x) for x in I.reshape(-1)],
         )
-        # rotor angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i (eq. 10 generalised)
-        coef = airframe.rotor_inertias * -airframe.spins
-        self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
-        self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
-        self._gyro_flat = not np.any(self._gyro[:2])
-        self._gz_all = [float(x) for x in self._gyro[2]]  # every rotor's, failed ones too (they still spin down)
-        self._yaw, self._cy, self._sy = 0.0, 1.0, 0.0
-        self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
-        self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
         self._rebuild_lag()
 
     # -- rotor failure ------------------------------------------------------------------------
@@ -124,7 +134,10 @@ class CascadeController:
         vehicle; the message names the controls that are lost."""
         self.allocator.fail(rotor)
         self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows
-        self._rebuild_lag()
+        # the rotors left carry more and have less headroom: stop overdriving them (by default) and
+        # re-derive the gains for their own, slower lag
+        options = {**self._gain_options, "max_overdrive": self.failure_overdrive}
+        self.set_gains(derive_gains(self.airframe, self.period, **options))
 
     def _rebuild_lag(self) -> None:
         act = list(self.allocator.active)
