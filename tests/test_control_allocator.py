@@ -94,3 +94,16 @@ def test_quad_with_a_failed_rotor_says_yaw_is_lost(name):
     assert "rotor 4 failed cannot be controlled" in msg
     assert "yaw torque Tpsi" in msg and "rank 3" in msg
     assert "Tphi" in msg.split("left:")[1]  # roll and pitch remain; it says so
+
+
+def test_a_narrower_box_is_respected_per_vehicle():
+    af = mjrotor.load_airframe("o8")
+    alloc = Allocator.for_airframe(af)
+    u = _demands(af, 64, 3.0, seed=4)
+    top = af.omega_max**2
+    upper = np.outer(np.linspace(0.15, 1.0, 64), top)  # each vehicle its own ceiling
+    lower = 0.05 * upper
+    res = alloc.allocate(u, lower=lower, upper=upper)
+    assert np.all(res.omega2 >= lower - 1e-9) and np.all(res.omega2 <= upper + 1e-9)
+    assert res.saturated[:8].all()  # ceilings below 0.24 w_max^2 cannot give 1 g (T/W 4.1)
+    np.testing.assert_allclose(res.achieved, res.omega2 @ cas_matrix(af).T, rtol=1e-12, atol=1e-12)

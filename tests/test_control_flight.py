@@ -55,6 +55,9 @@ def test_survives_single_motor_failure(name):
     assert m["failed_rotor"] == af.n_rotors
     assert m["max_position_error_m"] < 0.5
     assert m["final_position_error_m"] < 0.05 and m["final_speed_m_s"] < 0.05
+    # the controller was told (its allocation rebuilt without the rotor) after the detection delay
+    assert r.setup.info["controller"].allocator.failed == (af.n_rotors - 1,)
+    assert r.setup.commands.detect_time == pytest.approx(0.55)
     # the failure happened in the plant: the rotor's command is 0 from the failure on
     after = r.trajectory.time >= 0.5
     assert np.all(r.trajectory.omega_cmd[after, -1] == 0.0)
