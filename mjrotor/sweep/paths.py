@@ -94,26 +94,26 @@ def parse_path(text: str) -> FieldPath:
         pos = m.end()
     if expect_key:
         raise PathError(f"cannot read the field path {text!r}: it ends in '.'")
-    _check_schema(text, steps)
+    _check_schema(steps)
     return FieldPath(text, tuple(steps))
 
 
-def _check_schema(text: str, steps: list[str | int | None]) -> None:
+def _check_schema(steps: list[str | int | None]) -> None:
     node = ""  # schema name of the current position
     for step in steps:
         if isinstance(step, str):
             if node not in SCHEMA:
-                raise PathError(f"{text}: '{node}' is a value, not a mapping; it has no field {step!r}")
+                raise PathError(f"'{node}' is a value, not a mapping; it has no field {step!r}")
             keys = SCHEMA[node]
             if step not in keys:
                 where = f"in '{node}'" if node else "of an airframe"
                 raise PathError(
-                    f"{text}: unknown field {step!r}{suggest(step, keys)} {where}; known fields: {', '.join(keys)}"
+                    f"unknown field {step!r}{suggest(step, keys)} {where}; known fields: {', '.join(keys)}"
                 )
             node = f"{node}.{step}" if node else step
         else:
             if node not in LISTS:
-                raise PathError(f"{text}: '{node}' is not a list; only {', '.join(sorted(LISTS))} can be indexed")
+                raise PathError(f"'{node}' is not a list; only {', '.join(sorted(LISTS))} can be indexed")
             node = f"{node}[]"
     # a path may stop at a mapping (set a whole section) or at a value
 
@@ -123,15 +123,15 @@ def set_path(spec: dict, path: FieldPath, value: Any) -> dict:
     list, or an index past its end, is a PathError (an airframe with a named ``layout`` has no
     ``rotors`` list to index)."""
     out = copy.deepcopy(spec)
-    _assign(out, path.steps, copy.deepcopy(value), path.text, "")
+    _assign(out, path.steps, copy.deepcopy(value), "")
     return out
 
 
-def _assign(node: Any, steps: tuple[str | int | None, ...], value: Any, text: str, where: str) -> None:
+def _assign(node: Any, steps: tuple[str | int | None, ...], value: Any, where: str) -> None:
     step, rest = steps[0], steps[1:]
     if isinstance(step, str):
         if not isinstance(node, dict):
-            raise PathError(f"{text}: '{where}' is not a mapping in this airframe")
+            raise PathError(f"'{where}' is not a mapping in this airframe")
         here = f"{where}.{step}" if where else step
         if not rest:
             node[step] = value
@@ -141,21 +141,21 @@ def _assign(node: Any, steps: tuple[str | int | None, ...], value: Any, text: st
         if node.get(step) is None:
             if rest and not isinstance(rest[0], str):
                 hint = " (it uses a named layout)" if step == "rotors" and "layout" in node else ""
-                raise PathError(f"{text}: this airframe has no '{here}' list{hint}")
+                raise PathError(f"this airframe has no '{here}' list{hint}")
             node[step] = {}
-        _assign(node[step], rest, value, text, here)
+        _assign(node[step], rest, value, here)
         return
     if not isinstance(node, list):
-        raise PathError(f"{text}: '{where}' is not a list in this airframe")
+        raise PathError(f"'{where}' is not a list in this airframe")
     indices = range(len(node)) if step is None else [step]
     for i in indices:
         if i >= len(node):
-            raise PathError(f"{text}: '{where}' has {len(node)} entries, no index {i}")
+            raise PathError(f"'{where}' has {len(node)} entries, no index {i}")
         here = f"{where}[{i}]"
         if not rest:
             node[i] = copy.deepcopy(value)
         else:
-            _assign(node[i], rest, value, text, here)
+            _assign(node[i], rest, value, here)
 
 
 def touches(path: FieldPath, error_path: str | None) -> bool:

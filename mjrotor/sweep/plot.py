@@ -37,15 +37,22 @@ def plot_results(table: pa.Table, path: str | Path, title: str = "sweep") -> Pat
         return None
     ncols = 2 if len(panels) > 1 else 1
     nrows = (len(panels) + ncols - 1) // ncols
-    fig, axes = plt.subplots(nrows, ncols, figsize=(7.5 * ncols, 4.2 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(7.5 * ncols, 3.9 * nrows + 0.8), squeeze=False)
+    series = _all_series(p for _, p, _ in panels)
+    colors = {s: plt.get_cmap("tab10" if len(series) <= 10 else "tab20")(i % 20) for i, s in enumerate(series)}
     for ax, (panel_title, p, ylabel) in zip(axes.flat, panels, strict=False):
-        _bars(ax, p)
+        _bars(ax, p, colors)
         ax.set_title(panel_title)
         ax.set_ylabel(ylabel)
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(f"{title}: {len(rows)} runs")
-    fig.tight_layout()
+    if 1 < len(series) <= MAX_SERIES_IN_LEGEND:
+        handles = [plt.Rectangle((0, 0), 1, 1, color=colors[s]) for s in series]
+        fig.legend(handles, series, loc="lower center", ncols=min(len(series), 6), fontsize="small", frameon=False)
+        fig.tight_layout(rect=(0, 0.04 + 0.03 * ((len(series) - 1) // 6), 1, 1))
+    else:
+        fig.tight_layout()
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
@@ -53,17 +60,21 @@ def plot_results(table: pa.Table, path: str | Path, title: str = "sweep") -> Pat
     return path
 
 
-def _bars(ax, p: Pivot) -> None:
-    import numpy as np
+def _all_series(pivots) -> list[str]:
+    out: list[str] = []
+    for p in pivots:
+        out.extend(s for s in p.series if s not in out)
+    return out
 
-    n = max(1, len(p.series))
-    width = 0.8 / n
-    x = np.arange(len(p.airframes))
-    for j, s in enumerate(p.series):
-        values = [p.values.get(a, {}).get(s) for a in p.airframes]
-        heights = [np.nan if v is None else v for v in values]
-        ax.bar(x - 0.4 + width * (j + 0.5), heights, width, label=s)
-    ax.set_xticks(x, p.airframes)
+
+def _bars(ax, p: Pivot, colors: dict) -> None:
+    """Grouped bars per airframe, only the series it has (a coaxial pair beside its layouts)."""
+    present = {a: [s for s in p.series if p.values.get(a, {}).get(s) is not None] for a in p.airframes}
+    width = 0.8 / max([1] + [len(v) for v in present.values()])
+    for i, a in enumerate(p.airframes):
+        names = present[a]
+        for j, s in enumerate(names):
+            x = i - 0.5 * width * len(names) + width * (j + 0.5)
+            ax.bar(x, p.values[a][s], width, color=colors[s])
+    ax.set_xticks(range(len(p.airframes)), p.airframes)
     ax.grid(axis="y", alpha=0.3)
-    if 1 < len(p.series) <= MAX_SERIES_IN_LEGEND:
-        ax.legend(fontsize="small", ncols=2)
