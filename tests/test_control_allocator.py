@@ -100,6 +100,7 @@ def test_a_narrower_box_is_respected_per_vehicle():
     af = mjrotor.load_airframe("o8")
     alloc = Allocator.for_airframe(af)
     u = _demands(af, 64, 3.0, seed=4)
+    u[:, 2] = af.weight  # 1 g of thrust each
     top = af.omega_max**2
     upper = np.outer(np.linspace(0.15, 1.0, 64), top)  # each vehicle its own ceiling
     lower = 0.05 * upper
