@@ -97,3 +97,9 @@ def test_command_line_references():
         fly(mjrotor.load_airframe("x4"), "track", duration=0.1, params={"reference": "nope.yaml"})
     with pytest.raises(InputError, match="rotor must be 1..6"):
         fly(mjrotor.load_airframe("h6"), "motor_failure", duration=0.1, params={"rotor": 7})
+    with pytest.raises(InputError, match="step_time = 0.5 s must lie within the flight"):
+        fly(mjrotor.load_airframe("x4"), "step_xyz", duration=0.3)
+    with pytest.raises(InputError, match="fail_time = 2 s must lie within the flight"):
+        fly(mjrotor.load_airframe("h6"), "motor_failure", duration=1.0)
+    with pytest.raises(InputError, match="gust_profile must be"):
+        fly(mjrotor.load_airframe("h6"), "hover_hold", duration=0.1, params={"gust_profile": "square"})

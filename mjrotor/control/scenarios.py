@@ -41,6 +41,12 @@ def _period(p: dict) -> float:
     return 1.0 / rate
 
 
+def _before_end(name: str, key: str, t: float, duration: float) -> None:
+    if not 0.0 <= t < duration:
+        raise InputError(f"{name}: {key} = {t:g} s must lie within the flight (0 to {duration:g} s); "
+                         "lengthen --duration or move the event")
+
+
 def _controller(af: Airframe, ref: Reference, p: dict) -> CascadeController:
     return CascadeController(af, ref, period=_period(p))
 
@@ -75,6 +81,7 @@ def _tracking_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
 # -- steps ---------------------------------------------------------------------------------------
 def _step_xyz(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     h, t = p["height"], p["step_time"]
+    _before_end("step_xyz", "step_time", t, duration)
     if p["dx"] == p["dy"] == p["dz"] == 0:
         raise InputError("step_xyz: dx, dy and dz are all 0; nothing to step")
     target = (p["dx"], p["dy"], h + p["dz"])
@@ -98,6 +105,7 @@ def _step_xyz_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
 
 def _step_yaw(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     h, t = p["height"], p["step_time"]
+    _before_end("step_yaw", "step_time", t, duration)
     yaw = math.radians(p["yaw_deg"])
     if yaw == 0 or abs(p["yaw_deg"]) >= 180:
         raise InputError(f"step_yaw: yaw_deg must be non-zero and within (-180, 180), got {p['yaw_deg']}")
@@ -134,8 +142,9 @@ def _motor_failure(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
         raise InputError(f"motor_failure: rotor must be 1..{af.n_rotors} for {af.name} (0: the last), got {p['rotor']}")
     # say so plainly before flying when the rotors left cannot control the vehicle (raises ControlError)
     Allocator.for_airframe(af).fail(k - 1)
-    if p["fail_time"] < 0 or p["detect_delay"] < 0:
-        raise InputError("motor_failure: fail_time and detect_delay must be >= 0 s")
+    if p["detect_delay"] < 0:
+        raise InputError("motor_failure: detect_delay must be >= 0 s")
+    _before_end("motor_failure", "fail_time", p["fail_time"], duration)
     ref = Hold((0.0, 0.0, p["height"]))
     return _setup(
         af, ref, p, policy=lambda c: RotorFailure(c, k - 1, p["fail_time"], p["detect_delay"]), failed_rotor=k
