@@ -194,3 +194,18 @@ def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     assert (again.ran, again.skipped) == (0, 2)
     retry = run_sweep(spec, out, jobs=1, retry_failed=True, progress=False, plot=False)
     assert (retry.ran, retry.table.num_rows) == (1, 2)
+
+
+def test_seeded_perturbation_is_reproducible():
+    from mjrotor.state import VehicleState
+    from mjrotor.sweep.runner import perturb_state
+
+    s0 = VehicleState.at_rest(4)
+    sigma = {"position_m": 0.01, "euler_deg": 2.0, "velocity_m_s": 0.1, "omega_body_rad_s": 0.1}
+    a, b, c = perturb_state(s0, sigma, 1), perturb_state(s0, sigma, 1), perturb_state(s0, sigma, 2)
+    assert np.array_equal(a.quaternion, b.quaternion) and np.array_equal(a.position, b.position)
+    assert not np.allclose(a.omega_body, c.omega_body)
+    assert np.linalg.norm(a.quaternion) == pytest.approx(1.0)
+    # one deviation does not change the others' draws
+    only_rate = perturb_state(s0, {"omega_body_rad_s": 0.1}, 1)
+    assert np.array_equal(only_rate.omega_body, a.omega_body) and np.array_equal(only_rate.position, s0.position)

@@ -217,3 +217,15 @@ def test_cli_bad_input_exit_2_one_line_nothing_run(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {spec}:2: propellers[1]: unknown propeller '9999_9'")
     assert not out.exists()  # nothing was run or written
+
+
+def test_dry_run_lists_every_run_and_runs_nothing(tmp_path, capsys):
+    from mjrotor.sweep.cli import main
+
+    spec = write(tmp_path, "airframes: [x4, y6]\nscenarios: [climb_max, {name: hover_hold, duration: 0.5}]\n")
+    assert main([str(spec), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1].startswith("4 runs in 1 grid(s)")
+    backends = [line.split()[1] for line in out[:-1]]
+    assert backends == ["batch", "single", "batch", "single"]  # open loop batched, closed loop alone
+    assert not (tmp_path / "sweeps").exists()
