@@ -107,9 +107,7 @@ def _check_schema(steps: list[str | int | None]) -> None:
             keys = SCHEMA[node]
             if step not in keys:
                 where = f"in '{node}'" if node else "of an airframe"
-                raise PathError(
-                    f"unknown field {step!r}{suggest(step, keys)} {where}; known fields: {', '.join(keys)}"
-                )
+                raise PathError(f"unknown field {step!r}{suggest(step, keys)} {where}; known fields: {', '.join(keys)}")
             node = f"{node}.{step}" if node else step
         else:
             if node not in LISTS:

@@ -37,7 +37,7 @@ PARTS = "parts"
 RECORDINGS = "recordings"
 # column order of the table: run_id, inputs, then these groups, then anything else
 GROUP_ORDER = ("analysis.", "metric.", "crosscheck.")
-TAIL = ("status", "error", "sim_path", "recording", "recording_note")
+TAIL = ("status", "error", "sim_path", "sim_note", "recording", "recording_note")
 TIMING_PREFIX = "time_"
 # the inputs' order (field.* after battery, param.* after duration_s)
 INPUT_ORDER = (

@@ -91,7 +91,10 @@ def run_task(task: Task) -> TaskResult:
                 task.nthread,
             )
             flown = {id(p): f for p, f in zip(ready, results, strict=True)}
-        except Exception:  # noqa: BLE001 - a group that cannot fly together flies one by one
+        except Exception as exc:  # noqa: BLE001 - a group that cannot fly together flies one by one
+            note = f"the {task.backend} group could not fly together ({_message(exc)}); flown one by one"
+            for p in ready:
+                p.row["sim_note"] = note
             flown = {}
     out = TaskResult([])
     for p in preps:

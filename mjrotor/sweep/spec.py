@@ -30,6 +30,7 @@ starts, so a bad value gets the airframe loader's message, pointed at the sweep 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import json
 from dataclasses import dataclass, field
@@ -37,8 +38,10 @@ from pathlib import Path
 from typing import Any
 
 from ..airframe import Airframe, find_airframe_file, parse_airframe, shipped_airframes
+from ..analysis import propeller_labels, with_propeller
 from ..errors import AirframeError, InputError, MjrotorError
 from ..specio import Fields, LineMap, SpecError, read_yaml_file, suggest
+from .batching import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
 from .points import RunPoint, canonical_json, run_id_for
 
@@ -477,7 +480,7 @@ class Expander:
                 if p.run_id in seen:  # the same run listed twice (overlapping sub-grids): run it once
                     continue
                 seen.add(p.run_id)
-                points.append(RunPoint(**{**p.__dict__, "index": len(points)}))
+                points.append(dataclasses.replace(p, index=len(points)))
         return points
 
     def _base(self, choice: AirframeChoice) -> _Base:
@@ -520,8 +523,6 @@ class Expander:
     def _with_propeller(self, base: _Base, choice: AirframeChoice, prop: PropellerChoice | None) -> dict:
         if prop is None:
             return base.data
-        from ..analysis import with_propeller
-
         try:
             return with_propeller(base.airframe, prop.top, prop.bottom).spec
         except AirframeError as exc:
@@ -580,8 +581,6 @@ class Expander:
         seed: int,
         index: int,
     ) -> RunPoint:
-        from ..analysis import propeller_labels
-
         labels = propeller_labels(af)
         inputs: dict[str, Any] = {
             "grid": grid.name,
@@ -618,8 +617,6 @@ class Expander:
             "perturb": perturb,
             "crosscheck": self.spec.crosscheck,
         }
-        from .batching import backend_for
-
         backend, key = backend_for(af, sc.name, sc.closed_loop, sc.duration, params)
         return RunPoint(
             index=index,
