@@ -228,4 +228,4 @@ def test_dry_run_lists_every_run_and_runs_nothing(tmp_path, capsys):
     assert out[-1].startswith("4 runs in 1 grid(s)")
     backends = [line.split()[1] for line in out[:-1]]
     assert backends == ["batch", "single", "batch", "single"]  # open loop batched, closed loop alone
-    assert not (tmp_path / "sweeps").exists()
+    assert not (tmp_path / "sweeps_out").exists()

@@ -1,6 +1,6 @@
 """Headless batch sweeps: grids of runs, parallel on one machine or distributed on Ray, resumable.
 
-    python -m mjrotor.sweep scripts/sweeps/paper.yaml --jobs 2 --out sweeps/paper
+    python -m mjrotor.sweep scripts/sweeps/paper.yaml --jobs 2 --out sweeps_out/paper
 
 One module per job:
 

@@ -27,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", "-j", type=int, default=None, help="parallel workers (default: every core)")
     p.add_argument("--executor", choices=("local", "ray"), default="local", help="process pool or a Ray cluster")
     p.add_argument("--address", default=None, help="Ray cluster address for ray.init (default: start a local one)")
-    p.add_argument("--out", "-o", default=None, help="output folder (default: sweeps/<sweep name>)")
+    p.add_argument("--out", "-o", default=None, help="output folder (default: sweeps_out/<sweep name>)")
     p.add_argument("--record", choices=RECORD_MODES, default="none", help="write per-run .rrd recordings")
     p.add_argument("--retry-failed", action="store_true", help="run the failed runs of an earlier invocation again")
     p.add_argument("--no-batch", action="store_true", help="fly every point on its own (no mujoco.rollout/batch)")

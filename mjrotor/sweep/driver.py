@@ -24,6 +24,7 @@ from .spec import SweepSpec, expand, load_sweep
 
 COMPACT_EVERY_S = 60.0  # rebuild results.parquet at most this often during a long sweep
 EXECUTORS = ("local", "ray")
+DEFAULT_OUT = "sweeps_out"  # the default output folder's parent (git-ignored)
 
 
 @dataclass
@@ -108,7 +109,7 @@ def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, 
             import mjrotor.recording  # noqa: F401
         except ImportError:
             raise InputError("--record needs mjrotor.recording, which is not installed") from None
-    out = Path(out) if out is not None else Path("sweeps") / spec.name
+    out = Path(out) if out is not None else Path(DEFAULT_OUT) / spec.name
     with ResultStore(out) as store:
         done = store.done(retry_failed)
         todo = [p for p in points if p.run_id not in done]

@@ -10,7 +10,7 @@
 #     (analysis.max_*_acceleration_rad_s2).
 # Every flight is cross-checked against the analytic Newton-Euler model (crosscheck.*).
 #
-#   python -m mjrotor.sweep scripts/sweeps/paper.yaml --out sweeps/paper
+#   python -m mjrotor.sweep scripts/sweeps/paper.yaml --out sweeps_out/paper
 #
 # Masses, batteries and motors are those of the shipped airframes (airframes/*.yaml), the same
 # for every propeller; the paper's own vehicles and measurements are not published, so the
