@@ -89,6 +89,12 @@ class GroupedPolicy:
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         out = np.empty(self.shape)
         for policy, idx in zip(self.policies, self.groups, strict=True):
+            if len(idx) == 1:  # one vehicle: its policy's unbatched (fast) path
+                i = int(idx[0])
+                one = VehicleState(state.position[i], state.quaternion[i], state.velocity[i], state.omega_body[i],
+                                   state.rotor_omega2[i], state.time)
+                out[i] = policy(t, one)
+                continue
             sub = VehicleState(
                 state.position[idx],
                 state.quaternion[idx],
