@@ -91,8 +91,14 @@ class GroupedPolicy:
         for policy, idx in zip(self.policies, self.groups, strict=True):
             if len(idx) == 1:  # one vehicle: its policy's unbatched (fast) path
                 i = int(idx[0])
-                one = VehicleState(state.position[i], state.quaternion[i], state.velocity[i], state.omega_body[i],
-                                   state.rotor_omega2[i], state.time)
+                one = VehicleState(
+                    state.position[i],
+                    state.quaternion[i],
+                    state.velocity[i],
+                    state.omega_body[i],
+                    state.rotor_omega2[i],
+                    state.time,
+                )
                 out[i] = policy(t, one)
                 continue
             sub = VehicleState(
@@ -272,34 +278,44 @@ class BatchSimulator:
         rec = np.empty((len(keep), B, 7 + 6 + N))
         self._record(rec[0])
         step_forces = self.gyroscopic or self.drag_active or dist is not None
-        batch = self.batch
-        for start in range(0, n_steps, k):
-            stop = min(start + k, n_steps)
+        times = np.empty(len(keep))
+        times[0] = float(self.time_view[0])
+        chunk = k if policy is not None else min(200, n_steps)  # divergence is checked once per chunk
+        for start in range(0, n_steps, chunk):
+            stop = min(start + chunk, n_steps)
             if policy is not None:
                 cmd = np.asarray(policy(float(self.time_view[0]), self.get_state()), dtype=float)
                 if cmd.shape != (B, N):
                     raise InputError(f"policy returned shape {cmd.shape}, expected ({B}, {N})")
-                if not np.all(np.isfinite(cmd)):
+                if not np.isfinite(cmd).all():
                     raise SimulationError(
                         f"the controller returned a non-finite rotor command at t = {self.time_view[0]:.6g} s"
                     )
-                np.clip(cmd, 0.0, self.omega2_max, out=cmd)
+                np.minimum(np.maximum(cmd, 0.0), self.omega2_max, out=cmd)
                 per_step_cmd[:, start:stop] = cmd[:, None]
                 self.ctrl[:] = cmd
+                inner_records = any(start < j < stop for j in keep_set)
+                if not step_forces and not inner_records:
+                    # nothing to do between the steps of this tick: one call steps them all
+                    self._step(stop - start, t0, stop)
+                    j = keep_set.get(stop)
+                    if j is not None:
+                        self._record(rec[j])
+                        times[j] = float(self.time_view[0])
+                    self._check(rec, keep, stop, t0)
+                    continue
             for i in range(start, stop):
                 if policy is None:
                     self.ctrl[:] = np.minimum(np.maximum(per_step_cmd[:, i], 0.0), self.omega2_max)
                 if step_forces:
                     self._apply_step_forces(None if dist is None else dist[i])
-                try:
-                    batch.step()
-                except mjbatch.SimulationError as exc:
-                    raise SimulationError(f"MuJoCo failed at t = {t0 + (i + 1) * self.dt:.6g} s: {exc}") from None
+                self._step(1, t0, i + 1)
                 j = keep_set.get(i + 1)
                 if j is not None:
                     self._record(rec[j])
+                    times[j] = float(self.time_view[0])
             self._check(rec, keep, stop, t0)
-        time = t0 + np.array(keep, dtype=float) * self.dt
+        time = times
         rec = np.ascontiguousarray(np.swapaxes(rec, 0, 1))  # (B, T, ...)
         cmd_idx = np.minimum(np.array(keep), n_steps - 1)
         omega2_cmd = np.minimum(np.maximum(per_step_cmd[:, cmd_idx], 0.0), self.omega2_max[:, None])
@@ -317,6 +333,12 @@ class BatchSimulator:
         return BatchTrajectory(
             time, rec[:, :, :7], rec[:, :, 7:13], omega2, omega2_cmd, np.array(d_rec), self.gammas, info
         )
+
+    def _step(self, nstep: int, t0: float, upto: int) -> None:
+        try:
+            self.batch.step(nstep=nstep)
+        except mjbatch.SimulationError as exc:
+            raise SimulationError(f"MuJoCo failed by t = {t0 + upto * self.dt:.6g} s: {exc}") from None
 
     def _record(self, row: np.ndarray) -> None:
         row[:, :7] = self.qpos

@@ -45,6 +45,10 @@ RATE_SETS = {  # physics integrator and step, controller period
     "euler_500hz_ctrl500": {"integrator": "euler", "timestep": 0.002, "control_period": 0.002},
     "euler_500hz_ctrl100": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01},
     "rk4_1khz_ctrl500": {"integrator": "rk4", "timestep": 0.001, "control_period": 0.002},
+    # the same without rotor inertia: nothing is applied per physics step, so mjrotor steps each
+    # control tick in one mujoco.batch call (the bare rollout has no gyroscopic torque either)
+    "euler_500hz_ctrl100_no_gyro": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01,
+                                    "gyroscopic": False},
 }
 CRAZYFLOW_SET = "euler_500hz_ctrl500"  # crazyflow: 500 Hz Euler, attitude at 500 Hz, state at 100 Hz
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,7 +85,7 @@ def bare_rollout(af, rates: dict, B: int, n: int) -> float:
 
 def mujoco_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
     sim = BatchSimulator(af, B, integrator=rates["integrator"], timestep=rates["timestep"],
-                         nthread=1 if B == 1 else 0)
+                         nthread=1 if B == 1 else 0, gyroscopic=rates.get("gyroscopic", True))
     ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=rates["control_period"])
     init = hover_start(af)
     duration = n * sim.dt
@@ -96,7 +100,8 @@ def mujoco_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
 
 
 def analytic_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
-    model = AnalyticModel(af, rates["timestep"], integrator=rates["integrator"])
+    model = AnalyticModel(af, rates["timestep"], integrator=rates["integrator"],
+                          gyroscopic=rates.get("gyroscopic", True))
     ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=rates["control_period"])
     init = hover_start(af)
     result = {}
@@ -116,6 +121,29 @@ def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
         raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "crazyflow failed")
     rows = json.loads(out.stdout.strip().splitlines()[-1])
     return {r["worlds"]: r for r in rows}
+
+
+MEMORY_PROBE = """
+import os, sys, mjrotor
+from mjrotor.batch import BatchSimulator
+from mjrotor.scenarios import hover_start
+def rss():
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+af = mjrotor.load_airframe(sys.argv[1])
+BatchSimulator(af, 1).batch.step()  # libraries and thread pool loaded
+r0 = rss()
+sim = BatchSimulator(af, 1024)
+sim.set_state(hover_start(af))
+sim.batch.step()
+print((rss() - r0) / 1024)
+"""
+
+
+def batch_memory_per_vehicle(airframe: str) -> float:
+    """Resident memory a batch of 1024 adds, per vehicle, measured in a fresh process."""
+    out = subprocess.run([sys.executable, "-c", MEMORY_PROBE, airframe], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def find_crazyflow(explicit: str | None) -> str | None:
@@ -161,17 +189,19 @@ def main() -> int:
             result["mjrotor_world_steps_s"][name][B] = {"mujoco": fleet, "analytic": an}
             result["ratio_vs_bare"][name][B] = {"mujoco": fleet / bare, "analytic": an / bare}
             result["max_hover_error_m"][name][B] = {"mujoco": err_m, "analytic": err_a}
-            log(f"{name:20s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
+            log(f"{name:27s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
                 f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s")
-    sim = BatchSimulator(af, 1024)
-    row = sim.batch.state.nbytes / sim.B
+    per_vehicle = batch_memory_per_vehicle(af.name)
+    sim = BatchSimulator(af, 1)
     result["memory_per_vehicle_bytes"] = {
-        "mujoco_state_row": int(row),
+        "mujoco_batch_resident": int(per_vehicle),
+        "mujoco_state_row": int(sim.batch.state.nbytes),
         "analytic_state": int((12 + af.n_rotors) * 8),
         "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
     }
-    log(f"memory per vehicle: MuJoCo state row {int(row)} B (+ one MjData per thread, shared), analytic state "
-        f"{(12 + af.n_rotors) * 8} B, each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
+    log(f"memory per vehicle: a mujoco.batch of 1024 adds {per_vehicle:.0f} B resident per vehicle (state row "
+        f"{int(sim.batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
+        f"{(12 + af.n_rotors) * 8} B; each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
     python = find_crazyflow(args.crazyflow_python)
     if python:
         try:

@@ -114,3 +114,23 @@ def test_analytic_fleet_batch_equals_single():
         y1, _ = model.fly(CascadeController(af, target), 1.0, one)
         assert np.max(np.abs(yb[i, :12] - y1[0, :12])) < 1e-12
         assert np.max(np.abs(yb[i, 12:] - y1[0, 12:]) / hover) < 1e-12
+
+
+def test_closed_loop_batch_without_step_forces_steps_whole_ticks():
+    """J_TP = 0: the batch steps each control tick in one mujoco.batch call; same states."""
+    from mjrotor.control import CascadeController, Hold
+
+    spec = copy.deepcopy(mjrotor.load_airframe("o8").spec)
+    spec["propulsion"]["rotor_inertia"] = 0.0
+    af = mjrotor.parse_airframe(spec)
+    hover = mjrotor.hover_allocation(af).omega2
+    init = VehicleState.at_rest(8, position=(0.2, 0.0, 0.8), omega_body=(0.3, 0.0, -0.2), rotor_omega2=hover)
+    target = Hold((0.0, 0.0, 1.0))
+    sim = BatchSimulator(af, 2)
+    assert not sim.gyroscopic
+    batch = sim.run(CascadeController(af, target), 1.0, init, record_every=2)
+    single = Simulator(af).run(CascadeController(af, target), 1.0, init)
+    mine = batch.vehicle(1)
+    assert np.array_equal(mine.time, single.time[::2])
+    assert np.max(np.abs(mine.position - single.position[::2])) < 1e-12
+    assert np.max(np.abs(mine.quaternion - single.quaternion[::2])) < 1e-12
