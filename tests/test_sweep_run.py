@@ -175,6 +175,26 @@ def test_batched_groups_match_single_runs(tmp_path):
                 assert np.isclose(v, s[k], rtol=1e-9, atol=1e-12), k
 
 
+def test_closed_loop_points_fly_as_one_batch(tmp_path):
+    """Fleet issue item 4: closed-loop points sharing rotor count and scenario run as one batch,
+    each with its own controller; the same metrics as single runs, whatever the companions."""
+    spec = tmp_path / "c.yaml"
+    spec.write_text(
+        "airframes: [h6, hex_plus]\nfields: {mass: [0.65, 0.75]}\n"
+        "scenarios: [{name: step_xyz, duration: 2.0}]\n"
+    )
+    points = expand(load_sweep(spec))
+    assert [p.backend for p in points] == ["batch"] * 4
+    batched = _rows(points, "batch", 4)
+    assert all(r["sim_path"] == "batch" and r["status"] == "ok" for r in batched)
+    assert all(0 < r["metric.settling_time_s"] < 1.5 for r in batched)  # they really fly the step
+    assert _rows(points, "batch", 2) == batched == _rows(points, "batch", 1)  # companions change nothing
+    for b, s in zip(batched, _rows(points, "single", 1), strict=True):
+        for k, v in b.items():
+            if isinstance(v, float) and k.startswith("metric."):
+                assert np.isclose(v, s[k], rtol=1e-9, atol=1e-12), k
+
+
 def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     spec = tmp_path / "fail.yaml"
     spec.write_text(

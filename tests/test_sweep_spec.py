@@ -227,5 +227,5 @@ def test_dry_run_lists_every_run_and_runs_nothing(tmp_path, capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[-1].startswith("4 runs in 1 grid(s)")
     backends = [line.split()[1] for line in out[:-1]]
-    assert backends == ["batch", "single", "batch", "single"]  # open loop batched, closed loop alone
+    assert backends == ["batch"] * 4  # open and closed loop are batched (by scenario)
     assert not (tmp_path / "sweeps_out").exists()

@@ -7,12 +7,12 @@ resumed or distributed sweep simulates each run exactly as an uninterrupted loca
   J_TP = 0, no body drag): :class:`mjrotor.sim.Simulator` would make one ``mujoco.rollout`` call
   for it; a group makes one call for all its models (``nthread`` threads). Same C code, same
   states, bit for bit. Key: rotor count, motor lag, number of steps.
-* ``batch``: open loop with per-step state-dependent terms (gyroscopic torque, drag):
-  :class:`mjrotor.batch.BatchSimulator` (``mujoco.batch``), the points of a group sharing rotor
-  count, model layout, timestep, integrator and scenario (its disturbance is shared). A group's
-  results do not depend on which other points share it (tested), so chunking is free.
-* ``single``: closed loop (a per-vehicle policy), or when :mod:`mjrotor.batch` is absent:
-  :func:`mjrotor.flight.fly`, one point at a time.
+* ``batch``: open loop with per-step state-dependent terms (gyroscopic torque, drag), and closed
+  loop: :class:`mjrotor.batch.BatchSimulator` (``mujoco.batch``), the points of a group sharing
+  rotor count, model layout, timestep, integrator, scenario and parameters (its disturbance is
+  shared); closed-loop points each keep their own controller (:class:`mjrotor.batch.GroupedPolicy`).
+  A group's results do not depend on which other points share it (tested), so chunking is free.
+* ``single``: when :mod:`mjrotor.batch` is absent: :func:`mjrotor.flight.fly`, one point at a time.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from ..trajectory import Trajectory
 from .points import canonical_json
 
 try:  # the lead's batched simulator (mujoco.batch)
-    from ..batch import BatchSimulator
+    from ..batch import BatchSimulator, GroupedPolicy
 except ImportError:  # pragma: no cover - depends on the tree
     BatchSimulator = None  # type: ignore[assignment,misc]
 
@@ -53,11 +53,9 @@ def backend_for(
     af: Airframe, scenario: str, closed_loop: bool, duration: float, params: dict
 ) -> tuple[str, tuple | None]:
     """(backend, batch key) of a point; points with equal keys may share one simulation call."""
-    if closed_loop:
-        return "single", None
     lag = bool(np.any(af.time_constants > 0))
     n_steps = steps_for(duration, af.simulation.timestep)
-    if not needs_step_forces(af):
+    if not closed_loop and not needs_step_forces(af):
         return "rollout", ("rollout", af.n_rotors, lag, n_steps)
     if BatchSimulator is None:
         return "single", None
@@ -71,6 +69,7 @@ def backend_for(
         scenario,
         canonical_json(params),
         n_steps,
+        closed_loop,
     )
     return "batch", key
 
@@ -226,10 +225,14 @@ def _batch(airframes, setups, durations, metas, members: list[int], nthread: int
     sts = [setups[i] for i in members]
     sim = BatchSimulator(afs, nthread=nthread)
     n = steps_for(durations[members[0]], sim.dt)
-    for s in sts:
-        if not isinstance(s.commands, HeldCommands):
-            raise ValueError("a batch group flies open-loop commands only")
-    commands = np.stack([s.commands.per_step(n, sim.dt) for s in sts])
+    held = [isinstance(s.commands, HeldCommands) for s in sts]
+    if all(held):
+        commands = np.stack([s.commands.per_step(n, sim.dt) for s in sts])
+    elif not any(held):  # closed loop: each point's own controller drives its own vehicle
+        commands = GroupedPolicy([s.commands for s in sts], [[j] for j in range(len(sts))], len(sts),
+                                 afs[0].n_rotors)
+    else:
+        raise ValueError("a batch group flies either open-loop commands or policies, not both")
     initial = VehicleState(
         np.stack([s.initial.position for s in sts]),
         np.stack([s.initial.quaternion for s in sts]),
