@@ -8,7 +8,7 @@ Open-loop scenarios (the paper's "series of open loop simulations"):
 
 * ``hover`` - the exact hover allocation Omega = Gamma^+ [0 0 m g 0 0 0] (eq. 20), held;
 * ``climb_max`` - from hover, every rotor commanded to w_max (the paper's Fig. 7);
-* ``step_roll``, ``step_pitch``, ``step_yaw`` - from hover, a differential torque step through
+* ``step_roll``, ``step_pitch``, ``torque_step_yaw`` - from hover, a differential torque step through
   the allocator (thrust kept at m g) for ``step_duration``, then hover commands again;
 * ``spin_up`` - yaw from rest under a constant allocated yaw torque;
 * ``gust`` - hover commands under a 1 - cos gust of force;
@@ -75,6 +75,9 @@ SCENARIOS: dict[str, Scenario] = {}
 
 
 def register(scenario: Scenario) -> Scenario:
+    """Add a scenario to the registry; a name is taken once (a silent overwrite hides a scenario)."""
+    if scenario.name in SCENARIOS and SCENARIOS[scenario.name] is not scenario:
+        raise ValueError(f"a scenario named {scenario.name!r} is already registered")
     SCENARIOS[scenario.name] = scenario
     return scenario
 
@@ -296,7 +299,8 @@ register(
 for _axis, _name in enumerate(("roll", "pitch", "yaw")):
     register(
         Scenario(
-            f"step_{_name}",
+            # the closed-loop yaw setpoint step of mjrotor.control is "step_yaw"
+            "torque_step_yaw" if _name == "yaw" else f"step_{_name}",
             f"open-loop {_name} torque step through the allocator",
             1.5,
             _step(_axis),

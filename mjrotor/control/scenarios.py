@@ -6,8 +6,8 @@ default) on the airframe's physics step (1 kHz RK4 in the shipped files):
 * ``hover_hold`` - hold a hover under a 1 - cos gust of ``gust_force`` N (peak) lasting ``gust_duration`` s
   (``gust_profile=pulse``: a square pulse of that force instead);
 * ``step_xyz`` - the setpoint jumps by (dx, dy, dz) = (1, 1, 1) m; per-axis step metrics;
-* ``step_yaw`` - the yaw setpoint jumps by ``yaw_deg`` (the open-loop yaw torque step of
-  :mod:`mjrotor.scenarios` that had this name stays available as ``torque_step_yaw``);
+* ``step_yaw`` - the yaw setpoint jumps by ``yaw_deg`` (the open-loop yaw torque step is
+  ``torque_step_yaw`` in :mod:`mjrotor.scenarios`);
 * ``figure8`` - a figure-eight (lemniscate) at ``size`` m and ``period`` s per lap, ramped in and out;
 * ``motor_failure`` - rotor ``rotor`` (default: the highest-numbered) fails at ``fail_time``;
 * ``mission`` - take-off, a figure-eight, descent to a landing-height hover (the closed-loop default);
@@ -17,14 +17,13 @@ default) on the airframe's physics step (1 kHz RK4 in the shipped files):
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
 from ..airframe import Airframe
 from ..disturbance import Disturbance
 from ..errors import InputError
-from ..scenarios import SCENARIOS, Scenario, ScenarioSetup, hover_start, register
+from ..scenarios import Scenario, ScenarioSetup, hover_start, register
 from ..trajectory import Trajectory
 from .allocator import Allocator
 from .controller import CascadeController
@@ -206,11 +205,6 @@ register(Scenario(
     "step_xyz", "closed loop: setpoint step of (dx, dy, dz) = (1, 1, 1) m", 3.0, _step_xyz,
     {**BASE, "dx": 1.0, "dy": 1.0, "dz": 1.0, "step_time": 0.5}, _step_xyz_metrics, closed_loop=True,
 ))
-# the closed-loop step_yaw takes the name of mjrotor.scenarios' open-loop yaw torque step, which stays
-# available as torque_step_yaw
-_open_yaw = SCENARIOS.get("step_yaw")
-if _open_yaw is not None and not _open_yaw.closed_loop:
-    register(replace(_open_yaw, name="torque_step_yaw", description=_open_yaw.description + " (open loop)"))
 register(Scenario(
     "step_yaw", "closed loop: yaw setpoint step", 3.0, _step_yaw,
     {**BASE, "yaw_deg": 90.0, "step_time": 0.5}, _step_yaw_metrics, closed_loop=True,
