@@ -13,23 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from .airframe import load_airframe
 from .analysis import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coax, with_propeller
+from .cliargs import positive_number
 from .errors import MjrotorError
 from .propulsion.coax import COAX_MODELS
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--coax", choices=sorted(COAX_MODELS), help="wake model of coaxial pairs")
     parser.add_argument(
         "--min-tw",
-        type=_positive,
+        type=positive_number,
         default=DEFAULT_MIN_THRUST_TO_WEIGHT,
         help=f"minimum thrust-to-weight for the payload figure (default {DEFAULT_MIN_THRUST_TO_WEIGHT:g})",
     )

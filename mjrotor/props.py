@@ -15,24 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
+from .cliargs import positive_number
 from .errors import MjrotorError
 from .propulsion.database import INCH, load_database
 from .propulsion.fitting import Fit, fit_series
 from .propulsion.standdata import read_stand_csv
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -44,8 +34,9 @@ def _parser() -> argparse.ArgumentParser:
     fit = sub.add_parser("fit", help="fit b and d to thrust-stand data (CSV)")
     fit.add_argument("file", help="CSV with rpm (or omega_rad_s) and thrust_n/thrust_gf (or ct) columns")
     fit.add_argument("--prop", help="propeller to fit (of a prop column), or the name of the data")
-    fit.add_argument("--diameter-in", type=_positive, help="propeller diameter (in) for ct/cp columns and C_T, C_P")
-    fit.add_argument("--rho", type=_positive, default=1.225, help="air density, kg/m^3 (default 1.225)")
+    fit.add_argument("--diameter-in", type=positive_number,
+                     help="propeller diameter (in) for ct/cp columns and C_T, C_P")
+    fit.add_argument("--rho", type=positive_number, default=1.225, help="air density, kg/m^3 (default 1.225)")
     fit.add_argument("--json", action="store_true", help="print a JSON list of fits")
     fit.add_argument("--plot", metavar="PNG", help="write thrust against omega with the fit")
     return parser

@@ -17,7 +17,6 @@ import argparse
 import contextlib
 import io
 import json
-import math
 import os
 import shlex
 import sys
@@ -25,22 +24,10 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from .cliargs import positive_seconds
 from .errors import InputError, MjrotorError, SimulationError
 
 EXIT_OK, EXIT_SIM_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-
-
-def _positive_float(flag: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number of seconds, got {text!r}") from None
-        if not math.isfinite(value) or value <= 0:
-            raise argparse.ArgumentTypeError(f"{flag} must be a positive number of seconds, got {text}")
-        return value
-
-    return parse
 
 
 def _param(text: str) -> tuple[str, str]:
@@ -63,8 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("airframe", nargs="?", help="shipped airframe name (see --list) or path to a YAML file")
     p.add_argument("--scenario", help="scenario to fly (default: the closed-loop mission if available, else demo)")
-    p.add_argument("--duration", type=_positive_float("--duration"), help="seconds (default: the scenario's)")
-    p.add_argument("--dt", type=_positive_float("--dt"), help="physics timestep in s (default: the airframe's)")
+    p.add_argument("--duration", type=positive_seconds("--duration"), help="seconds (default: the scenario's)")
+    p.add_argument("--dt", type=positive_seconds("--dt"), help="physics timestep in s (default: the airframe's)")
     p.add_argument("--integrator", choices=INTEGRATORS, help="MuJoCo integrator (default: the airframe's)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
     p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")

@@ -172,7 +172,7 @@ class Simulator:
         else:
             ctrl = np.empty((n_steps, self.n_rotors))
             states = self._loop(n_steps, ctrl, dist, commands, self._steps_per_tick(commands.period))
-        traj = self._trajectory(states, ctrl, dist, record_every, meta)
+        traj = self.trajectory_from_states(states, ctrl, dist, record_every, meta)
         return traj
 
     def _steps_per_tick(self, period: float) -> int:
@@ -334,7 +334,11 @@ class Simulator:
             state=state,
         )
 
-    def _trajectory(self, states: np.ndarray, ctrl: np.ndarray, dist: np.ndarray, every: int, meta: dict | None):
+    def trajectory_from_states(
+        self, states: np.ndarray, ctrl: np.ndarray, dist: np.ndarray, every: int = 1, meta: dict | None = None
+    ) -> Trajectory:
+        """The Trajectory of raw state rows (STATE_SPEC, initial row first) flown under per-step
+        commands ``ctrl`` and disturbance ``dist``, sampled every ``every`` steps."""
         n = len(states)
         idx = np.arange(0, n, every)
         if idx[-1] != n - 1:

@@ -132,7 +132,8 @@ def fly_rollout_group(
         if warned or not _plausible(states, sim):
             results.append(_fly_single(sim, setups[i], durations[i], metas[i]))
             continue
-        results.append(Flown(_trajectory(sim, states, ctrls[i], dists[i], metas[i]), None, share, "rollout"))
+        traj = sim.trajectory_from_states(states, ctrls[i], dists[i], 1, metas[i])
+        results.append(Flown(traj, None, share, "rollout"))
     return results
 
 
@@ -145,28 +146,6 @@ def _plausible(states: np.ndarray, sim: Simulator) -> bool:
         np.abs(states[:, 1:4]).max() <= b.position_m
         and np.linalg.norm(states[:, 8:11], axis=1).max() <= b.speed_m_s
         and np.linalg.norm(states[:, 11:14], axis=1).max() <= b.rate_rad_s
-    )
-
-
-def _trajectory(sim: Simulator, states: np.ndarray, ctrl: np.ndarray, dist: np.ndarray, meta: dict) -> Trajectory:
-    """The trajectory Simulator.run returns for these states (record_every = 1)."""
-    n = len(states)
-    cmd_idx = np.minimum(np.arange(n), len(ctrl) - 1)
-    omega2_cmd = ctrl[cmd_idx]
-    na = sim.model.na
-    omega2 = states[:, 14 : 14 + na] if na else omega2_cmd
-    info = {
-        "airframe": sim.airframe.name,
-        "integrator": sim.integrator,
-        "timestep": sim.dt,
-        "n_steps": n - 1,
-        "record_every": 1,
-        "gyroscopic": sim.gyroscopic,
-        **meta,
-    }
-    s = states
-    return Trajectory.from_arrays(
-        sim.gamma, s[:, 0], s[:, 1:4], s[:, 4:8], s[:, 8:11], s[:, 11:14], omega2, omega2_cmd, dist[cmd_idx], info
     )
 
 

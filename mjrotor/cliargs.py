@@ -1,0 +1,30 @@
+"""Argument types shared by the command-line tools (argparse turns their errors into exit 2)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+def positive_number(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def positive_seconds(flag: str) -> Callable[[str], float]:
+    """A finite number of seconds > 0; the message names the flag."""
+
+    def parse(text: str) -> float:
+        try:
+            return positive_number(text)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a positive number of seconds, got {text!r}") from None
+
+    return parse
