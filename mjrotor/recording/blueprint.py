@@ -15,6 +15,18 @@ VIEW_3D_NAME = "3D"  # the flight in the world frame
 VIEW_BODY_NAME = "vehicle (body frame)"  # the vehicle and its thrust arrows, at its own scale
 
 
+def world_eye(bounds, arm: float) -> dict:
+    """Eye controls looking at the middle of the flight from behind-left and above, far enough
+    back to see the whole flown path (and at least a few arm lengths)."""
+    if bounds is None:
+        return {}
+    lo, hi = bounds
+    centre = [0.5 * (a + b) for a, b in zip(lo, hi, strict=True)]
+    extent = max(max(b - a for a, b in zip(lo, hi, strict=True)), 8.0 * arm)
+    eye = (centre[0] - 1.1 * extent, centre[1] - 1.3 * extent, centre[2] + 0.8 * extent)
+    return {"eye_controls": rrb.archetypes.EyeControls3D(position=eye, look_target=tuple(centre))}
+
+
 def series_view(origin: str, name: str) -> rrb.TimeSeriesView:
     return rrb.TimeSeriesView(origin=origin, name=name)
 
@@ -26,9 +38,11 @@ def make_blueprint(
     crosscheck: bool = True,
     disturbance: bool = False,
     controller: bool = False,
+    flight_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
 ) -> rrb.Blueprint:
     """The default blueprint; views for data a run did not log are left out. ``arm`` (m, the
-    rotors' distance from the COG) places the body-frame camera."""
+    rotors' distance from the COG) places the body-frame camera; ``flight_bounds`` (the corners
+    of the box the flown path fills, m) places the world camera so that the whole flight is in view."""
     extra = [
         series_view(E.VELOCITY, "velocity (E)"),
         series_view(E.VELOCITY_BODY, "velocity (B)"),
@@ -44,7 +58,7 @@ def make_blueprint(
         extra.append(series_view(E.DISTURBANCE, "disturbance"))
     left = rrb.Vertical(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=E.WORLD, name=VIEW_3D_NAME),
+            rrb.Spatial3DView(origin=E.WORLD, name=VIEW_3D_NAME, **world_eye(flight_bounds, arm)),
             rrb.Spatial3DView(
                 origin=E.VEHICLE,
                 contents=["+ $origin/**", f"- /{E.VEHICLE_MARKER}"],

@@ -90,6 +90,7 @@ def write_recording(
         crosscheck=analytic is not None,
         disturbance=bool(np.any(traj.disturbance)),
         controller=bool(controller_text),
+        flight_bounds=(tuple(traj.position.min(axis=0).tolist()), tuple(traj.position.max(axis=0).tolist())),
     )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
