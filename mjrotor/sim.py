@@ -171,7 +171,11 @@ class Simulator:
                 states = self._rollout(ctrl, dist)
         else:
             ctrl = np.empty((n_steps, self.n_rotors))
-            states = self._loop(n_steps, ctrl, dist, commands, self._steps_per_tick(commands.period))
+            k = self._steps_per_tick(commands.period)
+            if not (self.needs_step_loop or np.any(dist)) and record_every % k == 0:
+                states = self._ticks(n_steps, ctrl, commands, k)
+            else:
+                states = self._loop(n_steps, ctrl, dist, commands, k)
         traj = self.trajectory_from_states(states, ctrl, dist, record_every, meta)
         return traj
 
@@ -229,15 +233,7 @@ class Simulator:
         for start in range(0, n_steps, chunk):
             stop = min(start + chunk, n_steps)
             if policy is not None:
-                cmd = np.asarray(policy(float(d.time), self.get_state()), dtype=float)
-                if cmd.shape != (self.n_rotors,):
-                    raise InputError(f"policy returned shape {cmd.shape}, expected ({self.n_rotors},)")
-                if not np.all(np.isfinite(cmd)):
-                    raise SimulationError(
-                        f"the controller returned a non-finite rotor command at t = {d.time:.6g} s: {cmd.tolist()}",
-                        time=float(d.time),
-                    )
-                np.clip(cmd, 0.0, self.omega2_max, out=cmd)
+                cmd = self._policy_command(policy, d)
                 ctrl[start:stop] = cmd
                 d_ctrl[:] = cmd
             for i in range(start, stop):
@@ -272,6 +268,36 @@ class Simulator:
                 self._check(states, ctrl, stop, checked)
                 checked = stop
         return states
+
+    def _ticks(self, n_steps: int, ctrl: np.ndarray, policy: Policy, k: int) -> np.ndarray:
+        """Closed loop with nothing applied per step: each control tick is one ``mj_step(nstep=k)``.
+
+        Only the rows at the ticks (and the last) are written, which is all a trajectory
+        recorded every multiple of k steps reads; the rest stay NaN."""
+        m, d = self.model, self.data
+        states = np.full((n_steps + 1, self.nstate), np.nan)
+        mujoco.mj_getState(m, d, states[0], STATE_SPEC)
+        for start in range(0, n_steps, k):
+            stop = min(start + k, n_steps)
+            cmd = self._policy_command(policy, d)
+            ctrl[start:stop] = cmd
+            d.ctrl[:] = cmd
+            mujoco.mj_step(m, d, nstep=stop - start)
+            mujoco.mj_getState(m, d, states[stop], STATE_SPEC)
+            if stop % 200 < k or stop == n_steps:
+                self._check(states[[start, stop]], ctrl, 1)
+        return states
+
+    def _policy_command(self, policy: Policy, d: mujoco.MjData) -> np.ndarray:
+        cmd = np.asarray(policy(float(d.time), self.get_state()), dtype=float)
+        if cmd.shape != (self.n_rotors,):
+            raise InputError(f"policy returned shape {cmd.shape}, expected ({self.n_rotors},)")
+        if not np.isfinite(cmd).all():
+            raise SimulationError(
+                f"the controller returned a non-finite rotor command at t = {d.time:.6g} s: {cmd.tolist()}",
+                time=float(d.time),
+            )
+        return np.minimum(np.maximum(cmd, 0.0), self.omega2_max)
 
     def _apply_drag(self, qfrc: np.ndarray) -> None:
         """Linear body drag F = -c v^B (applied in the E-frame), T = -k omega^B."""

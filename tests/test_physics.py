@@ -211,3 +211,18 @@ def test_analytic_batch_equals_single():
                            init.rotor_omega2[b])
         single = model.simulate(one, cmds[b])[0]
         assert np.allclose(batch[b], single, rtol=1e-13, atol=1e-13)
+
+
+def test_closed_loop_whole_ticks_equal_step_by_step():
+    """Nothing applied per step (J_TP = 0): a control tick is one mj_step(nstep=k); same states."""
+    from mjrotor.control import CascadeController, Hold
+
+    af = airframe_with("x4", rotor_inertia=0.0)
+    sim = Simulator(af)
+    init = hover_start(af)
+    ticks = sim.run(CascadeController(af, Hold((0.5, 0.0, 1.2))), 1.0, init, record_every=2)
+    steps = sim.run(CascadeController(af, Hold((0.5, 0.0, 1.2))), 1.0, init, record_every=1)
+    assert ticks.n_samples == 501
+    assert np.array_equal(ticks.time, steps.time[::2])
+    assert np.array_equal(ticks.position, steps.position[::2])
+    assert np.array_equal(ticks.omega_cmd, steps.omega_cmd[::2])
