@@ -7,6 +7,8 @@ Public API::
     gamma = mjrotor.cas_matrix(af)         # 6 x N CAS matrix Gamma_B (eq. 16)
     xml = mjrotor.to_mjcf(af)              # MJCF text, actuator gear = CAS column
     model = mjrotor.build_model(af)        # mujoco.MjModel
+    r = mjrotor.fly(af, "climb_max")       # MuJoCo run + analytic cross-check + metrics
+    fleet = mjrotor.BatchSimulator(af, 1024)
 
 Names are imported lazily (PEP 562) so that ``python -m mjrotor.<tool>`` runs each tool's
 module once, and ``import mjrotor`` stays cheap.
@@ -24,6 +26,9 @@ _EXPORTS = {
     "hover_allocation": "allocation", "matrix_rank": "allocation", "summarize": "allocation",
     "AirframeError": "errors", "InputError": "errors", "MjrotorError": "errors", "SimulationError": "errors",
     "build_model": "mjcf", "to_mjcf": "mjcf",
+    "Simulator": "sim", "VehicleState": "state", "Trajectory": "trajectory", "fly": "flight",
+    "AnalyticModel": "analytic", "crosscheck": "crosscheck", "BatchSimulator": "batch",
+    "get_scenario": "scenarios", "scenario_names": "scenarios",
 }
 
 __all__ = sorted(_EXPORTS)
