@@ -115,7 +115,9 @@ def database_path() -> Path:
     env = os.environ.get("MJROTOR_PROPELLERS")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "assets" / "propellers.yaml"
+    package = Path(__file__).resolve().parents[1]
+    repo = package.parent / "assets" / "propellers.yaml"  # a source checkout (pip install -e)
+    return repo if repo.is_file() else package / "data" / "assets" / "propellers.yaml"  # a wheel
 
 
 @dataclass(frozen=True)
