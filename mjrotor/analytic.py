@@ -224,10 +224,14 @@ class AnalyticModel:
         return [a + s * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)]
 
     def simulate(
-        self, initial: VehicleState, omega2_cmd: np.ndarray, disturbance: np.ndarray | None = None
+        self,
+        initial: VehicleState,
+        omega2_cmd: np.ndarray,
+        disturbance: np.ndarray | None = None,
+        progress=None,
     ) -> np.ndarray:
         """Integrate per-step commands (n_steps, N) or (B, n_steps, N); returns states
-        (B, n_steps + 1, 12 + N)."""
+        (B, n_steps + 1, 12 + N). ``progress(done, total)`` is called every 1000 steps."""
         cmd = np.asarray(omega2_cmd, dtype=float)
         if cmd.ndim == 2:
             cmd = cmd[None]
@@ -244,7 +248,7 @@ class AnalyticModel:
         out[:, 0] = y
         t0 = float(initial.time)
         if B == 1 and self.drag is None:
-            return self._simulate_one(y[0], cmd[0], dist[0], t0, out)
+            return self._simulate_one(y[0], cmd[0], dist[0], t0, out, progress)
         for i in range(n_steps):
             try:
                 y = self.step(y, cmd[:, i], dist[:, i], t0 + i * self.dt)
@@ -258,7 +262,9 @@ class AnalyticModel:
             out[:, i + 1] = y
         return out
 
-    def _simulate_one(self, y0: np.ndarray, cmd: np.ndarray, dist: np.ndarray, t0: float, out: np.ndarray):
+    def _simulate_one(
+        self, y0: np.ndarray, cmd: np.ndarray, dist: np.ndarray, t0: float, out: np.ndarray, progress=None
+    ):
         """:meth:`simulate` for one vehicle, all in Python floats (the cross-check's path)."""
         cmds = np.minimum(np.maximum(cmd, 0.0), self.omega2_max).tolist()
         dists = dist.tolist()
@@ -289,6 +295,8 @@ class AnalyticModel:
             if not all_lagged:
                 y = y[:12] + [o if lag else ci for o, lag, ci in zip(y[12:], lagged, c, strict=True)]
             rows[i + 1] = y
+            if progress is not None and (i + 1) % 1000 == 0:
+                progress(i + 1, len(cmds))
         if not np.all(np.isfinite(rows)):
             bad = int(np.argmax(~np.all(np.isfinite(rows), axis=1)))
             t = t0 + bad * self.dt

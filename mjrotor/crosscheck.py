@@ -65,9 +65,10 @@ def initial_state(traj: Trajectory) -> VehicleState:
 
 
 def analytic_replay(
-    airframe: Airframe, traj: Trajectory, *, gyroscopic: bool | None = None, drag: bool = True
+    airframe: Airframe, traj: Trajectory, *, gyroscopic: bool | None = None, drag: bool = True, progress=None
 ) -> Trajectory:
-    """The analytic model flown on the commands and disturbance recorded in ``traj``."""
+    """The analytic model flown on the commands and disturbance recorded in ``traj``
+    (``progress(done, total)`` every 1000 steps)."""
     if traj.meta.get("record_every", 1) != 1:
         raise InputError("the cross-check needs a trajectory recorded at every physics step (record_every = 1)")
     dt = float(traj.meta.get("timestep", airframe.simulation.timestep))
@@ -75,7 +76,7 @@ def analytic_replay(
     model = AnalyticModel(airframe, dt, gyroscopic=gyro, drag=drag)
     cmd = traj.omega_cmd[:-1] ** 2
     dist = traj.disturbance[:-1]
-    states = model.simulate(initial_state(traj), cmd, dist[None])[0]
+    states = model.simulate(initial_state(traj), cmd, dist[None], progress=progress)[0]
     return model.trajectory(states, cmd, dist, t0=float(traj.time[0]))
 
 

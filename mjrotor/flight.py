@@ -40,6 +40,7 @@ def fly(
     timestep: float | None = None,
     with_crosscheck: bool = True,
     simulator: Simulator | None = None,
+    progress=None,
 ) -> FlightResult:
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
@@ -48,7 +49,8 @@ def fly(
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
     setup = sc.build(airframe, p, dur)
     t0 = time.perf_counter()
-    traj = sim.run(setup.commands, dur, setup.initial, setup.disturbance, meta={"scenario": sc.name, "params": p})
+    traj = sim.run(setup.commands, dur, setup.initial, setup.disturbance, meta={"scenario": sc.name, "params": p},
+                   progress=progress)
     sim_time = time.perf_counter() - t0
     cc = crosscheck(airframe, traj) if with_crosscheck else None
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}

@@ -8,6 +8,7 @@ cross-check :mod:`mjrotor.crosscheck`, the file :mod:`mjrotor.recording`.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import random
@@ -15,7 +16,7 @@ import shlex
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -168,6 +169,28 @@ def _text(value: Any) -> str | None:
     return value if isinstance(value, str) and value else None
 
 
+LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
+
+
+@contextlib.contextmanager
+def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterator[Callable[[int, int], None] | None]:
+    """A tqdm bar on stderr for a long flight (``None`` for a short one: no bar, no cost)."""
+    dt = options.timestep or airframe.simulation.timestep
+    duration = options.duration or get_scenario(options.scenario).duration
+    if duration / dt < LONG_RUN_STEPS:
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=int(round(duration / dt)), desc=label, unit="step", unit_scale=True, file=sys.stderr,
+              leave=False) as bar:
+
+        def update(done: int, total: int) -> None:
+            bar.update(done - bar.n)
+
+        yield update
+
+
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
     """Fly, cross-check and record one run; return its report (see :func:`mjrotor.summary.report`).
 
@@ -186,15 +209,17 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
     log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ...")
-    result = fly(
-        airframe,
-        options.scenario,
-        duration=options.duration,
-        params=params,
-        integrator=options.integrator,
-        timestep=options.timestep,
-        with_crosscheck=False,
-    )
+    with progress_bar("flying", airframe, options) as bar:
+        result = fly(
+            airframe,
+            options.scenario,
+            duration=options.duration,
+            params=params,
+            integrator=options.integrator,
+            timestep=options.timestep,
+            with_crosscheck=False,
+            progress=bar,
+        )
     traj = result.trajectory
     timings["simulation"] = result.wall_time_s
 
@@ -202,7 +227,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     crosscheck = None
     if options.crosscheck:
         t0 = time.perf_counter()
-        analytic = analytic_replay(airframe, traj)
+        with progress_bar("cross-check", airframe, options) as bar:
+            analytic = analytic_replay(airframe, traj, progress=bar)
         crosscheck = CrossCheck.compare(traj, analytic).as_dict()
         timings["crosscheck"] = time.perf_counter() - t0
 

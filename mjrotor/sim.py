@@ -19,6 +19,7 @@ without per-step allocation. A run that diverges raises :class:`~mjrotor.errors.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -92,6 +93,7 @@ class Simulator:
         self.gyroscopic = bool(gyroscopic and np.any(coef))
         self.drag = airframe.drag if (drag and airframe.drag.active) else None
         self.nstate = mujoco.mj_stateSize(self.model, STATE_SPEC)
+        self._progress: Callable[[int, int], None] | None = None
         self._row = np.empty(self.nstate)
 
     # -- state in and out ---------------------------------------------------------------------
@@ -144,13 +146,16 @@ class Simulator:
         disturbance: Disturbance | None = None,
         record_every: int = 1,
         meta: dict | None = None,
+        progress: Callable[[int, int], None] | None = None,
     ) -> Trajectory:
         """Fly ``duration`` seconds from ``initial`` (default: at rest 1 m up, rotors stopped).
 
         ``commands`` is open-loop :class:`HeldCommands` or a closed-loop policy called once per
         ``policy.period`` with the reported :class:`VehicleState`. Returns the trajectory
         sampled every ``record_every`` physics steps (first and last state included).
+        ``progress(done, total)`` is called now and then with the steps flown (for long runs).
         """
+        self._progress = progress
         n_steps = steps_for(duration, self.dt)
         if record_every < 1:
             raise InputError(f"record_every must be >= 1, got {record_every}")
@@ -267,6 +272,8 @@ class Simulator:
             if stop - checked >= check_every or stop == n_steps:
                 self._check(states, ctrl, stop, checked)
                 checked = stop
+                if self._progress is not None:
+                    self._progress(stop, n_steps)
         return states
 
     def _ticks(self, n_steps: int, ctrl: np.ndarray, policy: Policy, k: int) -> np.ndarray:
@@ -286,6 +293,8 @@ class Simulator:
             mujoco.mj_getState(m, d, states[stop], STATE_SPEC)
             if stop % 200 < k or stop == n_steps:
                 self._check(states[[start, stop]], ctrl, 1)
+                if self._progress is not None:
+                    self._progress(stop, n_steps)
         return states
 
     def _policy_command(self, policy: Policy, d: mujoco.MjData) -> np.ndarray:
