@@ -263,9 +263,12 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
     if cc is None:
         lines.append("cross-check: off")
     else:
+        note = ""
+        if rep.get("integrator") not in (None, "rk4"):
+            note = f" (MuJoCo {rep['integrator']} is first order; the analytic model is RK4, so expect O(dt) here)"
         lines.append(
             f"cross-check vs the analytic model: max position error {cc['max_position_error_m']:.2e} m, "
-            f"max attitude error {cc['max_attitude_error_rad']:.2e} rad"
+            f"max attitude error {cc['max_attitude_error_rad']:.2e} rad{note}"
         )
     if timings:
         t = rep["timings_s"]
