@@ -227,6 +227,7 @@ class Simulator:
         gz = G[2].copy()
         rotor_source = act if self.has_lag else d_ctrl
         has_dist = bool(np.any(dist))
+        reset = has_dist or drag is not None  # qfrc is rebuilt each step (else only gyro entries change)
         if policy is None:
             changes = np.ones(n_steps, dtype=bool)
             changes[1:] = np.any(ctrl[1:] != ctrl[:-1], axis=1)
@@ -244,19 +245,23 @@ class Simulator:
             for i in range(start, stop):
                 if policy is None and changes[i]:
                     d_ctrl[:] = ctrl[i]
+                # qfrc starts each step from d (or 0) and the state-dependent terms are added; with
+                # only the flat gyroscopic torque, its two entries are simply overwritten
                 if has_dist:
                     qfrc[:] = dist[i]
+                elif reset:
+                    qfrc[:] = 0.0
                 if flat:
                     # tau = -omega^B x (0, 0, H), H = sum_i J_i s_i w_i  (eq. 10)
                     H = float(dot(gz, sqrt(rotor_source, out=omega)))
-                    if has_dist:
+                    if reset:
                         qfrc[3] -= qvel[4] * H
                         qfrc[4] += qvel[3] * H
                     else:
                         qfrc[3] = -qvel[4] * H
                         qfrc[4] = qvel[3] * H
                 elif gyro:
-                    if not has_dist:
+                    if not reset:
                         qfrc[3:6] = 0.0
                     dot(G, sqrt(rotor_source, out=omega), out=h)
                     wx, wy, wz = qvel[3], qvel[4], qvel[5]
@@ -264,8 +269,6 @@ class Simulator:
                     qfrc[4] -= wz * h[0] - wx * h[2]
                     qfrc[5] -= wx * h[1] - wy * h[0]
                 if drag is not None:
-                    if not (has_dist or gyro):
-                        qfrc[:] = 0.0
                     self._apply_drag(qfrc)
                 step(m, d)
                 get_state(m, d, states[i + 1], STATE_SPEC)

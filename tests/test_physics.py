@@ -226,3 +226,26 @@ def test_closed_loop_whole_ticks_equal_step_by_step():
     assert np.array_equal(ticks.time, steps.time[::2])
     assert np.array_equal(ticks.position, steps.position[::2])
     assert np.array_equal(ticks.omega_cmd, steps.omega_cmd[::2])
+
+
+@pytest.mark.parametrize("name", ["h6", "hex_tilted"])
+@pytest.mark.parametrize("gust", [False, True])
+def test_body_drag_with_gyroscopic_torque(name, gust):
+    """Drag, gyroscopic torque and (optionally) a disturbance together: MuJoCo = analytic = batch."""
+    from mjrotor.batch import BatchSimulator
+    from mjrotor.disturbance import Disturbance
+
+    spec = copy.deepcopy(mjrotor.load_airframe(name).spec)
+    spec["drag"] = {"linear": [0.3, 0.3, 0.5], "angular": [0.001, 0.001, 0.002]}
+    af = mjrotor.parse_airframe(spec)
+    commands, init = aggressive_inputs(af)
+    dist = Disturbance(force=(0.5, -0.3, 0.2), torque=(0.002, 0, 0), profile="gust", start=0.2, duration=0.5) \
+        if gust else None
+    tr = Simulator(af).run(commands, 1.0, init, dist)
+    assert tr.meta["gyroscopic"] and np.linalg.norm(tr.velocity, axis=1).max() > 0.3
+    cc = crosscheck(af, tr)
+    assert cc.max_position_error_m < 1e-8 and cc.max_attitude_error_rad < 1e-8
+    no_drag = CrossCheck.compare(tr, analytic_replay(af, tr, drag=False))
+    assert no_drag.max_position_error_m > 1e-4  # the drag really acts, and the check sees it
+    bt = BatchSimulator(af, 1).run(commands, 1.0, init, dist).vehicle(0)
+    assert np.max(np.abs(bt.position - tr.position)) < 1e-12
