@@ -11,6 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .errors import InputError
 from .state import VehicleState
 
 
@@ -36,6 +37,8 @@ class HeldCommands:
         """Piecewise-constant commands from (duration, omega2) pieces, sampled every ``period``."""
         rows = []
         for duration, omega2 in pieces:
+            if not duration >= 0:
+                raise InputError(f"a command segment lasts {duration} s; expected a duration >= 0")
             n = int(round(duration / period))
             rows.append(np.repeat(np.asarray(omega2, dtype=float).reshape(1, -1), n, axis=0))
         return cls(np.concatenate(rows, axis=0), period)

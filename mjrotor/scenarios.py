@@ -17,6 +17,7 @@ Open-loop scenarios (the paper's "series of open loop simulations"):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -67,6 +68,8 @@ class Scenario:
                     raise InputError(
                         f"scenario {self.name!r} parameter {key!r}: expected a number, got {value!r}"
                     ) from None
+                if not math.isfinite(value):
+                    raise InputError(f"scenario {self.name!r} parameter {key!r}: expected a finite number, got {value}")
             params[key] = value
         return params
 
@@ -270,6 +273,11 @@ def _demo(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     d = p["doublet"]
     # climb, then brake at reduced thrust until the climb speed is (about) cancelled
     f_max = float(cas_matrix(af)[2] @ climb)
+    if f_max <= af.weight:
+        raise InputError(f"demo: {af.name} cannot climb (max thrust {f_max:.3f} N <= weight {af.weight:.3f} N)")
+    for key in ("climb_duration", "doublet"):
+        if p[key] <= 0:
+            raise InputError(f"demo: {key} must be positive, got {p[key]}")
     climb_speed = (f_max / af.mass - GRAVITY) * p["climb_duration"]
     brake_fraction = 0.3
     brake_time = climb_speed / ((1.0 - brake_fraction) * GRAVITY)
