@@ -173,8 +173,11 @@ class PropellerDatabase:
             hits = [p for k, p in self.propellers.items() if k.replace("_", "") == str(name)]
             if len(hits) == 1:
                 return hits[0]
+        shown = repr(name)
+        if isinstance(name, int) and not isinstance(name, bool):  # what an unquoted name did to it
+            shown = f"{name} (YAML reads an unquoted name with '_' as a number: quote it, e.g. \"5030_2\")"
         raise KeyError(
-            f"unknown propeller {name!r}{suggest(str(name), self.names())}; "
+            f"unknown propeller {shown}{suggest(str(name), self.names())}; "
             f"known propellers: {', '.join(self.names())} ({self.path})"
         )
 
