@@ -236,6 +236,8 @@ def find_airframe_file(name_or_path: str | os.PathLike) -> Path:
     text = str(name_or_path)
     p = Path(text)
     if p.suffix.lower() in (".yaml", ".yml") or os.sep in text or p.is_file():
+        if p.is_dir():
+            raise AirframeError("is a directory; expected an airframe YAML file or a shipped name", source=text)
         if not p.is_file():
             raise AirframeError("no such file", source=text)
         return p
