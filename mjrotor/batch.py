@@ -33,6 +33,7 @@ from .state import VehicleState
 from .trajectory import Trajectory
 
 S = mujoco.mjtState
+CHECK_EVERY = 200  # physics steps between divergence checks
 
 
 @dataclass
@@ -280,7 +281,8 @@ class BatchSimulator:
         step_forces = self.gyroscopic or self.drag_active or dist is not None
         times = np.empty(len(keep))
         times[0] = float(self.time_view[0])
-        chunk = k if policy is not None else min(200, n_steps)  # divergence is checked once per chunk
+        chunk = k if policy is not None else min(200, n_steps)
+        checked = 0  # divergence is checked every ~200 steps (and at the end), not every control tick
         for start in range(0, n_steps, chunk):
             stop = min(start + chunk, n_steps)
             if policy is not None:
@@ -302,7 +304,9 @@ class BatchSimulator:
                     if j is not None:
                         self._record(rec[j])
                         times[j] = float(self.time_view[0])
-                    self._check(rec, keep, stop, t0)
+                    if stop - checked >= CHECK_EVERY or stop == n_steps:
+                        self._check(rec, keep, stop, t0)
+                        checked = stop
                     continue
             for i in range(start, stop):
                 if policy is None:
@@ -314,7 +318,9 @@ class BatchSimulator:
                 if j is not None:
                     self._record(rec[j])
                     times[j] = float(self.time_view[0])
-            self._check(rec, keep, stop, t0)
+            if stop - checked >= CHECK_EVERY or stop == n_steps:
+                self._check(rec, keep, stop, t0)
+                checked = stop
         time = times
         rec = np.ascontiguousarray(np.swapaxes(rec, 0, 1))  # (B, T, ...)
         cmd_idx = np.minimum(np.array(keep), n_steps - 1)
