@@ -296,24 +296,15 @@ class BatchSimulator:
                 np.minimum(np.maximum(cmd, 0.0), self.omega2_max, out=cmd)
                 per_step_cmd[:, start:stop] = cmd[:, None]
                 self.ctrl[:] = cmd
-                inner_records = any(start < j < stop for j in keep_set)
-                if not step_forces and not inner_records:
-                    # nothing to do between the steps of this tick: one call steps them all
-                    self._step(stop - start, t0, stop)
-                    j = keep_set.get(stop)
-                    if j is not None:
-                        self._record(rec[j])
-                        times[j] = float(self.time_view[0])
-                    if stop - checked >= CHECK_EVERY or stop == n_steps:
-                        self._check(rec, keep, stop, t0)
-                        checked = stop
-                    continue
-            for i in range(start, stop):
+            whole_tick = (
+                policy is not None and not step_forces and not any(start < j < stop for j in keep_set)
+            )  # nothing to do between the steps of this tick: one call steps them all
+            for i in [stop - 1] if whole_tick else range(start, stop):
                 if policy is None:
                     self.ctrl[:] = np.minimum(np.maximum(per_step_cmd[:, i], 0.0), self.omega2_max)
                 if step_forces:
                     self._apply_step_forces(None if dist is None else dist[i])
-                self._step(1, t0, i + 1)
+                self._step(stop - start if whole_tick else 1, t0, i + 1)
                 j = keep_set.get(i + 1)
                 if j is not None:
                     self._record(rec[j])
