@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -26,16 +26,12 @@ from mjrotor.scenarios import hover_start
 from mjrotor.sim import Simulator
 from mjrotor.state import VehicleState
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import best_of  # noqa: E402
+
 TARGET = 0.3
 
 
-def best_of(repeat: int, fn) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def bench(af: mjrotor.Airframe, seconds: float, repeat: int) -> dict:

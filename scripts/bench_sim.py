@@ -12,7 +12,7 @@ import argparse
 import copy
 import json
 import sys
-import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -23,14 +23,8 @@ from mjrotor.commands import HeldCommands
 from mjrotor.scenarios import hover_start
 from mjrotor.sim import Simulator
 
-
-def best_of(repeat: int, fn) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import best_of  # noqa: E402
 
 
 def bench(af: mjrotor.Airframe, seconds: float, repeat: int, label: str) -> dict:
