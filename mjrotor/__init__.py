@@ -11,7 +11,9 @@ Public API::
     fleet = mjrotor.BatchSimulator(af, 1024)
 
 Names are imported lazily (PEP 562) so that ``python -m mjrotor.<tool>`` runs each tool's
-module once, and ``import mjrotor`` stays cheap.
+module once, and ``import mjrotor`` stays cheap. The package's layers, lowest first: ``util``,
+``propulsion``, ``model``, ``physics``, ``control`` and ``performance``, ``scenarios``,
+``recording``, ``sweep``, ``cli`` (README, "Architecture").
 """
 
 from __future__ import annotations
@@ -19,20 +21,22 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from ._version import __version__ as __version__
+
 _EXPORTS = {
-    "Airframe": "airframe", "Propulsion": "airframe", "Rotor": "airframe", "load_airframe": "airframe",
-    "parse_airframe": "airframe", "shipped_airframes": "airframe",
-    "allocate": "allocation", "cas_matrix": "allocation", "control_authority": "allocation",
-    "hover_allocation": "allocation", "matrix_rank": "allocation", "summarize": "allocation",
-    "AirframeError": "errors", "InputError": "errors", "MjrotorError": "errors", "SimulationError": "errors",
-    "build_model": "mjcf", "to_mjcf": "mjcf",
-    "Simulator": "sim", "VehicleState": "state", "Trajectory": "trajectory", "fly": "flight",
-    "AnalyticModel": "analytic", "crosscheck": "crosscheck", "BatchSimulator": "batch",
-    "get_scenario": "scenarios", "scenario_names": "scenarios",
+    "Airframe": "model.airframe", "Propulsion": "model.airframe", "Rotor": "model.airframe",
+    "load_airframe": "model.airframe", "parse_airframe": "model.airframe", "shipped_airframes": "model.airframe",
+    "allocate": "model.cas", "cas_matrix": "model.cas", "control_authority": "model.cas",
+    "hover_allocation": "model.cas", "matrix_rank": "model.cas", "summarize": "model.cas",
+    "AirframeError": "util.errors", "InputError": "util.errors", "MjrotorError": "util.errors",
+    "SimulationError": "util.errors",
+    "build_model": "model.mjcf", "to_mjcf": "model.mjcf",
+    "Simulator": "physics.simulator", "VehicleState": "physics.state", "Trajectory": "physics.trajectory",
+    "AnalyticModel": "physics.analytic", "crosscheck": "physics.crosscheck", "BatchSimulator": "physics.batch",
+    "fly": "scenarios.flight", "get_scenario": "scenarios.registry", "scenario_names": "scenarios.registry",
 }
 
 __all__ = sorted(_EXPORTS)
-__version__ = "0.1.0"
 
 
 def __getattr__(name: str) -> Any:

@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mjrotor.airframe import load_airframe, shipped_airframes  # noqa: E402
+from mjrotor.model.airframe import load_airframe, shipped_airframes  # noqa: E402
 
 MOTOR_KG, ARM_KG, BOX = 0.035, 0.010, (0.09, 0.06, 0.04)
 

@@ -21,10 +21,10 @@ import mujoco
 import numpy as np
 
 import mjrotor
-from mjrotor.flight import fly
+from mjrotor.physics.simulator import Simulator
+from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios import hover_start
-from mjrotor.sim import Simulator
-from mjrotor.state import VehicleState
+from mjrotor.scenarios.flight import fly
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import best_of  # noqa: E402

@@ -6,10 +6,10 @@ other in this process:
 
 * ``bare``: the bare batched MuJoCo rollout of the same model at the same rate (``mujoco.rollout``
   with hover commands, one MjData per core) — the baseline;
-* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.batch.BatchSimulator`:
+* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.physics.batch.BatchSimulator`:
   cascaded controller and saturating allocator vectorised over B, gyroscopic torque per step);
 * ``analytic``: the same controller on mjrotor's batched numpy Newton-Euler model
-  (:meth:`mjrotor.analytic.AnalyticModel.fly`, explicit Euler or RK4 to match the rate set);
+  (:meth:`mjrotor.physics.analytic.AnalyticModel.fly`, explicit Euler or RK4 to match the rate set);
 * ``crazyflow``: crazyflow 0.4's own hover (JAX, its Crazyflie, Mellinger state controller at
   100 Hz, explicit Euler at 500 Hz), when a Python with crazyflow is given by
   ``--crazyflow-python`` or ``$MJROTOR_CRAZYFLOW_PYTHON`` (``pip install crazyflow`` in its own
@@ -36,9 +36,9 @@ import numpy as np
 from mujoco import rollout
 
 import mjrotor
-from mjrotor.analytic import AnalyticModel
-from mjrotor.batch import BatchSimulator
 from mjrotor.control import CascadeController, Hold
+from mjrotor.physics.analytic import AnalyticModel
+from mjrotor.physics.batch import BatchSimulator
 from mjrotor.scenarios import hover_start
 
 RATE_SETS = {  # physics integrator and step, controller period
@@ -125,7 +125,7 @@ def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
 
 MEMORY_PROBE = """
 import os, sys, mjrotor
-from mjrotor.batch import BatchSimulator
+from mjrotor.physics.batch import BatchSimulator
 from mjrotor.scenarios import hover_start
 def rss():
     with open("/proc/self/statm") as fh:

@@ -20,7 +20,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from mjrotor.runner import RunOptions, execute
+from mjrotor.cli.job import RunOptions, execute
 from mjrotor.scenarios import default_scenario_name
 
 TARGET_RATIO = 1.20

@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 
 import mjrotor
-from mjrotor.analytic import AnalyticModel
-from mjrotor.commands import HeldCommands
+from mjrotor.physics.analytic import AnalyticModel
+from mjrotor.physics.commands import HeldCommands
+from mjrotor.physics.simulator import Simulator
 from mjrotor.scenarios import hover_start
-from mjrotor.sim import Simulator
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import best_of  # noqa: E402

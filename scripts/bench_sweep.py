@@ -28,12 +28,12 @@ import numpy as np
 import yaml
 from mujoco import rollout
 
-from mjrotor.airframe import load_airframe, parse_airframe
+from mjrotor.model.airframe import load_airframe, parse_airframe
+from mjrotor.physics.simulator import CONTROL_SPEC, Simulator
 from mjrotor.scenarios import get_scenario
-from mjrotor.sim import CONTROL_SPEC, Simulator
 from mjrotor.sweep import run_sweep
 from mjrotor.sweep.batching import fly_batch_group, fly_rollout_group
-from mjrotor.sweep.runner import perturb_state
+from mjrotor.sweep.worker import perturb_state
 
 
 def best_of(repeat: int, *fns) -> list[float]:

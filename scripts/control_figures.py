@@ -8,9 +8,9 @@ from __future__ import annotations
 import sys
 
 import mjrotor
-from mjrotor.airframe import shipped_airframes
-from mjrotor.errors import MjrotorError
-from mjrotor.flight import fly
+from mjrotor.model.airframe import shipped_airframes
+from mjrotor.scenarios.flight import fly
+from mjrotor.util.errors import MjrotorError
 
 
 def row(name: str) -> list[str]:

@@ -3,7 +3,7 @@
 Table 2: X4, H6, O8 with 4045_2_BN, 4045_3_BN, 5030_2, 5040_2 on every rotor. Table 3: Y6, X8
 with coaxial pairs (upper/puller, lower/pusher) 4045_2_BN/4045_2_BN, 5030_2/5030_2, 5030_2/5040_2,
 5040_2/5040_2 and the lower rotor in the upper one's wake (coax model, default momentum theory).
-Each cell is mjrotor's analytic hover autonomy (``mjrotor.analysis``) beside the paper's number and
+Each cell is mjrotor's analytic hover autonomy (``mjrotor.performance.design``) beside the paper's number and
 their ratio. Then the paper's conclusions are checked (single beats coaxial for every pair; 5-inch
 beats 4-inch) and a bar chart is written.
 
@@ -25,11 +25,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mjrotor.airframe import load_airframe  # noqa: E402
-from mjrotor.analysis import analyze, with_coax, with_propeller  # noqa: E402
-from mjrotor.errors import MjrotorError  # noqa: E402
-from mjrotor.fileio import atomic_path, atomic_write_text  # noqa: E402
+from mjrotor.model.airframe import load_airframe  # noqa: E402
+from mjrotor.performance.design import analyze, with_coax, with_propeller  # noqa: E402
 from mjrotor.propulsion.coax import COAX_MODELS  # noqa: E402
+from mjrotor.util.atomic import atomic_path, atomic_write_text  # noqa: E402
+from mjrotor.util.errors import MjrotorError  # noqa: E402
 
 SINGLE_FRAMES = ("x4", "h6", "o8")
 COAX_FRAMES = ("y6", "x8")
@@ -142,7 +142,7 @@ def same_mass_ratios(model: str = "momentum") -> str:
     """Coax / flat autonomy with the coax frame given the flat frame's mass and battery."""
     import copy
 
-    from mjrotor.airframe import parse_airframe
+    from mjrotor.model.airframe import parse_airframe
 
     parts = []
     for f, flat_name in SAME_MOTOR_COUNT.items():

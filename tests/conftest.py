@@ -8,7 +8,7 @@ DATA = Path(__file__).resolve().parent / "data"
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from mjrotor.airframe import shipped_airframes  # noqa: E402
+from mjrotor.model.airframe import shipped_airframes  # noqa: E402
 
 SHIPPED = sorted(shipped_airframes())
 FLAT = [n for n in SHIPPED if n != "hex_tilted"]

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import mjrotor
-from mjrotor import analyze as analyze_cli
-from mjrotor.analysis import analyze, with_coax, with_propeller
+from mjrotor.cli import analyze as analyze_cli
+from mjrotor.performance.design import analyze, with_coax, with_propeller
 from mjrotor.propulsion import get_propeller
 
 G = 9.81

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import mjrotor
-from mjrotor.batch import BatchSimulator
-from mjrotor.commands import HeldCommands
-from mjrotor.disturbance import Disturbance
-from mjrotor.errors import InputError
-from mjrotor.sim import Simulator
-from mjrotor.state import VehicleState
+from mjrotor.physics.batch import BatchSimulator
+from mjrotor.physics.commands import HeldCommands
+from mjrotor.physics.disturbance import Disturbance
+from mjrotor.physics.simulator import Simulator
+from mjrotor.physics.state import VehicleState
+from mjrotor.util.errors import InputError
 
 
 def varied(name: str, n: int) -> list:
@@ -73,8 +73,8 @@ def test_mixed_rotor_counts_rejected():
 
 
 def test_closed_loop_batch_equals_single_runs():
-    from mjrotor.batch import GroupedPolicy
     from mjrotor.control import CascadeController, Hold
+    from mjrotor.physics.batch import GroupedPolicy
 
     afs = varied("h6", 3)
     B = len(afs)
@@ -96,8 +96,8 @@ def test_closed_loop_batch_equals_single_runs():
 
 
 def test_analytic_fleet_batch_equals_single():
-    from mjrotor.analytic import AnalyticModel
     from mjrotor.control import CascadeController, Hold
+    from mjrotor.physics.analytic import AnalyticModel
 
     af = mjrotor.load_airframe("x8")
     model = AnalyticModel(af, 0.002, integrator="euler")

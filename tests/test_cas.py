@@ -8,8 +8,8 @@ import pytest
 from conftest import DATA, FLAT, SHIPPED
 
 import mjrotor
-from mjrotor.allocation import cas_matrix, hover_allocation, independent_rows, matrix_rank, summarize
-from mjrotor.layouts import LAYOUTS
+from mjrotor.model.cas import cas_matrix, hover_allocation, independent_rows, matrix_rank, summarize
+from mjrotor.model.layouts import LAYOUTS
 
 
 def _quat_to_R(q):

@@ -6,9 +6,9 @@ import pytest
 from conftest import SHIPPED
 
 import mjrotor
-from mjrotor.allocation import cas_matrix, independent_rows
 from mjrotor.control.allocator import Allocator
-from mjrotor.errors import ControlError
+from mjrotor.model.cas import cas_matrix, independent_rows
+from mjrotor.util.errors import ControlError
 
 
 def _demands(af, n, scale, seed=0):

@@ -11,10 +11,10 @@ from conftest import ROOT, SHIPPED
 import mjrotor
 from mjrotor.control import CascadeController, Hold
 from mjrotor.control.allocator import TPSI
-from mjrotor.errors import ControlError
-from mjrotor.flight import fly
+from mjrotor.physics.simulator import Simulator
 from mjrotor.scenarios import default_scenario_name, hover_start
-from mjrotor.sim import Simulator
+from mjrotor.scenarios.flight import fly
+from mjrotor.util.errors import ControlError
 
 STEP_SETTLING_S = 1.5  # stated: a 1 m step settles into +-2 % within 1.5 s (measured 0.93-1.11 s)
 FIGURE8_RMSE_M = 0.01  # stated: 1 m figure-eight, 5 s per lap (max 1.8 m/s): RMSE under 1 cm (measured 4 mm)
@@ -129,7 +129,7 @@ def test_batched_controller_equals_single_vehicle_calls():
     B = 16
     base = hover_start(af)
     states = [
-        mjrotor.state.VehicleState(
+        mjrotor.physics.state.VehicleState(
             base.position + rng.normal(scale=0.3, size=3),
             (lambda q: q / np.linalg.norm(q))(base.quaternion + rng.normal(scale=0.2, size=4)),
             rng.normal(scale=0.5, size=3), rng.normal(scale=1.0, size=3),
@@ -137,7 +137,7 @@ def test_batched_controller_equals_single_vehicle_calls():
         )
         for _ in range(B)
     ]
-    batch = mjrotor.state.VehicleState(*(np.stack([getattr(s, f) for s in states]) for f in
+    batch = mjrotor.physics.state.VehicleState(*(np.stack([getattr(s, f) for s in states]) for f in
                                          ("position", "quaternion", "velocity", "omega_body", "rotor_omega2")))
     ref = ctrl.reference.evaluate(0.0)
     out = ctrl.command(batch, ref)
@@ -182,8 +182,8 @@ def test_tilt_metric_matches_euler_for_a_pure_roll():
 
 
 def test_batched_closed_loop_equals_single_runs():
-    from mjrotor.batch import BatchSimulator
-    from mjrotor.state import VehicleState
+    from mjrotor.physics.batch import BatchSimulator
+    from mjrotor.physics.state import VehicleState
 
     af = mjrotor.load_airframe("h6")
     B = 4

@@ -8,10 +8,10 @@ import pytest
 import yaml
 
 import mjrotor
-from mjrotor.airframe import parse_airframe, shipped_airframes
 from mjrotor.control.gains import cascade_gains, derive_gains
-from mjrotor.errors import ControlError, InputError
-from mjrotor.flight import fly
+from mjrotor.model.airframe import parse_airframe, shipped_airframes
+from mjrotor.scenarios.flight import fly
+from mjrotor.util.errors import ControlError, InputError
 
 
 @pytest.mark.parametrize("n, lam_fraction", [(4, 1.0), (4, 0.6), (2, 1.0), (2, 0.5)])

@@ -9,8 +9,8 @@ from conftest import ROOT
 import mjrotor
 from mjrotor.control.reference import Chain, FigureEight, Waypoint, Waypoints
 from mjrotor.control.refspec import load_reference, setpoint_from_text, waypoints_from_text
-from mjrotor.errors import InputError
-from mjrotor.flight import fly
+from mjrotor.scenarios.flight import fly
+from mjrotor.util.errors import InputError
 
 
 def _numeric_derivatives(ref, t, h=1e-5):

@@ -7,16 +7,17 @@ import pytest
 from conftest import FLAT, SHIPPED
 
 import mjrotor
-from mjrotor.analytic import AnalyticModel
-from mjrotor.commands import HeldCommands
-from mjrotor.constants import GRAVITY
-from mjrotor.crosscheck import CrossCheck, analytic_replay, crosscheck
-from mjrotor.errors import SimulationError
-from mjrotor.flight import fly
-from mjrotor.scenarios import climb_prediction, hover_start, torque_command
-from mjrotor.sim import Bounds, Simulator
-from mjrotor.state import VehicleState
-from mjrotor.trajectory import Trajectory
+from mjrotor.physics.analytic import AnalyticModel
+from mjrotor.physics.commands import HeldCommands
+from mjrotor.physics.crosscheck import CrossCheck, analytic_replay, crosscheck
+from mjrotor.physics.simulator import Bounds, Simulator
+from mjrotor.physics.state import VehicleState
+from mjrotor.physics.trajectory import Trajectory
+from mjrotor.scenarios import hover_start
+from mjrotor.scenarios.flight import fly
+from mjrotor.scenarios.open_loop import climb_prediction, torque_command
+from mjrotor.util.constants import GRAVITY
+from mjrotor.util.errors import SimulationError
 
 
 def airframe_with(name: str, **propulsion) -> mjrotor.Airframe:
@@ -232,8 +233,8 @@ def test_closed_loop_whole_ticks_equal_step_by_step():
 @pytest.mark.parametrize("gust", [False, True])
 def test_body_drag_with_gyroscopic_torque(name, gust):
     """Drag, gyroscopic torque and (optionally) a disturbance together: MuJoCo = analytic = batch."""
-    from mjrotor.batch import BatchSimulator
-    from mjrotor.disturbance import Disturbance
+    from mjrotor.physics.batch import BatchSimulator
+    from mjrotor.physics.disturbance import Disturbance
 
     spec = copy.deepcopy(mjrotor.load_airframe(name).spec)
     spec["drag"] = {"linear": [0.3, 0.3, 0.5], "angular": [0.001, 0.001, 0.002]}

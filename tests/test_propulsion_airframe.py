@@ -5,7 +5,7 @@ import pytest
 
 import mjrotor
 from mjrotor import AirframeError
-from mjrotor.allocation import cas_matrix
+from mjrotor.model.cas import cas_matrix
 from mjrotor.propulsion import get_propeller
 
 QUAD = """\

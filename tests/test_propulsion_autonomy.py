@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import mjrotor
-from mjrotor.airframe import parse_airframe
-from mjrotor.analysis import analyze
+from mjrotor.model.airframe import parse_airframe
+from mjrotor.performance.design import analyze
+from mjrotor.performance.endurance import simulate_hover_endurance
 from mjrotor.propulsion.battery import END_CUTOFF, END_THRUST, END_USABLE
-from mjrotor.propulsion.endurance import simulate_hover_endurance
 
 G, RHO, D5 = 9.81, 1.225, 5.0 * 0.0254
 

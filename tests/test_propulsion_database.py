@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import DATA
 
-from mjrotor.errors import InputError
 from mjrotor.propulsion import get_propeller, load_database, propeller_coefficients, propeller_names
+from mjrotor.util.errors import InputError
 
 TABLE_1 = [
     "4040_2", "4045_2_BN", "4045_3", "4045_3_BN", "5030_2", "5030_3",

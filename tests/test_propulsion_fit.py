@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import DATA, ROOT
 
-from mjrotor import props
+from mjrotor.cli import props
 from mjrotor.propulsion.fitting import fit_series
 from mjrotor.propulsion.standdata import read_stand_csv
 

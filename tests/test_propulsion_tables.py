@@ -7,7 +7,7 @@ import pytest
 from conftest import ROOT
 
 import mjrotor
-from mjrotor.analysis import analyze, with_coax, with_propeller
+from mjrotor.performance.design import analyze, with_coax, with_propeller
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjrotor.airframe import load_airframe
-from mjrotor.crosscheck import analytic_replay
-from mjrotor.flight import fly
+from mjrotor.model.airframe import load_airframe
+from mjrotor.performance.figures import electrical_power_series
+from mjrotor.physics.crosscheck import analytic_replay
 from mjrotor.recording import entities as E
 from mjrotor.recording import write_recording
 from mjrotor.recording.convert import quat_wxyz_to_xyzw
@@ -20,7 +20,7 @@ from mjrotor.recording.events import flight_events
 from mjrotor.recording.reader import blueprint_views, read_recording
 from mjrotor.recording.scene import rotor_thrust, thrust_scale
 from mjrotor.recording.series import crosscheck_errors
-from mjrotor.summary import electrical_power_series
+from mjrotor.scenarios.flight import fly
 
 RERUN = Path(sys.executable).with_name("rerun")
 RUN_INFO = {"airframe": "x4", "scenario": "demo", "seed": 0}

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjrotor import run
-from mjrotor.airframe import load_airframe, shipped_airframes
-from mjrotor.allocation import cas_matrix, hover_allocation
-from mjrotor.constants import GRAVITY
+from mjrotor.cli import run
+from mjrotor.model.airframe import load_airframe, shipped_airframes
+from mjrotor.model.cas import cas_matrix, hover_allocation
 from mjrotor.recording.reader import read_recording
 from mjrotor.scenarios import scenario_names
+from mjrotor.util.constants import GRAVITY
 
 REQUIRED_KEYS = {
     "airframe", "scenario", "duration_s", "steps", "cas_rank", "hover_omega_rad_s", "max_vertical_accel_m_s2",
@@ -210,8 +210,8 @@ def test_same_command_same_recording(tmp_path, capsys):
 
 
 def test_param_text_takes_the_default_type():
-    from mjrotor.errors import InputError
-    from mjrotor.runner import coerce_param
+    from mjrotor.cli.job import coerce_param
+    from mjrotor.util.errors import InputError
 
     assert coerce_param("s", "flag", False, "yes") is True and coerce_param("s", "flag", True, "0") is False
     with pytest.raises(InputError, match="expected true or false"):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pyarrow.parquet as pq
 import pytest
 
-from mjrotor.errors import InputError
 from mjrotor.sweep.points import RunPoint
 from mjrotor.sweep.results import ResultStore, rows_to_table
+from mjrotor.util.errors import InputError
 
 
 def point(i: int) -> RunPoint:

@@ -24,7 +24,7 @@ import yaml
 
 from mjrotor.sweep import expand, load_sweep, run_sweep
 from mjrotor.sweep.results import comparable
-from mjrotor.sweep.runner import Task, run_task
+from mjrotor.sweep.worker import Task, run_task
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scripts" / "sweeps" / "paper.yaml"
@@ -217,8 +217,8 @@ def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 
 def test_seeded_perturbation_is_reproducible():
-    from mjrotor.state import VehicleState
-    from mjrotor.sweep.runner import perturb_state
+    from mjrotor.physics.state import VehicleState
+    from mjrotor.sweep.worker import perturb_state
 
     s0 = VehicleState.at_rest(4)
     sigma = {"position_m": 0.01, "euler_deg": 2.0, "velocity_m_s": 0.1, "omega_body_rad_s": 0.1}

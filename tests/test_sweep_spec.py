@@ -220,7 +220,7 @@ def test_cli_bad_input_exit_2_one_line_nothing_run(tmp_path):
 
 
 def test_dry_run_lists_every_run_and_runs_nothing(tmp_path, capsys):
-    from mjrotor.sweep.cli import main
+    from mjrotor.cli.sweep import main
 
     spec = write(tmp_path, "airframes: [x4, y6]\nscenarios: [climb_max, {name: hover_hold, duration: 0.5}]\n")
     assert main([str(spec), "--dry-run"]) == 0

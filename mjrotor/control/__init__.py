@@ -1,6 +1,6 @@
 """Closed-loop flight: a cascaded controller and a saturating allocator for any airframe.
 
-Importing this package registers the closed-loop scenarios (:mod:`mjrotor.control.scenarios`).
+The closed-loop scenarios that fly it are in :mod:`mjrotor.scenarios.closed_loop`.
 
     from mjrotor.control import CascadeController, Waypoints, Waypoint
     ctrl = CascadeController(airframe, reference)        # a Policy for Simulator.run
@@ -9,7 +9,6 @@ Importing this package registers the closed-loop scenarios (:mod:`mjrotor.contro
 
 from __future__ import annotations
 
-from . import scenarios as _scenarios  # noqa: F401  (registers the closed-loop scenarios)
 from .allocator import AllocationResult, Allocator
 from .controller import CascadeController
 from .failure import RotorFailure

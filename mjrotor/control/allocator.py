@@ -29,8 +29,8 @@ A single vehicle takes a pure-Python path (:meth:`Allocator.allocate_list`) with
 operations in the same order, so both give identical numbers.
 
 After a rotor failure (:meth:`Allocator.fail`) its column is removed and P rebuilt; where the
-rotors left cannot set Fz, Tphi, Ttheta and Tpsi independently, :class:`~mjrotor.errors.ControlError`
-names the controls that are lost (rank and controls from :func:`mjrotor.allocation.independent_rows`).
+rotors left cannot set Fz, Tphi, Ttheta and Tpsi independently, :class:`~mjrotor.util.errors.ControlError`
+names the controls that are lost (rank and controls from :func:`mjrotor.model.cas.independent_rows`).
 """
 
 from __future__ import annotations
@@ -39,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..allocation import ROW_LABELS, ROW_NAMES, cas_matrix, independent_rows, matrix_rank
-from ..errors import ControlError, InputError
+from ..model.airframe import Airframe
+from ..model.cas import ROW_LABELS, ROW_NAMES, cas_matrix, independent_rows, matrix_rank
+from ..util.errors import ControlError, InputError
 
 FZ, TPHI, TTHETA, TPSI, FX, FY = 2, 3, 4, 5, 0, 1
 REQUIRED = (FZ, TPHI, TTHETA, TPSI)  # what a flat frame needs to hold a position

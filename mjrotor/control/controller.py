@@ -24,8 +24,8 @@ call, no loop over vehicles); see :mod:`mjrotor.control.ops`. Each control perio
    which is the fastest it can go. (Treating that rate limit as a hard box for the allocator
    was tried: it made the allocator raise thrust to honour it, and lost height and yaw.)
 
-The controller sees only :class:`~mjrotor.state.VehicleState`. It is a closed-loop policy for
-:meth:`mjrotor.sim.Simulator.run`: ``period`` and ``__call__(t, state) -> Omega``.
+The controller sees only :class:`~mjrotor.physics.state.VehicleState`. It is a closed-loop policy for
+:meth:`mjrotor.physics.simulator.Simulator.run`: ``period`` and ``__call__(t, state) -> Omega``.
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..allocation import cas_matrix
-from ..constants import GRAVITY
-from ..errors import InputError
-from ..state import VehicleState
+from ..model.airframe import Airframe
+from ..model.cas import cas_matrix
+from ..physics.state import VehicleState
+from ..util.constants import GRAVITY
+from ..util.errors import InputError
 from .allocator import FX, FY, Allocator
 from .gains import Gains, derive_gains
 from .ops import SCALAR, VECTOR
@@ -130,7 +130,7 @@ class CascadeController:
     def fail_rotor(self, rotor: int) -> None:
         """Rebuild the allocation without rotor ``rotor`` (0-based), as failure detection would.
 
-        Raises :class:`~mjrotor.errors.ControlError` when the rotors left cannot control the
+        Raises :class:`~mjrotor.util.errors.ControlError` when the rotors left cannot control the
         vehicle; the message names the controls that are lost."""
         self.allocator.fail(rotor)
         self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows

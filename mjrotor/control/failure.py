@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..state import VehicleState
+from ..physics.state import VehicleState
 from .controller import CascadeController
 
 TICK_TOLERANCE = 1e-9  # s

@@ -35,10 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..allocation import ROW_NAMES, cas_matrix, hover_allocation, independent_rows
-from ..constants import GRAVITY
-from ..errors import ControlError, InputError
+from ..model.airframe import Airframe
+from ..model.cas import ROW_NAMES, cas_matrix, hover_allocation, independent_rows
+from ..util.constants import GRAVITY
+from ..util.errors import ControlError, InputError
 
 THRUST_RESERVE = 0.75  # fraction of max thrust the position loop may ask for; the rest is for attitude
 

@@ -4,7 +4,7 @@
 numpy call overhead); ``VECTOR`` works on numpy arrays of shape (B,) (a batch of vehicles in
 one call). The operations used are exactly rounded in both (``+ - * /`` and ``sqrt``), so a
 batch gives the same numbers as B single calls; ``atan2`` may differ in the last bit.
-(The same idea as the ``xp`` argument of :mod:`mjrotor.analytic`.)
+(The same idea as the ``xp`` argument of :mod:`mjrotor.physics.analytic`.)
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..util.errors import InputError
 
 Vec3 = tuple[float, float, float]
 

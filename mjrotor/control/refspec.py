@@ -32,8 +32,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file
+from ..util.errors import InputError
+from ..util.yamlio import Fields, LineMap, SpecError, read_yaml_file
 from .reference import FigureEight, Hold, Reference, Waypoint, Waypoints
 
 KINDS = ("hold", "waypoints", "figure8")
@@ -63,7 +63,7 @@ def parse_reference(data: Any, lines: LineMap, start: tuple[float, float, float]
     top = Fields(data, "", lines, what="a reference mapping (kind: hold | waypoints | figure8, ...)")
     kind = top.string("kind", required=True)
     if kind not in KINDS:
-        from ..specio import suggest
+        from ..util.suggest import suggest
 
         raise top.error("kind", f"unknown reference kind {kind!r}{suggest(str(kind), KINDS)}; expected one of "
                         + ", ".join(KINDS))

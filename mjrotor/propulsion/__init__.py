@@ -10,7 +10,7 @@ One module per job:
 * :mod:`.battery` - battery with internal resistance (voltage sag), Peukert, hover discharge;
 * :mod:`.endurance` - a hover flight in the simulator while the battery discharges.
 
-``propeller_coefficients(name) -> (b, d)`` is what :mod:`mjrotor.airframe` calls for
+``propeller_coefficients(name) -> (b, d)`` is what :mod:`mjrotor.model.airframe` calls for
 ``propulsion: {propeller: NAME}``.
 """
 

@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file, suggest
+from ..util.errors import InputError
+from ..util.suggest import suggest
+from ..util.yamlio import Fields, LineMap, SpecError, read_yaml_file
 
 INCH = 0.0254  # m
 NAME_RE = re.compile(r"^(\d)(\d)(\d)(\d)_(\d+)(_BN)?$", re.IGNORECASE)

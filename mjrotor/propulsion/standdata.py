@@ -9,7 +9,7 @@ A file has a header row. Recognised columns (case-insensitive; other columns are
   (static C_P), ``voltage_v`` / ``voltage`` (V), ``current_a`` / ``current`` (A),
   ``elec_power_w`` / ``electrical_power_w`` (W), ``prop`` / ``propeller`` (one fit per propeller).
 
-Bad input raises :class:`~mjrotor.errors.InputError` naming the file, the line and the column.
+Bad input raises :class:`~mjrotor.util.errors.InputError` naming the file, the line and the column.
 An empty cell in an optional column leaves that quantity out for that row.
 """
 
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..util.errors import InputError
 from .powertrain import GRAM_FORCE
 
 TWO_PI = 2.0 * math.pi

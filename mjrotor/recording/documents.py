@@ -8,9 +8,9 @@ from pathlib import Path
 import rerun as rr
 import yaml
 
-from ..airframe import Airframe
-from ..allocation import ROW_NAMES, summarize
-from ..summary import jsonable
+from ..model.airframe import Airframe
+from ..model.cas import ROW_NAMES, summarize
+from ..util.jsonable import jsonable
 from .entities import DOC_AIRFRAME, DOC_CAS, DOC_CONTROLLER, DOC_RUN, DOC_SUMMARY
 
 

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..physics.trajectory import Trajectory
 
 MAX_COMMAND_EVENTS = 40  # more command changes than this is a closed loop: not listed one by one
 SATURATION_RTOL = 1e-9

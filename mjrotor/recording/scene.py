@@ -1,6 +1,6 @@
 """The 3D scene: Z-up world, the vehicle mesh and its pose, the flown path, thrust arrows.
 
-The mesh (from :mod:`mjrotor.geometry`, rotors coloured by spin) is logged once, static, in the
+The mesh (from :mod:`mjrotor.model.geometry`, rotors coloured by spin) is logged once, static, in the
 body frame under ``world/vehicle``; the pose of ``world/vehicle`` over time moves it. Thrust
 arrows are drawn in the body frame from each rotor along its axis, of length
 ``thrust_scale * b_i w_i^2`` (m per N; :func:`thrust_scale` makes the hover thrust half an arm).
@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from ..airframe import Airframe
-from ..geometry import CCW_RGBA, CW_RGBA, NOSE_RGBA, vehicle_meshes
-from ..trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..model.geometry import CCW_RGBA, CW_RGBA, NOSE_RGBA, vehicle_meshes
+from ..physics.trajectory import Trajectory
 from .blocks import row_blocks
 from .convert import quat_wxyz_to_xyzw
 from .entities import PATH, TARGET_PATH, THRUST, TIMELINE, VEHICLE, VEHICLE_MARKER, VEHICLE_MESH, WORLD

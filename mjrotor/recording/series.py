@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from ..airframe import Airframe
-from ..rotations import rotation_angle_between
-from ..trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..physics.trajectory import Trajectory
+from ..util.rotations import rotation_angle_between
 from . import entities as E
 from .blocks import send_scalars
 

@@ -1,7 +1,7 @@
 """Write one flight to an ``.rrd`` file, atomically.
 
-The recording reads a :class:`~mjrotor.trajectory.Trajectory` and the
-:class:`~mjrotor.airframe.Airframe`; it never touches MuJoCo. The file is written to a temporary
+The recording reads a :class:`~mjrotor.physics.trajectory.Trajectory` and the
+:class:`~mjrotor.model.airframe.Airframe`; it never touches MuJoCo. The file is written to a temporary
 file beside the target and renamed into place once Rerun has closed it, so an interrupt or a
 failure leaves no partial ``.rrd`` under the final name. Wall-clock time is not logged and the
 recording id is derived from the run parameters, so the same run gives the same data.
@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from ..airframe import Airframe
-from ..fileio import atomic_path
-from ..summary import jsonable
-from ..trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..physics.trajectory import Trajectory
+from ..util.atomic import atomic_path
+from ..util.jsonable import jsonable
 from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE

@@ -1,8 +1,8 @@
-"""``python -m mjrotor.sweep``: see :mod:`mjrotor.sweep.cli`."""
+"""``python -m mjrotor.sweep``: see :mod:`mjrotor.cli.sweep`."""
 
 import sys
 
-from .cli import main
+from ..cli.sweep import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -4,15 +4,15 @@ Every point gets a backend when the grid is expanded (a function of the point al
 resumed or distributed sweep simulates each run exactly as an uninterrupted local one):
 
 * ``rollout``: open loop, and nothing applied per step depends on the state (rotor inertia
-  J_TP = 0, no body drag): :class:`mjrotor.sim.Simulator` would make one ``mujoco.rollout`` call
+  J_TP = 0, no body drag): :class:`mjrotor.physics.simulator.Simulator` would make one ``mujoco.rollout`` call
   for it; a group makes one call for all its models (``nthread`` threads). Same C code, same
   states, bit for bit. Key: rotor count, motor lag, number of steps.
 * ``batch``: open loop with per-step state-dependent terms (gyroscopic torque, drag), and closed
-  loop: :class:`mjrotor.batch.BatchSimulator` (``mujoco.batch``), the points of a group sharing
+  loop: :class:`mjrotor.physics.batch.BatchSimulator` (``mujoco.batch``), the points of a group sharing
   rotor count, model layout, timestep, integrator, scenario and parameters (its disturbance is
-  shared); closed-loop points each keep their own controller (:class:`mjrotor.batch.GroupedPolicy`).
+  shared); closed-loop points each keep their own controller (:class:`mjrotor.physics.batch.GroupedPolicy`).
   A group's results do not depend on which other points share it (tested), so chunking is free.
-* ``single``: when :mod:`mjrotor.batch` is absent: :func:`mjrotor.flight.fly`, one point at a time.
+* ``single``: when :mod:`mjrotor.physics.batch` is absent: :func:`mjrotor.scenarios.flight.fly`, one point at a time.
 """
 
 from __future__ import annotations
@@ -26,18 +26,18 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from ..airframe import Airframe
-from ..commands import HeldCommands
-from ..disturbance import NO_DISTURBANCE
-from ..errors import MjrotorError
-from ..scenarios import ScenarioSetup
-from ..sim import BAD_WARNINGS, CONTROL_SPEC, STATE_SPEC, Simulator, steps_for
-from ..state import VehicleState
-from ..trajectory import Trajectory
-from .points import canonical_json
+from ..model.airframe import Airframe
+from ..physics.commands import HeldCommands
+from ..physics.disturbance import NO_DISTURBANCE
+from ..physics.simulator import BAD_WARNINGS, CONTROL_SPEC, STATE_SPEC, Simulator, steps_for
+from ..physics.state import VehicleState
+from ..physics.trajectory import Trajectory
+from ..scenarios.registry import ScenarioSetup
+from ..util.errors import MjrotorError
+from ..util.jsonable import canonical_json
 
 try:  # the lead's batched simulator (mujoco.batch)
-    from ..batch import BatchSimulator, GroupedPolicy
+    from ..physics.batch import BatchSimulator, GroupedPolicy
 except ImportError:  # pragma: no cover - depends on the tree
     BatchSimulator = None  # type: ignore[assignment,misc]
 
@@ -162,14 +162,14 @@ def _fly_single(sim: Simulator, setup: ScenarioSetup, duration: float, meta: dic
 def fly_batch_group(
     airframes: list[Airframe], setups: list[ScenarioSetup], durations: list[float], metas: list[dict], nthread: int = 1
 ) -> list[Flown]:
-    """Fly open-loop points through :class:`mjrotor.batch.BatchSimulator`.
+    """Fly open-loop points through :class:`mjrotor.physics.batch.BatchSimulator`.
 
     Points are sub-grouped by disturbance and start time (a batch shares them). If the batch
     raises (one vehicle diverged), every point is flown again in a batch of one, so each gets
     its own result or error; a vehicle's result does not depend on its batch companions.
     """
     if BatchSimulator is None:
-        raise RuntimeError("mjrotor.batch is not available")
+        raise RuntimeError("mjrotor.physics.batch is not available")
     out: list[Flown | None] = [None] * len(airframes)
     for members in _subgroups(airframes, setups, durations).values():
         try:

@@ -13,14 +13,14 @@ from pathlib import Path
 
 import pyarrow as pa
 
-from ..errors import InputError
-from ..fileio import atomic_write_text
+from ..util.atomic import atomic_write_text
+from ..util.errors import InputError
 from .environment import fingerprint
 from .plan import DEFAULT_BATCH_SIZE, plan_tasks
 from .points import RunPoint
 from .results import ResultStore
-from .runner import RECORD_MODES, STATUS_OK, Task, TaskResult
 from .spec import SweepSpec, expand, load_sweep
+from .worker import RECORD_MODES, STATUS_OK, Task, TaskResult
 
 COMPACT_EVERY_S = 60.0  # rebuild results.parquet at most this often during a long sweep
 EXECUTORS = ("local", "ray")
@@ -157,7 +157,7 @@ def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, 
                 report.plot = plot_results(report.table, out / "summary.png", title=spec.name)
             except Exception as exc:  # noqa: BLE001 - a plot problem must not lose the results
                 report.notes.append(f"no plot: {type(exc).__name__}: {exc}")
-        from .summary import summary_text
+        from .report import summary_text
 
         atomic_write_text(out / "summary.txt", summary_text(report) + "\n")
     return report

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from .runner import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
+from .worker import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
 
 OnResult = Callable[[Task, TaskResult], None]
 MAX_ATTEMPTS = 2  # a single point that kills its worker this many times is recorded as failed
@@ -120,8 +120,8 @@ class LocalExecutor:
 
 def _warm_worker() -> None:
     """Import what every run needs (MuJoCo, the scenarios and controllers, the propeller database)."""
-    from ..analysis import analyze  # noqa: F401
-    from ..scenarios import scenario_names
+    from ..performance.design import analyze  # noqa: F401
+    from ..scenarios.registry import scenario_names
 
     scenario_names()
     try:

@@ -2,7 +2,7 @@
 
 A path is dotted keys with optional list indices: ``mass``, ``propulsion.omega_max``,
 ``rotors[0].spin``, ``rotors[*].axis`` (``*``: every rotor), ``inertia[2]``. The keys are checked
-against the airframe loader's own key lists (:mod:`mjrotor.airframe`) before any run, so a typo
+against the airframe loader's own key lists (:mod:`mjrotor.model.airframe`) before any run, so a typo
 is reported with a suggestion; the value itself is checked later by re-validating the whole
 airframe with :func:`mjrotor.parse_airframe`.
 """
@@ -14,8 +14,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from .. import airframe as _af
-from ..specio import suggest
+from ..model import airframe as _af
+from ..util.suggest import suggest
 
 SIMULATION_KEYS = ("timestep", "integrator", "ground")
 DRAG_KEYS = ("linear", "angular")

@@ -13,7 +13,7 @@ import math
 from collections.abc import Sequence
 
 from .points import RunPoint
-from .runner import Task
+from .worker import Task
 
 DEFAULT_BATCH_SIZE = 32
 MAX_SINGLE_CHUNK = 8

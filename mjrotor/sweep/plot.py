@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pyarrow as pa
 
-from ..fileio import atomic_path
+from ..util.atomic import atomic_path
 from .tables import Pivot, pivot, rows_of
 
 # (title, column, scenario or None, y label)

@@ -14,10 +14,9 @@ duration, seed, perturbation and whether the cross-check runs.
 from __future__ import annotations
 
 import hashlib
-import json
-import math
 from dataclasses import dataclass, field
-from typing import Any
+
+from ..util.jsonable import canonical_json
 
 RUN_ID_VERSION = 1
 RUN_ID_LENGTH = 16
@@ -38,29 +37,6 @@ class RunPoint:
     crosscheck: bool = True
     backend: str = "single"  # "single" | "rollout" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
-
-
-def _canonical(value: Any) -> Any:
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, int):
-        return float(value)
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            return repr(value)
-        return value
-    if isinstance(value, dict):
-        return {str(k): _canonical(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_canonical(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy scalars and arrays
-        return _canonical(value.tolist())
-    raise TypeError(f"cannot hash a value of type {type(value).__name__}: {value!r}")
-
-
-def canonical_json(value: Any) -> str:
-    """Sorted-key, compact JSON with integers as floats: equal inputs give equal text."""
-    return json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def run_id_for(resolved: dict) -> str:

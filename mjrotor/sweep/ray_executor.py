@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-from ..errors import InputError
-from .runner import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
+from ..util.errors import InputError
+from .worker import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
 
 OnResult = Callable[[Task, TaskResult], None]
 

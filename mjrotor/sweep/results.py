@@ -27,8 +27,8 @@ import pyarrow.compute as pc
 import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
-from ..errors import InputError
-from ..fileio import atomic_path
+from ..util.atomic import atomic_path
+from ..util.errors import InputError
 from .points import RunPoint
 
 RESULTS = "results.parquet"

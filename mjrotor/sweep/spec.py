@@ -37,13 +37,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..airframe import Airframe, find_airframe_file, parse_airframe, shipped_airframes
-from ..analysis import propeller_labels, with_propeller
-from ..errors import AirframeError, InputError, MjrotorError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file, suggest
+from ..model.airframe import Airframe, find_airframe_file, parse_airframe, shipped_airframes
+from ..performance.design import propeller_labels, with_propeller
+from ..util.errors import AirframeError, InputError, MjrotorError
+from ..util.jsonable import canonical_json
+from ..util.suggest import suggest
+from ..util.yamlio import Fields, LineMap, SpecError, read_yaml_file
 from .batching import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
-from .points import RunPoint, canonical_json, run_id_for
+from .points import RunPoint, run_id_for
 
 AXIS_KEYS = ("airframes", "propellers", "batteries", "fields", "scenarios", "seeds", "perturb")
 TOP_KEYS = ("name", "description", "crosscheck", "grids", *AXIS_KEYS)
@@ -335,7 +337,7 @@ def _propeller(owner: Fields, i: int, value: Any) -> PropellerChoice:
 
 
 def _battery(owner: Fields, i: int, value: Any) -> BatteryChoice:
-    from ..airframe import BATTERY_KEYS
+    from ..model.airframe import BATTERY_KEYS
 
     where = f"batteries[{i}]"
     f = Fields(value, owner.child(where), owner.lines, what="a battery mapping (name, cells, capacity_mah, ...)")
@@ -379,7 +381,7 @@ def _fields(top: Fields, grid: Fields | None) -> tuple[FieldAxis, ...]:
 
 
 def _scenarios(owner: Fields, i: int, item: Any) -> list[ScenarioChoice]:
-    from ..scenarios import get_scenario, scenario_names
+    from ..scenarios.registry import get_scenario, scenario_names
 
     where = f"scenarios[{i}]"
     if isinstance(item, str):

@@ -18,13 +18,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..allocation import hover_allocation
-from ..constants import GRAVITY
-from ..errors import InputError
-from ..state import VehicleState
-from .battery import END_CUTOFF, END_POWER, END_THRUST, END_USABLE, Battery, Discharge, constant_power_discharge
-from .powertrain import PowerTrain, shaft_power
+from ..model.airframe import Airframe
+from ..model.cas import hover_allocation
+from ..physics.state import VehicleState
+from ..propulsion.battery import (
+    END_CUTOFF,
+    END_POWER,
+    END_THRUST,
+    END_USABLE,
+    Battery,
+    Discharge,
+    constant_power_discharge,
+)
+from ..propulsion.powertrain import PowerTrain, shaft_power
+from ..util.constants import GRAVITY
+from ..util.errors import InputError
 
 
 @dataclass
@@ -43,7 +51,7 @@ class _BatteryState:
 
 
 class HoverWithBattery:
-    """Closed-loop policy (:class:`mjrotor.commands.Policy`): altitude hold + battery bookkeeping."""
+    """Closed-loop policy (:class:`mjrotor.physics.commands.Policy`): altitude hold + battery bookkeeping."""
 
     def __init__(
         self,
@@ -142,8 +150,8 @@ def simulate_hover_endurance(
     ``start_below`` (m) starts the vehicle that far under the hover height, rotors at hover
     speed, so that the altitude hold has to climb first. MuJoCo steps in chunks of ``chunk``
     seconds until the battery ends the flight (the last chunk runs on past the end)."""
-    from ..analysis import hover_point
-    from ..sim import Simulator
+    from ..physics.simulator import Simulator
+    from .design import hover_point
 
     bat, pt = airframe.battery, airframe.power
     if bat is None or pt is None:

@@ -7,13 +7,14 @@ file is ever executed. Alongside the data, :func:`load_yaml` returns a map from 
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from .suggest import suggest
 
 LineMap = dict[str, int]
 
@@ -75,11 +76,6 @@ def read_yaml_file(path: Path) -> tuple[Any, LineMap]:
     except UnicodeDecodeError:
         raise SpecError("not a text (UTF-8) file") from None
     return load_yaml(text)
-
-
-def suggest(name: str, choices: list[str] | tuple[str, ...]) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 class Fields:

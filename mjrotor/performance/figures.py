@@ -1,7 +1,7 @@
 """What a run says about an airframe and a flight: the figures of the summary, as data and as text.
 
 :func:`airframe_figures` gathers the design figures (CAS rank and authority, hover rotor speed,
-power, max vertical acceleration), using :mod:`mjrotor.analysis` when it is importable and the
+power, max vertical acceleration), using :mod:`mjrotor.performance.design` when it is importable and the
 airframe's own arrays otherwise. :func:`report` builds the run's report (the ``--json`` object)
 and :func:`format_summary` the short text a person reads.
 """
@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from .airframe import Airframe
-from .allocation import CasSummary, hover_allocation, summarize
-from .constants import GRAVITY
-from .trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..model.cas import CasSummary, hover_allocation, summarize
+from ..physics.trajectory import Trajectory
+from ..util.constants import GRAVITY
+from ..util.jsonable import jsonable
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
@@ -53,7 +54,7 @@ def electrical_power_series(airframe: Airframe, omega: np.ndarray) -> np.ndarray
 
 def _from_analysis(airframe: Airframe, cas: CasSummary) -> AirframeFigures | None:
     try:
-        from .analysis import analyze
+        from .design import analyze
     except ImportError:
         return None
     try:
@@ -98,7 +99,7 @@ def _plain(airframe: Airframe, cas: CasSummary) -> AirframeFigures:
 
 
 def airframe_figures(airframe: Airframe) -> AirframeFigures:
-    """The design figures of the summary; :mod:`mjrotor.analysis` supplies power and autonomy."""
+    """The design figures of the summary; :mod:`mjrotor.performance.design` supplies power and autonomy."""
     cas = summarize(airframe)
     return _from_analysis(airframe, cas) or _plain(airframe, cas)
 
@@ -119,21 +120,6 @@ def final_state(traj: Trajectory) -> dict[str, list[float]]:
         "euler": traj.euler[-1].tolist(),
         "omega_body": traj.omega_body[-1].tolist(),
     }
-
-
-def jsonable(value: Any) -> Any:
-    """Numpy arrays and scalars (nested in dicts and lists) as plain Python; non-finite floats as None."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def report(

@@ -1,8 +1,4 @@
-"""Named scenarios: data (a name, a duration, parameters, a command source), not subclasses.
-
-A :class:`Scenario` builds a :class:`ScenarioSetup` (initial state, commands, disturbance) for
-an airframe and computes its metrics from the flown trajectory. Open-loop scenarios live here;
-closed-loop ones are registered by :mod:`mjrotor.control` with :func:`register`.
+"""Open-loop scenarios, registered with :func:`.registry.register` on import.
 
 Open-loop scenarios (the paper's "series of open loop simulations"):
 
@@ -17,116 +13,25 @@ Open-loop scenarios (the paper's "series of open loop simulations"):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
-from .airframe import Airframe
-from .allocation import allocate, cas_matrix, control_authority, hover_allocation
-from .commands import HeldCommands, Policy
-from .constants import GRAVITY
-from .disturbance import Disturbance
-from .errors import InputError
-from .state import VehicleState
-from .trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..model.cas import allocate, cas_matrix, control_authority
+from ..physics.commands import HeldCommands
+from ..physics.disturbance import Disturbance
+from ..physics.state import VehicleState
+from ..physics.trajectory import Trajectory
+from ..util.constants import GRAVITY
+from ..util.errors import InputError
+from .registry import Scenario, ScenarioSetup, hover_omega2, hover_start, register
 
 COMMAND_PERIOD = 0.002  # s: open-loop profiles are sampled at 500 Hz
 
 
-@dataclass
-class ScenarioSetup:
-    initial: VehicleState
-    commands: HeldCommands | Policy
-    disturbance: Disturbance | None = None
-    info: dict = field(default_factory=dict)  # anything the metrics need (reference, events ...)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    description: str
-    duration: float  # s, default
-    build: Callable[[Airframe, dict, float], ScenarioSetup]
-    defaults: dict = field(default_factory=dict)
-    metrics: Callable[[Airframe, Trajectory, ScenarioSetup, dict], dict] | None = None
-    closed_loop: bool = False
-
-    def params(self, overrides: dict | None = None) -> dict:
-        params = dict(self.defaults)
-        for key, value in (overrides or {}).items():
-            if key not in params:
-                known = ", ".join(params) or "none"
-                raise InputError(f"scenario {self.name!r} has no parameter {key!r}; its parameters: {known}")
-            default = params[key]
-            if isinstance(default, (int, float)) and not isinstance(default, bool):
-                try:
-                    value = type(default)(value)
-                except (TypeError, ValueError):
-                    raise InputError(
-                        f"scenario {self.name!r} parameter {key!r}: expected a number, got {value!r}"
-                    ) from None
-                if not math.isfinite(value):
-                    raise InputError(f"scenario {self.name!r} parameter {key!r}: expected a finite number, got {value}")
-            params[key] = value
-        return params
-
-
-SCENARIOS: dict[str, Scenario] = {}
-
-
-def register(scenario: Scenario) -> Scenario:
-    """Add a scenario to the registry; a name is taken once (a silent overwrite hides a scenario)."""
-    if scenario.name in SCENARIOS and SCENARIOS[scenario.name] is not scenario:
-        raise ValueError(f"a scenario named {scenario.name!r} is already registered")
-    SCENARIOS[scenario.name] = scenario
-    return scenario
-
-
-def get_scenario(name: str) -> Scenario:
-    _load_closed_loop()
-    if name not in SCENARIOS:
-        raise InputError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
-    return SCENARIOS[name]
-
-
-OPEN_LOOP_DEFAULT = "demo"
-CLOSED_LOOP_DEFAULT = "mission"  # registered by mjrotor.control when it is present
-
-
-def default_scenario_name() -> str:
-    """The flight ``python -m mjrotor.run AIRFRAME`` flies: closed-loop when available."""
-    _load_closed_loop()
-    return CLOSED_LOOP_DEFAULT if CLOSED_LOOP_DEFAULT in SCENARIOS else OPEN_LOOP_DEFAULT
-
-
-def scenario_names() -> list[str]:
-    _load_closed_loop()
-    return list(SCENARIOS)
-
-
-def _load_closed_loop() -> None:
-    try:  # closed-loop scenarios register themselves on import
-        from . import control  # noqa: F401
-    except ImportError:
-        pass
-
-
 # ---------------------------------------------------------------------------------------------
 # helpers
-
-
-def hover_omega2(airframe: Airframe) -> np.ndarray:
-    return hover_allocation(airframe).omega2
-
-
-def hover_start(airframe: Airframe, height: float = 1.0, **kw: Any) -> VehicleState:
-    """At rest at ``height`` with the rotors already at hover speed."""
-    return VehicleState.at_rest(
-        airframe.n_rotors, position=(0.0, 0.0, height), rotor_omega2=hover_omega2(airframe), **kw
-    )
 
 
 def torque_command(airframe: Airframe, axis: int, fraction: float) -> np.ndarray:

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .fileio import atomic_path
-from .rotations import quat_to_euler, quat_to_matrix
+from ..util.atomic import atomic_path
+from ..util.rotations import quat_to_euler, quat_to_matrix
 
 ARRAY_FIELDS = (
     "time",

@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from .errors import AirframeError
+from ..propulsion.battery import LIPO_OCV, Battery
+from ..propulsion.coax import COAX_MODELS, DEFAULT_COAX_MODEL, CoaxModel
+from ..propulsion.powertrain import PowerTrain
+from ..util.errors import AirframeError
+from ..util.yamlio import Fields, LineMap, SpecError, load_yaml
 from .layouts import COAXIAL, LAYOUTS, cos_sin_deg, resolve_layout
-from .propulsion.battery import LIPO_OCV, Battery
-from .propulsion.coax import COAX_MODELS, DEFAULT_COAX_MODEL, CoaxModel
-from .propulsion.powertrain import PowerTrain
-from .specio import Fields, LineMap, SpecError, load_yaml
 
 INTEGRATORS = ("rk4", "euler", "implicitfast")
 SPINS = {"cw": 1, "ccw": -1}
@@ -200,7 +200,7 @@ class Airframe:
 
     @property
     def weight(self) -> float:
-        from .constants import GRAVITY
+        from ..util.constants import GRAVITY
 
         return self.mass * GRAVITY
 
@@ -218,8 +218,8 @@ def shipped_airframe_dirs() -> list[Path]:
     env = os.environ.get("MJROTOR_AIRFRAMES")
     if env:
         dirs.extend(Path(p) for p in env.split(os.pathsep) if p)
-    here = Path(__file__).resolve().parent
-    dirs.extend([here.parent / "airframes", here / "data" / "airframes"])
+    package = Path(__file__).resolve().parents[1]  # mjrotor/
+    dirs.extend([package.parent / "airframes", package / "data" / "airframes"])
     return [d for d in dirs if d.is_dir()]
 
 
@@ -363,7 +363,7 @@ def _inertia(top: Fields) -> np.ndarray:
 
 
 def top_vector(top: Fields, key: str, value: Any, n: int, what: str) -> list[float]:
-    from .specio import check_vector
+    from ..util.yamlio import check_vector
 
     return check_vector(value, n, what, err=lambda m: top.error(key, m))
 
@@ -424,7 +424,7 @@ def _propeller_coefficients(f: Fields) -> dict[str, Any]:
     if isinstance(raw, bool) or not isinstance(raw, (str, int)):
         raise f.error("propeller", f"expected a propeller name such as 5030_2, got {raw!r}")
     try:
-        from .propulsion import get_propeller
+        from ..propulsion import get_propeller
     except ImportError:
         raise f.error("propeller", "no propeller database is installed; give b and d explicitly") from None
     try:
@@ -459,7 +459,7 @@ def _coax(top: Fields, rotors: list[Rotor]) -> CoaxModel | None:
     base = COAX_MODELS[DEFAULT_COAX_MODEL]
     if name is not None:
         if name not in COAX_MODELS:
-            from .specio import suggest
+            from ..util.suggest import suggest
 
             hint = suggest(name, list(COAX_MODELS))
             raise f.error("model", f"unknown coax model {name!r}{hint}; expected one of {', '.join(COAX_MODELS)}")
@@ -596,7 +596,7 @@ def _layout_rotors(
         from .layouts import ALIASES
 
         names = list(LAYOUTS) + list(ALIASES)
-        from .specio import suggest
+        from ..util.suggest import suggest
 
         raise top.error(
             "layout", f"unknown layout {raw!r}{suggest(raw.lower(), names)}; expected one of {', '.join(names)}"

@@ -19,9 +19,9 @@ from xml.sax.saxutils import quoteattr
 import mujoco
 import numpy as np
 
+from ..util.constants import GRAVITY
+from ..util.errors import MjrotorError
 from .airframe import Airframe, load_airframe
-from .constants import GRAVITY
-from .errors import MjrotorError
 from .geometry import vehicle_parts
 
 MJ_INTEGRATORS = {"rk4": "RK4", "euler": "Euler", "implicitfast": "implicitfast"}
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.output:
-        from .fileio import atomic_write_text
+        from ..util.atomic import atomic_write_text
 
         try:
             atomic_write_text(args.output, text)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .rotations import euler_to_quat, quat_to_euler, quat_to_matrix
+from ..util.rotations import euler_to_quat, quat_to_euler, quat_to_matrix
 
 
 @dataclass

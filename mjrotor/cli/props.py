@@ -18,11 +18,11 @@ import json
 import sys
 from pathlib import Path
 
-from .cliargs import positive_number
-from .errors import MjrotorError
-from .propulsion.database import INCH, load_database
-from .propulsion.fitting import Fit, fit_series
-from .propulsion.standdata import read_stand_csv
+from ..propulsion.database import INCH, load_database
+from ..propulsion.fitting import Fit, fit_series
+from ..propulsion.standdata import read_stand_csv
+from ..util.errors import MjrotorError
+from .args import positive_number
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -81,7 +81,7 @@ def plot_fits(series: list, fits: list[Fit], path: str) -> None:
         raise MjrotorError("--plot needs matplotlib: pip install 'mjrotor[plot]'") from None
     import numpy as np
 
-    from .fileio import atomic_path
+    from ..util.atomic import atomic_path
 
     fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
     for s, f in zip(series, fits, strict=True):

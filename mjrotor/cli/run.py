@@ -24,8 +24,8 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from .cliargs import positive_seconds
-from .errors import InputError, MjrotorError, SimulationError
+from ..util.errors import InputError, MjrotorError, SimulationError
+from .args import positive_seconds
 
 EXIT_OK, EXIT_SIM_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -39,8 +39,8 @@ def _param(text: str) -> tuple[str, str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .airframe import INTEGRATORS
-    from .runner import DEFAULT_OUT
+    from ..model.airframe import INTEGRATORS
+    from .job import DEFAULT_OUT
 
     p = argparse.ArgumentParser(
         prog="python -m mjrotor.run",
@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def listing() -> dict[str, list[dict[str, Any]]]:
     """Shipped airframes and registered scenarios, with one line of description each."""
-    from .airframe import load_airframe, shipped_airframes
-    from .scenarios import default_scenario_name, get_scenario, scenario_names
+    from ..model.airframe import load_airframe, shipped_airframes
+    from ..scenarios.registry import default_scenario_name, get_scenario, scenario_names
 
     airframes = []
     for name, path in shipped_airframes().items():
@@ -149,8 +149,8 @@ def stdout_to_stderr() -> Iterator[None]:
 
 
 def options_from(args: argparse.Namespace, argv: Sequence[str]):
-    from .runner import RunOptions
-    from .scenarios import default_scenario_name
+    from ..scenarios.registry import default_scenario_name
+    from .job import RunOptions
 
     params = dict(args.param)
     return RunOptions(
@@ -190,12 +190,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if not args.airframe:
                     parser.print_usage(sys.stderr)
                     raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
-                from .runner import execute, open_command
+                from .job import execute, open_command
 
                 data = execute(options_from(args, argv))
                 text = None
                 if not args.json:
-                    from .summary import format_summary
+                    from ..performance.figures import format_summary
 
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
                     text = format_summary(data, cmd)

@@ -22,13 +22,13 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from .airframe import Airframe
-from .allocation import cas_columns
+from ..model.airframe import Airframe
+from ..model.cas import cas_columns
+from ..model.mjcf import build_model
+from ..util.errors import InputError, SimulationError
 from .commands import HeldCommands, Policy
 from .disturbance import Disturbance
-from .errors import InputError, SimulationError
-from .mjcf import build_model
-from .sim import BAD_WARNINGS, Bounds, steps_for
+from .simulator import BAD_WARNINGS, Bounds, steps_for
 from .state import VehicleState
 from .trajectory import Trajectory
 
@@ -229,7 +229,7 @@ class BatchSimulator:
                 qfrc[:, 3:6] = 0.0
             qfrc[:, 3:6] -= np.cross(qvel[:, 3:6], h)
         if self.drag_active:
-            from .rotations import quat_to_matrix
+            from ..util.rotations import quat_to_matrix
 
             R = quat_to_matrix(self.qpos[:, 3:7])
             v_body = np.einsum("bji,bj->bi", R, self.qvel[:, :3])

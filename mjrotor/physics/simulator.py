@@ -26,13 +26,13 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from .airframe import Airframe
-from .allocation import cas_matrix
+from ..model.airframe import Airframe
+from ..model.cas import cas_matrix
+from ..model.mjcf import build_model
+from ..util.errors import InputError, SimulationError
+from ..util.rotations import quat_to_euler
 from .commands import HeldCommands, Policy
 from .disturbance import NO_DISTURBANCE, Disturbance
-from .errors import InputError, SimulationError
-from .mjcf import build_model
-from .rotations import quat_to_euler
 from .state import VehicleState
 from .trajectory import Trajectory
 

@@ -1,4 +1,4 @@
-"""Closed-loop scenarios, registered with :func:`mjrotor.scenarios.register` on import.
+"""Closed-loop scenarios, registered with :func:`.registry.register` on import.
 
 Every one flies :class:`~mjrotor.control.controller.CascadeController` at ``rate`` Hz (500 by
 default) on the airframe's physics step (1 kHz RK4 in the shipped files):
@@ -7,7 +7,7 @@ default) on the airframe's physics step (1 kHz RK4 in the shipped files):
   (``gust_profile=pulse``: a square pulse of that force instead);
 * ``step_xyz`` - the setpoint jumps by (dx, dy, dz) = (1, 1, 1) m; per-axis step metrics;
 * ``step_yaw`` - the yaw setpoint jumps by ``yaw_deg`` (the open-loop yaw torque step is
-  ``torque_step_yaw`` in :mod:`mjrotor.scenarios`);
+  ``torque_step_yaw`` in :mod:`.open_loop`);
 * ``figure8`` - a figure-eight (lemniscate) at ``size`` m and ``period`` s per lap, ramped in and out;
 * ``motor_failure`` - rotor ``rotor`` (default: the highest-numbered) fails at ``fail_time``;
 * ``mission`` - take-off, a figure-eight, descent to a landing-height hover (the closed-loop default);
@@ -20,17 +20,17 @@ import math
 
 import numpy as np
 
-from ..airframe import Airframe
-from ..disturbance import Disturbance
-from ..errors import InputError
-from ..scenarios import Scenario, ScenarioSetup, hover_start, register
-from ..trajectory import Trajectory
-from .allocator import Allocator
-from .controller import CascadeController
-from .failure import RotorFailure
-from .metrics import step_response, tilt_deg, tracking
-from .reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
-from .refspec import load_reference, setpoint_from_text, waypoints_from_text
+from ..control.allocator import Allocator
+from ..control.controller import CascadeController
+from ..control.failure import RotorFailure
+from ..control.metrics import step_response, tilt_deg, tracking
+from ..control.reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
+from ..control.refspec import load_reference, setpoint_from_text, waypoints_from_text
+from ..model.airframe import Airframe
+from ..physics.disturbance import Disturbance
+from ..physics.trajectory import Trajectory
+from ..util.errors import InputError
+from .registry import Scenario, ScenarioSetup, hover_start, register
 
 
 def _period(p: dict) -> float:

@@ -10,11 +10,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from .airframe import Airframe
-from .crosscheck import CrossCheck, crosscheck
-from .scenarios import Scenario, ScenarioSetup, get_scenario
-from .sim import Simulator
-from .trajectory import Trajectory
+from ..model.airframe import Airframe
+from ..physics.crosscheck import CrossCheck, crosscheck
+from ..physics.simulator import Simulator
+from ..physics.trajectory import Trajectory
+from .registry import Scenario, ScenarioSetup, get_scenario
 
 
 @dataclass

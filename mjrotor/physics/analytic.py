@@ -22,11 +22,11 @@ import math
 
 import numpy as np
 
-from .airframe import Airframe
-from .allocation import cas_matrix
-from .constants import GRAVITY
-from .errors import SimulationError
-from .rotations import euler_to_matrix, euler_to_quat, quat_to_euler
+from ..model.airframe import Airframe
+from ..model.cas import cas_matrix
+from ..util.constants import GRAVITY
+from ..util.errors import SimulationError
+from ..util.rotations import euler_to_matrix, euler_to_quat, quat_to_euler
 from .state import VehicleState
 from .trajectory import Trajectory
 
@@ -323,7 +323,7 @@ class AnalyticModel:
 
         Returns the final packed states (B, 12 + N) and, with ``record_every``, the states every
         that many steps (T, B, 12 + N)."""
-        from .sim import steps_for
+        from .simulator import steps_for
 
         n_steps = steps_for(duration, self.dt)
         k = max(1, int(round(policy.period / self.dt)))

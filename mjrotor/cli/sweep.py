@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import MjrotorError
-from .plan import DEFAULT_BATCH_SIZE
-from .runner import RECORD_MODES
+from ..sweep.plan import DEFAULT_BATCH_SIZE
+from ..sweep.worker import RECORD_MODES
+from ..util.errors import MjrotorError
 
 EXIT_OK, EXIT_FAILED_RUNS, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -43,8 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.dry_run:
             return _dry_run(args.spec)
-        from .driver import run_sweep
-        from .summary import summary_text
+        from ..sweep.driver import run_sweep
+        from ..sweep.report import summary_text
 
         report = run_sweep(
             args.spec,
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _dry_run(spec_path: str) -> int:
-    from .spec import expand, load_sweep
+    from ..sweep.spec import expand, load_sweep
 
     spec = load_sweep(spec_path)
     points = expand(spec)

@@ -13,25 +13,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
-from .airframe import load_airframe
-from .analysis import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coax, with_propeller
-from .cliargs import positive_number
-from .errors import MjrotorError
-from .propulsion.coax import COAX_MODELS
-
-
-def _finite_or_null(value):
-    """The report with NaN and inf as null: strict JSON."""
-    if isinstance(value, dict):
-        return {k: _finite_or_null(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_or_null(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+from ..model.airframe import load_airframe
+from ..performance.design import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coax, with_propeller
+from ..propulsion.coax import COAX_MODELS
+from ..util.errors import MjrotorError
+from ..util.jsonable import jsonable
+from .args import positive_number
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         result = analyze(af, args.min_tw)
         endurance = None
         if args.simulate:
-            from .propulsion.endurance import simulate_hover_endurance
+            from ..performance.endurance import simulate_hover_endurance
 
             if not result.hover.feasible:
                 print(f"error: --simulate: {af.name} cannot hover (its rotors cannot lift its weight)", file=sys.stderr)
@@ -83,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             out["simulated_autonomy_s"] = endurance.time
             out["simulated_autonomy_end"] = endurance.reason
             out["simulated_vs_analytic"] = endurance.relative_difference
-        print(json.dumps(_finite_or_null(out), indent=2, allow_nan=False))
+        print(json.dumps(jsonable(out), indent=2, allow_nan=False))
     else:
         print(result.describe())
         if endurance is not None:

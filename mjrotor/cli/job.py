@@ -1,9 +1,9 @@
 """One run of the run command: fly, cross-check, record, report.
 
 :func:`execute` is what ``python -m mjrotor.run`` does once its arguments are checked, and what
-``scripts/bench_run.py`` times. It returns the run's report (:func:`mjrotor.summary.report`).
-Physics and recording stay where they live: the flight is :func:`mjrotor.flight.fly`, the
-cross-check :mod:`mjrotor.crosscheck`, the file :mod:`mjrotor.recording`.
+``scripts/bench_run.py`` times. It returns the run's report (:func:`mjrotor.performance.figures.report`).
+Physics and recording stay where they live: the flight is :func:`mjrotor.scenarios.flight.fly`, the
+cross-check :mod:`mjrotor.physics.crosscheck`, the file :mod:`mjrotor.recording`.
 """
 
 from __future__ import annotations
@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from .airframe import Airframe, load_airframe
-from .crosscheck import CrossCheck, analytic_replay
-from .errors import InputError
-from .flight import FlightResult, fly
-from .scenarios import get_scenario
-from .summary import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+from ..model.airframe import Airframe, load_airframe
+from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+from ..physics.crosscheck import CrossCheck, analytic_replay
+from ..scenarios.flight import FlightResult, fly
+from ..scenarios.registry import get_scenario
+from ..util.errors import InputError
 
 DEFAULT_OUT = "runs"
 
@@ -192,11 +192,11 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
 
 
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
-    """Fly, cross-check and record one run; return its report (see :func:`mjrotor.summary.report`).
+    """Fly, cross-check and record one run; return its report (see :func:`mjrotor.performance.figures.report`).
 
-    Raises :class:`~mjrotor.errors.AirframeError` / :class:`~mjrotor.errors.InputError` for bad
+    Raises :class:`~mjrotor.util.errors.AirframeError` / :class:`~mjrotor.util.errors.InputError` for bad
     input (before any simulation where it can be told), and
-    :class:`~mjrotor.errors.SimulationError` when the flight diverges.
+    :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
@@ -250,7 +250,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         )
 
     if out_path is not None:
-        from .recording import recording_id_for, write_recording  # rerun is imported only when recording
+        from ..recording import recording_id_for, write_recording  # rerun is imported only when recording
 
         t0 = time.perf_counter()
         info = run_info(options, airframe, result)

@@ -12,10 +12,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .airframe import Airframe
+from ..model.airframe import Airframe
+from ..util.errors import InputError
+from ..util.rotations import rotation_angle_between
 from .analytic import AnalyticModel
-from .errors import InputError
-from .rotations import rotation_angle_between
 from .state import VehicleState
 from .trajectory import Trajectory
 

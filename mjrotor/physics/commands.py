@@ -11,7 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .errors import InputError
+from ..util.errors import InputError
 from .state import VehicleState
 
 

@@ -1,6 +1,6 @@
 """Design analyses of an airframe: hover, power, autonomy, thrust-to-weight, payload, agility.
 
-Everything is read from the validated :class:`~mjrotor.airframe.Airframe` (b and d of coaxial
+Everything is read from the validated :class:`~mjrotor.model.airframe.Airframe` (b and d of coaxial
 bottom rotors already carry the wake penalty, :mod:`mjrotor.propulsion.coax`):
 
 * hover: Omega = Gamma_B^+ [0 0 m g 0 0 0] (eq. 20, the vehicle's own allocator), w_i = sqrt(Omega_i),
@@ -12,7 +12,7 @@ bottom rotors already carry the wake penalty, :mod:`mjrotor.propulsion.coax`):
 * thrust-to-weight sum b_i w_max,i^2 / (m g); payload at a minimum thrust-to-weight; the paper's
   Fig. 7 maximum vertical acceleration sum b_i w_max,i^2 / m - g;
 * agility: the largest torque about each body axis reachable with 0 <= w_i <= w_max,i
-  (:func:`mjrotor.allocation.control_authority`, other axes free) times I^-1.
+  (:func:`mjrotor.model.cas.control_authority`, other axes free) times I^-1.
 
 ``omega_max`` is the airframe's, at the battery's nominal voltage, whatever the propeller.
 """
@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from .airframe import Airframe, parse_airframe
-from .allocation import control_authority, hover_allocation
-from .constants import GRAVITY
-from .propulsion.battery import Discharge, constant_power_discharge
-from .propulsion.powertrain import GRAM_FORCE, grams_per_watt, shaft_power
+from ..model.airframe import Airframe, parse_airframe
+from ..model.cas import control_authority, hover_allocation
+from ..propulsion.battery import Discharge, constant_power_discharge
+from ..propulsion.powertrain import GRAM_FORCE, grams_per_watt, shaft_power
+from ..util.constants import GRAVITY
 
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 DEFAULT_MIN_THRUST_TO_WEIGHT = 2.0

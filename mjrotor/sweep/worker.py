@@ -21,13 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from ..airframe import Airframe, parse_airframe
-from ..errors import MjrotorError, SimulationError
-from ..scenarios import Scenario, ScenarioSetup, get_scenario
-from ..trajectory import Trajectory
+from ..model.airframe import Airframe, parse_airframe
+from ..physics.trajectory import Trajectory
+from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
+from ..util.errors import MjrotorError, SimulationError
+from ..util.jsonable import canonical_json
 from .batching import Flown, fly_batch_group, fly_rollout_group
 from .environment import fingerprint
-from .points import RunPoint, canonical_json
+from .points import RunPoint
 
 RECORD_MODES = ("none", "failed", "all")
 STATUS_OK, STATUS_FAILED = "ok", "failed"
@@ -159,8 +160,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
 
 
 def _fly_single(p: _Prepared) -> Flown:
-    """The per-point path: exactly what :func:`mjrotor.flight.fly` does."""
-    from ..sim import Simulator
+    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does."""
+    from ..physics.simulator import Simulator
 
     t0 = time.perf_counter()
     try:
@@ -193,7 +194,7 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
         if p.point.crosscheck:
             t0 = time.perf_counter()
             try:
-                from ..crosscheck import CrossCheck, analytic_replay
+                from ..physics.crosscheck import CrossCheck, analytic_replay
 
                 reference = analytic_replay(p.airframe, traj)  # type: ignore[arg-type]
                 row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
@@ -270,9 +271,9 @@ def _scalar(v: Any) -> Any:
 
 
 def analysis_columns(af: Airframe, errors: list[str]) -> dict:
-    """The design analyses of :mod:`mjrotor.analysis` as ``analysis.*`` columns."""
+    """The design analyses of :mod:`mjrotor.performance.design` as ``analysis.*`` columns."""
     try:
-        from ..analysis import analyze
+        from ..performance.design import analyze
     except ImportError:
         return {}
     try:
@@ -337,7 +338,7 @@ def perturbed(sc: Scenario, perturb: dict, seed: int) -> Scenario:
 def perturb_state(state: Any, perturb: dict, seed: int) -> Any:
     """Normal noise with the given standard deviations on position, Euler angles, velocity and
     body rates; always 12 draws in that order, so one deviation does not change the others."""
-    from ..rotations import euler_to_quat, quat_to_euler
+    from ..util.rotations import euler_to_quat, quat_to_euler
 
     n = np.random.default_rng(seed).standard_normal(12)
     s = state.copy()
@@ -391,7 +392,7 @@ def _record(
 
 
 def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
-    from ..sim import Simulator
+    from ..physics.simulator import Simulator
 
     assert p.airframe is not None and p.scenario is not None
     sim = Simulator(p.airframe)

@@ -1,0 +1,55 @@
+"""Exit statuses of every mjrotor command, and the one wrapper that turns errors into them.
+
+0 ok; 1 a simulation failed (for a sweep: some of its runs failed); 2 bad input; 130 interrupted.
+A user's error prints one line on stderr (``error: ...``) and no traceback; an error that is not
+one of mjrotor's own (a bug) keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from ..util.errors import MjrotorError, SimulationError
+
+EXIT_OK = 0
+EXIT_FAILED = 1  # a simulation failed (a sweep: some runs failed)
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
+
+EPILOG = "Exit status: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted."
+
+
+def print_error(message: str) -> None:
+    print(f"error: {message}", file=sys.stderr, flush=True)
+
+
+def run_command(
+    parser: argparse.ArgumentParser,
+    argv: Sequence[str] | None,
+    body: Callable[[argparse.Namespace], int],
+    *,
+    interrupted: str = "interrupted",
+) -> int:
+    """Parse ``argv`` and run ``body(args)``, mapping its errors to an exit status.
+
+    argparse's own exits (``--help``, a bad flag: usage and message already printed) return
+    their status instead of raising ``SystemExit``, so ``main([...])`` can be called from Python.
+    ``interrupted`` is the message printed on Ctrl-C.
+    """
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    try:
+        return body(args)
+    except KeyboardInterrupt:
+        print_error(interrupted)
+        return EXIT_INTERRUPTED
+    except SimulationError as exc:
+        print_error(f"simulation failed: {exc}")
+        return EXIT_FAILED
+    except MjrotorError as exc:
+        print_error(str(exc))
+        return EXIT_BAD_INPUT
