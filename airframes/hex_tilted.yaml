@@ -21,19 +21,19 @@ propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
   omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
   motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
-power:                      # shared/DESIGN.md: motor x ESC 0.6-0.7 measured on 5-inch thrust stands
+power:                      # motor x ESC 0.6-0.7, as measured on 5-inch thrust stands
   motor_efficiency: 0.75    # shaft power / motor electrical power
   esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)
-  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (DESIGN.md: 1-5 W)
+  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (typically 1-5 W)
 battery:                    # 3S LiPo sized by a stated rule, not a measured pack: about 25 % of the
                             #   all-up mass at 0.085 kg per Ah (0.72 kg -> 2100 mAh)
   cells: 3
   capacity_mah: 2100
-  usable_fraction: 0.8      # land with 20 % left (DESIGN.md)
+  usable_fraction: 0.8      # land with 20 % left (the usual margin)
   cell_resistance: 0.0071   # ohm per cell: 0.015 ohm Ah / capacity, typical of new LiPo packs
   cutoff_cell_voltage: 3.3  # V per cell under load
   nominal_cell_voltage: 3.7 # V per cell: omega_max above holds at the nominal 11.1 V
-  peukert_exponent: 1.0     # DESIGN.md: 1.0-1.1 matters little at 3-5 C
+  peukert_exponent: 1.0     # 1.0-1.1 is usual and matters little at 3-5 C
 simulation:
   timestep: 0.001           # s
   integrator: rk4           # rk4 | euler | implicitfast

@@ -1,5 +1,5 @@
 # y6: Y6 (PX4 hex_cox = ArduPilot Y6B): three arms, coaxial pairs.
-# Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (shared/reference/px4_layouts.md).
+# Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (tests/data/px4_layouts.md).
 # Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.
 # Inertia: component model of scripts/airframe_inertia.py (central box + arm rods + motor point masses).
 name: y6
@@ -17,22 +17,22 @@ propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
 coax:                       # lower rotor in the upper one's wake (mjrotor/propulsion/coax.py)
   model: momentum           # momentum theory at torque balance: bottom-rotor thrust x 0.696
-                            #   (shared/reference/coax_models.csv); Gamma_B, the MJCF, the analytic model and
+                            #   (tests/data/coax_models.csv); Gamma_B, the MJCF, the analytic model and
                             #   the analyses all use the penalised b, d; 'model: none' gives the geometric
                             #   (PX4) matrix; `python -m mjrotor.analyze y6 --coax none` compares
-power:                      # shared/DESIGN.md: motor x ESC 0.6-0.7 measured on 5-inch thrust stands
+power:                      # motor x ESC 0.6-0.7, as measured on 5-inch thrust stands
   motor_efficiency: 0.75    # shaft power / motor electrical power
   esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)
-  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (DESIGN.md: 1-5 W)
+  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (typically 1-5 W)
 battery:                    # 3S LiPo sized by a stated rule, not a measured pack: about 25 % of the
                             #   all-up mass at 0.085 kg per Ah (0.62 kg -> 1800 mAh)
   cells: 3
   capacity_mah: 1800
-  usable_fraction: 0.8      # land with 20 % left (DESIGN.md)
+  usable_fraction: 0.8      # land with 20 % left (the usual margin)
   cell_resistance: 0.0083   # ohm per cell: 0.015 ohm Ah / capacity, typical of new LiPo packs
   cutoff_cell_voltage: 3.3  # V per cell under load
   nominal_cell_voltage: 3.7 # V per cell: omega_max above holds at the nominal 11.1 V
-  peukert_exponent: 1.0     # DESIGN.md: 1.0-1.1 matters little at 3-5 C
+  peukert_exponent: 1.0     # 1.0-1.1 is usual and matters little at 3-5 C
 simulation:
   timestep: 0.001           # s
   integrator: rk4           # rk4 | euler | implicitfast

@@ -4,9 +4,9 @@
 # The paper's own measurements (its Figs. 5-6) are not published, so every entry stands in for the
 # paper's propeller with a measured or published propeller of (nearly) the same size, pitch and blade
 # count, and says which one (stands_in_for), how its numbers were obtained (method, quality) and where
-# they come from (citation). The numbers are copied from shared/reference/propeller_candidates.csv.
+# they come from (citation). The numbers are copied from tests/data/propeller_candidates.csv.
 #
-# Conventions (shared/DESIGN.md): n in rev/s, omega = 2 pi n, T = C_T rho n^2 D^4 = b omega^2,
+# Conventions: n in rev/s, omega = 2 pi n, T = C_T rho n^2 D^4 = b omega^2,
 # P = C_P rho n^3 D^5, Q = P / omega = d omega^2, hence
 #     b = C_T rho D^4 / (4 pi^2)    d = C_P rho D^5 / (8 pi^3)
 # with rho = air_density below and D = diameter_in of the propeller the data were measured on
@@ -39,7 +39,7 @@ citations:
     APC Propellers published performance file (vortex-theory prediction), J = 0 row, via github
     SizingLab/FAST-UAV src/fastuav/data/catalogues/Propeller/APC_propellers_MR.csv (APC copyright)
   blade_scaling: >-
-    shared/reference/blade_count_scaling.csv: C_T and C_P of 3- and 4-blade UIUC props (nr640,
+    tests/data/blade_count_scaling.csv: C_T and C_P of 3- and 4-blade UIUC props (nr640,
     da4022, da4052 families, UIUC Propeller Data Site) against the 2-blade prop of the same family
 
 # Blade-count scaling: ratios against the 2-blade prop of the same family (family, blades, C_T ratio,

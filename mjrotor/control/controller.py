@@ -87,9 +87,8 @@ class CascadeController:
         self.full_actuation = FX in self.allocator.rows and FY in self.allocator.rows
         I = airframe.inertia
         self._diagonal_inertia = not np.any(I - np.diag(np.diag(I)))
-        # rotor angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i (eq. 10 generalised)
-        coef = airframe.rotor_inertias * -airframe.spins
-        self._gyro = (airframe.axes * coef[:, None]).T.copy()  # (3, N)
+        # rotor angular momentum h = G w = sum_i J_i s_i w_i a_i, s_i = -P_i (eq. 10 generalised)
+        self._gyro = airframe.rotor_momentum_matrix  # (3, N)
         self._gyro_l = [(i, *map(float, self._gyro[:, i])) for i in range(self.n_rotors) if np.any(self._gyro[:, i])]
         self._gyro_flat = not np.any(self._gyro[:2])
         self._gz_all = [float(x) for x in self._gyro[2]]  # every rotor's, failed ones too (they still spin down)

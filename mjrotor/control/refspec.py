@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ..util.errors import InputError
+from ..util.suggest import suggest
 from ..util.yamlio import Fields, LineMap, SpecError, read_yaml_file
 from .reference import FigureEight, Hold, Reference, Waypoint, Waypoints
 
@@ -63,8 +64,6 @@ def parse_reference(data: Any, lines: LineMap, start: tuple[float, float, float]
     top = Fields(data, "", lines, what="a reference mapping (kind: hold | waypoints | figure8, ...)")
     kind = top.string("kind", required=True)
     if kind not in KINDS:
-        from ..util.suggest import suggest
-
         raise top.error("kind", f"unknown reference kind {kind!r}{suggest(str(kind), KINDS)}; expected one of "
                         + ", ".join(KINDS))
     if kind == "hold":

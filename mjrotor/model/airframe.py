@@ -2,7 +2,7 @@
 
 One source of truth: every physical number of a vehicle (mass, inertia, rotor positions, axes
 and spins, b, d, omega_max, motor time constant, rotor inertia J_TP) lives in a validated
-:class:`Airframe`. Conventions (``shared/DESIGN.md``): SI units, body frame FLU with its origin
+:class:`Airframe`. Conventions: SI units, body frame FLU with its origin
 at the centre of gravity, spin P_i = +1 for a rotor turning clockwise seen from above.
 """
 
@@ -20,10 +20,13 @@ import numpy as np
 
 from ..propulsion.battery import LIPO_OCV, Battery
 from ..propulsion.coax import COAX_MODELS, DEFAULT_COAX_MODEL, CoaxModel
+from ..propulsion.database import get_propeller
 from ..propulsion.powertrain import PowerTrain
+from ..util.constants import GRAVITY
 from ..util.errors import AirframeError
-from ..util.yamlio import Fields, LineMap, SpecError, load_yaml
-from .layouts import COAXIAL, LAYOUTS, cos_sin_deg, resolve_layout
+from ..util.suggest import suggest
+from ..util.yamlio import Fields, LineMap, SpecError, check_vector, load_yaml
+from .layouts import ALIASES, COAXIAL, LAYOUTS, cos_sin_deg, resolve_layout
 
 INTEGRATORS = ("rk4", "euler", "implicitfast")
 SPINS = {"cw": 1, "ccw": -1}
@@ -194,14 +197,23 @@ class Airframe:
     def rotor_inertias(self) -> np.ndarray:
         return self._prop("rotor_inertia")
 
+    @cached_property
+    def rotor_momentum_matrix(self) -> np.ndarray:
+        """G (3 x N), read-only: the rotors' angular momentum in the body frame is h = G w (w_i in rad/s).
+
+        Column i is J_i s_i a_i: the rotor inertia J_TP times s_i = -P_i, the spin about the rotor's
+        own axis a_i (a CW rotor, P_i = +1, turns about -a_i). The rotors' gyroscopic torque, eq. (10)
+        generalised to any axis, is tau = -omega^B x h."""
+        matrix = (self.axes * (self.rotor_inertias * -self.spins)[:, None]).T.copy()
+        matrix.setflags(write=False)
+        return matrix
+
     @property
     def is_flat(self) -> bool:
         return all(r.is_flat for r in self.rotors)
 
     @property
     def weight(self) -> float:
-        from ..util.constants import GRAVITY
-
         return self.mass * GRAVITY
 
     def with_rotors(self, rotors: tuple[Rotor, ...], name: str | None = None) -> Airframe:
@@ -363,8 +375,6 @@ def _inertia(top: Fields) -> np.ndarray:
 
 
 def top_vector(top: Fields, key: str, value: Any, n: int, what: str) -> list[float]:
-    from ..util.yamlio import check_vector
-
     return check_vector(value, n, what, err=lambda m: top.error(key, m))
 
 
@@ -424,10 +434,6 @@ def _propeller_coefficients(f: Fields) -> dict[str, Any]:
     if isinstance(raw, bool) or not isinstance(raw, (str, int)):
         raise f.error("propeller", f"expected a propeller name such as 5030_2, got {raw!r}")
     try:
-        from ..propulsion import get_propeller
-    except ImportError:
-        raise f.error("propeller", "no propeller database is installed; give b and d explicitly") from None
-    try:
         prop = get_propeller(raw)  # an unquoted 5030_2 reaches here as the int 50302
     except KeyError as exc:
         raise f.error("propeller", str(exc.args[0]) if exc.args else f"unknown propeller {raw!r}") from None
@@ -459,8 +465,6 @@ def _coax(top: Fields, rotors: list[Rotor]) -> CoaxModel | None:
     base = COAX_MODELS[DEFAULT_COAX_MODEL]
     if name is not None:
         if name not in COAX_MODELS:
-            from ..util.suggest import suggest
-
             hint = suggest(name, list(COAX_MODELS))
             raise f.error("model", f"unknown coax model {name!r}{hint}; expected one of {', '.join(COAX_MODELS)}")
         base = COAX_MODELS[name]
@@ -593,11 +597,7 @@ def _layout_rotors(
         raise top.error("layout", "expected a layout name such as hex_x")
     layout = resolve_layout(raw)
     if layout is None:
-        from .layouts import ALIASES
-
         names = list(LAYOUTS) + list(ALIASES)
-        from ..util.suggest import suggest
-
         raise top.error(
             "layout", f"unknown layout {raw!r}{suggest(raw.lower(), names)}; expected one of {', '.join(names)}"
         )

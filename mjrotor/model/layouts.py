@@ -3,7 +3,8 @@
 Each entry lists, in PX4 motor order, ``(angle_frd_deg, spin, level)``: the azimuth in degrees
 measured clockwise from the nose as PX4 and ArduPilot write it, the spin seen from above, and
 ``top``/``bottom``/``mid`` for coaxial pairs. The paper's azimuth (eq. 12) is counter-clockwise
-in the FLU body frame, so chi_i = -angle_frd (see ``shared/reference/px4_layouts.md``).
+in the FLU body frame, so chi_i = -angle_frd (PX4's geometry files, summarised with their sources in
+``tests/data/px4_layouts.md``).
 """
 
 from __future__ import annotations

@@ -29,9 +29,8 @@ from ..model.airframe import Airframe, parse_airframe
 from ..model.cas import control_authority, hover_allocation
 from ..propulsion.battery import Discharge, constant_power_discharge
 from ..propulsion.powertrain import GRAM_FORCE, grams_per_watt, shaft_power
-from ..util.constants import GRAVITY
+from ..util.constants import GRAVITY, RPM_PER_RAD_S
 
-RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 DEFAULT_MIN_THRUST_TO_WEIGHT = 2.0
 
 
@@ -39,7 +38,8 @@ DEFAULT_MIN_THRUST_TO_WEIGHT = 2.0
 class Hover:
     """The hover operating point (per rotor arrays, SI)."""
 
-    omega: np.ndarray  # rad/s
+    omega2: np.ndarray  # rad^2/s^2, Gamma_B^+ [0 0 m g 0 0 0] (eq. 20); may be < 0 (needs_negative)
+    omega: np.ndarray  # rad/s, sqrt(max(omega2, 0))
     thrust: np.ndarray  # N, b_i w_i^2
     shaft_power: np.ndarray  # W, d_i w_i^3
     throttle: np.ndarray  # w_i / w_max,i
@@ -49,24 +49,39 @@ class Hover:
         return float(self.shaft_power.sum())
 
     @property
+    def needs_negative(self) -> bool:
+        """Some rotor would need w^2 < 0 (beyond rounding): these rotors cannot hold a hover."""
+        return bool(np.any(self.omega2 < -1e-9 * np.abs(self.omega2).max()))
+
+    @property
     def feasible(self) -> bool:
         """Every rotor within 0 <= w_i <= w_max,i."""
-        return bool(np.all(self.throttle <= 1.0 + 1e-12) and np.all(np.isfinite(self.omega)))
+        return (
+            not self.needs_negative
+            and bool(np.all(self.throttle <= 1.0 + 1e-12) and np.all(np.isfinite(self.omega)))
+        )
 
 
-def hover_point(airframe: Airframe) -> Hover:
-    """Rotor speeds, thrusts, shaft powers and throttles at hover (eqs. 13, 14, 20)."""
-    alloc = hover_allocation(airframe)
-    omega2 = alloc.omega2
-    if np.any(omega2 < -1e-9 * np.abs(omega2).max()):
-        raise ValueError(f"{airframe.name}: hover needs a negative w^2 on some rotor: {omega2}")
+def hover_solution(airframe: Airframe) -> Hover:
+    """Rotor speeds, thrusts, shaft powers and throttles at hover (eqs. 13, 14, 20), whatever the
+    signs of Omega (see :attr:`Hover.needs_negative`; :func:`hover_point` refuses those)."""
+    omega2 = hover_allocation(airframe).omega2
     omega = np.sqrt(np.clip(omega2, 0.0, None))
     return Hover(
+        omega2=omega2,
         omega=omega,
         thrust=airframe.b * omega**2,
         shaft_power=shaft_power(airframe.d, omega),
         throttle=omega / airframe.omega_max,
     )
+
+
+def hover_point(airframe: Airframe) -> Hover:
+    """The hover operating point; ValueError when a rotor would need w^2 < 0."""
+    hover = hover_solution(airframe)
+    if hover.needs_negative:
+        raise ValueError(f"{airframe.name}: hover needs a negative w^2 on some rotor: {hover.omega2}")
+    return hover
 
 
 def thrust_to_weight(airframe: Airframe) -> float:

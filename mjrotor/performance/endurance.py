@@ -20,6 +20,7 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import hover_allocation
+from ..physics.simulator import Simulator
 from ..physics.state import VehicleState
 from ..propulsion.battery import (
     END_CUTOFF,
@@ -33,6 +34,7 @@ from ..propulsion.battery import (
 from ..propulsion.powertrain import PowerTrain, shaft_power
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
+from .design import hover_point
 
 
 @dataclass
@@ -150,9 +152,6 @@ def simulate_hover_endurance(
     ``start_below`` (m) starts the vehicle that far under the hover height, rotors at hover
     speed, so that the altitude hold has to climb first. MuJoCo steps in chunks of ``chunk``
     seconds until the battery ends the flight (the last chunk runs on past the end)."""
-    from ..physics.simulator import Simulator
-    from .design import hover_point
-
     bat, pt = airframe.battery, airframe.power
     if bat is None or pt is None:
         raise InputError(f"{airframe.source}: endurance needs the airframe's 'battery' and 'power' sections")

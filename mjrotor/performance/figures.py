@@ -1,9 +1,8 @@
 """What a run says about an airframe and a flight: the figures of the summary, as data and as text.
 
 :func:`airframe_figures` gathers the design figures (CAS rank and authority, hover rotor speed,
-power, max vertical acceleration), using :mod:`mjrotor.performance.design` when it is importable and the
-airframe's own arrays otherwise. :func:`report` builds the run's report (the ``--json`` object)
-and :func:`format_summary` the short text a person reads.
+power, max vertical acceleration) from :mod:`mjrotor.performance.design`. :func:`report` builds
+the run's report (the ``--json`` object) and :func:`format_summary` the short text a person reads.
 """
 
 from __future__ import annotations
@@ -15,12 +14,12 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.cas import CasSummary, hover_allocation, summarize
+from ..model.cas import CasSummary, summarize
 from ..physics.trajectory import Trajectory
-from ..util.constants import GRAVITY
+from ..propulsion.powertrain import shaft_power
+from ..util.constants import RPM_PER_RAD_S
 from ..util.jsonable import jsonable
-
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+from .design import analyze, hover_solution, max_vertical_acceleration, thrust_to_weight
 
 
 @dataclass(frozen=True)
@@ -38,29 +37,37 @@ class AirframeFigures:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
-def _power_train(airframe: Airframe) -> Any:
-    return getattr(airframe, "power", None)
-
-
 def electrical_power_series(airframe: Airframe, omega: np.ndarray) -> np.ndarray | None:
     """(T,) electrical power (W) for rotor speeds (T, N): sum d_i w_i^3 / (eta_motor eta_ESC) +
-    P_avionics; None when the airframe has no power train (or the propulsion module is absent)."""
-    power = _power_train(airframe)
-    if power is None or not hasattr(power, "electrical_power"):
+    P_avionics; None when the airframe has no power train."""
+    if airframe.power is None:
         return None
-    shaft = np.sum(airframe.d[None, :] * np.abs(np.asarray(omega)) ** 3, axis=1)
-    return np.asarray(power.electrical_power(shaft), dtype=float)
+    shaft = shaft_power(airframe.d[None, :], np.asarray(omega)).sum(axis=1)
+    return np.asarray(airframe.power.electrical_power(shaft), dtype=float)
 
 
-def _from_analysis(airframe: Airframe, cas: CasSummary) -> AirframeFigures | None:
-    try:
-        from .design import analyze
-    except ImportError:
-        return None
-    try:
-        a = analyze(airframe)
-    except ValueError:  # e.g. hover needs a negative w^2: fall back to the plain figures
-        return None
+def airframe_figures(airframe: Airframe) -> AirframeFigures:
+    """The design figures of the summary, from :mod:`mjrotor.performance.design`.
+
+    An airframe whose hover needs a negative w^2 on some rotor gets the figures that need no
+    hover (CAS, authority, thrust-to-weight) and that note; no power or autonomy."""
+    cas = summarize(airframe)
+    hover = hover_solution(airframe)
+    if hover.needs_negative:
+        return AirframeFigures(
+            cas=cas,
+            hover_omega=hover.omega,
+            hover_feasible=False,
+            max_vertical_accel=max_vertical_acceleration(airframe),
+            thrust_to_weight=thrust_to_weight(airframe),
+            hover_shaft_power_w=hover.shaft_power_total,
+            hover_electrical_power_w=(
+                None if airframe.power is None else float(airframe.power.electrical_power(hover.shaft_power_total))
+            ),
+            hover_autonomy_min=None,
+            notes=("hover needs a negative w^2 on some rotor",),
+        )
+    a = analyze(airframe)
     return AirframeFigures(
         cas=cas,
         hover_omega=np.asarray(a.hover.omega, dtype=float),
@@ -72,36 +79,6 @@ def _from_analysis(airframe: Airframe, cas: CasSummary) -> AirframeFigures | Non
         hover_autonomy_min=None if a.autonomy_min is None else float(a.autonomy_min),
         notes=tuple(a.notes),
     )
-
-
-def _plain(airframe: Airframe, cas: CasSummary) -> AirframeFigures:
-    omega2 = hover_allocation(airframe, cas.gamma).omega2
-    notes = []
-    if np.any(omega2 < 0):
-        notes.append("hover needs a negative w^2 on some rotor")
-    omega = np.sqrt(np.clip(omega2, 0.0, None))
-    feasible = bool(np.all(omega2 >= 0) and np.all(omega <= airframe.omega_max * (1 + 1e-12)))
-    if not feasible and not notes:
-        notes.append(f"cannot hover: needs {100 * float(np.max(omega / airframe.omega_max)):.0f} % of omega_max")
-    max_thrust = cas.authority.max_thrust_n
-    p_el = electrical_power_series(airframe, omega[None, :])
-    return AirframeFigures(
-        cas=cas,
-        hover_omega=omega,
-        hover_feasible=feasible,
-        max_vertical_accel=max_thrust / airframe.mass - GRAVITY,
-        thrust_to_weight=max_thrust / airframe.weight,
-        hover_shaft_power_w=float(np.sum(airframe.d * omega**3)),
-        hover_electrical_power_w=None if p_el is None else float(p_el[0]),
-        hover_autonomy_min=None,
-        notes=tuple(notes),
-    )
-
-
-def airframe_figures(airframe: Airframe) -> AirframeFigures:
-    """The design figures of the summary; :mod:`mjrotor.performance.design` supplies power and autonomy."""
-    cas = summarize(airframe)
-    return _from_analysis(airframe, cas) or _plain(airframe, cas)
 
 
 def flown_duration(traj: Trajectory) -> float:

@@ -1,6 +1,6 @@
 """Battery: open-circuit voltage against state of charge, internal resistance (voltage sag), Peukert.
 
-Internal-resistance model (``shared/DESIGN.md``): the pack of ``cells`` in series has open-circuit
+Internal-resistance model: the pack of ``cells`` in series has open-circuit
 voltage V_oc(SOC) = cells * OCV_cell(SOC) and resistance R = cells * R_cell; drawing the power P,
 
     V = V_oc - I R,   P = V I   =>   I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R)

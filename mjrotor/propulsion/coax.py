@@ -8,7 +8,7 @@ analytic model and every analysis see the same wake penalty; the free-air values
 ``Propulsion.b_isolated`` / ``d_isolated``. With the factors on b and d, the power penalty follows:
 to give the same thrust the lower rotor must spin faster, and its shaft power is d w^3.
 
-Named models (``shared/reference/coax_models.csv``):
+Named models (their figures and sources: ``tests/data/coax_models.csv``):
 
 * ``momentum`` (the default model of a ``coax:`` section; a spec without one gets ``none``):
   simple momentum theory with the lower rotor in the fully contracted wake of the upper one, at
@@ -61,14 +61,13 @@ COAX_MODELS: dict[str, CoaxModel] = {
         "momentum",
         MOMENTUM_THRUST_RATIO,
         1.0,
-        "simple momentum theory at torque balance, T_lower/T_upper = 0.696 (Leishman; Leishman & Ananthan 2006; "
-        "shared/reference/coax_models.csv)",
+        "simple momentum theory at torque balance, T_lower/T_upper = 0.696 (Leishman; Leishman & Ananthan 2006)",
     ),
     "pair_efficiency_085": CoaxModel(
         "pair_efficiency_085",
         thrust_factor_for_pair_efficiency(0.85),
         1.0,
-        "recommended default pair efficiency 0.85 (shared/reference/coax_models.csv), "
+        "recommended default pair efficiency 0.85 (induced-power interference diluted by profile power), "
         "as a thrust factor at equal torque",
     ),
     "none": CoaxModel("none", 1.0, 1.0, "no interference"),

@@ -1,7 +1,7 @@
 """The propeller database (``assets/propellers.yaml``): static C_T, C_P and hence b, d.
 
 Every propeller of the paper's Table 1 is there with its provenance: which measured or published
-propeller it stands in for, the method and the citation. Conventions (``shared/DESIGN.md``):
+propeller it stands in for, the method and the citation. Conventions:
 n in rev/s, T = C_T rho n^2 D^4 = b w^2 (eq. 13), Q = P / w = d w^2 (eq. 14), so
 
     b = C_T rho D^4 / (4 pi^2),    d = C_P rho D^5 / (8 pi^3).

@@ -2,7 +2,7 @@
 
     P_el = sum_i P_shaft,i / (eta_motor eta_ESC) + P_avionics,    P_shaft,i = d_i w_i^3
 
-(``shared/DESIGN.md``; the static law Q = d w^2 of eq. 14 gives P = Q w). A coaxial lower rotor's
+(the static law Q = d w^2 of eq. 14 gives P = Q w). A coaxial lower rotor's
 wake penalty is already in its d and b (:mod:`.coax`), so no extra coax factor appears here.
 """
 

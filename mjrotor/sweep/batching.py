@@ -12,7 +12,8 @@ resumed or distributed sweep simulates each run exactly as an uninterrupted loca
   rotor count, model layout, timestep, integrator, scenario and parameters (its disturbance is
   shared); closed-loop points each keep their own controller (:class:`mjrotor.physics.batch.GroupedPolicy`).
   A group's results do not depend on which other points share it (tested), so chunking is free.
-* ``single``: when :mod:`mjrotor.physics.batch` is absent: :func:`mjrotor.scenarios.flight.fly`, one point at a time.
+* ``single``: one point at a time, as :func:`mjrotor.scenarios.flight.fly` flies it (``--no-batch``, or a
+  group that could not fly together).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 from mujoco import rollout
 
 from ..model.airframe import Airframe
+from ..physics.batch import BatchSimulator, GroupedPolicy
 from ..physics.commands import HeldCommands
 from ..physics.disturbance import NO_DISTURBANCE
 from ..physics.simulator import BAD_WARNINGS, CONTROL_SPEC, STATE_SPEC, Simulator, steps_for
@@ -36,17 +38,12 @@ from ..scenarios.registry import ScenarioSetup
 from ..util.errors import MjrotorError
 from ..util.jsonable import canonical_json
 
-try:  # the lead's batched simulator (mujoco.batch)
-    from ..physics.batch import BatchSimulator, GroupedPolicy
-except ImportError:  # pragma: no cover - depends on the tree
-    BatchSimulator = None  # type: ignore[assignment,misc]
-
 BACKENDS = ("single", "rollout", "batch")
 
 
 def needs_step_forces(af: Airframe) -> bool:
     """True when a force applied each step depends on the state (Simulator.needs_step_loop)."""
-    return bool(np.any(af.rotor_inertias * af.spins)) or af.drag.active
+    return bool(np.any(af.rotor_momentum_matrix)) or af.drag.active
 
 
 def backend_for(
@@ -57,8 +54,6 @@ def backend_for(
     n_steps = steps_for(duration, af.simulation.timestep)
     if not closed_loop and not needs_step_forces(af):
         return "rollout", ("rollout", af.n_rotors, lag, n_steps)
-    if BatchSimulator is None:
-        return "single", None
     key = (
         "batch",
         af.n_rotors,
@@ -168,8 +163,6 @@ def fly_batch_group(
     raises (one vehicle diverged), every point is flown again in a batch of one, so each gets
     its own result or error; a vehicle's result does not depend on its batch companions.
     """
-    if BatchSimulator is None:
-        raise RuntimeError("mjrotor.physics.batch is not available")
     out: list[Flown | None] = [None] * len(airframes)
     for members in _subgroups(airframes, setups, durations).values():
         try:

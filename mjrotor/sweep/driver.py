@@ -8,16 +8,14 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-
-import pyarrow as pa
 
 from ..util.atomic import atomic_write_text
 from ..util.errors import InputError
 from .environment import fingerprint
 from .plan import DEFAULT_BATCH_SIZE, plan_tasks
 from .points import RunPoint
+from .report import SweepReport, summary_text
 from .results import ResultStore
 from .spec import SweepSpec, expand, load_sweep
 from .worker import RECORD_MODES, STATUS_OK, Task, TaskResult
@@ -25,32 +23,6 @@ from .worker import RECORD_MODES, STATUS_OK, Task, TaskResult
 COMPACT_EVERY_S = 60.0  # rebuild results.parquet at most this often during a long sweep
 EXECUTORS = ("local", "ray")
 DEFAULT_OUT = "sweeps_out"  # the default output folder's parent (git-ignored)
-
-
-@dataclass
-class SweepReport:
-    spec: SweepSpec
-    out: Path
-    points: list[RunPoint]
-    skipped: int  # done before this invocation
-    ran: int = 0
-    failed_now: int = 0
-    wall_s: float = 0.0
-    executor: str = ""
-    table: pa.Table | None = None
-    interrupted: bool = False
-    plot: Path | None = None
-    notes: list[str] = field(default_factory=list)
-
-    @property
-    def n_failed(self) -> int:
-        if self.table is None or "status" not in self.table.column_names:
-            return 0
-        return sum(1 for s in self.table["status"].to_pylist() if s != STATUS_OK)
-
-    @property
-    def complete(self) -> bool:
-        return self.table is not None and self.table.num_rows == len(self.points)
 
 
 def make_executor(kind: str, jobs: int | None, address: str | None):
@@ -104,11 +76,6 @@ def run_sweep(
 def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, progress, plot) -> SweepReport:
     spec = load_sweep(spec_path)
     points = expand(spec)
-    if record != "none":
-        try:
-            import mjrotor.recording  # noqa: F401
-        except ImportError:
-            raise InputError("--record needs mjrotor.recording, which is not installed") from None
     out = Path(out) if out is not None else Path(DEFAULT_OUT) / spec.name
     with ResultStore(out) as store:
         done = store.done(retry_failed)
@@ -157,8 +124,6 @@ def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, 
                 report.plot = plot_results(report.table, out / "summary.png", title=spec.name)
             except Exception as exc:  # noqa: BLE001 - a plot problem must not lose the results
                 report.notes.append(f"no plot: {type(exc).__name__}: {exc}")
-        from .report import summary_text
-
         atomic_write_text(out / "summary.txt", summary_text(report) + "\n")
     return report
 

@@ -11,6 +11,9 @@ import hashlib
 import platform
 from functools import lru_cache
 
+from .._version import __version__
+from ..propulsion.database import database_path
+
 
 @lru_cache(maxsize=1)
 def fingerprint() -> str:
@@ -18,15 +21,11 @@ def fingerprint() -> str:
     import mujoco
     import numpy
 
-    import mjrotor
-
     try:
-        from ..propulsion.database import database_path
-
         props = hashlib.sha256(database_path().read_bytes()).hexdigest()[:12]
-    except (ImportError, OSError):
+    except OSError:
         props = "none"
     return (
-        f"mjrotor-{mjrotor.__version__}/mujoco-{mujoco.__version__}/numpy-{numpy.__version__}/"
+        f"mjrotor-{__version__}/mujoco-{mujoco.__version__}/numpy-{numpy.__version__}/"
         f"python-{platform.python_version()}/props-{props}"
     )

@@ -1,13 +1,44 @@
-"""The text a person reads at the end of a sweep (also written to ``summary.txt``)."""
+"""What a sweep reports: :class:`SweepReport`, and the text a person reads at the end of it
+(also written to ``summary.txt``)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from pathlib import Path
 
+import pyarrow as pa
+
+from .points import RunPoint
+from .spec import SweepSpec
 from .tables import format_pivot, pivot, rows_of
+from .worker import STATUS_OK
 
-if TYPE_CHECKING:
-    from .driver import SweepReport
+
+@dataclass
+class SweepReport:
+    spec: SweepSpec
+    out: Path
+    points: list[RunPoint]
+    skipped: int  # done before this invocation
+    ran: int = 0
+    failed_now: int = 0
+    wall_s: float = 0.0
+    executor: str = ""
+    table: pa.Table | None = None
+    interrupted: bool = False
+    plot: Path | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def n_failed(self) -> int:
+        if self.table is None or "status" not in self.table.column_names:
+            return 0
+        return sum(1 for s in self.table["status"].to_pylist() if s != STATUS_OK)
+
+    @property
+    def complete(self) -> bool:
+        return self.table is not None and self.table.num_rows == len(self.points)
+
 
 MAX_FAILED_LISTED = 10
 # pivots shown when their column is in the table: (title, column, scenario or None, digits)
@@ -27,7 +58,7 @@ def summary_text(report: SweepReport) -> str:
     table = report.table
     n = len(report.points)
     rows = rows_of(table) if table is not None else []
-    failed = [r for r in rows if r.get("status") != "ok"]
+    failed = [r for r in rows if r.get("status") != STATUS_OK]
     lines = [
         f"sweep {report.spec.name}: {n} runs in the grid, {len(rows)} in the table "
         f"({len(rows) - len(failed)} ok, {len(failed)} failed)",

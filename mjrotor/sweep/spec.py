@@ -37,8 +37,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..model.airframe import Airframe, find_airframe_file, parse_airframe, shipped_airframes
+from ..model.airframe import BATTERY_KEYS, Airframe, find_airframe_file, parse_airframe, shipped_airframes
 from ..performance.design import propeller_labels, with_propeller
+from ..propulsion.database import get_propeller
+from ..scenarios.registry import get_scenario, scenario_names
 from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
 from ..util.suggest import suggest
@@ -307,10 +309,6 @@ def _propeller_name(owner: Fields, where: str, raw: Any) -> str:
     if isinstance(raw, bool) or not isinstance(raw, (str, int)):
         raise owner.error(where, f"expected a propeller name such as 5030_2, got {raw!r}")
     try:
-        from ..propulsion import get_propeller
-    except ImportError:
-        raise owner.error(where, "no propeller database is installed (mjrotor.propulsion); give b and d") from None
-    try:
         return get_propeller(raw).name
     except KeyError as exc:
         raise owner.error(where, str(exc.args[0]) if exc.args else f"unknown propeller {raw!r}") from None
@@ -337,8 +335,6 @@ def _propeller(owner: Fields, i: int, value: Any) -> PropellerChoice:
 
 
 def _battery(owner: Fields, i: int, value: Any) -> BatteryChoice:
-    from ..model.airframe import BATTERY_KEYS
-
     where = f"batteries[{i}]"
     f = Fields(value, owner.child(where), owner.lines, what="a battery mapping (name, cells, capacity_mah, ...)")
     f.done((BATTERY_LABEL_KEY, *BATTERY_KEYS))
@@ -381,8 +377,6 @@ def _fields(top: Fields, grid: Fields | None) -> tuple[FieldAxis, ...]:
 
 
 def _scenarios(owner: Fields, i: int, item: Any) -> list[ScenarioChoice]:
-    from ..scenarios.registry import get_scenario, scenario_names
-
     where = f"scenarios[{i}]"
     if isinstance(item, str):
         f = None

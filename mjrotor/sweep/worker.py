@@ -10,7 +10,6 @@ back with the rows (the driver writes them), so remote workers need no shared di
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 import tempfile
 import time
@@ -22,10 +21,14 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe, parse_airframe
+from ..performance.design import analyze
+from ..physics.crosscheck import CrossCheck, analytic_replay
+from ..physics.simulator import Simulator
 from ..physics.trajectory import Trajectory
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
+from ..util.rotations import euler_to_quat, quat_to_euler
 from .batching import Flown, fly_batch_group, fly_rollout_group
 from .environment import fingerprint
 from .points import RunPoint
@@ -161,8 +164,6 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
 
 def _fly_single(p: _Prepared) -> Flown:
     """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does."""
-    from ..physics.simulator import Simulator
-
     t0 = time.perf_counter()
     try:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
@@ -194,8 +195,6 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
         if p.point.crosscheck:
             t0 = time.perf_counter()
             try:
-                from ..physics.crosscheck import CrossCheck, analytic_replay
-
                 reference = analytic_replay(p.airframe, traj)  # type: ignore[arg-type]
                 row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
             except Exception as exc:  # noqa: BLE001
@@ -273,10 +272,6 @@ def _scalar(v: Any) -> Any:
 def analysis_columns(af: Airframe, errors: list[str]) -> dict:
     """The design analyses of :mod:`mjrotor.performance.design` as ``analysis.*`` columns."""
     try:
-        from ..performance.design import analyze
-    except ImportError:
-        return {}
-    try:
         a = analyze(af).to_dict()
     except Exception as exc:  # noqa: BLE001
         errors.append(f"analysis: {_message(exc)}")
@@ -338,8 +333,6 @@ def perturbed(sc: Scenario, perturb: dict, seed: int) -> Scenario:
 def perturb_state(state: Any, perturb: dict, seed: int) -> Any:
     """Normal noise with the given standard deviations on position, Euler angles, velocity and
     body rates; always 12 draws in that order, so one deviation does not change the others."""
-    from ..util.rotations import euler_to_quat, quat_to_euler
-
     n = np.random.default_rng(seed).standard_normal(12)
     s = state.copy()
     s.position = s.position + perturb.get("position_m", 0.0) * n[0:3]
@@ -359,11 +352,9 @@ def _record(
 ) -> tuple[bytes | None, str | None]:
     """The run's .rrd as bytes (or None and why not). A diverged run is flown again up to its
     last good state, so its recording shows the way there."""
-    try:
-        from ..recording import write_recording
-        from ..recording.events import Event
-    except ImportError:
-        return None, "mjrotor.recording is not available"
+    from ..recording import write_recording  # rerun is imported only when recording
+    from ..recording.events import Event
+
     if p.airframe is None or p.setup is None:
         return None, "no flight: the run failed before it started"
     events = []
@@ -376,24 +367,16 @@ def _record(
             return None, "diverged in its first step: nothing to record"
         events.append(Event(float(traj.time[-1]), f"run failed: {err}", "ERROR"))
     info = {"run_id": p.point.run_id, **p.point.inputs, "params": p.point.params}
-    kwargs: dict[str, Any] = {"run_info": info, "events": events}
-    accepted = inspect.signature(write_recording).parameters
-    for name in ("analytic", "reference"):  # the analytic model's trajectory (name differs by version)
-        if name in accepted and reference is not None:
-            kwargs[name] = reference
-            break
     with tempfile.TemporaryDirectory(prefix="mjrotor-rrd-") as tmp:
         path = Path(tmp) / f"{p.point.run_id}.rrd"
         try:
-            write_recording(path, p.airframe, traj, **kwargs)
+            write_recording(path, p.airframe, traj, analytic=reference, run_info=info, events=events)
         except Exception as exc:  # noqa: BLE001
             return None, f"recording failed: {_message(exc)}"
         return path.read_bytes(), None
 
 
 def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
-    from ..physics.simulator import Simulator
-
     assert p.airframe is not None and p.scenario is not None
     sim = Simulator(p.airframe)
     setup = p.scenario.build(p.airframe, p.scenario.params(p.point.params), p.point.duration)
