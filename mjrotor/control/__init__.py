@@ -13,10 +13,10 @@ from .allocator import AllocationResult, Allocator
 from .controller import CascadeController
 from .failure import RotorFailure
 from .gains import Gains, derive_gains
-from .reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints
+from .reference import Chain, FigureEight, Hold, Reference, ReferenceSample, Steps, Waypoint, Waypoints
 from .refspec import load_reference
 
 __all__ = [
     "AllocationResult", "Allocator", "CascadeController", "Chain", "FigureEight", "Gains", "Hold", "Reference",
-    "RotorFailure", "Steps", "Waypoint", "Waypoints", "derive_gains", "load_reference",
+    "ReferenceSample", "RotorFailure", "Steps", "Waypoint", "Waypoints", "derive_gains", "load_reference",
 ]

@@ -31,6 +31,7 @@ The controller sees only :class:`~mjrotor.physics.state.VehicleState`. It is a c
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from operator import mul
 from typing import Any
 
@@ -43,17 +44,51 @@ from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from .allocator import FX, FY, Allocator
 from .gains import Gains, derive_gains
-from .ops import SCALAR, VECTOR
-from .reference import Hold, Reference
+from .ops import SCALAR, VECTOR, SqrtLaw
+from .reference import Hold, Reference, ReferenceSample
 
 EPS = 1e-12
 CONTROL_PERIOD = 0.002  # s: 500 Hz
 
 
-def _law(k: float, a: float) -> tuple[float, float, float, float]:
-    """Constants of the square-root law v(d) = k d for d <= a/k^2, else sqrt(2 a (d - a/(2 k^2)))."""
-    lin = a / (k * k) if k > 0 else math.inf
-    return k, lin, 2.0 * a, 0.5 * lin
+@dataclass(frozen=True, slots=True)
+class CascadeConstants:
+    """What each call of the cascade reads (:meth:`CascadeController._core`), from the gains and the
+    airframe (SI). Per-axis triples are (roll, pitch, yaw) = body (x, y, z)."""
+
+    mass: float  # kg
+    gravity: float  # m/s^2
+    position_xy: SqrtLaw  # horizontal position error (m) -> speed setpoint (m/s), within acc_xy_max / 2
+    position_z: SqrtLaw  # vertical position error (m) -> climb-rate setpoint (m/s)
+    velocity_gain_xy: float  # 1/s, velocity error -> acceleration setpoint
+    velocity_gain_z: float  # 1/s
+    acc_xy_max: float  # m/s^2, horizontal acceleration limit (g tan(tilt_max))
+    acc_up_max: float  # m/s^2
+    acc_down_max: float  # m/s^2
+    tan_tilt_max: float  # tan of the largest tilt the position loop may ask for
+    attitude: tuple[SqrtLaw, SqrtLaw, SqrtLaw]  # attitude error (rad) -> body-rate setpoint (rad/s)
+    rate_gain: tuple[float, float, float]  # 1/s, body-rate error -> angular acceleration
+    inertia: tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]  # kg m^2
+
+    @classmethod
+    def of(cls, airframe: Airframe, g: Gains) -> CascadeConstants:
+        laws = [SqrtLaw.of(float(g.att[i]), 0.5 * float(g.ang_acc_max[i]), float(g.rate_max[i])) for i in range(3)]
+        I = [[float(x) for x in row] for row in airframe.inertia]
+        return cls(
+            mass=airframe.mass,
+            gravity=GRAVITY,
+            position_xy=SqrtLaw.of(g.pos_xy, 0.5 * g.acc_xy_max, g.vel_xy_max),
+            position_z=SqrtLaw.of(g.pos_z, 0.5 * min(g.acc_up_max, g.acc_down_max), g.vel_z_max),
+            velocity_gain_xy=g.vel_xy,
+            velocity_gain_z=g.vel_z,
+            acc_xy_max=g.acc_xy_max,
+            acc_up_max=g.acc_up_max,
+            acc_down_max=g.acc_down_max,
+            tan_tilt_max=math.tan(g.tilt_max),
+            attitude=(laws[0], laws[1], laws[2]),
+            rate_gain=(float(g.rate[0]), float(g.rate[1]), float(g.rate[2])),
+            inertia=((I[0][0], I[0][1], I[0][2]), (I[1][0], I[1][1], I[1][2]), (I[2][0], I[2][1], I[2][2])),
+        )
 
 
 class CascadeController:
@@ -99,30 +134,8 @@ class CascadeController:
 
     def set_gains(self, gains: Gains) -> None:
         """Use ``gains`` from the next call on (the constants of :meth:`_core` and the overdrive)."""
-        self.gains = g = gains
-        airframe = self.airframe
-        k_xy = _law(g.pos_xy, 0.5 * g.acc_xy_max)
-        k_z = _law(g.pos_z, 0.5 * min(g.acc_up_max, g.acc_down_max))
-        laws = [_law(float(g.att[i]), 0.5 * float(g.ang_acc_max[i])) for i in range(3)]
-        I = airframe.inertia
-        self._c = (
-            airframe.mass,
-            GRAVITY,
-            *k_xy,
-            g.vel_xy_max,
-            *k_z,
-            g.vel_z_max,
-            g.vel_xy,
-            g.vel_z,
-            g.acc_xy_max,
-            g.acc_up_max,
-            g.acc_down_max,
-            math.tan(g.tilt_max),
-            *[x for law in laws for x in law],
-            *[float(x) for x in g.rate_max],
-            *[float(x) for x in g.rate],
-            *[float(x) for x in I.reshape(-1)],
-        )
+        self.gains = gains
+        self._c = CascadeConstants.of(self.airframe, gains)
         self._rebuild_lag()
 
     # -- rotor failure ------------------------------------------------------------------------
@@ -155,14 +168,14 @@ class CascadeController:
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         return self.command(state, self.reference.evaluate(t))
 
-    def command(self, state: VehicleState, ref: tuple) -> np.ndarray:
+    def command(self, state: VehicleState, ref: ReferenceSample) -> np.ndarray:
         """Omega (N,) or (B, N) for ``state`` (one vehicle or a batch) and a reference sample
-        ``(px, py, pz, vx, vy, vz, ax, ay, az, yaw, yaw_rate)`` (floats, or (B,) arrays)."""
+        (its fields floats, or (B,) arrays for a batch)."""
         if np.ndim(state.position) == 1:
             return self._command_one(state, ref)
         return self._command_batch(state, ref)
 
-    def _command_one(self, state: VehicleState, ref: tuple) -> np.ndarray:
+    def _command_one(self, state: VehicleState, ref: ReferenceSample) -> np.ndarray:
         s = (*state.position.tolist(), *state.quaternion.tolist(), *state.velocity.tolist(),
              *state.omega_body.tolist())
         oa = state.rotor_omega2.tolist()
@@ -176,11 +189,10 @@ class CascadeController:
                 o = oa[i]
                 w = sqrt(o if o > 0.0 else 0.0)
                 hx, hy, hz = hx + gx * w, hy + gy * w, hz + gz * w
-        yaw = ref[9]
+        yaw = ref.yaw
         if yaw != self._yaw:  # cos/sin of the reference yaw, cached while it holds
             self._yaw, self._cy, self._sy = yaw, math.cos(yaw), math.sin(yaw)
-        r = (*ref[:9], self._cy, self._sy, ref[10])
-        u = self._core(SCALAR, s, r, hx, hy, hz)
+        u = self._core(SCALAR, s, ref, self._cy, self._sy, hx, hy, hz)
         des = self.allocator.allocate_list(u, self._lo_l, self._hi_l)
         self.last_u, self.last_omega2_des = u, des
         if self._all_active:
@@ -193,7 +205,7 @@ class CascadeController:
             out[i] = 0.0 if v < 0.0 else (top if v > top else v)
         return np.array(out)
 
-    def _command_batch(self, state: VehicleState, ref: tuple) -> np.ndarray:
+    def _command_batch(self, state: VehicleState, ref: ReferenceSample) -> np.ndarray:
         pos, q = np.asarray(state.position, float), np.asarray(state.quaternion, float)
         vel, w = np.asarray(state.velocity, float), np.asarray(state.omega_body, float)
         oa = np.asarray(state.rotor_omega2, float)
@@ -201,9 +213,7 @@ class CascadeController:
             raise InputError(f"batched state: expected position (B, 3) and rotor_omega2 (B, {self.n_rotors})")
         s = (*pos.T, *q.T, *vel.T, *w.T)
         h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
-        yaw = ref[9]
-        r = (*ref[:9], np.cos(yaw), np.sin(yaw), ref[10])
-        u = self._core(VECTOR, s, r, h[:, 0], h[:, 1], h[:, 2])
+        u = self._core(VECTOR, s, ref, np.cos(ref.yaw), np.sin(ref.yaw), h[:, 0], h[:, 1], h[:, 2])
         B = pos.shape[0]
         u_t = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=0)  # (6, B)
         des, _ = self.allocator.allocate_t(u_t)  # (n_active, B)
@@ -214,12 +224,18 @@ class CascadeController:
         return out
 
     # -- the math, once for both paths ------------------------------------------------------------
-    def _core(self, xp, s: tuple, r: tuple, hx, hy, hz) -> list:
-        (m, g, kxy, dlxy, a2xy, hdxy, vmxy, kz, dlz, a2z, hdz, vmz, kvxy, kvz, amxy, aup, adown, tan_tilt,
-         k0, dl0, a20, hd0, k1, dl1, a21, hd1, k2, dl2, a22, hd2, rm0, rm1, rm2, kw0, kw1, kw2,
-         i00, i01, i02, i10, i11, i12, i20, i21, i22) = self._c
+    def _core(self, xp, s: tuple, ref: ReferenceSample, cy, sy, hx, hy, hz) -> list:
+        """[Fx Fy Fz Tphi Ttheta Tpsi] for the state s = (position, quaternion w x y z, velocity,
+        omega^B) component by component, the reference, cos and sin of its yaw, and the rotors'
+        angular momentum h (floats for one vehicle, (B,) arrays for a batch)."""
+        c = self._c
+        m, g = c.mass, c.gravity
+        law_roll, law_pitch, law_yaw = c.attitude
+        kw0, kw1, kw2 = c.rate_gain
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = c.inertia
         px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = s
-        rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, cy, sy, yaw_rate = r
+        rpx, rpy, rpz, rvx, rvy, rvz = ref.px, ref.py, ref.pz, ref.vx, ref.vy, ref.vz
+        rax, ray, raz, yaw_rate = ref.ax, ref.ay, ref.az, ref.yaw_rate
         sqrt, where, mn, mx, law = xp.sqrt, xp.where, xp.minimum, xp.maximum, xp.law
         # attitude R (body -> E-frame) from the quaternion
         xx, yy, zz = qx * qx, qy * qy, qz * qz
@@ -230,15 +246,16 @@ class CascadeController:
         # 1. position -> velocity setpoint (square-root law, horizontal and vertical)
         ex, ey, ez = rpx - px, rpy - py, rpz - pz
         d = sqrt(ex * ex + ey * ey)
-        spd = law(d, kxy, dlxy, a2xy, hdxy, vmxy) / mx(d, EPS)
+        spd = law(d, c.position_xy) / mx(d, EPS)
         # 2. velocity -> acceleration setpoint -> desired force
+        kvxy = c.velocity_gain_xy
         asx = rax + kvxy * (rvx + spd * ex - vx)
         asy = ray + kvxy * (rvy + spd * ey - vy)
-        asz = mn(mx(raz + kvz * (rvz + law(ez, kz, dlz, a2z, hdz, vmz) - vz), -adown), aup)
-        scale = mn(amxy / mx(sqrt(asx * asx + asy * asy), EPS), 1.0)
+        asz = mn(mx(raz + c.velocity_gain_z * (rvz + law(ez, c.position_z) - vz), -c.acc_down_max), c.acc_up_max)
+        scale = mn(c.acc_xy_max / mx(sqrt(asx * asx + asy * asy), EPS), 1.0)
         fz = m * (asz + g)
         fx, fy = m * asx * scale, m * asy * scale
-        scale = mn(tan_tilt * fz / mx(sqrt(fx * fx + fy * fy), EPS), 1.0)
+        scale = mn(c.tan_tilt_max * fz / mx(sqrt(fx * fx + fy * fy), EPS), 1.0)
         fx, fy = fx * scale, fy * scale
         # 3. desired attitude: b3 along f, b1 towards the reference heading
         fn = sqrt(fx * fx + fy * fy + fz * fz)
@@ -262,9 +279,9 @@ class CascadeController:
         ratio = xp.atan2(sn, 0.5 * (M00 + M11 + M22 - 1.0)) / mx(sn, EPS)
         ratio = where(sn > 1e-9, ratio, 1.0)
         e0, e1, e2 = e0 * ratio, e1 * ratio, e2 * ratio
-        w0 = yaw_rate * R20 - law(e0, k0, dl0, a20, hd0, rm0)
-        w1 = yaw_rate * R21 - law(e1, k1, dl1, a21, hd1, rm1)
-        w2 = yaw_rate * R22 - law(e2, k2, dl2, a22, hd2, rm2)
+        w0 = yaw_rate * R20 - law(e0, law_roll)
+        w1 = yaw_rate * R21 - law(e1, law_pitch)
+        w2 = yaw_rate * R22 - law(e2, law_yaw)
         # 5. rate error -> angular acceleration -> torque (Euler and gyroscopic terms cancelled)
         al0, al1, al2 = kw0 * (w0 - wx), kw1 * (w1 - wy), kw2 * (w2 - wz)
         if self._diagonal_inertia:  # principal axes (every shipped airframe): 12 products fewer

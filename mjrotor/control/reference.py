@@ -1,9 +1,9 @@
 """References the controller tracks: setpoints, steps, minimum-jerk waypoint paths, a figure-eight.
 
-Every reference answers :meth:`Reference.evaluate` with one flat tuple
-``(px, py, pz, vx, vy, vz, ax, ay, az, yaw, yaw_rate)`` (E-frame, SI units, yaw in rad): a
-tuple of floats is the cheapest thing to hand a controller at 500 Hz. :meth:`Reference.sample`
-evaluates many times at once for metrics and plots.
+Every reference answers :meth:`Reference.evaluate` with a :class:`ReferenceSample`: position,
+velocity, acceleration, yaw and yaw rate (E-frame, SI units, yaw in rad), a named tuple of floats
+(the cheapest named thing to hand a controller at 500 Hz). :meth:`Reference.sample` evaluates many
+times at once for metrics and plots.
 """
 
 from __future__ import annotations
@@ -12,12 +12,38 @@ import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..util.errors import InputError
 
 Vec3 = tuple[float, float, float]
+
+
+class ReferenceSample(NamedTuple):
+    """The reference at one instant (E-frame, SI). For a batch, each field may be a (B,) array."""
+
+    px: float  # position, m
+    py: float
+    pz: float
+    vx: float  # velocity, m/s
+    vy: float
+    vz: float
+    ax: float  # acceleration, m/s^2
+    ay: float
+    az: float
+    yaw: float  # rad
+    yaw_rate: float  # rad/s
+
+    @property
+    def position(self) -> Vec3:
+        return (self.px, self.py, self.pz)
+
+
+def at_rest(position: Vec3, yaw: float) -> ReferenceSample:
+    """A sample holding ``position`` and ``yaw``: zero velocity, acceleration and yaw rate."""
+    return ReferenceSample(position[0], position[1], position[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(yaw), 0.0)
 
 
 def _vec3(v: Sequence[float], what: str) -> Vec3:
@@ -32,13 +58,14 @@ class Reference:
 
     duration: float = 0.0  # s; after it the reference holds its final point
 
-    def evaluate(self, t: float) -> tuple:
+    def evaluate(self, t: float) -> ReferenceSample:
         raise NotImplementedError
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (T, 3) and yaw (T,) at ``times``."""
-        rows = np.array([self.evaluate(float(t)) for t in np.atleast_1d(times)])
-        return rows[:, 0:3], rows[:, 9]
+        samples = [self.evaluate(float(t)) for t in np.atleast_1d(times)]
+        positions = np.array([s.position for s in samples], dtype=float).reshape(-1, 3)
+        return positions, np.array([s.yaw for s in samples], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -50,10 +77,10 @@ class Hold(Reference):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _vec3(self.position, "setpoint position"))
-        object.__setattr__(self, "_row", (*self.position, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(self.yaw), 0.0))
+        object.__setattr__(self, "_sample", at_rest(self.position, self.yaw))
 
-    def evaluate(self, t: float) -> tuple:
-        return self._row  # type: ignore[attr-defined]
+    def evaluate(self, t: float) -> ReferenceSample:
+        return self._sample  # type: ignore[attr-defined]
 
 
 class Steps(Reference):
@@ -65,11 +92,11 @@ class Steps(Reference):
         self.times = [float(s[0]) for s in steps]
         if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
             raise InputError(f"steps: times must increase, got {self.times}")
-        self.rows = [(*_vec3(s[1], "step position"), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(s[2]), 0.0) for s in steps]
+        self.samples = [at_rest(_vec3(s[1], "step position"), s[2]) for s in steps]
         self.duration = self.times[-1]
 
-    def evaluate(self, t: float) -> tuple:
-        return self.rows[max(bisect.bisect_right(self.times, t) - 1, 0)]
+    def evaluate(self, t: float) -> ReferenceSample:
+        return self.samples[max(bisect.bisect_right(self.times, t) - 1, 0)]
 
 
 def min_jerk(s: float) -> tuple[float, float, float]:
@@ -123,13 +150,13 @@ class Waypoints(Reference):
         self.starts = [s[0] for s in self.segments]
         self.duration = t
 
-    def evaluate(self, t: float) -> tuple:
+    def evaluate(self, t: float) -> ReferenceSample:
         k = max(bisect.bisect_right(self.starts, t) - 1, 0)
         t0, T, p0, p1, y0, y1 = self.segments[k]
         s, ds, dds = min_jerk((t - t0) / T)
         v, a = ds / T, dds / (T * T)
         dx, dy, dz, dyaw = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2], y1 - y0
-        return (
+        return ReferenceSample(
             p0[0] + dx * s, p0[1] + dy * s, p0[2] + dz * s,
             dx * v, dy * v, dz * v,
             dx * a, dy * a, dz * a,
@@ -170,11 +197,11 @@ class FigureEight(Reference):
             return total - w * Tr * (s**3 - 0.5 * s**4), w * (3 * s * s - 2 * s**3), -w / Tr * (6 * s - 6 * s * s)
         return w * (t - 0.5 * Tr), w, 0.0
 
-    def evaluate(self, t: float) -> tuple:
+    def evaluate(self, t: float) -> ReferenceSample:
         phi, dphi, ddphi = self.phase(t)
         A, (cx, cy, cz) = self.size, self.center
         s1, c1, s2, c2 = math.sin(phi), math.cos(phi), math.sin(2 * phi), math.cos(2 * phi)
-        return (
+        return ReferenceSample(
             cx + A * s1, cy + 0.5 * A * s2, cz,
             A * c1 * dphi, A * c2 * dphi, 0.0,
             A * (c1 * ddphi - s1 * dphi * dphi), A * (c2 * ddphi - 2.0 * s2 * dphi * dphi), 0.0,
@@ -196,12 +223,12 @@ class Chain(Reference):
             t += p.duration
         self.duration = t
 
-    def evaluate(self, t: float) -> tuple:
+    def evaluate(self, t: float) -> ReferenceSample:
         k = max(bisect.bisect_right(self.starts, t) - 1, 0)
         return self.parts[k].evaluate(t - self.starts[k])
 
 
 def end_point(ref: Reference) -> tuple[Vec3, float]:
     """Position and yaw a reference ends at."""
-    row = ref.evaluate(ref.duration)
-    return (row[0], row[1], row[2]), row[9]
+    end = ref.evaluate(ref.duration)
+    return end.position, end.yaw
