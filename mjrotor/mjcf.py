@@ -2,7 +2,7 @@
 
 import sys
 
-from .model.mjcf import main
+from .cli.mjcf import main
 
 if __name__ == "__main__":
     sys.exit(main())

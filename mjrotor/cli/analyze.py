@@ -1,9 +1,9 @@
-"""Command line: design analyses of an airframe (hover, power, autonomy, T/W, payload, agility).
+"""``mjrotor analyze``: design analyses of an airframe (hover, power, autonomy, T/W, payload, agility).
 
-    python -m mjrotor.analyze h6
-    python -m mjrotor.analyze x4 --prop 5040_2 --json
-    python -m mjrotor.analyze y6 --prop 5030_2 --prop-bottom 5040_2 --coax momentum
-    python -m mjrotor.analyze x4 --simulate       # also fly the hover until the battery ends it
+    mjrotor analyze h6                                  # or: python -m mjrotor.analyze h6
+    mjrotor analyze x4 --prop 5040_2 --json
+    mjrotor analyze y6 --prop 5030_2 --prop-bottom 5040_2 --coax momentum
+    mjrotor analyze x4 --simulate       # also fly the hover until the battery ends it
 
 ``--prop`` puts that propeller on every rotor (``--prop-bottom`` on the bottom rotors of coaxial
 pairs); ``--coax`` picks the wake model of coaxial pairs. Bad input prints one line, exit status 2.
@@ -14,17 +14,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 
 from ..model.airframe import load_airframe
 from ..performance.design import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coax, with_propeller
 from ..propulsion.coax import COAX_MODELS
-from ..util.errors import MjrotorError
+from ..util.errors import InputError
 from ..util.jsonable import jsonable
 from .args import positive_number
+from .exits import EPILOG, EXIT_OK, run_command
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m mjrotor.analyze", description=__doc__.splitlines()[0])
+def build_parser(prog: str = "python -m mjrotor.analyze") -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description=(__doc__ or "").splitlines()[0], epilog=EPILOG)
     parser.add_argument("airframe", help="shipped airframe name (h6) or path to a YAML file")
     parser.add_argument("--prop", help="propeller (database name) for every rotor, e.g. 5040_2")
     parser.add_argument("--prop-bottom", help="propeller for the bottom rotors of coaxial pairs")
@@ -41,31 +43,36 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also fly the hover in MuJoCo until the battery ends it, and compare with the analytic autonomy",
     )
-    args = parser.parse_args(argv)
-    try:
-        af = load_airframe(args.airframe)
-        if args.prop or args.prop_bottom:
-            top = args.prop or next(
-                (r.propulsion.propeller for r in af.rotors if r.level != "bottom" and r.propulsion.propeller), None
-            )
-            if top is None:
-                print("error: --prop-bottom needs --prop: this airframe names no propeller", file=sys.stderr)
-                return 2
-            af = with_propeller(af, top, args.prop_bottom)
-        if args.coax:
-            af = with_coax(af, args.coax)
-        result = analyze(af, args.min_tw)
-        endurance = None
-        if args.simulate:
-            from ..performance.endurance import simulate_hover_endurance
+    return parser
 
-            if not result.hover.feasible:
-                print(f"error: --simulate: {af.name} cannot hover (its rotors cannot lift its weight)", file=sys.stderr)
-                return 2
-            endurance = simulate_hover_endurance(af)
-    except (MjrotorError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.analyze") -> int:
+    """The analyze command; returns the exit status."""
+    return run_command(build_parser(prog), argv, _analyze)
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    af = load_airframe(args.airframe)
+    if args.prop or args.prop_bottom:
+        top = args.prop or next(
+            (r.propulsion.propeller for r in af.rotors if r.level != "bottom" and r.propulsion.propeller), None
+        )
+        if top is None:
+            raise InputError("--prop-bottom needs --prop: this airframe names no propeller")
+        af = with_propeller(af, top, args.prop_bottom)
+    if args.coax:
+        af = with_coax(af, args.coax)
+    try:
+        result = analyze(af, args.min_tw)
+    except ValueError as exc:  # hover needs a negative w^2 on some rotor: the airframe cannot be analysed
+        raise InputError(str(exc)) from None
+    endurance = None
+    if args.simulate:
+        from ..performance.endurance import simulate_hover_endurance
+
+        if not result.hover.feasible:
+            raise InputError(f"--simulate: {af.name} cannot hover (its rotors cannot lift its weight)")
+        endurance = simulate_hover_endurance(af)
     if args.json:
         out = result.to_dict()
         if endurance is not None:
@@ -81,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{endurance.reason}; {100 * endurance.relative_difference:+.2f} % against the analytic "
                 f"{endurance.analytic.time / 60:.2f} min ({endurance.physics_steps} physics steps)"
             )
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -1,9 +1,11 @@
 """One run of the run command: fly, cross-check, record, report.
 
-:func:`execute` is what ``python -m mjrotor.run`` does once its arguments are checked, and what
-``scripts/bench_run.py`` times. It returns the run's report (:func:`mjrotor.performance.figures.report`).
-Physics and recording stay where they live: the flight is :func:`mjrotor.scenarios.flight.fly`, the
-cross-check :mod:`mjrotor.physics.crosscheck`, the file :mod:`mjrotor.recording`.
+:func:`execute` is what ``mjrotor run`` does once its arguments are checked (:mod:`.run` parses
+them), and what ``scripts/bench_run.py`` times. It returns the run's report
+(:func:`mjrotor.performance.figures.report`). Every step lives below the command line: the flight
+is :func:`mjrotor.scenarios.flight.fly`, the cross-check :mod:`mjrotor.physics.crosscheck`, the
+file :mod:`mjrotor.recording`; what is here is the command's own part (its options, the output
+folder and file name, seeding, progress bars, timings).
 """
 
 from __future__ import annotations

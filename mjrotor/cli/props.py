@@ -1,8 +1,8 @@
-"""Command line: the propeller database and thrust-stand fitting.
+"""``mjrotor props``: the propeller database and thrust-stand fitting (also ``python -m mjrotor.props``).
 
-    python -m mjrotor.props list                       # the database, with provenance
-    python -m mjrotor.props show 5030_2
-    python -m mjrotor.props fit FILE.csv [--prop NAME] [--diameter-in D] [--json] [--plot PNG]
+    mjrotor props list                       # the database, with provenance
+    mjrotor props show 5030_2
+    mjrotor props fit FILE.csv [--prop NAME] [--diameter-in D] [--json] [--plot PNG]
 
 ``fit`` fits b (eq. 13) and, where the file has torque, shaft power or C_P, d (eq. 14) by least
 squares through the origin, one fit per propeller of a ``prop`` column. ``--prop`` selects one
@@ -16,17 +16,22 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+
+import numpy as np
 
 from ..propulsion.database import INCH, load_database
 from ..propulsion.fitting import Fit, fit_series
 from ..propulsion.standdata import read_stand_csv
-from ..util.errors import MjrotorError
+from ..util.atomic import atomic_path
+from ..util.errors import InputError
 from .args import positive_number
+from .exits import EPILOG, EXIT_OK, run_command
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m mjrotor.props", description="Propeller database and fitting.")
+def _parser(prog: str = "python -m mjrotor.props") -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description="Propeller database and fitting.", epilog=EPILOG)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the propeller database")
     show = sub.add_parser("show", help="one propeller's entry with its provenance")
@@ -57,7 +62,7 @@ def _fit(args: argparse.Namespace) -> int:
         plot_fits(series, fits, args.plot)
     if args.json:
         print(json.dumps([f.to_dict() for f in fits], indent=2))
-        return 0
+        return EXIT_OK
     for f in fits:
         print(f.describe())
         if entry is not None and f.prop == args.prop:
@@ -67,7 +72,7 @@ def _fit(args: argparse.Namespace) -> int:
             print(line)
     if args.plot:
         print(f"wrote {args.plot}")
-    return 0
+    return EXIT_OK
 
 
 def plot_fits(series: list, fits: list[Fit], path: str) -> None:
@@ -77,12 +82,8 @@ def plot_fits(series: list, fits: list[Fit], path: str) -> None:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-    except ImportError:
-        raise MjrotorError("--plot needs matplotlib: pip install 'mjrotor[plot]'") from None
-    import numpy as np
-
-    from ..util.atomic import atomic_path
-
+    except ImportError:  # an optional extra, not one of mjrotor's own modules
+        raise InputError("--plot needs matplotlib: pip install 'mjrotor[plot]'") from None
     fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
     for s, f in zip(series, fits, strict=True):
         (pts,) = ax.plot(s.omega, s.thrust, "o", ms=3, alpha=0.6, label=f"{f.prop} ({f.n_points} points)")
@@ -98,33 +99,32 @@ def plot_fits(series: list, fits: list[Fit], path: str) -> None:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format="png")
     except OSError as exc:
-        raise MjrotorError(f"{path}: cannot write the plot: {exc.strerror}") from None
+        raise InputError(f"{path}: cannot write the plot: {exc.strerror}") from None
     finally:
         plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        if args.command == "list":
-            for p in load_database().propellers.values():
-                print(p.describe())
-            return 0
-        if args.command == "show":
-            try:
-                p = load_database().get(args.name)
-            except KeyError as exc:
-                print(f"error: {exc.args[0]}", file=sys.stderr)
-                return 2
+def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.props") -> int:
+    """The props command; returns the exit status."""
+    return run_command(_parser(prog), argv, _command)
+
+
+def _command(args: argparse.Namespace) -> int:
+    if args.command == "list":
+        for p in load_database().propellers.values():
             print(p.describe())
-            print(f"  stands in for: {p.stands_in_for}\n  method: {p.method}\n  citation: {p.citation}")
-            if p.notes:
-                print(f"  notes: {p.notes}")
-            return 0
-        return _fit(args)
-    except MjrotorError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_OK
+    if args.command == "show":
+        try:
+            p = load_database().get(args.name)
+        except KeyError as exc:
+            raise InputError(exc.args[0]) from None
+        print(p.describe())
+        print(f"  stands in for: {p.stands_in_for}\n  method: {p.method}\n  citation: {p.citation}")
+        if p.notes:
+            print(f"  notes: {p.notes}")
+        return EXIT_OK
+    return _fit(args)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
-"""``python -m mjrotor.run AIRFRAME``: fly an airframe's default flight, print a summary, record it.
+"""``mjrotor run AIRFRAME`` (or ``python -m mjrotor.run``): fly an airframe's default flight, print a
+summary, record it.
 
-    python -m mjrotor.run h6                      # the default scenario, recorded to runs/h6_<scenario>.rrd
-    python -m mjrotor.run airframes/x4.yaml --scenario climb_max --duration 1
-    python -m mjrotor.run h6 --json --no-record   # one JSON object on stdout
-    python -m mjrotor.run --list                  # airframes and scenarios
+    mjrotor run h6                      # the default scenario, recorded to runs/h6_<scenario>.rrd
+    mjrotor run airframes/x4.yaml --scenario climb_max --duration 1
+    mjrotor run h6 --json --no-record   # one JSON object on stdout
+    mjrotor run --list                  # airframes and scenarios
 
 Exit status: 0 ok; 2 bad input (the message says what); 1 the simulation failed (diverged);
 130 interrupted (no recording is left under its final name). User errors never print a
@@ -22,12 +23,14 @@ import shlex
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..util.errors import InputError, MjrotorError, SimulationError
+from ..util.errors import InputError, MjrotorError
 from .args import positive_seconds
+from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
-EXIT_OK, EXIT_SIM_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+if TYPE_CHECKING:
+    from .job import RunOptions
 
 
 def _param(text: str) -> tuple[str, str]:
@@ -38,15 +41,16 @@ def _param(text: str) -> tuple[str, str]:
     return key.strip(), raw
 
 
-def build_parser() -> argparse.ArgumentParser:
+
+def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser:
     from ..model.airframe import INTEGRATORS
     from .job import DEFAULT_OUT
 
     p = argparse.ArgumentParser(
-        prog="python -m mjrotor.run",
+        prog=prog,
         description="Fly an airframe in MuJoCo, cross-check it against the analytic model, print a summary "
         "and write a Rerun recording.",
-        epilog="Exit status: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted.",
+        epilog=EPILOG,
     )
     p.add_argument("airframe", nargs="?", help="shipped airframe name (see --list) or path to a YAML file")
     p.add_argument("--scenario", help="scenario to fly (default: the closed-loop mission if available, else demo)")
@@ -148,7 +152,7 @@ def stdout_to_stderr() -> Iterator[None]:
         os.close(saved)
 
 
-def options_from(args: argparse.Namespace, argv: Sequence[str]):
+def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "python -m mjrotor.run") -> RunOptions:
     from ..scenarios.registry import default_scenario_name
     from .job import RunOptions
 
@@ -165,21 +169,20 @@ def options_from(args: argparse.Namespace, argv: Sequence[str]):
         record=not args.no_record,
         seed=args.seed,
         params=params,
-        command="python -m mjrotor.run " + " ".join(shlex.quote(a) for a in argv),
+        command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
     )
 
 
-def _error(message: str) -> None:
-    print(f"error: {message}", file=sys.stderr, flush=True)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.run") -> int:
+    """The run command (``mjrotor run``, ``python -m mjrotor.run``); returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse has printed usage and the message
-        return int(exc.code or 0)
+    parser = build_parser(prog)
+    return run_command(
+        parser, argv, lambda args: _run(parser, args, argv, prog), interrupted="interrupted; no recording was written"
+    )
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str], prog: str) -> int:
     quiet = contextlib.nullcontext() if not args.json else stdout_to_stderr()
     try:
         with quiet:
@@ -192,25 +195,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                     raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
                 from .job import execute, open_command
 
-                data = execute(options_from(args, argv))
+                data = execute(options_from(args, argv, prog))
                 text = None
                 if not args.json:
                     from ..performance.figures import format_summary
 
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
                     text = format_summary(data, cmd)
-    except KeyboardInterrupt:
-        _error("interrupted; no recording was written")
-        return EXIT_INTERRUPTED
-    except SimulationError as exc:
-        _error(f"simulation failed: {exc}")
-        return EXIT_SIM_FAILED
-    except MjrotorError as exc:
-        _error(str(exc))
-        return EXIT_BAD_INPUT
     except OSError as exc:  # e.g. the disk filled while writing the recording
-        _error(f"cannot write: {exc}")
-        return EXIT_SIM_FAILED
+        print_error(f"cannot write: {exc}")
+        return EXIT_FAILED
     if args.json:
         print(json.dumps(data, allow_nan=False))
     else:

@@ -1,4 +1,4 @@
-"""Command line: ``python -m mjrotor.sweep SPEC.yaml [--jobs N] [--executor local|ray] ...``.
+"""``mjrotor sweep SPEC.yaml [--jobs N] [--executor local|ray] ...`` (also ``python -m mjrotor.sweep``).
 
 Exit status: 0 every run ok; 1 the sweep finished but some runs failed (they are in the table
 with their messages); 2 bad input (one line on stderr, nothing run); 130 interrupted (what
@@ -8,18 +8,19 @@ finished is kept; the same command resumes).
 from __future__ import annotations
 
 import argparse
-import sys
+from collections.abc import Sequence
 
 from ..sweep.plan import DEFAULT_BATCH_SIZE
 from ..sweep.worker import RECORD_MODES
-from ..util.errors import MjrotorError
+from .exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, run_command
 
-EXIT_OK, EXIT_FAILED_RUNS, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EPILOG = "Exit status: 0 every run ok, 1 some runs failed (see the table), 2 bad input, 130 interrupted."
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str = "python -m mjrotor.sweep") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m mjrotor.sweep",
+        prog=prog,
+        epilog=EPILOG,
         description="Run a grid of headless flights (airframes x propellers x batteries x fields x scenarios "
         "x seeds) into a Parquet table; rerunning the same command resumes.",
     )
@@ -38,37 +39,34 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        if args.dry_run:
-            return _dry_run(args.spec)
-        from ..sweep.driver import run_sweep
-        from ..sweep.report import summary_text
+def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.sweep") -> int:
+    """The sweep command; returns the exit status."""
+    return run_command(_parser(prog), argv, _sweep)
 
-        report = run_sweep(
-            args.spec,
-            args.out,
-            jobs=args.jobs,
-            executor=args.executor,
-            address=args.address,
-            record=args.record,
-            retry_failed=args.retry_failed,
-            batch=not args.no_batch,
-            batch_size=args.batch_size,
-            progress=not args.quiet,
-            plot=not args.no_plot,
-        )
-    except MjrotorError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+
+def _sweep(args: argparse.Namespace) -> int:
+    if args.dry_run:
+        return _dry_run(args.spec)
+    from ..sweep.driver import run_sweep
+    from ..sweep.report import summary_text
+
+    report = run_sweep(
+        args.spec,
+        args.out,
+        jobs=args.jobs,
+        executor=args.executor,
+        address=args.address,
+        record=args.record,
+        retry_failed=args.retry_failed,
+        batch=not args.no_batch,
+        batch_size=args.batch_size,
+        progress=not args.quiet,
+        plot=not args.no_plot,
+    )
     print(summary_text(report))
     if report.interrupted:
         return EXIT_INTERRUPTED
-    return EXIT_FAILED_RUNS if report.n_failed else EXIT_OK
+    return EXIT_FAILED if report.n_failed else EXIT_OK
 
 
 def _dry_run(spec_path: str) -> int:

@@ -7,21 +7,18 @@ torques about the body origin); one site per rotor at its COG-relative position 
 ``dyntype="filter"`` for the motor lag (it lags w^2). Visual geoms add no mass and no contacts.
 Floats are written with ``repr`` so the model holds the airframe's numbers to the last bit.
 
-    python -m mjrotor.mjcf h6 -o h6.xml
+    mjrotor mjcf h6 -o h6.xml          # the command line: mjrotor.cli.mjcf
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
 
 from ..util.constants import GRAVITY
-from ..util.errors import MjrotorError
-from .airframe import Airframe, load_airframe
+from .airframe import Airframe
 from .geometry import vehicle_parts
 
 MJ_INTEGRATORS = {"rk4": "RK4", "euler": "Euler", "implicitfast": "implicitfast"}
@@ -114,37 +111,3 @@ def to_mjcf(
 def build_model(airframe: Airframe, **settings) -> mujoco.MjModel:
     """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings)."""
     return mujoco.MjModel.from_xml_string(to_mjcf(airframe, **settings))
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m mjrotor.mjcf", description="Write an airframe's MJCF.")
-    parser.add_argument("airframe", help="shipped airframe name (h6) or path to a YAML file")
-    parser.add_argument("-o", "--output", help="output file (default: stdout)")
-    parser.add_argument("--ground", action="store_true", help="add a ground plane")
-    args = parser.parse_args(argv)
-    try:
-        airframe = load_airframe(args.airframe)
-        text = to_mjcf(airframe, ground=True if args.ground else None)
-        mujoco.MjModel.from_xml_string(text)  # it must compile
-    except MjrotorError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if args.output:
-        from ..util.atomic import atomic_write_text
-
-        try:
-            atomic_write_text(args.output, text)
-        except OSError as exc:
-            print(f"error: cannot write {args.output}: {exc.strerror}", file=sys.stderr)
-            return 2
-        print(
-            f"wrote {args.output} ({airframe.n_rotors} rotors); "
-            f"view it with: python -m mujoco.viewer --mjcf={args.output}"
-        )
-    else:
-        sys.stdout.write(text)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
