@@ -184,6 +184,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.run")
 
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str], prog: str) -> int:
     quiet = contextlib.nullcontext() if not args.json else stdout_to_stderr()
+    data: dict[str, Any]
     try:
         with quiet:
             if args.list:

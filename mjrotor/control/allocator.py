@@ -257,10 +257,9 @@ class Allocator:
         for j in self._top:
             self._slide_list(seq, j, lo, hi)
         for j, row, d in self._later_l:
-            have = None
-            for o, r in zip(seq, row, strict=True):
-                term = o * r
-                have = term if have is None else have + term
+            have = seq[0] * row[0]  # the same sum, in the same order, as the batch path
+            for o, r in zip(seq[1:], row[1:], strict=True):
+                have = have + o * r
             miss = u[j] - have
             for i in range(len(seq)):
                 seq[i] = seq[i] + miss * d[i]

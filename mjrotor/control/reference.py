@@ -11,7 +11,7 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -50,7 +50,7 @@ def _vec3(v: Sequence[float], what: str) -> Vec3:
     a = tuple(float(x) for x in v)
     if len(a) != 3 or not all(math.isfinite(x) for x in a):
         raise InputError(f"{what}: expected 3 finite numbers, got {list(v)!r}")
-    return a  # type: ignore[return-value]
+    return a
 
 
 class Reference:
@@ -74,13 +74,14 @@ class Hold(Reference):
 
     position: Vec3
     yaw: float = 0.0
+    _sample: ReferenceSample = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _vec3(self.position, "setpoint position"))
         object.__setattr__(self, "_sample", at_rest(self.position, self.yaw))
 
     def evaluate(self, t: float) -> ReferenceSample:
-        return self._sample  # type: ignore[attr-defined]
+        return self._sample
 
 
 class Steps(Reference):

@@ -226,7 +226,7 @@ class Airframe:
 
 
 def shipped_airframe_dirs() -> list[Path]:
-    dirs = []
+    dirs: list[Path] = []
     env = os.environ.get("MJROTOR_AIRFRAMES")
     if env:
         dirs.extend(Path(p) for p in env.split(os.pathsep) if p)
@@ -407,7 +407,7 @@ def _propulsion(parent: Fields, key: str, base: Propulsion | None, *, required: 
             values[name] = f.number(name, positive=positive, nonnegative=not positive, unit=unit)
         else:
             f.raw(name)
-    merged = (
+    merged: dict[str, Any] = (
         {}
         if base is None
         else {

@@ -83,7 +83,7 @@ class Battery:
             return self.peukert_reference_current
         return self.capacity / SECONDS_PER_HOUR
 
-    def open_circuit_voltage(self, soc: float | np.ndarray) -> np.ndarray:
+    def open_circuit_voltage(self, soc: float | np.ndarray) -> float | np.ndarray:
         """Pack V_oc (V) at a state of charge in [0, 1] (piecewise-linear table); broadcasts."""
         return self.cells * np.interp(soc, self.ocv_soc, self.ocv_cell)
 

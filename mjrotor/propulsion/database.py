@@ -65,12 +65,12 @@ class Propeller:
     @property
     def b(self) -> float:
         """Thrust coefficient b (N s^2), T = b w^2 (eq. 13)."""
-        return thrust_coefficient_b(self.ct, self.diameter, self.air_density)
+        return float(thrust_coefficient_b(self.ct, self.diameter, self.air_density))
 
     @property
     def d(self) -> float:
         """Drag-torque coefficient d (N m s^2), Q = d w^2 (eq. 14)."""
-        return drag_coefficient_d(self.cp, self.diameter, self.air_density)
+        return float(drag_coefficient_d(self.cp, self.diameter, self.air_density))
 
     @property
     def figure_of_merit(self) -> float:
@@ -323,7 +323,7 @@ def _entry(
     return prop
 
 
-def get_propeller(name: str) -> Propeller:
+def get_propeller(name: str | int) -> Propeller:
     """The database entry of ``name``; KeyError listing the known names (with a suggestion)."""
     return load_database().get(name)
 

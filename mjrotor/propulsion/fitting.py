@@ -78,7 +78,7 @@ class Fit:
         return 8.0 * math.pi**3 * self.d / (self.air_density * self.diameter**5)
 
     def to_dict(self) -> dict[str, Any]:
-        def bands(items: tuple[EfficiencyBand, ...]) -> list[dict[str, float]]:
+        def bands(items: tuple[EfficiencyBand, ...]) -> list[dict[str, Any]]:
             return [
                 {"thrust_gf": [e.thrust_lo_gf, e.thrust_hi_gf], "g_per_w": e.grams_per_watt, "n_points": e.n_points}
                 for e in items

@@ -66,8 +66,8 @@ def _hover_hold(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     if p["gust_profile"] not in ("gust", "pulse"):
         raise InputError(f"hover_hold: gust_profile must be gust (1 - cos) or pulse, got {p['gust_profile']!r}")
     gust = Disturbance(
-        force=(p["gust_force"] * math.cos(math.radians(p["gust_heading_deg"])),
-               p["gust_force"] * math.sin(math.radians(p["gust_heading_deg"])), 0.0),
+        force=np.array([p["gust_force"] * math.cos(math.radians(p["gust_heading_deg"])),
+                        p["gust_force"] * math.sin(math.radians(p["gust_heading_deg"])), 0.0]),
         profile=p["gust_profile"], start=p["gust_start"], duration=p["gust_duration"],
     )
     return _setup(af, Hold((0.0, 0.0, p["height"])), p, disturbance=gust)

@@ -155,7 +155,7 @@ def _spin_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict)
 
 def _gust(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     dist = Disturbance(
-        force=(p["force_x"], p["force_y"], 0.0), profile="gust", start=p["start"], duration=p["gust_duration"]
+        force=np.array([p["force_x"], p["force_y"], 0.0]), profile="gust", start=p["start"], duration=p["gust_duration"]
     )
     return ScenarioSetup(hover_start(af, p["height"]), HeldCommands.constant(hover_omega2(af), duration), dist)
 

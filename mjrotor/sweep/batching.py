@@ -198,6 +198,7 @@ def _batch(airframes, setups, durations, metas, members: list[int], nthread: int
     sim = BatchSimulator(afs, nthread=nthread)
     n = steps_for(durations[members[0]], sim.dt)
     held = [isinstance(s.commands, HeldCommands) for s in sts]
+    commands: np.ndarray | GroupedPolicy
     if all(held):
         commands = np.stack([s.commands.per_step(n, sim.dt) for s in sts])
     elif not any(held):  # closed loop: each point's own controller drives its own vehicle

@@ -11,6 +11,7 @@ Results come back to the driver, which writes them (recordings too): workers nee
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from ..util.errors import InputError
 from .worker import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
@@ -44,7 +45,7 @@ class RayExecutor:
         ray = _ray()
         started = not ray.is_initialized()
         if started:
-            kwargs = {"include_dashboard": False, "log_to_driver": False}
+            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
             if self.address is None and self.jobs:
                 kwargs["num_cpus"] = self.jobs
             try:

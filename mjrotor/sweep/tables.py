@@ -42,7 +42,7 @@ def series_inputs(rows: list[dict]) -> list[str]:
 
 def series_label(row: dict, names: list[str]) -> str:
     """E.g. ``5030_2``, ``5030_2/5040_2`` (a coaxial pair: top/bottom), ``5030_2 mass=0.5``."""
-    parts = []
+    parts: list[str] = []
     for n in names:
         v = row.get(n)
         if v is None:
