@@ -53,7 +53,7 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
         epilog=EPILOG,
     )
     p.add_argument("airframe", nargs="?", help="shipped airframe name (see --list) or path to a YAML file")
-    p.add_argument("--scenario", help="scenario to fly (default: the closed-loop mission if available, else demo)")
+    p.add_argument("--scenario", help="scenario to fly (default: the closed-loop mission; see --list)")
     p.add_argument("--duration", type=positive_seconds("--duration"), help="seconds (default: the scenario's)")
     p.add_argument("--dt", type=positive_seconds("--dt"), help="physics timestep in s (default: the airframe's)")
     p.add_argument("--integrator", choices=INTEGRATORS, help="MuJoCo integrator (default: the airframe's)")

@@ -1,6 +1,6 @@
 """Headless batch sweeps: grids of runs, parallel on one machine or distributed on Ray, resumable.
 
-    python -m mjrotor.sweep scripts/sweeps/paper.yaml --jobs 2 --out sweeps_out/paper
+    mjrotor sweep scripts/sweeps/paper.yaml --jobs 2 --out sweeps_out/paper     # or python -m mjrotor.sweep
 
 One module per job:
 
@@ -8,12 +8,12 @@ One module per job:
 * :mod:`.paths` - airframe field paths (``rotors[*].tilt_deg``): parse, check, set;
 * :mod:`.points` - a run's resolved inputs and its stable ``run_id``;
 * :mod:`.batching` - which points fly together (mujoco.rollout, mjrotor.physics.batch) and flying them;
-* :mod:`.runner` - one task's points in a worker: analyses, flight, metrics, cross-check, .rrd;
+* :mod:`.worker` - one task's points in a worker: analyses, flight, metrics, cross-check, .rrd;
 * :mod:`.plan` - cutting the runs to do into tasks;
 * :mod:`.local`, :mod:`.ray_executor` - the executors;
 * :mod:`.results` - crash-safe parts, the compacted Parquet table and its CSV;
-* :mod:`.tables`, :mod:`.summary`, :mod:`.plot` - what a person reads at the end;
-* :mod:`.driver` - :func:`run_sweep`, tying it together; :mod:`.cli` - the command line.
+* :mod:`.tables`, :mod:`.report`, :mod:`.plot` - what a person reads at the end;
+* :mod:`.driver` - :func:`run_sweep`, tying it together; :mod:`mjrotor.cli.sweep` - the command line.
 
 Names are imported lazily (PEP 562): a worker process imports only what it runs.
 """
@@ -26,7 +26,7 @@ from typing import Any
 _EXPORTS = {
     "RunPoint": "points",
     "SweepError": "spec",
-    "SweepReport": "driver",
+    "SweepReport": "report",
     "SweepSpec": "spec",
     "expand": "spec",
     "load_sweep": "spec",
