@@ -32,7 +32,7 @@ from mjrotor.model.airframe import load_airframe, parse_airframe
 from mjrotor.physics.simulator import CONTROL_SPEC, Simulator
 from mjrotor.scenarios import get_scenario
 from mjrotor.sweep import run_sweep
-from mjrotor.sweep.batching import fly_batch_group, fly_rollout_group
+from mjrotor.sweep.grouping import fly_batch_group, fly_rollout_group
 from mjrotor.sweep.worker import perturb_state
 
 

@@ -183,6 +183,14 @@ def test_the_checker_sees_cycles_and_upward_imports(tmp_path, monkeypatch):
         test_no_import_cycles()
 
 
+def test_no_module_name_is_another_plus_a_suffix():
+    """run / runner, batch / batching, control / controller: one name must not be another's with an ending added."""
+    names = {p.stem for p in PACKAGE.rglob("*.py") if p.stem not in ("__init__", "__main__")}
+    names |= {p.parent.name for p in PACKAGE.rglob("__init__.py") if p.parent != PACKAGE}
+    clashes = sorted((a, b) for a in names for b in names if a != b and b.startswith(a))
+    assert not clashes, f"module names that differ by a suffix: {clashes}"
+
+
 # ---------------------------------------------------------------------------------------------
 # nothing in the repository points outside it
 

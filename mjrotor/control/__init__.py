@@ -10,9 +10,9 @@ The closed-loop scenarios that fly it are in :mod:`mjrotor.scenarios.closed_loop
 from __future__ import annotations
 
 from .allocator import AllocationResult, Allocator
-from .controller import CascadeController
 from .failure import RotorFailure
 from .gains import Gains, derive_gains
+from .position_cascade import CascadeController
 from .reference import Chain, FigureEight, Hold, Reference, ReferenceSample, Steps, Waypoint, Waypoints
 from .refspec import load_reference
 

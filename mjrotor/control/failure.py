@@ -5,7 +5,7 @@ the failed rotor's command is forced to 0 *after* the controller has spoken (the
 the recorded commands, which the cross-check replays, carry the 0; the rotor's speed then
 decays with its motor lag). At ``time + detect_delay`` the controller is told, as failure
 detection would tell it, and rebuilds its allocation without that column
-(:meth:`~mjrotor.control.controller.CascadeController.fail_rotor`).
+(:meth:`~mjrotor.control.position_cascade.CascadeController.fail_rotor`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..physics.state import VehicleState
-from .controller import CascadeController
+from .position_cascade import CascadeController
 
 TICK_TOLERANCE = 1e-9  # s
 

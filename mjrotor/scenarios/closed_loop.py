@@ -1,6 +1,6 @@
 """Closed-loop scenarios, registered with :func:`.registry.register` on import.
 
-Every one flies :class:`~mjrotor.control.controller.CascadeController` at ``rate`` Hz (500 by
+Every one flies :class:`~mjrotor.control.position_cascade.CascadeController` at ``rate`` Hz (500 by
 default) on the airframe's physics step (1 kHz RK4 in the shipped files):
 
 * ``hover_hold`` - hold a hover under a 1 - cos gust of ``gust_force`` N (peak) lasting ``gust_duration`` s
@@ -21,9 +21,9 @@ import math
 import numpy as np
 
 from ..control.allocator import Allocator
-from ..control.controller import CascadeController
 from ..control.failure import RotorFailure
 from ..control.metrics import step_response, tilt_deg, tracking
+from ..control.position_cascade import CascadeController
 from ..control.reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
 from ..control.refspec import load_reference, setpoint_from_text, waypoints_from_text
 from ..model.airframe import Airframe

@@ -7,7 +7,7 @@ One module per job:
 * :mod:`.spec` - the sweep file: validation (file:line: field: message) and expansion to runs;
 * :mod:`.paths` - airframe field paths (``rotors[*].tilt_deg``): parse, check, set;
 * :mod:`.points` - a run's resolved inputs and its stable ``run_id``;
-* :mod:`.batching` - which points fly together (mujoco.rollout, mjrotor.physics.batch) and flying them;
+* :mod:`.grouping` - which points fly together (mujoco.rollout, mjrotor.physics.batch) and flying them;
 * :mod:`.worker` - one task's points in a worker: analyses, flight, metrics, cross-check, .rrd;
 * :mod:`.plan` - cutting the runs to do into tasks;
 * :mod:`.local`, :mod:`.ray_executor` - the executors;

@@ -2,9 +2,9 @@
 
 A task is the unit an executor hands to a worker and the unit a result part is written for,
 so a killed sweep loses at most the tasks in flight. Points that share a batch key
-(:func:`mjrotor.sweep.batching.backend_for`) go into chunks of at most ``batch_size``; chunks
+(:func:`mjrotor.sweep.grouping.backend_for`) go into chunks of at most ``batch_size``; chunks
 are made small enough that every worker gets work. Which points share a chunk never changes a
-result (see :mod:`.batching`), so the plan may depend on ``jobs`` freely.
+result (see :mod:`.grouping`), so the plan may depend on ``jobs`` freely.
 """
 
 from __future__ import annotations

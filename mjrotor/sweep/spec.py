@@ -45,7 +45,7 @@ from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
 from ..util.suggest import suggest
 from ..util.yamlio import Fields, LineMap, SpecError, read_yaml_file
-from .batching import backend_for
+from .grouping import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
 from .points import RunPoint, run_id_for
 

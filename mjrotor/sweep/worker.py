@@ -29,8 +29,8 @@ from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
-from .batching import Flown, fly_batch_group, fly_rollout_group
 from .environment import fingerprint
+from .grouping import Flown, fly_batch_group, fly_rollout_group
 from .points import RunPoint
 
 RECORD_MODES = ("none", "failed", "all")
