@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
 from ..physics.crosscheck import CrossCheck, analytic_replay
@@ -146,8 +147,8 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
 def _versions() -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {}
-    for pkg in ("mjrotor", "mujoco", "rerun-sdk", "numpy"):
+    out = {"mjrotor": __version__}  # the declared version, installed or not
+    for pkg in ("mujoco", "rerun-sdk", "numpy"):
         try:
             out[pkg] = version(pkg)
         except PackageNotFoundError:
