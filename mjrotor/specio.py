@@ -15,6 +15,8 @@ from typing import Any
 
 import yaml
 
+from .util import yamlsafe
+
 LineMap = dict[str, int]
 
 
@@ -36,7 +38,7 @@ def _walk(node: yaml.Node, path: str, lines: LineMap) -> None:
             key = str(key_node.value)
             child = f"{path}.{key}" if path else key
             if key in seen:
-                raise SpecError(f"duplicate key {key!r}", child, key_node.start_mark.line + 1)
+                raise SpecError(f"duplicate key {_excerpt(key)!r}", child, key_node.start_mark.line + 1)
             seen.add(key)
             lines[child] = key_node.start_mark.line + 1
             _walk(value_node, child, lines)
@@ -45,33 +47,45 @@ def _walk(node: yaml.Node, path: str, lines: LineMap) -> None:
             _walk(item, f"{path}[{i}]", lines)
 
 
+def _yaml_error(exc: yaml.YAMLError, prefix: str = "") -> SpecError:
+    mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    if "could not determine a constructor" in str(exc):
+        problem = f"tag not allowed ({problem}); only plain YAML data is accepted"
+    elif prefix:
+        problem = prefix + str(problem)
+    return SpecError(_excerpt(str(problem), 200), line=mark.line + 1 if mark else None)
+
+
 def load_yaml(text: str) -> tuple[Any, LineMap]:
-    """Parse YAML text safely; return (data, line map). Raises SpecError with the line."""
+    """Parse YAML text safely, within the limits of :mod:`mjrotor.util.yamlsafe` (size, nesting,
+    alias expansion; YAML 1.2 numbers); return (data, line map). Raises SpecError with the line."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yamlsafe.compose(text)
+    except yamlsafe.YamlLimitError as exc:
+        raise _yaml_error(exc, "refused: ") from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise SpecError(
-            f"not valid YAML: {getattr(exc, 'problem', None) or exc}",
-            line=mark.line + 1 if mark else None,
-        ) from None
+        raise _yaml_error(exc, "not valid YAML: ") from None
     lines: LineMap = {}
     if node is not None:
         _walk(node, "", lines)
     try:
-        data = yaml.load(text, Loader=yaml.SafeLoader)  # noqa: S506 - SafeLoader
+        data = yamlsafe.construct(node)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        problem = getattr(exc, "problem", None) or str(exc)
-        if "could not determine a constructor" in str(exc):
-            problem = f"tag not allowed ({problem}); only plain YAML data is accepted"
-        raise SpecError(problem, line=mark.line + 1 if mark else None) from None
+        raise _yaml_error(exc) from None
     return data, lines
 
 
 def read_yaml_file(path: Path) -> tuple[Any, LineMap]:
+    """Read and parse a YAML file: at most ``MJROTOR_YAML_MAX_BYTES`` are read (a device or a
+    huge file is refused, not slurped). OSError if it cannot be read."""
+    limit = yamlsafe.max_bytes()
+    with open(path, "rb") as fh:
+        raw = fh.read(limit + 1)
+    if len(raw) > limit:
+        raise SpecError(f"refused: the file is larger than the limit of {limit:,} bytes (MJROTOR_YAML_MAX_BYTES)")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise SpecError("not a text (UTF-8) file") from None
     return load_yaml(text)
@@ -173,8 +187,13 @@ def _kind(value: Any) -> str:
     if isinstance(value, list):
         return "a list"
     if isinstance(value, str):
-        return f"the string {value!r}"
-    return f"{type(value).__name__} {value!r}"
+        return f"the string {_excerpt(value)!r}"
+    return f"{type(value).__name__} {_excerpt(repr(value))}"
+
+
+def _excerpt(text: str, limit: int = 60) -> str:
+    """At most ``limit`` characters of a text: a message never echoes a whole file."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def check_number(

@@ -27,15 +27,24 @@ def test_model_structure(name):
     assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
 
 
-def test_names_escaped():
-    spec = {
-        "name": 'quote"<&>', "mass": 0.5, "inertia": [1e-3, 1e-3, 2e-3],
-        "rotors": [{"name": f'r<{i}>&"', "angle_deg": a, "arm": 0.1, "spin": s}
-                   for i, (a, s) in enumerate([(45, "ccw"), (135, "cw"), (225, "ccw"), (315, "cw")])],
-        "propulsion": {"b": 1e-6, "d": 1e-8, "omega_max": 2000},
-    }
-    model = mjrotor.build_model(mjrotor.parse_airframe(spec))
-    assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, 0) == 'r<0>&"'
+def test_names_are_a_safe_set_that_reaches_xml_unescaped():
+    """Names are restricted to letters, digits and _ - . (mjrotor.model.schema.limits): a quote,
+    &, <, ]]> or NUL is refused with the field path instead of being escaped into the XML."""
+    def spec(name, rotor_name):
+        return {
+            "name": name, "mass": 0.5, "inertia": [1e-3, 1e-3, 2e-3],
+            "rotors": [{"name": f"{rotor_name}{i}", "angle_deg": a, "arm": 0.1, "spin": s}
+                       for i, (a, s) in enumerate([(45, "ccw"), (135, "cw"), (225, "ccw"), (315, "cw")])],
+            "propulsion": {"b": 1e-6, "d": 1e-8, "omega_max": 2000},
+        }
+
+    model = mjrotor.build_model(mjrotor.parse_airframe(spec("quad-1.b_2", "motor.front-")))
+    assert mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, 0) == "motor.front-0"
+    for bad in ('quote"', "a&b", "x<y>", "end]]>", "nul\x00", "two words", "../up", "-x"):
+        with pytest.raises(mjrotor.AirframeError, match="rotors\\[0\\].name: expected a string \\(letters, digits"):
+            mjrotor.parse_airframe(spec("ok", bad))
+        with pytest.raises(mjrotor.AirframeError, match="name: expected a string \\(letters"):
+            mjrotor.parse_airframe(spec(bad, "r"))
 
 
 def test_cli_writes_file(tmp_path):

@@ -51,11 +51,12 @@ LIPO_OCV: tuple[tuple[float, float], ...] = (
 class Battery:
     cells: int  # in series
     capacity: float  # C = A s (1 mAh = 3.6 C)
-    usable_fraction: float = 0.8  # of the capacity, before the flight ends
-    cell_resistance: float = 0.0  # ohm per cell (internal)
-    cutoff_cell_voltage: float = 3.3  # V per cell under load
-    nominal_cell_voltage: float = 3.7  # V per cell; the airframe's omega_max is at this voltage
-    peukert_exponent: float = 1.0  # k >= 1
+    # defaults and ranges of the fields below: mjrotor.model.schema.BatterySection
+    usable_fraction: float  # of the capacity, before the flight ends
+    cell_resistance: float  # ohm per cell (internal)
+    cutoff_cell_voltage: float  # V per cell under load
+    nominal_cell_voltage: float  # V per cell; the airframe's omega_max is at this voltage
+    peukert_exponent: float  # k >= 1
     peukert_reference_current: float | None = None  # A; None: the 1-hour rate capacity / 3600 s
     ocv_soc: tuple[float, ...] = tuple(p[0] for p in LIPO_OCV)
     ocv_cell: tuple[float, ...] = tuple(p[1] for p in LIPO_OCV)

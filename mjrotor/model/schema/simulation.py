@@ -1,0 +1,45 @@
+"""Airframe sections ``simulation`` (MuJoCo settings) and ``drag`` (linear body drag)."""
+
+from __future__ import annotations
+
+from typing import Annotated, ClassVar
+
+from pydantic import Field
+
+from ...util.specmodel import Choice, Flag, Num, SpecModel, Vec
+from .limits import MAX_TIMESTEP, MIN_TIMESTEP
+
+INTEGRATORS = ("rk4", "euler", "implicitfast")
+
+
+class SimulationSection(SpecModel):
+    what: ClassVar[str] = "a mapping with timestep, integrator, ground"
+
+    timestep: Annotated[
+        float,
+        Num(
+            positive=True,
+            unit="s",
+            minimum=MIN_TIMESTEP,
+            maximum=MAX_TIMESTEP,
+            bounds=f"a timestep in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s",
+            reason="longer is too long for a multirotor; shorter makes a second of flight over a million steps",
+        ),
+    ] = Field(0.001, description="MuJoCo time step, s.")
+    integrator: Annotated[str, Choice(INTEGRATORS, noun="integrator")] = Field(
+        "rk4", description="MuJoCo integrator: rk4 (4th order), euler, implicitfast (1st order)."
+    )
+    ground: Annotated[bool, Flag()] = Field(False, description="Add a visual ground plane to the MJCF.")
+
+
+class DragSection(SpecModel):
+    """Linear body drag in the body frame: F = -linear * v^B, T = -angular * w^B."""
+
+    what: ClassVar[str] = "a mapping with linear, angular"
+
+    linear: Annotated[tuple[float, float, float], Vec(3, unit="N s/m, body frame", nonnegative=True)] = Field(
+        (0.0, 0.0, 0.0), description="Linear drag coefficients along body x, y, z, N s/m."
+    )
+    angular: Annotated[tuple[float, float, float], Vec(3, unit="N m s/rad, body frame", nonnegative=True)] = Field(
+        (0.0, 0.0, 0.0), description="Angular drag coefficients about body x, y, z, N m s/rad."
+    )

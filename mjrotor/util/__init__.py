@@ -1,0 +1,1 @@
+"""Utilities (the lowest layer): errors, constants, YAML reading, atomic files, rotations."""

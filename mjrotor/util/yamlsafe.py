@@ -1,0 +1,178 @@
+"""Bounded, safe YAML reading with YAML 1.2 numbers.
+
+Three things PyYAML's ``SafeLoader`` does not do, done here:
+
+* **Numbers as people write them** (the YAML 1.2 core schema): ``1e-6``, ``1E3``, ``-2.5e+4``,
+  ``.5``, ``+1.0``, ``1.`` are floats, ``.inf`` / ``-.inf`` / ``.nan`` too; ``12``, ``-3``,
+  ``0o17``, ``0x1F`` are integers. PyYAML follows YAML 1.1, where ``1e-6`` (no dot) is a string
+  and ``5030_2`` or ``1:30`` are integers; under 1.2 those two are strings. Booleans, null and
+  everything else keep SafeLoader's rules. Nothing is executed: a ``!!python/...`` tag is refused.
+* **Bounded work**: the text is refused above :data:`MAX_BYTES`; nesting deeper than
+  :data:`MAX_DEPTH` is refused while composing (never a ``RecursionError``); the document's size
+  with every alias expanded is counted on the node graph (linear in the file) and refused above
+  :data:`MAX_NODES`, so a "billion laughs" alias bomb is refused in milliseconds instead of
+  being expanded; an integer literal longer than :data:`MAX_INT_DIGITS` digits is refused.
+* **Line numbers**: :func:`compose` returns the node graph, from which the caller maps field
+  paths to lines.
+
+The limits are module constants; ``MJROTOR_YAML_MAX_BYTES`` / ``MJROTOR_YAML_MAX_NODES`` raise
+them for a larger file (read on every call).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from typing import Any
+
+import yaml
+
+MAX_BYTES = 8 * 1024 * 1024  # 8 MiB: the largest shipped file is ~10 kB; 10,000 rotors are ~0.7 MB
+MAX_DEPTH = 64  # the deepest shipped spec nests 6 levels (grids[i].scenarios[j].params.key[k])
+MAX_NODES = 1_000_000  # nodes with aliases expanded; 10,000 explicit rotors are ~100,000
+MAX_INT_DIGITS = 400  # beyond this no integer fits a float (1.8e308) nor means anything here
+
+FLOAT_TAG = "tag:yaml.org,2002:float"
+INT_TAG = "tag:yaml.org,2002:int"
+
+# YAML 1.2 core schema (https://yaml.org/spec/1.2.2/#1032-tag-resolution)
+INT_RE = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+FLOAT_RE = re.compile(
+    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+)
+NUMBER_FIRST_CHARS = list("-+0123456789.")
+
+
+class YamlLimitError(yaml.YAMLError):
+    """The text is over one of the limits (size, depth, expanded size, integer length)."""
+
+    def __init__(self, problem: str, mark: yaml.Mark | None = None) -> None:
+        self.problem = problem
+        self.problem_mark = mark
+        super().__init__(problem)
+
+
+def max_bytes() -> int:
+    return int(os.environ.get("MJROTOR_YAML_MAX_BYTES", MAX_BYTES))
+
+
+def max_nodes() -> int:
+    return int(os.environ.get("MJROTOR_YAML_MAX_NODES", MAX_NODES))
+
+
+class Loader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 core-schema numbers and a nesting-depth limit."""
+
+    yaml_implicit_resolvers: dict = {}  # replaced below: SafeLoader's, less its int/float rules
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:  # type: ignore[override]
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", mark)
+            return super().compose_node(parent, index)  # type: ignore[arg-type]
+        finally:
+            self._depth -= 1
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:  # type: ignore[override]
+        text = str(self.construct_scalar(node))
+        digits = text.lstrip("+-")
+        if len(digits) > MAX_INT_DIGITS:
+            raise YamlLimitError(f"an integer of {len(digits)} digits is too large", node.start_mark)
+        if digits.startswith(("0o", "0x")):
+            value = int(digits[2:], 8 if digits[1] == "o" else 16)
+        else:
+            value = int(digits, 10)
+        return -value if text.startswith("-") else value
+
+    def construct_yaml_float(self, node: yaml.ScalarNode) -> float:  # type: ignore[override]
+        text = str(self.construct_scalar(node))
+        low = text.lower()
+        if low.endswith(".inf"):
+            return -math.inf if low.startswith("-") else math.inf
+        if low == ".nan":
+            return math.nan
+        return float(text)  # never raises: FLOAT_RE only matches what float() reads; 1e999 is inf
+
+
+Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag not in (INT_TAG, FLOAT_TAG)]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+Loader.add_implicit_resolver(INT_TAG, INT_RE, NUMBER_FIRST_CHARS)
+# a float resolver after the int one: the first match wins, and every integer also matches FLOAT_RE
+Loader.add_implicit_resolver(FLOAT_TAG, FLOAT_RE, NUMBER_FIRST_CHARS)
+Loader.add_constructor(INT_TAG, Loader.construct_yaml_int)
+Loader.add_constructor(FLOAT_TAG, Loader.construct_yaml_float)
+
+
+def check_size(text: str) -> None:
+    limit = max_bytes()
+    if len(text) > limit:  # characters; a UTF-8 byte count is never smaller
+        raise YamlLimitError(
+            f"the text is {len(text):,} characters, over the limit of {limit:,} (MJROTOR_YAML_MAX_BYTES raises it)"
+        )
+
+
+def expanded_size(root: yaml.Node) -> int:
+    """Number of nodes of the document with every alias expanded, counted without expanding
+    (each distinct node once, memoised): linear in the size of the file. Raises YamlLimitError."""
+    limit = max_nodes()
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        key = id(node)
+        if key in sizes:
+            continue
+        kids: list[yaml.Node]
+        if isinstance(node, yaml.MappingNode):
+            kids = [n for pair in node.value for n in pair]
+        elif isinstance(node, yaml.SequenceNode):
+            kids = list(node.value)
+        else:
+            kids = []
+        if not children_done:
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids if id(k) not in sizes)
+            continue
+        total = 1 + sum(sizes.get(id(k), 0) for k in kids)
+        if total > limit:
+            raise YamlLimitError(
+                f"the document expands to more than {limit:,} values (aliases '*' repeat what an anchor '&' "
+                "names; an alias bomb?); MJROTOR_YAML_MAX_NODES raises the limit",
+                node.start_mark,
+            )
+        sizes[key] = total
+    return sizes[id(root)]
+
+
+def compose(text: str) -> yaml.Node | None:
+    """The node graph of one YAML document, within the limits; yaml.YAMLError if it is bad."""
+    check_size(text)
+    loader = Loader(text)
+    try:
+        node = loader.get_single_node()
+    finally:
+        loader.dispose()
+    if node is not None:
+        expanded_size(node)
+    return node
+
+
+def construct(node: yaml.Node | None) -> Any:
+    """The Python data of a composed document (SafeLoader types, YAML 1.2 numbers)."""
+    if node is None:
+        return None
+    loader = Loader("")
+    try:
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
