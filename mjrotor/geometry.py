@@ -30,20 +30,64 @@ class Part:
     half_length: float = 0.0  # capsule: half the distance between its end centres
 
 
+MIN_PART_SIZE = 1e-4  # m: no part is drawn smaller (MuJoCo refuses a geom of size <= 0)
+SAME_AXIS_M = 1e-6  # rotors closer than this in x-y share an axis (a coaxial pair)
+
+
 def rotor_disc_radius(airframe: Airframe) -> float:
     """Half the smallest horizontal distance between rotors on distinct axes (max 0.9 arm)."""
     xy = airframe.positions[:, :2]
-    dists = [np.linalg.norm(xy[i] - xy[j]) for i in range(len(xy)) for j in range(i)]
-    dists = [x for x in dists if x > 1e-6]
     arm = float(np.max(np.linalg.norm(xy, axis=1))) if len(xy) else 0.1
-    radius = 0.5 * min(dists) * 0.95 if dists else 0.5 * arm
-    return float(min(radius, 0.9 * arm if arm > 0 else radius))
+    nearest = closest_distinct_distance(xy, SAME_AXIS_M)
+    radius = 0.5 * nearest * 0.95 if nearest is not None else 0.5 * arm
+    radius = float(min(radius, 0.9 * arm if arm > 0 else radius))
+    return max(radius, MIN_PART_SIZE)
+
+
+def closest_distinct_distance(points: np.ndarray, same: float) -> float | None:
+    """The smallest distance between two of the 2-D ``points`` that are more than ``same``
+    apart (None if there are no such two): points within ``same`` of a kept point are merged
+    first (a spatial hash, linear), then the closest pair of the rest by divide and conquer
+    (O(N log^2 N)) instead of comparing every pair."""
+    kept: list[tuple[float, float]] = []
+    grid: dict[tuple[int, int], list[int]] = {}
+    for x, y in np.asarray(points, dtype=float).reshape(-1, 2):
+        key = (int(np.floor(x / same)), int(np.floor(y / same)))
+        near = any(
+            np.hypot(x - kept[k][0], y - kept[k][1]) <= same
+            for dx in (-1, 0, 1)
+            for dy in (-1, 0, 1)
+            for k in grid.get((key[0] + dx, key[1] + dy), ())
+        )
+        if not near:
+            grid.setdefault(key, []).append(len(kept))
+            kept.append((float(x), float(y)))
+    if len(kept) < 2:
+        return None
+    return _closest(sorted(kept))
+
+
+def _closest(pts: list[tuple[float, float]]) -> float:
+    """Closest-pair distance of points sorted by x (at least two)."""
+    n = len(pts)
+    if n <= 3:
+        return min(float(np.hypot(a[0] - b[0], a[1] - b[1])) for i, a in enumerate(pts) for b in pts[i + 1 :])
+    mid = n // 2
+    xm = pts[mid][0]
+    best = min(_closest(pts[:mid]), _closest(pts[mid:]))
+    strip = sorted((p for p in pts if abs(p[0] - xm) < best), key=lambda p: p[1])
+    for i, a in enumerate(strip):
+        for b in strip[i + 1 :]:
+            if b[1] - a[1] >= best:
+                break
+            best = min(best, float(np.hypot(a[0] - b[0], a[1] - b[1])))
+    return best
 
 
 def vehicle_parts(airframe: Airframe) -> list[Part]:
     pos = airframe.positions
     arm = float(np.max(np.linalg.norm(pos[:, :2], axis=1))) if len(pos) else 0.1
-    hub = max(0.25 * arm, 0.02)
+    hub = max(0.25 * arm, 0.02)  # >= 0.02 m: every part below has a positive size
     z = np.array([0.0, 0.0, 1.0])
     parts = [
         Part("hub", "box", (hub, 0.8 * hub, 0.012), np.zeros(3), z, FRAME_RGBA),
@@ -54,7 +98,7 @@ def vehicle_parts(airframe: Airframe) -> list[Part]:
         p = rotor.position
         radial = np.array([p[0], p[1], 0.0])
         length = float(np.linalg.norm(radial))
-        if length > 1e-6:
+        if length > MIN_PART_SIZE:  # a rotor on the centre line has no arm to draw
             parts.append(
                 Part(
                     f"arm{i + 1}",

@@ -21,7 +21,7 @@ import numpy as np
 
 from .airframe import Airframe, load_airframe
 from .constants import GRAVITY
-from .errors import MjrotorError
+from .errors import AirframeError, MjrotorError
 from .geometry import vehicle_parts
 
 MJ_INTEGRATORS = {"rk4": "RK4", "euler": "Euler", "implicitfast": "implicitfast"}
@@ -112,8 +112,19 @@ def to_mjcf(
 
 
 def build_model(airframe: Airframe, **settings) -> mujoco.MjModel:
-    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings)."""
-    return mujoco.MjModel.from_xml_string(to_mjcf(airframe, **settings))
+    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings).
+
+    The airframe schema makes every check MuJoCo's compiler makes first, with the field path;
+    should the compiler still refuse the model, that is an AirframeError naming the file."""
+    return compile_mjcf(to_mjcf(airframe, **settings), airframe)
+
+
+def compile_mjcf(text: str, airframe: Airframe) -> mujoco.MjModel:
+    try:
+        return mujoco.MjModel.from_xml_string(text)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise AirframeError(f"MuJoCo's compiler refuses the model: {first[:300]}", source=airframe.source) from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -125,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         airframe = load_airframe(args.airframe)
         text = to_mjcf(airframe, ground=True if args.ground else None)
-        mujoco.MjModel.from_xml_string(text)  # it must compile
+        compile_mjcf(text, airframe)  # it must compile
     except MjrotorError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

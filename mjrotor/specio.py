@@ -50,7 +50,9 @@ def _walk(node: yaml.Node, path: str, lines: LineMap) -> None:
 def _yaml_error(exc: yaml.YAMLError, prefix: str = "") -> SpecError:
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     problem = getattr(exc, "problem", None) or str(exc)
-    if "could not determine a constructor" in str(exc):
+    if "maximum nesting depth" in str(problem):
+        problem = f"refused: nested deeper than {yamlsafe.MAX_DEPTH} levels"
+    elif "could not determine a constructor" in str(exc):
         problem = f"tag not allowed ({problem}); only plain YAML data is accepted"
     elif prefix:
         problem = prefix + str(problem)

@@ -62,30 +62,29 @@ def max_nodes() -> int:
     return int(os.environ.get("MJROTOR_YAML_MAX_NODES", MAX_NODES))
 
 
-class Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 core-schema numbers and a nesting-depth limit."""
+class Resolver12(yaml.resolver.Resolver):
+    """SafeLoader's implicit types with YAML 1.2 core-schema integers and floats."""
 
-    yaml_implicit_resolvers: dict = {}  # replaced below: SafeLoader's, less its int/float rules
+    yaml_implicit_resolvers: dict = {}  # replaced below: the base resolvers less int/float
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
 
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:  # type: ignore[override]
-        self._depth += 1
-        try:
-            if self._depth > MAX_DEPTH:
-                mark = self.peek_event().start_mark
-                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", mark)
-            return super().compose_node(parent, index)  # type: ignore[arg-type]
-        finally:
-            self._depth -= 1
+Resolver12.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag not in (INT_TAG, FLOAT_TAG)]
+    for first, resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.items()
+}
+Resolver12.add_implicit_resolver(INT_TAG, INT_RE, NUMBER_FIRST_CHARS)
+# after the int rule: the first match wins, and every integer also matches FLOAT_RE
+Resolver12.add_implicit_resolver(FLOAT_TAG, FLOAT_RE, NUMBER_FIRST_CHARS)
+
+
+class Constructor12(yaml.constructor.SafeConstructor):
+    """SafeConstructor (plain data only: any other tag is an error) with YAML 1.2 numbers."""
 
     def construct_yaml_int(self, node: yaml.ScalarNode) -> int:  # type: ignore[override]
         text = str(self.construct_scalar(node))
         digits = text.lstrip("+-")
         if len(digits) > MAX_INT_DIGITS:
-            raise YamlLimitError(f"an integer of {len(digits)} digits is too large", node.start_mark)
+            raise YamlLimitError(f"refused: an integer of {len(digits)} digits is too large", node.start_mark)
         if digits.startswith(("0o", "0x")):
             value = int(digits[2:], 8 if digits[1] == "o" else 16)
         else:
@@ -102,15 +101,50 @@ class Loader(yaml.SafeLoader):
         return float(text)  # never raises: FLOAT_RE only matches what float() reads; 1e999 is inf
 
 
-Loader.yaml_implicit_resolvers = {
-    first: [(tag, regexp) for tag, regexp in resolvers if tag not in (INT_TAG, FLOAT_TAG)]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-Loader.add_implicit_resolver(INT_TAG, INT_RE, NUMBER_FIRST_CHARS)
-# a float resolver after the int one: the first match wins, and every integer also matches FLOAT_RE
-Loader.add_implicit_resolver(FLOAT_TAG, FLOAT_RE, NUMBER_FIRST_CHARS)
-Loader.add_constructor(INT_TAG, Loader.construct_yaml_int)
-Loader.add_constructor(FLOAT_TAG, Loader.construct_yaml_float)
+Constructor12.add_constructor(INT_TAG, Constructor12.construct_yaml_int)
+Constructor12.add_constructor(FLOAT_TAG, Constructor12.construct_yaml_float)
+
+
+class Loader(
+    yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer, Constructor12, Resolver12
+):
+    """The pure-Python loader (where PyYAML has no libyaml): a nesting-depth limit while composing."""
+
+    def __init__(self, stream: str) -> None:
+        yaml.reader.Reader.__init__(self, stream)
+        yaml.scanner.Scanner.__init__(self)
+        yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        Constructor12.__init__(self)
+        Resolver12.__init__(self)
+        self._depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:  # type: ignore[override]
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", self.peek_event().start_mark)
+            return super().compose_node(parent, index)  # type: ignore[arg-type]
+        finally:
+            self._depth -= 1
+
+
+if yaml.__with_libyaml__:
+    from yaml.cyaml import CParser
+
+
+    class FastLoader(CParser, Constructor12, Resolver12):  # type: ignore[misc]
+        """libyaml's parser and composer (about 10x faster; it refuses nesting over 1000 levels
+        itself, and :func:`expanded_size` refuses more than MAX_DEPTH)."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            Constructor12.__init__(self)
+            Resolver12.__init__(self)
+
+    COMPOSER: type = FastLoader
+else:  # pragma: no cover - PyYAML built without libyaml
+    COMPOSER = Loader
 
 
 def check_size(text: str) -> None:
@@ -123,12 +157,15 @@ def check_size(text: str) -> None:
 
 def expanded_size(root: yaml.Node) -> int:
     """Number of nodes of the document with every alias expanded, counted without expanding
-    (each distinct node once, memoised): linear in the size of the file. Raises YamlLimitError."""
+    (each distinct node once, memoised): linear in the size of the file. Raises YamlLimitError
+    if that is over MAX_NODES or the nesting deeper than MAX_DEPTH."""
     limit = max_nodes()
     sizes: dict[int, int] = {}
-    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    stack: list[tuple[yaml.Node, bool, int]] = [(root, False, 1)]
     while stack:
-        node, children_done = stack.pop()
+        node, children_done, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", node.start_mark)
         key = id(node)
         if key in sizes:
             continue
@@ -140,8 +177,8 @@ def expanded_size(root: yaml.Node) -> int:
         else:
             kids = []
         if not children_done:
-            stack.append((node, True))
-            stack.extend((k, False) for k in kids if id(k) not in sizes)
+            stack.append((node, True, depth))
+            stack.extend((k, False, depth + 1) for k in kids if id(k) not in sizes)
             continue
         total = 1 + sum(sizes.get(id(k), 0) for k in kids)
         if total > limit:
@@ -157,7 +194,7 @@ def expanded_size(root: yaml.Node) -> int:
 def compose(text: str) -> yaml.Node | None:
     """The node graph of one YAML document, within the limits; yaml.YAMLError if it is bad."""
     check_size(text)
-    loader = Loader(text)
+    loader = COMPOSER(text)
     try:
         node = loader.get_single_node()
     finally:
