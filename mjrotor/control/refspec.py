@@ -33,17 +33,29 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file
+from ..specio import LineMap, SpecError, read_yaml_file
+from ..util.specmodel import FieldProblem, kind, suggest, validate
 from .reference import FigureEight, Hold, Reference, Waypoint, Waypoints
+from .refschema import KINDS as REFERENCE_KINDS
+from .refschema import Figure8Spec, HoldSpec, WaypointsSpec
 
-KINDS = ("hold", "waypoints", "figure8")
-WAYPOINT_KEYS = ("position", "yaw_deg", "duration", "hold")
+KINDS = tuple(REFERENCE_KINDS)
 
 
-def _error(source: str, exc: SpecError) -> InputError:
-    where = source + (f":{exc.line}" if exc.line is not None else "")
+def _error(source: str, exc: SpecError | FieldProblem, lines: LineMap | None = None) -> InputError:
+    line = exc.line if exc.line is not None else _line(lines or {}, exc.path)
+    where = source + (f":{line}" if line is not None else "")
     field = f" {exc.path}:" if exc.path else ""
     return InputError(f"{where}:{field} {exc.message}")
+
+
+def _line(lines: LineMap, path: str | None) -> int | None:
+    while path:
+        if path in lines:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return None
 
 
 def load_reference(path: str | Path, start: tuple[float, float, float], start_yaw: float = 0.0) -> Reference:
@@ -54,54 +66,42 @@ def load_reference(path: str | Path, start: tuple[float, float, float], start_ya
         raise InputError(f"{source}: no such reference file")
     try:
         data, lines = read_yaml_file(p)
-        return parse_reference(data, lines, start, start_yaw)
     except SpecError as exc:
         raise _error(source, exc) from None
+    except OSError as exc:
+        raise InputError(f"{source}: cannot read: {exc.strerror}") from None
+    try:
+        return parse_reference(data, lines, start, start_yaw)
+    except FieldProblem as exc:
+        raise _error(source, exc, lines) from None
 
 
 def parse_reference(data: Any, lines: LineMap, start: tuple[float, float, float], start_yaw: float = 0.0) -> Reference:
-    top = Fields(data, "", lines, what="a reference mapping (kind: hold | waypoints | figure8, ...)")
-    kind = top.string("kind", required=True)
-    if kind not in KINDS:
-        from ..specio import suggest
-
-        raise top.error("kind", f"unknown reference kind {kind!r}{suggest(str(kind), KINDS)}; expected one of "
-                        + ", ".join(KINDS))
-    if kind == "hold":
-        top.done(("kind", "position", "yaw_deg"))
-        pos = top.vector("position", 3, required=True, unit="m, E-frame")
-        return Hold(tuple(pos), math.radians(top.number("yaw_deg", 0.0) or 0.0))  # type: ignore[arg-type]
-    if kind == "figure8":
-        top.done(("kind", "center", "size", "period", "laps", "ramp", "yaw_deg"))
-        center = top.vector("center", 3, required=True, unit="m, E-frame")
+    """The reference of a mapping (FieldProblem if it is bad); the schema is :mod:`.refschema`."""
+    if not isinstance(data, dict):
+        raise FieldProblem(f"expected a reference mapping (kind: hold | waypoints | figure8, ...), got {kind(data)}")
+    name = data.get("kind")
+    if name is None:
+        raise FieldProblem("missing; expected a string (hold | waypoints | figure8)", "kind")
+    if not isinstance(name, str) or name not in REFERENCE_KINDS:
+        shown = name if isinstance(name, str) else kind(name)
+        raise FieldProblem(
+            f"unknown reference kind {shown!r}{suggest(str(name), KINDS)}; expected one of " + ", ".join(KINDS), "kind"
+        )
+    spec = validate(REFERENCE_KINDS[name], data)
+    if isinstance(spec, HoldSpec):
+        return Hold(spec.position, math.radians(spec.yaw_deg))
+    if isinstance(spec, Figure8Spec):
         return FigureEight(
-            tuple(center),  # type: ignore[arg-type]
-            size=top.number("size", 1.0, positive=True, unit="m") or 1.0,
-            period=top.number("period", 5.0, positive=True, unit="s per lap") or 5.0,
-            laps=top.number("laps", 1.0, positive=True) or 1.0,
-            ramp=top.number("ramp", 2.0, positive=True, unit="s") or 2.0,
-            yaw=math.radians(top.number("yaw_deg", 0.0) or 0.0),
+            spec.center, size=spec.size, period=spec.period, laps=spec.laps, ramp=spec.ramp,
+            yaw=math.radians(spec.yaw_deg),
         )
-    top.done(("kind", "speed", "start_yaw_deg", "waypoints"))
-    speed = top.number("speed", 1.0, positive=True, unit="m/s") or 1.0
-    yaw0 = math.radians(top.number("start_yaw_deg", math.degrees(start_yaw)) or 0.0)
-    items = top.require("waypoints", "a non-empty list of waypoints")
-    if not isinstance(items, list) or not items:
-        raise top.error("waypoints", "expected a non-empty list of waypoints ({position: [x, y, z], ...})")
-    points = []
-    for i, item in enumerate(items):
-        f = Fields(item, f"waypoints[{i}]", lines, what="a waypoint mapping {position: [x, y, z], ...}")
-        f.done(WAYPOINT_KEYS)
-        pos = f.vector("position", 3, required=True, unit="m, E-frame")
-        points.append(
-            Waypoint(
-                tuple(pos),  # type: ignore[arg-type]
-                yaw=math.radians(f.number("yaw_deg", 0.0) or 0.0),
-                duration=f.number("duration", None, positive=True, unit="s"),
-                hold=f.number("hold", 0.0, nonnegative=True, unit="s") or 0.0,
-            )
-        )
-    return Waypoints(start, points, start_yaw=yaw0, speed=speed)
+    assert isinstance(spec, WaypointsSpec)
+    yaw0 = start_yaw if spec.start_yaw_deg is None else math.radians(spec.start_yaw_deg)
+    points = [
+        Waypoint(w.position, yaw=math.radians(w.yaw_deg), duration=w.duration, hold=w.hold) for w in spec.waypoints
+    ]
+    return Waypoints(start, points, start_yaw=yaw0, speed=spec.speed)
 
 
 def _numbers(text: str, what: str, sizes: tuple[int, ...]) -> list[float]:

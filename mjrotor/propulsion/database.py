@@ -22,23 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file, suggest
+from ..specio import LineMap, SpecError, read_yaml_file
+from ..util.specmodel import FieldProblem, suggest, validate
+from .dbschema import PropellerDatabaseSpec, PropellerEntrySpec
 
 INCH = 0.0254  # m
 NAME_RE = re.compile(r"^(\d)(\d)(\d)(\d)_(\d+)(_BN)?$", re.IGNORECASE)
-ENTRY_KEYS = (
-    "diameter_in",
-    "pitch_in",
-    "blades",
-    "ct",
-    "cp",
-    "stands_in_for",
-    "method",
-    "quality",
-    "citation",
-    "notes",
-    "scaled_from",
-)
+ENTRY_KEYS = tuple(PropellerEntrySpec.model_fields)
 
 
 @dataclass(frozen=True)
@@ -182,10 +172,19 @@ class PropellerDatabase:
         )
 
 
-def _fail(path: Path, exc: SpecError) -> InputError:
-    where = str(path) + (f":{exc.line}" if exc.line else "")
+def _fail(path: Path, exc: SpecError | FieldProblem, lines: LineMap | None = None) -> InputError:
+    line = exc.line if exc.line is not None else _line(lines or {}, exc.path)
+    where = str(path) + (f":{line}" if line else "")
     field = f" {exc.path}:" if exc.path else ""
     return InputError(f"{where}:{field} {exc.message}")
+
+
+def _line(lines: LineMap, path: str | None) -> int | None:
+    while path:
+        if path in lines:
+            return lines[path]
+        path = path.rsplit(".", 1)[0] if "." in path else ""
+    return None
 
 
 @lru_cache(maxsize=8)
@@ -197,9 +196,9 @@ def _load(path: Path) -> PropellerDatabase:
     except SpecError as exc:
         raise _fail(path, exc) from None
     try:
-        return _parse(path, data, lines)
-    except SpecError as exc:
-        raise _fail(path, exc) from None
+        return _parse(path, validate(PropellerDatabaseSpec, data))
+    except FieldProblem as exc:
+        raise _fail(path, exc, lines) from None
 
 
 def load_database(path: str | os.PathLike | None = None) -> PropellerDatabase:
@@ -207,54 +206,28 @@ def load_database(path: str | os.PathLike | None = None) -> PropellerDatabase:
     return _load(Path(path) if path is not None else database_path())
 
 
-def _parse(path: Path, data: object, lines: LineMap) -> PropellerDatabase:
-    top = Fields(data, "", lines, what="a mapping with air_density, citations, blade_scaling, propellers")
-    top.done(("air_density", "citations", "blade_scaling", "propellers"))
-    rho = top.number("air_density", required=True, positive=True, unit="kg/m^3")
-    assert rho is not None
-    cites = Fields(top.require("citations", "a mapping of citation keys to text"), "citations", lines)
-    citations = {str(k): cites.string(str(k), required=True) or "" for k in cites.data}
-    scaling = _scaling(top, citations)
-    props_f = Fields(top.require("propellers", "a mapping of propeller names to entries"), "propellers", lines)
-    raw: dict[str, Fields] = {}
-    for name in props_f.data:
-        f = Fields(props_f.data[name], props_f.child(str(name)), lines, what="a propeller entry")
-        f.done(ENTRY_KEYS)
-        raw[str(name)] = f
+def _parse(path: Path, spec: PropellerDatabaseSpec) -> PropellerDatabase:
+    citations = dict(spec.citations)
+    scaling = BladeScaling(tuple(spec.blade_scaling.ratios), _citation(spec.blade_scaling.citation, citations,
+                                                                         "blade_scaling.citation"))
     out: dict[str, Propeller] = {}
-    for name in raw:
-        _entry(name, raw, out, rho, citations, scaling, ())
-    return PropellerDatabase(path, rho, {name: out[name] for name in raw}, scaling)
+    for name in spec.propellers:
+        _entry(name, spec.propellers, out, spec.air_density, citations, scaling, ())
+    return PropellerDatabase(path, spec.air_density, {name: out[name] for name in spec.propellers}, scaling)
 
 
-def _scaling(top: Fields, citations: dict[str, str]) -> BladeScaling:
-    f = Fields(top.require("blade_scaling", "a mapping with citation and ratios"), "blade_scaling", top.lines)
-    f.done(("citation", "ratios"))
-    cite = _citation(f, citations)
-    rows = f.require("ratios", "a list of [family, blades, ct_ratio, cp_ratio]")
-    if not isinstance(rows, list) or not rows:
-        raise f.error("ratios", "expected a non-empty list of [family, blades, ct_ratio, cp_ratio]")
-    out = []
-    for i, row in enumerate(rows):
-        ok = isinstance(row, list) and len(row) == 4 and isinstance(row[0], str) and isinstance(row[1], int)
-        ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in row[2:])
-        if not ok or row[1] < 3:
-            raise f.error(f"ratios[{i}]", f"expected [family, blades >= 3, ct_ratio > 0, cp_ratio > 0], got {row!r}")
-        out.append((row[0], int(row[1]), float(row[2]), float(row[3])))
-    return BladeScaling(tuple(out), cite)
-
-
-def _citation(f: Fields, citations: dict[str, str]) -> str:
-    key = f.string("citation", required=True) or ""
+def _citation(key: str | None, citations: dict[str, str], where: str) -> str:
+    if key is None:
+        raise FieldProblem("missing; expected a string", where)
     if key not in citations:
         known = ", ".join(citations)
-        raise f.error("citation", f"unknown citation {key!r}{suggest(key, list(citations))}; known: {known}")
+        raise FieldProblem(f"unknown citation {key!r}{suggest(key, list(citations))}; known: {known}", where)
     return citations[key]
 
 
 def _entry(
     name: str,
-    raw: dict[str, Fields],
+    raw: dict[str, PropellerEntrySpec],
     out: dict[str, Propeller],
     rho: float,
     citations: dict[str, str],
@@ -264,59 +237,67 @@ def _entry(
     if name in out:
         return out[name]
     f = raw[name]
+    where = f"propellers.{name}"
     if name in chain:
-        raise f.error("scaled_from", f"circular scaled_from: {' -> '.join(chain + (name,))}")
-    blades_raw = f.require("blades", "a whole number of blades >= 2")
-    if isinstance(blades_raw, bool) or not isinstance(blades_raw, int) or blades_raw < 2:
-        raise f.error("blades", f"expected a whole number of blades >= 2, got {blades_raw!r}")
-    notes = f.string("notes", "") or ""
-    if f.has("scaled_from"):
+        raise FieldProblem(f"circular scaled_from: {' -> '.join(chain + (name,))}", f"{where}.scaled_from")
+    if f.scaled_from is not None:
         for key in ("ct", "cp", "diameter_in", "stands_in_for", "method", "quality", "citation"):
-            if f.has(key):
-                raise f.error(key, f"a blade-count scaled entry takes {key} from its scaled_from entry; remove it")
-        base_name = f.string("scaled_from") or ""
+            if getattr(f, key) is not None:
+                raise FieldProblem(
+                    f"a blade-count scaled entry takes {key} from its scaled_from entry; remove it", f"{where}.{key}"
+                )
+        base_name = f.scaled_from
         if base_name not in raw:
-            raise f.error("scaled_from", f"unknown propeller {base_name!r}{suggest(base_name, list(raw))}")
+            raise FieldProblem(
+                f"unknown propeller {base_name!r}{suggest(base_name, list(raw))}", f"{where}.scaled_from"
+            )
         base = _entry(base_name, raw, out, rho, citations, scaling, chain + (name,))
-        ct_r, cp_r = scaling.ratio(blades_raw, base.blades)
-        pitch = f.number("pitch_in", base.pitch / INCH, positive=True, unit="in")
-        assert pitch is not None
+        ct_r, cp_r = scaling.ratio(f.blades, base.blades)
+        pitch = f.pitch_in if f.pitch_in is not None else base.pitch / INCH
         prop = Propeller(
             name=name,
             diameter=base.diameter,
             pitch=pitch * INCH,
-            blades=blades_raw,
+            blades=f.blades,
             ct=base.ct * ct_r,
             cp=base.cp * cp_r,
             air_density=rho,
-            stands_in_for=f"{base.stands_in_for}, scaled from {base.blades} to {blades_raw} blades",
+            stands_in_for=f"{base.stands_in_for}, scaled from {base.blades} to {f.blades} blades",
             method=f"blade-count scaling of {base_name} ({base.method})",
             quality=f"derived by blade-count scaling ({base.quality} base)",
             citation=f"{base.citation}; {scaling.citation}",
-            notes=notes,
+            notes=f.notes,
             scaled_from=base_name,
             ct_ratio=ct_r,
             cp_ratio=cp_r,
         )
     else:
-        d_in = f.number("diameter_in", required=True, positive=True, unit="in, of the measured propeller")
-        pitch = f.number("pitch_in", required=True, positive=True, unit="in")
-        ct = f.number("ct", required=True, positive=True, unit="static thrust coefficient")
-        cp = f.number("cp", required=True, positive=True, unit="static power coefficient")
-        assert d_in is not None and pitch is not None and ct is not None and cp is not None
+        required = {
+            "diameter_in": "a positive number (in, of the measured propeller)",
+            "pitch_in": "a positive number (in)",
+            "ct": "a positive number (static thrust coefficient)",
+            "cp": "a positive number (static power coefficient)",
+            "stands_in_for": "a string",
+            "method": "a string",
+            "quality": "a string",
+        }
+        for key, what in required.items():
+            if getattr(f, key) is None:
+                raise FieldProblem(f"missing; expected {what}", f"{where}.{key}")
+        assert f.diameter_in is not None and f.pitch_in is not None and f.ct is not None and f.cp is not None
         prop = Propeller(
             name=name,
-            diameter=d_in * INCH,
-            pitch=pitch * INCH,
-            blades=blades_raw,
-            ct=ct,
-            cp=cp,
+            diameter=f.diameter_in * INCH,
+            pitch=f.pitch_in * INCH,
+            blades=f.blades,
+            ct=f.ct,
+            cp=f.cp,
             air_density=rho,
-            stands_in_for=f.string("stands_in_for", required=True) or "",
-            method=f.string("method", required=True) or "",
-            quality=f.string("quality", required=True) or "",
-            citation=_citation(f, citations),
-            notes=notes,
+            stands_in_for=f.stands_in_for or "",
+            method=f.method or "",
+            quality=f.quality or "",
+            citation=_citation(f.citation, citations, f"{where}.citation"),
+            notes=f.notes,
         )
     out[name] = prop
     return prop

@@ -2,7 +2,7 @@
 
 A path is dotted keys with optional list indices: ``mass``, ``propulsion.omega_max``,
 ``rotors[0].spin``, ``rotors[*].axis`` (``*``: every rotor), ``inertia[2]``. The keys are checked
-against the airframe loader's own key lists (:mod:`mjrotor.airframe`) before any run, so a typo
+against the airframe schema (:mod:`mjrotor.model.schema`) before any run, so a typo
 is reported with a suggestion; the value itself is checked later by re-validating the whole
 airframe with :func:`mjrotor.parse_airframe`.
 """
@@ -14,36 +14,14 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from .. import airframe as _af
-from ..specio import suggest
+from ..model.schema import AirframeSpec
+from ..util.specmodel import schema_paths, suggest
 
-SIMULATION_KEYS = ("timestep", "integrator", "ground")
-DRAG_KEYS = ("linear", "angular")
-
-# the mappings of an airframe spec and their keys ("[]": an element of a list)
-SCHEMA: dict[str, tuple[str, ...]] = {
-    "": _af.TOP_KEYS,
-    "propulsion": _af.PROPULSION_KEYS,
-    "propulsion_bottom": _af.PROPULSION_KEYS,
-    "rotors[]": _af.ROTOR_KEYS,
-    "rotors[].propulsion": _af.PROPULSION_KEYS,
-    "coax": _af.COAX_KEYS,
-    "power": _af.POWER_KEYS,
-    "battery": _af.BATTERY_KEYS,
-    "simulation": SIMULATION_KEYS,
-    "drag": DRAG_KEYS,
-}
-# fields whose value is a list that may be indexed
-LISTS = {
-    "rotors",
-    "inertia",
-    "rotors[].position",
-    "rotors[].axis",
-    "drag.linear",
-    "drag.angular",
-    "battery.ocv",
-    "battery.ocv[]",
-}
+# the mappings of an airframe spec and their keys ("[]": an element of a list), and the fields
+# whose value is a list that may be indexed: both read from the airframe schema itself
+SCHEMA, LISTS = schema_paths(AirframeSpec)
+SIMULATION_KEYS = SCHEMA["simulation"]
+DRAG_KEYS = SCHEMA["drag"]
 # keys that, when set, make the listed sibling keys meaningless (a propeller sets b and d)
 DISPLACES = {"propeller": ("b", "d")}
 

@@ -37,19 +37,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..airframe import Airframe, find_airframe_file, parse_airframe, shipped_airframes
+from ..airframe import BATTERY_KEYS, Airframe, find_airframe_file, parse_airframe, shipped_airframes
 from ..analysis import propeller_labels, with_propeller
 from ..errors import AirframeError, InputError, MjrotorError
-from ..specio import Fields, LineMap, SpecError, read_yaml_file, suggest
+from ..specio import LineMap, SpecError, read_yaml_file
+from ..util.specmodel import FieldProblem, excerpt, field_names, suggest, validate
 from .batching import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
 from .points import RunPoint, canonical_json, run_id_for
+from .schema import AXIS_KEYS as AXIS_KEYS
+from .schema import Axes, GridSpec, PerturbSpec, PropellerPairSpec, ScenarioSpec, SweepSpecModel
 
-AXIS_KEYS = ("airframes", "propellers", "batteries", "fields", "scenarios", "seeds", "perturb")
-TOP_KEYS = ("name", "description", "crosscheck", "grids", *AXIS_KEYS)
-GRID_KEYS = ("name", *AXIS_KEYS)
-SCENARIO_KEYS = ("name", "duration", "params")
-PERTURB_KEYS = ("position_m", "euler_deg", "velocity_m_s", "omega_body_rad_s")
+TOP_KEYS = tuple(field_names(SweepSpecModel))
+GRID_KEYS = tuple(field_names(GridSpec))
+SCENARIO_KEYS = tuple(field_names(ScenarioSpec))
+PERTURB_KEYS = tuple(field_names(PerturbSpec))
 BATTERY_LABEL_KEY = "name"
 DEFAULT_GRID = "main"
 
@@ -181,276 +183,188 @@ def parse_sweep(
     base_dir: Path | None = None,
     default_name: str = "sweep",
 ) -> SweepSpec:
-    """Validate a sweep mapping (as read from YAML)."""
+    """Validate a sweep mapping (as read from YAML) against :mod:`.schema`, then what needs the
+    rest of mjrotor (airframes, propellers, scenarios, field paths)."""
     lines = lines or {}
     try:
-        return _parse(data, source, lines, base_dir or Path.cwd(), default_name)
+        model = validate(SweepSpecModel, data)
+        return _parse(model, source, lines, base_dir or Path.cwd(), default_name)
     except SpecError as exc:
-        raise SweepError(exc.message, source=source, line=exc.line, path=exc.path) from None
+        raise SweepError(exc.message, source=source, line=exc.line or _line(lines, exc.path), path=exc.path) from None
 
 
-def _parse(data: Any, source: str, lines: LineMap, base_dir: Path, default_name: str) -> SweepSpec:
-    top = Fields(data, "", lines, what="a mapping of sweep axes (airframes, scenarios, ...)")
-    top.done(TOP_KEYS)
-    name = top.string("name", default_name) or default_name
-    description = top.string("description", "") or ""
-    crosscheck = top.boolean("crosscheck", True)
-    if top.has("grids"):
-        items = top.raw("grids")
-        if not isinstance(items, list) or not items:
-            raise top.error("grids", "empty grid: expected a non-empty list of sub-grids")
-        grids = []
-        for i, item in enumerate(items):
-            g = Fields(item, f"grids[{i}]", lines, what="a sub-grid mapping (name, airframes, ...)")
-            g.done(GRID_KEYS)
-            grids.append(_grid(top, g, g.string("name", f"grid{i + 1}") or f"grid{i + 1}", base_dir))
+def _parse(model: SweepSpecModel, source: str, lines: LineMap, base_dir: Path, default_name: str) -> SweepSpec:
+    name = model.name or default_name
+    if model.grids is not None:
+        grids = [
+            _grid(model, g, f"grids[{i}]", g.name or f"grid{i + 1}", base_dir) for i, g in enumerate(model.grids)
+        ]
         names = [g.name for g in grids]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
-            raise top.error("grids", f"sub-grid names must differ; repeated: {', '.join(dupes)}")
+            raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(dupes)}", "grids")
     else:
-        grids = [_grid(top, None, DEFAULT_GRID, base_dir)]
-    return SweepSpec(source, name, description, crosscheck, tuple(grids), lines)
+        grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
+    return SweepSpec(source, name, model.description, model.crosscheck, tuple(grids), lines)
 
 
-def _pick(top: Fields, grid: Fields | None, key: str) -> tuple[Fields | None, Any]:
-    """The grid's value of an axis if it has one, else the top level's (and which gave it)."""
-    if grid is not None and grid.has(key):
-        return grid, grid.raw(key)
-    if top.has(key):
-        return top, top.raw(key)
+def _pick(top: Axes, grid: Axes | None, grid_path: str, key: str) -> tuple[str | None, Any]:
+    """The grid's value of an axis if it has one, else the top level's, and the path of the
+    mapping that gave it ("" for the top level; None if neither has it)."""
+    if grid is not None and getattr(grid, key) is not None:
+        return grid_path, getattr(grid, key)
+    if getattr(top, key) is not None:
+        return "", getattr(top, key)
     return None, None
 
 
-def _list(owner: Fields, key: str, value: Any, what: str) -> list:
-    if not isinstance(value, list):
-        raise owner.error(key, f"expected a list of {what}, got {type(value).__name__}")
-    if not value:
-        raise owner.error(key, f"empty list: the grid would have no runs; expected a non-empty list of {what}")
-    return value
+def _at(owner: str, key: str) -> str:
+    return f"{owner}.{key}" if owner else key
 
 
-def _grid(top: Fields, grid: Fields | None, name: str, base_dir: Path) -> Grid:
-    owner, raw = _pick(top, grid, "airframes")
+def _grid(top: SweepSpecModel, grid: GridSpec | None, grid_path: str, name: str, base_dir: Path) -> Grid:
+    owner, raw = _pick(top, grid, grid_path, "airframes")
     if owner is None:
-        f = grid or top
-        raise f.error("airframes", "missing; expected a list of airframe names (x4, h6, ...) or YAML paths")
-    airframes = tuple(
-        _airframe(owner, i, v, base_dir) for i, v in enumerate(_list(owner, "airframes", raw, "airframes"))
-    )
-    owner, raw = _pick(top, grid, "propellers")
+        raise FieldProblem(
+            "missing; expected a list of airframe names (x4, h6, ...) or YAML paths", _at(grid_path, "airframes")
+        )
+    airframes = tuple(_airframe(_at(owner, f"airframes[{i}]"), v, base_dir) for i, v in enumerate(raw))
+    owner, raw = _pick(top, grid, grid_path, "propellers")
     propellers = None
     if owner is not None:
-        items = _list(owner, "propellers", raw, "propeller names")
-        propellers = tuple(_propeller(owner, i, v) for i, v in enumerate(items))
-    owner, raw = _pick(top, grid, "batteries")
+        propellers = tuple(_propeller(_at(owner, f"propellers[{i}]"), v) for i, v in enumerate(raw))
+    owner, raw = _pick(top, grid, grid_path, "batteries")
     batteries = None
     if owner is not None:
-        items = _list(owner, "batteries", raw, "battery mappings")
-        batteries = tuple(_battery(owner, i, v) for i, v in enumerate(items))
-    fields_axes = _fields(top, grid)
-    owner, raw = _pick(top, grid, "scenarios")
+        batteries = tuple(_battery(_at(owner, f"batteries[{i}]"), v) for i, v in enumerate(raw))
+    fields_axes = _fields(top, grid, grid_path)
+    owner, raw = _pick(top, grid, grid_path, "scenarios")
     if owner is None:
-        f = grid or top
-        raise f.error("scenarios", "missing; expected a list of scenario names (hover, climb_max, ...)")
+        raise FieldProblem(
+            "missing; expected a list of scenario names (hover, climb_max, ...)", _at(grid_path, "scenarios")
+        )
     scenarios: list[ScenarioChoice] = []
-    for i, item in enumerate(_list(owner, "scenarios", raw, "scenarios")):
-        scenarios.extend(_scenarios(owner, i, item))
-    owner, raw = _pick(top, grid, "seeds")
-    seeds = (0,) if owner is None else _seeds(owner, raw)
-    owner, raw = _pick(top, grid, "perturb")
-    perturb = {} if owner is None else _perturb(owner, raw)
+    for i, item in enumerate(raw):
+        scenarios.extend(_scenarios(_at(owner, f"scenarios[{i}]"), item))
+    seeds_owner, raw = _pick(top, grid, grid_path, "seeds")
+    seeds: tuple[int, ...] = (0,) if seeds_owner is None else raw
+    owner, raw = _pick(top, grid, grid_path, "perturb")
+    perturb = (raw or PerturbSpec()).model_dump()
     if len(seeds) > 1 and not any(perturb.values()):
         fixed = [s.name for s in scenarios if "seed" not in s.params]
         if fixed:
-            f = _pick(top, grid, "seeds")[0] or top
-            raise f.error(
-                "seeds",
+            raise FieldProblem(
                 f"{len(seeds)} seeds, but nothing in this grid is random ({', '.join(sorted(set(fixed)))} "
                 "take no 'seed' parameter): give 'perturb' (initial-state noise drawn from the seed) or one seed",
+                _at(seeds_owner or "", "seeds"),
             )
-    g = Grid(
-        name,
-        airframes,
-        propellers,
-        batteries,
-        fields_axes,
-        tuple(scenarios),
-        seeds,
-        perturb,
-        grid.path if grid is not None else "",
-    )
-    return g
+    return Grid(name, airframes, propellers, batteries, fields_axes, tuple(scenarios), seeds, perturb, grid_path)
 
 
-def _airframe(owner: Fields, i: int, value: Any, base_dir: Path) -> AirframeChoice:
-    where = f"airframes[{i}]"
-    if not isinstance(value, str) or not value.strip():
-        raise owner.error(where, f"expected an airframe name (x4, h6, ...) or a YAML path, got {value!r}")
+def _airframe(where: str, value: str, base_dir: Path) -> AirframeChoice:
+    if not value.strip():
+        raise FieldProblem(f"expected an airframe name (x4, h6, ...) or a YAML path, got {value!r}", where)
     text = value.strip()
     is_path = text.lower().endswith((".yaml", ".yml")) or "/" in text
     try:
         path = find_airframe_file(base_dir / text if is_path and not Path(text).is_absolute() else text)
     except AirframeError:
         if is_path:
-            raise owner.error(where, f"no such airframe file {text!r} (paths are relative to the sweep file)") from None
+            raise FieldProblem(
+                f"no such airframe file {excerpt(text)!r} (paths are relative to the sweep file)", where
+            ) from None
         known = list(shipped_airframes())
-        raise owner.error(
-            where, f"unknown airframe {text!r}{suggest(text, known)}; known airframes: {', '.join(known)}"
+        raise FieldProblem(
+            f"unknown airframe {excerpt(text)!r}{suggest(text, known)}; known airframes: {', '.join(known)}", where
         ) from None
-    return AirframeChoice(text, path, owner.child(where))
+    return AirframeChoice(text, path, where)
 
 
-def _propeller_name(owner: Fields, where: str, raw: Any) -> str:
-    if isinstance(raw, bool) or not isinstance(raw, (str, int)):
-        raise owner.error(where, f"expected a propeller name such as 5030_2, got {raw!r}")
-    try:
-        from ..propulsion import get_propeller
-    except ImportError:
-        raise owner.error(where, "no propeller database is installed (mjrotor.propulsion); give b and d") from None
+def _propeller_name(where: str, raw: Any) -> str:
+    from ..propulsion import get_propeller
+
     try:
         return get_propeller(raw).name
     except KeyError as exc:
-        raise owner.error(where, str(exc.args[0]) if exc.args else f"unknown propeller {raw!r}") from None
+        raise FieldProblem(str(exc.args[0]) if exc.args else f"unknown propeller {raw!r}", where) from None
     except MjrotorError as exc:
-        raise owner.error(where, f"cannot read the propeller database: {exc}") from None
+        raise FieldProblem(f"cannot read the propeller database: {exc}", where) from None
 
 
-def _propeller(owner: Fields, i: int, value: Any) -> PropellerChoice:
-    where = f"propellers[{i}]"
-    if isinstance(value, dict):
-        f = Fields(value, owner.child(where), owner.lines, what="a mapping {top: NAME, bottom: NAME}")
-        f.done(("top", "bottom"))
-        top = _propeller_name(f, "top", f.require("top", "a propeller name"))
-        bottom = _propeller_name(f, "bottom", f.raw("bottom")) if f.has("bottom") else None
-        return PropellerChoice(top, bottom, owner.child(where))
+def _propeller(where: str, value: Any) -> PropellerChoice:
+    if isinstance(value, PropellerPairSpec):
+        top = _propeller_name(f"{where}.top", value.top)
+        bottom = _propeller_name(f"{where}.bottom", value.bottom) if value.bottom is not None else None
+        return PropellerChoice(top, bottom, where)
     if isinstance(value, str) and "/" in value:
         parts = [p.strip() for p in value.split("/")]
         if len(parts) != 2 or not all(parts):
-            raise owner.error(where, f"expected TOP/BOTTOM (two propeller names), got {value!r}")
-        return PropellerChoice(
-            _propeller_name(owner, where, parts[0]), _propeller_name(owner, where, parts[1]), owner.child(where)
-        )
-    return PropellerChoice(_propeller_name(owner, where, value), None, owner.child(where))
+            raise FieldProblem(f"expected TOP/BOTTOM (two propeller names), got {excerpt(value)!r}", where)
+        return PropellerChoice(_propeller_name(where, parts[0]), _propeller_name(where, parts[1]), where)
+    return PropellerChoice(_propeller_name(where, value), None, where)
 
 
-def _battery(owner: Fields, i: int, value: Any) -> BatteryChoice:
-    from ..airframe import BATTERY_KEYS
-
-    where = f"batteries[{i}]"
-    f = Fields(value, owner.child(where), owner.lines, what="a battery mapping (name, cells, capacity_mah, ...)")
-    f.done((BATTERY_LABEL_KEY, *BATTERY_KEYS))
-    label = f.string(BATTERY_LABEL_KEY, None)
-    body = {k: copy.deepcopy(v) for k, v in f.data.items() if k != BATTERY_LABEL_KEY}
+def _battery(where: str, value: Any) -> BatteryChoice:
+    label = value.get(BATTERY_LABEL_KEY)
+    body = {k: copy.deepcopy(v) for k, v in value.items() if k != BATTERY_LABEL_KEY}
     if not body:
-        raise owner.error(where, "an empty battery: give at least one of " + ", ".join(BATTERY_KEYS))
+        raise FieldProblem("an empty battery: give at least one of " + ", ".join(BATTERY_KEYS), where)
     if label is None:
         label = ",".join(f"{k}={_short(v)}" for k, v in body.items())
-    return BatteryChoice(label, body, owner.child(where))
+    return BatteryChoice(label, body, where)
 
 
 def _short(value: Any) -> str:
     return json.dumps(value, separators=(",", ":")) if not isinstance(value, str) else value
 
 
-def _fields(top: Fields, grid: Fields | None) -> tuple[FieldAxis, ...]:
-    merged: dict[str, tuple[Fields, Any]] = {}
-    for owner in (top, grid):
-        if owner is None or not owner.has("fields"):
+def _fields(top: Axes, grid: Axes | None, grid_path: str) -> tuple[FieldAxis, ...]:
+    merged: dict[str, tuple[str, list]] = {}
+    for owner, axes in (("", top), (grid_path, grid)):
+        if axes is None or axes.fields is None:
             continue
-        f = Fields(owner.raw("fields"), owner.child("fields"), owner.lines, what="a mapping of field paths to lists")
-        if not f.data:
-            raise owner.error("fields", "empty mapping: give field paths with lists of values, or leave it out")
-        for key in f.data:
-            merged[str(key)] = (f, f.data[key])
-    axes = []
-    for key, (f, values) in merged.items():
+        for key, values in axes.fields.items():
+            merged[str(key)] = (_at(owner, f"fields.{key}"), values)
+    out = []
+    for key, (where, values) in merged.items():
         try:
             path = parse_path(key)
         except PathError as exc:
-            raise f.error(key, str(exc)) from None
-        if not isinstance(values, list):
-            raise f.error(key, f"expected a list of values for {key}, got {type(values).__name__}")
-        if not values:
-            raise f.error(key, "empty list: the grid would have no runs")
-        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
-        axes.append(FieldAxis(path, tuple(values), numeric, f.child(key)))
-    return tuple(axes)
+            raise FieldProblem(str(exc), where) from None
+        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+        out.append(FieldAxis(path, tuple(values), numeric, where))
+    return tuple(out)
 
 
-def _scenarios(owner: Fields, i: int, item: Any) -> list[ScenarioChoice]:
+def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
     from ..scenarios import get_scenario, scenario_names
 
-    where = f"scenarios[{i}]"
     if isinstance(item, str):
-        f = None
-        name = item
-        durations: list[Any] = [None]
-        raw_params: dict = {}
+        spec = ScenarioSpec(name=item)
+        name_at = where
     else:
-        f = Fields(item, owner.child(where), owner.lines, what="a scenario name or a mapping (name, duration, params)")
-        f.done(SCENARIO_KEYS)
-        name = f.string("name", required=True) or ""
-        d = f.raw("duration")
-        durations = d if isinstance(d, list) else [d]
-        if not durations:
-            raise f.error("duration", "empty list: the grid would have no runs")
-        raw_params = f.raw("params", {}) or {}
-        if not isinstance(raw_params, dict):
-            raise f.error("params", f"expected a mapping of scenario parameters, got {type(raw_params).__name__}")
+        spec = item
+        name_at = f"{where}.name"
     names = scenario_names()
-    if name not in names:
-        target = (f, "name") if f is not None else (owner, where)
-        raise target[0].error(
-            target[1], f"unknown scenario {name!r}{suggest(name, names)}; known scenarios: {', '.join(names)}"
+    if spec.name not in names:
+        raise FieldProblem(
+            f"unknown scenario {excerpt(spec.name)!r}{suggest(spec.name, names)}; known scenarios: {', '.join(names)}",
+            name_at,
         )
-    sc = get_scenario(name)
-    axes = []
-    for key, value in raw_params.items():
-        values = value if isinstance(value, list) else [value]
-        if not values:
-            assert f is not None
-            raise f.error(f"params.{key}", "empty list: the grid would have no runs")
-        axes.append([(key, v) for v in values])
+    sc = get_scenario(spec.name)
+    durations = spec.duration if isinstance(spec.duration, list) else [spec.duration]
+    axes = [[(key, v) for v in (value if isinstance(value, list) else [value])] for key, value in spec.params.items()]
     out = []
     for duration in durations:
-        if duration is None:
-            dur = sc.duration
-        elif isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
-            assert f is not None
-            raise f.error("duration", f"expected a positive duration in seconds, got {duration!r}")
-        else:
-            dur = float(duration)
+        dur = sc.duration if duration is None else float(duration)
         for combo in itertools.product(*axes):
             try:
                 params = sc.params(dict(combo))
             except InputError as exc:
-                bad = next((k for k in raw_params if k not in sc.defaults), None)
-                assert f is not None
-                raise f.error(f"params.{bad}" if bad else "params", str(exc)) from None
-            out.append(ScenarioChoice(name, dur, params, sc.closed_loop, owner.child(where)))
+                bad = next((k for k in spec.params if k not in sc.defaults), None)
+                raise FieldProblem(str(exc), f"{where}.params.{bad}" if bad else f"{where}.params") from None
+            out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where))
     return out
-
-
-def _seeds(owner: Fields, raw: Any) -> tuple[int, ...]:
-    if isinstance(raw, int) and not isinstance(raw, bool):
-        if raw < 1:
-            raise owner.error("seeds", f"expected a count of seeds >= 1 or a list of integers, got {raw}")
-        return tuple(range(raw))
-    items = _list(owner, "seeds", raw, "integer seeds")
-    for j, s in enumerate(items):
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise owner.error(f"seeds[{j}]", f"expected a non-negative integer seed, got {s!r}")
-    if len(set(items)) != len(items):
-        raise owner.error("seeds", f"repeated seeds in {items}: each would repeat the same runs")
-    return tuple(items)
-
-
-def _perturb(owner: Fields, raw: Any) -> dict:
-    f = Fields(raw, owner.child("perturb"), owner.lines, what="a mapping of standard deviations")
-    f.done(PERTURB_KEYS)
-    unit = {"position_m": "m", "euler_deg": "deg", "velocity_m_s": "m/s", "omega_body_rad_s": "rad/s"}
-    return {k: f.number(k, 0.0, nonnegative=True, unit=f"standard deviation, {unit[k]}") for k in PERTURB_KEYS}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -15,7 +15,6 @@ did-you-mean), :class:`Vec` (a list of n numbers). A cross-field check raises :f
 
 from __future__ import annotations
 
-import difflib
 import math
 import types
 import typing
@@ -26,6 +25,8 @@ from typing import Any, ClassVar, TypeVar, Union, get_args, get_origin
 from pydantic import BaseModel, ConfigDict, GetCoreSchemaHandler, GetJsonSchemaHandler, ValidationError
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticCustomError, core_schema
+
+from ..specio import SpecError, excerpt, suggest
 
 ERROR_TYPE = "mjrotor"
 M = TypeVar("M", bound="SpecModel")
@@ -42,13 +43,11 @@ class SpecModel(BaseModel):
         return name in self.model_fields_set
 
 
-class FieldProblem(ValueError):
-    """A bad field found outside pydantic (while building the runtime objects)."""
+class FieldProblem(SpecError):
+    """A bad field (message and field path; the caller adds the file and the line)."""
 
     def __init__(self, message: str, path: str | None = None) -> None:
-        self.message = message
-        self.path = path
-        super().__init__(message)
+        super().__init__(message, path, None)
 
 
 def bad(message: str, sub: str | None = None) -> PydanticCustomError:
@@ -76,16 +75,6 @@ def kind(value: Any) -> str:
     if isinstance(value, int) and abs(value) > 10**18:
         return f"an integer of {len(str(abs(value)))} digits"
     return f"{type(value).__name__} {excerpt(repr(value))}"
-
-
-def excerpt(text: str, limit: int = 60) -> str:
-    """At most ``limit`` characters: an error never echoes a whole file."""
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def suggest(name: str, choices: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def fmt(values: Any) -> str:
@@ -334,9 +323,21 @@ def translate(exc: ValidationError, model: type[BaseModel]) -> FieldProblem:
         owner = model_at(model, loc)
         what = owner.what if owner is not None and issubclass(owner, SpecModel) else "a mapping"
         return FieldProblem(f"expected {what}, got {kind(first.get('input'))}", join_path(loc))
+    if kind_ in PYDANTIC_TYPES:
+        return FieldProblem(f"expected {PYDANTIC_TYPES[kind_]}, got {kind(first.get('input'))}", join_path(loc))
     if kind_ == "list_type":
         return FieldProblem(f"expected a list, got {kind(first.get('input'))}", join_path(loc))
     return FieldProblem(str(first["msg"]), join_path(loc))  # a type pydantic checks itself (none today)
+
+
+PYDANTIC_TYPES = {
+    "string_type": "a string",
+    "bool_type": "true or false",
+    "int_type": "a whole number",
+    "float_type": "a number",
+    "dict_type": "a mapping",
+    "list_type": "a list",
+}
 
 
 def join_path(loc: Sequence[Any], sub: str | None = None) -> str | None:

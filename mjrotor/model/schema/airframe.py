@@ -41,7 +41,8 @@ class AirframeSpec(SpecModel):
         Num(positive=True, unit="kg", minimum=MJ_MINVAL, maximum=MAX_MASS, reason="MuJoCo's minimum mass is mjMINVAL"),
     ] = Field(description="All-up mass, kg.")
     inertia: Annotated[Any, InertiaTensor()] = Field(
-        description="Inertia about the COG, body frame: [Ixx, Iyy, Izz] (principal axes) or a symmetric 3x3 matrix, kg m^2."
+        description="Inertia about the COG, body frame: [Ixx, Iyy, Izz] (principal axes) or a symmetric 3x3 matrix, "
+        "kg m^2."
     )
     layout: Annotated[str, LAYOUT_CHOICE] | None = Field(
         None, description="Named layout (PX4 motor order and spins); or give 'rotors'."
@@ -95,7 +96,8 @@ class AirframeSpec(SpecModel):
             if self.arm_length is None:
                 raise bad("missing; expected a positive number (m, rotor centre to COG)", "arm_length")
             if layout in COAXIAL and self.coax_spacing is None:
-                raise bad("missing; expected a positive number (m, vertical distance of a coaxial pair)", "coax_spacing")
+                what = "a positive number (m, vertical distance of a coaxial pair)"
+                raise bad(f"missing; expected {what}", "coax_spacing")
             if layout not in COAXIAL and self.coax_spacing is not None:
                 raise bad(f"only coaxial layouts (hex_cox, octa_cox) have a coax_spacing, not {layout}", "coax_spacing")
         if not self.has_bottom_rotors:

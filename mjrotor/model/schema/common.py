@@ -51,7 +51,8 @@ class InertiaTensor(_Marker):
             raise bad(f"expected {what}, got {kind(value)}")
         for row in rows:
             if not isinstance(row, list) or len(row) != 3:
-                raise bad(f"expected {what}, got {kind(row)}" + (f" of length {len(row)}" if isinstance(row, list) else ""))
+                length = f" of length {len(row)}" if isinstance(row, list) else ""
+                raise bad(f"expected {what}, got {kind(row)}{length}")
             for v in row:
                 if isinstance(v, bool) or not isinstance(v, int | float):
                     raise bad(f"expected {what}, got {kind(v)}")

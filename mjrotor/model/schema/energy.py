@@ -94,6 +94,7 @@ class BatterySection(SpecModel):
         full = self.ocv[-1][1]
         if self.cutoff_cell_voltage >= full:
             raise bad(
-                f"{self.cutoff_cell_voltage} V is not below the full-charge cell voltage {full} V", "cutoff_cell_voltage"
+                f"{self.cutoff_cell_voltage} V is not below the full-charge cell voltage {full} V",
+                "cutoff_cell_voltage",
             )
         return self

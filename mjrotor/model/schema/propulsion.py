@@ -24,7 +24,9 @@ class PropulsionSpec(SpecModel):
 
     what: ClassVar[str] = "a mapping with b, d, omega_max (and optionally motor_time_constant, rotor_inertia)"
 
-    propeller: PropellerName | None = Field(None, description="Name in the propeller database (assets/propellers.yaml).")
+    propeller: PropellerName | None = Field(
+        None, description="Name in the propeller database (assets/propellers.yaml)."
+    )
     b: Annotated[float, Num(positive=True, unit="N s^2, thrust = b w^2", maximum=MAX_B)] | None = Field(
         None, description="Thrust coefficient, N s^2 (thrust = b omega^2, eq. 13)."
     )

@@ -58,8 +58,8 @@ class RotorSpec(SpecModel):
             if max(abs(c) for c in self.position) > MAX_LENGTH:
                 raise bad(f"expected coordinates within +-{MAX_LENGTH:g} m, got {list(self.position)}", "position")
         else:
-            for key, unit in (("angle_deg", "a number (deg, counter-clockwise from the nose (FLU), or give 'position')"),
-                              ("arm", "a positive number (m)")):
+            angle = "a number (deg, counter-clockwise from the nose (FLU), or give 'position')"
+            for key, unit in (("angle_deg", angle), ("arm", "a positive number (m)")):
                 if getattr(self, key) is None:
                     raise bad(f"missing; expected {unit}", key)
         if self.axis is not None and self.given("tilt_deg"):
