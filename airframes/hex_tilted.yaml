@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/airframe.schema.json
 # hex_tilted: a hexarotor whose rotors are tilted +-20 deg alternately about their arms.
 # The non-flat contrast the paper draws: tilted thrust axes make Gamma_B full rank (6), so the
 # vehicle can produce lateral force and all torques independently (fully actuated).

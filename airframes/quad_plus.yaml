@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/airframe.schema.json
 # quad_plus: quadrotor in + configuration (PX4/ArduPilot quad_plus).
 # Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (shared/reference/px4_layouts.md).
 # Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/airframe.schema.json
 # x4: X4 (PX4 quad_x), 225 mm wheelbase.
 # Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (shared/reference/px4_layouts.md).
 # Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/propellers.schema.json
 # mjrotor propeller database: static coefficients of every propeller of the paper's Table 1
 # (Kotarski et al., "Mathematical Modelling and Dynamics Analysis of Flat Multirotor Configurations").
 #

@@ -28,3 +28,18 @@ def positive_seconds(flag: str) -> Callable[[str], float]:
             raise argparse.ArgumentTypeError(f"{flag} must be a positive number of seconds, got {text!r}") from None
 
     return parse
+
+
+def bounded_number(what: str, low: float, high: float) -> Callable[[str], float]:
+    """A finite number in [low, high]; the message names the quantity and the range."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} in [{low:g}, {high:g}], got {text!r}") from None
+        if not math.isfinite(value) or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected {what} in [{low:g}, {high:g}], got {text!r}")
+        return value
+
+    return parse

@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from .cliargs import positive_number
+from .cliargs import bounded_number
 from .errors import MjrotorError
 from .propulsion.database import INCH, load_database
 from .propulsion.fitting import Fit, fit_series
@@ -34,9 +34,10 @@ def _parser() -> argparse.ArgumentParser:
     fit = sub.add_parser("fit", help="fit b and d to thrust-stand data (CSV)")
     fit.add_argument("file", help="CSV with rpm (or omega_rad_s) and thrust_n/thrust_gf (or ct) columns")
     fit.add_argument("--prop", help="propeller to fit (of a prop column), or the name of the data")
-    fit.add_argument("--diameter-in", type=positive_number,
+    fit.add_argument("--diameter-in", type=bounded_number("a propeller diameter (inches)", 0.1, 1000.0),
                      help="propeller diameter (in) for ct/cp columns and C_T, C_P")
-    fit.add_argument("--rho", type=positive_number, default=1.225, help="air density, kg/m^3 (default 1.225)")
+    fit.add_argument("--rho", type=bounded_number("an air density (kg/m^3)", 0.01, 100.0), default=1.225,
+                     help="air density, kg/m^3 (default 1.225)")
     fit.add_argument("--json", action="store_true", help="print a JSON list of fits")
     fit.add_argument("--plot", metavar="PNG", help="write thrust against omega with the fit")
     return parser

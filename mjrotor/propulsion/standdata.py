@@ -16,6 +16,7 @@ An empty cell in an optional column leaves that quantity out for that row.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import re
@@ -120,30 +121,46 @@ class _Reader:
         return out
 
 
+MAX_CSV_BYTES = 16 * 1024 * 1024  # 16 MiB: a thrust-stand log of 100,000 rows is ~5 MB
+MAX_CSV_ROWS = 200_000  # data rows; a stand sweep has hundreds to a few thousand
+
+
 def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """Header and data rows (with their lines); at most MAX_CSV_BYTES are read and MAX_CSV_ROWS
+    rows accepted, so a huge file or a device is refused, not read whole."""
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            header: list[str] | None = None
-            rows: list[tuple[int, list[str]]] = []
-            for cells in reader:
-                line = reader.line_num
-                if not cells or all(not c.strip() for c in cells):
-                    continue
-                if header is None:
-                    header = cells
-                    continue
-                if len(cells) != len(header):
-                    raise InputError(f"{path}:{line}: expected {len(header)} fields as in the header, got {len(cells)}")
-                rows.append((line, cells))
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CSV_BYTES + 1)
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
-    except csv.Error as exc:
-        raise InputError(f"{path}: not a valid CSV file ({exc})") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory; expected a CSV file") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read: {exc.strerror}") from None
+    if len(raw) > MAX_CSV_BYTES:
+        raise InputError(f"{path}: refused: the file is larger than the limit of {MAX_CSV_BYTES:,} bytes")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
+    header: list[str] | None = None
+    rows: list[tuple[int, list[str]]] = []
+    try:
+        reader = csv.reader(io.StringIO(text, newline=""))
+        for cells in reader:
+            line = reader.line_num
+            if not cells or all(not c.strip() for c in cells):
+                continue
+            if header is None:
+                header = cells
+                continue
+            if len(cells) != len(header):
+                raise InputError(f"{path}:{line}: expected {len(header)} fields as in the header, got {len(cells)}")
+            if len(rows) >= MAX_CSV_ROWS:
+                raise InputError(f"{path}:{line}: refused: more than {MAX_CSV_ROWS:,} data rows")
+            rows.append((line, cells))
+    except csv.Error as exc:
+        raise InputError(f"{path}: not a valid CSV file ({exc})") from None
     if header is None:
         raise InputError(f"{path}: empty file; expected a header row and data rows")
     if not rows:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/reference.schema.json
 # Two laps of a 2 m x 1 m figure-eight at 1.2 m height, 4 s per lap.
 # python -m mjrotor.run x4 --scenario track --param reference=scripts/references/figure8.yaml --param height=1.2 --duration 11
 kind: figure8

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/reference.schema.json
 # A square waypoint tour at 1.5 m: minimum-jerk segments, rest to rest, turning to face each leg.
 # python -m mjrotor.run h6 --scenario track --param reference=scripts/references/square.yaml --duration 16
 kind: waypoints

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # The paper's whole analysis as one sweep (Kotarski et al., "Mathematical Modelling and Dynamics
 # Analysis of Flat Multirotor Configurations"):
 #   * Tables 2-3: hover autonomy of every layout with every propeller of the paper

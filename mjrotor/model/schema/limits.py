@@ -21,7 +21,7 @@ import os
 
 import mujoco
 
-NAME_PATTERN = r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}"
+NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}$"
 NAME_RULE = "letters, digits, _ - . only, at most 64 characters, not starting with - or ."
 MAX_ROTORS = 256
 MJ_MINVAL = float(mujoco.mjMINVAL)  # 1e-15: MuJoCo's minimum mass and principal inertia

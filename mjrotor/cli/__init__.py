@@ -1,0 +1,1 @@
+"""The command line: the ``mjrotor`` command and its sub-commands."""

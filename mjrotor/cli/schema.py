@@ -1,0 +1,103 @@
+"""``mjrotor schema KIND``: print the JSON Schema of an input format, made from its spec models.
+
+    python -m mjrotor.cli.schema airframe            # or: sweep, propellers, reference
+    python -m mjrotor.cli.schema --write schemas     # (re)write schemas/<kind>.schema.json
+
+The files under ``schemas/`` are these schemas, committed so that an editor with the YAML
+language server completes and checks a file that starts with
+``# yaml-language-server: $schema=<relative path to schemas/KIND.schema.json>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+SCHEMA_DIR = "schemas"
+
+
+def _airframe() -> dict:
+    from ..model.schema import AirframeSpec
+    from ..util.specmodel import json_schema
+
+    return json_schema(AirframeSpec, title="mjrotor airframe")
+
+
+def _sweep() -> dict:
+    from ..sweep.schema import SweepSpecModel
+    from ..util.specmodel import json_schema
+
+    return json_schema(SweepSpecModel, title="mjrotor sweep")
+
+
+def _propellers() -> dict:
+    from ..propulsion.dbschema import PropellerDatabaseSpec
+    from ..util.specmodel import json_schema
+
+    return json_schema(PropellerDatabaseSpec, title="mjrotor propeller database")
+
+
+def _reference() -> dict:
+    from ..control.refschema import reference_json_schema
+
+    body = reference_json_schema()
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "mjrotor reference (hold | waypoints | figure8)",
+        **body,
+    }
+
+
+KINDS: dict[str, Callable[[], dict]] = {
+    "airframe": _airframe,
+    "sweep": _sweep,
+    "propellers": _propellers,
+    "reference": _reference,
+}
+
+
+def schema_text(kind: str) -> str:
+    """The JSON Schema of ``kind`` as the committed file holds it (2-space indent, final newline)."""
+    return json.dumps(KINDS[kind](), indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+
+
+def write_all(directory: Path) -> list[Path]:
+    from ..fileio import atomic_write_text
+
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    for kind in KINDS:
+        path = directory / f"{kind}.schema.json"
+        atomic_write_text(path, schema_text(kind))
+        out.append(path)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="mjrotor schema", description="Print the JSON Schema of an mjrotor input file (made from its models)."
+    )
+    parser.add_argument("kind", nargs="?", choices=list(KINDS), help="which format")
+    parser.add_argument(
+        "--write", metavar="DIR", help=f"write every schema as DIR/<kind>.schema.json (the repository's: {SCHEMA_DIR})"
+    )
+    args = parser.parse_args(argv)
+    if args.write:
+        try:
+            for path in write_all(Path(args.write)):
+                print(f"wrote {path}")
+        except OSError as exc:
+            print(f"error: cannot write {args.write}: {exc.strerror}", file=sys.stderr)
+            return 2
+        return 0
+    if args.kind is None:
+        parser.error("give a kind (" + ", ".join(KINDS) + ") or --write DIR")
+    sys.stdout.write(schema_text(args.kind))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
