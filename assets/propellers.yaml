@@ -20,7 +20,8 @@
 # blade_scaling): C_T and C_P of the 2-blade entry times the ratios measured on 3- and 4-blade props.
 # "BN" (bull-nose blade tips) is not modelled by any data here; 4045_3_BN is scaled from the 4045_2_BN
 # stand-in so that it keeps the same base propeller.
-# Names are quoted: YAML reads an unquoted 5030_2 as the integer 50302.
+# Names are quoted: a YAML 1.1 reader takes an unquoted 5030_2 for the integer 50302 (mjrotor reads
+# YAML 1.2 numbers, where it is the string 5030_2, and accepts both).
 
 air_density: 1.225   # kg/m^3, ISA sea level (mjrotor.constants.AIR_DENSITY)
 

@@ -159,7 +159,8 @@ def test_inertia_below_mujocos_minimum(tmp_path):
 
 def test_full_inertia_not_positive_definite(tmp_path):
     text = QUAD.replace("[1.0e-3, 1.0e-3, 2.0e-3]", "[[1.0e-3, 2.0e-3, 0], [2.0e-3, 1.0e-3, 0], [0, 0, 2.0e-3]]")
-    assert message(tmp_path, text) == ":3: inertia: must be positive definite (principal moments [-0.001, 0.002, 0.003])"
+    expected = ":3: inertia: must be positive definite (principal moments [-0.001, 0.002, 0.003])"
+    assert message(tmp_path, text) == expected
 
 
 def _rotated(diag, seed):
