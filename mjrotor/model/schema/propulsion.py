@@ -52,7 +52,7 @@ class CoaxSection(SpecModel):
     what: ClassVar[str] = "a mapping with model or thrust_factor/torque_factor"
 
     model: Annotated[str, Choice(tuple(COAX_MODELS), noun="coax model")] | None = Field(
-        None, description="Named wake model: " + ", ".join(f"{k} ({m.source})" for k, m in COAX_MODELS.items())
+        None, description="Named wake model (mjrotor.propulsion.coax): " + ", ".join(COAX_MODELS)
     )
     thrust_factor: Annotated[
         float,
