@@ -21,7 +21,8 @@ from mjrotor.util.errors import AirframeError, InputError, SimulationError
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("mjrotor")  # the console script pip installs beside python
-COMMAND_NAMES = ["run", "analyze", "props", "mjcf", "sweep"]
+COMMAND_NAMES = ["run", "analyze", "props", "mjcf", "sweep", "schema"]
+PYTHON_M_FORMS = ["run", "analyze", "props", "mjcf", "sweep"]  # the documented python -m mjrotor.X forms
 
 
 def mjrotor_cli() -> list[str]:
@@ -60,7 +61,7 @@ def test_every_sub_command_has_help(name, capsys):
     assert "Exit status: 0" in out
 
 
-@pytest.mark.parametrize("name", COMMAND_NAMES)
+@pytest.mark.parametrize("name", PYTHON_M_FORMS)
 def test_python_dash_m_forms_have_the_same_help(name, tmp_path):
     res = run([sys.executable, "-m", f"mjrotor.{name}", "--help"], tmp_path)
     assert res.returncode == 0, res.stderr

@@ -5,6 +5,7 @@
     mjrotor props list              # the propeller database, fitting     (python -m mjrotor.props)
     mjrotor mjcf h6 -o h6.xml       # the MuJoCo model                    (python -m mjrotor.mjcf)
     mjrotor sweep SPEC.yaml         # grids of runs, resumable            (python -m mjrotor.sweep)
+    mjrotor schema airframe         # the JSON Schema of an input format
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -37,6 +38,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("props", "props", "the propeller database, and fitting b and d to thrust-stand data"),
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
+    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference"),
 )
 
 

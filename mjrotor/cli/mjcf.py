@@ -10,10 +10,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-import mujoco
-
 from ..model.airframe import load_airframe
-from ..model.mjcf import to_mjcf
+from ..model.mjcf import compile_mjcf, to_mjcf
 from ..util.atomic import atomic_write_text
 from ..util.errors import InputError
 from .exits import EPILOG, EXIT_OK, run_command
@@ -35,7 +33,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.mjcf"
 def _write(args: argparse.Namespace) -> int:
     airframe = load_airframe(args.airframe)
     text = to_mjcf(airframe, ground=True if args.ground else None)
-    mujoco.MjModel.from_xml_string(text)  # it must compile
+    compile_mjcf(text, airframe)  # it must compile
     if not args.output:
         sys.stdout.write(text)
         return EXIT_OK

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from ..util.constants import GRAVITY
+from ..util.errors import AirframeError
 from .airframe import Airframe
 from .geometry import vehicle_parts
 
@@ -109,5 +110,16 @@ def to_mjcf(
 
 
 def build_model(airframe: Airframe, **settings) -> mujoco.MjModel:
-    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings)."""
-    return mujoco.MjModel.from_xml_string(to_mjcf(airframe, **settings))
+    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings).
+
+    The airframe schema makes every check MuJoCo's compiler makes first, with the field path;
+    should the compiler still refuse the model, that is an AirframeError naming the file."""
+    return compile_mjcf(to_mjcf(airframe, **settings), airframe)
+
+
+def compile_mjcf(text: str, airframe: Airframe) -> mujoco.MjModel:
+    try:
+        return mujoco.MjModel.from_xml_string(text)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise AirframeError(f"MuJoCo's compiler refuses the model: {first[:300]}", source=airframe.source) from None
