@@ -29,6 +29,7 @@ _EXPORTS = {
     "Simulator": "sim", "VehicleState": "state", "Trajectory": "trajectory", "fly": "flight",
     "AnalyticModel": "analytic", "crosscheck": "crosscheck", "BatchSimulator": "batch",
     "get_scenario": "scenarios", "scenario_names": "scenarios",
+    "from_px4": "interop",
 }
 
 __all__ = sorted(_EXPORTS)
