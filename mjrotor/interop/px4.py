@@ -528,7 +528,8 @@ def _header(imp: Px4Import) -> list[str]:
         src += f"; SYS_AUTOSTART {p.values['SYS_AUTOSTART']}"
     src += ")"
     lines = [
-        f"{imp.data['name']}: a {n}-rotor PX4 multicopter, imported by `mjrotor import px4` (mjrotor {__version__}).",
+        f"{imp.data['name']}: PX4 multicopter with {n} rotors, imported by `mjrotor import px4`"
+        f" (mjrotor {__version__}).",
         f"PX4 parameters: {src}.",
         "From PX4: CA_AIRFRAME 0, CA_ROTOR_COUNT and each rotor's CA_ROTORn_PX/PY/PZ, AX/AY/AZ, CT, KM.",
         "Conventions (mjrotor/interop/px4.py): PX4's body frame FRD -> mjrotor's FLU negates y and z of positions",
