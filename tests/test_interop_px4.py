@@ -290,6 +290,16 @@ def test_export_cli_writes_files(tmp_path):
         assert cli.main([*args, "-o", str(tmp_path / out)]) == 0
         assert (tmp_path / out).read_text().strip()
     assert "CA_ROTOR3_KM" in (tmp_path / "x4.params").read_text()
+    back = tmp_path / "x4_back.yaml"
+    assert cli.main(["import", "px4", str(tmp_path / "x4.params"), "--with", "x4", "-o", str(back)]) == 0
+    gamma = cas_matrix(load_airframe("x4"))
+    assert np.max(np.abs(cas_matrix(load_airframe(back)) - gamma)) <= 1e-12 * np.abs(gamma).max()
+
+
+def test_from_px4_is_public():
+    import mjrotor
+
+    assert mjrotor.from_px4 is from_px4
 
 
 # ---------------------------------------------------------------------------------------------
