@@ -34,6 +34,7 @@ _EXPORTS = {
     "Simulator": "physics.simulator", "VehicleState": "physics.state", "Trajectory": "physics.trajectory",
     "AnalyticModel": "physics.analytic", "crosscheck": "physics.crosscheck", "BatchSimulator": "physics.batch",
     "fly": "scenarios.flight", "get_scenario": "scenarios.registry", "scenario_names": "scenarios.registry",
+    "from_px4": "interop.px4",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -6,6 +6,7 @@
     mjrotor mjcf h6 -o h6.xml       # the MuJoCo model                    (python -m mjrotor.mjcf)
     mjrotor sweep SPEC.yaml         # grids of runs, resumable            (python -m mjrotor.sweep)
     mjrotor schema airframe         # the JSON Schema of an input format
+    mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -28,8 +29,9 @@ from .exits import EPILOG, EXIT_BAD_INPUT, run_command
 @dataclass(frozen=True)
 class Command:
     name: str
-    module: str  # a module of mjrotor.cli with ``main(argv, prog) -> int``
+    module: str  # a module of mjrotor.cli with ``main(argv, prog) -> int`` (or ``entry``)
     help: str
+    entry: str = "main"
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -39,6 +41,8 @@ COMMANDS: tuple[Command, ...] = (
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
     Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference"),
+    Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
+    Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
 )
 
 
@@ -70,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _dispatch(args: argparse.Namespace) -> int:
     command = next(c for c in COMMANDS if c.name == args.command)
     module = importlib.import_module(f"{__package__}.{command.module}")
-    return int(module.main(args.args, prog=f"mjrotor {command.name}"))
+    return int(getattr(module, command.entry)(args.args, prog=f"mjrotor {command.name}"))
 
 
 if __name__ == "__main__":
