@@ -31,8 +31,10 @@ _EXPORTS = {
     "AirframeError": "util.errors", "InputError": "util.errors", "MjrotorError": "util.errors",
     "SimulationError": "util.errors",
     "build_model": "model.mjcf", "to_mjcf": "model.mjcf",
-    "Simulator": "physics.simulator", "VehicleState": "physics.state", "Trajectory": "physics.trajectory",
-    "AnalyticModel": "physics.analytic", "crosscheck": "physics.crosscheck", "BatchSimulator": "physics.batch",
+    "Simulator": "physics.engine", "VehicleState": "physics.state", "Trajectory": "physics.trajectory",
+    "AnalyticModel": "physics.analytic", "crosscheck": "physics.crosscheck", "BatchSimulator": "physics.engine",
+    "Wind": "physics.wind", "Dryden": "physics.wind", "Effects": "physics.forcemodel",
+    "from_rotorpy": "interop.rotorpy",
     "fly": "scenarios.flight", "get_scenario": "scenarios.registry", "scenario_names": "scenarios.registry",
     "from_px4": "interop.px4",
 }

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 import mjrotor
-from mjrotor.physics.simulator import Simulator
+from mjrotor.physics.engine import Simulator
 from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios import hover_start
 from mjrotor.scenarios.flight import fly
@@ -40,9 +40,14 @@ def bench(af: mjrotor.Airframe, seconds: float, repeat: int) -> dict:
     init = hover_start(af)
     hover = mjrotor.hover_allocation(af).omega2
 
-    def bare():
-        m, d = sim.model, sim.data
-        sim.set_state(init)
+    m = sim.model
+    d = mujoco.MjData(m)
+
+    def bare():  # the same model, stepped by a bare mj_step loop (mjrotor's callbacks still on)
+        mujoco.mj_resetData(m, d)
+        d.qpos[:3] = init.position
+        d.qpos[3:7] = init.quaternion
+        d.act[:] = np.sqrt(hover)
         d.ctrl[:] = hover
         for _ in range(n):
             mujoco.mj_step(m, d)

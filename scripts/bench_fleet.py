@@ -6,10 +6,10 @@ other in this process:
 
 * ``bare``: the bare batched MuJoCo rollout of the same model at the same rate (``mujoco.rollout``
   with hover commands, one MjData per core) — the baseline;
-* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.physics.batch.BatchSimulator`:
-  cascaded controller and saturating allocator vectorised over B, gyroscopic torque per step);
+* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.physics.engine.BatchSimulator`:
+  cascaded controller and saturating allocator vectorised over B, the force model at every stage);
 * ``analytic``: the same controller on mjrotor's batched numpy Newton-Euler model
-  (:meth:`mjrotor.physics.analytic.AnalyticModel.fly`, explicit Euler or RK4 to match the rate set);
+  (:meth:`mjrotor.physics.analytic.AnalyticModel.run`, explicit Euler or RK4 to match the rate set);
 * ``crazyflow``: crazyflow 0.4's own hover (JAX, its Crazyflie, Mellinger state controller at
   100 Hz, explicit Euler at 500 Hz), when a Python with crazyflow is given by
   ``--crazyflow-python`` or ``$MJROTOR_CRAZYFLOW_PYTHON`` (``pip install crazyflow`` in its own
@@ -38,7 +38,8 @@ from mujoco import rollout
 import mjrotor
 from mjrotor.control import CascadeController, Hold
 from mjrotor.physics.analytic import AnalyticModel
-from mjrotor.physics.batch import BatchSimulator
+from mjrotor.physics.engine import BatchSimulator
+from mjrotor.physics.forcemodel import Effects
 from mjrotor.scenarios import hover_start
 
 RATE_SETS = {  # physics integrator and step, controller period
@@ -95,22 +96,22 @@ def mujoco_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
         result["traj"] = sim.run(ctrl, duration, init, record_every=None)
 
     seconds = timed(go)
-    final_z = result["traj"].qpos[:, -1, 2]
+    final_z = result["traj"].position[:, -1, 2]
     return B * n / seconds, float(np.max(np.abs(final_z - 1.0)))
 
 
 def analytic_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
     model = AnalyticModel(af, rates["timestep"], integrator=rates["integrator"],
-                          gyroscopic=rates.get("gyroscopic", True))
+                          effects=Effects(gyroscopic=rates.get("gyroscopic", True)))
     ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=rates["control_period"])
     init = hover_start(af)
     result = {}
 
     def go():
-        result["y"], _ = model.fly(ctrl, n * rates["timestep"], init, n_vehicles=B)
+        result["traj"] = model.run(ctrl, n * rates["timestep"], init, n_vehicles=B, record_every=None)
 
     seconds = timed(go)
-    return B * n / seconds, float(np.max(np.abs(result["y"][:, 2] - 1.0)))
+    return B * n / seconds, float(np.max(np.abs(result["traj"].position[:, -1, 2] - 1.0)))
 
 
 def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
@@ -125,17 +126,17 @@ def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
 
 MEMORY_PROBE = """
 import os, sys, mjrotor
-from mjrotor.physics.batch import BatchSimulator
+from mjrotor.physics.engine import BatchSimulator
 from mjrotor.scenarios import hover_start
 def rss():
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 af = mjrotor.load_airframe(sys.argv[1])
-BatchSimulator(af, 1).batch.step()  # libraries and thread pool loaded
+BatchSimulator(af, 1)._batch.step()  # libraries and thread pool loaded
 r0 = rss()
 sim = BatchSimulator(af, 1024)
 sim.set_state(hover_start(af))
-sim.batch.step()
+sim._batch.step()
 print((rss() - r0) / 1024)
 """
 

@@ -2,11 +2,10 @@
 
 1. runs/s of one sweep with ``--jobs 2`` against ``--jobs 1`` (end to end: expansion, workers,
    analyses, flights, metrics, cross-checks, result parts and the table; target >= 1.7x on two cores);
-2. world-steps/s of the sweep's batched open-loop path (``mujoco.rollout`` over the group's models,
-   with its own set-up and trajectories) against a bare ``mujoco.rollout`` call on the same models,
-   initial states and controls, at the same thread count (target >= 0.8x); and the same for the
-   ``mujoco.batch`` path (rotor inertia J_TP > 0, gyroscopic torque each step), whose bare
-   reference is again ``mujoco.rollout`` on the same models (which cannot apply that torque).
+2. world-steps/s of the sweep's batched open-loop path (the engine's ``mujoco.batch`` over the
+   group's models, the force model at every stage, with its own set-up and trajectories) against a
+   bare ``mujoco.rollout`` call on the same models, initial states and controls, at the same thread
+   count, with no callbacks (target >= 0.8x).
 
     python scripts/bench_sweep.py [--runs 192] [--duration 1.0] [--vehicles 64] [--steps 2000] [--json]
 
@@ -29,10 +28,11 @@ import yaml
 from mujoco import rollout
 
 from mjrotor.model.airframe import load_airframe, parse_airframe
-from mjrotor.physics.simulator import CONTROL_SPEC, Simulator
+from mjrotor.physics import native
+from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios import get_scenario
 from mjrotor.sweep import run_sweep
-from mjrotor.sweep.grouping import fly_batch_group, fly_rollout_group
+from mjrotor.sweep.grouping import fly_batch_group
 from mjrotor.sweep.worker import perturb_state
 
 
@@ -124,17 +124,21 @@ def group(vehicles: int, steps: int, rotor_inertia: float):
 
 
 def bare_rollout_inputs(airframes, setups, durations):
-    """Models, initial states and controls exactly as the sweep's path builds them."""
+    """The engine's own models, initial states and per-step controls (commands and disturbance)."""
     sims = {id(a): Simulator(a) for a in airframes}
     models, inits, controls = [], [], []
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     for af, setup, dur in zip(airframes, setups, durations, strict=True):
         sim = sims[id(af)]
         n = int(round(dur / sim.dt))
-        sim.set_state(setup.initial)
+        d = mujoco.MjData(sim.model)
+        d.qpos[:3] = setup.initial.position
+        d.qpos[3:7] = setup.initial.quaternion
+        d.qvel[3:6] = setup.initial.omega_body
+        d.act[:] = np.sqrt(setup.initial.rotor_omega2)
         init = np.empty(mujoco.mj_stateSize(sim.model, full))
-        mujoco.mj_getState(sim.model, sim.data, init, full)
-        ctrl = np.clip(setup.commands.per_step(n, sim.dt), 0.0, sim.omega2_max)
+        mujoco.mj_getState(sim.model, d, init, full)
+        ctrl = np.clip(setup.commands.per_step(n, sim.dt), 0.0, sim.omega2_max[0])
         dist = setup.disturbance.sample(setup.initial.time + np.arange(n) * sim.dt)
         models.append(sim.model)
         inits.append(init)
@@ -147,23 +151,28 @@ def bench_batched(vehicles: int, steps: int, repeat: int) -> dict:
 
 
 def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> dict:
+    """The sweep's batch path (the engine, every term of the force model at every stage) against a
+    bare mujoco.rollout of the same models with no callbacks (which cannot apply those terms)."""
     world_steps = vehicles * steps
-    afs, setups, durs = group(vehicles, steps, 0.0)
+    afs, setups, durs = group(vehicles, steps, 5.0e-6)
     models, inits, controls = bare_rollout_inputs(afs, setups, durs)
     datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
-    afs_j, setups_j, durs_j = group(vehicles, steps, 5.0e-6)
-    bare, path, batch = best_of(
-        repeat,
-        lambda: rollout.rollout(models, datas, inits, controls, control_spec=CONTROL_SPEC),
-        lambda: fly_rollout_group(afs, setups, durs, [{}] * vehicles, nthread),
-        lambda: fly_batch_group(afs_j, setups_j, durs_j, [{}] * vehicles, nthread),
+    spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+
+    def bare():
+        native.uninstall()
+        try:
+            rollout.rollout(models, datas, inits, controls, control_spec=spec)
+        finally:
+            native.install()
+
+    bare_s, batch = best_of(
+        repeat, bare, lambda: fly_batch_group(afs, setups, durs, [{}] * vehicles, nthread),
     )
     return {
-        "bare_rollout_world_steps_s": world_steps / bare,
-        "sweep_rollout_path_world_steps_s": world_steps / path,
-        "ratio_rollout_path_vs_bare": bare / path,
+        "bare_rollout_world_steps_s": world_steps / bare_s,
         "sweep_batch_path_world_steps_s": world_steps / batch,
-        "ratio_batch_path_vs_bare": bare / batch,
+        "ratio_batch_path_vs_bare": bare_s / batch,
     }
 
 
@@ -195,11 +204,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     for key, b in result["batched_open_loop"].items():
         print(
-            f"batched open loop, {args.vehicles} x {args.steps} steps, {key}: bare mujoco.rollout "
-            f"{b['bare_rollout_world_steps_s'] / 1e3:.0f}k world-steps/s; sweep rollout path "
-            f"{b['sweep_rollout_path_world_steps_s'] / 1e3:.0f}k ({b['ratio_rollout_path_vs_bare']:.2f}x, "
-            f"target >= 0.8x); mujoco.batch path with J_TP > 0 {b['sweep_batch_path_world_steps_s'] / 1e3:.0f}k "
-            f"({b['ratio_batch_path_vs_bare']:.2f}x)"
+            f"batched open loop, {args.vehicles} x {args.steps} steps, {key}: bare mujoco.rollout (no force "
+            f"model) {b['bare_rollout_world_steps_s'] / 1e3:.0f}k world-steps/s; the sweep's batch path "
+            f"{b['sweep_batch_path_world_steps_s'] / 1e3:.0f}k ({b['ratio_batch_path_vs_bare']:.2f}x, target >= 0.8x)"
         )
     return 0
 

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 import mjrotor
-from mjrotor.physics.batch import BatchSimulator
 from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.disturbance import Disturbance
-from mjrotor.physics.simulator import Simulator
+from mjrotor.physics.engine import BatchSimulator, Simulator
 from mjrotor.physics.state import VehicleState
 from mjrotor.util.errors import InputError
 
@@ -64,7 +63,7 @@ def test_batched_policy_gets_batched_state():
     init = VehicleState.at_rest(6, rotor_omega2=hover)
     bt = BatchSimulator(af, 3).run(Hold(), 0.1, init)
     assert seen[0] == (3, 3) and len(seen) == 50
-    assert np.max(np.abs(bt.qpos[:, :, :3] - bt.qpos[:, :1, :3])) < 1e-9
+    assert np.max(np.abs(bt.position - bt.position[:, :1])) < 1e-9
 
 
 def test_mixed_rotor_counts_rejected():
@@ -74,7 +73,7 @@ def test_mixed_rotor_counts_rejected():
 
 def test_closed_loop_batch_equals_single_runs():
     from mjrotor.control import CascadeController, Hold
-    from mjrotor.physics.batch import GroupedPolicy
+    from mjrotor.physics.commands import GroupedPolicy
 
     afs = varied("h6", 3)
     B = len(afs)
@@ -107,13 +106,17 @@ def test_analytic_fleet_batch_equals_single():
     init = VehicleState(np.array([0.0, 0.0, 1.0]) + 0.1 * rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)),
                         np.zeros((B, 3)), 0.2 * rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
     target = Hold((0.0, 0.0, 1.2))
-    yb, _ = model.fly(CascadeController(af, target), 1.0, init)
+    # each vehicle its own (one-vehicle) controller: the batch and the single runs get the same
+    # commands, so this compares the analytic model's batched arithmetic with its one-vehicle one
+    from mjrotor.physics.commands import GroupedPolicy
+
+    policy = GroupedPolicy([CascadeController(af, target) for _ in range(B)], [[i] for i in range(B)], B, 8)
+    yb = model.run(policy, 1.0, init)
     for i in range(B):
-        one = VehicleState(init.position[i], init.quaternion[i], init.velocity[i], init.omega_body[i],
-                           init.rotor_omega2[i])
-        y1, _ = model.fly(CascadeController(af, target), 1.0, one)
-        assert np.max(np.abs(yb[i, :12] - y1[0, :12])) < 1e-12
-        assert np.max(np.abs(yb[i, 12:] - y1[0, 12:]) / hover) < 1e-12
+        y1 = model.run(CascadeController(af, target), 1.0, init[i])
+        assert np.max(np.abs(yb.vehicle(i).position - y1.position)) < 1e-12
+        assert np.max(np.abs(yb.vehicle(i).euler - y1.euler)) < 1e-12
+        assert np.max(np.abs(yb.vehicle(i).omega**2 - y1.omega**2) / hover) < 1e-12
 
 
 def test_closed_loop_batch_without_step_forces_steps_whole_ticks():
@@ -127,7 +130,6 @@ def test_closed_loop_batch_without_step_forces_steps_whole_ticks():
     init = VehicleState.at_rest(8, position=(0.2, 0.0, 0.8), omega_body=(0.3, 0.0, -0.2), rotor_omega2=hover)
     target = Hold((0.0, 0.0, 1.0))
     sim = BatchSimulator(af, 2)
-    assert not sim.gyroscopic
     batch = sim.run(CascadeController(af, target), 1.0, init, record_every=2)
     single = Simulator(af).run(CascadeController(af, target), 1.0, init)
     mine = batch.vehicle(1)

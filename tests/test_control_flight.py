@@ -11,7 +11,8 @@ from conftest import ROOT, SHIPPED
 import mjrotor
 from mjrotor.control import CascadeController, Hold
 from mjrotor.control.allocator import TPSI
-from mjrotor.physics.simulator import Simulator
+from mjrotor.model.mjcf import MOTOR_OFF
+from mjrotor.physics.engine import BatchSimulator, Simulator
 from mjrotor.scenarios import default_scenario_name, hover_start
 from mjrotor.scenarios.flight import fly
 from mjrotor.util.errors import ControlError
@@ -58,10 +59,16 @@ def test_survives_single_motor_failure(name):
     # the controller was told (its allocation rebuilt without the rotor) after the detection delay
     assert r.setup.info["controller"].allocator.failed == (af.n_rotors - 1,)
     assert r.setup.commands.detect_time == pytest.approx(0.55)
-    # the failure happened in the plant: the rotor's command is 0 from the failure on
-    after = r.trajectory.time >= 0.5
-    assert np.all(r.trajectory.omega_cmd[after, -1] == 0.0)
-    assert r.trajectory.omega[-1, -1] < 0.01 * r.trajectory.omega[0, -1]
+    # the failure happened in the plant: the rotor's motor is off from the failure on, and the rotor
+    # free-wheels against its own drag: J w_dot = -d w^2, so w(t) = w_f / (1 + (d/J) w_f (t - t_f))
+    tr = r.trajectory
+    after = tr.time >= 0.5 - 1e-9
+    assert np.all(tr.omega_cmd[after, -1] == MOTOR_OFF)
+    i0 = int(np.argmax(after))
+    w_f, t_f = tr.omega[i0, -1], tr.time[i0]
+    k = af.d[-1] / af.rotor_inertias[-1]
+    expected = w_f / (1.0 + k * w_f * (tr.time[after] - t_f))
+    np.testing.assert_allclose(tr.omega[after, -1], expected, rtol=1e-6)
 
 
 @pytest.mark.parametrize("name", ["h6", "o8", "x8"])
@@ -182,7 +189,6 @@ def test_tilt_metric_matches_euler_for_a_pure_roll():
 
 
 def test_batched_closed_loop_equals_single_runs():
-    from mjrotor.physics.batch import BatchSimulator
     from mjrotor.physics.state import VehicleState
 
     af = mjrotor.load_airframe("h6")

@@ -8,14 +8,16 @@ from conftest import FLAT, SHIPPED
 
 import mjrotor
 from mjrotor.physics.analytic import AnalyticModel
+from mjrotor.physics.checks import Bounds
 from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.crosscheck import CrossCheck, analytic_replay, crosscheck
-from mjrotor.physics.simulator import Bounds, Simulator
+from mjrotor.physics.engine import BatchSimulator, Simulator
+from mjrotor.physics.forcemodel import Effects
 from mjrotor.physics.state import VehicleState
 from mjrotor.physics.trajectory import Trajectory
-from mjrotor.scenarios import hover_start
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.open_loop import climb_prediction, torque_command
+from mjrotor.scenarios.registry import hover_start
 from mjrotor.util.constants import GRAVITY
 from mjrotor.util.errors import SimulationError
 
@@ -46,8 +48,9 @@ def test_climb_max_without_lag_closed_form():
     assert np.allclose(r.trajectory.position[:, :2], 0.0, atol=1e-12)
 
 
-def test_climb_max_with_lag_exact_solution():
-    af = mjrotor.load_airframe("h6")
+@pytest.mark.parametrize("motor_model", ["omega", "omega2"])
+def test_climb_max_with_lag_exact_solution(motor_model):
+    af = airframe_with("h6", motor_model=motor_model)
     assert af.time_constants[0] == 0.02
     r = fly(af, "climb_max", duration=1.0, with_crosscheck=False)
     t = r.trajectory.time - r.trajectory.time[0]
@@ -58,6 +61,12 @@ def test_climb_max_with_lag_exact_solution():
     # the lag matters: the no-lag formula is off by far more than that
     no_lag = 0.5 * (float(np.sum(af.b * af.omega_max**2)) / af.mass - GRAVITY) * t[-1] ** 2
     assert abs(dz[-1] - no_lag) / no_lag > 1e-2
+
+
+def test_the_two_motor_models_climb_differently():
+    lag_w = climb_prediction(airframe_with("h6", motor_model="omega"), np.array([0.1]))[0]
+    lag_w2 = climb_prediction(airframe_with("h6", motor_model="omega2"), np.array([0.1]))[0]
+    assert abs(lag_w - lag_w2) / lag_w2 > 1e-3
 
 
 @pytest.mark.parametrize("name", ["x4", "h6", "x8"])
@@ -122,7 +131,7 @@ def test_crosscheck_aggressive_manoeuvre(name):
     assert cc.max_position_error_m < 1e-6
     assert cc.max_attitude_error_rad < 1e-6
     # a wrong model is caught: the analytic model without the gyroscopic term disagrees
-    wrong = CrossCheck.compare(tr, analytic_replay(af, tr, gyroscopic=False))
+    wrong = CrossCheck.compare(tr, analytic_replay(af, tr, effects=Effects(gyroscopic=False)))
     assert wrong.max_attitude_error_rad > 100 * max(cc.max_attitude_error_rad, 1e-12)
 
 
@@ -137,18 +146,6 @@ def test_euler_is_first_order():
     ratio = errors[0] / errors[1]
     assert errors[1] > 1e-6  # first order: clearly worse than RK4
     assert 1.8 < ratio < 2.2
-
-
-def test_rollout_path_equals_step_loop():
-    af = airframe_with("o8", rotor_inertia=0.0)
-    sim = Simulator(af)
-    assert not sim.needs_step_loop
-    fast = aggressive_run(af)  # one mujoco.rollout call
-    commands, init = aggressive_inputs(af)
-    sim.set_state(init)
-    ctrl = commands.per_step(2000, sim.dt)
-    loop_states = sim._loop(2000, ctrl, np.zeros((2000, 6)), None, 1)  # the general loop, forced
-    assert np.array_equal(loop_states[:, 1:8], np.c_[fast.position, fast.quaternion])
 
 
 def test_trajectory_npz_roundtrip(tmp_path):
@@ -233,7 +230,6 @@ def test_closed_loop_whole_ticks_equal_step_by_step():
 @pytest.mark.parametrize("gust", [False, True])
 def test_body_drag_with_gyroscopic_torque(name, gust):
     """Drag, gyroscopic torque and (optionally) a disturbance together: MuJoCo = analytic = batch."""
-    from mjrotor.physics.batch import BatchSimulator
     from mjrotor.physics.disturbance import Disturbance
 
     spec = copy.deepcopy(mjrotor.load_airframe(name).spec)
@@ -246,7 +242,7 @@ def test_body_drag_with_gyroscopic_torque(name, gust):
     assert tr.meta["gyroscopic"] and np.linalg.norm(tr.velocity, axis=1).max() > 0.3
     cc = crosscheck(af, tr)
     assert cc.max_position_error_m < 1e-8 and cc.max_attitude_error_rad < 1e-8
-    no_drag = CrossCheck.compare(tr, analytic_replay(af, tr, drag=False))
+    no_drag = CrossCheck.compare(tr, analytic_replay(af, tr, effects=Effects(body_drag=False)))
     assert no_drag.max_position_error_m > 1e-4  # the drag really acts, and the check sees it
     bt = BatchSimulator(af, 1).run(commands, 1.0, init, dist).vehicle(0)
     assert np.max(np.abs(bt.position - tr.position)) < 1e-12

@@ -158,21 +158,14 @@ def test_batched_groups_match_single_runs(tmp_path):
         "scenarios: [{name: gust, duration: 0.3}, {name: step_roll, duration: 0.3}]\n"
     )
     points = expand(load_sweep(spec))
-    roll = [p for p in points if p.backend == "rollout"]
-    batch = [p for p in points if p.backend == "batch"]
-    assert len(roll) == len(batch) == 6  # J_TP = 0: one mujoco.rollout; J_TP > 0: mujoco.batch
-    # mujoco.rollout over several models gives exactly the Simulator's own single rollout
-    singles = _rows(roll, "single", 1)
-    assert _rows(roll, "rollout", 6) == [{**r, "sim_path": "rollout"} for r in singles]
+    assert {p.backend for p in points} == {"batch"} and len(points) == 12  # one engine for every point
     # a batch's results do not depend on its companions, so chunking and resuming are free
-    gust = [p for p in batch if p.scenario == "gust"]
+    gust = [p for p in points if p.scenario == "gust"]
     assert _rows(gust, "batch", 3) == _rows(gust, "batch", 1)
-    # and agree with single runs to rounding (MuJoCo accumulates time, a batch computes t0 + k dt)
-    for b, s in zip(_rows(batch, "batch", 3), _rows(batch, "single", 1), strict=True):
+    # and equal single runs bit for bit (a single run is a batch of one)
+    for b, s in zip(_rows(points, "batch", 6), _rows(points, "single", 1), strict=True):
         assert b["sim_path"] == "batch" and s["sim_path"] == "single"
-        for k, v in b.items():
-            if isinstance(v, float) and k.startswith("metric."):
-                assert np.isclose(v, s[k], rtol=1e-9, atol=1e-12), k
+        assert {k: v for k, v in b.items() if k != "sim_path"} == {k: v for k, v in s.items() if k != "sim_path"}
 
 
 def test_closed_loop_points_fly_as_one_batch(tmp_path):

@@ -28,7 +28,6 @@ import numpy as np
 from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
-from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
@@ -220,20 +219,17 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             params=params,
             integrator=options.integrator,
             timestep=options.timestep,
-            with_crosscheck=False,
+            with_crosscheck=options.crosscheck,
+            keep_analytic=options.crosscheck and options.record,
             progress=bar,
         )
     traj = result.trajectory
-    timings["simulation"] = result.wall_time_s
-
-    analytic = None
+    timings["simulation"] = result.sim_wall_time_s
+    analytic = result.analytic
     crosscheck = None
-    if options.crosscheck:
-        t0 = time.perf_counter()
-        with progress_bar("cross-check", airframe, options) as bar:
-            analytic = analytic_replay(airframe, traj, progress=bar)
-        crosscheck = CrossCheck.compare(traj, analytic).as_dict()
-        timings["crosscheck"] = time.perf_counter() - t0
+    if result.crosscheck is not None:
+        crosscheck = result.crosscheck.as_dict()
+        timings["crosscheck"] = result.crosscheck_wall_time_s
 
     figures = airframe_figures(airframe)
 

@@ -1,9 +1,10 @@
 """A rotor failure, injected honestly into a closed-loop run.
 
 :class:`RotorFailure` wraps the controller as the policy the simulator calls. From ``time`` on,
-the failed rotor's command is forced to 0 *after* the controller has spoken (the plant side:
-the recorded commands, which the cross-check replays, carry the 0; the rotor's speed then
-decays with its motor lag). At ``time + detect_delay`` the controller is told, as failure
+the failed rotor's motor is switched off *after* the controller has spoken (command MOTOR_OFF: the
+plant side; the recorded commands, which the cross-check replays, carry it): a motor on w then
+gives no torque and the rotor free-wheels down against its own drag (the paper's motor on w^2
+decays with its lag). At ``time + detect_delay`` the controller is told, as failure
 detection would tell it, and rebuilds its allocation without that column
 (:meth:`~mjrotor.control.position_cascade.CascadeController.fail_rotor`).
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.mjcf import MOTOR_OFF
 from ..physics.state import VehicleState
 from .position_cascade import CascadeController
 
@@ -35,5 +37,5 @@ class RotorFailure:
             self.detected = True
         out = self.controller(t, state)
         if t >= self.time - TICK_TOLERANCE:
-            out[..., self.rotor] = 0.0
+            out[..., self.rotor] = MOTOR_OFF
         return out

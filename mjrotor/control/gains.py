@@ -73,7 +73,7 @@ class Gains:
     virtual_lag: float  # s, tau_v: the lag the rotors follow under overdrive
     design_lag: float  # s, tau_v + T/2
     bandwidth: float  # rad/s, lambda
-    overdrive: np.ndarray  # (N,) k_i = (1 - exp(-T/tau_v)) / (1 - exp(-T/tau_i))
+    overdrive: np.ndarray  # (N,) k_i = (1 - exp(-T/tau_v)) / (1 - exp(-T/tau_i)), spinning up
     pos_xy: float  # 1/s
     vel_xy: float  # 1/s
     pos_z: float  # 1/s
@@ -89,6 +89,8 @@ class Gains:
     ang_acc_max: np.ndarray  # (3,) rad/s^2 reachable at hover about each body axis
     rate_max: np.ndarray  # (3,) rad/s
     thrust_to_weight: float
+    overdrive_down: np.ndarray  # (N,) the same with the spin-down time constants
+    lag_on_omega: bool  # the motor lags w (compensate in w), not w^2 (the paper's motor)
 
     def describe(self) -> str:
         return (
@@ -151,12 +153,22 @@ def derive_gains(
             f"{airframe.name}: max thrust {max_thrust:.3f} N is {ratio:.2f} x its weight; closed-loop flight needs "
             f"more than {1.0 / THRUST_RESERVE:.2f} x (a thrust reserve for attitude control)"
         )
-    taus = airframe.time_constants
-    tau_m = float(np.max(taus))
+    # the motors' time constants: spin-up and spin-down for the motor on w, one for the paper's on w^2
+    lag_on_omega = airframe.motor_model == "omega"
+    if lag_on_omega:
+        up = np.array([r.propulsion.tau_up for r in airframe.rotors])
+        down = np.array([r.propulsion.tau_down for r in airframe.rotors])
+    else:
+        up = down = airframe.time_constants
+    tau_m = float(max(np.max(up), np.max(down)))
     tau_v = max(tau_m / max_overdrive, min_lag_periods * T)
     beta_v = -math.expm1(-T / tau_v)
-    beta = np.where(taus > 0, -np.expm1(-T / np.where(taus > 0, taus, 1.0)), 1.0)
-    overdrive = beta_v / beta
+
+    def overdrive_for(taus: np.ndarray) -> np.ndarray:
+        beta = np.where(taus > 0, -np.expm1(-T / np.where(taus > 0, taus, 1.0)), 1.0)
+        return beta_v / beta
+
+    overdrive = overdrive_for(up)
     design_lag = tau_v + 0.5 * T
     lam = 1.0 / (5.0 * design_lag)
     k_rate, k_att, k_vel, k_pos = cascade_gains(design_lag, 4, lam)
@@ -186,4 +198,6 @@ def derive_gains(
         ang_acc_max=margin / inertia,
         rate_max=np.array(rate_cap, dtype=float),
         thrust_to_weight=ratio,
+        overdrive_down=overdrive_for(down),
+        lag_on_omega=lag_on_omega,
     )

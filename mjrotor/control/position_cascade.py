@@ -18,11 +18,21 @@ call, no loop over vehicles); see :mod:`mjrotor.control.ops`. Each control perio
 6. [Fx Fy Fz Tphi Ttheta Tpsi] -> Omega_des in [0, w_max^2] by the saturating allocator
    (eq. 20 with limits; yaw gives way first);
 7. motor-lag compensation: Omega_cmd = Omega_act + k (Omega_des - Omega_act), clipped to
-   [0, w_max^2], Omega_act the measured (lagged) rotor speeds, so every rotor follows Omega_des
+   [0, w_max^2], Omega_act the measured (lagged) rotor speeds (for the motor on w, the same in w:
+   w_cmd = w_act + k (w_des - w_act), k from the spin-up or spin-down constant), so every rotor follows Omega_des
    with the virtual lag tau_v the gains were designed for (:mod:`mjrotor.control.gains`); a
    rotor asked to change faster than its motor can simply gets its limit command (0 or w_max^2),
    which is the fastest it can go. (Treating that rate limit as a hard box for the allocator
    was tried: it made the allocator raise thrust to honour it, and lost height and yaw.)
+8. motor on w with rotor inertia: a rotor spun up or down pushes the body back with
+   P_i J_i w_dot_i a_i, and with the lag compensation's rates that reaction dwarfs the change in
+   drag torque (about 40x on h6), so the yaw the allocation asked for is not what the body gets.
+   On a flat frame the command gets the least change (minimum norm) that makes the yaw torque of
+   the coming tick, sum_i P_i (d_i w_i^2 + J_i (w_cmd,i - w_i) / tau_i), the allocation's
+   sum_i P_i d_i Omega_des,i while leaving thrust, roll and pitch torque unchanged to first order
+   (scaled back where a rotor would leave [0, w_max]). A tilted frame's yaw comes mostly from its
+   tilted thrust, whose lag step 7 handles; there the reaction stays a disturbance the rate loop
+   rejects (moving the command to cancel it in all three axes was tried: it upset the thrust).
 
 The controller sees only :class:`~mjrotor.physics.state.VehicleState`. It is a closed-loop policy for
 :meth:`mjrotor.physics.simulator.Simulator.run`: ``period`` and ``__call__(t, state) -> Omega``.
@@ -38,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.cas import cas_matrix
+from ..model.cas import cas_columns, cas_matrix
 from ..physics.state import VehicleState
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
@@ -48,7 +58,44 @@ from .ops import SCALAR, VECTOR, SqrtLaw
 from .reference import Hold, Reference, ReferenceSample
 
 EPS = 1e-12
+# an allocated Omega below this fraction of w_max^2 is the allocator's rounding: 0 (its square root
+# would turn rounding noise of 1e-10 rad^2/s^2 into 1e-5 rad/s, and paths that round differently apart)
+ROUNDING = 1e-12
+REGULARISATION = 1e-12  # relative to the trace: the least-norm solve of step 8 with an A of lower rank
 CONTROL_PERIOD = 0.002  # s: 500 Hz
+
+
+def _cholesky4_first_column(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33) -> tuple | None:
+    """The first column of the inverse of a symmetric positive-definite 4 x 4 matrix (upper triangle
+    given), by Cholesky: M^-1 e_1 (None when M is not positive definite)."""
+    if a00 <= 0.0:
+        return None
+    l00 = math.sqrt(a00)
+    l10, l20, l30 = a01 / l00, a02 / l00, a03 / l00
+    d1 = a11 - l10 * l10
+    if d1 <= 0.0:
+        return None
+    l11 = math.sqrt(d1)
+    l21, l31 = (a12 - l20 * l10) / l11, (a13 - l30 * l10) / l11
+    d2 = a22 - l20 * l20 - l21 * l21
+    if d2 <= 0.0:
+        return None
+    l22 = math.sqrt(d2)
+    l32 = (a23 - l30 * l20 - l31 * l21) / l22
+    d3 = a33 - l30 * l30 - l31 * l31 - l32 * l32
+    if d3 <= 0.0:
+        return None
+    l33 = math.sqrt(d3)
+    # L z = e_1, then L^T y = z
+    z0 = 1.0 / l00
+    z1 = -l10 * z0 / l11
+    z2 = -(l20 * z0 + l21 * z1) / l22
+    z3 = -(l30 * z0 + l31 * z1 + l32 * z2) / l33
+    y3 = z3 / l33
+    y2 = (z2 - l32 * y3) / l22
+    y1 = (z1 - l21 * y2 - l31 * y3) / l11
+    y0 = (z0 - l10 * y1 - l20 * y2 - l30 * y3) / l00
+    return y0, y1, y2, y3
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,14 +201,40 @@ class CascadeController:
     def _rebuild_lag(self) -> None:
         act = list(self.allocator.active)
         k = self.gains.overdrive[act]
+        k_down = self.gains.overdrive_down[act]
         top = self.allocator.box_max
         self._act = act
         self._k = k
+        self._k_down = k_down
         self._top = top
-        self._lag_l = [(i, float(a), float(t)) for i, a, t in zip(act, k, top, strict=True)]
+        self._w_top = np.sqrt(top)
+        self._omega = self.gains.lag_on_omega
+        self._lag_l = [(i, float(a), float(b), float(t)) for i, a, b, t in zip(act, k, k_down, top, strict=True)]
+        # failed rotors (switched off): the wrench they still give per w_i^2 while they spin down; on w,
+        # a free-wheeling rotor's drag torque is not passed to the body (b a_i and b r_i x a_i only)
+        af = self.airframe
+        self._dead = list(self.allocator.failed)
+        drag = np.zeros(af.n_rotors) if self._omega else af.d
+        thrust = cas_columns(af.positions, af.axes, af.spins, af.b, drag)  # (6, N)
+        self._dead_cols = thrust[:, self._dead]
+        self._dead_l = [(i, [float(x) for x in thrust[:, i]]) for i in self._dead]
+        # the yaw reaction of the motors on w (step 8): P_i J_i a_i,z, P_i d_i a_i,z, 1/tau up and down
+        yaw_j = af.spins * af.rotor_inertias * af.axes[:, 2]
+        flat = bool(np.all(af.axes[act, :2] == 0.0))
+        self._react = self._omega and flat and bool(np.any(yaw_j[act]))
+        if self._react:
+            props = [af.rotors[i].propulsion for i in act]
+            self._rj = yaw_j[act]
+            self._rd = (af.spins * af.d * af.axes[:, 2])[act]
+            self._thrust_rows = self.gamma[2:5][:, act]  # Fz, Tphi, Ttheta per w_i^2
+            self._r_up = np.array([1.0 / p.tau_up for p in props])
+            self._r_down = np.array([1.0 / p.tau_down for p in props])
+            self._rj_l, self._rd_l = self._rj.tolist(), self._rd.tolist()
+            self._r_up_l, self._r_down_l = self._r_up.tolist(), self._r_down.tolist()
+            self._thrust_rows_l = self._thrust_rows.tolist()
+            self._w_top_l = np.sqrt(top).tolist()
         self._lo_l = [0.0] * len(act)
         self._hi_l = [float(t) for t in top]
-        self._k_l = [float(x) for x in k]
         self._all_active = len(act) == self.n_rotors
 
     # -- the policy -----------------------------------------------------------------------------
@@ -193,13 +266,27 @@ class CascadeController:
         if yaw != self._yaw:  # cos/sin of the reference yaw, cached while it holds
             self._yaw, self._cy, self._sy = yaw, math.cos(yaw), math.sin(yaw)
         u = self._core(SCALAR, s, ref, self._cy, self._sy, hx, hy, hz)
+        for i, col in self._dead_l:  # a failed rotor still spins down: its thrust is not the allocation's
+            o = oa[i] if oa[i] > 0.0 else 0.0
+            u = [x - c * o for x, c in zip(u, col, strict=True)]
         des = self.allocator.allocate_list(u, self._lo_l, self._hi_l)
         self.last_u, self.last_omega2_des = u, des
-        if self._all_active:
-            cmd = [a + k * (d - a) for a, k, d in zip(oa, self._k_l, des, strict=True)]
-            return np.array([0.0 if v < 0.0 else (t if v > t else v) for v, t in zip(cmd, self._hi_l, strict=True)])
         out = [0.0] * self.n_rotors
-        for (i, k, top), d in zip(self._lag_l, des, strict=True):
+        if self._omega:  # the motor lags w: lead in w
+            wc = [0.0] * len(des)
+            wa = [0.0] * len(des)
+            for j, ((i, k_up, k_down, top), d) in enumerate(zip(self._lag_l, des, strict=True)):
+                a = sqrt(oa[i] if oa[i] > 0.0 else 0.0)
+                w = sqrt(d if d > ROUNDING * top else 0.0)
+                wa[j], wc[j] = a, a + (k_up if w >= a else k_down) * (w - a)
+            if self._react:  # step 8
+                wc = self._reaction_feedforward_one(wa, wc, des)
+            for j, (i, _, _, top) in enumerate(self._lag_l):
+                v = wc[j]
+                v = 0.0 if v < 0.0 else v * v
+                out[i] = top if v > top else v
+            return np.array(out)
+        for (i, k, _, top), d in zip(self._lag_l, des, strict=True):
             a = oa[i]
             v = a + k * (d - a)
             out[i] = 0.0 if v < 0.0 else (top if v > top else v)
@@ -214,14 +301,89 @@ class CascadeController:
         s = (*pos.T, *q.T, *vel.T, *w.T)
         h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
         u = self._core(VECTOR, s, ref, np.cos(ref.yaw), np.sin(ref.yaw), h[:, 0], h[:, 1], h[:, 2])
+        if self._dead_l:  # a failed rotor still spins down: its thrust is not the allocation's
+            dead = np.maximum(oa[:, self._dead], 0.0) @ self._dead_cols.T  # (B, 6)
+            u = [x - dead[:, k] for k, x in enumerate(u)]
         B = pos.shape[0]
         u_t = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=0)  # (6, B)
         des, _ = self.allocator.allocate_t(u_t)  # (n_active, B)
         a = oa[:, self._act].T
         out = np.zeros((B, self.n_rotors))
-        out[:, self._act] = np.minimum(np.maximum(a + self._k[:, None] * (des - a), 0.0), self._top[:, None]).T
+        if self._omega:  # the motor lags w: lead in w
+            wa = np.sqrt(np.maximum(a, 0.0))
+            wd = np.sqrt(np.where(des > ROUNDING * self._top[:, None], des, 0.0))
+            k = np.where(wd >= wa, self._k[:, None], self._k_down[:, None])
+            wc = wa + k * (wd - wa)
+            if self._react:  # step 8
+                wc = self._reaction_feedforward(wa, wc, des)
+            out[:, self._act] = np.minimum(np.maximum(wc, 0.0) ** 2, self._top[:, None]).T
+        else:
+            out[:, self._act] = np.minimum(np.maximum(a + self._k[:, None] * (des - a), 0.0), self._top[:, None]).T
         self.last_u, self.last_omega2_des = u_t.T, des.T
         return out
+
+    def _reaction_feedforward(self, wa: np.ndarray, wc: np.ndarray, des: np.ndarray) -> np.ndarray:
+        """Step 8 on columns of vehicles (n_active, B): w_cmd moved by the least change that makes the
+        coming tick's yaw torque the allocation's, and leaves thrust, roll and pitch torque unchanged
+        to first order; scaled back where a rotor would leave [0, w_max]."""
+        rate = np.where(wc >= wa, self._r_up[:, None], self._r_down[:, None])
+        jr = self._rj[:, None] * rate  # (n, B): yaw torque per rad/s of command, through the reaction
+        error = self._rd @ des - (self._rd @ (wa * wa) + np.sum(jr * (wc - wa), axis=0))  # (B,)
+        A = np.empty((wa.shape[1], 4, wa.shape[0]))
+        A[:, 0] = jr.T
+        A[:, 1:] = 2.0 * self._thrust_rows[None] * wc.T[:, None, :]  # d(Fz, Tphi, Ttheta)/d w at w_cmd
+        # the minimum-norm delta with A delta = [error, 0, 0, 0]: A^T (A A^T + lambda I)^-1 (lambda a
+        # rounding-sized regularisation, for an A of lower rank)
+        M = A @ np.swapaxes(A, 1, 2)
+        M += REGULARISATION * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(4)
+        rhs = np.zeros((wa.shape[1], 4, 1))
+        rhs[:, 0, 0] = error
+        delta = (np.swapaxes(A, 1, 2) @ np.linalg.solve(M, rhs))[:, :, 0].T  # (n, B)
+        room = np.where(delta > 0.0, np.sqrt(self._top)[:, None] - wc, np.where(delta < 0.0, -wc, np.inf))
+        scale = np.minimum(1.0, np.min(np.where(delta != 0.0, room / np.where(delta != 0.0, delta, 1.0), np.inf),
+                                       axis=0))
+        return wc + np.maximum(scale, 0.0)[None, :] * delta
+
+    def _reaction_feedforward_one(self, wa: list, wc: list, des: list) -> list:
+        """:meth:`_reaction_feedforward` for one vehicle, in Python floats (the same least-norm solve:
+        A A^T accumulated in one pass over the rotors, a 4 x 4 Cholesky)."""
+        g0, g1, g2 = self._thrust_rows_l
+        m00 = m01 = m02 = m03 = m11 = m12 = m13 = m22 = m23 = m33 = 0.0
+        error = 0.0
+        cols = []
+        for j, u, dn, d, o, c, a, f0, f1, f2 in zip(self._rj_l, self._r_up_l, self._r_down_l, self._rd_l, des, wc, wa,
+                                                    g0, g1, g2, strict=True):
+            r0 = j * (u if c >= a else dn)
+            error += d * (o - a * a) - r0 * (c - a)
+            c2 = 2.0 * c
+            r1, r2, r3 = f0 * c2, f1 * c2, f2 * c2
+            cols.append((r0, r1, r2, r3))
+            m00 += r0 * r0
+            m01 += r0 * r1
+            m02 += r0 * r2
+            m03 += r0 * r3
+            m11 += r1 * r1
+            m12 += r1 * r2
+            m13 += r1 * r3
+            m22 += r2 * r2
+            m23 += r2 * r3
+            m33 += r3 * r3
+        lam = REGULARISATION * (m00 + m11 + m22 + m33)
+        y = _cholesky4_first_column(m00 + lam, m01, m02, m03, m11 + lam, m12, m13, m22 + lam, m23, m33 + lam)
+        if y is None:
+            return wc
+        y0, y1, y2, y3 = (error * v for v in y)
+        scale = 1.0
+        delta = []
+        for (r0, r1, r2, r3), c, top in zip(cols, wc, self._w_top_l, strict=True):
+            dlt = r0 * y0 + r1 * y1 + r2 * y2 + r3 * y3
+            delta.append(dlt)
+            if dlt > 0.0:
+                scale = min(scale, (top - c) / dlt)
+            elif dlt < 0.0:
+                scale = min(scale, -c / dlt)
+        scale = max(scale, 0.0)
+        return [c + scale * dlt for c, dlt in zip(wc, delta, strict=True)]
 
     # -- the math, once for both paths ------------------------------------------------------------
     def _core(self, xp, s: tuple, ref: ReferenceSample, cy, sy, hx, hy, hz) -> list:

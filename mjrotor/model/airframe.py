@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -43,6 +44,7 @@ from .schema import (
     SimulationSection,
 )
 from .schema.limits import MIN_ROTOR_SEPARATION_M
+from .schema.propulsion import INHERITED as INHERITED_PROPULSION
 from .schema.propulsion import REQUIRED as REQUIRED_PROPULSION
 
 __all__ = ["INTEGRATORS", "LEVELS", "SPINS"]
@@ -67,13 +69,40 @@ class Propulsion:
     b: float  # thrust coefficient, N s^2 (N per (rad/s)^2)
     d: float  # drag-torque coefficient, N m s^2
     omega_max: float  # rad/s
-    motor_time_constant: float  # s; first-order lag on w^2 (0: none); default in the schema
+    motor_time_constant: float  # s; first-order motor lag (0: none); defaults of all fields: the schema
     rotor_inertia: float  # J_TP, kg m^2, propeller + motor bell about the spin axis
+    # the motor: "omega" lags w (spin-up / spin-down constants, idle speed, slew limit) and adds the
+    # reaction torque of accelerating the rotor; "omega2" is the paper's lag of w^2
+    motor_model: str
+    motor_time_constant_up: float | None  # s; None: motor_time_constant
+    motor_time_constant_down: float | None  # s; None: motor_time_constant
+    omega_min: float  # rad/s, idle speed of an armed motor (a command of 0 stops it)
+    slew_rate: float  # rad/s^2, largest |d w/dt| (0: no limit)
+    # rotor aerodynamics (RotorPy's names and units), from the hub's air-relative velocity
+    k_d: float  # rotor drag (H-force), N per (m/s) per (rad/s)
+    k_z: float  # induced-inflow (axial) drag, N per (m/s) per (rad/s)
+    k_h: float  # translational lift, N per (m/s)^2
+    k_flap: float  # blade-flapping moment, N m per (m/s) per (rad/s)
+    radius: float | None  # m, propeller radius (ground effect); None: from the propeller or the drawn disc
     propeller: str | None = None  # name in the propeller database, when b, d came from there
     # coaxial lower rotor: b, d of the propeller in free air, before the wake penalty that b, d
     # above include (mjrotor.propulsion.coax); None when b, d are free-air values
     b_isolated: float | None = None
     d_isolated: float | None = None
+
+    @property
+    def tau_up(self) -> float:
+        """Spin-up time constant, s."""
+        return self.motor_time_constant if self.motor_time_constant_up is None else self.motor_time_constant_up
+
+    @property
+    def tau_down(self) -> float:
+        """Spin-down time constant, s."""
+        return self.motor_time_constant if self.motor_time_constant_down is None else self.motor_time_constant_down
+
+    @property
+    def lagged(self) -> bool:
+        return self.tau_up > 0 or self.tau_down > 0
 
     @property
     def free_air(self) -> tuple[float, float]:
@@ -115,14 +144,18 @@ class SimSettings:
 
 @dataclass(frozen=True, eq=False)
 class BodyDrag:
-    """Linear body drag in the body frame: F = -linear * v^B, T = -angular * w^B."""
+    """Body drag against the air, body frame: F = -(linear + |v_a| quadratic) v_a, T = -angular w^B.
+
+    v_a = R^T (xi_dot - wind) is the air-relative velocity; ``quadratic`` is RotorPy's parasitic
+    drag [c_Dx, c_Dy, c_Dz]."""
 
     linear: np.ndarray = field(default_factory=lambda: np.zeros(3))  # N s/m
     angular: np.ndarray = field(default_factory=lambda: np.zeros(3))  # N m s/rad
+    quadratic: np.ndarray = field(default_factory=lambda: np.zeros(3))  # N s^2/m^2
 
     @property
     def active(self) -> bool:
-        return bool(np.any(self.linear) or np.any(self.angular))
+        return bool(np.any(self.linear) or np.any(self.angular) or np.any(self.quadratic))
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,6 +226,11 @@ class Airframe:
     @property
     def is_flat(self) -> bool:
         return all(r.is_flat for r in self.rotors)
+
+    @property
+    def motor_model(self) -> str:
+        """"omega" (lag on w, the default) or "omega2" (the paper's lag on w^2): one per airframe."""
+        return self.rotors[0].propulsion.motor_model
 
     @property
     def weight(self) -> float:
@@ -316,6 +354,7 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
     else:
         rotors = _layout_rotors(spec, base, bottom)
     _check_separation(rotors, explicit=spec.rotors is not None)
+    _check_motors(rotors, spec.simulation.timestep)
     coax = _coax(spec)
     if coax is not None:
         rotors = [_in_wake(r, coax) if r.level == "bottom" else r for r in rotors]
@@ -325,7 +364,11 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         inertia=np.array(spec.inertia, dtype=float),
         rotors=tuple(rotors),
         simulation=_simulation(spec.simulation),
-        drag=BodyDrag(np.array(spec.drag.linear, dtype=float), np.array(spec.drag.angular, dtype=float)),
+        drag=BodyDrag(
+            np.array(spec.drag.linear, dtype=float),
+            np.array(spec.drag.angular, dtype=float),
+            np.array([spec.drag.c_Dx, spec.drag.c_Dy, spec.drag.c_Dz], dtype=float),
+        ),
         layout=spec.layout_name,
         arm_length=spec.arm_length if spec.rotors is None else None,
         description=spec.description,
@@ -342,21 +385,54 @@ def _propulsion(section: PropulsionSpec, base: Propulsion | None, path: str) -> 
     replace the base's, a named propeller giving b and d."""
     values: dict[str, Any] = {}
     if base is not None:
-        values = {k: getattr(base, k) for k in ("b", "d", "omega_max", "motor_time_constant", "rotor_inertia")}
+        values = {k: getattr(base, k) for k in INHERITED_PROPULSION}
         values["propeller"] = base.propeller
     if section.propeller is not None:
         prop = get_propeller(section.propeller)
         values.update(b=prop.b, d=prop.d, propeller=prop.name)
-    for name in ("b", "d", "omega_max", "motor_time_constant", "rotor_inertia"):
+    for name in INHERITED_PROPULSION:
         if base is None or section.given(name):
             value = getattr(section, name)
-            if value is not None:
+            if value is not None or name not in REQUIRED_PROPULSION:
                 values[name] = value
     for name in REQUIRED_PROPULSION:
         if values.get(name) is None:
             hint = " (or name a 'propeller')" if name != "omega_max" else ""
             raise FieldProblem(f"missing; expected a number{hint}", f"{path}.{name}")
+    if values["omega_min"] >= values["omega_max"]:
+        raise FieldProblem(
+            f"idle speed {values['omega_min']:g} rad/s must be below omega_max {values['omega_max']:g} rad/s",
+            f"{path}.omega_min",
+        )
     return Propulsion(**values)
+
+
+MOTOR_STEPS_PER_TAU = 2.0  # the timestep must be at most tau / 2 (explicit integration is unstable beyond 2 tau)
+
+
+def check_timestep_for_motors(rotors: Sequence[Rotor], timestep: float) -> str | None:
+    """Why ``timestep`` is too coarse for the fastest motor time constant, or None."""
+    taus = [t for r in rotors for t in (r.propulsion.tau_up, r.propulsion.tau_down) if t > 0]
+    if taus and timestep > min(taus) / MOTOR_STEPS_PER_TAU:
+        return (
+            f"timestep {timestep:g} s is too coarse for the motor time constant {min(taus):g} s: the motor lag needs "
+            f"timestep <= tau / {MOTOR_STEPS_PER_TAU:g} = {min(taus) / MOTOR_STEPS_PER_TAU:g} s (its explicit "
+            "integration is unstable beyond 2 tau and inaccurate well before)"
+        )
+    return None
+
+
+def _check_motors(rotors: list[Rotor], timestep: float) -> None:
+    models = {r.propulsion.motor_model for r in rotors}
+    if len(models) > 1:
+        raise FieldProblem(f"every rotor must use one motor_model, got {sorted(models)}", "propulsion.motor_model")
+    if len({r.propulsion.lagged for r in rotors}) > 1:
+        raise FieldProblem(
+            "either every rotor's motor lags (a time constant > 0) or none does", "propulsion.motor_time_constant"
+        )
+    why = check_timestep_for_motors(rotors, timestep)
+    if why is not None:
+        raise FieldProblem(why, "simulation.timestep")
 
 
 def _in_wake(rotor: Rotor, coax: CoaxModel) -> Rotor:

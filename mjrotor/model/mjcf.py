@@ -17,12 +17,19 @@ from xml.sax.saxutils import quoteattr
 import mujoco
 import numpy as np
 
+from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY
 from ..util.errors import AirframeError
 from .airframe import Airframe
 from .geometry import vehicle_parts
 
 MJ_INTEGRATORS = {"rk4": "RK4", "euler": "Euler", "implicitfast": "implicitfast"}
+# the motor on w as mjrotor's engine runs it: dyntype="user" (the rotor speed w is the actuator's
+# act) and gaintype="user" (force = w * w), with the motor's constants in dynprm, marked by MAGIC
+MAGIC = 20261215.0
+MOTOR_DYNPRM = ("tau_up", "tau_down", "slew_rate", "omega_min", "omega_max", "magic", "drag_per_inertia")
+# a command below 0 switches an mjrotor motor off (no torque; the rotor free-wheels): its ctrlrange
+MOTOR_OFF = -1.0
 VEHICLE_BODY = "vehicle"
 ROOT_JOINT = "root"
 
@@ -40,10 +47,27 @@ def rotor_site_name(i: int) -> str:
     return f"rotor{i + 1}"
 
 
+def motor_dynprm(p) -> list[float]:
+    """dynprm of a rotor's actuator under the motor model on w (see MOTOR_DYNPRM)."""
+    drag_per_j = p.d / p.rotor_inertia if p.rotor_inertia > 0 else 0.0
+    return [p.tau_up, p.tau_down, p.slew_rate, p.omega_min, p.omega_max, MAGIC, drag_per_j]
+
+
 def to_mjcf(
-    airframe: Airframe, *, integrator: str | None = None, timestep: float | None = None, ground: bool | None = None
+    airframe: Airframe,
+    *,
+    integrator: str | None = None,
+    timestep: float | None = None,
+    ground: bool | None = None,
+    engine: tuple[int, int] | None = None,
 ) -> str:
-    """MJCF text of the airframe (settings default to the airframe's ``simulation`` block)."""
+    """MJCF text of the airframe (settings default to the airframe's ``simulation`` block).
+
+    A standalone model by default: the motor on w, which plain MuJoCo cannot express, is written
+    as MuJoCo's first-order filter on w^2 with the mean of the spin-up and spin-down constants
+    (a comment says so). ``engine=(numeric_size, nuserdata)`` writes the model mjrotor's engine
+    runs instead: the motor on w as user dynamics and gain (mjrotor's callbacks), a custom numeric
+    ``mjrotor`` of that size for the force model's parameters and that much userdata."""
     sim = airframe.simulation
     integ = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
     dt = timestep if timestep is not None else sim.timestep
@@ -93,16 +117,30 @@ def to_mjcf(
         )
     w("    </body>")
     w("  </worldbody>")
+    if engine is not None and engine[0] > 0:
+        w(f'  <custom><numeric name="mjrotor" size="{int(engine[0])}"/></custom>')
+    if engine is not None and engine[1] > 0:
+        w(f'  <size nuserdata="{int(engine[1])}"/>')
     w("  <actuator>")
+    if engine is None and airframe.motor_model == "omega" and any(r.propulsion.tau_up > 0 for r in airframe.rotors):
+        w("    <!-- mjrotor's motor lags w (first order, spin-up/spin-down constants); plain MuJoCo cannot say that:")
+        w("         here it is approximated by MuJoCo's filter on w^2 with the mean time constant -->")
     for i, rotor in enumerate(airframe.rotors):
         p = rotor.propulsion
         gear = _v([0.0, 0.0, p.b, 0.0, 0.0, rotor.spin * p.d])
         lag = ""
-        if p.motor_time_constant > 0:
+        low = "0"
+        lagged = p.tau_up > 0 or p.tau_down > 0
+        if engine is not None and p.motor_model == "omega" and lagged:
+            lag = f' dyntype="user" gaintype="user" dynprm="{_v(motor_dynprm(p))}"'
+            low = _f(MOTOR_OFF)
+        elif p.motor_model == "omega2" and p.motor_time_constant > 0:
             lag = f' dyntype="filter" dynprm="{_f(p.motor_time_constant)}"'
+        elif lagged:
+            lag = f' dyntype="filter" dynprm="{_f(0.5 * (p.tau_up + p.tau_down))}"'
         w(
             f'    <general name={quoteattr(rotor.name)} site="{rotor_site_name(i)}" gear="{gear}" '
-            f'ctrlrange="0 {_f(p.omega_max**2)}"{lag}/>'
+            f'ctrlrange="{low} {_f(p.omega_max**2)}"{lag}/>'
         )
     w("  </actuator>")
     w("</mujoco>")
@@ -119,7 +157,8 @@ def build_model(airframe: Airframe, **settings) -> mujoco.MjModel:
 
 def compile_mjcf(text: str, airframe: Airframe) -> mujoco.MjModel:
     try:
-        return mujoco.MjModel.from_xml_string(text)
+        with python_callbacks_suspended():
+            return mujoco.MjModel.from_xml_string(text)
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise AirframeError(f"MuJoCo's compiler refuses the model: {first[:300]}", source=airframe.source) from None

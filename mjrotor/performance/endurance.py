@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import hover_allocation
-from ..physics.simulator import Simulator
+from ..physics.engine import Simulator
 from ..physics.state import VehicleState
 from ..propulsion.battery import (
     END_CUTOFF,

@@ -6,6 +6,7 @@ changes its output once per control period and holds it in between (zero-order h
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -45,8 +46,37 @@ class HeldCommands:
 
 
 class Policy(Protocol):
-    """Closed loop: called once per control period with the reported state; returns Omega (N,)."""
+    """Closed loop: called once per control period with the reported state; returns Omega (N,)
+    for one vehicle's state, (B, N) for a batch's."""
 
     period: float
 
     def __call__(self, t: float, state: VehicleState) -> np.ndarray: ...
+
+
+class GroupedPolicy:
+    """One batched policy from several: policy g drives the vehicles ``groups[g]`` (index arrays).
+
+    For a batch of different airframes, each flown by its own controller (gains derived from its
+    own mass and inertia). The loop runs over the groups, not the vehicles; vehicles that share an
+    airframe share one call; a group of one vehicle gets its policy's one-vehicle (fast) path."""
+
+    def __init__(self, policies: Sequence[Policy], groups: Sequence[Sequence[int]], n_vehicles: int,
+                 n_rotors: int) -> None:
+        periods = {float(p.period) for p in policies}
+        if len(periods) != 1:
+            raise InputError(f"grouped policies must share a control period, got {sorted(periods)}")
+        self.period = periods.pop()
+        self.policies = list(policies)
+        self.groups = [np.asarray(g, dtype=int) for g in groups]
+        self.shape = (n_vehicles, n_rotors)
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        out = np.empty(self.shape)
+        for policy, idx in zip(self.policies, self.groups, strict=True):
+            if len(idx) == 1:
+                i = int(idx[0])
+                out[i] = policy(t, state[i])
+            else:
+                out[idx] = policy(t, state[idx])
+        return out

@@ -1,9 +1,18 @@
-"""Cross-check: the MuJoCo trajectory against the analytic model on the same commands.
+"""Cross-check: the MuJoCo engine against the independent analytic model, on the same inputs.
 
-The analytic model (:mod:`mjrotor.analytic`) is integrated from the trajectory's first state
-with the commands and disturbance the simulator actually applied, step for step, and the two
-are compared: position, attitude (the angle of the relative rotation), linear and angular
-velocity, as max and RMS errors.
+The analytic model (:mod:`mjrotor.physics.analytic`) is integrated from the flight's first state
+with the commands, the disturbance and the wind the engine actually applied, step for step, and
+the two are compared at every step: position, attitude (the angle of the relative rotation),
+linear and angular velocity, as max and RMS errors. Two ways:
+
+* :class:`StreamingCrossCheck` watches a run as it flies (an engine observer): nothing of the
+  flight is kept but the running errors, so it works for flights of any length; ``max_seconds``
+  bounds its cost (the analytic model is plain Python);
+* :func:`crosscheck` replays a trajectory recorded at every step.
+
+Agreement shows that the two implementations are consistent with each other (they share the
+model, not the code); accuracy against the true solution is shown separately, against finer
+steps and closed forms (tests/test_forces.py).
 """
 
 from __future__ import annotations
@@ -14,10 +23,13 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..util.errors import InputError
-from ..util.rotations import rotation_angle_between
+from ..util.rotations import euler_to_matrix, euler_to_quat, rotation_angle_between
 from .analytic import AnalyticModel
+from .engine import Chunk, MujocoEngine
+from .forcemodel import ALL_EFFECTS, Effects
 from .state import VehicleState
 from .trajectory import Trajectory
+from .wind import Wind, as_wind
 
 
 @dataclass(frozen=True)
@@ -31,55 +43,182 @@ class CrossCheck:
     max_rate_error_rad_s: float
     rms_rate_error_rad_s: float
     n_samples: int
+    seconds: float = 0.0  # the length of flight compared
 
     def as_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def compare(cls, a: Trajectory, b: Trajectory) -> CrossCheck:
-        if a.n_samples != b.n_samples:
-            raise InputError(f"trajectories differ in length ({a.n_samples} vs {b.n_samples})")
-        pos = np.linalg.norm(a.position - b.position, axis=1)
-        att = rotation_angle_between(a.quaternion, b.quaternion)
-        vel = np.linalg.norm(a.velocity - b.velocity, axis=1)
-        rate = np.linalg.norm(a.omega_body - b.omega_body, axis=1)
-
-        def mx(x):
-            return float(np.max(x))
-
-        def rms(x):
-            return float(np.sqrt(np.mean(x**2)))
-
-        return cls(mx(pos), rms(pos), mx(att), rms(att), mx(vel), rms(vel), mx(rate), rms(rate), a.n_samples)
+        return compare(a, b)
 
 
-def initial_state(traj: Trajectory) -> VehicleState:
-    return VehicleState(
-        traj.position[0].copy(),
-        traj.quaternion[0].copy(),
-        traj.velocity[0].copy(),
-        traj.omega_body[0].copy(),
-        traj.omega[0] ** 2,
-        float(traj.time[0]),
+class _Errors:
+    """Running max and sum of squares of the four error norms."""
+
+    def __init__(self) -> None:
+        self.max = np.zeros(4)
+        self.sq = np.zeros(4)
+        self.n = 0
+
+    def add(self, pos, att, vel, rate) -> None:
+        for i, e in enumerate((pos, att, vel, rate)):
+            e = np.asarray(e, dtype=float).ravel()
+            if e.size:
+                self.max[i] = max(self.max[i], float(e.max()))
+                self.sq[i] += float(np.sum(e**2))
+        self.n += int(np.size(pos))
+
+    def result(self, seconds: float) -> CrossCheck:
+        rms = np.sqrt(self.sq / max(self.n, 1))
+        m = self.max
+        return CrossCheck(
+            float(m[0]), float(rms[0]), float(m[1]), float(rms[1]), float(m[2]), float(rms[2]), float(m[3]),
+            float(rms[3]), self.n, float(seconds),
+        )
+
+
+def _compare(errors: _Errors, ys: np.ndarray, position, quaternion, velocity, omega) -> None:
+    """Add the errors of analytic packed states ys (..., 12 + N) against the engine's arrays."""
+    R = euler_to_matrix(ys[..., 3:6])
+    vel_e = np.einsum("...ij,...j->...i", R, ys[..., 6:9])
+    errors.add(
+        np.linalg.norm(ys[..., 0:3] - position, axis=-1),
+        rotation_angle_between(euler_to_quat(ys[..., 3:6]), quaternion),
+        np.linalg.norm(vel_e - velocity, axis=-1),
+        np.linalg.norm(ys[..., 9:12] - omega, axis=-1),
     )
 
 
+class StreamingCrossCheck:
+    """An engine observer that flies the analytic model beside the run, every vehicle of it.
+
+    ``record_every`` keeps the analytic states at the samples the run keeps (the same
+    ``record_every``), for :meth:`analytic_trajectory` (the recording plots the error over time);
+    ``max_seconds`` stops comparing after that much flight (the analytic model is plain Python)."""
+
+    def __init__(
+        self,
+        engine: MujocoEngine,
+        initial: VehicleState,
+        *,
+        record_every: int | None = None,
+        max_seconds: float | None = None,
+    ) -> None:
+        airframes = {id(a): a for a in engine.airframes}
+        if len(airframes) != 1:
+            raise InputError("the streaming cross-check needs one airframe for all vehicles")
+        integrator = "euler" if engine.integrator != "rk4" else "rk4"
+        self.model = AnalyticModel(
+            engine.airframes[0], engine.dt, integrator=integrator, effects=engine.effects, ground=engine.ground
+        )
+        state = initial if initial.n_vehicles is not None else initial.batched(engine.B)
+        self.y = self.model.pack(state)
+        self.t0 = float(initial.time)
+        self.t = self.t0
+        self.dt = engine.dt
+        self.batched = engine.batched
+        self.limit = None if max_seconds is None else int(round(max_seconds / engine.dt))
+        self.steps = 0
+        self.errors = _Errors()
+        self.every = record_every
+        self._rows: list[np.ndarray] = [self.y[:, None].copy()]
+        self._steps: list[int] = [0]
+        self._cmds: list[np.ndarray] = []
+        self._last: tuple[np.ndarray, int, np.ndarray] | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.limit is not None and self.steps >= self.limit
+
+    def on_chunk(self, chunk: Chunk) -> None:
+        k = chunk.states.shape[1]
+        if self.limit is not None:
+            k = min(k, self.limit - self.steps)
+        if k <= 0:
+            return
+        L = chunk.layout
+        dist = None if chunk.disturbance is None else chunk.disturbance[None, :k]
+        wind = None if chunk.wind is None else chunk.wind[:, :k]
+        cmd = chunk.omega2_cmd[:, :k]
+        ys = self.model.simulate_packed(self.y, cmd, dist, wind, self.t)[:, 1:]
+        s = chunk.states[:, :k]
+        _compare(self.errors, ys, s[..., L.position], s[..., L.quaternion], s[..., L.velocity], s[..., L.omega_body])
+        if self.every is not None:
+            starts = self.steps + np.arange(k)
+            self._cmds.append(cmd[:, starts % self.every == 0])
+            ends = starts + 1
+            kept = ends % self.every == 0
+            self._rows.append(ys[:, kept])
+            self._steps.extend(int(x) for x in ends[kept])
+            self._last = (ys[:, -1:], int(ends[-1]), cmd[:, -1:])
+        self.y = ys[:, -1]
+        self.t += k * self.dt
+        self.steps += k
+
+    def result(self) -> CrossCheck:
+        return self.errors.result(self.steps * self.dt)
+
+    def analytic_trajectory(self):
+        """The analytic model's trajectory at the samples the run kept (``record_every``)."""
+        if self.every is None or self._last is None:
+            raise InputError("the cross-check kept no samples (give record_every)")
+        rows, steps, cmds = list(self._rows), list(self._steps), list(self._cmds)
+        last_row, last_step, last_cmd = self._last
+        if steps[-1] != last_step:
+            rows.append(last_row)
+            steps.append(last_step)
+        states = np.concatenate(rows, axis=1)
+        cmd = np.concatenate([*cmds, last_cmd], axis=1)[:, : states.shape[1]]
+        time = self.t0 + np.asarray(steps) * self.dt
+        traj = self.model.trajectory(states, cmd, None, time, {"integrator": f"analytic-{self.model.integrator}"})
+        return traj if self.batched else traj.vehicle(0)
+
+
 def analytic_replay(
-    airframe: Airframe, traj: Trajectory, *, gyroscopic: bool | None = None, drag: bool = True, progress=None
+    airframe: Airframe,
+    traj: Trajectory,
+    *,
+    wind: Wind | None = None,
+    ground: float | None = None,
+    effects: Effects = ALL_EFFECTS,
+    progress=None,
 ) -> Trajectory:
-    """The analytic model flown on the commands and disturbance recorded in ``traj``
-    (``progress(done, total)`` every 1000 steps)."""
+    """The analytic model flown on the commands, disturbance and ``wind`` recorded in a one-vehicle
+    ``traj`` (recorded at every step), as a Trajectory at the same samples."""
     if traj.meta.get("record_every", 1) != 1:
         raise InputError("the cross-check needs a trajectory recorded at every physics step (record_every = 1)")
     dt = float(traj.meta.get("timestep", airframe.simulation.timestep))
-    gyro = traj.meta.get("gyroscopic", True) if gyroscopic is None else gyroscopic
-    model = AnalyticModel(airframe, dt, gyroscopic=gyro, drag=drag)
-    cmd = traj.omega_cmd[:-1] ** 2
-    dist = traj.disturbance[:-1]
-    states = model.simulate(initial_state(traj), cmd, dist[None], progress=progress)[0]
-    return model.trajectory(states, cmd, dist, t0=float(traj.time[0]))
+    integrator = "rk4" if traj.meta.get("integrator", "rk4") == "rk4" else "euler"
+    model = AnalyticModel(airframe, dt, integrator=integrator, effects=effects, ground=ground)
+    initial = VehicleState(
+        traj.position[0], traj.quaternion[0], traj.velocity[0], traj.omega_body[0], traj.omega[0] ** 2,
+        float(traj.time[0]),
+    )
+    n = traj.n_samples - 1
+    w = as_wind(wind)
+    stages = None if w is None else w.stage_samples(float(traj.time[0]), dt, n)[None]
+    dist = traj.disturbance[None, :-1] if np.any(traj.disturbance) else None
+    cmd = traj.omega2_cmd[None]
+    states = model.simulate(initial, cmd[:, :-1], dist, stages, progress)
+    return model.trajectory(states, cmd, traj.disturbance[None], traj.time, {"integrator": f"analytic-{integrator}"},
+                            None if w is None else traj.wind[None]).vehicle(0)
+
+
+def compare(a: Trajectory, b: Trajectory) -> CrossCheck:
+    """Max and RMS errors between two one-vehicle trajectories sampled at the same times."""
+    if a.n_samples != b.n_samples:
+        raise InputError(f"trajectories differ in length ({a.n_samples} vs {b.n_samples})")
+    errors = _Errors()
+    errors.add(
+        np.linalg.norm(a.position[1:] - b.position[1:], axis=-1),
+        rotation_angle_between(a.quaternion[1:], b.quaternion[1:]),
+        np.linalg.norm(a.velocity[1:] - b.velocity[1:], axis=-1),
+        np.linalg.norm(a.omega_body[1:] - b.omega_body[1:], axis=-1),
+    )
+    return errors.result(float(a.time[-1] - a.time[0]))
 
 
 def crosscheck(airframe: Airframe, traj: Trajectory, **kwargs) -> CrossCheck:
-    """Max and RMS errors between a MuJoCo trajectory and the analytic model on its commands."""
-    return CrossCheck.compare(traj, analytic_replay(airframe, traj, **kwargs))
+    """Max and RMS errors between a recorded MuJoCo trajectory and the analytic model on its inputs."""
+    return compare(traj, analytic_replay(airframe, traj, **kwargs))

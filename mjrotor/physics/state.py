@@ -62,6 +62,34 @@ class VehicleState:
             np.array(r2, dtype=float),
         )
 
+    @property
+    def n_vehicles(self) -> int | None:
+        """B of a batched state, None for one vehicle."""
+        shape = np.shape(self.position)
+        return int(shape[0]) if len(shape) == 2 else None
+
+    def __getitem__(self, index) -> VehicleState:
+        """Vehicle ``index`` of a batched state (an int), or the vehicles ``index`` selects."""
+        if self.n_vehicles is None:
+            raise TypeError("a one-vehicle state has no vehicles to index")
+        return VehicleState(
+            self.position[index],
+            self.quaternion[index],
+            self.velocity[index],
+            self.omega_body[index],
+            self.rotor_omega2[index],
+            self.time,
+        )
+
+    def batched(self, n_vehicles: int) -> VehicleState:
+        """This state (one vehicle, or already B) broadcast to ``n_vehicles``."""
+        n = self.rotor_omega2.shape[-1]
+        b = lambda x, k: np.array(np.broadcast_to(np.asarray(x, dtype=float), (n_vehicles, k)))  # noqa: E731
+        return VehicleState(
+            b(self.position, 3), b(self.quaternion, 4), b(self.velocity, 3), b(self.omega_body, 3),
+            b(self.rotor_omega2, n), self.time,
+        )
+
     def copy(self) -> VehicleState:
         return VehicleState(
             self.position.copy(),

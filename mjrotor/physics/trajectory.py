@@ -2,7 +2,11 @@
 
 Sample k is the state at time[k]; the command and disturbance of sample k are those applied
 over the step that starts there. Rotor speeds are w (rad/s); body force and torque are
-u_B = Gamma_B Omega of the actual (lagged) rotor speeds (eq. 11).
+u_B = Gamma_B Omega of the actual (lagged) rotor speeds (eq. 11); ``wind`` is the air's E-frame
+velocity at the vehicle's reference height at time[k].
+
+One vehicle's arrays are (T, ...); a batch's carry a leading vehicle axis (B, T, ...), and
+:meth:`Trajectory.vehicle` gives one of them as a one-vehicle trajectory. ``time`` is (T,).
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.mjcf import MOTOR_OFF
 from ..util.atomic import atomic_path
 from ..util.rotations import quat_to_euler, quat_to_matrix
 
@@ -29,6 +34,7 @@ ARRAY_FIELDS = (
     "force_body",
     "torque_body",
     "disturbance",
+    "wind",
 )
 
 
@@ -41,16 +47,38 @@ class Trajectory:
     velocity: np.ndarray  # (T, 3) E-frame, m/s
     velocity_body: np.ndarray  # (T, 3) v^B, m/s
     omega_body: np.ndarray  # (T, 3) omega^B, rad/s
-    omega_cmd: np.ndarray  # (T, N) commanded rotor speed, rad/s
+    omega_cmd: np.ndarray  # (T, N) commanded rotor speed, rad/s (-1, MOTOR_OFF: the motor switched off)
     omega: np.ndarray  # (T, N) actual rotor speed, rad/s
     force_body: np.ndarray  # (T, 3) N
     torque_body: np.ndarray  # (T, 3) N m
     disturbance: np.ndarray  # (T, 6) [F (E-frame) N, T (B-frame) N m]
+    wind: np.ndarray  # (T, 3) m/s, E-frame
     meta: dict = field(default_factory=dict)
 
     @property
     def n_samples(self) -> int:
         return int(self.time.shape[0])
+
+    @property
+    def omega2_cmd(self) -> np.ndarray:
+        """The commands Omega = w^2 as flown (``MOTOR_OFF`` where a motor was switched off)."""
+        return np.where(self.omega_cmd < 0.0, MOTOR_OFF, self.omega_cmd**2)
+
+    @property
+    def n_vehicles(self) -> int | None:
+        """B of a batch's trajectory, None for one vehicle's."""
+        return int(self.position.shape[0]) if self.position.ndim == 3 else None
+
+    def vehicle(self, i: int) -> Trajectory:
+        """Vehicle i's trajectory (a one-vehicle trajectory as a single run returns it)."""
+        if self.n_vehicles is None:
+            if i != 0:
+                raise IndexError(f"a one-vehicle trajectory has only vehicle 0, not {i}")
+            return self
+        values = {name: getattr(self, name)[i] for name in ARRAY_FIELDS if name != "time"}
+        meta = dict(self.meta)
+        meta["vehicle"] = i
+        return Trajectory(time=self.time, **values, meta=meta)
 
     @property
     def duration(self) -> float:
@@ -69,22 +97,26 @@ class Trajectory:
         omega2_cmd: np.ndarray,
         disturbance: np.ndarray,
         meta: dict | None = None,
+        wind: np.ndarray | None = None,
     ) -> Trajectory:
+        """``gamma`` is Gamma_B (6, N), or one per vehicle (B, 6, N) for a batch."""
         R = quat_to_matrix(quaternion)
-        u = np.clip(omega2, 0.0, None) @ gamma.T
+        u = np.einsum("...kn,...tn->...tk", gamma, np.clip(omega2, 0.0, None))
+        position = np.asarray(position, dtype=float)
         return cls(
             time=np.asarray(time, dtype=float),
-            position=np.asarray(position, dtype=float),
+            position=position,
             quaternion=np.asarray(quaternion, dtype=float),
             euler=quat_to_euler(quaternion),
             velocity=np.asarray(velocity, dtype=float),
-            velocity_body=np.einsum("tji,tj->ti", R, velocity),
+            velocity_body=np.einsum("...ji,...j->...i", R, velocity),
             omega_body=np.asarray(omega_body, dtype=float),
-            omega_cmd=np.sqrt(np.clip(omega2_cmd, 0.0, None)),
+            omega_cmd=np.where(omega2_cmd < 0.0, MOTOR_OFF, np.sqrt(np.clip(omega2_cmd, 0.0, None))),
             omega=np.sqrt(np.clip(omega2, 0.0, None)),
-            force_body=u[:, :3],
-            torque_body=u[:, 3:],
+            force_body=u[..., :3],
+            torque_body=u[..., 3:],
             disturbance=np.asarray(disturbance, dtype=float),
+            wind=np.zeros(position.shape) if wind is None else np.asarray(wind, dtype=float),
             meta=dict(meta or {}),
         )
 
@@ -100,7 +132,8 @@ class Trajectory:
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
         with np.load(path, allow_pickle=False) as npz:
-            arrays = {name: npz[name] for name in ARRAY_FIELDS}
+            arrays = {name: npz[name] for name in ARRAY_FIELDS if name in npz}
+            arrays.setdefault("wind", np.zeros(arrays["position"].shape))
             meta = json.loads(str(npz["meta"]))
         return cls(**arrays, meta=meta)
 

@@ -11,9 +11,10 @@ import time
 from dataclasses import dataclass, field
 
 from ..model.airframe import Airframe
-from ..physics.crosscheck import CrossCheck, crosscheck
-from ..physics.simulator import Simulator
+from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
+from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
+from ..physics.wind import Wind
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 
@@ -28,6 +29,21 @@ class FlightResult:
     metrics: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     sim_wall_time_s: float = 0.0
+    analytic: Trajectory | None = None  # the analytic model at the trajectory's samples (with the cross-check)
+    crosscheck_wall_time_s: float = 0.0
+    wind: Wind | None = None
+
+
+class _Timed:
+    """An engine observer that times another (the cross-check's share of a run's wall time)."""
+
+    def __init__(self, observer: StreamingCrossCheck) -> None:
+        self.observer, self.seconds = observer, 0.0
+
+    def on_chunk(self, chunk) -> None:
+        t0 = time.perf_counter()
+        self.observer.on_chunk(chunk)
+        self.seconds += time.perf_counter() - t0
 
 
 def fly(
@@ -41,17 +57,42 @@ def fly(
     with_crosscheck: bool = True,
     simulator: Simulator | None = None,
     progress=None,
+    wind: Wind | None = None,
+    record_every: int = 1,
+    crosscheck_seconds: float | None = None,
+    keep_analytic: bool = False,
 ) -> FlightResult:
+    """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
+
+    With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
+    observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
+    ``keep_analytic`` keeps its states at the trajectory's samples (for the recording). ``wind``
+    overrides the scenario's own."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
     setup = sc.build(airframe, p, dur)
+    air = wind if wind is not None else setup.wind
+    check = None
+    observers = []
+    if with_crosscheck:
+        check = StreamingCrossCheck(
+            sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
+        )
+        observers.append(_Timed(check))
     t0 = time.perf_counter()
-    traj = sim.run(setup.commands, dur, setup.initial, setup.disturbance, meta={"scenario": sc.name, "params": p},
-                   progress=progress)
+    traj = sim.run(
+        setup.commands, dur, setup.initial, setup.disturbance, record_every=record_every,
+        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
+    )
     sim_time = time.perf_counter() - t0
-    cc = crosscheck(airframe, traj) if with_crosscheck else None
+    cc_time = observers[0].seconds if observers else 0.0
+    cc = check.result() if check is not None else None
+    analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
-    return FlightResult(airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time)
+    return FlightResult(
+        airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
+        air,
+    )

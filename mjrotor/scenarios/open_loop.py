@@ -80,17 +80,35 @@ def _climb(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 
 
 def climb_prediction(af: Airframe, t: np.ndarray) -> np.ndarray:
-    """z - z0 of the max-thrust climb from hover: 1/2 (F_max/m - g) t^2 without lag, and the
-    exact solution under a first-order lag of w^2 with time constant tau."""
-    f_max = float(cas_matrix(af)[2] @ af.omega_max**2)
+    """z - z0 of the max-thrust climb from hover: 1/2 (F_max/m - g) t^2 without motor lag, and the
+    exact solution under a first-order lag of w^2 (the paper's motor) or of w (mjrotor's default),
+    with the spin-up time constant tau (one for all rotors).
+
+    Lag of w^2: a(t) = (F_max/m - g)(1 - e^(-t/tau)). Lag of w: w_i(t) = W_i + D_i e^(-t/tau) with
+    W_i = w_max, D_i = w_hover,i - w_max, so the thrust holds e^(-t/tau) and e^(-2t/tau) terms, each
+    integrated twice: G(tau) = int_0^t int_0^s e^(-u/tau) du ds = tau t + tau^2 (e^(-t/tau) - 1)."""
+    t = np.asarray(t, dtype=float)
+    gz = cas_matrix(af)[2]  # b_i a_i,z: the vertical thrust per w_i^2
+    f_max = float(gz @ af.omega_max**2)
     a = f_max / af.mass - GRAVITY
-    taus = np.unique(af.time_constants)
+    taus = np.unique([r.propulsion.tau_up for r in af.rotors])
     if len(taus) != 1:
         raise InputError("climb prediction needs one motor time constant for all rotors")
     tau = float(taus[0])
     if tau == 0:
         return 0.5 * a * t**2
-    return a * (0.5 * t**2 - tau * t + tau**2 * -np.expm1(-t / tau))
+    if af.motor_model == "omega2":
+        return a * (0.5 * t**2 - tau * t + tau**2 * -np.expm1(-t / tau))
+
+    def G(tc: float) -> np.ndarray:
+        return tc * t + tc**2 * np.expm1(-t / tc)
+
+    W = af.omega_max
+    D = np.sqrt(hover_omega2(af)) - W
+    z = np.zeros_like(t)
+    for g, w, dw in zip(gz, W, D, strict=True):
+        z += g * (0.5 * w * w * t**2 + 2.0 * w * dw * G(tau) + dw * dw * G(0.5 * tau))
+    return z / af.mass - 0.5 * GRAVITY * t**2
 
 
 def _climb_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:

@@ -21,6 +21,7 @@ from ..physics.commands import HeldCommands, Policy
 from ..physics.disturbance import Disturbance
 from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
+from ..physics.wind import Wind
 from ..util.errors import InputError
 
 
@@ -30,6 +31,7 @@ class ScenarioSetup:
     commands: HeldCommands | Policy
     disturbance: Disturbance | None = None
     info: dict = field(default_factory=dict)  # anything the metrics need (reference, events ...)
+    wind: Wind | None = None  # the air the scenario flies in (None: still air)
 
 
 @dataclass(frozen=True)

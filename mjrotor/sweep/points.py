@@ -35,7 +35,7 @@ class RunPoint:
     seed: int
     perturb: dict = field(default_factory=dict)  # initial-state noise, standard deviations
     crosscheck: bool = True
-    backend: str = "single"  # "single" | "rollout" | "batch": how the flight is simulated
+    backend: str = "single"  # "single" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
 
 

@@ -23,14 +23,14 @@ import numpy as np
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
-from ..physics.simulator import Simulator
+from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
 from .environment import fingerprint
-from .grouping import Flown, fly_batch_group, fly_rollout_group
+from .grouping import Flown, fly_batch_group
 from .points import RunPoint
 
 RECORD_MODES = ("none", "failed", "all")
@@ -84,8 +84,8 @@ def run_task(task: Task) -> TaskResult:
     preps = [_prepare(p, cache) for p in task.points]
     ready = [p for p in preps if p.setup is not None]
     flown: dict[int, Flown] = {}
-    if task.backend in ("rollout", "batch") and len(ready) > 0:
-        fly_group = fly_rollout_group if task.backend == "rollout" else fly_batch_group
+    if task.backend == "batch" and len(ready) > 0:
+        fly_group = fly_batch_group
         try:
             results = fly_group(
                 [p.airframe for p in ready],  # type: ignore[misc]
@@ -169,7 +169,8 @@ def _fly_single(p: _Prepared) -> Flown:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
         setup = p.setup
         assert setup is not None
-        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p))
+        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
+                       wind=setup.wind)
         return Flown(traj, None, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0)
@@ -195,7 +196,7 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
         if p.point.crosscheck:
             t0 = time.perf_counter()
             try:
-                reference = analytic_replay(p.airframe, traj)  # type: ignore[arg-type]
+                reference = analytic_replay(p.airframe, traj, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
                 row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
             except Exception as exc:  # noqa: BLE001
                 p.errors.append(f"cross-check: {_message(exc)}")
@@ -384,6 +385,6 @@ def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
     if n < 1:
         return None
     try:
-        return sim.run(setup.commands, n * sim.dt, setup.initial, setup.disturbance, meta=_meta(p))
+        return sim.run(setup.commands, n * sim.dt, setup.initial, setup.disturbance, meta=_meta(p), wind=setup.wind)
     except MjrotorError:
         return None

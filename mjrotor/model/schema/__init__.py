@@ -12,7 +12,7 @@ from .airframe import AirframeSpec
 from .energy import BatterySection, PowerSection
 from .limits import MAX_ROTORS, NAME_PATTERN, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
-from .rotor import LEVELS, SPINS, RotorSpec
+from .rotors import LEVELS, SPINS, RotorSpec
 from .simulation import INTEGRATORS, DragSection, SimulationSection
 
 __all__ = [

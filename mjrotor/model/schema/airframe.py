@@ -20,7 +20,7 @@ from .common import InertiaTensor, Name
 from .energy import BatterySection, PowerSection
 from .limits import MAX_LENGTH, MAX_MASS, MJ_MINVAL, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
-from .rotor import RotorSpec
+from .rotors import RotorSpec
 from .simulation import DragSection, SimulationSection
 
 LAYOUT_CHOICE = Choice(tuple(LAYOUTS), noun="layout", aliases=tuple(ALIASES))

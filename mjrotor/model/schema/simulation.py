@@ -33,13 +33,24 @@ class SimulationSection(SpecModel):
 
 
 class DragSection(SpecModel):
-    """Linear body drag in the body frame: F = -linear * v^B, T = -angular * w^B."""
+    """Body drag against the air, body frame: F = -(linear + |v_a| c_D) v_a, T = -angular w^B, with
+    v_a = R^T (xi_dot - wind) the air-relative velocity and c_D = diag(c_Dx, c_Dy, c_Dz) RotorPy's
+    parasitic drag."""
 
-    what: ClassVar[str] = "a mapping with linear, angular"
+    what: ClassVar[str] = "a mapping with linear, angular, c_Dx, c_Dy, c_Dz"
 
     linear: Annotated[tuple[float, float, float], Vec(3, unit="N s/m, body frame", nonnegative=True)] = Field(
         (0.0, 0.0, 0.0), description="Linear drag coefficients along body x, y, z, N s/m."
     )
     angular: Annotated[tuple[float, float, float], Vec(3, unit="N m s/rad, body frame", nonnegative=True)] = Field(
         (0.0, 0.0, 0.0), description="Angular drag coefficients about body x, y, z, N m s/rad."
+    )
+    c_Dx: Annotated[float, Num(nonnegative=True, unit="N s^2/m^2, parasitic drag", maximum=1e3)] = Field(
+        0.0, description="Quadratic (parasitic) drag along body x, N per (m/s)^2 (RotorPy's c_Dx)."
+    )
+    c_Dy: Annotated[float, Num(nonnegative=True, unit="N s^2/m^2, parasitic drag", maximum=1e3)] = Field(
+        0.0, description="Quadratic (parasitic) drag along body y, N per (m/s)^2."
+    )
+    c_Dz: Annotated[float, Num(nonnegative=True, unit="N s^2/m^2, parasitic drag", maximum=1e3)] = Field(
+        0.0, description="Quadratic (parasitic) drag along body z, N per (m/s)^2."
     )
