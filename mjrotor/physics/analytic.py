@@ -22,8 +22,13 @@ another formulation, another attitude representation, another integrator impleme
 is what makes the cross-check worth something. Classical RK4 at the engine's step, with every
 state-dependent term evaluated at every stage; the inputs held over a step are the command and
 the disturbance; the wind is evaluated at the stage times. Works on a leading batch dimension
-(B vehicles of one airframe); one text serves a Python-float path (one vehicle, fastest) and a
-numpy path (B vehicles), through the ``xp`` namespaces below.
+(B vehicles of one airframe).
+
+The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (scalar
+functions that numba compiles when it is installed, and that run as plain Python on floats and
+lists when it is not); this module holds the model's parameter row (:func:`parameter_row`,
+:func:`parameter_rows` for variants of an airframe), packs states and flies the engine interface.
+The learning environments' fast engine (:mod:`mjrotor.envs`) runs the same text.
 """
 
 from __future__ import annotations
@@ -34,11 +39,13 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.cas import cas_matrix
+from ..model.cas import cas_columns, cas_matrix
 from ..model.mjcf import MOTOR_OFF
+from ..util import jit
 from ..util.constants import GRAVITY
 from ..util.errors import InputError, SimulationError
 from ..util.rotations import euler_to_matrix, euler_to_quat, quat_to_euler
+from . import newton_euler as ne
 from .checks import steps_for, steps_per_tick
 from .commands import HeldCommands, Policy
 from .disturbance import Disturbance
@@ -51,25 +58,6 @@ SINGULARITY_MARGIN_DEG = 0.05  # refuse |theta| closer than this to 90 deg
 INTEGRATORS = ("rk4", "euler")
 
 
-def _select(cond, a, b):
-    return a if cond else b
-
-
-class _Floats:
-    sin, cos, sqrt = staticmethod(math.sin), staticmethod(math.cos), staticmethod(math.sqrt)
-    maximum, minimum, where = staticmethod(max), staticmethod(min), staticmethod(_select)
-    batched = False
-
-
-class _Arrays:
-    sin, cos, sqrt = staticmethod(np.sin), staticmethod(np.cos), staticmethod(np.sqrt)
-    maximum, minimum, where = staticmethod(np.maximum), staticmethod(np.minimum), staticmethod(np.where)
-    batched = True
-
-
-FLOATS, ARRAYS = _Floats(), _Arrays()
-
-
 def _rotor_frame(axis: np.ndarray) -> np.ndarray:
     """A right-handed frame [e_x e_y e_z] (columns, body frame) with e_z along the rotor axis."""
     a = axis / np.linalg.norm(axis)
@@ -80,11 +68,108 @@ def _rotor_frame(axis: np.ndarray) -> np.ndarray:
     return np.column_stack([ex, ey, a])
 
 
+def rotor_state_of(airframe: Airframe) -> str:
+    """What the model integrates per rotor: "omega" (the motor on w), "omega2" (the paper's lag on
+    w^2) or "none" (no lag: the command acts at once)."""
+    props = [r.propulsion for r in airframe.rotors]
+    if airframe.motor_model == "omega2":
+        return "omega2" if np.any(airframe.time_constants > 0) else "none"
+    return "omega" if any(p.tau_up > 0 or p.tau_down > 0 for p in props) else "none"
+
+
+_STATES = {"none": ne.STATE_NONE, "omega": ne.STATE_OMEGA, "omega2": ne.STATE_OMEGA2}
+
+
+def parameter_row(
+    airframe: Airframe,
+    effects: Effects = ALL_EFFECTS,
+    ground: float | None = None,
+    shear: tuple[float, float] = (0.0, 10.0),
+) -> np.ndarray:
+    """The parameter row (:mod:`mjrotor.physics.newton_euler`) of ``airframe`` with the terms
+    ``effects`` asks for (each also needs its coefficients non-zero); ``ground`` the height of the
+    ground plane (ground effect), None for free air; ``shear`` (exponent, reference height m)."""
+    n = airframe.n_rotors
+    props = [r.propulsion for r in airframe.rotors]
+    state = rotor_state_of(airframe)
+    J = airframe.rotor_inertias
+    k = {name: np.array([getattr(p, name) for p in props], dtype=float) for name in ("k_d", "k_z", "k_h", "k_flap")}
+    flags = 0
+    if effects.gyroscopic and np.any(J):
+        flags |= ne.F_GYRO
+    if effects.rotor_reaction and np.any(J) and state == "omega":
+        flags |= ne.F_REACTION
+    if effects.rotor_aero and any(np.any(v) for v in k.values()):
+        flags |= ne.F_AERO
+    if effects.ground_effect and ground is not None:
+        flags |= ne.F_GROUND
+    drag = airframe.drag
+    if effects.body_drag and drag.active:
+        flags |= ne.F_DRAG
+    row = np.zeros(ne.HEADER + n * ne.ROTOR)
+    row[ne.P_MASS], row[ne.P_GRAVITY] = float(airframe.mass), GRAVITY
+    row[ne.P_INERTIA : ne.P_INERTIA + 9] = np.asarray(airframe.inertia, dtype=float).ravel()
+    row[ne.P_INVERSE_INERTIA : ne.P_INVERSE_INERTIA + 9] = np.linalg.inv(airframe.inertia).ravel()
+    row[ne.P_N_ROTORS], row[ne.P_ROTOR_STATE], row[ne.P_FLAGS] = n, _STATES[state], flags
+    row[ne.P_GROUND] = 0.0 if ground is None else float(ground)
+    row[ne.P_DRAG_LINEAR : ne.P_DRAG_LINEAR + 3] = drag.linear
+    row[ne.P_DRAG_ANGULAR : ne.P_DRAG_ANGULAR + 3] = drag.angular
+    row[ne.P_DRAG_QUADRATIC : ne.P_DRAG_QUADRATIC + 3] = drag.quadratic
+    row[ne.P_SHEAR_EXPONENT], row[ne.P_SHEAR_HEIGHT] = shear
+    row[ne.P_MIN_COS_THETA] = math.sin(math.radians(SINGULARITY_MARGIN_DEG))
+    rotors = row[ne.HEADER :].reshape(n, ne.ROTOR)
+    rotors[:, ne.K_GAMMA : ne.K_GAMMA + 6] = cas_matrix(airframe).T
+    rotors[:, ne.K_POSITION : ne.K_POSITION + 3] = airframe.positions
+    for i, rotor in enumerate(airframe.rotors):
+        rotors[i, ne.K_FRAME : ne.K_FRAME + 9] = _rotor_frame(rotor.axis).T.ravel()  # e_x, e_y, e_z
+    rotors[:, ne.K_AXIS : ne.K_AXIS + 3] = airframe.axes
+    rotors[:, ne.K_SPIN], rotors[:, ne.K_J], rotors[:, ne.K_D] = airframe.spins, J, airframe.d
+    rotors[:, ne.K_KD], rotors[:, ne.K_KZ], rotors[:, ne.K_KH] = k["k_d"], k["k_z"], k["k_h"]
+    rotors[:, ne.K_KFLAP], rotors[:, ne.K_RADIUS], rotors[:, ne.K_B] = k["k_flap"], rotor_radii(airframe), airframe.b
+    rotors[:, ne.K_OMEGA_MIN] = [p.omega_min for p in props]
+    rotors[:, ne.K_OMEGA_MAX] = airframe.omega_max
+    rotors[:, ne.K_TAU_UP] = [p.tau_up for p in props]
+    rotors[:, ne.K_TAU_DOWN] = [p.tau_down for p in props]
+    rotors[:, ne.K_SLEW] = [p.slew_rate for p in props]
+    rotors[:, ne.K_TAU] = airframe.time_constants
+    return row
+
+
+def parameter_rows(
+    airframe: Airframe,
+    mass: np.ndarray,
+    inertia: np.ndarray,
+    b: np.ndarray,
+    d: np.ndarray,
+    time_scale: np.ndarray,
+    effects: Effects = ALL_EFFECTS,
+    ground: float | None = None,
+) -> np.ndarray:
+    """Parameter rows (B, P) of B variants of ``airframe``: mass (B,), inertia (B, 3, 3), b and d
+    (B, N), and the motors' time constants scaled by time_scale (B, N). Gamma_B's columns follow
+    b and d (eq. 16, :func:`mjrotor.model.cas.cas_columns`)."""
+    nominal = parameter_row(airframe, effects, ground)
+    B, n = np.shape(b)
+    rows = np.tile(nominal, (B, 1))
+    rows[:, ne.P_MASS] = mass
+    rows[:, ne.P_INERTIA : ne.P_INERTIA + 9] = np.reshape(inertia, (B, 9))
+    rows[:, ne.P_INVERSE_INERTIA : ne.P_INVERSE_INERTIA + 9] = np.linalg.inv(inertia).reshape(B, 9)
+    rotors = rows[:, ne.HEADER :].reshape(B, n, ne.ROTOR)
+    gamma = cas_columns(airframe.positions, airframe.axes, airframe.spins, b, d)  # (B, 6, N)
+    rotors[:, :, ne.K_GAMMA : ne.K_GAMMA + 6] = np.swapaxes(gamma, 1, 2)
+    rotors[:, :, ne.K_B], rotors[:, :, ne.K_D] = b, d
+    for key in (ne.K_TAU_UP, ne.K_TAU_DOWN, ne.K_TAU):
+        rotors[:, :, key] = rotors[:, :, key] * time_scale
+    return rows
+
+
 class AnalyticModel:
     """Integration of eqs. (1)-(11) and the real-flight terms for one airframe, over B vehicles.
 
     ``integrator="rk4"`` (classical, 4th order: the cross-check) or ``"euler"`` (explicit, first
-    order). ``ground`` is the height of the ground plane (ground effect), None for free air."""
+    order). ``ground`` is the height of the ground plane (ground effect), None for free air. The
+    equations are :mod:`mjrotor.physics.newton_euler` (compiled when numba is present); this class
+    packs states, holds the parameter row and flies the engine interface."""
 
     def __init__(
         self,
@@ -102,57 +187,14 @@ class AnalyticModel:
         self.dt = float(timestep if timestep is not None else airframe.simulation.timestep)
         self.effects = effects
         self.ground = ground
-        self.shear = (0.0, 10.0)  # (exponent, reference height m) of the wind's height profile
         self.gamma = cas_matrix(airframe)
         self.mass = float(airframe.mass)
         self.n = airframe.n_rotors
-        props = [r.propulsion for r in airframe.rotors]
         self.omega_max = airframe.omega_max.copy()
         self.omega2_max = self.omega_max**2
-        self.omega_min = np.array([p.omega_min for p in props])
-        self.tau_up = np.array([p.tau_up for p in props])
-        self.tau_down = np.array([p.tau_down for p in props])
-        self.slew = np.array([p.slew_rate for p in props])
-        if airframe.motor_model == "omega2":
-            self.rotor_state = "omega2" if np.any(airframe.time_constants > 0) else "none"
-            self.tau = airframe.time_constants.copy()
-        else:
-            self.rotor_state = "omega" if np.any(self.tau_up > 0) or np.any(self.tau_down > 0) else "none"
-        self.min_cos_theta = math.sin(math.radians(SINGULARITY_MARGIN_DEG))
-        self._gamma_entries = [
-            (r, i, float(self.gamma[r, i])) for r in range(6) for i in range(self.n) if self.gamma[r, i] != 0.0
-        ]
-        self._I = airframe.inertia.tolist()
-        self._Iinv = np.linalg.inv(airframe.inertia).tolist()
-        J = airframe.rotor_inertias
-        self.gyroscopic = bool(effects.gyroscopic and np.any(J))
-        self.reaction = bool(effects.rotor_reaction and np.any(J) and self.rotor_state == "omega")
-        k = {name: np.array([getattr(p, name) for p in props]) for name in ("k_d", "k_z", "k_h", "k_flap")}
-        self.aero = bool(effects.rotor_aero and any(np.any(v) for v in k.values()))
-        self.ground_effect = bool(effects.ground_effect and ground is not None)
-        drag = airframe.drag
-        self.drag = bool(effects.body_drag and drag.active)
-        self._drag = (drag.linear.tolist(), drag.angular.tolist(), drag.quadratic.tolist())
-        # per rotor, as Python floats: position, frame, spin, J, b, k's, radius
-        radii = rotor_radii(airframe)
-        self._rotors = []
-        for i, rotor in enumerate(airframe.rotors):
-            C = _rotor_frame(rotor.axis)
-            self._rotors.append(
-                dict(
-                    r=rotor.position.tolist(),
-                    C=C.tolist(),
-                    a=rotor.axis.tolist(),
-                    P=float(rotor.spin),
-                    J=float(J[i]),
-                    b=float(airframe.b[i]),
-                    kd=float(k["k_d"][i]),
-                    kz=float(k["k_z"][i]),
-                    kh=float(k["k_h"][i]),
-                    kflap=float(k["k_flap"][i]),
-                    radius=float(radii[i]),
-                )
-            )
+        self.rotor_state = rotor_state_of(airframe)
+        self.parameters = parameter_row(airframe, effects, ground)
+        self._parameter_list = self.parameters.tolist()
 
     # --- state layout: [xi(3) eta(3) v_B(3) omega_B(3) rotor(N)] -------------------------------
     @property
@@ -201,180 +243,6 @@ class AnalyticModel:
             return np.where(omega2 < 0.0, MOTOR_OFF, clipped)
         return clipped
 
-    # --- the derivative ------------------------------------------------------------------------
-    def _motor(self, i: int, w, cmd, xp):
-        """d w_i/dt of the motor model on w (the command cmd is w_c^2; 0 brakes the motor to a stop;
-        below 0 the motor is off and the rotor free-wheels against its drag: d w/dt = -(d_i/J_i) w^2,
-        or decays with tau_down without rotor inertia)."""
-        off = cmd < 0.0
-        if xp.batched and not np.any(off):
-            off = None
-        elif not xp.batched and not off:
-            off = None
-        free = None
-        if off is not None:
-            J = self._rotors[i]["J"]
-            d = float(self.airframe.d[i])
-            free = -(d / J) * w * abs(w) if J > 0 else -w / float(self.tau_down[i])
-        wc = xp.sqrt(xp.maximum(cmd, 0.0))
-        wmin = float(self.omega_min[i])
-        if wmin > 0:
-            wc = xp.where((wc > 0.0) & (wc < wmin) if xp.batched else (0.0 < wc < wmin), wmin, wc)
-        wc = xp.minimum(wc, float(self.omega_max[i]))
-        rising = wc >= w
-        up, down = float(self.tau_up[i]), float(self.tau_down[i])
-        rate = (wc - w) / xp.where(rising, up, down)
-        slew = float(self.slew[i])
-        if slew > 0:
-            rate = xp.minimum(xp.maximum(rate, -slew), slew)
-        if off is not None:
-            rate = xp.where(off, free, rate)
-        return rate
-
-    def _components(self, y: list, cmd: list, fw: list, tb: list, wind: list, xp) -> list:
-        """dy/dt component by component. Entries are floats (one vehicle, ``xp`` = FLOATS) or (B,)
-        arrays (``xp`` = ARRAYS); ``wind`` is the E-frame wind at this stage's time."""
-        px, py, pz, phi, th, psi, u, v, w, p, q, r = y[:12]
-        rot = y[12:]
-        cf, sf, ct, st, cp, sp = xp.cos(phi), xp.sin(phi), xp.cos(th), xp.sin(th), xp.cos(psi), xp.sin(psi)
-        near = abs(ct) < self.min_cos_theta if not xp.batched else np.any(np.abs(ct) < self.min_cos_theta)
-        if near:
-            raise SimulationError(
-                "analytic model: Euler-angle singularity, |theta| = "
-                f"{np.degrees(np.max(np.abs(th))):.4f} deg is within {SINGULARITY_MARGIN_DEG} deg of 90 deg, "
-                "where Omega_B of eq. (6) is undefined"
-            )
-        # R(eta), eqs. (2)-(5): body -> E-frame
-        r00, r01, r02 = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
-        r10, r11, r12 = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
-        r20, r21, r22 = -st, ct * sf, ct * cf
-        # rotor speeds and their rates
-        n = self.n
-        rates = [0.0] * n
-        if self.rotor_state == "omega":
-            om = [xp.maximum(rot[i], 0.0) for i in range(n)]
-            om2 = [x * x for x in om]
-            rates = [self._motor(i, rot[i], cmd[i], xp) for i in range(n)]
-        elif self.rotor_state == "omega2":
-            om2 = [xp.maximum(rot[i], 0.0) for i in range(n)]
-            om = [xp.sqrt(x) for x in om2]
-            rates = [(cmd[i] - rot[i]) / float(self.tau[i]) if self.tau[i] > 0 else 0.0 * rot[i] for i in range(n)]
-        else:
-            om2 = [xp.maximum(c, 0.0) for c in cmd]
-            om = [xp.sqrt(x) for x in om2]
-        # u_B = Gamma_B Omega (eq. 11)
-        ub = [0.0] * 6
-        for row, i, g in self._gamma_entries:
-            ub[row] = ub[row] + g * om2[i]
-        fx, fy, fz = ub[0], ub[1], ub[2]
-        tx, ty, tz = ub[3], ub[4], ub[5]
-        # the air: body-frame air-relative velocity of the COG, v_a = v^B - R^T w
-        wx, wy, wz = wind
-        alpha, zref = self.shear
-        if alpha:  # power-law shear: the wind given at the reference height, scaled by (z / z_ref)^alpha
-            height = xp.maximum(pz - (self.ground or 0.0), 0.01 * zref)
-            scale = (height / zref) ** alpha
-            wx, wy, wz = scale * wx, scale * wy, scale * wz
-        ax_, ay_, az_ = u - (r00 * wx + r10 * wy + r20 * wz), v - (r01 * wx + r11 * wy + r21 * wz), w - (
-            r02 * wx + r12 * wy + r22 * wz
-        )
-        if self.aero or self.ground_effect:
-            for i, rp in enumerate(self._rotors):
-                (rx, ry, rz), C = rp["r"], rp["C"]
-                ex, ey, ez = (C[0][0], C[1][0], C[2][0]), (C[0][1], C[1][1], C[2][1]), (C[0][2], C[1][2], C[2][2])
-                gx = gy = gz = 0.0  # force on the hub in the rotor frame
-                lx = ly = lz = 0.0  # moment in the rotor frame
-                if self.aero:
-                    # hub velocity in the body frame, then in the rotor frame
-                    hx, hy, hz = ax_ + (q * rz - r * ry), ay_ + (r * rx - p * rz), az_ + (p * ry - q * rx)
-                    vx = ex[0] * hx + ex[1] * hy + ex[2] * hz
-                    vy = ey[0] * hx + ey[1] * hy + ey[2] * hz
-                    vz = ez[0] * hx + ez[1] * hy + ez[2] * hz
-                    wi = om[i]
-                    gx, gy = -wi * rp["kd"] * vx, -wi * rp["kd"] * vy
-                    gz = -wi * rp["kz"] * vz + rp["kh"] * (vx * vx + vy * vy)
-                    # flapping: -k_flap w (v x e_z) = -k_flap w (v_y, -v_x, 0) in the rotor frame
-                    lx, ly = -rp["kflap"] * wi * vy, rp["kflap"] * wi * vx
-                if self.ground_effect:
-                    hub_z = pz + r20 * rx + r21 * ry + r22 * rz - self.ground
-                    zmin = 0.5 * rp["radius"]
-                    hub_z = xp.maximum(hub_z, zmin)
-                    k = rp["radius"] / (4.0 * hub_z)
-                    gz = gz + rp["b"] * om2[i] * (1.0 / (1.0 - k * k) - 1.0)
-                # back to the body frame
-                Fx = ex[0] * gx + ey[0] * gy + ez[0] * gz
-                Fy = ex[1] * gx + ey[1] * gy + ez[1] * gz
-                Fz = ex[2] * gx + ey[2] * gy + ez[2] * gz
-                Mx = ex[0] * lx + ey[0] * ly + ez[0] * lz
-                My = ex[1] * lx + ey[1] * ly + ez[1] * lz
-                Mz = ex[2] * lx + ey[2] * ly + ez[2] * lz
-                fx, fy, fz = fx + Fx, fy + Fy, fz + Fz
-                tx = tx + (ry * Fz - rz * Fy) + Mx
-                ty = ty + (rz * Fx - rx * Fz) + My
-                tz = tz + (rx * Fy - ry * Fx) + Mz
-        if self.gyroscopic or self.reaction:
-            hx = hy = hz = 0.0
-            for i, rp in enumerate(self._rotors):
-                a0, a1, a2 = rp["a"]
-                if self.gyroscopic:  # h = sum_i J_i s_i w_i a_i, s_i = -P_i
-                    c = -rp["P"] * rp["J"] * om[i]
-                    hx, hy, hz = hx + c * a0, hy + c * a1, hz + c * a2
-                if self.reaction:  # reaction torque + P_i J_i w_dot_i a_i
-                    c = rp["P"] * rp["J"] * rates[i]
-                    tx, ty, tz = tx + c * a0, ty + c * a1, tz + c * a2
-            # eq. (10): -omega^B x h
-            tx, ty, tz = tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx)
-        if self.drag:
-            (clx, cly, clz), (cax, cay, caz), (cqx, cqy, cqz) = self._drag
-            speed = xp.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
-            fx, fy, fz = fx - (clx + speed * cqx) * ax_, fy - (cly + speed * cqy) * ay_, fz - (clz + speed * cqz) * az_
-            tx, ty, tz = tx - cax * p, ty - cay * q, tz - caz * r
-        # gravity and the E-frame disturbance force, into the body frame (eq. 9)
-        gxw, gyw, gzw = fw[0], fw[1], fw[2] - self.mass * GRAVITY
-        fx = fx + r00 * gxw + r10 * gyw + r20 * gzw
-        fy = fy + r01 * gxw + r11 * gyw + r21 * gzw
-        fz = fz + r02 * gxw + r12 * gyw + r22 * gzw
-        tx, ty, tz = tx + tb[0], ty + tb[1], tz + tb[2]
-        I = self._I
-        ix = I[0][0] * p + I[0][1] * q + I[0][2] * r
-        iy = I[1][0] * p + I[1][1] * q + I[1][2] * r
-        iz = I[2][0] * p + I[2][1] * q + I[2][2] * r
-        tx, ty, tz = tx - (q * iz - r * iy), ty - (r * ix - p * iz), tz - (p * iy - q * ix)
-        Ji = self._Iinv
-        tt = st / ct
-        inv_m = 1.0 / self.mass
-        out = [
-            r00 * u + r01 * v + r02 * w,  # eq. (1): xi_dot = R v^B
-            r10 * u + r11 * v + r12 * w,
-            r20 * u + r21 * v + r22 * w,
-            p + sf * tt * q + cf * tt * r,  # eq. (6): eta_dot = Omega_B omega^B
-            cf * q - sf * r,
-            (sf * q + cf * r) / ct,
-            fx * inv_m - (q * w - r * v),  # eq. (7)
-            fy * inv_m - (r * u - p * w),
-            fz * inv_m - (p * v - q * u),
-            Ji[0][0] * tx + Ji[0][1] * ty + Ji[0][2] * tz,  # eq. (8)
-            Ji[1][0] * tx + Ji[1][1] * ty + Ji[1][2] * tz,
-            Ji[2][0] * tx + Ji[2][1] * ty + Ji[2][2] * tz,
-        ]
-        if self.rotor_state == "none":
-            out.extend(0.0 * x for x in rot)
-        else:
-            out.extend(rates)
-        return out
-
-    def _advance(self, y: list, cmd: list, fw: list, tb: list, winds: tuple, xp) -> list:
-        """One step of dt; ``winds`` = the wind at the step's start, middle and end."""
-        h, f = self.dt, self._components
-        if self.integrator == "euler":
-            return [a + h * b for a, b in zip(y, f(y, cmd, fw, tb, winds[0], xp), strict=True)]
-        k1 = f(y, cmd, fw, tb, winds[0], xp)
-        k2 = f([a + 0.5 * h * b for a, b in zip(y, k1, strict=True)], cmd, fw, tb, winds[1], xp)
-        k3 = f([a + 0.5 * h * b for a, b in zip(y, k2, strict=True)], cmd, fw, tb, winds[1], xp)
-        k4 = f([a + h * b for a, b in zip(y, k3, strict=True)], cmd, fw, tb, winds[2], xp)
-        s = h / 6.0
-        return [a + s * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)]
-
     # --- integration ---------------------------------------------------------------------------
     def simulate(
         self,
@@ -406,57 +274,67 @@ class AnalyticModel:
     ) -> np.ndarray:
         """:meth:`simulate` from packed states y0 (B, 12 + N) and commands (B, n_steps, N)."""
         cmd = self.clamp(np.asarray(omega2_cmd, dtype=float))
-        B, n_steps, _ = cmd.shape
-        out = np.empty((B, n_steps + 1, self.state_size))
-        out[:, 0] = y0
-        dist = None if disturbance is None else np.broadcast_to(np.asarray(disturbance, float), (B, n_steps, 6))
-        winds = None if wind is None else np.broadcast_to(np.asarray(wind, float), (B, n_steps, 3, 3))
-        if B == 1:
-            self._simulate_one(out[0], cmd[0], dist, winds, t0, progress)
+        B, n_steps, N = cmd.shape
+        S = self.state_size
+        dist = np.zeros((B, n_steps, 6)) if disturbance is None else np.broadcast_to(
+            np.asarray(disturbance, float), (B, n_steps, 6))
+        winds = np.zeros((B, n_steps, 9)) if wind is None else np.broadcast_to(
+            np.asarray(wind, float), (B, n_steps, 3, 3)).reshape(B, n_steps, 9)
+        rk4 = self.integrator == "rk4"
+        y0 = np.asarray(y0, dtype=float).reshape(B, S)
+        if jit.ENABLED:
+            out = np.empty((B, n_steps + 1, S))
+            c = np.ascontiguousarray
+            if B == 1:
+                st, at = ne.simulate_euler_angles(c(y0[0]), c(cmd[0]), c(dist[0]), c(winds[0]), self.parameters,
+                                                  self.dt, rk4, out[0], np.empty((5, S)))
+                status = np.array([[st, at]])
+            else:
+                status = np.zeros((B, 2), dtype=np.int64)
+                ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self.parameters, self.dt, rk4, out,
+                                               status)
         else:
-            zero3 = [0.0, 0.0, 0.0]
-            calm = (zero3, zero3, zero3)
-            cols = list(np.ascontiguousarray(out[:, 0].T))
-            for i in range(n_steps):
-                c = list(np.ascontiguousarray(cmd[:, i].T))
-                fw = zero3 if dist is None else list(np.ascontiguousarray(dist[:, i, :3].T))
-                tb = zero3 if dist is None else list(np.ascontiguousarray(dist[:, i, 3:].T))
-                wi = calm if winds is None else tuple(list(np.ascontiguousarray(winds[:, i, s].T)) for s in range(3))
-                cols = self._step_checked(cols, c, fw, tb, wi, ARRAYS, t0 + i * self.dt)
-                out[:, i + 1] = np.stack(cols, axis=1)
-                if progress is not None and (i + 1) % 1000 == 0:
-                    progress(i + 1, n_steps)
+            out, status = self._simulate_python(y0, cmd, dist, winds, rk4, t0)
+        singular = status[:, 0] != ne.OK
+        if singular.any():
+            b = int(np.argmax(singular))
+            step = int(status[b, 1])
+            t = t0 + step * self.dt
+            theta = float(np.degrees(abs(out[b, step, 4])))
+            raise SimulationError(
+                f"analytic model: Euler-angle singularity, |theta| = {theta:.4f} deg is within "
+                f"{SINGULARITY_MARGIN_DEG} deg of 90 deg, where Omega_B of eq. (6) is undefined (at t = {t:.6g} s)",
+                time=t,
+            )
         bad = ~np.isfinite(out).all(axis=2)
         if bad.any():
             step = int(np.argmax(bad.any(axis=0)))
             t = t0 + step * self.dt
             raise SimulationError(f"analytic model: non-finite state at t = {t:.6g} s", time=t)
+        if progress is not None:
+            progress(n_steps, n_steps)
         return out
 
-    def _simulate_one(self, rows, cmd, dist, winds, t0, progress) -> None:
-        cmds = cmd.tolist()
-        zero3 = [0.0, 0.0, 0.0]
-        dists = None if dist is None else dist[0].tolist()
-        wl = None if winds is None else winds[0].tolist()
-        calm = (zero3, zero3, zero3)
-        y = rows[0].tolist()
-        n = len(cmds)
-        for i in range(n):
-            d = dists[i] if dists is not None else None
-            fw, tb = (zero3, zero3) if d is None else (d[:3], d[3:])
-            y = self._step_checked(y, cmds[i], fw, tb, calm if wl is None else wl[i], FLOATS, t0 + i * self.dt)
-            rows[i + 1] = y
-            if progress is not None and (i + 1) % 1000 == 0:
-                progress(i + 1, n)
-
-    def _step_checked(self, y, cmd, fw, tb, winds, xp, t):
-        try:
-            return self._advance(y, cmd, fw, tb, winds, xp)
-        except SimulationError as exc:
-            raise SimulationError(f"{exc} (at t = {t:.6g} s)", time=t) from None
-        except (OverflowError, ValueError, ZeroDivisionError):
-            raise SimulationError(f"analytic model: the state left the domain of the model at t = {t:.6g} s",
-                                  time=t) from None
+    def _simulate_python(self, y0, cmd, dist, winds, rk4, t0) -> tuple[np.ndarray, np.ndarray]:
+        """The same text in plain Python, vehicle by vehicle, on floats and lists."""
+        B, n_steps, _ = cmd.shape
+        S = self.state_size
+        out = np.empty((B, n_steps + 1, S))
+        status = np.zeros((B, 2), dtype=np.int64)
+        nan = [math.nan] * S
+        for b in range(B):
+            rows = [list(nan) for _ in range(n_steps + 1)]
+            work = [[0.0] * S for _ in range(5)]
+            try:
+                status[b] = ne.simulate_euler_angles(y0[b].tolist(), cmd[b].tolist(), dist[b].tolist(),
+                                                     winds[b].tolist(), self._parameter_list, self.dt, rk4, rows, work)
+            except (OverflowError, ValueError, ZeroDivisionError):
+                step = next(i for i, row in enumerate(rows) if math.isnan(row[0])) - 1
+                t = t0 + step * self.dt
+                raise SimulationError(f"analytic model: the state left the domain of the model at t = {t:.6g} s",
+                                      time=t) from None
+            out[b] = rows
+        return out, status
 
     # --- the engine interface ------------------------------------------------------------------
     def run(

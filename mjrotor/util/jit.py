@@ -1,0 +1,56 @@
+"""Optional compilation with numba: one text of a numeric function, jitted when numba is installed.
+
+``@njit`` compiles a module-level function with ``numba.njit(cache=True)`` (machine code cached
+beside the module, so a later process does not compile it again) when numba can be imported and
+``MJROTOR_NUMBA`` is not ``0``; otherwise the function stays plain Python, with the same
+semantics on Python floats and lists (except that compiled code divides as numpy does: a division
+by zero gives inf or nan, where Python raises; callers check the results for finiteness).
+``@njit_parallel`` adds ``parallel=True`` (``prange`` runs over threads). Functions written for
+this use scalar arithmetic, ``math``, loops and indexing only: numba's nopython subset, which is
+also plain Python.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_numba: Any = None
+if os.environ.get("MJROTOR_NUMBA", "1") != "0":
+    try:
+        import numba as _numba
+    except ImportError:  # numba is optional (the [rl] and [test] extras): plain Python then
+        _numba = None
+
+ENABLED = _numba is not None
+
+
+def njit(fn: F) -> F:
+    """``fn`` compiled (numba, cached) when numba is present, else ``fn`` itself."""
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, error_model="numpy")(fn)
+
+
+def njit_parallel(fn: F) -> F:
+    """``fn`` compiled with ``parallel=True`` (its ``prange`` loops on threads), else ``fn``."""
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, parallel=True, error_model="numpy")(fn)
+
+
+def prange(*args: int) -> range:
+    """numba's ``prange`` inside compiled code; ``range`` in plain Python."""
+    return range(*args)
+
+
+if _numba is not None:
+    prange = _numba.prange  # noqa: F811  (compiled code must see numba's own prange)
+
+
+def threads() -> int:
+    """The threads a parallel kernel uses (1 without numba)."""
+    return int(_numba.get_num_threads()) if _numba is not None else 1
