@@ -306,6 +306,35 @@ class CascadeController:
             u = [x - dead[:, k] for k, x in enumerate(u)]
         B = pos.shape[0]
         u_t = np.stack([np.broadcast_to(np.asarray(x, float), (B,)) for x in u], axis=0)  # (6, B)
+        return self._rotor_commands(u_t, oa)
+
+    # -- the inner loops alone (a batch): thrust and body rates, thrust and attitude ---------------
+    def rate_commands(self, state: VehicleState, thrust: np.ndarray, rates: np.ndarray) -> np.ndarray:
+        """Omega (B, N) for a collective thrust (B,) N along body z and body-rate setpoints (B, 3)
+        rad/s: the rate loop, the allocator, the lag compensation and the yaw-reaction feedforward
+        (steps 5-8), the interface a flight controller's rate mode offers."""
+        w, oa = np.asarray(state.omega_body, float), np.asarray(state.rotor_omega2, float)
+        h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
+        r = np.asarray(rates, float)
+        tx, ty, tz = self._torque(VECTOR, tuple(w.T), (r[:, 0], r[:, 1], r[:, 2]), h[:, 0], h[:, 1], h[:, 2])
+        zero = np.zeros(w.shape[0])
+        return self._rotor_commands(np.stack([zero, zero, np.asarray(thrust, float), tx, ty, tz]), oa)
+
+    def attitude_commands(self, state: VehicleState, thrust: np.ndarray, attitude: np.ndarray,
+                          yaw_rate: np.ndarray | float = 0.0) -> np.ndarray:
+        """Omega (B, N) for a collective thrust (B,) N and desired attitudes R_d (B, 3, 3) (body ->
+        E-frame): the attitude loop (step 4) feeding :meth:`rate_commands`'s loops (steps 5-8)."""
+        q = np.asarray(state.quaternion, float)
+        R = self._rotation(tuple(q.T))
+        Rd = np.asarray(attitude, float)
+        columns = tuple(Rd[:, i, j] for j in range(3) for i in range(3))  # b1, b2, b3
+        w_sp = self._rate_setpoint(VECTOR, R, columns, yaw_rate)
+        return self.rate_commands(state, thrust, np.stack(np.broadcast_arrays(*w_sp), axis=1))
+
+    def _rotor_commands(self, u_t: np.ndarray, oa: np.ndarray) -> np.ndarray:
+        """Steps 6-8 for a batch: the demanded [Fx Fy Fz Tphi Ttheta Tpsi] (6, B) and the measured
+        Omega (B, N) -> the rotor commands Omega (B, N)."""
+        B = u_t.shape[1]
         des, _ = self.allocator.allocate_t(u_t)  # (n_active, B)
         a = oa[:, self._act].T
         out = np.zeros((B, self.n_rotors))
@@ -392,19 +421,12 @@ class CascadeController:
         angular momentum h (floats for one vehicle, (B,) arrays for a batch)."""
         c = self._c
         m, g = c.mass, c.gravity
-        law_roll, law_pitch, law_yaw = c.attitude
-        kw0, kw1, kw2 = c.rate_gain
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = c.inertia
         px, py, pz, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz = s
         rpx, rpy, rpz, rvx, rvy, rvz = ref.px, ref.py, ref.pz, ref.vx, ref.vy, ref.vz
         rax, ray, raz, yaw_rate = ref.ax, ref.ay, ref.az, ref.yaw_rate
-        sqrt, where, mn, mx, law = xp.sqrt, xp.where, xp.minimum, xp.maximum, xp.law
-        # attitude R (body -> E-frame) from the quaternion
-        xx, yy, zz = qx * qx, qy * qy, qz * qz
-        xy, xz, yz, wxq, wyq, wzq = qx * qy, qx * qz, qy * qz, qw * qx, qw * qy, qw * qz
-        R00, R01, R02 = 1.0 - 2.0 * (yy + zz), 2.0 * (xy - wzq), 2.0 * (xz + wyq)
-        R10, R11, R12 = 2.0 * (xy + wzq), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wxq)
-        R20, R21, R22 = 2.0 * (xz - wyq), 2.0 * (yz + wxq), 1.0 - 2.0 * (xx + yy)
+        sqrt, mn, mx, law = xp.sqrt, xp.minimum, xp.maximum, xp.law
+        R = self._rotation((qw, qx, qy, qz))  # attitude, body -> E-frame
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
         # 1. position -> velocity setpoint (square-root law, horizontal and vertical)
         ex, ey, ez = rpx - px, rpy - py, rpz - pz
         d = sqrt(ex * ex + ey * ey)
@@ -426,6 +448,31 @@ class CascadeController:
         n2 = sqrt(c2x * c2x + c2y * c2y + c2z * c2z)
         b2x, b2y, b2z = c2x / n2, c2y / n2, c2z / n2
         b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+        w0, w1, w2 = self._rate_setpoint(xp, R, (b1x, b1y, b1z, b2x, b2y, b2z, b3x, b3y, b3z), yaw_rate)
+        tx, ty, tz = self._torque(xp, (wx, wy, wz), (w0, w1, w2), hx, hy, hz)
+        thrust = fx * R02 + fy * R12 + fz * R22
+        if self.full_actuation:
+            return [fx * R00 + fy * R10 + fz * R20, fx * R01 + fy * R11 + fz * R21, thrust, tx, ty, tz]
+        return [0.0, 0.0, thrust, tx, ty, tz]
+
+    @staticmethod
+    def _rotation(q: tuple) -> tuple:
+        """R (body -> E-frame, row-major 9-tuple) from the quaternion (w, x, y, z)."""
+        qw, qx, qy, qz = q
+        xx, yy, zz = qx * qx, qy * qy, qz * qz
+        xy, xz, yz, wxq, wyq, wzq = qx * qy, qx * qz, qy * qz, qw * qx, qw * qy, qw * qz
+        return (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wzq), 2.0 * (xz + wyq),
+                2.0 * (xy + wzq), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wxq),
+                2.0 * (xz - wyq), 2.0 * (yz + wxq), 1.0 - 2.0 * (xx + yy))  # fmt: skip
+
+    def _rate_setpoint(self, xp, R: tuple, Rd: tuple, yaw_rate) -> tuple:
+        """Step 4: the body-rate setpoint from the attitude R and the desired attitude R_d (its
+        columns b1, b2, b3 as one 9-tuple), plus the yaw-rate reference."""
+        c = self._c
+        sqrt, where, mx, law = xp.sqrt, xp.where, xp.maximum, xp.law
+        law_roll, law_pitch, law_yaw = c.attitude
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
+        b1x, b1y, b1z, b2x, b2y, b2z, b3x, b3y, b3z = Rd
         # 4. attitude error: rotation vector of M = R_d^T R (body frame)
         M00 = b1x * R00 + b1y * R10 + b1z * R20
         M01 = b1x * R01 + b1y * R11 + b1z * R21
@@ -444,6 +491,15 @@ class CascadeController:
         w0 = yaw_rate * R20 - law(e0, law_roll)
         w1 = yaw_rate * R21 - law(e1, law_pitch)
         w2 = yaw_rate * R22 - law(e2, law_yaw)
+        return w0, w1, w2
+
+    def _torque(self, xp, w: tuple, w_sp: tuple, hx, hy, hz) -> tuple:
+        """Step 5: the torque for the body rates w and the setpoint w_sp (h the rotors' momentum)."""
+        c = self._c
+        kw0, kw1, kw2 = c.rate_gain
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = c.inertia
+        wx, wy, wz = w
+        w0, w1, w2 = w_sp
         # 5. rate error -> angular acceleration -> torque (Euler and gyroscopic terms cancelled)
         al0, al1, al2 = kw0 * (w0 - wx), kw1 * (w1 - wy), kw2 * (w2 - wz)
         if self._diagonal_inertia:  # principal axes (every shipped airframe): 12 products fewer
@@ -458,7 +514,4 @@ class CascadeController:
             tx = i00 * al0 + i01 * al1 + i02 * al2 + (wy * Lz - wz * Ly)
             ty = i10 * al0 + i11 * al1 + i12 * al2 + (wz * Lx - wx * Lz)
             tz = i20 * al0 + i21 * al1 + i22 * al2 + (wx * Ly - wy * Lx)
-        thrust = fx * R02 + fy * R12 + fz * R22
-        if self.full_actuation:
-            return [fx * R00 + fy * R10 + fz * R20, fx * R01 + fy * R11 + fz * R21, thrust, tx, ty, tz]
-        return [0.0, 0.0, thrust, tx, ty, tz]
+        return tx, ty, tz
