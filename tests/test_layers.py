@@ -11,7 +11,7 @@ own layer or lower ones; README, "Architecture"):
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
     7  recording             Rerun .rrd writer and reader
-    8  sweep                 sweeps (local / Ray)
+    8  sweep, envs           sweeps (local / Ray); Gymnasium environments for learning
     9  cli                   the mjrotor command and its sub-commands
     10 entry points          mjrotor/__init__.py (lazy public names), mjrotor/__main__.py and the
                              python -m shims (mjrotor/run.py, analyze.py, props.py, mjcf.py,
@@ -43,6 +43,7 @@ LAYERS = {
     "scenarios": 6,
     "recording": 7,
     "sweep": 8,
+    "envs": 8,
     "cli": 9,
 }
 ENTRY = 10

@@ -98,6 +98,21 @@ def _cholesky4_first_column(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33) ->
     return y0, y1, y2, y3
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """sum_i a[i] b[i] over the leading (rotor) axis, in rotor order: elementwise over the batch,
+    so that every vehicle gets the same rounding whatever the batch size (BLAS's and numpy's
+    reductions change their order with the shape)."""
+    out = a[0] * b[0]
+    for i in range(1, len(b)):
+        out = out + a[i] * b[i]
+    return out
+
+
+def _products(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """matrix (k, N) times x (N, B) -> (k, B), each row by :func:`_dot`."""
+    return np.stack([_dot(row, x) for row in matrix])
+
+
 @dataclass(frozen=True, slots=True)
 class CascadeConstants:
     """What each call of the cascade reads (:meth:`CascadeController._core`), from the gains and the
@@ -299,7 +314,7 @@ class CascadeController:
         if pos.ndim != 2 or oa.shape != (pos.shape[0], self.n_rotors):
             raise InputError(f"batched state: expected position (B, 3) and rotor_omega2 (B, {self.n_rotors})")
         s = (*pos.T, *q.T, *vel.T, *w.T)
-        h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
+        h = _products(np.sqrt(np.maximum(oa, 0.0)).T, self._gyro).T  # (B, 3)
         u = self._core(VECTOR, s, ref, np.cos(ref.yaw), np.sin(ref.yaw), h[:, 0], h[:, 1], h[:, 2])
         if self._dead_l:  # a failed rotor still spins down: its thrust is not the allocation's
             dead = np.maximum(oa[:, self._dead], 0.0) @ self._dead_cols.T  # (B, 6)
@@ -314,7 +329,7 @@ class CascadeController:
         rad/s: the rate loop, the allocator, the lag compensation and the yaw-reaction feedforward
         (steps 5-8), the interface a flight controller's rate mode offers."""
         w, oa = np.asarray(state.omega_body, float), np.asarray(state.rotor_omega2, float)
-        h = np.sqrt(np.maximum(oa, 0.0)) @ self._gyro.T  # (B, 3)
+        h = _products(np.sqrt(np.maximum(oa, 0.0)).T, self._gyro).T  # (B, 3)
         r = np.asarray(rates, float)
         tx, ty, tz = self._torque(VECTOR, tuple(w.T), (r[:, 0], r[:, 1], r[:, 2]), h[:, 0], h[:, 1], h[:, 2])
         zero = np.zeros(w.shape[0])
@@ -357,7 +372,7 @@ class CascadeController:
         to first order; scaled back where a rotor would leave [0, w_max]."""
         rate = np.where(wc >= wa, self._r_up[:, None], self._r_down[:, None])
         jr = self._rj[:, None] * rate  # (n, B): yaw torque per rad/s of command, through the reaction
-        error = self._rd @ des - (self._rd @ (wa * wa) + np.sum(jr * (wc - wa), axis=0))  # (B,)
+        error = _dot(self._rd, des) - (_dot(self._rd, wa * wa) + _dot(jr, wc - wa))  # (B,)
         A = np.empty((wa.shape[1], 4, wa.shape[0]))
         A[:, 0] = jr.T
         A[:, 1:] = 2.0 * self._thrust_rows[None] * wc.T[:, None, :]  # d(Fz, Tphi, Ttheta)/d w at w_cmd

@@ -1,0 +1,94 @@
+"""The vector environment: B worlds in one :class:`~mjrotor.envs.fleet.Fleet`, no loop over worlds.
+
+``gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="ctbr")`` returns it
+(the ids' vector entry point). Autoreset in the same step (``AutoresetMode.SAME_STEP``): a world
+whose episode ended this step is reset before the observation is returned; its last observation
+is ``info["final_obs"]`` (rows where ``info["_final_obs"]``) and its episode's return, length and
+randomised parameters are in ``info["final_info"]``. ``info["randomization"]`` holds every world's
+parameters of its current episode (mass kg, inertia kg m^2 (principal moments), b, d, the time
+constants' factor, wind m/s).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .fleet import Fleet
+from .renderer import Renderer
+
+
+def env_metadata(fleet: Fleet) -> dict[str, Any]:
+    return {"render_modes": ["rgb_array"], "action_hz": fleet.rates.action_hz, "physics_hz": fleet.rates.physics_hz,
+            "control_hz": fleet.rates.control_hz, "render_fps": int(round(fleet.rates.action_hz))}
+
+
+def spaces_of(fleet: Fleet) -> tuple[spaces.Box, spaces.Box]:
+    obs = spaces.Box(-np.inf, np.inf, (fleet.obs_size,), dtype=np.float32)
+    act = spaces.Box(-1.0, 1.0, (fleet.action_size,), dtype=np.float32)
+    return obs, act
+
+
+class RotorVectorEnv(VectorEnv):
+    """B environments of one airframe, task and action mode (see :mod:`mjrotor.envs`)."""
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.SAME_STEP}
+
+    def __init__(self, num_envs: int = 1, task: str = "hover", render_mode: str | None = None, **options: Any):
+        if render_mode not in (None, "rgb_array"):
+            from ..util.errors import InputError
+
+            raise InputError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
+        self.fleet = Fleet(num_envs, task=task, **options)
+        self.num_envs = self.fleet.B
+        self.render_mode = render_mode
+        self.metadata = {**env_metadata(self.fleet), "autoreset_mode": AutoresetMode.SAME_STEP}
+        self.single_observation_space, self.single_action_space = spaces_of(self.fleet)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._renderer: Renderer | None = None
+        self._seeded = False
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        f = self.fleet
+        if isinstance(seed, (list, tuple)):
+            seed = seed[0]
+        if seed is not None or not self._seeded:
+            f.seed(seed)
+            self._seeded = True
+        f.reset_worlds(np.arange(f.B))
+        return f.observe(), {"randomization": f.report()}
+
+    def step(self, actions):
+        f = self.fleet
+        a = f.check_action(actions)
+        f.advance(a)
+        reward, terminated, truncated, details = f.outcome()
+        done = terminated | truncated
+        info: dict[str, Any] = dict(details)
+        if done.any():
+            idx = np.flatnonzero(done)
+            info["final_obs"] = f.observe()
+            info["_final_obs"] = done
+            info["final_info"] = {"episode_return": f.returns.copy(), "episode_length": f.steps.copy(),
+                                  "position_error": details["position_error"], "crashed": details["crashed"],
+                                  "randomization": f.report(), "_episode_return": done}
+            f.reset_worlds(idx)
+        info["randomization"] = f.report()
+        return f.observe(), reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self.fleet.airframe)
+        return self._renderer.render(self.fleet.y[0, 0:3], self.fleet.y[0, 3:7])
+
+    def close(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
