@@ -1,10 +1,17 @@
-"""Time crazyflow's own closed-loop hover (run by scripts/bench_fleet.py in crazyflow's environment).
+"""Time crazyflow's documented control loop (run by scripts/bench_envs.py and bench_fleet.py in
+crazyflow's own environment).
 
 crazyflow (JAX, 4 rotors) is installed in an environment of its own (``pip install crazyflow``);
 this script runs there and prints one JSON line: world-steps/s per number of worlds, for its
-default Crazyflie, first-principles dynamics, explicit Euler at ``--freq`` Hz and its Mellinger
-state controller at ``--state-freq`` Hz holding a hover at 1 m. Compilation is excluded (a
-warm-up run first), as a user running long batches would see it.
+default Crazyflie and dynamics at ``--freq`` Hz (explicit Euler) and its state controller at
+``--state-freq`` Hz holding a hover at 1 m, flown with the loop crazyflow documents,
+
+    sim.state_control(cmd); sim.step(sim.freq // sim.control_freq)
+
+once per control period (a new command every period, as a learning loop gives one). Compilation
+is excluded (a warm-up first), as a user running long batches would see it. (An earlier version
+of this script called ``sim.step(1000)`` once, a slower invocation: about 0.46M world-steps/s at
+1024 worlds against about 2.1M for the documented loop on the same machine.)
 
     /path/to/crazyflow-env/bin/python scripts/crazyflow_hover.py --worlds 1 64 1024
 """
@@ -22,32 +29,41 @@ from crazyflow.control import Control
 from crazyflow.sim import Sim
 
 
-def hover_rate(worlds: int, steps: int, freq: int, state_freq: int) -> dict:
+def hover_rate(worlds: int, periods: int, freq: int, state_freq: int, repeat: int) -> dict:
     sim = Sim(n_worlds=worlds, n_drones=1, control=Control.state, freq=freq, state_freq=state_freq)
     sim.reset()
-    cmd = np.zeros((worlds, 1, 16))
+    cmd = np.zeros((worlds, 1, 16))  # crazyflow's state command
     cmd[..., 2] = 1.0  # hover at 1 m
     cmd[..., 12] = 1.0  # identity attitude quaternion (x, y, z, w)
-    sim.state_control(jnp.asarray(cmd))
-    sim.step(steps)  # warm-up: compiles
-    jax.block_until_ready(sim.data.states.pos)
-    start = time.perf_counter()
-    sim.step(steps)
-    jax.block_until_ready(sim.data.states.pos)
-    elapsed = time.perf_counter() - start
+    cmd = jnp.asarray(cmd)
+    steps = sim.freq // sim.control_freq
+
+    def loop(n: int) -> None:
+        for _ in range(n):
+            sim.state_control(cmd)
+            sim.step(steps)
+        jax.block_until_ready(sim.data.states.pos)
+
+    loop(3)  # warm-up: compiles
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        loop(periods)
+        best = min(best, time.perf_counter() - start)
     z = float(np.asarray(sim.data.states.pos)[0, 0, 2])
-    return {"worlds": worlds, "steps": steps, "seconds": elapsed, "world_steps_s": worlds * steps / elapsed,
-            "final_z_m": z, "jax": jax.__version__}
+    return {"worlds": worlds, "control_periods": periods, "steps_per_period": int(steps), "seconds": best,
+            "world_steps_s": worlds * periods * steps / best, "final_z_m": z, "jax": jax.__version__}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--worlds", type=int, nargs="+", default=[1, 64, 1024])
-    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--periods", type=int, default=200, help="control periods timed")
     ap.add_argument("--freq", type=int, default=500)
     ap.add_argument("--state-freq", type=int, default=100)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    rows = [hover_rate(w, args.steps, args.freq, args.state_freq) for w in args.worlds]
+    rows = [hover_rate(w, args.periods, args.freq, args.state_freq, args.repeat) for w in args.worlds]
     print(json.dumps(rows))
 
 

@@ -84,24 +84,30 @@ class SB3Adapter(VecEnv):
         return [False] * self.num_envs
 
 
-def evaluate(model, settings: dict, episodes: int, seed: int) -> tuple[float, float, float]:
-    """Mean return, mean and max final position error of deterministic episodes (full length)."""
+def evaluate(model, settings: dict, episodes: int, seed: int) -> dict:
+    """Deterministic episodes from random starts: mean return, crashes, and the final position
+    error (at the episode's end, 5 s) of those that did not crash."""
     env = RotorVectorEnv(num_envs=episodes, **settings)
     obs, _ = env.reset(seed=seed)
     returns = np.zeros(episodes)
     alive = np.ones(episodes, dtype=bool)
     final = np.full(episodes, np.nan)
+    crashed = np.zeros(episodes, dtype=bool)
     for _ in range(env.fleet.max_steps):
         action, _ = model.predict(obs, deterministic=True)
         obs, reward, term, trunc, info = env.step(action)
         returns += np.where(alive, reward, 0.0)
         done = (term | trunc) & alive
-        final[done] = info["final_info"]["position_error"][done] if done.any() else final[done]
-        final[done & term] = np.inf  # a crash
+        if done.any():
+            final[done] = info["final_info"]["position_error"][done]
+            crashed |= done & term
         alive &= ~done
         if not alive.any():
             break
-    return float(returns.mean()), float(np.mean(final)), float(np.max(final))
+    ok = ~crashed
+    return {"episodes": episodes, "mean_return": float(returns.mean()), "crashes": int(crashed.sum()),
+            "final_error_mean_m": float(np.mean(final[ok])) if ok.any() else float("nan"),
+            "final_error_max_m": float(np.max(final[ok])) if ok.any() else float("nan")}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,8 +120,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/hover"))
     p.add_argument("--curve", type=Path, default=None, help="also copy the learning curve PNG here")
+    p.add_argument("--evaluate", type=Path, default=None, help="only evaluate this trained policy.zip")
     args = p.parse_args(argv)
     settings = {"task": "hover", "airframe": args.airframe, "action": args.action, "episode_s": 5.0}
+    if args.evaluate is not None:
+        print(json.dumps(evaluate(PPO.load(args.evaluate, device="cpu"), settings, 64, seed=10_000 + args.seed)))
+        return 0
     env = SB3Adapter(RotorVectorEnv(num_envs=args.envs, **settings))
     env.seed(args.seed)
     model = PPO("MlpPolicy", env, n_steps=args.rollout, batch_size=4096, n_epochs=5, learning_rate=3e-4, gamma=0.99,
@@ -131,10 +141,13 @@ def main(argv: list[str] | None = None) -> int:
         w = csv.writer(fh)
         w.writerow(["env_steps", "episode_return", "final_position_error_m"])
         w.writerows(env.curve)
-    ret, err, worst = evaluate(model, settings, 64, seed=10_000 + args.seed)
+    ev = evaluate(model, settings, 64, seed=10_000 + args.seed)
+    (args.out / "evaluation.json").write_text(json.dumps({**ev, "train_steps": args.steps, "train_wall_s": wall},
+                                                         indent=2))
     print(f"trained {args.steps} env steps in {wall:.0f} s ({args.steps / wall:,.0f} env-steps/s with PPO's updates)")
-    print(f"evaluation (64 deterministic episodes from random starts): mean return {ret:.1f}, final position "
-          f"error mean {100 * err:.1f} cm, max {100 * worst:.1f} cm")
+    print(f"evaluation ({ev['episodes']} deterministic 5 s episodes from random starts): mean return "
+          f"{ev['mean_return']:.1f} (at most 500), {ev['crashes']} crashes, final position error mean "
+          f"{100 * ev['final_error_mean_m']:.1f} cm, max {100 * ev['final_error_max_m']:.1f} cm")
     plot(env.curve, args.out / "curve.png", f"PPO, {args.airframe} hover ({args.action}), {args.envs} worlds")
     if args.curve is not None:
         args.curve.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,110 @@
+"""Speed of mjrotor's learning environments, and crazyflow's documented loop in the same run.
+
+    python scripts/bench_envs.py                                  # mjrotor alone
+    python scripts/bench_envs.py --crazyflow-python /tmp/cf/bin/python
+
+For B = 1, 64, 1024 worlds (x4 hover, actions at 100 Hz, physics 500 Hz RK4): env-steps/s of the
+vector environment (``gymnasium.make_vec``; observations, rewards, autoreset and info included)
+for each action mode, the same in world-steps/s (physics steps x worlds: crazyflow's unit), and
+the engine's own rate without the Gymnasium layer (the compiled RK4 kernel alone). With a Python
+that has crazyflow (``python3 -m venv /tmp/cf && /tmp/cf/bin/pip install crazyflow``), crazyflow's
+state-controlled hover at the same B with its documented loop (scripts/crazyflow_hover.py), and
+the ratios. Best of ``--repeat`` interleaved repetitions; the load average is printed beside.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+
+import mjrotor.envs  # noqa: F401  (registers the ids)
+from mjrotor.physics import newton_euler as ne
+from mjrotor.util import jit
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def env_rate(B: int, action: str, seconds: float) -> float:
+    """env-steps/s of the vector env (hover, x4) with steady actions near hover."""
+    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action=action)
+    envs.reset(seed=0)
+    A = envs.single_action_space.shape[0]
+    a = np.zeros((B, A), np.float32)
+    if action != "rotors":
+        f = envs.unwrapped.fleet
+        a[:, 0] = 2.0 * f.airframe.weight / f.thrust_max - 1.0
+    envs.step(a)
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        envs.step(a)
+        n += 1
+    return n * B / (time.perf_counter() - start)
+
+
+def engine_rate(B: int, seconds: float) -> float:
+    """world-steps/s of the compiled kernel alone (5 physics steps per call, as one action)."""
+    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="rotors")
+    envs.reset(seed=0)
+    f = envs.unwrapped.fleet
+    ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5)
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5)
+        n += 1
+    return 5 * n * B / (time.perf_counter() - start)
+
+
+def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, float]:
+    out = subprocess.run([python, str(ROOT / "scripts" / "crazyflow_hover.py"), "--worlds", *map(str, sizes)],
+                         capture_output=True, text=True, timeout=1800)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "crazyflow failed")
+    rows = json.loads(out.stdout.strip().splitlines()[-1])
+    return {r["worlds"]: r["world_steps_s"] for r in rows}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", type=int, nargs="+", default=[1, 64, 1024])
+    ap.add_argument("--actions", nargs="+", default=["ctbr", "rotors", "cta"])
+    ap.add_argument("--seconds", type=float, default=2.0, help="timed per measurement")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--crazyflow-python", default=os.environ.get("MJROTOR_CRAZYFLOW_PYTHON"))
+    args = ap.parse_args()
+    print(f"numba: {'on, ' + str(jit.threads()) + ' threads' if jit.ENABLED else 'absent (plain Python)'}; "
+          f"load average before: {os.getloadavg()[0]:.2f}")
+    best: dict[tuple, float] = {}
+    cf: dict[int, float] = {}
+    for _ in range(args.repeat):
+        for B in args.worlds:
+            for action in args.actions:
+                key = (B, action)
+                best[key] = max(best.get(key, 0.0), env_rate(B, action, args.seconds))
+            best[(B, "engine")] = max(best.get((B, "engine"), 0.0), engine_rate(B, args.seconds))
+        if args.crazyflow_python:
+            for B, rate in crazyflow_rates(args.crazyflow_python, args.worlds).items():
+                cf[B] = max(cf.get(B, 0.0), rate)
+    hz = 5  # physics steps per action (500 Hz / 100 Hz)
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print(f"{'B':>5} {'mode':>7} {'env-steps/s':>12} {'world-steps/s':>14}" + ("  vs crazyflow" if cf else ""))
+    for B in args.worlds:
+        for action in [*args.actions, "engine"]:
+            world = best[(B, action)] if action == "engine" else hz * best[(B, action)]
+            env = "" if action == "engine" else f"{best[(B, action)]:>12,.0f}"
+            ratio = f"  {world / cf[B]:.2f}x" if B in cf else ""
+            print(f"{B:>5} {action:>7} {env:>12} {world:>14,.0f}{ratio}")
+        if B in cf:
+            print(f"{B:>5} {'crazyfl':>7} {cf[B] / hz:>12,.0f} {cf[B]:>14,.0f}  (its state control, documented loop)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
