@@ -221,3 +221,15 @@ def test_render_rgb_array_headless_with_egl():
         pytest.skip(f"no EGL on this machine: {out.stderr.strip().splitlines()[-1]}")
     shape, dtype, std = out.stdout.split(") ")[0] + ")", *out.stdout.split(") ")[1].split()
     assert shape == "(360, 480, 3)" and dtype == "uint8" and float(std) > 1.0, out.stdout
+
+
+def test_run_policy_bad_input_exits_2(tmp_path, capsys):
+    from mjrotor.cli.run import main
+
+    assert main(["h6", "--policy", str(tmp_path / "missing.zip")]) == 2
+    assert "missing.zip: no such file" in capsys.readouterr().err
+    junk = tmp_path / "junk.zip"
+    junk.write_text("not a policy")
+    assert main(["h6", "--policy", str(junk), "--no-record"]) == 2
+    err = capsys.readouterr().err
+    assert "not a stable-baselines3 PPO policy" in err or "needs stable-baselines3" in err

@@ -70,6 +70,9 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
         metavar="KEY=VALUE",
         help="scenario parameter (repeatable); --list shows each scenario's parameters",
     )
+    p.add_argument("--policy", type=Path, metavar="FILE",
+                   help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
+                   "environment from a random start (--seed) and record the episode")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -196,6 +199,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                     raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
                 from .job import execute, open_command
 
+                if args.policy is not None:
+                    return _fly_policy(args)
                 data = execute(options_from(args, argv, prog))
                 text = None
                 if not args.json:
@@ -210,6 +215,19 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
         print(json.dumps(data, allow_nan=False))
     else:
         print(text)
+    return EXIT_OK
+
+
+def _fly_policy(args: argparse.Namespace) -> int:
+    from ..envs.playback import fly_policy, format_result
+    from ..model.airframe import load_airframe
+
+    name = args.name or f"{load_airframe(args.airframe).name}_policy"
+    record = None if args.no_record else Path(args.out) / f"{name}.rrd"
+    if record is not None:
+        record.parent.mkdir(parents=True, exist_ok=True)
+    data = fly_policy(args.policy, args.airframe, seed=args.seed, record=record)
+    print(json.dumps(data, allow_nan=False) if args.json else format_result(data))
     return EXIT_OK
 
 
