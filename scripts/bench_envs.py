@@ -54,10 +54,10 @@ def engine_rate(B: int, seconds: float) -> float:
     envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="rotors")
     envs.reset(seed=0)
     f = envs.unwrapped.fleet
-    ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5)
+    ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
     n, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5)
+        ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
         n += 1
     return 5 * n * B / (time.perf_counter() - start)
 

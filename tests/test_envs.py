@@ -140,12 +140,13 @@ def test_bad_actions_are_errors_not_clips():
     assert np.isfinite(obs).all()
 
 
-def free_flight(af, dt=0.002):
+def free_flight(af, dt=0.002, integrator="rk4"):
     """2 s of closed-loop flight in MuJoCo from a tilted, moving, spinning start; its commands."""
     hover = mjrotor.hover_allocation(af).omega2
     init = VehicleState.at_rest(af.n_rotors, position=(0.4, -0.3, 0.7), euler=(0.3, -0.25, 0.5),
                                 velocity=(0.8, 0.3, -0.4), omega_body=(1.5, -1.0, 0.8), rotor_omega2=hover)
-    traj = Simulator(af, timestep=dt).run(CascadeController(af, Hold((0.0, 0.0, 1.0)), period=0.01), 2.0, init)
+    controller = CascadeController(af, Hold((0.0, 0.0, 1.0)), period=0.01)
+    traj = Simulator(af, timestep=dt, integrator=integrator).run(controller, 2.0, init)
     return traj, AnalyticModel(af, dt).clamp(traj.omega2_cmd)
 
 
@@ -161,11 +162,26 @@ def test_environment_physics_agrees_with_mujoco_to_1e9(name):
     prm = parameter_row(af)[None]
     pos, att = [], []
     for i in range(traj.n_samples - 1):
-        ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1)
+        ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, True)
         pos.append(np.linalg.norm(y[0, :3] - traj.position[i + 1]))
         att.append(rotation_angle_between(y[0, 3:7], traj.quaternion[i + 1]))
     assert max(pos) < 1e-9, max(pos)
     assert max(att) < 1e-9, max(att)
+
+
+@pytest.mark.parametrize("name", ["x4", "hex_tilted"])
+def test_environment_euler_is_mujocos_euler(name):
+    """integrator="euler": MuJoCo's semi-implicit Euler, so the same flight to rounding error."""
+    af = mjrotor.load_airframe(name)
+    traj, cmd = free_flight(af, integrator="euler")
+    y = np.concatenate([traj.position[0], traj.quaternion[0], traj.velocity[0], traj.omega_body[0],
+                        traj.omega[0]])[None].copy()  # fmt: skip
+    prm = parameter_row(af)[None]
+    worst = 0.0
+    for i in range(traj.n_samples - 1):
+        ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
+        worst = max(worst, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
+    assert worst < 1e-9, worst
 
 
 ROLL_OUT = """

@@ -1,7 +1,8 @@
 """The learning environments' core: B worlds of one airframe stepped together, no loop over worlds.
 
 Physics: the analytic model's equations (:mod:`mjrotor.physics.newton_euler`) in the quaternion
-representation, classical RK4 at ``physics_hz`` (default 500 Hz), compiled by numba with the
+representation, classical RK4 at ``physics_hz`` (default 500 Hz; ``integrator="euler"``: MuJoCo's
+semi-implicit Euler, one evaluation a step), compiled by numba with the
 worlds on threads (:func:`~mjrotor.physics.newton_euler.advance_held`; plain Python without
 numba, slower). Each world has its own parameter row, so domain randomisation changes mass,
 inertia, b, d (and with them Gamma_B) and the motors' time constants per world.
@@ -41,6 +42,7 @@ from .randomization import Randomization, between, uniforms
 from .tasks import TASKS, Task
 
 ACTIONS = ("rotors", "ctbr", "cta")
+INTEGRATORS = ("rk4", "euler")  # classical RK4 (the default), MuJoCo's semi-implicit Euler
 # slots of an episode's draws (randomization.uniforms): the start, the task, then the parameters
 START_SLOTS = 12  # position offset 3, attitude 3, velocity 3, body rates 3
 TASK_SLOTS = 16
@@ -89,6 +91,7 @@ class Fleet:
         physics_hz: float = 500.0,
         control_hz: float | None = None,
         episode_s: float = 5.0,
+        integrator: str = "rk4",
         randomize=None,
         start_spread: float = 1.0,
     ) -> None:
@@ -106,6 +109,10 @@ class Fleet:
         control_hz = float(action_hz if control_hz is None else control_hz)
         _whole_ratio(physics_hz, control_hz, "physics_hz / control_hz")
         _whole_ratio(control_hz, action_hz, "control_hz / action_hz")
+        if integrator not in INTEGRATORS:
+            raise InputError(f"integrator: unknown integrator {integrator!r}{suggest(str(integrator), INTEGRATORS)}; "
+                             f"expected one of {', '.join(INTEGRATORS)}")
+        self.rk4 = integrator == "rk4"
         if not (isinstance(episode_s, (int, float)) and math.isfinite(episode_s) and episode_s > 0):
             raise InputError(f"episode_s: expected a positive duration in s, got {episode_s!r}")
         if not (isinstance(start_spread, (int, float)) and math.isfinite(start_spread) and start_spread >= 0):
@@ -291,7 +298,7 @@ class Fleet:
         for _ in range(self.rates.ticks):
             cmd = self.rotor_commands(a)
             self.cmd = np.ascontiguousarray(np.clip(cmd, 0.0, self.omega2_max))
-            ne.advance_held(self.y, self.cmd, self.wind, self.prm, self.dt, n)
+            ne.advance_held(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
         self.steps += 1
         self.last_action = a
 

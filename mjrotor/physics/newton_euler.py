@@ -15,9 +15,12 @@ Two state representations share the forces (:func:`wrench`: rotors, air, drag):
   kinematics eqs. (1) and (6), dynamics (7)-(8) in the body frame; classical RK4 or explicit Euler
   (:func:`rk4_euler_angles`, :func:`euler_euler_angles`). It is singular at |theta| = 90 deg.
 * quaternion (the environments'): y = [xi(3) q(4, w x y z) xi_dot(3, E-frame) omega^B(3) rotor(N)],
-  Newton's law in the E-frame and Euler's in the body frame, integrated by RK4 on the tangent space
-  (:func:`rk4_quaternion`): the stage and final orientations are q0 * exp(h sum_j a_j omega_j / 2),
-  the scheme MuJoCo's RK4 applies to a free joint. No singularity at any attitude.
+  Newton's law in the E-frame and Euler's in the body frame, q_dot = q (0, omega^B) / 2; classical
+  RK4 on all components, the quaternion normalised after each step (:func:`rk4_quaternion`: agrees
+  with MuJoCo's RK4 to ~2e-11 m over 2 s at 2 ms, where the Euler-angle form is ~1e-9 m away), or
+  MuJoCo's own semi-implicit Euler (:func:`semi_implicit_euler_quaternion`). No singularity at any
+  attitude. (RK4 on the tangent space, q0 * exp(h sum_j b_j omega_j / 2), was tried: second order
+  in the orientation, 7e-6 m from MuJoCo at 2 ms.)
 
 Rotor states: w_i (motor on w: spin-up/down constants, idle speed, slew limit, free-wheeling
 when off), Omega_i = w_i^2 (the paper's lag on w^2), or none (the command acts at once).
@@ -397,11 +400,41 @@ def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
     return OK
 
 
+@njit
+def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
+    """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
+    velocities, rates and rotor states first, then the position with the new velocity and the
+    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation."""
+    S = len(y)
+    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k1)
+    for j in range(7, S):
+        out[j] = y[j] + h * k1[j]
+    for j in range(3):
+        out[j] = y[j] + h * out[7 + j]
+    wx, wy, wz = out[10], out[11], out[12]
+    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
+    speed = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if speed > 0.0:
+        s = math.sin(0.5 * h * speed) / speed
+        c = math.cos(0.5 * h * speed)
+        ex, ey, ez = s * wx, s * wy, s * wz
+        out[3] = qw * c - qx * ex - qy * ey - qz * ez
+        out[4] = qw * ex + qx * c + qy * ez - qz * ey
+        out[5] = qw * ey - qx * ez + qy * c + qz * ex
+        out[6] = qw * ez + qx * ey - qy * ex + qz * c
+    else:
+        out[3], out[4], out[5], out[6] = qw, qx, qy, qz
+    return OK
+
+
 @njit_parallel
-def advance_held(states, cmds, winds, prm, h, n_steps):
+def advance_held(states, cmds, winds, prm, h, n_steps, rk4):
     """B vehicles (the environments' kernel): ``states`` (B, 13 + N) in the quaternion
-    representation advanced in place by ``n_steps`` RK4 steps of h under held commands (B, N)
-    and a wind held over them (B, 3); ``prm`` (B, HEADER + N ROTOR) each vehicle's parameters.
+    representation advanced in place by ``n_steps`` steps of h (RK4, or MuJoCo's semi-implicit
+    Euler when ``rk4`` is False) under held commands (B, N) and a wind held over them (B, 3);
+    ``prm`` (B, HEADER + N ROTOR) each vehicle's parameters.
     The vehicles run in parallel (numba's threads); each is computed alone, so the result does not
     depend on B or on the threads."""
     B, S = states.shape
@@ -415,7 +448,10 @@ def advance_held(states, cmds, winds, prm, h, n_steps):
         row = prm[b]
         cmd = cmds[b]
         for _ in range(n_steps):
-            rk4_quaternion(y, cmd, zero, zero, stage, row, h, yn, k1, k2, k3, k4, ys)
+            if rk4:
+                rk4_quaternion(y, cmd, zero, zero, stage, row, h, yn, k1, k2, k3, k4, ys)
+            else:
+                semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, row, h, yn, k1, k2, k3, k4, ys)
             for j in range(S):
                 y[j] = yn[j]
 
