@@ -113,6 +113,35 @@ def _products(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return np.stack([_dot(row, x) for row in matrix])
 
 
+def _cholesky4_first_column_batch(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33) -> tuple:
+    """:func:`_cholesky4_first_column` on (B,) arrays: (positive definite (B,), (y0, y1, y2, y3));
+    where a matrix is not positive definite, its column is 0."""
+    sqrt, where = np.sqrt, np.where
+    ok = a00 > 0.0
+    l00 = sqrt(where(ok, a00, 1.0))
+    l10, l20, l30 = a01 / l00, a02 / l00, a03 / l00
+    d1 = a11 - l10 * l10
+    ok &= d1 > 0.0
+    l11 = sqrt(where(ok, d1, 1.0))
+    l21, l31 = (a12 - l20 * l10) / l11, (a13 - l30 * l10) / l11
+    d2 = a22 - l20 * l20 - l21 * l21
+    ok &= d2 > 0.0
+    l22 = sqrt(where(ok, d2, 1.0))
+    l32 = (a23 - l30 * l20 - l31 * l21) / l22
+    d3 = a33 - l30 * l30 - l31 * l31 - l32 * l32
+    ok &= d3 > 0.0
+    l33 = sqrt(where(ok, d3, 1.0))
+    z0 = 1.0 / l00
+    z1 = -l10 * z0 / l11
+    z2 = -(l20 * z0 + l21 * z1) / l22
+    z3 = -(l30 * z0 + l31 * z1 + l32 * z2) / l33
+    y3 = z3 / l33
+    y2 = (z2 - l32 * y3) / l22
+    y1 = (z1 - l21 * y2 - l31 * y3) / l11
+    y0 = (z0 - l10 * y1 - l20 * y2 - l30 * y3) / l00
+    return ok, (y0, y1, y2, y3)
+
+
 @dataclass(frozen=True, slots=True)
 class CascadeConstants:
     """What each call of the cascade reads (:meth:`CascadeController._core`), from the gains and the
@@ -369,20 +398,22 @@ class CascadeController:
     def _reaction_feedforward(self, wa: np.ndarray, wc: np.ndarray, des: np.ndarray) -> np.ndarray:
         """Step 8 on columns of vehicles (n_active, B): w_cmd moved by the least change that makes the
         coming tick's yaw torque the allocation's, and leaves thrust, roll and pitch torque unchanged
-        to first order; scaled back where a rotor would leave [0, w_max]."""
+        to first order; scaled back where a rotor would leave [0, w_max]. The one-vehicle path's
+        algorithm (A A^T accumulated over the rotors, a 4 x 4 Cholesky), elementwise over vehicles."""
         rate = np.where(wc >= wa, self._r_up[:, None], self._r_down[:, None])
-        jr = self._rj[:, None] * rate  # (n, B): yaw torque per rad/s of command, through the reaction
-        error = _dot(self._rd, des) - (_dot(self._rd, wa * wa) + _dot(jr, wc - wa))  # (B,)
-        A = np.empty((wa.shape[1], 4, wa.shape[0]))
-        A[:, 0] = jr.T
-        A[:, 1:] = 2.0 * self._thrust_rows[None] * wc.T[:, None, :]  # d(Fz, Tphi, Ttheta)/d w at w_cmd
-        # the minimum-norm delta with A delta = [error, 0, 0, 0]: A^T (A A^T + lambda I)^-1 (lambda a
-        # rounding-sized regularisation, for an A of lower rank)
-        M = A @ np.swapaxes(A, 1, 2)
-        M += REGULARISATION * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(4)
-        rhs = np.zeros((wa.shape[1], 4, 1))
-        rhs[:, 0, 0] = error
-        delta = (np.swapaxes(A, 1, 2) @ np.linalg.solve(M, rhs))[:, :, 0].T  # (n, B)
+        r0 = self._rj[:, None] * rate  # (n, B): yaw torque per rad/s of command, through the reaction
+        error = _dot(self._rd, des) - (_dot(self._rd, wa * wa) + _dot(r0, wc - wa))  # (B,)
+        c2 = 2.0 * wc  # d(Fz, Tphi, Ttheta)/d w at w_cmd
+        g0, g1, g2 = self._thrust_rows
+        r1, r2, r3 = g0[:, None] * c2, g1[:, None] * c2, g2[:, None] * c2
+        m00, m01, m02, m03 = _dot(r0, r0), _dot(r0, r1), _dot(r0, r2), _dot(r0, r3)
+        m11, m12, m13 = _dot(r1, r1), _dot(r1, r2), _dot(r1, r3)
+        m22, m23, m33 = _dot(r2, r2), _dot(r2, r3), _dot(r3, r3)
+        lam = REGULARISATION * (m00 + m11 + m22 + m33)
+        ok, (y0, y1, y2, y3) = _cholesky4_first_column_batch(m00 + lam, m01, m02, m03, m11 + lam, m12, m13,
+                                                             m22 + lam, m23, m33 + lam)
+        e = np.where(ok, error, 0.0)
+        delta = r0 * (e * y0) + r1 * (e * y1) + r2 * (e * y2) + r3 * (e * y3)  # (n, B)
         room = np.where(delta > 0.0, np.sqrt(self._top)[:, None] - wc, np.where(delta < 0.0, -wc, np.inf))
         scale = np.minimum(1.0, np.min(np.where(delta != 0.0, room / np.where(delta != 0.0, delta, 1.0), np.inf),
                                        axis=0))
