@@ -8,10 +8,12 @@ other in this process:
   with hover commands, one MjData per core) — the baseline;
 * ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.physics.engine.BatchSimulator`:
   cascaded controller and saturating allocator vectorised over B, the force model at every stage);
-* ``analytic``: the same controller on mjrotor's batched numpy Newton-Euler model
-  (:meth:`mjrotor.physics.analytic.AnalyticModel.run`, explicit Euler or RK4 to match the rate set);
-* ``crazyflow``: crazyflow 0.4's own hover (JAX, its Crazyflie, Mellinger state controller at
-  100 Hz, explicit Euler at 500 Hz), when a Python with crazyflow is given by
+* ``analytic``: the same controller on mjrotor's batched Newton-Euler model
+  (:meth:`mjrotor.physics.analytic.AnalyticModel.run`, explicit Euler or RK4 to match the rate set;
+  compiled by numba when it is installed);
+* ``crazyflow``: crazyflow 0.4's own hover (JAX, its Crazyflie, state controller at 100 Hz,
+  explicit Euler at 500 Hz) flown with its documented loop (``sim.state_control(cmd);
+  sim.step(sim.freq // sim.control_freq)`` each control period), when a Python with crazyflow is given by
   ``--crazyflow-python`` or ``$MJROTOR_CRAZYFLOW_PYTHON`` (``pip install crazyflow`` in its own
   environment: it pins its own JAX). It is compared with mjrotor's 500 Hz Euler set with the
   whole controller at 500 Hz (crazyflow runs its position loop at only 100 Hz).
@@ -116,7 +118,7 @@ def analytic_fleet(af, rates: dict, B: int, n: int) -> tuple[float, float]:
 
 def crazyflow_rates(python: str, sizes: list[int]) -> dict[int, dict]:
     script = ROOT / "scripts" / "crazyflow_hover.py"
-    out = subprocess.run([python, str(script), "--worlds", *map(str, sizes), "--steps", "1000"],
+    out = subprocess.run([python, str(script), "--worlds", *map(str, sizes), "--periods", "200"],
                          capture_output=True, text=True, timeout=1800)
     if out.returncode != 0:
         raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "crazyflow failed")

@@ -298,7 +298,8 @@ class Fleet:
         for _ in range(self.rates.ticks):
             cmd = self.rotor_commands(a)
             self.cmd = np.ascontiguousarray(np.clip(cmd, 0.0, self.omega2_max))
-            ne.advance_held(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
+            advance = ne.advance_held_serial if self.B == 1 else ne.advance_held
+            advance(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
         self.steps += 1
         self.last_action = a
 

@@ -429,31 +429,41 @@ def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k
     return OK
 
 
+@njit
+def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
+    """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
+    steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
+    (N,) and a held wind (3,), with its parameter row ``prm``."""
+    S = len(y)
+    work = np.empty((6, S))
+    k1, k2, k3, k4, ys, yn = work[0], work[1], work[2], work[3], work[4], work[5]
+    wx, wy, wz = wind[0], wind[1], wind[2]
+    stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
+    zero = (0.0, 0.0, 0.0)
+    for _ in range(n_steps):
+        if rk4:
+            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+        else:
+            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+        for j in range(S):
+            y[j] = yn[j]
+
+
 @njit_parallel
 def advance_held(states, cmds, winds, prm, h, n_steps, rk4):
-    """B vehicles (the environments' kernel): ``states`` (B, 13 + N) in the quaternion
-    representation advanced in place by ``n_steps`` steps of h (RK4, or MuJoCo's semi-implicit
-    Euler when ``rk4`` is False) under held commands (B, N) and a wind held over them (B, 3);
-    ``prm`` (B, HEADER + N ROTOR) each vehicle's parameters.
-    The vehicles run in parallel (numba's threads); each is computed alone, so the result does not
-    depend on B or on the threads."""
-    B, S = states.shape
-    for b in prange(B):
-        y = states[b]
-        work = np.empty((6, S))
-        k1, k2, k3, k4, ys, yn = work[0], work[1], work[2], work[3], work[4], work[5]
-        wx, wy, wz = winds[b, 0], winds[b, 1], winds[b, 2]
-        stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
-        zero = (0.0, 0.0, 0.0)
-        row = prm[b]
-        cmd = cmds[b]
-        for _ in range(n_steps):
-            if rk4:
-                rk4_quaternion(y, cmd, zero, zero, stage, row, h, yn, k1, k2, k3, k4, ys)
-            else:
-                semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, row, h, yn, k1, k2, k3, k4, ys)
-            for j in range(S):
-                y[j] = yn[j]
+    """B vehicles (the environments' kernel): ``states`` (B, 13 + N) advanced in place by
+    :func:`advance_world` under held commands (B, N) and winds (B, 3), ``prm`` (B, HEADER + N ROTOR)
+    each vehicle's parameters. The vehicles run in parallel (numba's threads); each is computed
+    alone, so the result does not depend on B or on the threads."""
+    for b in prange(states.shape[0]):
+        advance_world(states[b], cmds[b], winds[b], prm[b], h, n_steps, rk4)
+
+
+@njit
+def advance_held_serial(states, cmds, winds, prm, h, n_steps, rk4):
+    """:func:`advance_held` on one thread (no thread start: the single environment's)."""
+    for b in range(states.shape[0]):
+        advance_world(states[b], cmds[b], winds[b], prm[b], h, n_steps, rk4)
 
 
 @njit_parallel
