@@ -50,7 +50,7 @@ def main() -> None:
         prm = parameter_row(af)[None]
         pos = att = 0.0
         for i in range(traj.n_samples - 1):
-            ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, args.dt, 1,
+            ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, args.dt, 1,
                             args.integrator == "rk4")
             pos = max(pos, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
             att = max(att, float(rotation_angle_between(y[0, 3:7], traj.quaternion[i + 1])))

@@ -162,7 +162,7 @@ def test_environment_physics_agrees_with_mujoco_to_1e9(name):
     prm = parameter_row(af)[None]
     pos, att = [], []
     for i in range(traj.n_samples - 1):
-        ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, True)
+        ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, True)
         pos.append(np.linalg.norm(y[0, :3] - traj.position[i + 1]))
         att.append(rotation_angle_between(y[0, 3:7], traj.quaternion[i + 1]))
     assert max(pos) < 1e-9, max(pos)
@@ -179,7 +179,7 @@ def test_environment_euler_is_mujocos_euler(name):
     prm = parameter_row(af)[None]
     worst = 0.0
     for i in range(traj.n_samples - 1):
-        ne.advance_held(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
+        ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
         worst = max(worst, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
     assert worst < 1e-9, worst
 
