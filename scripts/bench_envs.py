@@ -32,9 +32,9 @@ from mjrotor.util import jit
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def env_rate(B: int, action: str, seconds: float) -> float:
+def env_rate(B: int, action: str, seconds: float, integrator: str) -> float:
     """env-steps/s of the vector env (hover, x4) with steady actions near hover."""
-    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action=action)
+    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action=action, integrator=integrator)
     envs.reset(seed=0)
     A = envs.single_action_space.shape[0]
     a = np.zeros((B, A), np.float32)
@@ -49,15 +49,16 @@ def env_rate(B: int, action: str, seconds: float) -> float:
     return n * B / (time.perf_counter() - start)
 
 
-def engine_rate(B: int, seconds: float) -> float:
+def engine_rate(B: int, seconds: float, integrator: str) -> float:
     """world-steps/s of the compiled kernel alone (5 physics steps per call, as one action)."""
-    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="rotors")
+    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="rotors", integrator=integrator)
     envs.reset(seed=0)
     f = envs.unwrapped.fleet
-    ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
+    advance = ne.advance_held_serial if B == 1 else ne.advance_held
+    advance(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
     n, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        ne.advance_held(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
+        advance(f.y, f.cmd, f.wind, f.prm, f.dt, 5, f.rk4)
         n += 1
     return 5 * n * B / (time.perf_counter() - start)
 
@@ -77,9 +78,11 @@ def main() -> int:
     ap.add_argument("--actions", nargs="+", default=["ctbr", "rotors", "cta"])
     ap.add_argument("--seconds", type=float, default=2.0, help="timed per measurement")
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--integrator", choices=["rk4", "euler"], default="rk4")
     ap.add_argument("--crazyflow-python", default=os.environ.get("MJROTOR_CRAZYFLOW_PYTHON"))
     args = ap.parse_args()
-    print(f"numba: {'on, ' + str(jit.threads()) + ' threads' if jit.ENABLED else 'absent (plain Python)'}; "
+    print(f"integrator {args.integrator}, actions 100 Hz, physics 500 Hz; numba: "
+          f"{'on, ' + str(jit.threads()) + ' threads' if jit.ENABLED else 'absent (plain Python)'}; "
           f"load average before: {os.getloadavg()[0]:.2f}")
     best: dict[tuple, float] = {}
     cf: dict[int, float] = {}
@@ -87,8 +90,8 @@ def main() -> int:
         for B in args.worlds:
             for action in args.actions:
                 key = (B, action)
-                best[key] = max(best.get(key, 0.0), env_rate(B, action, args.seconds))
-            best[(B, "engine")] = max(best.get((B, "engine"), 0.0), engine_rate(B, args.seconds))
+                best[key] = max(best.get(key, 0.0), env_rate(B, action, args.seconds, args.integrator))
+            best[(B, "engine")] = max(best.get((B, "engine"), 0.0), engine_rate(B, args.seconds, args.integrator))
         if args.crazyflow_python:
             for B, rate in crazyflow_rates(args.crazyflow_python, args.worlds).items():
                 cf[B] = max(cf.get(B, 0.0), rate)

@@ -26,6 +26,12 @@ if os.environ.get("MJROTOR_NUMBA", "1") != "0":
         _numba = None
 
 ENABLED = _numba is not None
+if _numba is not None and "NUMBA_THREADING_LAYER" not in os.environ:
+    # numba's OpenMP layer spins its idle threads and waits at a barrier that a busy machine's
+    # scheduler makes long: measured on 2 loaded cores, 64 worlds ran at 31k world-steps/s on two
+    # OpenMP threads against 1.0M with the workqueue layer (and 1.05M on one thread); torch's
+    # updates beside it slowed ~10x. The workqueue layer (always there) does not spin.
+    _numba.config.THREADING_LAYER = "workqueue"
 
 
 def njit(fn: F) -> F:
