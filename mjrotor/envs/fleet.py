@@ -34,7 +34,7 @@ from ..control.position_cascade import CascadeController
 from ..model.airframe import Airframe, load_airframe
 from ..model.cas import cas_matrix, hover_allocation
 from ..physics import newton_euler as ne
-from ..physics.analytic import parameter_rows, rotor_state_of
+from ..physics.analytic import parameter_row, parameter_rows, rotor_state_of
 from ..physics.state import VehicleState
 from ..util.errors import InputError, MjrotorError
 from ..util.suggest import suggest
@@ -153,7 +153,8 @@ class Fleet:
         self.keys = np.zeros(B, dtype=np.uint64)
         self.episodes = np.zeros(B, dtype=np.int64)
         self.steps = np.zeros(B, dtype=np.int64)
-        self.prm = np.tile(parameter_rows(af, *self._nominal(1)), (B, 1))
+        self._nominal_row = parameter_row(af)
+        self.prm = np.tile(self._nominal_row, (B, 1))
         self.params = self._nominal_report(B)
         self.task_state = self.task.allocate(B)
         self.last_action = np.zeros((B, self.action_size))
@@ -196,7 +197,10 @@ class Fleet:
             speed = between(w[:, 0], *r["wind"])
             heading = 2.0 * math.pi * w[:, 1]
             wind[:, 0], wind[:, 1] = speed * np.cos(heading), speed * np.sin(heading)
-        rows = parameter_rows(self.airframe, mass, inertia, b, d, scale)
+        if r.keys() - {"wind"}:
+            rows = parameter_rows(self.airframe, mass, inertia, b, d, scale, nominal=self._nominal_row)
+        else:
+            rows = np.broadcast_to(self._nominal_row, (m, self._nominal_row.size))
         report = {"mass": mass, "inertia": np.stack([np.diagonal(i) for i in inertia]), "b": b, "d": d,
                   "motor_time_constant_scale": scale, "wind": wind}
         return rows, report

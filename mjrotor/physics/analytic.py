@@ -144,11 +144,14 @@ def parameter_rows(
     time_scale: np.ndarray,
     effects: Effects = ALL_EFFECTS,
     ground: float | None = None,
+    nominal: np.ndarray | None = None,
 ) -> np.ndarray:
     """Parameter rows (B, P) of B variants of ``airframe``: mass (B,), inertia (B, 3, 3), b and d
     (B, N), and the motors' time constants scaled by time_scale (B, N). Gamma_B's columns follow
-    b and d (eq. 16, :func:`mjrotor.model.cas.cas_columns`)."""
-    nominal = parameter_row(airframe, effects, ground)
+    b and d (eq. 16, :func:`mjrotor.model.cas.cas_columns`). ``nominal``: the airframe's own row
+    (:func:`parameter_row` with ``effects`` and ``ground``), when the caller has it already."""
+    if nominal is None:
+        nominal = parameter_row(airframe, effects, ground)
     B, n = np.shape(b)
     rows = np.tile(nominal, (B, 1))
     rows[:, ne.P_MASS] = mass

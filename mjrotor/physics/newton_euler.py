@@ -98,10 +98,8 @@ def motor_rate(w, cmd, prm, k):
     if wmin > 0.0 and 0.0 < wc < wmin:
         wc = wmin
     wc = min(wc, prm[k + K_OMEGA_MAX])
-    if wc >= w:
-        rate = (wc - w) / prm[k + K_TAU_UP]
-    else:
-        rate = (wc - w) / prm[k + K_TAU_DOWN]
+    tau = prm[k + K_TAU_UP] if wc >= w else prm[k + K_TAU_DOWN]  # a select, not a branch
+    rate = (wc - w) / tau
     slew = prm[k + K_SLEW]
     if slew > 0.0:
         rate = min(max(rate, -slew), slew)
