@@ -27,7 +27,7 @@ from mjrotor.scenarios import hover_start
 from mjrotor.scenarios.flight import fly
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchutil import best_of  # noqa: E402
+from benchutil import best_of, load_average, verdict  # noqa: E402
 
 TARGET = 0.3
 
@@ -93,12 +93,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f"closed loop (500 Hz control, 1 kHz RK4, hover_hold) vs bare mj_step loop, same model; target >= {TARGET}x")
     for r in rows:
-        ok = "ok" if r["ratio"] >= TARGET else "BELOW TARGET"
         print(
             f"  {r['airframe']:<10} N={r['rotors']}  bare {r['bare_mj_step_steps_s']:>9,.0f} steps/s   closed loop "
-            f"{r['closed_loop_steps_s']:>9,.0f} steps/s   ratio {r['ratio']:.2f}x ({ok})   controller call "
+            f"{r['closed_loop_steps_s']:>9,.0f} steps/s   {verdict(r['ratio'], TARGET)}   controller call "
             f"{r['controller_call_us']:.1f} us, batched {r['batch_call_us_per_vehicle_b1024']:.2f} us/vehicle (B=1024)"
         )
+    print(load_average())
     return 0
 
 

@@ -41,6 +41,10 @@ from mjrotor.physics.analytic import AnalyticModel
 from mjrotor.physics.batch import BatchSimulator
 from mjrotor.scenarios import hover_start
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import load_average, verdict  # noqa: E402
+
+FLEET_TARGET, FLEET_TARGET_B = 0.7, 1024  # closed-loop mujoco.batch >= 0.7x the bare rollout at B >= 1024
 RATE_SETS = {  # physics integrator and step, controller period
     "euler_500hz_ctrl500": {"integrator": "euler", "timestep": 0.002, "control_period": 0.002},
     "euler_500hz_ctrl100": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01},
@@ -189,8 +193,9 @@ def main() -> int:
             result["mjrotor_world_steps_s"][name][B] = {"mujoco": fleet, "analytic": an}
             result["ratio_vs_bare"][name][B] = {"mujoco": fleet / bare, "analytic": an / bare}
             result["max_hover_error_m"][name][B] = {"mujoco": err_m, "analytic": err_a}
+            target = f"; mujoco.batch {verdict(fleet / bare, FLEET_TARGET)}" if B >= FLEET_TARGET_B else ""
             log(f"{name:27s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
-                f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s")
+                f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s{target}")
     per_vehicle = batch_memory_per_vehicle(af.name)
     sim = BatchSimulator(af, 1)
     result["memory_per_vehicle_bytes"] = {
@@ -217,6 +222,8 @@ def main() -> int:
             log(f"crazyflow: not timed ({exc})")
     else:
         log("crazyflow: not installed here (give --crazyflow-python or $MJROTOR_CRAZYFLOW_PYTHON)")
+    result["load_average"] = load_average()
+    log(result["load_average"])
     if args.json:
         print(json.dumps(result, indent=2))
     return 0

@@ -23,6 +23,9 @@ from pathlib import Path
 from mjrotor.cli.job import RunOptions, execute
 from mjrotor.scenarios import default_scenario_name
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import load_average, verdict  # noqa: E402
+
 TARGET_RATIO = 1.20
 
 
@@ -68,8 +71,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"({size / 1e6:.1f} MB)"
             )
             ratio_default = ratio if crosscheck else ratio_default
-    verdict = "met" if ratio_default <= TARGET_RATIO else "NOT met"
-    print(f"target: recording adds <= {100 * (TARGET_RATIO - 1):.0f} % to the default run: {verdict}")
+    print(f"target: recording adds <= {100 * (TARGET_RATIO - 1):.0f} % to the default run; "
+          f"{verdict(ratio_default, TARGET_RATIO, at_most=True)}")
+    print(load_average())
     return 0
 
 

@@ -24,7 +24,9 @@ from mjrotor.physics.simulator import Simulator
 from mjrotor.scenarios import hover_start
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchutil import best_of  # noqa: E402
+from benchutil import best_of, load_average, verdict  # noqa: E402
+
+TARGET = 0.5  # mjrotor's steps/s against a bare mj_step loop on the same model
 
 
 def bench(af: mjrotor.Airframe, seconds: float, repeat: int, label: str) -> dict:
@@ -78,8 +80,9 @@ def main() -> int:
           f"{args.seconds:g} s flights, best of {args.repeat}")
     for r in rows:
         print(f"  {r['label']:22s} {r['path']:34s} mjrotor {r['mjrotor_steps_s']:9.0f} steps/s   "
-              f"bare mj_step {r['bare_steps_s']:9.0f} steps/s   ratio {r['ratio']:.2f}x (target >= 0.5x)")
+              f"bare mj_step {r['bare_steps_s']:9.0f} steps/s   {verdict(r['ratio'], TARGET)}")
     print(f"  analytic model (numpy, one vehicle): {result['analytic_steps_s']:.0f} steps/s")
+    print(load_average())
     return 0
 
 

@@ -35,6 +35,9 @@ from mjrotor.sweep import run_sweep
 from mjrotor.sweep.grouping import fly_batch_group, fly_rollout_group
 from mjrotor.sweep.worker import perturb_state
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import load_average, verdict  # noqa: E402
+
 
 def best_of(repeat: int, *fns) -> list[float]:
     """Best wall time of each function, timed in turn ``repeat`` times (interleaved, so a load
@@ -190,17 +193,18 @@ def main(argv: list[str] | None = None) -> int:
         f"sweep of {j['jobs1']['runs']} runs ({args.duration:g} s flights, cross-checked): "
         f"1 job {j['jobs1']['runs_per_s']:.2f} runs/s ({j['jobs1']['wall_s']:.1f} s), "
         f"2 jobs {j['jobs2']['runs_per_s']:.2f} runs/s ({j['jobs2']['wall_s']:.1f} s): "
-        f"{j['speedup_2_vs_1']:.2f}x (target >= 1.7x); an invocation with nothing left to run takes "
+        f"{verdict(j['speedup_2_vs_1'], 1.7)}; an invocation with nothing left to run takes "
         f"{j['resume_nothing_left_s']:.2f} s"
     )
     for key, b in result["batched_open_loop"].items():
         print(
             f"batched open loop, {args.vehicles} x {args.steps} steps, {key}: bare mujoco.rollout "
             f"{b['bare_rollout_world_steps_s'] / 1e3:.0f}k world-steps/s; sweep rollout path "
-            f"{b['sweep_rollout_path_world_steps_s'] / 1e3:.0f}k ({b['ratio_rollout_path_vs_bare']:.2f}x, "
-            f"target >= 0.8x); mujoco.batch path with J_TP > 0 {b['sweep_batch_path_world_steps_s'] / 1e3:.0f}k "
+            f"{b['sweep_rollout_path_world_steps_s'] / 1e3:.0f}k ({verdict(b['ratio_rollout_path_vs_bare'], 0.8)}); "
+            f"mujoco.batch path with J_TP > 0 {b['sweep_batch_path_world_steps_s'] / 1e3:.0f}k "
             f"({b['ratio_batch_path_vs_bare']:.2f}x)"
         )
+    print(load_average())
     return 0
 
 

@@ -1,16 +1,19 @@
 """The closed-loop figures of the README, for every shipped airframe (one controller, no tuning).
 
-    python scripts/control_figures.py            # a Markdown table
+    python scripts/control_figures.py            # a Markdown table, every shipped airframe (~1 min)
+    python scripts/control_figures.py h6 x4      # only these
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 import mjrotor
 from mjrotor.model.airframe import shipped_airframes
 from mjrotor.scenarios.flight import fly
 from mjrotor.util.errors import MjrotorError
+from mjrotor.util.suggest import suggest
 
 
 def row(name: str) -> list[str]:
@@ -35,13 +38,25 @@ def row(name: str) -> list[str]:
     ]
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description="Closed-loop figures (hover_hold, step_xyz, figure8, motor_failure) of shipped airframes, "
+        "as the Markdown table of the README."
+    )
+    parser.add_argument("airframes", nargs="*", help="shipped airframe names (default: all of them)")
+    args = parser.parse_args(argv)
+    names = args.airframes or list(shipped_airframes())
+    unknown = [n for n in names if n not in shipped_airframes()]
+    if unknown:
+        known = shipped_airframes()
+        hint = suggest(unknown[0], known)
+        parser.error(f"unknown airframe {unknown[0]!r}{hint}; known airframes: {', '.join(known)}")
     head = ["airframe", "hover_hold max error", "step_xyz overshoot", "rise / 2 % settling", "figure8 RMSE",
             "motor_failure (last rotor, 50 ms detection)"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
-    for name in shipped_airframes():
-        print("| " + " | ".join(row(name)) + " |")
+    for name in names:
+        print("| " + " | ".join(row(name)) + " |", flush=True)
     return 0
 
 

@@ -21,6 +21,7 @@ from ..performance.design import DEFAULT_MIN_THRUST_TO_WEIGHT, analyze, with_coa
 from ..propulsion.coax import COAX_MODELS
 from ..util.errors import InputError
 from ..util.jsonable import jsonable
+from ..util.progress import progress_bar
 from .args import positive_number
 from .exits import EPILOG, EXIT_OK, run_command
 
@@ -72,7 +73,8 @@ def _analyze(args: argparse.Namespace) -> int:
 
         if not result.hover.feasible:
             raise InputError(f"--simulate: {af.name} cannot hover (its rotors cannot lift its weight)")
-        endurance = simulate_hover_endurance(af)
+        with progress_bar("simulated hover", unit="s") as report:
+            endurance = simulate_hover_endurance(af, progress=report)
     if args.json:
         out = result.to_dict()
         if endurance is not None:

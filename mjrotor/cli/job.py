@@ -32,6 +32,7 @@ from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
+from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
 
@@ -183,15 +184,8 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
     if duration / dt < LONG_RUN_STEPS:
         yield None
         return
-    from tqdm import tqdm
-
-    with tqdm(total=int(round(duration / dt)), desc=label, unit="step", unit_scale=True, file=sys.stderr,
-              leave=False) as bar:
-
-        def update(done: int, total: int) -> None:
-            bar.update(done - bar.n)
-
-        yield update
+    with _bar(label, unit="step", unit_scale=True) as report:
+        yield report
 
 
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
@@ -211,7 +205,6 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     seed_everything(options.seed)
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
-    log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ...")
     with progress_bar("flying", airframe, options) as bar:
         result = fly(
             airframe,
@@ -222,6 +215,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             timestep=options.timestep,
             with_crosscheck=False,
             progress=bar,
+            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
     traj = result.trajectory
     timings["simulation"] = result.wall_time_s

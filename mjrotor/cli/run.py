@@ -109,18 +109,27 @@ def listing() -> dict[str, list[dict[str, Any]]]:
 
 
 def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
+    """One line per airframe and per scenario, in columns as wide as their longest entry."""
     lines = ["airframes:"]
-    for a in data["airframes"]:
+    airframes = data["airframes"]
+    name_w = max((len(a["name"]) for a in airframes), default=0)
+    for a in airframes:
         if "error" in a:
-            lines.append(f"  {a['name']:<11} (invalid: {a['error']})")
+            lines.append(f"  {a['name']:<{name_w}}  (invalid: {a['error']})")
         else:
-            lines.append(f"  {a['name']:<11} {a['rotors']} rotors, {a['mass_kg']:.3f} kg  {a['description']}")
+            lines.append(
+                f"  {a['name']:<{name_w}}  {a['rotors']:>2} rotors  {a['mass_kg']:.3f} kg  {a['description']}"
+            )
     lines.append("scenarios:")
-    for s in data["scenarios"]:
+    scenarios = data["scenarios"]
+    name_w = max((len(s["name"]) for s in scenarios), default=0)
+    durations = [f"{s['duration_s']:g} s" for s in scenarios]
+    dur_w = max((len(d) for d in durations), default=0)
+    for s, dur in zip(scenarios, durations, strict=True):
         mark = " (default)" if s["default"] else ""
         params = ", ".join(f"{k}={v}" for k, v in s["params"].items())
         lines.append(
-            f"  {s['name']:<11} {s['duration_s']:g} s  {s['description']}{mark}" + (f"  [{params}]" if params else "")
+            f"  {s['name']:<{name_w}}  {dur:>{dur_w}}  {s['description']}{mark}" + (f"  [{params}]" if params else "")
         )
     return "\n".join(lines)
 

@@ -26,7 +26,8 @@ from ..propulsion.coax import COAX_MODELS, DEFAULT_COAX_MODEL, CoaxModel
 from ..propulsion.database import get_propeller
 from ..propulsion.powertrain import PowerTrain
 from ..util.constants import GRAVITY
-from ..util.errors import AirframeError
+from ..util.errors import AirframeError, UnknownAirframeError
+from ..util.suggest import suggest
 from ..util.validation import FieldProblem, field_names, fmt, validate
 from ..util.yamlio import LineMap, SpecError, load_yaml, read_yaml_file
 from .layouts import LAYOUTS, cos_sin_deg
@@ -251,10 +252,10 @@ def find_airframe_file(name_or_path: str | os.PathLike) -> Path:
         return shipped[text]
     if text.lower() in shipped:
         return shipped[text.lower()]
-    raise AirframeError(
-        f"unknown airframe {text!r}; known airframes: {', '.join(shipped) or '(none found)'}"
+    raise UnknownAirframeError(
+        text,
+        f"unknown airframe {text!r}{suggest(text, shipped)}; known airframes: {', '.join(shipped) or '(none found)'}"
         " (or give a path to a YAML file)",
-        source=text,
     )
 
 

@@ -14,6 +14,7 @@ MuJoCo steps at the airframe's own timestep (RK4 by default); the battery at the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -146,12 +147,15 @@ def simulate_hover_endurance(
     chunk: float = 10.0,
     max_time: float | None = None,
     start_below: float = 0.0,
+    progress: Callable[[float, float], None] | None = None,
 ) -> EnduranceResult:
     """Hover at 1 m in MuJoCo from full charge until the battery ends the flight (module doc).
 
     ``start_below`` (m) starts the vehicle that far under the hover height, rotors at hover
     speed, so that the altitude hold has to climb first. MuJoCo steps in chunks of ``chunk``
-    seconds until the battery ends the flight (the last chunk runs on past the end)."""
+    seconds until the battery ends the flight (the last chunk runs on past the end).
+    ``progress(flown, expected)`` is called after each chunk with the simulated seconds flown and
+    the analytic autonomy (s), the flight's expected length (a long call: ~10 s for x4)."""
     bat, pt = airframe.battery, airframe.power
     if bat is None or pt is None:
         raise InputError(f"{airframe.source}: endurance needs the airframe's 'battery' and 'power' sections")
@@ -170,6 +174,8 @@ def simulate_hover_endurance(
         sim.run(policy, duration, initial=state, record_every=max(1, int(round(duration / sim.dt))))
         steps += int(round(duration / sim.dt))
         state = sim.get_state()
+        if progress is not None:
+            progress(float(state.time), float(analytic.time))
     s = policy.state
     log = np.array(s.log, dtype=float).reshape(-1, 4)
     return EnduranceResult(

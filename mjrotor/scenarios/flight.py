@@ -8,6 +8,7 @@ This is the one function the command line, the recorder and the sweeps call::
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..model.airframe import Airframe
@@ -41,13 +42,19 @@ def fly(
     with_crosscheck: bool = True,
     simulator: Simulator | None = None,
     progress=None,
+    on_start: Callable[[], None] | None = None,
 ) -> FlightResult:
+    """Fly ``scenario`` on ``airframe``. ``on_start()`` is called once the scenario is built and
+    its parameters have been checked, just before MuJoCo steps (the command line says "flying"
+    there, so that a bad parameter is reported before anything is announced)."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
     setup = sc.build(airframe, p, dur)
+    if on_start is not None:
+        on_start()
     t0 = time.perf_counter()
     traj = sim.run(setup.commands, dur, setup.initial, setup.disturbance, meta={"scenario": sc.name, "params": p},
                    progress=progress)

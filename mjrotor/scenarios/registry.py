@@ -22,6 +22,7 @@ from ..physics.disturbance import Disturbance
 from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
 from ..util.errors import InputError
+from ..util.suggest import suggest
 
 
 @dataclass
@@ -75,7 +76,8 @@ def register(scenario: Scenario) -> Scenario:
 
 def get_scenario(name: str) -> Scenario:
     if name not in SCENARIOS:
-        raise InputError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
+        known = ", ".join(SCENARIOS)
+        raise InputError(f"unknown scenario {name!r}{suggest(name, SCENARIOS)}; known scenarios: {known}")
     return SCENARIOS[name]
 
 

@@ -37,6 +37,15 @@ class AirframeError(MjrotorError, ValueError):
         super().__init__(f"{where}:{field} {message}")
 
 
+class UnknownAirframeError(AirframeError):
+    """A name that is neither a shipped airframe nor a file. The message names it itself, so it
+    carries no ``source:`` prefix (``unknown airframe 'h7' (did you mean 'h6'?); ...``)."""
+
+    def __init__(self, name: str, message: str) -> None:
+        super().__init__(message, source=name)
+        self.args = (message,)
+
+
 class SimulationError(MjrotorError, RuntimeError):
     """A simulation diverged (non-finite state, bad acceleration, left its bounding box)."""
 
