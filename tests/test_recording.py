@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 import subprocess
 import sys
@@ -17,9 +18,9 @@ from mjrotor.recording import entities as E
 from mjrotor.recording import write_recording
 from mjrotor.recording.convert import quat_wxyz_to_xyzw
 from mjrotor.recording.events import flight_events
-from mjrotor.recording.reader import blueprint_views, read_recording
-from mjrotor.recording.scene import rotor_thrust, thrust_scale
-from mjrotor.recording.series import crosscheck_errors
+from mjrotor.recording.reader import blueprint_components, blueprint_views, read_recording
+from mjrotor.recording.scene import path_samples, rotor_thrust, thrust_scale
+from mjrotor.recording.series import crosscheck_errors, decade
 from mjrotor.scenarios.flight import fly
 
 RERUN = Path(sys.executable).with_name("rerun")
@@ -120,8 +121,15 @@ def test_crosscheck_and_power_series(recorded, flight):
     _, rec = recorded
     af, traj, ref = flight
     pos_err, att_err = crosscheck_errors(traj, ref)
-    np.testing.assert_array_equal(rec.scalars(E.POSITION_ERROR)[1][:, 0], pos_err)
-    np.testing.assert_array_equal(rec.scalars(E.ATTITUDE_ERROR)[1][:, 0], att_err)
+    # logged in units of the power of ten named in the series (the viewer's ticks read 0..9, not 0.000 000 000 005)
+    for entity, err, unit in ((E.POSITION_ERROR, pos_err, "m"), (E.ATTITUDE_ERROR, att_err, "rad")):
+        e = decade(err)
+        assert -16 < e < -8  # ~1e-12: the two models agree
+        assert rec.static["/" + entity]["SeriesLines:names"] == [f"{entity.rsplit('/', 1)[1].replace('_', ' ')} "
+                                                                  f"[1e{e} {unit}]"]
+        logged = rec.scalars(entity)[1][:, 0]
+        assert 1.0 <= logged.max() < 10.0
+        np.testing.assert_allclose(logged * 10.0**e, err, rtol=1e-15, atol=0)
     shaft = rec.scalars(E.SHAFT_POWER)[1][:, 0]
     np.testing.assert_allclose(shaft, np.sum(af.d * traj.omega**3, axis=1), rtol=1e-12)
     power = electrical_power_series(af, traj.omega)
@@ -165,10 +173,9 @@ def test_static_content(recorded, flight):
     mesh = static["/" + E.VEHICLE_MESH]
     n_vertices = len(mesh["Mesh3D:vertex_positions"])
     assert n_vertices > 100 and len(mesh["Mesh3D:vertex_colors"]) == n_vertices
-    assert len(static["/" + E.PATH]["LineStrips3D:strips"][0]) == traj.n_samples
     assert static["/" + E.DOC_AIRFRAME]["TextDocument:text"][0] == Path(af.source).read_text(encoding="utf-8")
     cas = static["/" + E.DOC_CAS]["TextDocument:text"][0]
-    assert "rank 4" in cas and f"{af.b[0]:.6g}" in cas
+    assert cas.startswith("**Γ_B of x4**: rank 4") and f"| {af.b[0]:.4g} |" in cas
     assert '"scenario": "demo"' in static["/" + E.DOC_RUN]["TextDocument:text"][0]
 
 
@@ -186,7 +193,8 @@ def test_events_logged(recorded, flight):
     t, texts = rec.column(E.EVENTS, "TextLog:text")
     texts = [x[0] for x in texts]
     assert texts[0].startswith("start") and texts[-1].startswith("end")
-    assert any("at w_max" in x for x in texts)  # the climb saturates every rotor
+    assert sum("at ω_max" in x for x in texts) == af.n_rotors  # the climb saturates every rotor, once
+    assert not any("change" in x and "times" in x for x in texts)  # events, not counters
     assert len(texts) == len(flight_events(af, traj))
     assert np.all(np.diff(t) >= 0)
 
@@ -224,7 +232,7 @@ def test_interrupt_leaves_no_partial_file(flight, tmp_path, monkeypatch):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("mjrotor.recording.writer.send_series", interrupted)
+    monkeypatch.setattr("mjrotor.recording.writer.send_plots", interrupted)
     with pytest.raises(KeyboardInterrupt):
         write_recording(target, af, traj, run_info=RUN_INFO)
     assert target.read_bytes() == b"previous recording"  # the old file is untouched
@@ -247,10 +255,81 @@ def test_target_path_and_controller_document(flight, tmp_path):
     )
     rec = read_recording(path)
     np.testing.assert_array_equal(rec.scalars(E.POSITION_TARGET)[1], target)
-    strip = np.array(rec.static["/" + E.TARGET_PATH]["LineStrips3D:strips"][0])
-    np.testing.assert_allclose(strip, target, atol=1e-5)
+    dots = np.array(rec.static["/" + E.TARGET_PATH]["Points3D:positions"])  # the whole plan, dotted
+    assert len(dots) > 100
+    np.testing.assert_allclose(dots[0], target[0], atol=1e-6)
+    np.testing.assert_allclose(dots[-1], target[-1], atol=1e-6)
+    gaps = np.linalg.norm(np.diff(dots, axis=0), axis=1)
+    # evenly spaced along the path (a chord across a turn is shorter than the arc it cuts)
+    assert np.all(gaps <= 1.02 * np.median(gaps)) and np.percentile(gaps, 5) > 0.98 * np.median(gaps)
+    # the target marker moves with time: where the reference is now
+    t, now = rec.column(E.TARGET, "Points3D:positions")
+    idx = path_samples(traj.n_samples)
+    np.testing.assert_allclose(t, traj.time[idx], atol=1e-9)
+    np.testing.assert_allclose(np.array([p[0] for p in now]), target[idx], atol=1e-6)
     assert rec.static["/" + E.DOC_CONTROLLER]["TextDocument:text"] == ["gains pos 1/2"]
     assert {"name": "controller", "class": "TextDocument", "origin": E.DOC_CONTROLLER} in blueprint_views(path)
     with pytest.raises(ValueError, match="target position"):
         write_recording(tmp_path / "bad.rrd", af, traj, target_position=target[:-1])
     assert not (tmp_path / "bad.rrd").exists()
+
+
+def test_flown_path_grows_with_time(recorded, flight):
+    """The path is one segment per row, ending at the time it is logged at, and the 3D view shows
+    it from the start up to the time cursor: scrubbing back never shows the future."""
+    path, rec = recorded
+    _, traj, _ = flight
+    idx = path_samples(traj.n_samples)
+    t, strips = rec.column(E.PATH, "LineStrips3D:strips")
+    segments = np.array([row[0] for row in strips])  # (S, 2, 3)
+    assert segments.shape == (len(idx) - 1, 2, 3)
+    np.testing.assert_allclose(t, traj.time[idx[1:]], atol=1e-9)
+    np.testing.assert_allclose(segments[:, 0], traj.position[idx[:-1]], atol=1e-5)
+    np.testing.assert_allclose(segments[:, 1], traj.position[idx[1:]], atol=1e-5)
+    assert "LineStrips3D:strips" not in rec.static.get("/" + E.PATH, {})  # nothing drawn from t = 0 on
+    overrides = [c for p, c in blueprint_components(path) if p.endswith("/overrides/" + E.PATH + "/visualizers")]
+    assert overrides == [{"VisibleTimeRanges:ranges": [{"timeline": E.TIMELINE, "range": {"start": None, "end": 0}}]}]
+
+
+def test_path_samples_thin_evenly_and_keep_the_ends():
+    assert path_samples(1).tolist() == [0] and path_samples(2).tolist() == [0, 1]
+    idx = path_samples(14001, 1500)
+    assert idx[0] == 0 and idx[-1] == 14000 and len(idx) - 1 <= 1500 and len(set(np.diff(idx[:-1]))) == 1
+    assert path_samples(10, 1500).tolist() == list(range(10))
+
+
+def test_plot_layout_in_the_blueprint(recorded):
+    """Every plot has its y range; legends sit in a corner, or are off (rotor speeds: many series)."""
+    path, _ = recorded
+    views = {v["name"]: v for v in blueprint_views(path)}
+    rotor_name = next(n for n in views if n.startswith("rotor speeds"))
+    assert "thick actual, thin commanded, grey ω_max" in rotor_name  # no legend: the name is the key
+    comps = dict(blueprint_components(path))
+    ranges = [c["ScalarAxis:range"][0] for c in comps.values() if "ScalarAxis:range" in c]
+    assert len(ranges) == sum(v["class"] == "TimeSeries" for v in views.values())
+    assert all(lo < hi for lo, hi in ranges)
+    legends = [c for c in comps.values() if "PlotLegend:visible" in c]
+    assert any(c["PlotLegend:visible"] == [False] for c in legends)
+    assert any(c["PlotLegend:visible"] == [True] and c.get("PlotLegend:corner") for c in legends)
+
+
+def test_wind_series_and_arrow(flight, tmp_path):
+    """A trajectory with a non-zero wind (E-frame, m/s) gets a wind plot and an arrow at the vehicle."""
+    af, traj, _ = flight
+    windy = copy.copy(traj)
+    windy.wind = np.column_stack([2.0 + np.sin(traj.time), np.ones(traj.n_samples), np.zeros(traj.n_samples)])
+    path = write_recording(tmp_path / "wind.rrd", af, windy, run_info=RUN_INFO)
+    rec = read_recording(path)
+    np.testing.assert_array_equal(rec.scalars(E.WIND)[1], windy.wind)
+    t, vectors = rec.column(E.WIND_ARROW, "Arrows3D:vectors")
+    _, origins = rec.column(E.WIND_ARROW, "Arrows3D:origins")
+    idx = path_samples(traj.n_samples)
+    vectors = np.array([v[0] for v in vectors])
+    np.testing.assert_allclose(np.array([o[0] for o in origins]), traj.position[idx], atol=1e-5)
+    direction = windy.wind[idx] / np.linalg.norm(windy.wind[idx], axis=1, keepdims=True)
+    np.testing.assert_allclose(vectors / np.linalg.norm(vectors, axis=1, keepdims=True), direction, atol=1e-6)
+    assert "wind (E)" in {v["name"].split(":")[0] for v in blueprint_views(path)}
+    texts = [x[0] for x in rec.column(E.EVENTS, "TextLog:text")[1]]
+    assert any(x.startswith("strongest wind: 3.") for x in texts)
+    calm = read_recording(write_recording(tmp_path / "calm.rrd", af, traj, run_info=RUN_INFO))
+    assert E.WIND not in {e.strip("/") for e in calm.entities} and E.WIND_ARROW not in calm.entities

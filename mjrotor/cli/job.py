@@ -169,6 +169,13 @@ def target_position(result: FlightResult) -> np.ndarray | None:
     return positions if positions.shape == (result.trajectory.n_samples, 3) else None
 
 
+def scenario_events(result: FlightResult, failure_events: Callable, reference_events: Callable) -> list:
+    """The scenario's own events for the recording: its reference's phases, a rotor failure."""
+    ref = result.setup.info.get("reference")
+    events = list(reference_events(ref, result.trajectory)) if hasattr(ref, "phases") else []
+    return events + list(failure_events(result.setup.commands, result.trajectory))
+
+
 def _text(value: Any) -> str | None:
     return value if isinstance(value, str) and value else None
 
@@ -248,6 +255,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
 
     if out_path is not None:
         from ..recording import recording_id_for, write_recording  # rerun is imported only when recording
+        from ..recording.events import failure_events, reference_events
 
         t0 = time.perf_counter()
         info = run_info(options, airframe, result)
@@ -265,6 +273,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             run_info=info,
             summary_text=format_summary(in_file, timings=False),
             recording_id=rid,
+            events=scenario_events(result, failure_events, reference_events),
         )
         timings["recording"] = time.perf_counter() - t0
     return make_report(None if out_path is None else str(out_path))

@@ -46,6 +46,15 @@ def at_rest(position: Vec3, yaw: float) -> ReferenceSample:
     return ReferenceSample(position[0], position[1], position[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(yaw), 0.0)
 
 
+def point_text(p: Sequence[float]) -> str:
+    """``(0, 0, 1.5) m``: a position for a phase's description."""
+    return "(" + ", ".join(f"{x:.3g}" for x in p) + ") m"
+
+
+def _yaw_text(yaw: float) -> str:
+    return f", yaw {math.degrees(yaw):.4g} deg" if yaw else ""
+
+
 def _vec3(v: Sequence[float], what: str) -> Vec3:
     a = tuple(float(x) for x in v)
     if len(a) != 3 or not all(math.isfinite(x) for x in a):
@@ -60,6 +69,10 @@ class Reference:
 
     def evaluate(self, t: float) -> ReferenceSample:
         raise NotImplementedError
+
+    def phases(self) -> list[tuple[float, str]]:
+        """The reference's parts as (start time in s, what it asks for), for a recording's events."""
+        return [(0.0, type(self).__name__)]
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (T, 3) and yaw (T,) at ``times``."""
@@ -83,6 +96,9 @@ class Hold(Reference):
     def evaluate(self, t: float) -> ReferenceSample:
         return self._sample
 
+    def phases(self) -> list[tuple[float, str]]:
+        return [(0.0, f"hold {point_text(self.position)}{_yaw_text(self.yaw)}")]
+
 
 class Steps(Reference):
     """Setpoints that jump: ``[(t0, position, yaw), (t1, position, yaw), ...]`` (t ascending)."""
@@ -98,6 +114,10 @@ class Steps(Reference):
 
     def evaluate(self, t: float) -> ReferenceSample:
         return self.samples[max(bisect.bisect_right(self.times, t) - 1, 0)]
+
+    def phases(self) -> list[tuple[float, str]]:
+        return [(t, f"setpoint {point_text(s.position)}{_yaw_text(s.yaw)}") for t, s in zip(self.times, self.samples,
+                                                                                           strict=True)]
 
 
 def min_jerk(s: float) -> tuple[float, float, float]:
@@ -151,6 +171,17 @@ class Waypoints(Reference):
         self.starts = [s[0] for s in self.segments]
         self.duration = t
 
+    def phases(self) -> list[tuple[float, str]]:
+        out = []
+        for t0, T, p0, p1, _y0, y1 in self.segments:
+            if p0 == p1:
+                out.append((t0, f"hold {point_text(p1)} for {T:.3g} s"))
+                continue
+            vertical = p0[:2] == p1[:2]
+            verb = ("climb" if p1[2] > p0[2] else "descend") if vertical else "move"
+            out.append((t0, f"{verb} to {point_text(p1)}{_yaw_text(y1)} in {T:.3g} s"))
+        return out
+
     def evaluate(self, t: float) -> ReferenceSample:
         k = max(bisect.bisect_right(self.starts, t) - 1, 0)
         t0, T, p0, p1, y0, y1 = self.segments[k]
@@ -184,6 +215,11 @@ class FigureEight(Reference):
         self.ramp, self.yaw = float(ramp), float(yaw)
         self.omega = 2.0 * math.pi / self.period
         self.duration = self.laps * self.period + self.ramp
+
+    def phases(self) -> list[tuple[float, str]]:
+        laps = f"{self.laps:g} lap" + ("" if self.laps == 1 else "s")
+        return [(0.0, f"figure-eight around {point_text(self.center)}: {self.size:g} m, {self.period:g} s per lap, "
+                      f"{laps}")]
 
     def phase(self, t: float) -> tuple[float, float, float]:
         """phi, dphi/dt, d2phi/dt2 at t."""
@@ -227,6 +263,10 @@ class Chain(Reference):
     def evaluate(self, t: float) -> ReferenceSample:
         k = max(bisect.bisect_right(self.starts, t) - 1, 0)
         return self.parts[k].evaluate(t - self.starts[k])
+
+    def phases(self) -> list[tuple[float, str]]:
+        return [(start + t, text) for start, part in zip(self.starts, self.parts, strict=True)
+                for t, text in part.phases()]
 
 
 def end_point(ref: Reference) -> tuple[Vec3, float]:

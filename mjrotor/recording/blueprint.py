@@ -1,15 +1,20 @@
 """The layout stored in every recording: the 3D view beside the time series.
 
-Left, large: the 3D scene in the world frame (path, moving vehicle) beside the vehicle at its own
-scale in its body frame (mesh, thrust arrows), over the events and documents. Right:
-position, attitude and rotor speeds stacked, and a tab set with the other series.
+Left, large: the 3D scene in the world frame (the flown path up to the time cursor, the target,
+the moving vehicle) beside the vehicle at its own scale in its body frame (mesh, thrust arrows),
+over the events and documents. Right: position, attitude and rotor speeds stacked, and a tab set
+with the other series. Each plot's y range and legend corner come from its data
+(:mod:`.layout`), so that no legend covers a line.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import rerun.blueprint as rrb
 
 from . import entities as E
+from .series import Plot
 
 VIEW_3D_NAME = "3D"  # the flight in the world frame
 VIEW_BODY_NAME = "vehicle (body frame)"  # the vehicle and its thrust arrows, at its own scale
@@ -23,42 +28,60 @@ def world_eye(bounds, arm: float) -> dict:
     lo, hi = bounds
     centre = [0.5 * (a + b) for a, b in zip(lo, hi, strict=True)]
     extent = max(max(b - a for a, b in zip(lo, hi, strict=True)), 8.0 * arm)
-    eye = (centre[0] - 1.1 * extent, centre[1] - 1.3 * extent, centre[2] + 0.8 * extent)
+    eye = (centre[0] - 0.9 * extent, centre[1] - 1.05 * extent, centre[2] + 0.65 * extent)
     return {"eye_controls": rrb.archetypes.EyeControls3D(position=eye, look_target=tuple(centre))}
 
 
-def series_view(origin: str, name: str) -> rrb.TimeSeriesView:
-    return rrb.TimeSeriesView(origin=origin, name=name)
+def up_to_cursor() -> rrb.VisibleTimeRanges:
+    """Everything from the start of ``sim_time`` up to the time cursor (the growing flown path)."""
+    return rrb.VisibleTimeRanges(
+        rrb.VisibleTimeRange(
+            E.TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.cursor_relative()
+        )
+    )
+
+
+def series_view(plot: Plot) -> rrb.TimeSeriesView:
+    legend = rrb.Corner2D.auto(plot.layout.legend) if plot.layout.legend else None
+    return rrb.TimeSeriesView(
+        origin=plot.origin,
+        name=plot.name,
+        axis_y=rrb.ScalarAxis(range=plot.layout.y_range, zoom_lock=False),
+        plot_legend=rrb.PlotLegend(corner=legend, visible=True) if legend else rrb.PlotLegend(visible=False),
+    )
+
+
+def events_view() -> rrb.TextLogView:
+    """The events: time, level and text (the entity path column says nothing here)."""
+    columns = rrb.TextLogColumns(
+        text_log_columns=[
+            rrb.encodings.TextLogColumn("LogLevel"),
+            rrb.encodings.TextLogColumn("Body"),
+            rrb.encodings.TextLogColumn("EntityPath", visible=False),
+        ]
+    )
+    return rrb.TextLogView(origin=E.EVENTS, name="events", columns=columns)
 
 
 def make_blueprint(
+    main: Sequence[Plot],
+    tabs: Sequence[Plot],
     *,
     arm: float = 0.1,
-    power: bool = True,
-    crosscheck: bool = True,
-    disturbance: bool = False,
     controller: bool = False,
     flight_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
 ) -> rrb.Blueprint:
-    """The default blueprint; views for data a run did not log are left out. ``arm`` (m, the
+    """The default blueprint: one view per plot of :func:`.series.flight_plots`. ``arm`` (m, the
     rotors' distance from the COG) places the body-frame camera; ``flight_bounds`` (the corners
     of the box the flown path fills, m) places the world camera so that the whole flight is in view."""
-    extra = [
-        series_view(E.VELOCITY, "velocity (E)"),
-        series_view(E.VELOCITY_BODY, "velocity (B)"),
-        series_view(E.RATES, "body rates"),
-        series_view(E.FORCE, "body force"),
-        series_view(E.TORQUE, "body torque"),
-    ]
-    if power:
-        extra.append(series_view(E.POWER, "power"))
-    if crosscheck:
-        extra.append(series_view(E.CROSSCHECK, "cross-check error"))
-    if disturbance:
-        extra.append(series_view(E.DISTURBANCE, "disturbance"))
     left = rrb.Vertical(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=E.WORLD, name=VIEW_3D_NAME, **world_eye(flight_bounds, arm)),
+            rrb.Spatial3DView(
+                origin=E.WORLD,
+                name=VIEW_3D_NAME,
+                overrides={E.PATH: up_to_cursor()},
+                **world_eye(flight_bounds, arm),
+            ),
             rrb.Spatial3DView(
                 origin=E.VEHICLE,
                 contents=["+ $origin/**", f"- /{E.VEHICLE_MARKER}"],
@@ -70,21 +93,16 @@ def make_blueprint(
             column_shares=[3, 2],
         ),
         rrb.Tabs(
-            rrb.TextLogView(origin=E.EVENTS, name="events"),
+            events_view(),
             rrb.TextDocumentView(origin=E.DOC_SUMMARY, name="summary"),
             rrb.TextDocumentView(origin=E.DOC_RUN, name="run"),
             rrb.TextDocumentView(origin=E.DOC_AIRFRAME, name="airframe"),
             rrb.TextDocumentView(origin=E.DOC_CAS, name="Γ_B"),
             *([rrb.TextDocumentView(origin=E.DOC_CONTROLLER, name="controller")] if controller else []),
         ),
-        row_shares=[3, 1],
+        row_shares=[5, 2],
     )
-    right = rrb.Vertical(
-        series_view(E.POSITION, "position"),
-        series_view(E.EULER, "attitude (Euler)"),
-        series_view(E.ROTOR_SPEED, "rotor speeds"),
-        rrb.Tabs(*extra),
-    )
+    right = rrb.Vertical(*[series_view(p) for p in main], rrb.Tabs(*[series_view(p) for p in tabs]))
     return rrb.Blueprint(
         rrb.Horizontal(left, right, column_shares=[3, 2]),
         rrb.BlueprintPanel(state="collapsed"),

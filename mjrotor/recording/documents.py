@@ -9,7 +9,7 @@ import rerun as rr
 import yaml
 
 from ..model.airframe import Airframe
-from ..model.cas import ROW_NAMES, summarize
+from ..model.cas import summarize
 from ..util.jsonable import jsonable
 from .entities import DOC_AIRFRAME, DOC_CAS, DOC_CONTROLLER, DOC_RUN, DOC_SUMMARY
 
@@ -26,26 +26,36 @@ def airframe_yaml(airframe: Airframe) -> str:
     return yaml.safe_dump(airframe.spec, sort_keys=False) if airframe.spec else f"# {airframe.name}: no spec kept\n"
 
 
+ROW_SYMBOLS = ("Fx", "Fy", "Fz", "Tφ", "Tθ", "Tψ")
+
+
+def _entry(v: float) -> str:
+    return "0" if v == 0 else f"{v:.4g}"
+
+
 def cas_markdown(airframe: Airframe) -> str:
-    """Gamma_B as a markdown table (rows Fx .. Tpsi, one column per rotor) with its rank."""
+    """Gamma_B as a markdown table (rows Fx .. Tpsi, one column per rotor) under a one-line title
+    with its rank, so that the table is what the pane shows first; the details follow it."""
     s = summarize(airframe)
     gamma = s.gamma
-    header = (
-        "| row | "
-        + " | ".join(f"{i + 1} ({r.name}, {'cw' if r.spin > 0 else 'ccw'})" for i, r in enumerate(airframe.rotors))
-        + " |"
-    )
-    rule = "|---|" + "---|" * gamma.shape[1]
-    rows = [f"| {ROW_NAMES[k]} | " + " | ".join(f"{v:.6g}" for v in gamma[k]) + " |" for k in range(6)]
+    spin = ["cw" if r.spin > 0 else "ccw" for r in airframe.rotors]
+    header = "| | " + " | ".join(f"{i + 1} {spin[i]}" for i in range(airframe.n_rotors)) + " |"
+    names = ", ".join(f"{i + 1} {r.name}" for i, r in enumerate(airframe.rotors))
+    rule = "|---|" + "---:|" * gamma.shape[1]
+    rows = [f"| **{ROW_SYMBOLS[k]}** | " + " | ".join(_entry(v) for v in gamma[k]) + " |" for k in range(6)]
     return "\n".join(
         [
-            f"# CAS matrix Γ_B of {airframe.name}",
-            "",
-            "u_B = Γ_B Ω, Ω = [ω_1² … ω_N²] (eq. 16); rows in the body frame (FLU), units N and N m per (rad/s)².",
+            f"**Γ_B of {airframe.name}**: rank {s.rank}, sets {', '.join(s.controls) or 'nothing'} "
+            "(N and N m per (rad/s)²)",
             "",
             header,
             rule,
             *rows,
+            "",
+            f"Rotors: {names}.",
+            "",
+            "u_B = Γ_B Ω with Ω = [ω_1² … ω_N²] (eq. 16); rows in the body frame (FLU), column i = "
+            "[b a_i; b r_i × a_i + P_i d a_i].",
             "",
             "```",
             s.describe(),

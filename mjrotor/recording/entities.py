@@ -14,8 +14,10 @@ VEHICLE = "world/vehicle"  # Transform3D over time: translation = xi, rotation =
 VEHICLE_MESH = "world/vehicle/mesh"  # static Mesh3D, body frame
 VEHICLE_MARKER = "world/vehicle/marker"  # static Points3D at the COG, sized in screen points: findable from afar
 THRUST = "world/vehicle/thrust"  # Arrows3D over time, body frame, one arrow per rotor
-PATH = "world/path"  # static LineStrips3D: the flown path
-TARGET_PATH = "world/target_path"  # static LineStrips3D: the controller's reference path (closed loop only)
+PATH = "world/path"  # LineStrips3D over time, one segment [p(k-1), p(k)] per row: the flown path up to now
+TARGET_PATH = "world/target_path"  # static Points3D, dotted: the controller's whole reference path (closed loop)
+TARGET = "world/target"  # Points3D over time: where the reference is now (closed loop only)
+WIND_ARROW = "world/wind"  # Arrows3D over time at the vehicle, E-frame: the wind (when not calm)
 
 SERIES = "timeseries"
 POSITION = "timeseries/position"  # xi, m (E-frame)
@@ -27,6 +29,7 @@ RATES = "timeseries/omega_body"  # omega^B, rad/s
 ROTOR_SPEED = "timeseries/rotor_speed"
 ROTOR_CMD = "timeseries/rotor_speed/commanded"  # w commanded, rad/s, one series per rotor
 ROTOR_ACTUAL = "timeseries/rotor_speed/actual"  # w actual (lagged), rad/s
+ROTOR_LIMIT = "timeseries/rotor_speed/limit"  # w_max, rad/s (one line per distinct value)
 FORCE = "timeseries/force_body"  # Fx Fy Fz, N (B-frame)
 TORQUE = "timeseries/torque_body"  # Tphi Ttheta Tpsi, N m (B-frame)
 DISTURBANCE = "timeseries/disturbance"  # d of eq. (9), logged only when not zero
@@ -34,8 +37,9 @@ POWER = "timeseries/power"
 SHAFT_POWER = "timeseries/power/shaft"  # sum_i d_i w_i^3, W
 ELECTRICAL_POWER = "timeseries/power/electrical"  # W, when the airframe has a power train
 CROSSCHECK = "timeseries/crosscheck"
-POSITION_ERROR = "timeseries/crosscheck/position_error"  # |xi_mujoco - xi_analytic|, m
-ATTITUDE_ERROR = "timeseries/crosscheck/attitude_error"  # angle of the relative rotation, rad
+POSITION_ERROR = "timeseries/crosscheck/position_error"  # |xi_mujoco - xi_analytic|, in 10^e m (series name)
+ATTITUDE_ERROR = "timeseries/crosscheck/attitude_error"  # angle of the relative rotation, in 10^e rad
+WIND = "timeseries/wind"  # the wind, E-frame, m/s (logged only when not calm)
 
 EVENTS = "events"  # TextLog
 

@@ -1,20 +1,32 @@
-"""Events of a flight, derived from its trajectory, for the recording's text log.
+"""Events of a flight for the recording's text log: the moments worth finding on the timeline.
 
-An event is a moment worth finding on the timeline: the start, each change of an open-loop
-command segment, a rotor reaching w_max or stopping (saturation), the highest point, the end.
+From the trajectory (:func:`flight_events`): the start, each open-loop command segment, rotors
+saturating (commanded to ω_max or to zero) as episodes with their length, the highest point, the
+largest tilt, the end. From the scenario (:func:`reference_events`, :func:`failure_events`): the
+phases of the controller's reference (climb, hold, figure-eight ...) and rotor failures with
+their detection. A closed loop changes its commands every control period; that is not an event
+and is not listed (nor counted).
+
+Collisions will be listed here when the engine reports contacts.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..control.failure import RotorFailure
+from ..control.metrics import tilt_deg
+from ..control.reference import Reference
 from ..model.airframe import Airframe
 from ..physics.trajectory import Trajectory
 
-MAX_COMMAND_EVENTS = 40  # more command changes than this is a closed loop: not listed one by one
+MAX_COMMAND_EVENTS = 40  # more command changes than this is a closed loop or a profile: not listed
 SATURATION_RTOL = 1e-9
+HIGHEST_POINT_MIN_M = 0.05  # a highest point is an event when this much above the start and the end
+EPISODE_GAP_S = 0.1  # saturation on and off within this gap is one episode
 
 
 @dataclass(frozen=True)
@@ -35,43 +47,55 @@ def _edges(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return on, off
 
 
+def episodes(time: np.ndarray, flags: np.ndarray, gap: float = EPISODE_GAP_S) -> list[tuple[int, int | None]]:
+    """(first index, index where it ended or None if it lasted to the end) of each run of True
+    in ``flags``; runs separated by less than ``gap`` seconds are merged into one."""
+    on, off = _edges(flags)
+    runs = [(int(a), int(off[k]) if k < len(off) else None) for k, a in enumerate(on)]
+    merged: list[tuple[int, int | None]] = []
+    for start, end in runs:
+        if merged:
+            prev_start, prev_end = merged[-1]
+            if prev_end is not None and time[start] - time[prev_end] < gap:
+                merged[-1] = (prev_start, end)
+                continue
+        merged.append((start, end))
+    return merged
+
+
 def command_events(traj: Trajectory) -> list[Event]:
-    """One event per change of the commanded rotor speeds (open-loop segments)."""
+    """One event per change of the commanded rotor speeds when they change seldom (open-loop
+    segments); nothing for a closed loop, whose commands change every control period."""
     cmd = traj.omega_cmd
     if len(cmd) < 2:
         return []
     changed = np.flatnonzero(np.any(cmd[1:] != cmd[:-1], axis=1)) + 1
     if len(changed) > MAX_COMMAND_EVENTS:
-        return [Event(float(traj.time[0]), f"rotor commands change {len(changed)} times (closed loop or profile)")]
-    events = []
-    for k in changed:
-        w = cmd[k]
-        events.append(
-            Event(float(traj.time[k]), f"command: w = {np.array2string(w, precision=0, separator=', ')} rad/s")
-        )
-    return events
+        return []
+    return [
+        Event(float(traj.time[k]), f"command: ω = {np.array2string(cmd[k], precision=0, separator=', ')} rad/s")
+        for k in changed
+    ]
 
 
 def saturation_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
-    """Rotors commanded to w_max or to zero, and back."""
+    """Each episode of a rotor commanded to ω_max or to zero, with how long it lasted."""
     top = airframe.omega_max * (1.0 - SATURATION_RTOL)
+    t = traj.time
     events: list[Event] = []
-    for name, flags, level in (
-        ("at w_max", traj.omega_cmd >= top[None, :], "WARN"),
-        ("stopped (w = 0)", traj.omega_cmd <= 0.0, "WARN"),
-    ):
-        for i in range(flags.shape[1]):
-            on, off = _edges(flags[:, i])
-            if len(on) + len(off) > 2 * MAX_COMMAND_EVENTS:
-                events.append(Event(float(traj.time[on[0]]), f"rotor {i + 1} {name} {len(on)} times", level))
-                continue
-            events += [Event(float(traj.time[k]), f"rotor {i + 1} {name}", level) for k in on]
-            events += [Event(float(traj.time[k]), f"rotor {i + 1} no longer {name}") for k in off]
+    for i in range(airframe.n_rotors):
+        for flags, what in (
+            (traj.omega_cmd[:, i] >= top[i], f"at ω_max ({airframe.omega_max[i]:.0f} rad/s)"),
+            (traj.omega_cmd[:, i] <= 0.0, "commanded to stop (ω = 0)"),
+        ):
+            for start, end in episodes(t, flags):
+                length = "until the end" if end is None else f"for {t[end] - t[start]:.3g} s"
+                events.append(Event(float(t[start]), f"saturation: rotor {i + 1} {what} {length}", "WARN"))
     return events
 
 
 def flight_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
-    """Start, command changes, saturation, highest point and end, sorted by time."""
+    """Start, open-loop command changes, saturation, highest point, largest tilt and end, by time."""
     if traj.n_samples == 0:
         return []
     p0 = traj.position[0]
@@ -84,8 +108,13 @@ def flight_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
     events += command_events(traj)
     events += saturation_events(airframe, traj)
     top = int(np.argmax(traj.position[:, 2]))
-    if 0 < top < traj.n_samples - 1:
+    z = traj.position[:, 2]
+    if 0 < top < traj.n_samples - 1 and z[top] - max(z[0], z[-1]) > HIGHEST_POINT_MIN_M:
         events.append(Event(float(traj.time[top]), f"highest point: z = {traj.position[top, 2]:.3f} m"))
+    tilt = tilt_deg(traj)
+    k = int(np.argmax(tilt))
+    if tilt[k] > 1.0:
+        events.append(Event(float(traj.time[k]), f"largest tilt: {tilt[k]:.1f} deg"))
     pend, vend = traj.position[-1], traj.velocity[-1]
     events.append(
         Event(
@@ -94,4 +123,49 @@ def flight_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
             f"euler {np.round(np.degrees(traj.euler[-1]), 2).tolist()} deg",
         )
     )
+    return sorted(events, key=lambda e: e.time)
+
+
+def reference_events(reference: Reference, traj: Trajectory) -> list[Event]:
+    """One event per phase of a controller's reference that starts within the flight."""
+    t0, t1 = float(traj.time[0]), float(traj.time[-1])
+    return [Event(t0 + t, f"phase: {text}") for t, text in reference.phases() if t0 + t <= t1]
+
+
+def tracking_events(traj: Trajectory, target_position: np.ndarray) -> list[Event]:
+    """The moment of the largest distance from the reference position."""
+    err = np.linalg.norm(traj.position - target_position, axis=1)
+    k = int(np.argmax(err))
+    return [Event(float(traj.time[k]), f"largest tracking error: {1000 * err[k]:.1f} mm")] if err[k] > 0 else []
+
+
+def failure_events(policy: object, traj: Trajectory) -> list[Event]:
+    """A :class:`~mjrotor.control.failure.RotorFailure`: when the rotor fails and when the
+    controller is told (and reallocates without it)."""
+    if not isinstance(policy, RotorFailure):
+        return []
+    k, t1 = policy.rotor + 1, float(traj.time[-1])
+    events = []
+    if policy.time <= t1:
+        events.append(Event(policy.time, f"failure: rotor {k} fails (its command is forced to 0)", "ERROR"))
+    if policy.detect_time <= t1:
+        delay = 1000 * (policy.detect_time - policy.time)
+        events.append(
+            Event(policy.detect_time, f"failure detected after {delay:.0f} ms: the controller allocates without "
+                  f"rotor {k}", "WARN")
+        )
+    return events
+
+
+def wind_events(traj: Trajectory) -> list[Event]:
+    """The strongest wind of a flight that carries a non-zero ``wind`` (E-frame, m/s)."""
+    wind = getattr(traj, "wind", None)
+    if wind is None or not np.any(wind):
+        return []
+    speed = np.linalg.norm(np.asarray(wind, dtype=float), axis=1)
+    k = int(np.argmax(speed))
+    return [Event(float(traj.time[k]), f"strongest wind: {speed[k]:.2f} m/s {np.round(wind[k], 2).tolist()}")]
+
+
+def sorted_events(events: Iterable[Event]) -> list[Event]:
     return sorted(events, key=lambda e: e.time)

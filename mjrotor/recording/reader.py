@@ -3,7 +3,8 @@
     rows = read_recording("runs/h6_demo.rrd")
     t, xyz = rows.scalars("timeseries/position")      # (T,), (T, 3) float64, as logged
 
-Only the recording store is read; :func:`blueprint_views` lists the views of the stored blueprint.
+Only the recording store is read; :func:`blueprint_views` lists the views of the stored blueprint and
+:func:`blueprint_components` its components (axis ranges, legends, visible time ranges).
 """
 
 from __future__ import annotations
@@ -86,6 +87,21 @@ def blueprint_views(path: str | Path) -> list[dict]:
                 }
             )
     return views
+
+
+def blueprint_components(path: str | Path) -> list[tuple[str, dict[str, object]]]:
+    """Every entity of the stored blueprint with its components' last values (view properties
+    such as ``ScalarAxis:range`` and ``PlotLegend:corner``, per-entity overrides such as
+    ``VisibleTimeRanges:ranges``), as (entity path, {component: value})."""
+    reader = RrdReader(path)
+    out = []
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            comps = {name: batch.column(name).to_pylist()[-1] for name in batch.schema.names if ":" in name}
+            if comps:
+                out.append((chunk.entity_path, comps))
+    return out
 
 
 def _first(value):

@@ -26,9 +26,9 @@ from ..util.jsonable import jsonable
 from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
-from .events import Event, flight_events
+from .events import Event, flight_events, tracking_events, wind_events
 from .scene import arm_length, log_scene
-from .series import send_series
+from .series import flight_plots, send_plots
 
 APP_ID = "mjrotor"
 RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed: ids are reproducible
@@ -71,7 +71,8 @@ def write_recording(
     error series come from it); ``electrical_power`` a (T,) series in W when known;
     ``target_position`` (T, 3) the position a controller was asked to follow and
     ``controller_text`` its description (closed-loop flights); ``events`` are added to those
-    derived from the trajectory.
+    derived from the trajectory (e.g. :func:`.events.reference_events`, :func:`.events.failure_events`).
+    A trajectory with a non-zero ``wind`` (T, 3) gets a wind series and an arrow at the vehicle.
     """
     path = Path(path)
     if traj.n_samples == 0:
@@ -84,11 +85,13 @@ def write_recording(
             raise ValueError(f"{what} has shape {np.shape(arr)}, expected {shape}")
     run_info = dict(run_info or {})
     rid = recording_id or recording_id_for(run_info)
+    main, tabs = flight_plots(
+        airframe, traj, analytic=analytic, electrical_power=electrical_power, target_position=target_position
+    )
     blueprint = make_blueprint(
+        main,
+        tabs,
         arm=arm_length(airframe),
-        power=True,
-        crosscheck=analytic is not None,
-        disturbance=bool(np.any(traj.disturbance)),
         controller=bool(controller_text),
         flight_bounds=(tuple(traj.position.min(axis=0).tolist()), tuple(traj.position.max(axis=0).tolist())),
     )
@@ -99,15 +102,11 @@ def write_recording(
             rec.save(tmp, default_blueprint=blueprint)
             log_documents(rec, airframe, run_info, summary_text, controller_text)
             log_scene(rec, airframe, traj, target_position)
-            send_series(
-                rec,
-                airframe,
-                traj,
-                analytic=analytic,
-                electrical_power=electrical_power,
-                target_position=target_position,
-            )
-            send_events(rec, [*flight_events(airframe, traj), *events])
+            send_plots(rec, traj.time, [*main, *tabs])
+            derived = [*flight_events(airframe, traj), *wind_events(traj)]
+            if target_position is not None:
+                derived += tracking_events(traj, np.asarray(target_position, dtype=float))
+            send_events(rec, [*derived, *events])
             rec.flush()
         finally:
             rec.disconnect()  # closes the file and writes its footer (also on an interrupt)
