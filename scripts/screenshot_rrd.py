@@ -43,6 +43,7 @@ from pathlib import Path
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 PLAYING_BLUE = (24, 106, 221)  # the web viewer's play button while playing (light theme)
 WEB_LOAD_S = 90.0  # the longest wait for the web viewer to show the recording
+NOTICE_S = 6.0  # the headless viewer shows "Headless viewer running at WxH" for its first seconds
 
 
 class ShotError(Exception):
@@ -114,7 +115,8 @@ def native_screenshot(rrd: Path, png: Path, t: float, size: str, timeout: float)
         args = ["--headless", "--port", str(port), "--bind", "127.0.0.1", "--window-size", size,
                 "--hide-welcome-screen"]  # fmt: skip
         with rerun_process(args, home, log) as proc:
-            deadline = time.monotonic() + timeout
+            started = time.monotonic()
+            deadline = started + timeout
             client = None
             while client is None:
                 if proc.poll() is not None:
@@ -138,6 +140,7 @@ def native_screenshot(rrd: Path, png: Path, t: float, size: str, timeout: float)
                     time.sleep(0.2)
                 client.set_time("sim_time", duration=t, play_state="paused")
                 time.sleep(1.5)  # a few frames at the new time
+                time.sleep(max(0.0, started + NOTICE_S - time.monotonic()))  # the viewer's start notice is gone
                 client.save_screenshot(str(png.resolve()))
             except ConnectionError as exc:
                 raise stopped(proc, log, f"the headless Rerun viewer failed ({exc.__class__.__name__})") from None

@@ -4,6 +4,10 @@ nothing, events that matter (phases, saturation episodes, failures), Γ_B that f
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -142,3 +146,51 @@ def test_cas_table_first_and_narrow():
     assert lines[2].startswith("| | 1 cw | 2 cw | 3 ccw")  # short headers: eight columns fit the pane
     assert len(lines[2]) < 80 and all(len(line) < 120 for line in lines[4:10])
     assert "Rotors: 1 front_right, 2 rear_left" in text
+
+
+# -- the screenshot script -------------------------------------------------------------------------
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "screenshot_rrd.py"
+
+
+def test_screenshot_without_a_render_context_says_so_in_one_line(tmp_path):
+    rrd = tmp_path / "x.rrd"
+    rrd.write_bytes(b"")  # the viewer stops before it would read it
+    env = dict(os.environ, VK_ICD_FILENAMES=str(tmp_path / "no-driver.json"))  # hide every Vulkan driver
+    res = subprocess.run([sys.executable, str(SCRIPT), str(rrd), str(tmp_path / "x.png"), "--timeout", "60"],
+                         capture_output=True, text=True, env=env, timeout=120)  # fmt: skip
+    assert res.returncode == 1 and "Traceback" not in res.stderr, res.stderr
+    assert res.stderr.count("\n") == 1 and res.stderr.startswith("error: the headless Rerun viewer ")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_viewer_message_is_the_panic_or_the_last_error(tmp_path):
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        from screenshot_rrd import viewer_message
+    finally:
+        sys.path.remove(str(SCRIPT.parent))
+    log = tmp_path / "log"
+    log.write_text("\x1b[32m INFO\x1b[0m started\n\x1b[33m WARN\x1b[0m Software rasterizer detected\n"
+                   "thread 'main' panicked at 'Failed to get render context'\nre_viewer/src/app/mod.rs:1425\n")
+    assert viewer_message(log) == "Failed to get render context"
+    log.write_text(" INFO up\n ERROR cannot bind port 9876\n WARN later\n")
+    assert viewer_message(log) == "cannot bind port 9876"
+    assert viewer_message(tmp_path / "missing") == ""
+
+
+def test_native_screenshot_of_a_recording(tmp_path):
+    """Where the machine has a Vulkan driver (Debian: mesa-vulkan-drivers), a real screenshot."""
+    from PIL import Image
+
+    report = execute(RunOptions(airframe="x4", scenario="hover_hold", duration=1.0, out=tmp_path, crosscheck=False),
+                     log=lambda _m: None)  # fmt: skip
+    png = tmp_path / "shot.png"
+    res = subprocess.run([sys.executable, str(SCRIPT), report["recording"], str(png), "--time", "0.5",
+                          "--size", "800x500"], capture_output=True, text=True, timeout=180)  # fmt: skip
+    if res.returncode == 1 and "render context" in res.stderr:
+        pytest.skip("no Vulkan driver here: " + res.stderr.strip())
+    assert res.returncode == 0, res.stderr
+    image = Image.open(png)
+    pixels = np.asarray(image.convert("RGB")).reshape(-1, 3)
+    assert image.size == (800, 500) and len(np.unique(pixels, axis=0)) > 50  # a picture, not a blank window

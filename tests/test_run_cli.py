@@ -159,12 +159,12 @@ def test_simulation_failure_exits_1(capsys):
 INTERRUPT = """
 import os, signal, sys
 import mjrotor.recording.writer as w
-real = w.send_series
+real = w.send_plots
 def send_then_interrupt(*a, **k):
     real(*a, **k)
     os.kill(os.getpid(), signal.SIGINT)   # Ctrl-C in the middle of writing the file
     real(*a, **k)
-w.send_series = send_then_interrupt
+w.send_plots = send_then_interrupt
 from mjrotor.run import main
 sys.exit(main(sys.argv[1:]))
 """

@@ -25,7 +25,7 @@ from ..physics.trajectory import Trajectory
 
 MAX_COMMAND_EVENTS = 40  # more command changes than this is a closed loop or a profile: not listed
 SATURATION_RTOL = 1e-9
-HIGHEST_POINT_MIN_M = 0.05  # a highest point is an event when this much above the start and the end
+PEAK_DROP_M, PEAK_WINDOW_S = 0.05, 1.0  # a highest point is an event when z is this much lower on both sides
 EPISODE_GAP_S = 0.1  # saturation on and off within this gap is one episode
 
 
@@ -94,6 +94,16 @@ def saturation_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
     return events
 
 
+def is_peak(time: np.ndarray, z: np.ndarray, k: int) -> bool:
+    """Whether sample k is a distinct peak: z is :data:`PEAK_DROP_M` lower within
+    :data:`PEAK_WINDOW_S` before it and within that after it (a plateau's highest sample is not)."""
+    before = (time >= time[k] - PEAK_WINDOW_S) & (time < time[k])
+    after = (time > time[k]) & (time <= time[k] + PEAK_WINDOW_S)
+    if not before.any() or not after.any():
+        return False
+    return bool(z[k] - z[before].min() > PEAK_DROP_M and z[k] - z[after].min() > PEAK_DROP_M)
+
+
 def flight_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
     """Start, open-loop command changes, saturation, highest point, largest tilt and end, by time."""
     if traj.n_samples == 0:
@@ -108,8 +118,7 @@ def flight_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
     events += command_events(traj)
     events += saturation_events(airframe, traj)
     top = int(np.argmax(traj.position[:, 2]))
-    z = traj.position[:, 2]
-    if 0 < top < traj.n_samples - 1 and z[top] - max(z[0], z[-1]) > HIGHEST_POINT_MIN_M:
+    if is_peak(traj.time, traj.position[:, 2], top):
         events.append(Event(float(traj.time[top]), f"highest point: z = {traj.position[top, 2]:.3f} m"))
     tilt = tilt_deg(traj)
     k = int(np.argmax(tilt))

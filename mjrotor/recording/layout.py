@@ -10,7 +10,8 @@ a y range with a margin and the corner its legend covers no data in (the legend 
 fraction of the plot, as the viewer draws it in a pane of the default layout at 1600 x 1000).
 A plot with data in every corner, or with more series than :data:`MAX_LEGEND_ENTRIES` (a legend
 that would cover most of a pane), gets no legend: its view name says which colour is which
-(:attr:`.series.Plot.key`), and hovering a line names it.
+(:attr:`.series.Plot.key`), and hovering a line names it. Plots in tabs, whose names share one
+strip and must stay short, make room instead: their range grows at the top, above the data.
 """
 
 from __future__ import annotations
@@ -86,9 +87,13 @@ def plot_layout(
     *,
     min_span: float = 1e-9,
     y_range: tuple[float, float] | None = None,
+    make_room: bool = False,
 ) -> PlotLayout:
     """The y range (``y_range`` if given, else the data's with a margin) and legend corner of a plot
-    of ``values`` (T,) or (T, k) against ``time`` (T,), with ``n_entries`` entries in its legend."""
+    of ``values`` (T,) or (T, k) against ``time`` (T,), with ``n_entries`` entries in its legend.
+
+    When every corner has data: no legend, or with ``make_room`` (plots in tabs, whose names must
+    stay short) the top of the range is raised until the data stay below a legend at the top."""
     v = np.asarray(values, dtype=float).reshape(len(time), -1)
     lo, hi = y_range if y_range is not None else data_range(v, min_span)
     if n_entries > MAX_LEGEND_ENTRIES or len(time) == 0:
@@ -103,6 +108,14 @@ def plot_layout(
     fixed = y_range is not None
     if counts[best] == 0:
         return PlotLayout((lo, hi) if fixed else labelled_range(lo, hi), best)
-    # every corner has data: no legend (squeezing the data to make room would cost more than it
-    # gives); the view's name carries the colour key
-    return PlotLayout((lo, hi) if fixed else labelled_range(lo, hi), None)
+    if not make_room or fixed:
+        # no legend (squeezing the data to make room would cost more than it gives); the view's
+        # name carries the colour key
+        return PlotLayout((lo, hi) if fixed else labelled_range(lo, hi), None)
+    # raise the top so that the data stay below the legend (widening the range about its middle
+    # afterwards keeps them below it: the legend is under half the height)
+    top = min(("RightTop", "LeftTop"), key=lambda c: counts[c])
+    x0, x1, y0, y1 = legend_box(top, n_entries)
+    data_top = float(np.nanmax(v)) if np.isfinite(v).any() else hi
+    new_hi = lo + (data_top - lo) / (1.0 - (y1 - y0)) + MARGIN * (hi - lo)
+    return PlotLayout(labelled_range(lo, max(hi, new_hi)), top)

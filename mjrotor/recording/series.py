@@ -112,20 +112,22 @@ def _xyz(entity: str, values: np.ndarray, names: tuple[str, str, str], unit: str
     return Series(entity, values, [f"{n} [{unit}]" for n in names], list(XYZ_COLORS), [FLOWN_WIDTH] * 3)
 
 
-def _laid_out(plot: Plot, time: np.ndarray, min_span: float, y_range: tuple[float, float] | None = None) -> Plot:
+def _laid_out(
+    plot: Plot, time: np.ndarray, min_span: float, y_range: tuple[float, float] | None = None, in_tab: bool = False
+) -> Plot:
     values = np.concatenate([np.asarray(s.values, dtype=float).reshape(len(time), -1) for s in plot.series], axis=1)
     entries = sum(len(s.names) for s in plot.series)
-    plot.layout = plot_layout(time, values, entries, min_span=min_span, y_range=y_range)
+    plot.layout = plot_layout(time, values, entries, min_span=min_span, y_range=y_range, make_room=in_tab)
     return plot
 
 
 def xyz_plot(
     entity: str, title: str, values: np.ndarray, names: tuple[str, str, str], unit: str, time: np.ndarray,
-    min_span: float,
+    min_span: float, in_tab: bool = True,
 ) -> Plot:
     """A plot of three components in red, green and blue."""
     key = XYZ_KEY.format(*names)
-    return _laid_out(Plot(entity, title, [_xyz(entity, values, names, unit)], key), time, min_span)
+    return _laid_out(Plot(entity, title, [_xyz(entity, values, names, unit)], key), time, min_span, in_tab=in_tab)
 
 
 def position_plot(traj: Trajectory, target_position: np.ndarray | None) -> Plot:
@@ -186,7 +188,7 @@ def crosscheck_plot(traj: Trajectory, analytic: Trajectory) -> Plot:
     ]
     plot = Plot(E.CROSSCHECK, "cross-check error vs the analytic model", series,
                 f"position [{pos_unit}] magenta, attitude [{att_unit}] teal")
-    return _laid_out(plot, traj.time, 1e-3)
+    return _laid_out(plot, traj.time, 1e-3, in_tab=True)
 
 
 def flight_plots(
@@ -204,7 +206,7 @@ def flight_plots(
     t = traj.time
     main = [
         position_plot(traj, target_position),
-        xyz_plot(E.EULER, "attitude (Euler angles)", traj.euler, ("φ", "θ", "ψ"), "rad", t, 0.02),
+        xyz_plot(E.EULER, "attitude (Euler angles)", traj.euler, ("φ", "θ", "ψ"), "rad", t, 0.02, in_tab=False),
         rotor_plot(airframe, traj),
     ]
     tabs = [
@@ -220,7 +222,7 @@ def flight_plots(
         power.append(Series(E.ELECTRICAL_POWER, np.asarray(electrical_power, dtype=float), ["electrical power [W]"],
                             [(213, 94, 0)], [FLOWN_WIDTH]))  # fmt: skip
         key += ", electrical vermillion"
-    tabs.append(_laid_out(Plot(E.POWER, "power [W]", power, key), t, 1.0))
+    tabs.append(_laid_out(Plot(E.POWER, "power [W]", power, key), t, 1.0, in_tab=True))
     if analytic is not None:
         tabs.append(crosscheck_plot(traj, analytic))
     if np.any(traj.disturbance):
