@@ -19,7 +19,7 @@ from mjrotor.model.airframe import load_airframe
 from mjrotor.recording import entities as E
 from mjrotor.recording.documents import cas_markdown
 from mjrotor.recording.events import episodes, failure_events, reference_events
-from mjrotor.recording.layout import (
+from mjrotor.recording.framing import (
     CORNERS,
     MAX_LABELS,
     labelled_range,

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
-from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
@@ -157,29 +157,6 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def target_position(result: FlightResult) -> np.ndarray | None:
-    """(T, 3) the position a closed-loop scenario's controller was asked to follow, sampled at the
-    trajectory's times; None for open-loop flights (no ``reference`` with ``sample`` in the setup)."""
-    ref = result.setup.info.get("reference")
-    sample = getattr(ref, "sample", None)
-    if sample is None:
-        return None
-    positions, _yaw = sample(result.trajectory.time)
-    positions = np.asarray(positions, dtype=float)
-    return positions if positions.shape == (result.trajectory.n_samples, 3) else None
-
-
-def scenario_events(result: FlightResult, failure_events: Callable, reference_events: Callable) -> list:
-    """The scenario's own events for the recording: its reference's phases, a rotor failure."""
-    ref = result.setup.info.get("reference")
-    events = list(reference_events(ref, result.trajectory)) if hasattr(ref, "phases") else []
-    return events + list(failure_events(result.setup.commands, result.trajectory))
-
-
-def _text(value: Any) -> str | None:
-    return value if isinstance(value, str) and value else None
-
-
 LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
 
 
@@ -254,26 +231,20 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         )
 
     if out_path is not None:
-        from ..recording import recording_id_for, write_recording  # rerun is imported only when recording
-        from ..recording.events import failure_events, reference_events
+        from ..recording import record_flight, recording_id_for  # rerun is imported only when recording
 
         t0 = time.perf_counter()
         info = run_info(options, airframe, result)
         rid = recording_id_for({**info, "name": out_path.name})
         info["command"] = options.command
         in_file = make_report(str(out_path))
-        write_recording(
+        record_flight(
             out_path,
-            airframe,
-            traj,
+            result,
             analytic=analytic,
-            target_position=target_position(result),
-            controller_text=_text(result.setup.info.get("gains")),
-            electrical_power=electrical_power_series(airframe, traj.omega),
             run_info=info,
             summary_text=format_summary(in_file, timings=False),
             recording_id=rid,
-            events=scenario_events(result, failure_events, reference_events),
         )
         timings["recording"] = time.perf_counter() - t0
     return make_report(None if out_path is None else str(out_path))

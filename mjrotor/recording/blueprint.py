@@ -4,7 +4,7 @@ Left, large: the 3D scene in the world frame (the flown path up to the time curs
 the moving vehicle) beside the vehicle at its own scale in its body frame (mesh, thrust arrows),
 over the events and documents. Right: position, attitude and rotor speeds stacked, and a tab set
 with the other series. Each plot's y range and legend corner come from its data
-(:mod:`.layout`), so that no legend covers a line.
+(:mod:`.framing`), so that no legend covers a line.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ of ten named in the series (``position error [1e-12 m]``), because the viewer wr
 labels in fixed point ("0.000 000 000 005").
 
 :func:`flight_plots` describes every plot (its series, names, colours, widths, y range and
-legend corner, from :mod:`.layout`); :func:`send_plots` logs them and the blueprint makes one view
+legend corner, from :mod:`.framing`); :func:`send_plots` logs them and the blueprint makes one view
 per plot. Names and colours are static ``SeriesLines`` on each entity.
 """
 
@@ -25,7 +25,7 @@ from ..physics.trajectory import Trajectory
 from ..util.rotations import rotation_angle_between
 from . import entities as E
 from .blocks import send_scalars
-from .layout import PlotLayout, labelled_range, plot_layout
+from .framing import PlotLayout, labelled_range, plot_layout
 
 Color = tuple[int, ...]
 XYZ_COLORS: tuple[Color, ...] = ((230, 60, 60), (40, 160, 60), (60, 110, 230))  # x red, y green, z blue

@@ -1,0 +1,72 @@
+"""Record a flown scenario: what :func:`mjrotor.scenarios.flight.fly` returned, in one call.
+
+    from mjrotor.recording import record_flight
+    result = mjrotor.fly(af, "mission", with_crosscheck=False)
+    record_flight("runs/h6_mission.rrd", result)
+
+The target path (closed-loop scenarios), the controller's gains, the electrical power (airframes
+with a power train) and the scenario's events (its reference's phases, a rotor failure) are taken
+from the result; ``analytic`` adds the cross-check error series. ``mjrotor run`` records this way.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..control.reference import Reference
+from ..performance.figures import electrical_power_series
+from ..physics.trajectory import Trajectory
+from ..scenarios.flight import FlightResult
+from .events import Event, failure_events, reference_events
+from .writer import write_recording
+
+
+def flight_target(result: FlightResult) -> np.ndarray | None:
+    """(T, 3) the position a closed-loop scenario's controller was asked to follow, sampled at the
+    trajectory's times; None for open-loop flights (no ``reference`` with ``sample`` in the setup)."""
+    ref = result.setup.info.get("reference")
+    sample = getattr(ref, "sample", None)
+    if sample is None:
+        return None
+    positions, _yaw = sample(result.trajectory.time)
+    positions = np.asarray(positions, dtype=float)
+    return positions if positions.shape == (result.trajectory.n_samples, 3) else None
+
+
+def scenario_events(result: FlightResult) -> list[Event]:
+    """The scenario's own events: its reference's phases and a rotor failure with its detection."""
+    ref = result.setup.info.get("reference")
+    events = reference_events(ref, result.trajectory) if isinstance(ref, Reference) else []
+    return events + failure_events(result.setup.commands, result.trajectory)
+
+
+def record_flight(
+    path: str | Path,
+    result: FlightResult,
+    *,
+    analytic: Trajectory | None = None,
+    run_info: dict | None = None,
+    summary_text: str | None = None,
+    recording_id: str | None = None,
+) -> Path:
+    """Write ``result``'s flight to ``path`` (an ``.rrd``, atomically) and return the path."""
+    gains = result.setup.info.get("gains")
+    info = run_info if run_info is not None else {
+        "airframe": result.airframe.name, "scenario": result.scenario.name, "params": result.params,
+        "duration_s": result.trajectory.duration,
+    }  # fmt: skip
+    return write_recording(
+        path,
+        result.airframe,
+        result.trajectory,
+        analytic=analytic,
+        target_position=flight_target(result),
+        controller_text=gains if isinstance(gains, str) and gains else None,
+        electrical_power=electrical_power_series(result.airframe, result.trajectory.omega),
+        run_info=info,
+        summary_text=summary_text,
+        events=scenario_events(result),
+        recording_id=recording_id,
+    )
