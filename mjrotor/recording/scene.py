@@ -157,7 +157,7 @@ def send_flown_path(rec: rr.RecordingStream, traj: Trajectory) -> np.ndarray:
         rec.send_columns(
             PATH,
             indexes=[rr.TimeColumn(TIMELINE, duration=times[rows])],
-            columns=rr.LineStrips3D.columns(strips=list(segments[rows])),
+            columns=rr.LineStrips3D.columns(strips=segments[rows]),  # (S, 2, 3): one strip a row
         )
     return idx
 
