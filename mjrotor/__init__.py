@@ -13,7 +13,7 @@ Public API::
 Names are imported lazily (PEP 562) so that ``python -m mjrotor.<tool>`` runs each tool's
 module once, and ``import mjrotor`` stays cheap. The package's layers, lowest first: ``util``,
 ``propulsion``, ``model``, ``physics``, ``control`` and ``performance``, ``scenarios``,
-``recording``, ``sweep``, ``cli`` (README, "Architecture").
+``recording``, ``sweep``, ``cli`` (docs/architecture.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The closed-loop figures of the README, for every shipped airframe (one controller, no tuning).
+"""The closed-loop figures of docs/control.md, for every shipped airframe (one controller, no tuning).
 
     python scripts/control_figures.py            # a Markdown table, every shipped airframe (~1 min)
     python scripts/control_figures.py h6 x4      # only these
@@ -41,7 +41,7 @@ def row(name: str) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Closed-loop figures (hover_hold, step_xyz, figure8, motor_failure) of shipped airframes, "
-        "as the Markdown table of the README."
+        "as the Markdown table of docs/control.md."
     )
     parser.add_argument("airframes", nargs="*", help="shipped airframe names (default: all of them)")
     args = parser.parse_args(argv)

@@ -106,7 +106,7 @@ def stopped(proc: subprocess.Popen, log: Path, what: str) -> ShotError:
     return ShotError(f"{what} ({status}): {message}{hint}")
 
 
-def native_screenshot(rrd: Path, png: Path, t: float, size: str, timeout: float) -> None:
+def native_screenshot(rrd: Path, png: Path, t: float, size: str, timeout: float, settle: float = NOTICE_S) -> None:
     import rerun.experimental as rx
 
     port = free_port()
@@ -140,7 +140,7 @@ def native_screenshot(rrd: Path, png: Path, t: float, size: str, timeout: float)
                     time.sleep(0.2)
                 client.set_time("sim_time", duration=t, play_state="paused")
                 time.sleep(1.5)  # a few frames at the new time
-                time.sleep(max(0.0, started + NOTICE_S - time.monotonic()))  # the viewer's start notice is gone
+                time.sleep(max(0.0, started + settle - time.monotonic()))  # the viewer's start notice is gone
                 client.save_screenshot(str(png.resolve()))
             except ConnectionError as exc:
                 raise stopped(proc, log, f"the headless Rerun viewer failed ({exc.__class__.__name__})") from None
@@ -218,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--chromium", help="web viewer: the Chromium executable (default: chromium on PATH)")
     p.add_argument("--size", default="1600x1000", help="window size WIDTHxHEIGHT (default 1600x1000)")
     p.add_argument("--timeout", type=float, default=120.0, help="give up after this many seconds (default 120)")
+    p.add_argument("--settle", type=float, default=NOTICE_S,
+                   help=f"native viewer: seconds after its start before the shot, so that its start notice has "
+                   f"gone (default {NOTICE_S:g})")
     args = p.parse_args(argv)
     if not re.fullmatch(r"\d+x\d+", args.size):
         p.error(f"--size: expected WIDTHxHEIGHT such as 1600x1000, got {args.size!r}")
@@ -227,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     args.png.parent.mkdir(parents=True, exist_ok=True)
     try:
         if args.viewer == "native":
-            native_screenshot(args.rrd, args.png, args.time, args.size, args.timeout)
+            native_screenshot(args.rrd, args.png, args.time, args.size, args.timeout, args.settle)
         else:
             web_screenshot(args.rrd, args.png, args.time, args.size, args.theme, args.chromium, args.timeout)
     except ShotError as exc:

@@ -2,7 +2,7 @@
 
 Every module of ``mjrotor`` is parsed with :mod:`ast`; every import counts, including those inside
 functions and under ``if TYPE_CHECKING:``. Layers, lowest first (a module may import only from its
-own layer or lower ones; README, "Architecture"):
+own layer or lower ones; docs/architecture.md):
 
     1  util (and _version)   errors, constants, YAML reading, atomic files, rotations, JSON
     2  propulsion            propeller database, thrust-stand fitting, battery, coax, power train

@@ -186,8 +186,8 @@ def test_native_screenshot_of_a_recording(tmp_path):
     report = execute(RunOptions(airframe="x4", scenario="hover_hold", duration=1.0, out=tmp_path, crosscheck=False),
                      log=lambda _m: None)  # fmt: skip
     png = tmp_path / "shot.png"
-    res = subprocess.run([sys.executable, str(SCRIPT), report["recording"], str(png), "--time", "0.5",
-                          "--size", "800x500"], capture_output=True, text=True, timeout=180)  # fmt: skip
+    args = [str(SCRIPT), report["recording"], str(png), "--time", "0.5", "--size", "800x500", "--settle", "0"]
+    res = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=180)
     if res.returncode == 1 and "render context" in res.stderr:
         pytest.skip("no Vulkan driver here: " + res.stderr.strip())
     assert res.returncode == 0, res.stderr

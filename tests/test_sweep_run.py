@@ -2,7 +2,7 @@
 
 The paper sweep here is scripts/sweeps/paper.yaml reduced to keep the suite fast on two cores:
 2 single layouts x 2 propellers and 1 coaxial layout x 2 pairs, 0.3 s flights (the full sweep:
-5 layouts, 20 designs, 80 runs of 1 s, ~20 s on this machine; README, "Sweeps").
+5 layouts, 20 designs, 80 runs of 1 s, ~20 s on this machine; docs/sweeps.md).
 """
 
 from __future__ import annotations
