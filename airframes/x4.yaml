@@ -13,7 +13,7 @@ propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
   propeller: "5030_2"       # assets/propellers.yaml: UIUC gwsdd 5.0x3.0, C_T 0.1157, C_P 0.0471
                             #   -> b 9.3395e-07 N s^2 (eq. 13), d 7.6849e-09 N m s^2 (eq. 14)
   omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
-  motor_time_constant: 0.02 # s: first-order lag of w^2, typical of 5-inch ESC + motor
+  motor_time_constant: 0.02 # s: first-order motor lag (of w; motor_model omega2 lags w^2 as the paper does), typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
 power:                      # motor x ESC 0.6-0.7, as measured on 5-inch thrust stands
   motor_efficiency: 0.75    # shaft power / motor electrical power

@@ -306,3 +306,31 @@ def test_without_a_compiler_the_python_force_model_flies_the_same(tmp_path):
     for key in ("one", "q", "w", "two"):
         np.testing.assert_allclose(py[key], c[key], rtol=1e-12, atol=1e-12)
     assert np.abs(c["one"][-1] - c["one"][0]).max() > 1e-3  # it moved
+
+
+def test_closed_loop_hover_in_steady_wind_trims_against_the_rotor_drag():
+    """Hover in a steady 4 m/s wind: the vehicle leans into it until thrust and rotor drag balance
+    weight, tan(theta) = D_h / (m g - D_v) with D the rotor drag force (E-frame) at the trim."""
+    from mjrotor.scenarios.flight import fly
+
+    spec = with_everything("h6", k_d=4e-5, k_z=0.0, k_h=0.0, k_flap=0.0)
+    spec.pop("drag")
+    af = parse_airframe(spec, source="<test>")
+    r = fly(af, "hover_hold", duration=6.0, wind=Wind.constant([4.0, 0.0, 0.0]), with_crosscheck=False)
+    tr = r.trajectory
+    assert np.linalg.norm(tr.velocity[-1]) < 1e-4 and np.abs(tr.omega_body[-1]).max() < 1e-4  # settled
+    R = quat_to_matrix(tr.quaternion[-1])
+    v_air = R.T @ (tr.velocity[-1] - tr.wind[-1])
+    drag_body = np.zeros(3)
+    for i, w in enumerate(tr.omega[-1]):
+        v = v_air + np.cross(tr.omega_body[-1], af.positions[i])
+        v_perp = v - (v @ af.axes[i]) * af.axes[i]
+        drag_body -= w * 4e-5 * v_perp
+    drag = R @ drag_body
+    tilt = np.arccos(np.clip(R[2, 2], -1.0, 1.0))
+    expected = np.hypot(drag[0], drag[1]) / (af.weight - drag[2])
+    # the exact balance (the small-angle form D_h / (m g) is 2.4 % off here: the rotor drag of the tilted
+    # vehicle has a vertical part)
+    assert np.tan(tilt) == pytest.approx(expected, rel=0.01)
+    assert np.degrees(tilt) > 5.0  # the wind really pushed
+    assert R[0, 2] < 0  # the thrust leans into the wind (it blows towards +x)

@@ -28,6 +28,10 @@ import numpy as np
 from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+from ..physics.forcemodel import feels_the_air
+from ..physics.wind import combine as combine_winds
+from ..physics.wind import describe as describe_wind
+from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
@@ -49,6 +53,7 @@ class RunOptions:
     crosscheck: bool = True
     record: bool = True
     seed: int = 0
+    wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
     command: str = ""  # the command line, for the run document
 
@@ -124,6 +129,22 @@ def open_command(path: Path) -> str:
     return f"rerun {p}   (no display: rerun {p} --web-viewer, or --serve-web)"
 
 
+def battery_report(result: FlightResult) -> dict[str, Any] | None:
+    """The pack at the end of a flight with the battery in the loop (None without it)."""
+    pack = result.battery
+    if pack is None or not pack.log:
+        return None
+    bat = result.airframe.battery
+    assert bat is not None
+    return {
+        "used_fraction": float(np.ravel(pack.charge)[0] / bat.capacity),
+        "voltage_v": pack.log[-1][3],
+        "speed_scale": float(np.ravel(pack.scale)[0]),
+        "ended": pack.ended,
+        "end_time_s": pack.end_time,
+    }
+
+
 def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> dict[str, Any]:
     """The run parameters stored in the recording (and the seed of its id)."""
     meta = result.trajectory.meta
@@ -138,6 +159,7 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
         "integrator": meta.get("integrator"),
         "steps": meta.get("n_steps"),
         "seed": options.seed,
+        "wind": describe_wind(result.wind),
         "crosscheck": options.crosscheck,
         "versions": _versions(),
     }
@@ -208,6 +230,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
     seed_everything(options.seed)
+    wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
+    if wind is not None and not feels_the_air(airframe):
+        log(
+            f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; drag):"
+            " the wind does not act on it (h6_aero has them)"
+        )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
     log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ...")
@@ -222,6 +250,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             with_crosscheck=options.crosscheck,
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
+            wind=wind,
         )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
@@ -245,7 +274,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
         )
 
     if out_path is not None:

@@ -63,6 +63,14 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--seed", type=int, default=0, help="seed of every random generator (default: 0)")
     p.add_argument(
+        "--wind",
+        action="append",
+        default=[],
+        metavar="WX,WY,WZ|dryden:LEVEL",
+        help="the air's velocity, m/s E-frame (repeatable, added up): a constant 3,0,0, or Dryden turbulence "
+        "dryden:light|moderate|severe[,mean_x,mean_y,mean_z] (seeded by --seed)",
+    )
+    p.add_argument(
         "--param",
         action="append",
         type=_param,
@@ -168,6 +176,7 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         crosscheck=not args.no_crosscheck,
         record=not args.no_record,
         seed=args.seed,
+        wind=tuple(args.wind),
         params=params,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
     )

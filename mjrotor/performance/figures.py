@@ -129,6 +129,8 @@ def report(
             "timestep_s": meta.get("timestep"),
             "integrator": meta.get("integrator"),
             "seed": run.get("seed"),
+            "wind": run.get("wind", "still air"),
+            "battery": run.get("battery"),
             "cas_rank": cas.rank,
             "cas_controls": list(cas.controls),
             "cas_missing": list(cas.missing),
@@ -188,8 +190,15 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
     lines = [
         f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
         f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
-        f"{rep['timestep_s']} s ({rep['integrator']})",
+        f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}",
     ]
+    if rep.get("battery"):
+        b = rep["battery"]
+        ended = f"; it ended the flight: {b['ended']}" if b["ended"] else ""
+        lines.append(
+            f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
+            f"{b['voltage_v']:.2f} V at the end, w_max x {b['speed_scale']:.3f}{ended}"
+        )
     controls = ", ".join(rep["cas_controls"]) or "none"
     cas = f"CAS: Gamma_B 6 x {rep['n_rotors']}, rank {rep['cas_rank']}; independent controls {controls}"
     if rep["cas_missing"]:

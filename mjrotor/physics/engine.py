@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from ..model.airframe import Airframe
+from ..model.airframe import Airframe, check_timestep_for_motors
 from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF, ROOT_JOINT, build_model
 from ..util.errors import InputError, SimulationError
@@ -165,6 +165,10 @@ class MujocoEngine:
         self.models = {id(a): self._compile(a, timestep) for a in distinct}
         self.model = self.models[id(first)]
         self.dt = float(self.model.opt.timestep)
+        for a in distinct:
+            why = check_timestep_for_motors(a.rotors, self.dt)
+            if why is not None:
+                raise InputError(f"{a.source}: {why}")
         layouts = {(m.nq, m.nv, m.nu, m.na, m.nuserdata, m.nnumericdata) for m in self.models.values()}
         if len(layouts) != 1:
             raise InputError("vehicles of one batch must give MuJoCo the same model layout (rotor count, motor lag)")

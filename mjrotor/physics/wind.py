@@ -295,6 +295,44 @@ def as_wind(value) -> Wind | None:
     return Wind.constant(value)
 
 
+def combine(winds: Sequence[Wind]) -> Wind | None:
+    """One wind of several (means added, steps, ramps and gusts kept; at most one turbulence)."""
+    parts = [w for w in winds if w is not None and not w.is_calm]
+    if not parts:
+        return None
+    turbulence = [w.turbulence for w in parts if w.turbulence is not None]
+    if len(turbulence) > 1:
+        raise InputError("give at most one Dryden turbulence (--wind dryden:LEVEL once)")
+    return Wind(
+        mean=np.sum([w.mean for w in parts], axis=0),
+        steps=[s for w in parts for s in w.steps],
+        ramps=[r for w in parts for r in w.ramps],
+        gusts=[g for w in parts for g in w.gusts],
+        turbulence=turbulence[0] if turbulence else None,
+        shear_exponent=parts[0].shear_exponent,
+        reference_height=parts[0].reference_height,
+    )
+
+
+def describe(wind: Wind | None) -> str:
+    """One line: what the air does."""
+    if wind is None or wind.is_calm:
+        return "still air"
+    out = []
+    if np.any(wind.mean):
+        out.append(f"mean [{', '.join(f'{x:g}' for x in wind.mean)}] m/s")
+    for name, items in (("step", wind.steps), ("ramp", wind.ramps), ("gust", wind.gusts)):
+        if items:
+            out.append(f"{len(items)} {name}{'s' if len(items) > 1 else ''}")
+    if wind.turbulence is not None:
+        t = wind.turbulence
+        out.append(f"Dryden {t.level or 'custom'} turbulence (sigma {', '.join(f'{s:.2f}' for s in t.sigma)} m/s, "
+                   f"seed {t.seed})")
+    if wind.shear_exponent:
+        out.append(f"shear exponent {wind.shear_exponent:g} about {wind.reference_height:g} m")
+    return ", ".join(out)
+
+
 def parse_wind_argument(text: str, *, seed: int = 0, altitude: float = 10.0) -> Wind:
     """``--wind 3,0,0`` (a constant, m/s) or ``--wind dryden:moderate[,mean_x,mean_y,mean_z]``."""
     raw = text.strip()

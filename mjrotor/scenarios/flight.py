@@ -10,7 +10,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
+from ..physics.commands import HeldCommands
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
@@ -32,6 +34,7 @@ class FlightResult:
     analytic: Trajectory | None = None  # the analytic model at the trajectory's samples (with the cross-check)
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
+    battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
 
 
 class _Timed:
@@ -61,13 +64,16 @@ def fly(
     record_every: int = 1,
     crosscheck_seconds: float | None = None,
     keep_analytic: bool = False,
+    battery: bool = True,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
 
     With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
     observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
     ``keep_analytic`` keeps its states at the trajectory's samples (for the recording). ``wind``
-    overrides the scenario's own."""
+    overrides the scenario's own. A closed-loop flight of an airframe with ``battery`` and ``power``
+    flies with the battery in the loop (its voltage sag caps w_max; ``battery=False`` turns it off);
+    open-loop commands are flown as given."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
@@ -75,6 +81,11 @@ def fly(
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
     setup = sc.build(airframe, p, dur)
     air = wind if wind is not None else setup.wind
+    commands = setup.commands
+    pack = None
+    if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
+        commands = BatteryInLoop(commands, airframe)
+        pack = commands.state
     check = None
     observers = []
     if with_crosscheck:
@@ -84,7 +95,7 @@ def fly(
         observers.append(_Timed(check))
     t0 = time.perf_counter()
     traj = sim.run(
-        setup.commands, dur, setup.initial, setup.disturbance, record_every=record_every,
+        commands, dur, setup.initial, setup.disturbance, record_every=record_every,
         meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
     )
     sim_time = time.perf_counter() - t0
@@ -94,5 +105,5 @@ def fly(
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air,
+        air, pack,
     )

@@ -37,6 +37,7 @@ class RunPoint:
     crosscheck: bool = True
     backend: str = "single"  # "single" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
+    wind: str | None = None  # as mjrotor run --wind takes it (seeded by ``seed``); None: still air
 
 
 def run_id_for(resolved: dict) -> str:

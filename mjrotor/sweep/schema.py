@@ -67,6 +67,22 @@ class ScenarioSpec(SpecModel):
     params: dict[str, Any] = Field(
         default_factory=dict, description="Scenario parameters; a list of values is an axis of the grid."
     )
+    wind: Any = Field(
+        None,
+        description="The air: a constant 'wx,wy,wz' (m/s, E-frame) or 'dryden:light|moderate|severe[,wx,wy,wz]' "
+        "(seeded by the run's seed), as mjrotor run --wind takes it; a list is an axis of the grid.",
+    )
+
+    @field_validator("wind", mode="before")
+    @classmethod
+    def _winds(cls, value: Any) -> Any:
+        values = value if isinstance(value, list) else [value]
+        if not values:
+            raise bad("empty list: the grid would have no runs")
+        for v in values:
+            if v is not None and not isinstance(v, str):
+                raise bad(f"expected a wind such as '3,0,0' or 'dryden:light' (or a list of them), got {kind(v)}")
+        return value
 
     @field_validator("duration", mode="before")
     @classmethod

@@ -39,6 +39,7 @@ from typing import Any
 
 from ..model.airframe import BATTERY_KEYS, Airframe, find_airframe_file, parse_airframe, shipped_airframes
 from ..performance.design import propeller_labels, with_propeller
+from ..physics.wind import parse_wind_argument
 from ..propulsion.database import get_propeller
 from ..scenarios.registry import get_scenario, scenario_names
 from ..util.errors import AirframeError, InputError, MjrotorError
@@ -112,6 +113,7 @@ class ScenarioChoice:
     params: dict  # every parameter, defaults filled in
     closed_loop: bool
     where: str
+    wind: str | None = None  # as mjrotor run --wind takes it (None: still air)
 
 
 @dataclass(frozen=True)
@@ -355,6 +357,14 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
     sc = get_scenario(spec.name)
     durations = spec.duration if isinstance(spec.duration, list) else [spec.duration]
     axes = [[(key, v) for v in (value if isinstance(value, list) else [value])] for key, value in spec.params.items()]
+    winds = spec.wind if isinstance(spec.wind, list) else [spec.wind]
+    for i, text in enumerate(winds):
+        if text is not None:
+            try:
+                parse_wind_argument(text)
+            except InputError as exc:
+                at = f"{where}.wind[{i}]" if isinstance(spec.wind, list) else f"{where}.wind"
+                raise FieldProblem(str(exc).replace("--wind ", "", 1), at) from None
     out = []
     for duration in durations:
         dur = sc.duration if duration is None else float(duration)
@@ -364,7 +374,8 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
             except InputError as exc:
                 bad = next((k for k in spec.params if k not in sc.defaults), None)
                 raise FieldProblem(str(exc), f"{where}.params.{bad}" if bad else f"{where}.params") from None
-            out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where))
+            for text in winds:
+                out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, text))
     return out
 
 
@@ -509,6 +520,8 @@ class Expander:
         for axis, value in zip(grid.fields, combo, strict=True):
             inputs[f"field.{axis.path}"] = _column_value(value, axis.numeric)
         inputs.update({"scenario": sc.name, "duration_s": sc.duration})
+        if sc.wind is not None:
+            inputs["wind"] = sc.wind
         for k, v in sc.params.items():
             inputs[f"param.{k}"] = v
         inputs.update({"seed": seed, "integrator": af.simulation.integrator, "timestep_s": af.simulation.timestep})
@@ -532,7 +545,11 @@ class Expander:
             "perturb": perturb,
             "crosscheck": self.spec.crosscheck,
         }
+        if sc.wind is not None:  # only then: the run ids of sweeps without wind stay as they were
+            resolved["wind"] = sc.wind
         backend, key = backend_for(af, sc.name, sc.closed_loop, sc.duration, params)
+        if sc.wind is not None and key is not None:
+            key = (*key, sc.wind, seed if "dryden" in sc.wind else None)  # a batch shares its wind
         return RunPoint(
             index=index,
             run_id=run_id_for(resolved),
@@ -547,6 +564,7 @@ class Expander:
             crosscheck=self.spec.crosscheck,
             backend=backend,
             batch_key=key,
+            wind=sc.wind,
         )
 
 

@@ -25,6 +25,7 @@ from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
+from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
@@ -156,6 +157,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         sc = perturbed(get_scenario(point.scenario), point.perturb, point.seed)
         prep.scenario = sc
         prep.setup = sc.build(prep.airframe, sc.params(point.params), point.duration)
+        if point.wind is not None:
+            prep.setup.wind = parse_wind_argument(point.wind, seed=point.seed)
     except Exception as exc:  # noqa: BLE001 - recorded as the run's error
         prep.errors.append(_message(exc))
     prep.prepare_s = time.perf_counter() - prep.started
@@ -381,6 +384,8 @@ def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
     assert p.airframe is not None and p.scenario is not None
     sim = Simulator(p.airframe)
     setup = p.scenario.build(p.airframe, p.scenario.params(p.point.params), p.point.duration)
+    if p.point.wind is not None:
+        setup.wind = parse_wind_argument(p.point.wind, seed=p.point.seed)
     n = int(math.floor((t_fail - setup.initial.time) / sim.dt + 1e-9)) - 1
     if n < 1:
         return None

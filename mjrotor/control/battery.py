@@ -1,0 +1,94 @@
+"""The battery in the loop: the reachable rotor speed follows the pack's loaded voltage.
+
+:class:`BatteryInLoop` wraps any closed-loop policy (one vehicle or a batch). Every ``period`` it
+updates the battery from the rotor speeds the simulator reports: shaft power sum d_i w_i^3 (eq. 14),
+electrical power P_el = P_shaft / (eta_motor eta_ESC) + P_avionics, pack current and loaded voltage
+from the internal-resistance model, charge drawn at the Peukert rate over the next period. Voltage
+sag lowers the reachable rotor speed, w_max(V) = w_max V / V_nominal, which caps every command. The
+first update where the usable capacity is spent, the loaded voltage is under the cut-off, the pack
+cannot deliver the power, or a command asks for more than w_max(V), ends the battery's flight: the
+reason and time are kept (``ended``, ``end_time``); the commands stay capped after it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.airframe import Airframe
+from ..physics.commands import Policy
+from ..physics.state import VehicleState
+from ..propulsion.battery import END_CUTOFF, END_POWER, END_THRUST, END_USABLE, Battery
+from ..propulsion.powertrain import PowerTrain, shaft_power
+from ..util.errors import InputError
+
+TICK_TOLERANCE = 1e-9  # s
+
+
+@dataclass
+class BatteryState:
+    """The pack during a flight (arrays (B,) for a batch, scalars' shape () for one vehicle)."""
+
+    charge: np.ndarray  # C drawn (Peukert-corrected)
+    rate: np.ndarray  # A, the drain rate held until the next update
+    scale: np.ndarray  # w_max(V) / w_max
+    last_update: float | None = None
+    next_update: float = 0.0
+    ended: str | None = None  # why the battery's flight ended (the first vehicle to end it)
+    end_time: float | None = None
+    log: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, P_el, I, V (vehicle 0)
+
+
+class BatteryInLoop:
+    """``policy`` with the battery of ``airframe`` in the loop (module docstring)."""
+
+    def __init__(self, policy: Policy, airframe: Airframe, *, period: float = 0.1) -> None:
+        if airframe.battery is None or airframe.power is None:
+            raise InputError(f"{airframe.source}: the battery in the loop needs the airframe's 'battery' and 'power'")
+        if not period > 0:
+            raise InputError(f"the battery update period must be positive, got {period!r}")
+        self.policy = policy
+        self.period = policy.period
+        self.battery: Battery = airframe.battery
+        self.power: PowerTrain = airframe.power
+        self.d = airframe.d
+        self.omega2_max = airframe.omega_max**2
+        self.battery_period = float(period)
+        self.state = BatteryState(np.zeros(()), np.zeros(()), np.ones(()))
+
+    def _update(self, t: float, rotor_omega2: np.ndarray) -> None:
+        s, bat = self.state, self.battery
+        if s.last_update is not None:
+            s.charge = s.charge + s.rate * (t - s.last_update)  # the rate held since the last update
+        s.last_update = t
+        soc = 1.0 - s.charge / bat.capacity
+        omega = np.sqrt(np.clip(rotor_omega2, 0.0, None))
+        p_el = np.asarray(self.power.electrical_power(shaft_power(self.d, omega).sum(axis=-1)), dtype=float)
+        current = np.asarray(bat.current(p_el, soc), dtype=float)
+        with np.errstate(invalid="ignore"):
+            volts = np.where(np.isfinite(current), bat.open_circuit_voltage(soc) - current * bat.resistance, np.nan)
+        s.log.append((t, float(np.ravel(p_el)[0]), float(np.ravel(current)[0]), float(np.ravel(volts)[0])))
+        if s.ended is None:
+            if not np.all(np.isfinite(current)):
+                s.ended = END_POWER
+            elif np.any(s.charge >= bat.usable_fraction * bat.capacity):
+                s.ended = END_USABLE
+            elif np.any(volts < bat.cutoff_voltage):
+                s.ended = END_CUTOFF
+            if s.ended is not None:
+                s.end_time = t
+        good = np.isfinite(current)
+        s.rate = np.where(good, bat.drain_current(np.where(good, current, 0.0)), s.rate)
+        s.scale = np.where(good, bat.speed_scale(np.where(good, volts, bat.nominal_voltage)), s.scale)
+        s.next_update = t + self.battery_period
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        s = self.state
+        if t >= s.next_update - TICK_TOLERANCE:
+            self._update(t, state.rotor_omega2)
+        cmd = np.asarray(self.policy(t, state), dtype=float)
+        cap = self.omega2_max * np.asarray(s.scale)[..., None] ** 2
+        if s.ended is None and np.any(cmd > cap * (1.0 + 1e-12)):
+            s.ended, s.end_time = END_THRUST, t
+        return np.where(cmd < 0.0, cmd, np.minimum(cmd, cap))  # a motor switched off stays off
