@@ -196,7 +196,7 @@ def main() -> int:
     sim = BatchSimulator(af, 1)
     result["memory_per_vehicle_bytes"] = {
         "mujoco_batch_resident": int(per_vehicle),
-        "mujoco_state_row": int(sim.batch.state.nbytes),
+        "mujoco_state_row": int(sim._batch.state.nbytes),
         "analytic_state": int((12 + af.n_rotors) * 8),
         "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
     }
