@@ -201,7 +201,7 @@ def main() -> int:
         "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
     }
     log(f"memory per vehicle: a mujoco.batch of 1024 adds {per_vehicle:.0f} B resident per vehicle (state row "
-        f"{int(sim.batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
+        f"{int(sim._batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
         f"{(12 + af.n_rotors) * 8} B; each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
     python = find_crazyflow(args.crazyflow_python)
     if python:
