@@ -14,13 +14,19 @@ Everything is seeded and reproducible; two winds built from one spec give identi
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from ..model.airframe import line_of
+from ..model.schema.wind import WindSpec
 from ..util.errors import InputError
+from ..util.validation import FieldProblem, validate
+from ..util.yamlio import SpecError, read_yaml_file
 
 KNOT = 0.514444  # m/s
 FOOT = 0.3048  # m
@@ -333,9 +339,54 @@ def describe(wind: Wind | None) -> str:
     return ", ".join(out)
 
 
+def wind_from_spec(spec: WindSpec, *, seed: int = 0) -> Wind:
+    """The Wind of a validated ``wind`` section (mjrotor.model.schema.wind)."""
+    t = spec.turbulence
+    mean = np.asarray(spec.mean, dtype=float)
+    turbulence = None
+    if t is not None:
+        heading = math.atan2(mean[1], mean[0]) if np.any(mean[:2]) else 0.0
+        turbulence = Dryden(t.level, altitude=t.altitude, airspeed=t.airspeed, heading=heading, seed=seed)
+    return Wind(
+        mean=mean,
+        steps=[Step(s.time, np.asarray(s.velocity, dtype=float)) for s in spec.steps],
+        ramps=[Ramp(r.start, r.duration, np.asarray(r.velocity, dtype=float)) for r in spec.ramps],
+        gusts=[Gust(g.start, g.duration, np.asarray(g.velocity, dtype=float)) for g in spec.gusts],
+        turbulence=turbulence,
+        shear_exponent=0.0 if spec.shear is None else spec.shear.exponent,
+        reference_height=10.0 if spec.shear is None else spec.shear.reference_height,
+    )
+
+
+def load_wind_file(path: str | Path, *, seed: int = 0) -> Wind:
+    """A wind from a YAML file holding a ``wind`` section (errors: file:line: field: what was expected)."""
+    lines: dict = {}
+    try:
+        data, lines = read_yaml_file(Path(path))
+        spec = validate(WindSpec, data, lines)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except (FieldProblem, SpecError) as exc:
+        line = exc.line if exc.line is not None else line_of(lines, exc.path)
+        where = f"{path}:{line}" if line is not None else str(path)
+        field = f" {exc.path}:" if exc.path else ""
+        raise InputError(f"{where}:{field} {exc.message}") from None
+    return wind_from_spec(spec, seed=seed)
+
+
 def parse_wind_argument(text: str, *, seed: int = 0, altitude: float = 10.0) -> Wind:
-    """``--wind 3,0,0`` (a constant, m/s) or ``--wind dryden:moderate[,mean_x,mean_y,mean_z]``."""
+    """``--wind 3,0,0`` (a constant, m/s), ``--wind dryden:moderate[,mean_x,mean_y,mean_z]``,
+    ``--wind FILE.yaml`` (a wind section: mean, steps, ramps, gusts, turbulence, shear), or a wind
+    section as JSON text (how a sweep point carries one)."""
     raw = text.strip()
+    if raw.lower().endswith((".yaml", ".yml")):
+        return load_wind_file(raw, seed=seed)
+    if raw.startswith("{"):
+        try:
+            spec = validate(WindSpec, json.loads(raw))
+        except (ValueError, FieldProblem) as exc:
+            raise InputError(f"wind {raw[:60]!r}: {getattr(exc, 'message', exc)}") from None
+        return wind_from_spec(spec, seed=seed)
     if raw.lower().startswith("dryden"):
         _, _, rest = raw.partition(":")
         parts = [p.strip() for p in rest.split(",") if p.strip()] if rest else ["moderate"]

@@ -80,8 +80,11 @@ class ScenarioSpec(SpecModel):
         if not values:
             raise bad("empty list: the grid would have no runs")
         for v in values:
-            if v is not None and not isinstance(v, str):
-                raise bad(f"expected a wind such as '3,0,0' or 'dryden:light' (or a list of them), got {kind(v)}")
+            if v is not None and not isinstance(v, str | dict):
+                raise bad(
+                    f"expected a wind: '3,0,0', 'dryden:light', a wind mapping (mean, steps, ramps, gusts, "
+                    f"turbulence, shear) or a list of them, got {kind(v)}"
+                )
         return value
 
     @field_validator("duration", mode="before")

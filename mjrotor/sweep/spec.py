@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ..model.airframe import BATTERY_KEYS, Airframe, find_airframe_file, parse_airframe, shipped_airframes
+from ..model.schema.wind import WindSpec
 from ..performance.design import propeller_labels, with_propeller
 from ..physics.wind import parse_wind_argument
 from ..propulsion.database import get_propeller
@@ -357,13 +358,18 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
     sc = get_scenario(spec.name)
     durations = spec.duration if isinstance(spec.duration, list) else [spec.duration]
     axes = [[(key, v) for v in (value if isinstance(value, list) else [value])] for key, value in spec.params.items()]
-    winds = spec.wind if isinstance(spec.wind, list) else [spec.wind]
+    winds = list(spec.wind) if isinstance(spec.wind, list) else [spec.wind]
     for i, text in enumerate(winds):
-        if text is not None:
+        at = f"{where}.wind[{i}]" if isinstance(spec.wind, list) else f"{where}.wind"
+        if isinstance(text, dict):  # a wind section: validated here, carried as canonical JSON text
+            try:
+                winds[i] = canonical_json(validate(WindSpec, text).model_dump(mode="json"))
+            except FieldProblem as exc:
+                raise FieldProblem(exc.message, f"{at}.{exc.path}" if exc.path else at) from None
+        elif text is not None:
             try:
                 parse_wind_argument(text)
             except InputError as exc:
-                at = f"{where}.wind[{i}]" if isinstance(spec.wind, list) else f"{where}.wind"
                 raise FieldProblem(str(exc).replace("--wind ", "", 1), at) from None
     out = []
     for duration in durations:
