@@ -1,6 +1,6 @@
 """``mjrotor schema KIND``: print the JSON Schema of an input format, made from its spec models.
 
-    mjrotor schema airframe            # or: sweep, propellers, reference
+    mjrotor schema airframe            # or: sweep, propellers, reference, wind
     mjrotor schema --write schemas     # (re)write schemas/<kind>.schema.json
 
 The files under ``schemas/`` are these schemas, committed so that an editor with the YAML
@@ -43,6 +43,13 @@ def _propellers() -> dict:
     return json_schema(PropellerDatabaseSpec, title="mjrotor propeller database")
 
 
+def _wind() -> dict:
+    from ..model.schema.wind import WindSpec
+    from ..util.validation import json_schema
+
+    return json_schema(WindSpec, title="mjrotor wind (mjrotor run --wind FILE.yaml)")
+
+
 def _reference() -> dict:
     from ..control.refschema import reference_json_schema
 
@@ -59,6 +66,7 @@ KINDS: dict[str, Callable[[], dict]] = {
     "sweep": _sweep,
     "propellers": _propellers,
     "reference": _reference,
+    "wind": _wind,
 }
 
 
