@@ -178,7 +178,6 @@ class MujocoEngine:
         self.omega_max = np.stack([a.omega_max for a in self.airframes])  # (B, N)
         self.omega2_max = self.omega_max**2
         self.gammas = np.stack([cas_matrix(a) for a in self.airframes])  # (B, 6, N)
-        self.needs_wind_rows = True
         per_vehicle = [self.models[id(a)] for a in self.airframes]
         if self.backend.batch_capable and not per_data:
             threads = (1 if self.B == 1 else 0) if nthread is None else nthread
