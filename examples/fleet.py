@@ -25,15 +25,15 @@ af = mjrotor.load_airframe("x4")
 
 # 256 starts around the setpoint: up to 0.3 m off and tilted, rotors at hover speed.
 rng = np.random.default_rng(0)
-hover = hover_start(af, 1.0)
+hover = hover_start(af, 1.0).batched(B)  # one VehicleState with a vehicle axis: (B, ...) arrays
 tilt = rng.uniform(-0.15, 0.15, size=(B, 2))  # rad, roll and pitch (small-angle quaternions)
 quat = np.column_stack([np.ones(B), 0.5 * tilt, np.zeros(B)])
 initial = VehicleState(
-    position=np.array([0.0, 0.0, 1.0]) + rng.uniform(-0.3, 0.3, size=(B, 3)),
+    position=hover.position + rng.uniform(-0.3, 0.3, size=(B, 3)),
     quaternion=quat / np.linalg.norm(quat, axis=1, keepdims=True),
-    velocity=np.zeros((B, 3)),
-    omega_body=np.zeros((B, 3)),
-    rotor_omega2=np.tile(hover.rotor_omega2, (B, 1)),
+    velocity=hover.velocity,
+    omega_body=hover.omega_body,
+    rotor_omega2=hover.rotor_omega2,
 )
 
 fleet = mjrotor.BatchSimulator(af, B)  # or a list of airframes with the same rotor count
@@ -44,8 +44,8 @@ with progress_bar(f"{B} vehicles", unit="s") as report:
 wall = time.perf_counter() - start
 
 steps = B * round(duration / fleet.dt)
-# record_every=None keeps the first and the last state of each vehicle: qpos is (B, 2, 7)
-first, error = (np.linalg.norm(traj.qpos[:, k, :3] - np.array([0.0, 0.0, 1.0]), axis=1) for k in (0, -1))
+# record_every=None keeps the first and the last state of each vehicle: position is (B, 2, 3)
+first, error = (np.linalg.norm(traj.position[:, k] - np.array([0.0, 0.0, 1.0]), axis=1) for k in (0, -1))
 print(f"{B} x {duration:g} s ({steps} vehicle-steps) in {wall:.2f} s: {steps / wall / 1e3:.0f}k vehicle-steps/s")
 print(f"distance from the setpoint: median {1000 * np.median(first):.0f} mm at the start, "
       f"{1000 * np.median(error):.1f} mm at the end (worst {1000 * error.max():.1f} mm)")

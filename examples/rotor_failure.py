@@ -30,8 +30,8 @@ ref = Waypoints(start, [Waypoint((1.0, 0.0, 1.5), duration=2.0), Waypoint((1.0, 
                         Waypoint((0.0, 0.0, 1.0), duration=2.5, hold=1.0)])
 # One controller for every airframe: gains from its mass, inertia and control authority, 500 Hz.
 ctrl = CascadeController(af, ref)
-# Rotor 6 (index 5) fails at fail_time: its command is forced to 0 in the plant; 50 ms later the
-# controller is told and reallocates over the five rotors left (a hexarotor can still hover).
+# Rotor 6 (index 5) fails at fail_time: its motor is switched off in the plant and the rotor
+# free-wheels down; 50 ms later the controller is told and reallocates over the five rotors left.
 fail_time, duration = (1.0, 2.0) if QUICK else (3.0, ref.duration)
 policy = RotorFailure(ctrl, rotor=5, time=fail_time, detect_delay=0.05)
 
@@ -43,7 +43,7 @@ after = tracking(traj, ref, since=fail_time)
 yaw = np.degrees(np.unwrap(traj.euler[:, 2]))
 print(f"{af.name}: largest tracking error {1000 * m['max_position_error_m']:.0f} mm "
       f"({1000 * after['max_position_error_m']:.0f} mm after the failure), RMS {1000 * m['rmse_position_m']:.0f} mm")
-print(f"the five rotors left cannot hold the heading: yaw drifts {abs(yaw[-1] - yaw[0]):.0f} deg")
+print(f"after the failure the heading drifts {abs(yaw[-1] - yaw[0]):.0f} deg (a hexarotor with a rotor out yields yaw)")
 
 # Record it: the events pane lists the phases, the failure, its detection and the saturation.
 target, _ = ref.sample(traj.time)

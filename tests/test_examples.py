@@ -29,7 +29,7 @@ EXPECT = {
                           r"^  my_hex +overshoot +\d+\.\d %, rise time 0\.\d\d s"],
     "fit_a_propeller.py": [r"^Cyclone T5045C +b = 1\.2949e-06 N s\^2 +R\^2 0\.9978",
                            r"^x4_t5045c +b 1\.295e-06: hover at"],
-    "rotor_failure.py": [r"^h6: largest tracking error \d+ mm", r"yaw drifts \d+ deg$",
+    "rotor_failure.py": [r"^h6: largest tracking error \d+ mm", r"heading drifts \d+ deg",
                          r"^recorded runs/examples/h6_rotor_failure\.rrd"],
     "sweep_and_table.py": [r"^sweep example: 4 runs in the grid, 4 in the table \(4 ok, 0 failed\)$",
                            r"^x4 +5030_2 +0\.14 +1\.0\d\d +\d\.\de[+-]\d\d$"],
@@ -60,5 +60,5 @@ def test_example_runs_quickly(path, tmp_path):
     if path.name == "rotor_failure.py":  # its recording lists the failure among the phases
         rec = read_recording(tmp_path / "runs" / "examples" / "h6_rotor_failure.rrd")
         texts = [x[0] for x in rec.column("events", "TextLog:text")[1]]
-        assert "failure: rotor 6 fails (its command is forced to 0)" in texts
+        assert "failure: rotor 6 fails (its motor is switched off)" in texts
         assert any(x.startswith("phase: move to (1, 0, 1.5) m in 2 s") for x in texts)

@@ -119,9 +119,9 @@ def test_failure_and_phase_events_in_a_recording(tmp_path):
     t, texts = rec.column(E.EVENTS, "TextLog:text")
     events = {x[0]: ti for x, ti in zip(texts, t, strict=True)}
     assert events["phase: hold (0, 0, 1) m"] == 0.0
-    assert events["failure: rotor 6 fails (its command is forced to 0)"] == pytest.approx(2.0)
+    assert events["failure: rotor 6 fails (its motor is switched off)"] == pytest.approx(2.0)
     assert events["failure detected after 50 ms: the controller allocates without rotor 6"] == pytest.approx(2.05)
-    assert any(x.startswith("saturation: rotor 6 commanded to stop (ω = 0) until the end") for x in events)
+    assert any(x == "saturation: rotor 6 switched off until the end" for x in events)
     assert any(x.startswith("largest tracking error: ") for x in events)
     assert len(events) < 12  # a handful of moments, not one per control period
 

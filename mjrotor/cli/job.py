@@ -28,7 +28,10 @@ import numpy as np
 from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
-from ..physics.crosscheck import CrossCheck, analytic_replay
+from ..physics.forcemodel import feels_the_air
+from ..physics.wind import combine as combine_winds
+from ..physics.wind import describe as describe_wind
+from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
@@ -51,6 +54,7 @@ class RunOptions:
     crosscheck: bool = True
     record: bool = True
     seed: int = 0
+    wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
     command: str = ""  # the command line, for the run document
 
@@ -126,6 +130,22 @@ def open_command(path: Path) -> str:
     return f"rerun {p}   (no display: rerun {p} --web-viewer, or --serve-web)"
 
 
+def battery_report(result: FlightResult) -> dict[str, Any] | None:
+    """The pack at the end of a flight with the battery in the loop (None without it)."""
+    pack = result.battery
+    if pack is None or not pack.log:
+        return None
+    bat = result.airframe.battery
+    assert bat is not None
+    return {
+        "used_fraction": float(np.ravel(pack.charge)[0] / bat.capacity),
+        "voltage_v": pack.log[-1][3],
+        "speed_scale": float(np.ravel(pack.scale)[0]),
+        "ended": pack.ended,
+        "end_time_s": pack.end_time,
+    }
+
+
 def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> dict[str, Any]:
     """The run parameters stored in the recording (and the seed of its id)."""
     meta = result.trajectory.meta
@@ -140,6 +160,7 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
         "integrator": meta.get("integrator"),
         "steps": meta.get("n_steps"),
         "seed": options.seed,
+        "wind": describe_wind(result.wind),
         "crosscheck": options.crosscheck,
         "versions": _versions(),
     }
@@ -187,6 +208,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
     seed_everything(options.seed)
+    wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
+    if wind is not None and not feels_the_air(airframe):
+        log(
+            f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; drag):"
+            " the wind does not act on it (h6_aero has them)"
+        )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
     with progress_bar("flying", airframe, options) as bar:
@@ -197,21 +224,19 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             params=params,
             integrator=options.integrator,
             timestep=options.timestep,
-            with_crosscheck=False,
+            with_crosscheck=options.crosscheck,
+            keep_analytic=options.crosscheck and options.record,
             progress=bar,
+            wind=wind,
             on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
     traj = result.trajectory
-    timings["simulation"] = result.wall_time_s
-
-    analytic = None
+    timings["simulation"] = result.sim_wall_time_s
+    analytic = result.analytic
     crosscheck = None
-    if options.crosscheck:
-        t0 = time.perf_counter()
-        with progress_bar("cross-check", airframe, options) as bar:
-            analytic = analytic_replay(airframe, traj, progress=bar)
-        crosscheck = CrossCheck.compare(traj, analytic).as_dict()
-        timings["crosscheck"] = time.perf_counter() - t0
+    if result.crosscheck is not None:
+        crosscheck = result.crosscheck.as_dict()
+        timings["crosscheck"] = result.crosscheck_wall_time_s
 
     figures = airframe_figures(airframe)
 
@@ -227,7 +252,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
         )
 
     if out_path is not None:

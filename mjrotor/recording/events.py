@@ -79,14 +79,17 @@ def command_events(traj: Trajectory) -> list[Event]:
 
 
 def saturation_events(airframe: Airframe, traj: Trajectory) -> list[Event]:
-    """Each episode of a rotor commanded to ω_max or to zero, with how long it lasted."""
+    """Each episode of a rotor commanded to ω_max, to zero, or switched off (a command below
+    zero: ``MOTOR_OFF``, e.g. a failed rotor), with how long it lasted."""
     top = airframe.omega_max * (1.0 - SATURATION_RTOL)
     t = traj.time
     events: list[Event] = []
     for i in range(airframe.n_rotors):
+        cmd = traj.omega_cmd[:, i]
         for flags, what in (
-            (traj.omega_cmd[:, i] >= top[i], f"at ω_max ({airframe.omega_max[i]:.0f} rad/s)"),
-            (traj.omega_cmd[:, i] <= 0.0, "commanded to stop (ω = 0)"),
+            (cmd >= top[i], f"at ω_max ({airframe.omega_max[i]:.0f} rad/s)"),
+            (cmd == 0.0, "commanded to stop (ω = 0)"),
+            (cmd < 0.0, "switched off"),
         ):
             for start, end in episodes(t, flags):
                 length = "until the end" if end is None else f"for {t[end] - t[start]:.3g} s"
@@ -156,7 +159,7 @@ def failure_events(policy: object, traj: Trajectory) -> list[Event]:
     k, t1 = policy.rotor + 1, float(traj.time[-1])
     events = []
     if policy.time <= t1:
-        events.append(Event(policy.time, f"failure: rotor {k} fails (its command is forced to 0)", "ERROR"))
+        events.append(Event(policy.time, f"failure: rotor {k} fails (its motor is switched off)", "ERROR"))
     if policy.detect_time <= t1:
         delay = 1000 * (policy.detect_time - policy.time)
         events.append(
@@ -168,7 +171,7 @@ def failure_events(policy: object, traj: Trajectory) -> list[Event]:
 
 def wind_events(traj: Trajectory) -> list[Event]:
     """The strongest wind of a flight that carries a non-zero ``wind`` (E-frame, m/s)."""
-    wind = getattr(traj, "wind", None)
+    wind = traj.wind
     if wind is None or not np.any(wind):
         return []
     speed = np.linalg.norm(np.asarray(wind, dtype=float), axis=1)

@@ -206,7 +206,7 @@ def wind_scale(wind: np.ndarray, airframe: Airframe) -> float:
 def send_wind_arrow(rec: rr.RecordingStream, airframe: Airframe, traj: Trajectory, idx: np.ndarray) -> bool:
     """An arrow at the vehicle along the wind (E-frame) when the trajectory carries a non-zero
     ``wind``; returns whether one was drawn."""
-    wind = getattr(traj, "wind", None)
+    wind = traj.wind
     if wind is None or not np.any(wind):
         return False
     wind = np.asarray(wind, dtype=float)

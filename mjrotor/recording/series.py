@@ -231,7 +231,7 @@ def flight_plots(
         dist = Series(E.DISTURBANCE, traj.disturbance, names, [*XYZ_COLORS, *dark], [FLOWN_WIDTH] * 6)
         key = "force [N] x y z red green blue, torque [N m] x y z darker"
         tabs.append(_laid_out(Plot(E.DISTURBANCE, "disturbance d (eq. 9)", [dist], key), t, 1e-3))
-    wind = getattr(traj, "wind", None)
+    wind = traj.wind
     if wind is not None and np.any(wind):
         tabs.append(xyz_plot(E.WIND, "wind (E)", np.asarray(wind, dtype=float), ("wx", "wy", "wz"), "m/s", t, 0.5))
     return main, tabs

@@ -11,10 +11,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
-from ..physics.crosscheck import CrossCheck, crosscheck
-from ..physics.simulator import Simulator
+from ..physics.commands import HeldCommands
+from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
+from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
+from ..physics.wind import Wind
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 
@@ -29,6 +32,22 @@ class FlightResult:
     metrics: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     sim_wall_time_s: float = 0.0
+    analytic: Trajectory | None = None  # the analytic model at the trajectory's samples (with the cross-check)
+    crosscheck_wall_time_s: float = 0.0
+    wind: Wind | None = None
+    battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+
+
+class _Timed:
+    """An engine observer that times another (the cross-check's share of a run's wall time)."""
+
+    def __init__(self, observer: StreamingCrossCheck) -> None:
+        self.observer, self.seconds = observer, 0.0
+
+    def on_chunk(self, chunk) -> None:
+        t0 = time.perf_counter()
+        self.observer.on_chunk(chunk)
+        self.seconds += time.perf_counter() - t0
 
 
 def fly(
@@ -42,9 +61,21 @@ def fly(
     with_crosscheck: bool = True,
     simulator: Simulator | None = None,
     progress=None,
+    wind: Wind | None = None,
+    record_every: int = 1,
+    crosscheck_seconds: float | None = None,
+    keep_analytic: bool = False,
+    battery: bool = True,
     on_start: Callable[[], None] | None = None,
 ) -> FlightResult:
-    """Fly ``scenario`` on ``airframe``. ``on_start()`` is called once the scenario is built and
+    """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
+
+    With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
+    observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
+    ``keep_analytic`` keeps its states at the trajectory's samples (for the recording). ``wind``
+    overrides the scenario's own. A closed-loop flight of an airframe with ``battery`` and ``power``
+    flies with the battery in the loop (its voltage sag caps w_max; ``battery=False`` turns it off);
+    open-loop commands are flown as given. ``on_start()`` is called once the scenario is built and
     its parameters have been checked, just before MuJoCo steps (the command line says "flying"
     there, so that a bad parameter is reported before anything is announced)."""
     start = time.perf_counter()
@@ -55,10 +86,30 @@ def fly(
     setup = sc.build(airframe, p, dur)
     if on_start is not None:
         on_start()
+    air = wind if wind is not None else setup.wind
+    commands = setup.commands
+    pack = None
+    if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
+        commands = BatteryInLoop(commands, airframe)
+        pack = commands.state
+    check = None
+    observers = []
+    if with_crosscheck:
+        check = StreamingCrossCheck(
+            sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
+        )
+        observers.append(_Timed(check))
     t0 = time.perf_counter()
-    traj = sim.run(setup.commands, dur, setup.initial, setup.disturbance, meta={"scenario": sc.name, "params": p},
-                   progress=progress)
+    traj = sim.run(
+        commands, dur, setup.initial, setup.disturbance, record_every=record_every,
+        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
+    )
     sim_time = time.perf_counter() - t0
-    cc = crosscheck(airframe, traj) if with_crosscheck else None
+    cc_time = observers[0].seconds if observers else 0.0
+    cc = check.result() if check is not None else None
+    analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
-    return FlightResult(airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time)
+    return FlightResult(
+        airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
+        air, pack,
+    )
