@@ -17,7 +17,7 @@ import mjrotor
 from mjrotor.control import CascadeController, Hold
 from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios import hover_start
-from mjrotor.util.progress import PolicyProgress, progress_bar
+from mjrotor.util.progress import progress_bar
 
 QUICK = "--quick" in sys.argv or bool(os.environ.get("MJROTOR_QUICK"))
 B, duration = 256, (0.5 if QUICK else 5.0)
@@ -39,8 +39,8 @@ initial = VehicleState(
 fleet = mjrotor.BatchSimulator(af, B)  # or a list of airframes with the same rotor count
 ctrl = CascadeController(af, Hold((0.0, 0.0, 1.0)))  # one controller, batched: (B, ...) in, (B, N) out
 start = time.perf_counter()
-with progress_bar(f"{B} vehicles", unit="s") as report:
-    traj = fleet.run(PolicyProgress(ctrl, duration, report), duration, initial, record_every=None)
+with progress_bar(f"{B} vehicles", unit="step") as report:  # a tqdm bar on stderr: progress(done, total)
+    traj = fleet.run(ctrl, duration, initial, record_every=None, progress=report)
 wall = time.perf_counter() - start
 
 steps = B * round(duration / fleet.dt)

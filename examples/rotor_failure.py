@@ -19,7 +19,7 @@ from mjrotor.control.metrics import tracking
 from mjrotor.recording import write_recording
 from mjrotor.recording.events import failure_events, reference_events
 from mjrotor.scenarios import hover_start
-from mjrotor.util.progress import PolicyProgress, progress_bar
+from mjrotor.util.progress import progress_bar
 
 QUICK = "--quick" in sys.argv or bool(os.environ.get("MJROTOR_QUICK"))
 af = mjrotor.load_airframe("h6")
@@ -35,8 +35,8 @@ ctrl = CascadeController(af, ref)
 fail_time, duration = (1.0, 2.0) if QUICK else (3.0, ref.duration)
 policy = RotorFailure(ctrl, rotor=5, time=fail_time, detect_delay=0.05)
 
-with progress_bar("flying", unit="s") as report:  # a tqdm bar on stderr
-    traj = mjrotor.Simulator(af).run(PolicyProgress(policy, duration, report), duration, hover_start(af, 1.0))
+with progress_bar("flying", unit="step") as report:  # a tqdm bar on stderr: progress(done, total) in steps
+    traj = mjrotor.Simulator(af).run(policy, duration, hover_start(af, 1.0), progress=report)
 
 m = tracking(traj, ref)
 after = tracking(traj, ref, since=fail_time)

@@ -15,7 +15,7 @@ from mjrotor.cli import run
 from mjrotor.model.airframe import load_airframe, parse_airframe
 from mjrotor.performance.endurance import simulate_hover_endurance
 from mjrotor.util.errors import AirframeError
-from mjrotor.util.progress import PolicyProgress
+from mjrotor.util.progress import progress_bar
 from mjrotor.util.suggest import closest, edit_distance, natural_key, suggest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,20 +127,15 @@ def test_simulated_endurance_reports_progress():
     assert flown == sorted(flown) and flown[0] == pytest.approx(5.0) and flown[-1] >= r.time
 
 
-def test_policy_progress_reports_simulated_time():
-    class Constant:
-        period = 0.01
-
-        def __call__(self, t, state):
-            return t
-
-        gains = "kept"
-
-    seen = []
-    policy = PolicyProgress(Constant(), 1.0, lambda done, total: seen.append((done, total)), start=2.0)
-    assert policy(2.0, None) == 2.0 and policy(2.5, None) == 2.5 and policy(3.5, None) == 3.5
-    assert seen == [(pytest.approx(0.01), 1.0), (pytest.approx(0.51), 1.0), (1.0, 1.0)]
-    assert policy.period == 0.01 and policy.gains == "kept"
+def test_progress_bar_is_drawn_only_once_reported(capsys):
+    with progress_bar("nothing yet") as report:
+        pass
+    assert capsys.readouterr().err == ""  # a call that fails before its first report draws nothing
+    with progress_bar("steps", unit="step") as report:
+        report(5, 10)
+        report(10, 10)
+    err = capsys.readouterr().err
+    assert "steps:" in err and "/10 step" in err  # drawn on stderr (and erased when done)
 
 
 def test_license_file_says_mit():
