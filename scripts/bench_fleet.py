@@ -44,6 +44,10 @@ from mjrotor.physics.engine import BatchSimulator
 from mjrotor.physics.forcemodel import Effects
 from mjrotor.scenarios import hover_start
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchutil import load_average, verdict  # noqa: E402
+
+FLEET_TARGET, FLEET_TARGET_B = 0.7, 1024  # closed-loop mujoco.batch >= 0.7x the bare rollout at B >= 1024
 RATE_SETS = {  # physics integrator and step, controller period
     "euler_500hz_ctrl500": {"integrator": "euler", "timestep": 0.002, "control_period": 0.002},
     "euler_500hz_ctrl100": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01},
@@ -192,18 +196,19 @@ def main() -> int:
             result["mjrotor_world_steps_s"][name][B] = {"mujoco": fleet, "analytic": an}
             result["ratio_vs_bare"][name][B] = {"mujoco": fleet / bare, "analytic": an / bare}
             result["max_hover_error_m"][name][B] = {"mujoco": err_m, "analytic": err_a}
+            target = f"; mujoco.batch {verdict(fleet / bare, FLEET_TARGET)}" if B >= FLEET_TARGET_B else ""
             log(f"{name:27s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
-                f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s")
+                f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s{target}")
     per_vehicle = batch_memory_per_vehicle(af.name)
     sim = BatchSimulator(af, 1)
     result["memory_per_vehicle_bytes"] = {
         "mujoco_batch_resident": int(per_vehicle),
-        "mujoco_state_row": int(sim.batch.state.nbytes),
+        "mujoco_state_row": int(sim._batch.state.nbytes),
         "analytic_state": int((12 + af.n_rotors) * 8),
         "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
     }
     log(f"memory per vehicle: a mujoco.batch of 1024 adds {per_vehicle:.0f} B resident per vehicle (state row "
-        f"{int(sim.batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
+        f"{int(sim._batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
         f"{(12 + af.n_rotors) * 8} B; each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
     python = find_crazyflow(args.crazyflow_python)
     if python:
@@ -220,6 +225,8 @@ def main() -> int:
             log(f"crazyflow: not timed ({exc})")
     else:
         log("crazyflow: not installed here (give --crazyflow-python or $MJROTOR_CRAZYFLOW_PYTHON)")
+    result["load_average"] = load_average()
+    log(result["load_average"])
     if args.json:
         print(json.dumps(result, indent=2))
     return 0

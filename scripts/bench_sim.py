@@ -35,7 +35,9 @@ from mjrotor.physics.state import VehicleState
 from mjrotor.physics.wind import Dryden, Wind
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchutil import best_of  # noqa: E402
+from benchutil import best_of, load_average, verdict  # noqa: E402
+
+TARGET = 0.5  # mjrotor's steps/s against a bare mj_step loop on the same model
 
 
 def everything_on(name: str) -> mjrotor.Airframe:
@@ -147,17 +149,14 @@ def main() -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    met = lambda r, target: "met" if r >= target else "not met (a busy machine lowers it: see the load)"  # noqa: E731
     print(f"{af.name} with every term on (motor on w, gyroscopic + reaction torque, rotor aerodynamics, body drag, "
           f"ground effect, Dryden wind), {af.simulation.integrator} at {sim.dt * 1e3:g} ms, best of {REPEAT}; "
-          f"force model: {sim.backend.kind}; load average {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+          f"force model: {sim.backend.kind}; {load_average()}")
     print(f"  one vehicle, {args.seconds:g} s: mjrotor {single['mjrotor_steps_s']:9.0f} steps/s, bare mj_step loop "
-          f"{single['bare_mj_step_steps_s']:9.0f} steps/s: ratio {single['ratio']:.2f} (target >= 0.5: "
-          f"{met(single['ratio'], 0.5)})")
+          f"{single['bare_mj_step_steps_s']:9.0f} steps/s: {verdict(single['ratio'], TARGET)}")
     print(f"  batch of {args.batch}, {args.batch_seconds:g} s, {args.threads} threads: mjrotor "
           f"{batched['mjrotor_world_steps_s'] / 1e3:7.0f}k world-steps/s, bare mujoco.rollout "
-          f"{batched['bare_rollout_world_steps_s'] / 1e3:7.0f}k: ratio {batched['ratio']:.2f} (target >= 0.5: "
-          f"{met(batched['ratio'], 0.5)})")
+          f"{batched['bare_rollout_world_steps_s'] / 1e3:7.0f}k: {verdict(batched['ratio'], TARGET)}")
     print(f"  the force model as Python callbacks (no C compiler): {result['python_callbacks_steps_s']:.0f} steps/s "
           f"({result['python_callbacks_steps_s'] / single['mjrotor_steps_s']:.3f}x the C callbacks)")
     print(f"  analytic model (Python floats, one vehicle, every term): {result['analytic_steps_s']:.0f} steps/s")

@@ -27,10 +27,15 @@ import numpy as np
 
 from .._version import __version__
 from ..model.airframe import Airframe, load_airframe
-from ..performance.figures import airframe_figures, electrical_power_series, flown_duration, format_summary, report
+from ..performance.figures import airframe_figures, flown_duration, format_summary, report
+from ..physics.forcemodel import feels_the_air
+from ..physics.wind import combine as combine_winds
+from ..physics.wind import describe as describe_wind
+from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
+from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
 
@@ -49,6 +54,7 @@ class RunOptions:
     crosscheck: bool = True
     record: bool = True
     seed: int = 0
+    wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
     command: str = ""  # the command line, for the run document
 
@@ -124,6 +130,22 @@ def open_command(path: Path) -> str:
     return f"rerun {p}   (no display: rerun {p} --web-viewer, or --serve-web)"
 
 
+def battery_report(result: FlightResult) -> dict[str, Any] | None:
+    """The pack at the end of a flight with the battery in the loop (None without it)."""
+    pack = result.battery
+    if pack is None or not pack.log:
+        return None
+    bat = result.airframe.battery
+    assert bat is not None
+    return {
+        "used_fraction": float(np.ravel(pack.charge)[0] / bat.capacity),
+        "voltage_v": pack.log[-1][3],
+        "speed_scale": float(np.ravel(pack.scale)[0]),
+        "ended": pack.ended,
+        "end_time_s": pack.end_time,
+    }
+
+
 def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> dict[str, Any]:
     """The run parameters stored in the recording (and the seed of its id)."""
     meta = result.trajectory.meta
@@ -138,6 +160,7 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
         "integrator": meta.get("integrator"),
         "steps": meta.get("n_steps"),
         "seed": options.seed,
+        "wind": describe_wind(result.wind),
         "crosscheck": options.crosscheck,
         "versions": _versions(),
     }
@@ -155,22 +178,6 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def target_position(result: FlightResult) -> np.ndarray | None:
-    """(T, 3) the position a closed-loop scenario's controller was asked to follow, sampled at the
-    trajectory's times; None for open-loop flights (no ``reference`` with ``sample`` in the setup)."""
-    ref = result.setup.info.get("reference")
-    sample = getattr(ref, "sample", None)
-    if sample is None:
-        return None
-    positions, _yaw = sample(result.trajectory.time)
-    positions = np.asarray(positions, dtype=float)
-    return positions if positions.shape == (result.trajectory.n_samples, 3) else None
-
-
-def _text(value: Any) -> str | None:
-    return value if isinstance(value, str) and value else None
-
-
 LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
 
 
@@ -182,15 +189,8 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
     if duration / dt < LONG_RUN_STEPS:
         yield None
         return
-    from tqdm import tqdm
-
-    with tqdm(total=int(round(duration / dt)), desc=label, unit="step", unit_scale=True, file=sys.stderr,
-              leave=False) as bar:
-
-        def update(done: int, total: int) -> None:
-            bar.update(done - bar.n)
-
-        yield update
+    with _bar(label, unit="step", unit_scale=True) as report:
+        yield report
 
 
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
@@ -208,9 +208,14 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
     seed_everything(options.seed)
+    wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
+    if wind is not None and not feels_the_air(airframe):
+        log(
+            f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; drag):"
+            " the wind does not act on it (h6_aero has them)"
+        )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
-    log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ...")
     with progress_bar("flying", airframe, options) as bar:
         result = fly(
             airframe,
@@ -222,6 +227,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             with_crosscheck=options.crosscheck,
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
+            wind=wind,
+            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
@@ -245,25 +252,21 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
         )
 
     if out_path is not None:
-        from ..recording import recording_id_for, write_recording  # rerun is imported only when recording
+        from ..recording import record_flight, recording_id_for  # rerun is imported only when recording
 
         t0 = time.perf_counter()
         info = run_info(options, airframe, result)
         rid = recording_id_for({**info, "name": out_path.name})
         info["command"] = options.command
         in_file = make_report(str(out_path))
-        write_recording(
+        record_flight(
             out_path,
-            airframe,
-            traj,
+            result,
             analytic=analytic,
-            target_position=target_position(result),
-            controller_text=_text(result.setup.info.get("gains")),
-            electrical_power=electrical_power_series(airframe, traj.omega),
             run_info=info,
             summary_text=format_summary(in_file, timings=False),
             recording_id=rid,

@@ -23,6 +23,7 @@ from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..util.errors import InputError
+from ..util.suggest import suggest
 
 
 @dataclass
@@ -77,7 +78,8 @@ def register(scenario: Scenario) -> Scenario:
 
 def get_scenario(name: str) -> Scenario:
     if name not in SCENARIOS:
-        raise InputError(f"unknown scenario {name!r}; known scenarios: {', '.join(SCENARIOS)}")
+        known = ", ".join(SCENARIOS)
+        raise InputError(f"unknown scenario {name!r}{suggest(name, SCENARIOS)}; known scenarios: {known}")
     return SCENARIOS[name]
 
 
