@@ -30,6 +30,10 @@ from mjrotor.physics import newton_euler as ne
 from mjrotor.util import jit
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+from benchutil import load_average, verdict  # noqa: E402
+
+TARGET, TARGET_B = 5.0, 1024  # the issue's: ctbr world-steps/s >= 5x crazyflow's documented loop at B = 1024
 
 
 def env_rate(B: int, action: str, seconds: float, integrator: str) -> float:
@@ -83,7 +87,7 @@ def main() -> int:
     args = ap.parse_args()
     print(f"integrator {args.integrator}, actions 100 Hz, physics 500 Hz; numba: "
           f"{'on, ' + str(jit.threads()) + ' threads' if jit.ENABLED else 'absent (plain Python)'}; "
-          f"load average before: {os.getloadavg()[0]:.2f}")
+          f"{load_average()} before")
     best: dict[tuple, float] = {}
     cf: dict[int, float] = {}
     for _ in range(args.repeat):
@@ -96,7 +100,7 @@ def main() -> int:
             for B, rate in crazyflow_rates(args.crazyflow_python, args.worlds).items():
                 cf[B] = max(cf.get(B, 0.0), rate)
     hz = 5  # physics steps per action (500 Hz / 100 Hz)
-    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print(f"{load_average()} after")
     print(f"{'B':>5} {'mode':>7} {'env-steps/s':>12} {'world-steps/s':>14}" + ("  vs crazyflow" if cf else ""))
     for B in args.worlds:
         for action in [*args.actions, "engine"]:
@@ -106,6 +110,9 @@ def main() -> int:
             print(f"{B:>5} {action:>7} {env:>12} {world:>14,.0f}{ratio}")
         if B in cf:
             print(f"{B:>5} {'crazyfl':>7} {cf[B] / hz:>12,.0f} {cf[B]:>14,.0f}  (its state control, documented loop)")
+    if TARGET_B in cf and (TARGET_B, "ctbr") in best:
+        ratio = hz * best[(TARGET_B, "ctbr")] / cf[TARGET_B]
+        print(f"ctbr at B = {TARGET_B} against crazyflow: {verdict(ratio, TARGET)}")
     return 0
 
 

@@ -20,8 +20,9 @@ import sys
 import time
 from pathlib import Path
 
-# numba's idle worker threads spin and starve torch's updates on a small CPU (measured on 2 cores:
-# 2 300 env-steps/s with both, 21 900 with numba on one thread): the environment runs on one here
+# numba's idle worker threads (its OpenMP layer) spun and starved torch's updates on this 2-core CPU:
+# 2 300 env-steps/s with two numba threads, 21 900 with one; mjrotor now picks numba's workqueue layer,
+# and the environment still runs on one thread here, leaving the other core to torch
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np
