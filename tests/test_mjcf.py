@@ -23,8 +23,14 @@ def test_model_structure(name):
         assert model.actuator_gear[i, 2] == rotor.propulsion.b
         assert model.actuator_gear[i, 5] == rotor.spin * rotor.propulsion.d
         assert model.actuator_dynprm[i, 0] == rotor.propulsion.motor_time_constant
-    # visual geoms add no mass and make no contacts
-    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    # no geom adds mass; alone (free flight) the vehicle makes no contacts; only the motors and the
+    # nose are visual only, the gear, hub, arms and discs are collision geometry (used in a world)
+    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    visual = [i for i, n in enumerate(names) if n.startswith(("motor", "nose"))]
+    assert visual and np.all(model.geom_contype[visual] == 0) and np.all(model.geom_conaffinity[visual] == 0)
+    colliding = [i for i, n in enumerate(names) if n.startswith(("gear_", "hub", "arm", "disc"))]
+    assert len(colliding) == model.ngeom - len(visual) and np.all(model.geom_contype[colliding] == 1)
 
 
 def test_names_are_a_safe_set_that_reaches_xml_unescaped():

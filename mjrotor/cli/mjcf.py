@@ -21,7 +21,11 @@ def build_parser(prog: str = "python -m mjrotor.mjcf") -> argparse.ArgumentParse
     parser = argparse.ArgumentParser(prog=prog, description="Write an airframe's MJCF.", epilog=EPILOG)
     parser.add_argument("airframe", help="shipped airframe name (h6) or path to a YAML file")
     parser.add_argument("-o", "--output", help="output file (default: stdout)")
-    parser.add_argument("--ground", action="store_true", help="add a ground plane")
+    parser.add_argument(
+        "--ground",
+        action="store_true",
+        help="add a ground plane at z = 0, contacts on (the vehicle stands on its landing gear)",
+    )
     return parser
 
 

@@ -44,6 +44,7 @@ from .schema import (
     RotorSpec,
     SimulationSection,
 )
+from .schema.landing_gear import LandingGearSection
 from .schema.limits import MIN_ROTOR_SEPARATION_M
 from .schema.propulsion import INHERITED as INHERITED_PROPULSION
 from .schema.propulsion import REQUIRED as REQUIRED_PROPULSION
@@ -136,7 +137,7 @@ class SimSettings:
 
     timestep: float  # s
     integrator: str  # rk4 | euler | implicitfast
-    ground: bool  # add a visual ground plane to the MJCF
+    ground: bool  # the world has a ground plane at z = 0 with contacts (False: free flight)
 
     @classmethod
     def default(cls) -> SimSettings:
@@ -175,6 +176,7 @@ class Airframe:
     coax: CoaxModel | None = None  # wake penalty applied to the bottom rotors (None: no bottom rotors)
     power: PowerTrain | None = None  # motor/ESC efficiency, avionics power (None: not given)
     battery: Battery | None = None  # None: not given
+    landing_gear: LandingGearSection = field(default_factory=LandingGearSection)  # collision geometry
 
     @property
     def n_rotors(self) -> int:
@@ -365,6 +367,7 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         inertia=np.array(spec.inertia, dtype=float),
         rotors=tuple(rotors),
         simulation=_simulation(spec.simulation),
+        landing_gear=spec.landing_gear,
         drag=BodyDrag(
             np.array(spec.drag.linear, dtype=float),
             np.array(spec.drag.angular, dtype=float),

@@ -1,56 +1,56 @@
 """Airframe -> MJCF text, and the MuJoCo model built from it.
 
-One free body ``vehicle`` with an explicit inertial at the COG (pos 0: the free joint takes
-torques about the body origin); one site per rotor at its COG-relative position with
-``zaxis`` = rotor axis; one ``general`` actuator per rotor on its site with
-``gear = "0 0 b 0 0 P_i d"``, so that ctrl = w_i^2 gives exactly CAS column i (eq. 16), and
-``dyntype="filter"`` for the motor lag (it lags w^2). Visual geoms add no mass and no contacts.
-Floats are written with ``repr`` so the model holds the airframe's numbers to the last bit.
+The model is built with ``mujoco.MjSpec`` (:mod:`mjrotor.model.spec`: one free body ``vehicle``
+with an explicit inertial at the COG, one site and one ``general`` actuator per rotor with
+``gear = "0 0 b 0 0 P_i d"`` so that ctrl = w_i^2 gives exactly CAS column i (eq. 16), the drawn
+parts and the landing gear, all massless). The text is that spec written by the exact writer
+(:mod:`mjrotor.model.mjcfwriter`: floats with ``repr``), so the file holds the airframe's numbers
+to the last bit; ``MjSpec.to_xml`` would round them to 6 significant digits.
 
-    mjrotor mjcf h6 -o h6.xml          # the command line: mjrotor.cli.mjcf
+    mjrotor mjcf h6 -o h6.xml            # the command line: mjrotor.cli.mjcf
+    mjrotor mjcf h6 --ground -o h6.xml   # with a ground plane and contacts on
 """
 
 from __future__ import annotations
 
-from xml.sax.saxutils import quoteattr
-
 import mujoco
-import numpy as np
 
 from ..util.callbacks import python_callbacks_suspended
-from ..util.constants import GRAVITY
 from ..util.errors import AirframeError
 from .airframe import Airframe
-from .geometry import vehicle_parts
+from .mjcfwriter import write_mjcf
+from .spec import (
+    MAGIC,
+    MJ_INTEGRATORS,
+    MOTOR_DYNPRM,
+    MOTOR_OFF,
+    ROOT_JOINT,
+    VEHICLE_BODY,
+    compile_spec,
+    motor_dynprm,
+    rotor_site_name,
+    world_spec,
+)
 
-MJ_INTEGRATORS = {"rk4": "RK4", "euler": "Euler", "implicitfast": "implicitfast"}
-# the motor on w as mjrotor's engine runs it: dyntype="user" (the rotor speed w is the actuator's
-# act) and gaintype="user" (force = w * w), with the motor's constants in dynprm, marked by MAGIC
-MAGIC = 20261215.0
-MOTOR_DYNPRM = ("tau_up", "tau_down", "slew_rate", "omega_min", "omega_max", "magic", "drag_per_inertia")
-# a command below 0 switches an mjrotor motor off (no torque; the rotor free-wheels): its ctrlrange
-MOTOR_OFF = -1.0
-VEHICLE_BODY = "vehicle"
-ROOT_JOINT = "root"
+__all__ = [
+    "MAGIC",
+    "MJ_INTEGRATORS",
+    "MOTOR_DYNPRM",
+    "MOTOR_OFF",
+    "ROOT_JOINT",
+    "VEHICLE_BODY",
+    "build_model",
+    "compile_mjcf",
+    "motor_dynprm",
+    "rotor_site_name",
+    "to_mjcf",
+]
 
 
-def _f(x: float) -> str:
-    x = float(x)
-    return "0" if x == 0 else repr(x)
-
-
-def _v(values) -> str:
-    return " ".join(_f(v) for v in np.asarray(values, dtype=float).ravel())
-
-
-def rotor_site_name(i: int) -> str:
-    return f"rotor{i + 1}"
-
-
-def motor_dynprm(p) -> list[float]:
-    """dynprm of a rotor's actuator under the motor model on w (see MOTOR_DYNPRM)."""
-    drag_per_j = p.d / p.rotor_inertia if p.rotor_inertia > 0 else 0.0
-    return [p.tau_up, p.tau_down, p.slew_rate, p.omega_min, p.omega_max, MAGIC, drag_per_j]
+def _ground_height(ground: bool | float | None) -> float | None:
+    if ground is None or ground is False:
+        return None
+    return 0.0 if ground is True else float(ground)
 
 
 def to_mjcf(
@@ -58,101 +58,42 @@ def to_mjcf(
     *,
     integrator: str | None = None,
     timestep: float | None = None,
-    ground: bool | None = None,
+    ground: bool | float | None = None,
+    contacts: bool = True,
     engine: tuple[int, int] | None = None,
 ) -> str:
-    """MJCF text of the airframe (settings default to the airframe's ``simulation`` block).
+    """MJCF text of the airframe (settings default to the airframe's ``simulation`` block), exact.
 
-    A standalone model by default: the motor on w, which plain MuJoCo cannot express, is written
-    as MuJoCo's first-order filter on w^2 with the mean of the spin-up and spin-down constants
-    (a comment says so). ``engine=(numeric_size, nuserdata)`` writes the model mjrotor's engine
-    runs instead: the motor on w as user dynamics and gain (mjrotor's callbacks), a custom numeric
-    ``mjrotor`` of that size for the force model's parameters and that much userdata."""
-    sim = airframe.simulation
-    integ = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
-    dt = timestep if timestep is not None else sim.timestep
-    with_ground = sim.ground if ground is None else ground
-    I = airframe.inertia
-    out: list[str] = []
-    w = out.append
-    w(f"<mujoco model={quoteattr(airframe.name)}>")
-    w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
-    w(f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="0 0 {_f(-GRAVITY)}" density="0" viscosity="0">')
-    w('    <flag contact="disable"/>')
-    w("  </option>")
-    w('  <visual><global offwidth="1280" offheight="720"/></visual>')
-    w("  <default>")
-    w('    <geom contype="0" conaffinity="0" group="1" density="0"/>')
-    w("  </default>")
-    w("  <worldbody>")
-    w('    <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>')
-    if with_ground:
-        w('    <geom name="ground" type="plane" size="10 10 0.1" rgba="0.8 0.85 0.8 1"/>')
-    w(f'    <body name="{VEHICLE_BODY}" pos="0 0 1">')
-    w(f'      <freejoint name="{ROOT_JOINT}"/>')
-    w(
-        f'      <inertial pos="0 0 0" mass="{_f(airframe.mass)}" '
-        f'fullinertia="{_v([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])}"/>'
+    ``ground``: True (or a height, m) adds a ground plane with contacts on (``contacts=False``:
+    drawn only); None or False: the vehicle alone, contacts off. A standalone model by default:
+    the motor on w, which plain MuJoCo cannot express, is written as MuJoCo's first-order filter
+    on w^2 with the mean of the spin-up and spin-down constants (a comment says so).
+    ``engine=(numeric_size, nuserdata)`` writes the model mjrotor's engine runs instead (see
+    :func:`mjrotor.model.spec.vehicle_spec`)."""
+    spec = world_spec(
+        airframe, ground=_ground_height(ground), contacts=contacts, integrator=integrator, timestep=timestep,
+        engine=engine,
     )
-    for part in vehicle_parts(airframe):
-        rgba = _v(part.rgba)
-        if part.kind == "box":
-            w(f'      <geom name="{part.name}" type="box" size="{_v(part.size)}" pos="{_v(part.pos)}" rgba="{rgba}"/>')
-        elif part.kind == "cylinder":
-            w(
-                f'      <geom name="{part.name}" type="cylinder" size="{_v(part.size)}" pos="{_v(part.pos)}" '
-                f'zaxis="{_v(part.axis)}" rgba="{rgba}"/>'
-            )
-        else:
-            a = part.pos - part.half_length * part.axis
-            b = part.pos + part.half_length * part.axis
-            w(
-                f'      <geom name="{part.name}" type="capsule" size="{_v(part.size)}" fromto="{_v(np.r_[a, b])}" '
-                f'rgba="{rgba}"/>'
-            )
-    for i, rotor in enumerate(airframe.rotors):
-        w(
-            f'      <site name="{rotor_site_name(i)}" pos="{_v(rotor.position)}" zaxis="{_v(rotor.axis)}" '
-            f'size="0.005" group="2"/>'
-        )
-    w("    </body>")
-    w("  </worldbody>")
-    if engine is not None and engine[0] > 0:
-        w(f'  <custom><numeric name="mjrotor" size="{int(engine[0])}"/></custom>')
-    if engine is not None and engine[1] > 0:
-        w(f'  <size nuserdata="{int(engine[1])}"/>')
-    w("  <actuator>")
-    if engine is None and airframe.motor_model == "omega" and any(r.propulsion.tau_up > 0 for r in airframe.rotors):
-        w("    <!-- mjrotor's motor lags w (first order, spin-up/spin-down constants); plain MuJoCo cannot say that:")
-        w("         here it is approximated by MuJoCo's filter on w^2 with the mean time constant -->")
-    for i, rotor in enumerate(airframe.rotors):
-        p = rotor.propulsion
-        gear = _v([0.0, 0.0, p.b, 0.0, 0.0, rotor.spin * p.d])
-        lag = ""
-        low = "0"
-        lagged = p.tau_up > 0 or p.tau_down > 0
-        if engine is not None and p.motor_model == "omega" and lagged:
-            lag = f' dyntype="user" gaintype="user" dynprm="{_v(motor_dynprm(p))}"'
-            low = _f(MOTOR_OFF)
-        elif p.motor_model == "omega2" and p.motor_time_constant > 0:
-            lag = f' dyntype="filter" dynprm="{_f(p.motor_time_constant)}"'
-        elif lagged:
-            lag = f' dyntype="filter" dynprm="{_f(0.5 * (p.tau_up + p.tau_down))}"'
-        w(
-            f'    <general name={quoteattr(rotor.name)} site="{rotor_site_name(i)}" gear="{gear}" '
-            f'ctrlrange="{low} {_f(p.omega_max**2)}"{lag}/>'
-        )
-    w("  </actuator>")
-    w("</mujoco>")
-    return "\n".join(out) + "\n"
+    return write_mjcf(spec)
 
 
-def build_model(airframe: Airframe, **settings) -> mujoco.MjModel:
-    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings).
-
-    The airframe schema makes every check MuJoCo's compiler makes first, with the field path;
-    should the compiler still refuse the model, that is an AirframeError naming the file."""
-    return compile_mjcf(to_mjcf(airframe, **settings), airframe)
+def build_model(
+    airframe: Airframe,
+    *,
+    integrator: str | None = None,
+    timestep: float | None = None,
+    ground: bool | float | None = None,
+    contacts: bool = True,
+    engine: tuple[int, int] | None = None,
+) -> mujoco.MjModel:
+    """The compiled MuJoCo model of the airframe (see :func:`to_mjcf` for the settings), compiled
+    from its MjSpec. The airframe schema makes every check MuJoCo's compiler makes first, with the
+    field path; should the compiler still refuse the model, that is an AirframeError naming the file."""
+    spec = world_spec(
+        airframe, ground=_ground_height(ground), contacts=contacts, integrator=integrator, timestep=timestep,
+        engine=engine,
+    )
+    return compile_spec(spec, airframe)
 
 
 def compile_mjcf(text: str, airframe: Airframe) -> mujoco.MjModel:

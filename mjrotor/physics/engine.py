@@ -104,7 +104,10 @@ class MujocoEngine:
     """B vehicles of one rotor count and motor model, each in its own world.
 
     ``effects`` switches terms of the force model off (the older ``gyroscopic=`` / ``drag=``
-    keywords too); ``ground`` is the height of a ground plane (ground effect), None for free air;
+    keywords too); ``ground`` is the height of a ground plane (ground effect and, with
+    ``contacts`` (the default when there is a ground), MuJoCo's contacts with the vehicle's
+    collision geometry), None for free air; with a ground and ``contacts=False`` the plane is
+    drawn only, and a vehicle whose COG passes below it is a SimulationError;
     ``nthread`` the batch's threads (default: 1 for one vehicle, every core for more);
     ``per_data`` steps each vehicle's MjData from Python instead of in ``mujoco.batch`` (what the
     engine does when the force model runs as Python callbacks)."""
@@ -118,6 +121,7 @@ class MujocoEngine:
         timestep: float | None = None,
         effects: Effects = ALL_EFFECTS,
         ground: float | None = None,
+        contacts: bool | None = None,
         nthread: int | None = None,
         bounds: Bounds | None = None,
         batched: bool = True,
@@ -153,7 +157,8 @@ class MujocoEngine:
         self.n_rotors = first.n_rotors
         self.integrator = (integrator or first.simulation.integrator).lower()
         self.effects = effects
-        self.ground = ground
+        self.ground = None if ground is None else float(ground)
+        self.contacts = self.ground is not None and (contacts is None or bool(contacts))
         self.bounds = bounds or Bounds()
         self.backend: Backend = install()
         distinct = list({id(a): a for a in self.airframes}.values())
@@ -201,7 +206,8 @@ class MujocoEngine:
         forces = self.forces[id(airframe)]
         size = fm.block_size([forces])
         model = build_model(
-            airframe, integrator=self.integrator, timestep=timestep, engine=(size, fm.userdata_size(1))
+            airframe, integrator=self.integrator, timestep=timestep, engine=(size, fm.userdata_size(1)),
+            ground=self.ground, contacts=self.contacts,
         )
         jid = model.joint(ROOT_JOINT).id
         placement = fm.Placement(int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), 0, 1)

@@ -18,6 +18,7 @@ from ...util.validation import Choice, Num, SpecModel, bad
 from ..layouts import ALIASES, COAXIAL, LAYOUTS, resolve_layout
 from .common import InertiaTensor, Name
 from .energy import BatterySection, PowerSection
+from .landing_gear import LandingGearSection
 from .limits import MAX_LENGTH, MAX_MASS, MJ_MINVAL, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
 from .rotors import RotorSpec
@@ -66,6 +67,9 @@ class AirframeSpec(SpecModel):
     battery: BatterySection | None = Field(None, description="Battery pack.")
     simulation: SimulationSection = Field(default_factory=SimulationSection, description="MuJoCo settings.")
     drag: DragSection = Field(default_factory=DragSection, description="Linear body drag.")
+    landing_gear: LandingGearSection = Field(
+        default_factory=LandingGearSection, description="Landing gear (collision geometry; adds no mass)."
+    )
 
     @field_validator("rotors", mode="before")
     @classmethod

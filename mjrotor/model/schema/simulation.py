@@ -29,7 +29,11 @@ class SimulationSection(SpecModel):
     integrator: Annotated[str, Choice(INTEGRATORS, noun="integrator")] = Field(
         "rk4", description="MuJoCo integrator: rk4 (4th order), euler, implicitfast (1st order)."
     )
-    ground: Annotated[bool, Flag()] = Field(False, description="Add a visual ground plane to the MJCF.")
+    ground: Annotated[bool, Flag()] = Field(
+        True,
+        description="The world has a ground plane at z = 0 with contacts, where a scenario starts on the ground "
+        "(take-off, landing); false: free flight, no ground (the paper's analyses).",
+    )
 
 
 class DragSection(SpecModel):

@@ -1,0 +1,63 @@
+<mujoco model="o8">
+  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81" density="0" viscosity="0">
+    <flag contact="disable"/>
+  </option>
+  <visual><global offwidth="1280" offheight="720"/></visual>
+  <default>
+    <geom contype="0" conaffinity="0" group="1" density="0"/>
+  </default>
+  <worldbody>
+    <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>
+    <body name="vehicle" pos="0 0 1">
+      <freejoint name="root"/>
+      <inertial pos="0 0 0" mass="0.9" fullinertia="0.005202 0.0054045 0.010463 0 0 0"/>
+      <geom name="hub" type="box" size="0.045 0.036 0.012" pos="0 0 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="nose" type="box" size="0.009 0.009 0.006" pos="0.045 0 0.014" rgba="0.95 0.75 0.1 1.0"/>
+      <geom name="arm1" type="capsule" size="0.005" fromto="0 0 0 0.16629831585203161 -0.06888301782571615 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor1" type="cylinder" size="0.011 0.008" pos="0.16629831585203161 -0.06888301782571615 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc1" type="cylinder" size="0.06543886693443034 0.0015" pos="0.16629831585203161 -0.06888301782571615 0.002" zaxis="0 0 1.0" rgba="0.86 0.3 0.24 0.55"/>
+      <geom name="arm2" type="capsule" size="0.005" fromto="0 0 0 -0.16629831585203161 0.06888301782571615 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor2" type="cylinder" size="0.011 0.008" pos="-0.16629831585203161 0.06888301782571615 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc2" type="cylinder" size="0.06543886693443034 0.0015" pos="-0.16629831585203161 0.06888301782571615 0.002" zaxis="0 0 1.0" rgba="0.86 0.3 0.24 0.55"/>
+      <geom name="arm3" type="capsule" size="0.005" fromto="0 0 0 0.06888301782571615 -0.16629831585203161 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor3" type="cylinder" size="0.011 0.008" pos="0.06888301782571615 -0.16629831585203161 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc3" type="cylinder" size="0.06543886693443034 0.0015" pos="0.06888301782571615 -0.16629831585203161 0.002" zaxis="0 0 1.0" rgba="0.22 0.47 0.86 0.55"/>
+      <geom name="arm4" type="capsule" size="0.005" fromto="0 0 0 -0.16629831585203161 -0.06888301782571615 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor4" type="cylinder" size="0.011 0.008" pos="-0.16629831585203161 -0.06888301782571615 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc4" type="cylinder" size="0.06543886693443034 0.0015" pos="-0.16629831585203161 -0.06888301782571615 0.002" zaxis="0 0 1.0" rgba="0.22 0.47 0.86 0.55"/>
+      <geom name="arm5" type="capsule" size="0.005" fromto="0 0 0 0.16629831585203161 0.06888301782571615 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor5" type="cylinder" size="0.011 0.008" pos="0.16629831585203161 0.06888301782571615 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc5" type="cylinder" size="0.06543886693443034 0.0015" pos="0.16629831585203161 0.06888301782571615 0.002" zaxis="0 0 1.0" rgba="0.22 0.47 0.86 0.55"/>
+      <geom name="arm6" type="capsule" size="0.005" fromto="0 0 0 -0.06888301782571615 0.16629831585203161 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor6" type="cylinder" size="0.011 0.008" pos="-0.06888301782571615 0.16629831585203161 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc6" type="cylinder" size="0.06543886693443034 0.0015" pos="-0.06888301782571615 0.16629831585203161 0.002" zaxis="0 0 1.0" rgba="0.22 0.47 0.86 0.55"/>
+      <geom name="arm7" type="capsule" size="0.005" fromto="0 0 0 0.06888301782571615 0.16629831585203161 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor7" type="cylinder" size="0.011 0.008" pos="0.06888301782571615 0.16629831585203161 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc7" type="cylinder" size="0.06543886693443034 0.0015" pos="0.06888301782571615 0.16629831585203161 0.002" zaxis="0 0 1.0" rgba="0.86 0.3 0.24 0.55"/>
+      <geom name="arm8" type="capsule" size="0.005" fromto="0 0 0 -0.06888301782571615 -0.16629831585203161 0" rgba="0.18 0.18 0.2 1.0"/>
+      <geom name="motor8" type="cylinder" size="0.011 0.008" pos="-0.06888301782571615 -0.16629831585203161 -0.008" zaxis="0 0 1.0" rgba="0.55 0.55 0.58 1.0"/>
+      <geom name="disc8" type="cylinder" size="0.06543886693443034 0.0015" pos="-0.06888301782571615 -0.16629831585203161 0.002" zaxis="0 0 1.0" rgba="0.86 0.3 0.24 0.55"/>
+      <site name="rotor1" pos="0.16629831585203161 -0.06888301782571615 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor2" pos="-0.16629831585203161 0.06888301782571615 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor3" pos="0.06888301782571615 -0.16629831585203161 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor4" pos="-0.16629831585203161 -0.06888301782571615 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor5" pos="0.16629831585203161 0.06888301782571615 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor6" pos="-0.06888301782571615 0.16629831585203161 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor7" pos="0.06888301782571615 0.16629831585203161 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+      <site name="rotor8" pos="-0.06888301782571615 -0.16629831585203161 0" zaxis="0 0 1.0" size="0.005" group="2"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <!-- mjrotor's motor lags w (first order, spin-up/spin-down constants); plain MuJoCo cannot say that:
+         here it is approximated by MuJoCo's filter on w^2 with the mean time constant -->
+    <general name="front_right" site="rotor1" gear="0 0 9.339520823768497e-07 0 0 7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="rear_left" site="rotor2" gear="0 0 9.339520823768497e-07 0 0 7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="mid_front_right" site="rotor3" gear="0 0 9.339520823768497e-07 0 0 -7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="rear_right" site="rotor4" gear="0 0 9.339520823768497e-07 0 0 -7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="front_left" site="rotor5" gear="0 0 9.339520823768497e-07 0 0 -7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="mid_rear_left" site="rotor6" gear="0 0 9.339520823768497e-07 0 0 -7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="mid_front_left" site="rotor7" gear="0 0 9.339520823768497e-07 0 0 7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+    <general name="mid_rear_right" site="rotor8" gear="0 0 9.339520823768497e-07 0 0 7.684860627233614e-09" ctrlrange="0 4840000.0" dyntype="filter" dynprm="0.02"/>
+  </actuator>
+</mujoco>
