@@ -98,6 +98,16 @@ def gear_dimensions(airframe: Airframe, parts: list[Part] | None = None) -> dict
     return {"height": height, "spread": spread, "length": length, "radius": radius}
 
 
+STANDING_DEPTH_M = 1e-5  # the feet of a vehicle placed on the ground sink this far (MuJoCo then sees the contact)
+
+
+def standing_height(airframe: Airframe, ground: float = 0.0) -> float:
+    """The COG's height of the vehicle standing level on its gear on a ground at ``ground``: the
+    feet ``STANDING_DEPTH_M`` into it, about where the contact settles (~1e-5 m on the shipped
+    airframes), so that the contact exists from the first state."""
+    return ground + gear_dimensions(airframe)["height"] - STANDING_DEPTH_M
+
+
 def gear_parts(airframe: Airframe, parts: list[Part] | None = None) -> list[Part]:
     """The landing gear's parts (body frame); its lowest points lie at z = -height."""
     g = airframe.landing_gear
@@ -146,4 +156,5 @@ __all__ = [
     "gear_parts",
     "is_colliding",
     "part_role",
+    "standing_height",
 ]

@@ -60,6 +60,7 @@ class StateLayout:
     velocity: slice
     omega_body: slice
     act: slice
+    dof: int = 0  # the vehicle's first dof (qvel, qfrc_* index)
 
     @classmethod
     def of(cls, model: mujoco.MjModel, joint: str = ROOT_JOINT) -> StateLayout:
@@ -79,6 +80,7 @@ class StateLayout:
             velocity=slice(v0 + dadr, v0 + dadr + 3),
             omega_body=slice(v0 + dadr + 3, v0 + dadr + 6),
             act=slice(a0, size),
+            dof=dadr,
         )
 
 
@@ -92,10 +94,14 @@ class Chunk:
     disturbance: np.ndarray | None  # (k, 6) held over each step
     wind: np.ndarray | None  # (B, k, 3, 3) at each step's start, middle and end
     layout: StateLayout
+    ncon: np.ndarray | None = None  # (B, k) contacts in each world after each step (a world with contacts)
+    contact_force: np.ndarray | None = None  # (B, k, 6) constraint force on the vehicle's free joint
+    #   (linear part world frame, angular part body frame) after each step: the contacts' total
 
 
 class Observer(Protocol):
-    """Sees every chunk of a run (e.g. the streaming cross-check)."""
+    """Sees every chunk of a run (e.g. the streaming cross-check). An observer whose ``stop``
+    attribute is true after a chunk ends the run there (a crash: an outcome, not an error)."""
 
     def on_chunk(self, chunk: Chunk) -> None: ...
 
@@ -200,6 +206,9 @@ class MujocoEngine:
         self._pending: list[np.ndarray] = []  # states flown since the last divergence check
         self._pending_steps = 0
         self._checked = self._state.copy()  # the state before them
+        self._record = (STATE_SPEC, "ncon", "qfrc_constraint") if self.contacts else (STATE_SPEC,)
+        self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # of the last chunk
+        self.stopped_at: float | None = None  # the time an observer ended the last run (None: it ran to the end)
 
     # --- models --------------------------------------------------------------------------------
     def _compile(self, airframe: Airframe, timestep: float | None) -> mujoco.MjModel:
@@ -332,10 +341,13 @@ class MujocoEngine:
                 parts.append(userdata)
             control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
             try:
-                out = self._batch.rollout(k, control, control_spec=int(spec), record=(STATE_SPEC,))
+                out = self._batch.rollout(k, control, control_spec=int(spec), record=self._record)
             except mjbatch.SimulationError as exc:
                 raise SimulationError(f"MuJoCo failed: {exc}") from None
             states = out[STATE_SPEC]
+            if self.contacts:
+                dof = self.layout.dof
+                self._contacts = (out["ncon"], out["qfrc_constraint"][:, :, dof : dof + 6])
             warned = self._batch.warning[:, [int(w) for w in BAD_WARNINGS], 1].sum(axis=1)
             if np.any(warned > self._warned):
                 self._warning_vehicle = int(np.argmax(warned > self._warned))
@@ -343,6 +355,9 @@ class MujocoEngine:
             return states
         assert self._datas is not None
         states = np.empty((B, k, self.layout.size))
+        ncon = np.zeros((B, k), dtype=np.int32)
+        force = np.zeros((B, k, 6))
+        dof = self.layout.dof
         for b, (m, d) in enumerate(zip(self._vehicle_models, self._datas, strict=True)):
             for j in range(k):
                 d.ctrl[:] = ctrl[b, j]
@@ -352,8 +367,13 @@ class MujocoEngine:
                     d.userdata[:] = userdata[b, j]
                 mujoco.mj_step(m, d)
                 mujoco.mj_getState(m, d, states[b, j], STATE_SPEC)
+                if self.contacts:
+                    ncon[b, j] = d.ncon
+                    force[b, j] = d.qfrc_constraint[dof : dof + 6]
             if any(d.warning[w].number for w in BAD_WARNINGS) and self._warning_vehicle is None:
                 self._warning_vehicle = b
+        if self.contacts:
+            self._contacts = (ncon, force)
         return states
 
     def run(
@@ -406,6 +426,7 @@ class MujocoEngine:
             tick = steps_per_tick(policy.period, self.dt)
         self._warned = np.zeros(B, dtype=int)
         self._warning_vehicle = None
+        self.stopped_at = None
         self._pending = []
         self._pending_steps = 0
         self._checked = self._state.copy()
@@ -441,24 +462,42 @@ class MujocoEngine:
             if self._pending_steps >= CHECK_EVERY or step + k == n_steps or self._warning_vehicle is not None:
                 self._check_pending()
             omega2 = self.rotor_omega2(states, ctrl)
-            keep.add(step, states, ctrl, stage_wind)
-            chunk = Chunk(step, states, ctrl, None if dist is None else dist[step : step + k], stage_wind, self.layout)
+            ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
+            chunk = Chunk(step, states, ctrl, None if dist is None else dist[step : step + k], stage_wind, self.layout,
+                          ncon, force)
             for obs in observers:
                 obs.on_chunk(chunk)
+            stop = any(getattr(obs, "stop", False) for obs in observers)
+            if stop:  # the run ends at the first step an observer named (stop_time), else with the chunk
+                times = [getattr(obs, "stop_time", None) for obs in observers if getattr(obs, "stop", False)]
+                at = min((t for t in times if t is not None), default=None)
+                if at is not None:
+                    k = int(np.searchsorted(states[0, :, self.layout.time], at - 0.5 * self.dt)) + 1
+                    k = min(max(k, 1), states.shape[1])
+                    states, ctrl, omega2 = states[:, :k], ctrl[:, :k], omega2[:, :k]
+                    stage_wind = None if stage_wind is None else stage_wind[:, :k]
+                keep.n_steps = step + k
+            keep.add(step, states, ctrl, stage_wind)
             self._state = states[:, -1].copy()
             self._omega2_now = omega2[:, -1].copy()
             step += k
             if progress is not None:
                 progress(step, n_steps)
+            if stop:
+                self._check_pending()
+                self.stopped_at = float(self._state[0, self.layout.time])
+                break
         info = {
             "airframe": self.airframes[0].name,
             "integrator": self.integrator,
             "timestep": self.dt,
-            "n_steps": n_steps,
+            "n_steps": step,
             "record_every": every,
             "gyroscopic": bool(self.forces[id(self.airframes[0])].flags & fm.F_GYRO),
             "force_model": self.backend.kind,
             "n_vehicles": B,
+            "ground": self.ground,
+            "contacts": self.contacts,
         }
         info.update(meta or {})
         traj = keep.trajectory(self, info)
@@ -521,6 +560,13 @@ class MujocoEngine:
             j = int(np.argmax(reset.any(axis=0)))
             why = "MuJoCo reported a bad acceleration and reset the state"
             candidates.append((j, int(np.argmax(reset[:, j])), why))
+        if self.ground is not None and not self.contacts:
+            below = states[:, :, L.position][:, :, 2] < self.ground
+            if below.any():
+                j = int(np.argmax(below.any(axis=0)))
+                why = (f"the vehicle left through the ground (its COG below the ground plane at z = {self.ground:g} m) "
+                       "with contacts off; a world with contacts (ground: true) stops it there")
+                candidates.append((j, int(np.argmax(below[:, j])), why))
         if self._warning_vehicle is not None and not candidates:
             candidates.append((states.shape[1] - 1, self._warning_vehicle, "MuJoCo warned of a bad state"))
         if not candidates:
