@@ -44,9 +44,19 @@ class CrossCheck:
     rms_rate_error_rad_s: float
     n_samples: int
     seconds: float = 0.0  # the length of flight compared
+    # in a world with contacts: the intervals [start, end] s in which a contact acted, where the
+    # analytic model (free flight) does not apply; it restarts from MuJoCo's state after each
+    contact_intervals: tuple[tuple[float, float], ...] = ()
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        out["contact_intervals"] = [list(x) for x in self.contact_intervals]
+        return out
+
+    @property
+    def contact_s(self) -> float:
+        """Seconds of flight the contacts made the cross-check inapplicable."""
+        return float(sum(b - a for a, b in self.contact_intervals))
 
     @classmethod
     def compare(cls, a: Trajectory, b: Trajectory) -> CrossCheck:
@@ -69,12 +79,12 @@ class _Errors:
                 self.sq[i] += float(np.sum(e**2))
         self.n += int(np.size(pos))
 
-    def result(self, seconds: float) -> CrossCheck:
+    def result(self, seconds: float, contacts: tuple[tuple[float, float], ...] = ()) -> CrossCheck:
         rms = np.sqrt(self.sq / max(self.n, 1))
         m = self.max
         return CrossCheck(
             float(m[0]), float(rms[0]), float(m[1]), float(rms[1]), float(m[2]), float(rms[2]), float(m[3]),
-            float(rms[3]), self.n, float(seconds),
+            float(rms[3]), self.n, float(seconds), contacts,
         )
 
 
@@ -95,7 +105,11 @@ class StreamingCrossCheck:
 
     ``record_every`` keeps the analytic states at the samples the run keeps (the same
     ``record_every``), for :meth:`analytic_trajectory` (the recording plots the error over time);
-    ``max_seconds`` stops comparing after that much flight (the analytic model is plain Python)."""
+    ``max_seconds`` stops comparing after that much flight (the analytic model is plain Python).
+
+    In a world with contacts the analytic model (free flight) applies only in the air: a step
+    that starts or ends with a contact is not compared, and after it the analytic model restarts
+    from MuJoCo's state; the result lists those contact intervals."""
 
     def __init__(
         self,
@@ -126,6 +140,10 @@ class StreamingCrossCheck:
         self._steps: list[int] = [0]
         self._cmds: list[np.ndarray] = []
         self._last: tuple[np.ndarray, int, np.ndarray] | None = None
+        self.engine = engine
+        self._touching = np.zeros(engine.B, dtype=bool)  # in contact at the last state
+        self._contact_start: float | None = None
+        self._intervals: list[tuple[float, float]] = []
 
     @property
     def done(self) -> bool:
@@ -137,13 +155,52 @@ class StreamingCrossCheck:
             k = min(k, self.limit - self.steps)
         if k <= 0:
             return
+        if chunk.ncon is None:
+            self._fly(chunk, 0, k, None)
+            return
+        touch = chunk.ncon[:, :k] > 0
+        j = 0
+        while j < k:  # airborne stretches in one call; a step with a contact before or after it alone
+            t_start = self.t  # the time at the start of step j
+            if not touch[:, j].any() and not self._touching.any():
+                if self._contact_start is not None:
+                    self._intervals.append((self._contact_start, t_start))
+                    self._contact_start = None
+                e = j + int(np.argmax(touch[:, j:].any(axis=0))) if touch[:, j:].any() else k
+                self._fly(chunk, j, e, None)
+                j = e
+                continue
+            skip = touch[:, j] | self._touching
+            if self._contact_start is None:
+                self._contact_start = t_start
+            self._fly(chunk, j, j + 1, skip)
+            self._touching = touch[:, j].copy()
+            j += 1
+
+    def _fly(self, chunk: Chunk, j: int, e: int, skip: np.ndarray | None) -> None:
+        """Steps j..e of the chunk; vehicles in ``skip`` are not compared, and restart from MuJoCo's
+        state after the step."""
+        k = e - j
         L = chunk.layout
-        dist = None if chunk.disturbance is None else chunk.disturbance[None, :k]
-        wind = None if chunk.wind is None else chunk.wind[:, :k]
-        cmd = chunk.omega2_cmd[:, :k]
-        ys = self.model.simulate_packed(self.y, cmd, dist, wind, self.t)[:, 1:]
-        s = chunk.states[:, :k]
-        _compare(self.errors, ys, s[..., L.position], s[..., L.quaternion], s[..., L.velocity], s[..., L.omega_body])
+        dist = None if chunk.disturbance is None else chunk.disturbance[None, j:e]
+        wind = None if chunk.wind is None else chunk.wind[:, j:e]
+        cmd = chunk.omega2_cmd[:, j:e]
+        s = chunk.states[:, j:e]
+        if skip is not None and skip.all():  # every vehicle touches: nothing to fly, restart from MuJoCo
+            ys = np.empty((self.y.shape[0], k, self.y.shape[1]))
+        else:
+            ys = self.model.simulate_packed(self.y, cmd, dist, wind, self.t)[:, 1:]
+        if skip is not None and skip.any():
+            rows = s[:, -1]
+            state = self.engine.state_of_rows(rows, self.engine.rotor_omega2(rows, cmd[:, -1]))
+            ys[skip, -1] = self.model.pack(state)[skip]
+            keep = ~skip
+            if keep.any():
+                _compare(self.errors, ys[keep], s[keep][..., L.position], s[keep][..., L.quaternion],
+                         s[keep][..., L.velocity], s[keep][..., L.omega_body])
+        else:
+            _compare(self.errors, ys, s[..., L.position], s[..., L.quaternion], s[..., L.velocity],
+                     s[..., L.omega_body])
         if self.every is not None:
             starts = self.steps + np.arange(k)
             self._cmds.append(cmd[:, starts % self.every == 0])
@@ -157,7 +214,17 @@ class StreamingCrossCheck:
         self.steps += k
 
     def result(self) -> CrossCheck:
-        return self.errors.result(self.steps * self.dt)
+        intervals = list(self._intervals)
+        if self._contact_start is not None:
+            intervals.append((self._contact_start, self.t))
+        merged: list[tuple[float, float]] = []
+        for a, b in intervals:  # bounces a few steps apart are one contact
+            if merged and a - merged[-1][1] <= 10 * self.dt + 1e-12:
+                merged[-1] = (merged[-1][0], b)
+            else:
+                merged.append((a, b))
+        compared = self.steps * self.dt - sum(b - a for a, b in merged)
+        return self.errors.result(compared, tuple((round(a, 9), round(b, 9)) for a, b in merged))
 
     def analytic_trajectory(self):
         """The analytic model's trajectory at the samples the run kept (``record_every``)."""

@@ -10,7 +10,12 @@ default) on the airframe's physics step (1 kHz RK4 in the shipped files):
   ``torque_step_yaw`` in :mod:`.open_loop`);
 * ``figure8`` - a figure-eight (lemniscate) at ``size`` m and ``period`` s per lap, ramped in and out;
 * ``motor_failure`` - rotor ``rotor`` (default: the highest-numbered) fails at ``fail_time``;
-* ``mission`` - take-off, a figure-eight, descent to a landing-height hover (the closed-loop default);
+* ``mission`` - take-off, a figure-eight, descent to a landing-height hover (the closed-loop
+  default; free flight: it starts in a hover at z = 0, the paper's world);
+* ``mission_land`` - the mission from the ground with the rotors stopped, then a landing at the
+  take-off point and disarm (a world with the ground; :mod:`mjrotor.control.takeoff`);
+* ``takeoff_land`` - at rest on the ground, rotors stopped: spin up, lift off, climb to ``height``,
+  hover ``hover_time``, descend, touch down, disarm (:mod:`mjrotor.control.takeoff`);
 * ``track`` - any reference: ``reference=FILE.yaml``, ``waypoints="x,y,z;..."`` or ``setpoint="x,y,z"``.
 """
 
@@ -24,10 +29,13 @@ from ..control.allocator import Allocator
 from ..control.failure import RotorFailure
 from ..control.metrics import step_response, tilt_deg, tracking
 from ..control.position_cascade import CascadeController
+from ..control.takeoff import GroundPhases, rotors_stopped
 from ..control.reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
 from ..control.refspec import load_reference, setpoint_from_text, waypoints_from_text
 from ..model.airframe import Airframe
+from ..model.collision import standing_height
 from ..physics.disturbance import Disturbance
+from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
 from ..util.errors import InputError
 from .registry import Scenario, ScenarioSetup, hover_start, register
@@ -164,18 +172,79 @@ def _motor_failure_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup,
 
 
 # -- mission (the closed-loop default) -----------------------------------------------------------
-def mission_reference(p: dict) -> Reference:
-    """Take-off from the ground to ``height``, a figure-eight there, descent to ``land_height``."""
+def mission_reference(p: dict, ground: float = 0.0, land: bool = False) -> Reference:
+    """Take-off from ``ground`` to ``height``, a figure-eight there, descent to ``land_height``
+    (``land``: the landing follows, so the descent ends there without a hold)."""
     h, low = p["height"], p["land_height"]
-    up = Waypoints((0.0, 0.0, 0.0), [Waypoint((0.0, 0.0, h), duration=p["climb_time"], hold=0.5)])
+    up = Waypoints((0.0, 0.0, ground), [Waypoint((0.0, 0.0, h), duration=p["climb_time"], hold=0.5)])
     fig = _figure(p, (0.0, 0.0, h))
     down = Waypoints((0.0, 0.0, h), [Waypoint((0.0, 0.0, low), duration=p["climb_time"])])
-    return Chain([up, fig, down, Hold((0.0, 0.0, low))])
+    return Chain([up, fig, down] if land else [up, fig, down, Hold((0.0, 0.0, low))])
+
+
+def on_the_ground(af: Airframe) -> VehicleState:
+    """At rest standing on the landing gear at the origin, rotors stopped."""
+    return VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, standing_height(af)))
+
+
+def _ground_setup(af: Airframe, flight: Reference, p: dict, **info) -> ScenarioSetup:
+    start = on_the_ground(af)
+    ctrl = _controller(af, flight, p)
+    phases = GroundPhases(ctrl, flight, start, idle_time=p["idle_time"], spinup_time=p["spinup_time"],
+                          land_speed=p["land_speed"])
+    info.update(reference=phases.reference, controller=ctrl, gains=ctrl.gains.describe(), phases=phases,
+                needs_ground=True, home=start.position.copy())
+    return ScenarioSetup(start, phases, None, info)
 
 
 def _mission(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
-    ref = mission_reference(p)
-    return _setup(af, ref, p, start=hover_start(af, 0.0))
+    """Free flight: from a hover at z = 0 to a hover at ``land_height`` (the paper's world, exact
+    cross-check)."""
+    return _setup(af, mission_reference(p), p, start=hover_start(af, 0.0))
+
+
+def _mission_land(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    """The mission from the ground, rotors stopped, and a landing after its descent."""
+    return _ground_setup(af, mission_reference(p, standing_height(af), land=True), p)
+
+
+def _mission_land_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    return {**_tracking_metrics(af, traj, setup, p), **_landing_metrics(af, traj, setup)}
+
+
+# -- takeoff_land --------------------------------------------------------------------------------
+def _takeoff_land(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
+    z0 = standing_height(af)
+    if p["height"] <= 0 or p["hover_time"] < 0 or p["climb_time"] <= 0:
+        raise InputError("takeoff_land: height and climb_time must be > 0, hover_time >= 0")
+    flight = Waypoints((0.0, 0.0, z0), [Waypoint((0.0, 0.0, z0 + p["height"]), duration=p["climb_time"],
+                                                 hold=p["hover_time"])])
+    return _ground_setup(af, flight, p)
+
+
+def _landing_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup) -> dict:
+    """Lift-off time, touch-down vertical speed, landing position error, the phases' times."""
+    events = setup.info.get("contact_events", [])
+    phases: GroundPhases = setup.info["phases"]
+    lift = next((e for e in events if e.kind == "liftoff"), None)
+    after = [e for e in events if e.kind == "touchdown" and (lift is None or e.time_s > lift.time_s)]
+    land = after[-1] if after else None
+    crash = next((e for e in events if e.kind == "crash"), None)
+    home = setup.info["home"]
+    return {
+        "liftoff_time_s": float(lift.time_s) if lift else math.nan,
+        "touchdown_time_s": float(land.time_s) if land else math.nan,
+        "touchdown_vertical_speed_m_s": float(-land.vertical_speed_m_s) if land else math.nan,
+        "landing_position_error_m": float(np.linalg.norm(traj.position[-1, :2] - home[:2])) if land else math.nan,
+        "landed_detected_s": math.nan if phases.landed_at is None else float(phases.landed_at),
+        "rotors_stopped": rotors_stopped(traj.omega[-1] ** 2),
+        "final_max_rotor_speed_rad_s": float(np.abs(traj.omega[-1]).max()),
+        "crashed": crash is not None,
+    }
+
+
+def _takeoff_land_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
+    return {**_landing_metrics(af, traj, setup), **_common(traj)}
 
 
 # -- track: any reference ------------------------------------------------------------------------
@@ -194,6 +263,7 @@ def _track(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 
 
 BASE = {"height": 1.0, "rate": 500.0}
+GROUND = {"idle_time": 0.5, "spinup_time": 0.5, "land_speed": 0.3}  # mjrotor.control.takeoff.GroundPhases
 
 register(Scenario(
     "hover_hold", "closed loop: hold a hover under a 1 N, 0.5 s (1 - cos) gust", 2.5, _hover_hold,
@@ -222,6 +292,17 @@ register(Scenario(
     {**BASE, "height": 1.5, "land_height": 0.3, "climb_time": 2.5, "size": 1.0, "period": 5.0, "laps": 1.0,
      "ramp": 2.0},
     _tracking_metrics, closed_loop=True,
+))
+register(Scenario(
+    "mission_land", "closed loop: the mission from the ground, rotors stopped, with a landing and disarm", 20.0,
+    _mission_land, {**BASE, **GROUND, "height": 1.5, "land_height": 0.3, "climb_time": 2.5, "size": 1.0,
+                    "period": 5.0, "laps": 1.0, "ramp": 2.0},
+    _mission_land_metrics, closed_loop=True, on_ground=True,
+))
+register(Scenario(
+    "takeoff_land", "closed loop: at rest on the ground: spin up, lift off, hover, land, spin down", 10.0,
+    _takeoff_land, {**BASE, **GROUND, "climb_time": 2.0, "hover_time": 2.0}, _takeoff_land_metrics,
+    closed_loop=True, on_ground=True,
 ))
 register(Scenario(
     "track", "closed loop: a reference from reference=FILE.yaml, waypoints='x,y,z;...' or setpoint='x,y,z'", 10.0,

@@ -14,11 +14,15 @@ from dataclasses import dataclass, field
 from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
 from ..physics.commands import HeldCommands
+from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..util.errors import InputError
 from .registry import Scenario, ScenarioSetup, get_scenario
+
+GROUND_Z = 0.0  # m: the world's ground plane, for the scenarios that fly on the ground
 
 
 @dataclass
@@ -36,6 +40,19 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    events: list[ContactEvent] = field(default_factory=list)  # touch-down, lift-off, collisions, crash
+    ended_at: float | None = None  # s: the time a crash ended the flight (None: it flew its duration)
+
+    @property
+    def crash(self) -> ContactEvent | None:
+        return next((e for e in self.events if e.kind == "crash"), None)
+
+
+def world_of(airframe: Airframe, scenario: Scenario) -> float | None:
+    """The ground height of the world ``scenario`` flies in: the ground (z = 0, contacts) for a
+    scenario on the ground when the airframe's ``simulation.ground`` is true, else None (free
+    flight: the scenarios that start and stay in the air, the paper's analyses)."""
+    return GROUND_Z if scenario.on_ground and airframe.simulation.ground else None
 
 
 class _Timed:
@@ -82,8 +99,11 @@ def fly(
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
-    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
+    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
     setup = sc.build(airframe, p, dur)
+    if setup.info.get("needs_ground") and not sim.contacts:
+        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground "
+                         f"(the airframe {airframe.name!r} sets simulation.ground: false)")
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setup.wind
@@ -93,7 +113,11 @@ def fly(
         commands = BatteryInLoop(commands, airframe)
         pack = commands.state
     check = None
-    observers = []
+    observers: list = []
+    contacts = None
+    if sim.contacts:  # a crash ends a closed-loop flight: an outcome, not a divergence
+        contacts = ContactEvents(sim, setup.initial, stop_on_crash=sc.closed_loop)
+        observers.append(contacts)
     if with_crosscheck:
         check = StreamingCrossCheck(
             sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
@@ -105,11 +129,13 @@ def fly(
         meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
     )
     sim_time = time.perf_counter() - t0
-    cc_time = observers[0].seconds if observers else 0.0
+    cc_time = sum(o.seconds for o in observers if isinstance(o, _Timed))
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
+    events = contacts.events if contacts is not None else []
+    setup.info["contact_events"] = events
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack,
+        air, pack, events, sim.stopped_at,
     )

@@ -44,6 +44,9 @@ class Scenario:
     defaults: dict = field(default_factory=dict)
     metrics: Callable[[Airframe, Trajectory, ScenarioSetup, dict], dict] | None = None
     closed_loop: bool = False
+    # flies in a world with the ground (z = 0, contacts) when the airframe's simulation.ground is
+    # true: it starts on the ground or comes back to it (take-off, landing)
+    on_ground: bool = False
 
     def params(self, overrides: dict | None = None) -> dict:
         params = dict(self.defaults)

@@ -1,0 +1,182 @@
+"""Flight phases on the ground: idle, spin-up, take-off, flight, landing, land detection, disarm.
+
+:class:`GroundPhases` wraps the position controller as the policy the simulator calls, the way a
+flight controller's commander does:
+
+* ``idle`` - on the ground, disarmed: every motor commanded 0 (stopped);
+* ``spinup`` - armed: the collective is ramped open loop from 0 to ``spinup_fraction`` of the
+  hover thrust over ``spinup_time`` (the vehicle stays on its gear);
+* ``flight`` - the controller flies ``flight`` (a reference that starts at the take-off point at
+  time 0 of the phase), take-off included (``airborne`` is set when the COG rises
+  ``liftoff_height`` above its start);
+* ``land`` - at the end of ``flight`` (or at ``land_time``), the reference descends from where
+  the flight ended at ``land_speed`` straight down past the take-off height (so that the vehicle
+  is pressed gently onto the ground rather than hovering just above it);
+* land detection - the controller sees only the state: landed when the COG is within
+  ``detect_height`` of the take-off height and its vertical speed stays below ``detect_speed``
+  for ``detect_time``;
+* ``disarmed`` - every motor commanded 0: the rotors brake to a stop.
+
+The phase changes are kept in :attr:`GroundPhases.log` (time, phase) for the metrics and the
+recording. The ground height is the take-off point's: the vehicle lands where it took off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.cas import hover_allocation
+from ..physics.state import VehicleState
+from .position_cascade import CascadeController
+from .reference import Reference, ReferenceSample, at_rest
+
+IDLE, SPINUP, FLIGHT, LAND, DISARMED = "idle", "spinup", "flight", "land", "disarmed"
+TICK = 1e-9  # s
+
+
+class Descent(Reference):
+    """Straight down from ``start`` at ``speed`` m/s to ``floor`` (then holding there), reaching
+    that speed from rest with a constant acceleration over ``ramp`` s."""
+
+    def __init__(self, start, yaw: float, speed: float, floor: float, ramp: float = 0.5) -> None:
+        self.start = tuple(float(x) for x in start)
+        self.yaw, self.speed, self.floor, self.ramp = float(yaw), float(speed), float(floor), float(ramp)
+        drop = self.start[2] - self.floor
+        self.duration = max(drop / self.speed + 0.5 * self.ramp, self.ramp) if self.speed > 0 else 0.0
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        x, y, z0 = self.start
+        v, T = self.speed, self.ramp
+        if t < T:  # accelerate uniformly to the descent speed
+            dz, vz, az = 0.5 * v * t * t / T, v * t / T, v / T
+        else:
+            dz, vz, az = 0.5 * v * T + v * (t - T), v, 0.0
+        z = z0 - dz
+        if z <= self.floor:
+            return ReferenceSample(x, y, self.floor, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.yaw, 0.0)
+        return ReferenceSample(x, y, z, 0.0, 0.0, -vz, 0.0, 0.0, -az, self.yaw, 0.0)
+
+    def phases(self) -> list[tuple[float, str]]:
+        return [(0.0, f"descend at {self.speed:.3g} m/s to land")]
+
+
+class GroundPhases:
+    """Policy: ``controller`` flying ``flight`` from the ground and landing after it (see module docs)."""
+
+    def __init__(
+        self,
+        controller: CascadeController,
+        flight: Reference,
+        start: VehicleState,
+        *,
+        idle_time: float = 0.5,
+        spinup_time: float = 0.5,
+        spinup_fraction: float = 0.5,
+        land_time: float | None = None,
+        land_speed: float = 0.3,
+        liftoff_height: float = 0.02,
+        detect_height: float = 0.03,
+        detect_speed: float = 0.1,
+        detect_time: float = 0.3,
+    ) -> None:
+        self.controller = controller
+        self.period = controller.period
+        self.flight = flight
+        self.start = start
+        self.home = np.asarray(start.position, dtype=float).copy()
+        self.t_spinup = float(idle_time)
+        self.t_flight = self.t_spinup + float(spinup_time)
+        self.t_land = self.t_flight + (flight.duration if land_time is None else float(land_time))
+        self.spinup_time = float(spinup_time)
+        self.spinup = hover_allocation(controller.airframe).omega2 * float(spinup_fraction)
+        self.land_speed = float(land_speed)
+        self.liftoff_height = float(liftoff_height)
+        self.detect_height, self.detect_speed, self.detect_time = (
+            float(detect_height), float(detect_speed), float(detect_time))
+        self.phase = IDLE
+        self.log: list[tuple[float, str]] = [(float(start.time), IDLE)]
+        self.airborne_at: float | None = None
+        self.landed_at: float | None = None
+        self._still_since: float | None = None
+        end = flight.evaluate(flight.duration)
+        # the controller's descent goes on below the take-off height (it presses the gear down
+        # gently); the reference of the metrics and the recording stops there
+        self._descent = Descent(end.position, end.yaw, self.land_speed, float(self.home[2]) - 0.5)
+        self.reference = GroundReference(self, Descent(end.position, end.yaw, self.land_speed, float(self.home[2])))
+        self._n = controller.n_rotors
+
+    def _enter(self, t: float, phase: str) -> None:
+        self.phase = phase
+        self.log.append((t, phase))
+
+    def reference_at(self, t: float) -> ReferenceSample:
+        """The controller's reference at ``t`` (flight or descent)."""
+        if t >= self.t_land - TICK:
+            return self._descent.evaluate(t - self.t_land)
+        return self.flight.evaluate(max(t - self.t_flight, 0.0))
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        if self.phase == IDLE and t >= self.t_spinup - TICK:
+            self._enter(t, SPINUP)
+        if self.phase == SPINUP and t >= self.t_flight - TICK:
+            self._enter(t, FLIGHT)
+        if self.phase == FLIGHT and t >= self.t_land - TICK:
+            self._enter(t, LAND)
+        z, vz = float(state.position[2]), float(state.velocity[2])
+        if self.airborne_at is None and self.phase in (FLIGHT, LAND) and z > self.home[2] + self.liftoff_height:
+            self.airborne_at = t
+        if self.phase == LAND and self._landed(t, z, vz):
+            self.landed_at = t
+            self._enter(t, DISARMED)
+        if self.phase in (IDLE, DISARMED):
+            return np.zeros(self._n)
+        if self.phase == SPINUP:
+            return self.spinup * min(max((t - self.t_spinup) / self.spinup_time, 0.0), 1.0)
+        return self.controller.command(state, self.reference_at(t))
+
+    def _landed(self, t: float, z: float, vz: float) -> bool:
+        if z < self.home[2] + self.detect_height and abs(vz) < self.detect_speed:
+            if self._still_since is None:
+                self._still_since = t
+            return t - self._still_since >= self.detect_time - TICK
+        self._still_since = None
+        return False
+
+    def phases(self) -> list[tuple[float, str]]:
+        """The reference's phases on the flight's clock, with the ground phases."""
+        out = [(0.0, "idle on the ground, motors stopped"), (self.t_spinup, "spin up (armed)"),
+               (self.t_flight, "take off")]
+        out += [(self.t_flight + t, text) for t, text in self.flight.phases()]
+        out.append((self.t_land, f"land: descend at {self.land_speed:.3g} m/s, then disarm"))
+        return out
+
+
+class GroundReference(Reference):
+    """Where the vehicle of a :class:`GroundPhases` should be: at the take-off point until the
+    flight starts, the flight, the descent down to the take-off height (metrics, recording)."""
+
+    def __init__(self, phases: GroundPhases, descent: Descent) -> None:
+        self.p = phases
+        self.descent = descent
+        self.duration = phases.t_land + descent.duration
+        h = phases.home
+        self._home = at_rest((float(h[0]), float(h[1]), float(h[2])), 0.0)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        p = self.p
+        if t < p.t_flight:
+            return self._home
+        if t < p.t_land:
+            return p.flight.evaluate(t - p.t_flight)
+        return self.descent.evaluate(t - p.t_land)
+
+    def phases(self) -> list[tuple[float, str]]:
+        return self.p.phases()
+
+
+def rotors_stopped(omega2: np.ndarray, tolerance_rad_s: float = 1.0) -> bool:
+    """Whether every rotor turns slower than ``tolerance_rad_s``."""
+    return bool(np.all(np.sqrt(np.maximum(np.asarray(omega2, dtype=float), 0.0)) < tolerance_rad_s))
+
+
+__all__ = ["DISARMED", "FLIGHT", "IDLE", "LAND", "SPINUP", "Descent", "GroundPhases", "GroundReference", "rotors_stopped"]
