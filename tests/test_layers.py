@@ -7,7 +7,8 @@ own layer or lower ones; docs/architecture.md):
     1  util (and _version)   errors, constants, YAML reading, atomic files, rotations, JSON
     2  propulsion            propeller database, thrust-stand fitting, battery, coax, power train
     3  model                 airframe, layouts, CAS matrix, geometry, MJCF
-    4  physics, interop      state, commands, engines, analytic model, cross-check; PX4/ArduPilot/RotorPy
+    4  physics, interop,     state, commands, engines, analytic model, cross-check; PX4/ArduPilot/RotorPy;
+       world                 scenes, vehicles attached into one world, its engine, collision events
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
     7  recording             Rerun .rrd writer and reader
@@ -38,6 +39,7 @@ LAYERS = {
     "model": 3,
     "physics": 4,
     "interop": 4,
+    "world": 4,
     "control": 5,
     "performance": 5,
     "scenarios": 6,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
@@ -36,6 +37,7 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    world: Any = None  # a flight in a world (a scene, many vehicles): scenarios.in_world.WorldInfo
 
 
 class _Timed:

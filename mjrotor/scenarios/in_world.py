@@ -1,0 +1,322 @@
+"""Fly a scenario in a world: a scene, one or many vehicles, each with its own controller.
+
+Each vehicle flies the scenario as it would alone, in the scenario's own frame, and that frame is
+placed at the vehicle's spawn pose in the scene (moved to its position and turned by its yaw): the
+initial state is carried into the world, and the controller sees the vehicle's state carried back
+into the scenario's frame (:class:`FramedPolicy`), so its reference is offset (and turned) per
+vehicle without being rebuilt. Metrics are those of the scenario, per vehicle, computed in the
+scenario's frame. The first vehicle's flight is the result's ``trajectory`` (world frame), so that
+everything that reads one flight (the summary, ``--json``, the recording) reads it; the others
+are in ``world.trajectories``.
+
+    result = fly_in_world("room", [af], [Spawn(site="spawn")], "hover_hold")
+    result.events  # collisions: which vehicle body hit which body, when, how fast
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..control.battery import BatteryInLoop
+from ..control.reference import Reference, ReferenceSample
+from ..model.airframe import Airframe
+from ..physics.commands import GroupedPolicy, HeldCommands, Policy
+from ..physics.crosscheck import StreamingCrossCheck
+from ..physics.state import VehicleState
+from ..physics.trajectory import Trajectory
+from ..physics.wind import Wind
+from ..util.errors import InputError
+from ..world.compose import World, compose
+from ..world.engine import WorldEngine
+from ..world.events import Event
+from ..world.geometry import SceneGeometry, scene_geometry
+from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
+from .flight import FlightResult
+from .registry import Scenario, get_scenario
+
+GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
+
+
+# --- frames -------------------------------------------------------------------------------------
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions w, x, y, z (..., 4)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ], axis=-1)
+
+
+def _yaw_quat(yaw: float) -> np.ndarray:
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+def to_world(state: VehicleState, pose: Pose) -> VehicleState:
+    """A state in the scenario's frame carried to the world (one vehicle's or a batch's)."""
+    R = _rz(pose.yaw)
+    return VehicleState(
+        state.position @ R.T + np.asarray(pose.position), _quat_mul(_yaw_quat(pose.yaw), state.quaternion),
+        state.velocity @ R.T, state.omega_body.copy(), state.rotor_omega2.copy(), state.time,
+    )
+
+
+def to_local(state: VehicleState, pose: Pose) -> VehicleState:
+    """A world state carried back into the scenario's frame at ``pose`` (the inverse of :func:`to_world`)."""
+    if pose.yaw == 0.0:
+        return VehicleState(state.position - np.asarray(pose.position), state.quaternion, state.velocity,
+                            state.omega_body, state.rotor_omega2, state.time)
+    R = _rz(pose.yaw)
+    return VehicleState(
+        (state.position - np.asarray(pose.position)) @ R, _quat_mul(_yaw_quat(-pose.yaw), state.quaternion),
+        state.velocity @ R, state.omega_body, state.rotor_omega2, state.time,
+    )
+
+
+def trajectory_to_local(traj: Trajectory, pose: Pose) -> Trajectory:
+    """A one-vehicle world trajectory seen in the scenario's frame at ``pose`` (for its metrics)."""
+    R = _rz(pose.yaw)
+    q = _quat_mul(_yaw_quat(-pose.yaw)[None], traj.quaternion)
+    euler = traj.euler.copy()
+    euler[:, 2] = np.angle(np.exp(1j * (euler[:, 2] - pose.yaw)))
+    return replace(
+        traj, position=(traj.position - np.asarray(pose.position)) @ R, quaternion=q, euler=euler,
+        velocity=traj.velocity @ R, wind=traj.wind @ R, meta=dict(traj.meta),
+    )
+
+
+class FramedPolicy:
+    """``policy`` flown at ``pose``: it sees the vehicle's state in the scenario's frame."""
+
+    def __init__(self, policy: Policy, pose: Pose) -> None:
+        self.policy, self.pose = policy, pose
+        self.period = policy.period
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        return self.policy(t, to_local(state, self.pose))
+
+
+class FramedReference(Reference):
+    """A scenario's reference seen from the world: moved and turned to ``pose`` (for plots and the
+    recording's target; the controller itself tracks the original in its own frame)."""
+
+    def __init__(self, reference: Reference, pose: Pose) -> None:
+        self.reference, self.pose = reference, pose
+        self.duration = reference.duration
+        self._R = _rz(pose.yaw)
+
+    def evaluate(self, t: float) -> ReferenceSample:
+        s = self.reference.evaluate(t)
+        p = self._R @ np.array([s.px, s.py, s.pz]) + np.asarray(self.pose.position)
+        v = self._R @ np.array([s.vx, s.vy, s.vz])
+        a = self._R @ np.array([s.ax, s.ay, s.az])
+        return ReferenceSample(float(p[0]), float(p[1]), float(p[2]), float(v[0]), float(v[1]), float(v[2]),
+                               float(a[0]), float(a[1]), float(a[2]), s.yaw + self.pose.yaw, s.yaw_rate)
+
+    def phases(self) -> list[tuple[float, str]]:
+        return self.reference.phases()
+
+
+# --- results -------------------------------------------------------------------------------------
+
+
+@dataclass
+class WorldInfo:
+    """What a flight in a world adds to a :class:`~mjrotor.scenarios.flight.FlightResult`."""
+
+    world: World
+    names: list[str]  # the vehicles' prefixes without the slash: h6, or h6_1, h6_2 ...
+    airframes: list[Airframe]
+    poses: list[Pose]
+    trajectories: list[Trajectory]  # world frame, one per vehicle
+    metrics: list[dict]  # the scenario's metrics per vehicle (in its own frame)
+    targets: list[Reference | None]  # each vehicle's reference in the world frame (closed loop)
+    geometry: SceneGeometry
+    events: list[Event] = field(default_factory=list)
+    first_contact_s: float | None = None
+
+    def describe(self) -> dict:
+        return {
+            "scene": self.world.scene_name,
+            "scene_source": self.world.scene_source,
+            "vehicles": [
+                {"name": n, "airframe": a.name, "spawn": p.describe(), "metrics": m,
+                 "final_position_m": t.position[-1].tolist()}
+                for n, a, p, t, m in zip(self.names, self.airframes, self.poses, self.trajectories, self.metrics,
+                                         strict=True)
+            ],
+            "first_contact_s": self.first_contact_s,
+        }
+
+
+class _UntilContact:
+    """The cross-check over the flight until a vehicle first touches anything (the analytic model
+    knows no contact): the steps after the first contact are not compared."""
+
+    def __init__(self, check: StreamingCrossCheck, engine: WorldEngine) -> None:
+        self.check, self.engine, self.seconds = check, engine, 0.0
+
+    def on_chunk(self, chunk) -> None:
+        step = self.engine.watch.first_contact_step
+        if step is not None:
+            limit = max(step - 1, 0)  # the states up to the one before the touch
+            self.check.limit = limit if self.check.limit is None else min(self.check.limit, limit)
+        t0 = time.perf_counter()
+        self.check.on_chunk(chunk)
+        self.seconds += time.perf_counter() - t0
+
+
+def formation(n: int, spawn: Spawn | Pose, airframe: Airframe,
+              spacing: float | None = None) -> list[Spawn | Pose | _GridSpawn]:
+    """``n`` spawn poses on a grid centred on ``spawn`` (a pose, or a site resolved later)."""
+    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+        raise InputError(f"--vehicles must be a whole number >= 1, got {n!r}")
+    if n == 1:
+        return [spawn]
+    if spacing is None:
+        reach = float(np.max(np.linalg.norm(airframe.positions[:, :2], axis=1), initial=0.1))
+        spacing = max(0.5, GRID_SPACING_ARMS * reach)
+    offsets = grid_offsets(n, spacing)
+    return [_GridSpawn(spawn, float(dx), float(dy)) for dx, dy in offsets]
+
+
+@dataclass(frozen=True)
+class _GridSpawn:
+    """A grid place relative to a spawn that may be a site (resolved once the scene is loaded)."""
+
+    base: Spawn | Pose
+    dx: float
+    dy: float
+
+
+def fly_in_world(
+    scene: str | None,
+    airframes: Sequence[Airframe],
+    spawns: Sequence[Spawn | Pose | str | _GridSpawn],
+    scenario: str | Scenario,
+    *,
+    duration: float | None = None,
+    params: dict | None = None,
+    integrator: str | None = None,
+    timestep: float | None = None,
+    with_crosscheck: bool = True,
+    wind: Wind | None = None,
+    record_every: int = 1,
+    keep_analytic: bool = False,
+    battery: bool = True,
+    progress=None,
+    on_start=None,
+) -> FlightResult:
+    """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
+    an MJCF path, or None for an empty world with contacts on); see the module docstring."""
+    start = time.perf_counter()
+    if len(airframes) < 1:
+        raise InputError("a world needs at least one vehicle (N >= 1)")
+    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    p = sc.params(params)
+    dur = sc.duration if duration is None else duration
+    base = [s if isinstance(s, _GridSpawn) else as_spawn(s) for s in spawns]
+    world = compose(scene, list(airframes), [_first_pass(s) for s in base], integrator=integrator,
+                    timestep=timestep)
+    poses = [v.pose for v in world.vehicles]
+    if any(isinstance(s, _GridSpawn) for s in base):  # a grid around a site: place it now that the site is known
+        poses = [_place(s, pose) for s, pose in zip(base, poses, strict=True)]
+        world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
+    engine = WorldEngine(world)
+    setups = [sc.build(a, p, dur) for a in airframes]
+    if on_start is not None:
+        on_start()
+    air = wind if wind is not None else setups[0].wind
+    initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
+    commands = _commands(setups, poses, airframes, engine, dur, battery)
+    check, observers = None, []
+    if with_crosscheck and len({id(a) for a in airframes}) == 1:
+        check = StreamingCrossCheck(engine, initial, record_every=record_every if keep_analytic else None)
+        observers.append(_UntilContact(check, engine))
+    t0 = time.perf_counter()
+    traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=record_every,
+                      meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)
+    sim_time = time.perf_counter() - t0
+    cc_time = observers[0].seconds if observers else 0.0
+    trajs = [traj.vehicle(i) for i in range(engine.B)]
+    for t in trajs:
+        t.meta.pop("vehicle", None)
+    metrics = [
+        sc.metrics(a, trajectory_to_local(t, pose), s, p) if sc.metrics else {}
+        for a, t, pose, s in zip(airframes, trajs, poses, setups, strict=True)
+    ]
+    targets: list[Reference | None] = []
+    for s, pose in zip(setups, poses, strict=True):
+        ref = s.info.get("reference")
+        targets.append(FramedReference(ref, pose) if isinstance(ref, Reference) else None)
+    info = WorldInfo(
+        world, [v.name for v in world.vehicles], list(airframes), poses, trajs, metrics, targets,
+        scene_geometry(world), engine.events, engine.first_contact_time,
+    )
+    first = setups[0]
+    shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)
+    cc = check.result() if check is not None else None
+    analytic = None
+    if check is not None and keep_analytic:
+        analytic = check.analytic_trajectory().vehicle(0)
+    return FlightResult(
+        airframes[0], sc, p, shown, trajs[0], cc, metrics[0], time.perf_counter() - start, sim_time - cc_time,
+        analytic, cc_time, air, _first_pack(commands), world=info,
+    )
+
+
+def _first_pack(commands):
+    """The first vehicle's battery state when its battery was in the loop."""
+    if isinstance(commands, GroupedPolicy):
+        inner = getattr(commands.policies[0], "policy", None)
+        if isinstance(inner, BatteryInLoop):
+            return inner.state
+    return None
+
+
+def _first_pass(s: Spawn | _GridSpawn) -> Spawn | Pose:
+    return s.base if isinstance(s, _GridSpawn) else s
+
+
+def _place(s: Spawn | _GridSpawn, resolved: Pose) -> Pose:
+    return resolved.offset(s.dx, s.dy) if isinstance(s, _GridSpawn) else resolved
+
+
+def _stack(states: list[VehicleState]) -> VehicleState:
+    return VehicleState(
+        np.stack([s.position for s in states]), np.stack([s.quaternion for s in states]),
+        np.stack([s.velocity for s in states]), np.stack([s.omega_body for s in states]),
+        np.stack([s.rotor_omega2 for s in states]), float(states[0].time),
+    )
+
+
+def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool):
+    """One command source for the world: each vehicle's policy in its own frame, or the open-loop
+    commands of each vehicle side by side."""
+    kinds = {isinstance(s.commands, HeldCommands) for s in setups}
+    if kinds == {True}:
+        from ..physics.checks import steps_for
+
+        n = steps_for(duration, engine.dt)
+        return np.stack([s.commands.per_step(n, engine.dt) for s in setups])
+    policies: list[Policy] = []
+    for s, pose, a in zip(setups, poses, airframes, strict=True):
+        policy = s.commands
+        if battery and a.battery is not None and a.power:
+            policy = BatteryInLoop(policy, a)
+        policies.append(FramedPolicy(policy, pose))
+    return GroupedPolicy(policies, [[i] for i in range(len(policies))], len(policies), engine.n_rotors)

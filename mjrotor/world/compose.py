@@ -1,0 +1,230 @@
+"""A world: a scene with one or many vehicles attached, compiled into one MuJoCo model.
+
+Each vehicle is its own ``mujoco.MjSpec`` (:func:`vehicle_spec`; a fresh one per attach: an
+attached body is moved, not copied) attached at its spawn pose with a prefix (``h6/`` for one
+vehicle, ``h6_1/``, ``h6_2/`` ... for many), so its bodies, geoms, sites, joint and actuators are
+``h6_1/vehicle``, ``h6_1/root``, ``h6_1/front_right`` and so on. The world takes the airframe's
+timestep, integrator and gravity (mjrotor's physics), no fluid (density and viscosity 0: the
+force model has its own drag) and contacts on; everything else of the scene (its contact
+parameters, lights, materials) is kept.
+
+mjrotor's force model finds each vehicle through one custom numeric ``mjrotor`` of the world
+(:func:`mjrotor.physics.forcemodel.parameter_block`: every vehicle's free joint and first rotor
+actuator), filled in after the compile from the prefixed names.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ..model.airframe import Airframe
+from ..model.mjcf import MJ_INTEGRATORS, ROOT_JOINT, VEHICLE_BODY, to_mjcf
+from ..physics import forcemodel as fm
+from ..util.callbacks import python_callbacks_suspended
+from ..util.constants import GRAVITY
+from ..util.errors import InputError
+from .scene import Pose, Spawn, load_scene, resolve_spawn
+
+PENETRATION_TOLERANCE_M = 1e-6  # a contact deeper than this at the start is a vehicle spawned inside something
+
+
+def vehicle_spec(airframe: Airframe) -> mujoco.MjSpec:
+    """The vehicle as a spec to attach into a world: mjrotor's engine model (the motor on w as
+    user dynamics), no ground plane of its own, every geom colliding (the scene's defaults)."""
+    spec = mujoco.MjSpec.from_string(to_mjcf(airframe, engine=(0, 0), ground=False))
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = 1, 1
+    return spec
+
+
+@dataclass(frozen=True)
+class VehicleSlot:
+    """One vehicle in a compiled world: where its state, its bodies and its actuators sit."""
+
+    index: int
+    prefix: str  # "h6/" or "h6_3/"
+    airframe: Airframe
+    pose: Pose  # where its scenario's origin is
+    body: int  # the vehicle body's id
+    bodies: tuple[int, ...]  # its body and every body below it
+    qposadr: int
+    dofadr: int
+    first_actuator: int
+    actadr: tuple[int, ...]  # act index of each rotor
+
+    @property
+    def name(self) -> str:
+        return self.prefix.rstrip("/")
+
+
+@dataclass
+class World:
+    """A compiled world: the model, its vehicles, and where it came from."""
+
+    model: mujoco.MjModel
+    vehicles: list[VehicleSlot]
+    scene_name: str
+    scene_source: str
+
+    @property
+    def n_vehicles(self) -> int:
+        return len(self.vehicles)
+
+    def body_name(self, body: int) -> str:
+        return self.model.body(body).name or f"body{body}"
+
+    def vehicle_of_body(self) -> np.ndarray:
+        """(nbody,) the vehicle index of each body, -1 for the scene's."""
+        out = np.full(self.model.nbody, -1, dtype=int)
+        for v in self.vehicles:
+            out[list(v.bodies)] = v.index
+        return out
+
+
+def vehicle_prefixes(airframes: Sequence[Airframe]) -> list[str]:
+    """``name/`` for one vehicle, ``name_1/`` .. ``name_N/`` (numbered across the world) for many."""
+    if len(airframes) == 1:
+        return [f"{_safe(airframes[0].name)}/"]
+    return [f"{_safe(a.name)}_{i + 1}/" for i, a in enumerate(airframes)]
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "_-." else "_" for c in name) or "vehicle"
+
+
+def compose(
+    scene: str | Path | None,
+    airframes: Sequence[Airframe],
+    spawns: Sequence[Spawn | Pose],
+    *,
+    integrator: str | None = None,
+    timestep: float | None = None,
+) -> World:
+    """Attach ``airframes[i]`` at ``spawns[i]`` into ``scene`` (a shipped name or an MJCF path;
+    None: an empty world) and compile. Spawn sites are looked up in the scene (an unknown one is
+    an InputError with a suggestion)."""
+    if len(airframes) < 1:
+        raise InputError("a world needs at least one vehicle (N >= 1)")
+    if len(spawns) != len(airframes):
+        raise InputError(f"{len(spawns)} spawn poses given for {len(airframes)} vehicles")
+    if scene is None:
+        spec, source, scene_name = mujoco.MjSpec(), "<empty world>", "empty"
+    else:
+        spec, path = load_scene(scene)
+        source, scene_name = str(path), path.stem
+    with python_callbacks_suspended():
+        bare = spec.compile()
+    poses = [s if isinstance(s, Pose) else resolve_spawn(s, bare, source) for s in spawns]
+    first = airframes[0]
+    sim = first.simulation
+    opt = spec.option
+    opt.timestep = float(timestep if timestep is not None else sim.timestep)
+    integ = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
+    opt.integrator = int(getattr(mujoco.mjtIntegrator, f"mjINT_{integ.upper()}"))
+    opt.gravity = [0.0, 0.0, -GRAVITY]
+    opt.density, opt.viscosity = 0.0, 0.0
+    opt.disableflags = int(opt.disableflags) & ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    prefixes = vehicle_prefixes(airframes)
+    for airframe, pose, prefix in zip(airframes, poses, prefixes, strict=True):
+        child = vehicle_spec(airframe)
+        child.option.timestep, child.option.integrator = opt.timestep, opt.integrator
+        child.option.gravity = opt.gravity
+        child.option.disableflags = opt.disableflags
+        x, y, z = pose.position
+        frame = spec.worldbody.add_frame(pos=[x, y, z], quat=[math.cos(pose.yaw / 2), 0.0, 0.0, math.sin(pose.yaw / 2)])
+        spec.attach(child, frame=frame, prefix=prefix)
+    forces = [fm.vehicle_forces(a) for a in airframes]
+    if any(n.name == fm.NUMERIC_NAME for n in spec.numerics):
+        raise InputError(f"scene {source}: a custom numeric named {fm.NUMERIC_NAME!r} is mjrotor's own; rename it")
+    spec.add_numeric(name=fm.NUMERIC_NAME, size=fm.block_size(forces))
+    spec.nuserdata = fm.userdata_size(len(airframes))
+    try:
+        with python_callbacks_suspended():
+            model = spec.compile()
+    except ValueError as exc:
+        text = " ".join(str(exc).split())[:300]
+        raise InputError(f"scene {source}: MuJoCo cannot compile it with the vehicles attached: {text}") from None
+    slots = [_slot(model, i, p, a, pose) for i, (a, p, pose) in enumerate(zip(airframes, prefixes, poses, strict=True))]
+    world = World(model, slots, scene_name, source)
+    fill_parameters(world, forces, ground=None)
+    return world
+
+
+def _slot(model: mujoco.MjModel, index: int, prefix: str, airframe: Airframe, pose: Pose) -> VehicleSlot:
+    body = model.body(prefix + VEHICLE_BODY).id
+    bodies = tuple(b for b in range(model.nbody) if _below(model, b, body))
+    jid = model.joint(prefix + ROOT_JOINT).id
+    first = model.actuator(prefix + airframe.rotors[0].name).id
+    for i, rotor in enumerate(airframe.rotors):
+        if model.actuator(prefix + rotor.name).id != first + i:
+            raise InputError(f"{prefix}: the rotor actuators of a vehicle must be consecutive in the world")
+    actadr = tuple(int(model.actuator_actadr[first + i]) for i in range(airframe.n_rotors))
+    return VehicleSlot(index, prefix, airframe, pose, body, bodies, int(model.jnt_qposadr[jid]),
+                       int(model.jnt_dofadr[jid]), first, actadr)
+
+
+def _below(model: mujoco.MjModel, b: int, root: int) -> bool:
+    while b > 0:
+        if b == root:
+            return True
+        b = int(model.body_parentid[b])
+    return root == 0
+
+
+def fill_parameters(world: World, forces: Sequence[fm.VehicleForces], ground: float | None) -> None:
+    """Write the force model's parameter block of every vehicle into the world's numeric."""
+    placements = [
+        fm.Placement(v.qposadr, v.dofadr, v.first_actuator, 1 + fm.WIND_VALUES * v.index) for v in world.vehicles
+    ]
+    world.model.numeric(fm.NUMERIC_NAME).data[:] = fm.parameter_block(list(forces), placements, ground)
+
+
+@dataclass(frozen=True)
+class Overlap:
+    """A contact found at a pose where there should be none."""
+
+    vehicle: int
+    bodies: tuple[str, str]
+    depth_m: float
+
+
+def vehicle_side(m: mujoco.MjModel, owner: np.ndarray, geom1: int, geom2: int) -> tuple[int, int, int] | None:
+    """(vehicle, its geom, the other geom) of a contact between ``geom1`` and ``geom2``; None when
+    no vehicle takes part. Between two vehicles the first is the lower-numbered one."""
+    v1, v2 = owner[m.geom_bodyid[geom1]], owner[m.geom_bodyid[geom2]]
+    if v1 < 0 and v2 < 0:
+        return None
+    if v1 < 0 or (v2 >= 0 and v2 < v1):
+        return int(v2), geom2, geom1
+    return int(v1), geom1, geom2
+
+
+def overlaps(world: World, data: mujoco.MjData) -> list[Overlap]:
+    """Contacts of vehicle geoms deeper than the tolerance in ``data`` (after mj_forward)."""
+    m = world.model
+    owner = world.vehicle_of_body()
+    found = []
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if c.exclude != 0 or c.dist >= -PENETRATION_TOLERANCE_M:
+            continue
+        side = vehicle_side(m, owner, int(c.geom1), int(c.geom2))
+        if side is not None:
+            v, mine, other = side
+            found.append(Overlap(v, (geom_owner_name(m, mine), geom_owner_name(m, other)), float(-c.dist)))
+    return found
+
+
+def geom_owner_name(m: mujoco.MjModel, geom: int) -> str:
+    """The name a contact reports for a geom: its body's, or for a geom of the world body its own
+    (a floor or a wall written straight into <worldbody>), else ``world``."""
+    body = int(m.geom_bodyid[geom])
+    if body == 0:
+        return m.geom(geom).name or "world"
+    return m.body(body).name or f"body{body}"

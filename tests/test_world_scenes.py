@@ -1,0 +1,177 @@
+"""Scenes and many vehicles in one world: the shipped scenes, attaching vehicles, the world engine
+(exact against the one-vehicle engine in free flight), collision events, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjrotor.model.airframe import load_airframe
+from mjrotor.model.geometry import vehicle_parts
+from mjrotor.physics.commands import HeldCommands
+from mjrotor.physics.engine import Simulator
+from mjrotor.physics.state import VehicleState
+from mjrotor.scenarios.flight import fly
+from mjrotor.scenarios.in_world import fly_in_world, formation, to_local, to_world
+from mjrotor.scenarios.registry import hover_omega2
+from mjrotor.util.errors import InputError
+from mjrotor.world.compose import compose
+from mjrotor.world.engine import WorldEngine
+from mjrotor.world.scene import Pose, Spawn, parse_spawn, shipped_scenes
+
+AF = load_airframe("h6")
+HOVER = hover_omega2(AF)
+
+
+def reach_x(af) -> float:
+    """How far the vehicle's geoms reach along body +x from the COG (m), from the airframe's parts."""
+    out = []
+    for p in vehicle_parts(af):
+        if p.kind in ("box", "cylinder"):  # boxes: half extent; cylinders here stand along z: the radius
+            assert p.kind == "box" or abs(p.axis[2]) == 1.0
+            out.append(p.pos[0] + p.size[0])
+        else:  # capsule
+            out.append(p.pos[0] + abs(p.half_length * p.axis[0]) + p.size[0])
+    return max(out)
+
+
+def test_shipped_scenes_load_in_plain_mujoco_with_named_bodies_and_sites():
+    scenes = shipped_scenes()
+    assert {"room", "field"} <= set(scenes)
+    for name, path in scenes.items():
+        m = mujoco.MjModel.from_xml_path(str(path))  # no mjrotor involved
+        bodies = {m.body(i).name for i in range(m.nbody)}
+        sites = {m.site(i).name for i in range(m.nsite)}
+        assert "spawn" in sites, name
+        assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT == 0
+        if name == "room":
+            assert {"wall_north", "wall_south", "wall_east", "wall_west", "landing_pad", "pillar"} <= bodies
+        if name == "field":
+            assert m.nmesh >= 1 and {"tree_1", "gate", "shed", "ramp"} <= bodies
+
+
+def test_free_flight_in_a_scene_is_the_one_vehicle_engine_exactly():
+    """Away from every obstacle, the world's engine flies the same numbers as the one-vehicle
+    engine, closed loop, with the full force model (prefixed names, extra bodies, contacts on)."""
+    alone = fly(AF, "step_xyz", duration=1.0, with_crosscheck=False)
+    inside = fly_in_world("room", [AF], [Pose((0.0, 0.0, 0.0))], "step_xyz", duration=1.0, with_crosscheck=True)
+    assert np.array_equal(inside.trajectory.position, alone.trajectory.position)
+    assert np.array_equal(inside.trajectory.quaternion, alone.trajectory.quaternion)
+    assert np.array_equal(inside.trajectory.omega, alone.trajectory.omega)
+    assert inside.metrics.keys() == alone.metrics.keys()
+    assert np.array_equal(list(inside.metrics.values()), list(alone.metrics.values()), equal_nan=True)
+    assert inside.world.events == []
+    assert inside.crosscheck is not None and inside.crosscheck.max_position_error_m < 1e-7
+
+
+def test_a_turned_spawn_carries_the_scenario_and_its_reference():
+    """Spawned at (1, 0.5, 0) turned 90 deg, step_xyz flies alone's path turned 90 deg and moved
+    to (1, 0.5, 0), with the same metrics (the controller flies in the scenario's frame)."""
+    alone = fly(AF, "step_xyz", duration=1.5, with_crosscheck=False)
+    r = fly_in_world("room", [AF], ["1,0.5,0,90"], "step_xyz", duration=1.5, with_crosscheck=False)
+    p = alone.trajectory.position
+    turned = np.stack([1.0 - p[:, 1], 0.5 + p[:, 0], p[:, 2]], axis=1)  # R_z(90 deg) p + (1, 0.5, 0)
+    assert np.max(np.abs(r.trajectory.position - turned)) < 1e-9
+    assert np.max(np.abs(r.trajectory.euler[:, 2] - (alone.trajectory.euler[:, 2] + math.pi / 2))) < 1e-9
+    assert r.metrics["final_position_error_m"] == pytest.approx(alone.metrics["final_position_error_m"], abs=1e-9)
+    assert r.metrics["overshoot_pct"] == pytest.approx(alone.metrics["overshoot_pct"], abs=1e-6)
+
+
+def test_frames_round_trip():
+    pose = Pose((1.0, -2.0, 0.5), math.radians(37.0))
+    s = VehicleState.at_rest(6, position=(0.3, 0.2, 1.0), euler=(0.1, -0.2, 0.3), velocity=(1.0, 2.0, 3.0))
+    back = to_local(to_world(s, pose), pose)
+    assert back.position == pytest.approx(s.position, abs=1e-12)
+    assert back.quaternion == pytest.approx(s.quaternion, abs=1e-12)
+    assert back.velocity == pytest.approx(s.velocity, abs=1e-12)
+    assert to_world(s, pose).euler[2] == pytest.approx(0.3 + math.radians(37.0), abs=1e-12)
+
+
+def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
+    """h6 flies at 2 m/s along +x at hover thrust toward the room's east wall (its face at
+    x = 4 m): the first sample at which its reach touches the face is the collision's time."""
+    engine = WorldEngine(compose("room", [AF], [Pose()]))
+    x0, v = 2.5, 2.0
+    start = VehicleState.at_rest(6, position=(x0, 0.0, 1.2), velocity=(v, 0.0, 0.0), rotor_omega2=HOVER)
+    engine.run(HeldCommands.constant(HOVER, 1.0), 1.0, start)
+    hit = (4.0 - reach_x(AF) - x0) / v  # the path touches the wall face here
+    events = engine.events
+    assert events, "no collision reported"
+    first = events[0]
+    assert first.kind == "collision"
+    assert first.bodies == ("h6/vehicle", "wall_east")
+    assert hit <= first.time_s < hit + engine.dt + 1e-9
+    assert first.speed_m_s == pytest.approx(v, rel=1e-9)
+    assert first.as_dict()["position_m"][0] == pytest.approx(4.0, abs=2.5e-3)  # on the wall's face
+
+
+def test_two_vehicles_flown_into_each_other_report_a_vehicle_vehicle_collision():
+    engine = WorldEngine(compose(None, [AF, AF], [Pose(), Pose()]))
+    start = VehicleState(
+        np.array([[-1.0, 0.0, 1.2], [1.0, 0.0, 1.2]]), np.array([[1.0, 0, 0, 0]] * 2),
+        np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.zeros((2, 3)), np.tile(HOVER, (2, 1)),
+    )
+    engine.run(HeldCommands.constant(HOVER, 1.0), 1.0, start)
+    hit = (2.0 - 2 * reach_x(AF)) / 2.0  # closing at 2 m/s from 2 m apart
+    first = engine.events[0]
+    assert first.bodies == ("h6_1/vehicle", "h6_2/vehicle")
+    assert first.vehicle == 0
+    assert hit <= first.time_s < hit + engine.dt + 1e-9
+    assert first.speed_m_s == pytest.approx(2.0, rel=1e-4)  # the discs' normal is a hair off x
+
+
+def test_a_formation_each_with_its_own_reference():
+    """Four h6 on a grid around the room's spawn site hold hover_hold each at its own place."""
+    r = fly_in_world("room", [AF] * 4, formation(4, Spawn(site="spawn"), AF), "hover_hold", duration=1.0,
+                     with_crosscheck=False)
+    w = r.world
+    assert w.names == ["h6_1", "h6_2", "h6_3", "h6_4"]
+    spacing = 5.0 * float(np.max(np.linalg.norm(AF.positions[:, :2], axis=1)))
+    ends = np.array([t.position[-1] for t in w.trajectories])
+    expected = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]]) * spacing / 2
+    assert ends[:, :2] == pytest.approx(expected, abs=0.02)
+    assert ends[:, 2] == pytest.approx(0.02 + 1.0, abs=0.02)  # 1 m above the pad's top
+    assert w.events == []
+
+
+@pytest.mark.parametrize(
+    ("call", "needle"),
+    [
+        (lambda: compose("room", [AF], [Spawn(site="spwan")]), "has no site 'spwan' (did you mean 'spawn'?)"),
+        (lambda: compose("room", [], []), "N >= 1"),
+        (lambda: formation(0, Pose(), AF), ">= 1"),
+        (lambda: parse_spawn("1,2"), "x,y,z[,yaw_deg]"),
+        (lambda: compose("nosuchscene", [AF], [Pose()]), "unknown scene 'nosuchscene'"),
+    ],
+)
+def test_bad_input_is_one_clear_line(call, needle):
+    with pytest.raises(InputError) as exc:
+        call()
+    message = str(exc.value)
+    assert needle in message and "\n" not in message
+
+
+def test_a_scene_that_does_not_parse_names_the_file_and_mujocos_message(tmp_path):
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco><worldbody><geom type='box' size='1 1 1'></worldbody></mujoco>")
+    with pytest.raises(InputError) as exc:
+        compose(str(bad), [AF], [Pose()])
+    message = str(exc.value)
+    assert str(bad) in message and "XML" in message and "\n" not in message
+
+
+def test_a_vehicle_spawned_inside_an_obstacle_is_refused():
+    with pytest.raises(InputError) as exc:
+        fly_in_world("room", [AF], ["1.8,1.0,0"], "hover_hold", duration=0.1)  # inside the pillar
+    message = str(exc.value)
+    assert "starts inside 'pillar'" in message and "no room at the spawn pose" in message
+    assert "\n" not in message
+
+
+def test_free_flight_engine_unchanged():
+    """The one-vehicle engine keeps contacts off (its model is the airframe's, with no scene)."""
+    sim = Simulator(AF)
+    assert sim.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
