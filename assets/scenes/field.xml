@@ -37,7 +37,7 @@
       <geom name="shed_walls" type="box" size="1.5 1.2 1.2" pos="0 0 1.2" rgba="0.65 0.55 0.45 1"/>
       <geom name="shed_roof" type="mesh" mesh="roof" pos="0 0 2.4" rgba="0.55 0.2 0.15 1"/>
     </body>
-    <body name="ramp" pos="-7 12 0"><geom type="mesh" mesh="ramp" rgba="0.6 0.6 0.5 1"/></body>
+    <body name="ramp" pos="-7 12 0"><geom name="ramp_surface" type="mesh" mesh="ramp" rgba="0.6 0.6 0.5 1"/></body>
     <site name="spawn" pos="0 0 0" euler="0 0 90" size="0.05"/>
     <site name="gate" pos="0 8 0" euler="0 0 90" size="0.05"/>
   </worldbody>

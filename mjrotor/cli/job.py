@@ -35,6 +35,7 @@ from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightResult, fly
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
+from ..util.jsonable import jsonable
 from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
@@ -56,6 +57,9 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
+    spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
+    vehicles: int = 1  # --vehicles: a formation of N in one world
     command: str = ""  # the command line, for the run document
 
 
@@ -216,10 +220,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
 
+    in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
     with progress_bar("flying", airframe, options) as bar:
-        result = fly(
-            airframe,
-            options.scenario,
+        common = dict(
             duration=options.duration,
             params=params,
             integrator=options.integrator,
@@ -228,8 +231,27 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
             wind=wind,
-            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
+        if in_world:
+            from ..scenarios.in_world import fly_in_world, formation
+            from ..world.scene import default_spawn, parse_spawn
+
+            spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
+            where = f" in scene {options.scene}" if options.scene else ""
+            count = f"{options.vehicles} x " if options.vehicles > 1 else ""
+            result = fly_in_world(
+                options.scene, [airframe] * options.vehicles, formation(options.vehicles, spawn, airframe),
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {count}{airframe.name}{where}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
+        else:
+            result = fly(
+                airframe,
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
     analytic = result.analytic
@@ -242,6 +264,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
+        out = _report(recording)
+        if result.world is not None:
+            out["events"] = jsonable([e.as_dict() for e in result.world.events])
+            out["world"] = jsonable(result.world.describe())
+        return out
+
+    def _report(recording: str | None) -> dict[str, Any]:
         return report(
             airframe=airframe,
             figures=figures,

@@ -42,6 +42,16 @@ def _param(text: str) -> tuple[str, str]:
 
 
 
+def _vehicle_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}")
+    return n
+
+
 def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser:
     from ..model.airframe import INTEGRATORS
     from .job import DEFAULT_OUT
@@ -78,6 +88,15 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
         metavar="KEY=VALUE",
         help="scenario parameter (repeatable); --list shows each scenario's parameters",
     )
+    p.add_argument("--scene", metavar="NAME|FILE.xml",
+                   help="fly inside a scene: a shipped one (room, field) or any MJCF world; contacts on, collisions "
+                   "reported as events (docs/scenes.md)")
+    p.add_argument("--spawn", metavar="X,Y,Z[,YAW_DEG]|SITE",
+                   help="where the scenario's origin goes in the scene: a pose in m and degrees, or a site of the "
+                   "scene (default: the scene's site 'spawn', else the origin); a negative x needs --spawn=-2,0,0")
+    p.add_argument("--vehicles", type=_vehicle_count, default=1, metavar="N",
+                   help="N vehicles in one world, a formation on a grid around the spawn, each with its own controller "
+                   "(default: 1)")
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
@@ -190,6 +209,9 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         seed=args.seed,
         wind=tuple(args.wind),
         params=params,
+        scene=args.scene,
+        spawn=args.spawn,
+        vehicles=args.vehicles,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
     )
 

@@ -184,6 +184,31 @@ def format_metrics(metrics: dict) -> str:
     return ", ".join(parts) or "none"
 
 
+MAX_EVENT_LINES = 5  # collision events listed in a summary (the rest are counted; --json has them all)
+
+
+def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str]:
+    """The summary's lines of a flight in a world: the scene, the vehicles, the collisions."""
+    vehicles = world["vehicles"]
+    names = ", ".join(v["name"] for v in vehicles[:8]) + (" ..." if len(vehicles) > 8 else "")
+    lines = [f"world: scene {world['scene']} ({world['scene_source']}), {len(vehicles)} vehicle"
+             f"{'s' if len(vehicles) != 1 else ''} ({names})"]
+    if len(vehicles) > 1:
+        errs = [v["metrics"].get("final_position_error_m") for v in vehicles]
+        errs = [e for e in errs if isinstance(e, (int, float)) and math.isfinite(e)]
+        if errs:
+            lines.append(f"vehicles: final position error max {max(errs):.3g} m over the {len(vehicles)} vehicles")
+    if not events:
+        lines.append("collisions: none")
+        return lines
+    lines.append(f"collisions: {len(events)}")
+    for e in events[:MAX_EVENT_LINES]:
+        lines.append(f"  t = {e['time_s']:.3f} s: {' hit '.join(e['bodies'])} at {e['speed_m_s']:.3g} m/s")
+    if len(events) > MAX_EVENT_LINES:
+        lines.append(f"  ... and {len(events) - MAX_EVENT_LINES} more (--json lists them all)")
+    return lines
+
+
 def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
     """The short text summary of a run's report (``timings=False``: without the wall-time line,
     as stored in a recording, which must not depend on the machine's speed)."""
@@ -231,6 +256,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
     )
     lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    if rep.get("world"):
+        lines.extend(world_lines(rep["world"], rep.get("events", [])))
     cc = rep["crosscheck"]
     if cc is None:
         lines.append("cross-check: off")
@@ -238,6 +265,9 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         note = ""
         if rep.get("integrator") not in (None, "rk4"):
             note = f" (MuJoCo {rep['integrator']} is first order; the analytic model is RK4, so expect O(dt) here)"
+        contact = (rep.get("world") or {}).get("first_contact_s")
+        if contact is not None:
+            note += f" (until the first contact, at {contact:.3f} s: the analytic model has no contacts)"
         lines.append(
             f"cross-check vs the analytic model: max position error {cc['max_position_error_m']:.2e} m, "
             f"max attitude error {cc['max_attitude_error_rad']:.2e} rad{note}"

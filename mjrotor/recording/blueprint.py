@@ -70,16 +70,18 @@ def make_blueprint(
     arm: float = 0.1,
     controller: bool = False,
     flight_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
+    growing_paths: Sequence[str] = (),
 ) -> rrb.Blueprint:
     """The default blueprint: one view per plot of :func:`.series.flight_plots`. ``arm`` (m, the
     rotors' distance from the COG) places the body-frame camera; ``flight_bounds`` (the corners
-    of the box the flown path fills, m) places the world camera so that the whole flight is in view."""
+    of the box the flown path fills, m) places the world camera so that the whole flight is in view;
+    ``growing_paths`` are more flown paths (other vehicles') shown, like the first, up to the cursor."""
     left = rrb.Vertical(
         rrb.Horizontal(
             rrb.Spatial3DView(
                 origin=E.WORLD,
                 name=VIEW_3D_NAME,
-                overrides={E.PATH: up_to_cursor()},
+                overrides={E.PATH: up_to_cursor(), **{p: up_to_cursor() for p in growing_paths}},
                 **world_eye(flight_bounds, arm),
             ),
             rrb.Spatial3DView(

@@ -18,6 +18,10 @@ PATH = "world/path"  # LineStrips3D over time, one segment [p(k-1), p(k)] per ro
 TARGET_PATH = "world/target_path"  # static Points3D, dotted: the controller's whole reference path (closed loop)
 TARGET = "world/target"  # Points3D over time: where the reference is now (closed loop only)
 WIND_ARROW = "world/wind"  # Arrows3D over time at the vehicle, E-frame: the wind (when not calm)
+SCENE = "world/scene"  # a flight in a scene: static geoms, world/scene/<body>/<geom> (Transform3D + primitive)
+OTHER_VEHICLES = "world/vehicles"  # many vehicles: every one after the first, world/vehicles/<name> (pose over time)
+OTHER_PATHS = "world/paths"  # their flown paths, world/paths/<name>
+COLLISIONS = "world/collisions"  # Points3D: the contact points of the collisions so far
 
 SERIES = "timeseries"
 POSITION = "timeseries/position"  # xi, m (E-frame)

@@ -20,6 +20,7 @@ from ..performance.figures import electrical_power_series
 from ..physics.trajectory import Trajectory
 from ..scenarios.flight import FlightResult
 from .events import Event, failure_events, reference_events
+from .world import WorldRecording
 from .writer import write_recording
 
 
@@ -69,4 +70,14 @@ def record_flight(
         summary_text=summary_text,
         events=scenario_events(result),
         recording_id=recording_id,
+        world=world_recording(result),
     )
+
+
+def world_recording(result: FlightResult) -> WorldRecording | None:
+    """The scene, the other vehicles and the collisions of a flight in a world (None otherwise)."""
+    w = result.world
+    if w is None:
+        return None
+    others = list(zip(w.names[1:], w.airframes[1:], w.trajectories[1:], strict=True))
+    return WorldRecording(w.geometry, others, list(w.events))

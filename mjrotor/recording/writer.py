@@ -29,6 +29,7 @@ from .entities import EVENTS, TIMELINE
 from .events import Event, flight_events, tracking_events, wind_events
 from .scene import arm_length, log_scene
 from .series import flight_plots, send_plots
+from .world import WorldRecording, collision_log_events, log_world_recording, other_path_entities
 
 APP_ID = "mjrotor"
 RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed: ids are reproducible
@@ -64,6 +65,7 @@ def write_recording(
     summary_text: str | None = None,
     events: Iterable[Event] = (),
     recording_id: str | None = None,
+    world: WorldRecording | None = None,
 ) -> Path:
     """Write the flight to ``path`` (an ``.rrd``) and return it.
 
@@ -73,6 +75,8 @@ def write_recording(
     ``controller_text`` its description (closed-loop flights); ``events`` are added to those
     derived from the trajectory (e.g. :func:`.events.reference_events`, :func:`.events.failure_events`).
     A trajectory with a non-zero ``wind`` (T, 3) gets a wind series and an arrow at the vehicle.
+    ``world`` adds a scene's geometry, the other vehicles of the world and the collisions
+    (:mod:`.world`).
     """
     path = Path(path)
     if traj.n_samples == 0:
@@ -88,12 +92,17 @@ def write_recording(
     main, tabs = flight_plots(
         airframe, traj, analytic=analytic, electrical_power=electrical_power, target_position=target_position
     )
+    lo, hi = traj.position.min(axis=0), traj.position.max(axis=0)
+    extra = world.bounds() if world is not None else None
+    if extra is not None:
+        lo, hi = np.minimum(lo, extra[0]), np.maximum(hi, extra[1])
     blueprint = make_blueprint(
         main,
         tabs,
         arm=arm_length(airframe),
         controller=bool(controller_text),
-        flight_bounds=(tuple(traj.position.min(axis=0).tolist()), tuple(traj.position.max(axis=0).tolist())),
+        flight_bounds=(tuple(lo.tolist()), tuple(hi.tolist())),
+        growing_paths=other_path_entities(world) if world is not None else (),
     )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
@@ -102,6 +111,9 @@ def write_recording(
             rec.save(tmp, default_blueprint=blueprint)
             log_documents(rec, airframe, run_info, summary_text, controller_text)
             log_scene(rec, airframe, traj, target_position)
+            if world is not None:
+                log_world_recording(rec, world)
+                events = [*events, *collision_log_events(world.collisions)]
             send_plots(rec, traj.time, [*main, *tabs])
             derived = [*flight_events(airframe, traj), *wind_events(traj)]
             if target_position is not None:

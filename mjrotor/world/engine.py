@@ -175,7 +175,7 @@ class WorldEngine(MujocoEngine):
             x, y, z = (float(c) for c in full[self._gather[worst.vehicle]][1:4])
             raise InputError(
                 f"scene {self.world.scene_source}: {v.name} starts inside {worst.bodies[1]!r} "
-                f"({worst.bodies[0]} {worst.depth_m * 100:.3g} cm deep at ({x:.3g}, {y:.3g}, {z:.3g}) m): "
+                f"({worst.depth_m * 100:.3g} cm deep, the vehicle at ({x:.3g}, {y:.3g}, {z:.3g}) m): "
                 "no room at the spawn pose; move the spawn (--spawn) or start the scenario higher"
             )
 

@@ -181,3 +181,14 @@ def grid_offsets(n: int, spacing: float) -> np.ndarray:
     out = np.array([(i % cols, i // cols) for i in range(n)], dtype=float) * spacing
     out -= np.array([(cols - 1) * spacing / 2, (rows - 1) * spacing / 2])
     return out
+
+
+DEFAULT_SPAWN_SITE = "spawn"
+
+
+def default_spawn(scene: str | os.PathLike | None) -> Spawn:
+    """Where vehicles go when no spawn is given: the scene's site ``spawn`` if it has one, else the origin."""
+    if scene is None:
+        return Spawn(pose=Pose())
+    spec, _ = load_scene(scene)
+    return Spawn(site=DEFAULT_SPAWN_SITE) if DEFAULT_SPAWN_SITE in site_names(spec) else Spawn(pose=Pose())

@@ -1,0 +1,89 @@
+"""``mjrotor run --scene/--spawn/--vehicles``: the JSON events, the recording of a world, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mjrotor.cli.run import main
+from mjrotor.recording.reader import read_recording
+
+
+def run_json(capsys, *argv: str) -> dict:
+    assert main([*argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_json_lists_the_collision_with_the_wall(capsys):
+    """step_xyz spawned 0.5 m from the room's east wall steps 1 m toward it: the JSON names the
+    vehicle and the wall, and the cross-check stops at the first contact."""
+    data = run_json(capsys, "h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz",
+                    "--duration", "1.2", "--no-record")
+    events = data["events"]
+    assert events and {"time_s", "kind", "bodies", "speed_m_s"} <= set(events[0])
+    first = events[0]
+    assert first["kind"] == "collision" and first["bodies"] == ["h6/vehicle", "wall_east"]
+    assert 0.3 < first["time_s"] < 1.2 and first["speed_m_s"] > 0.1
+    world = data["world"]
+    assert world["scene"] == "room" and world["first_contact_s"] <= first["time_s"]
+    assert data["crosscheck"]["max_position_error_m"] < 1e-6  # compared until the contact only
+
+
+def test_a_formation_is_recorded_with_the_scene_and_every_vehicle(capsys, tmp_path):
+    data = run_json(capsys, "h6", "--scene", "field", "--vehicles", "3", "--scenario", "hover_hold",
+                    "--duration", "0.5", "--no-crosscheck", "--out", str(tmp_path), "--name", "f")
+    assert [v["name"] for v in data["world"]["vehicles"]] == ["h6_1", "h6_2", "h6_3"]
+    assert data["events"] == []
+    rec = read_recording(tmp_path / "f.rrd")
+    scene = {e for e in rec.entities if e.startswith("/world/scene/")}
+    kinds = {name.split(":")[0] for e in scene for name in rec.static[e]}
+    assert {"Boxes3D", "Cylinders3D", "Ellipsoids3D", "Mesh3D", "Transform3D"} <= kinds
+    assert rec.static["/world/scene/ramp/ramp_surface"]["Mesh3D:vertex_positions"]  # the mesh ramp, drawn
+    assert "/world/scene/world/ground" in scene  # the plane
+    n = rec.n_rows("/world/vehicle")
+    for name in ("h6_2", "h6_3"):
+        assert rec.n_rows(f"/world/vehicles/{name}") == n
+        assert f"/world/vehicles/{name}/mesh" in rec.entities
+        t, xyz = rec.column(f"/world/vehicles/{name}", "Transform3D:translation")
+        final = data["world"]["vehicles"][int(name[-1]) - 1]["final_position_m"]
+        assert np.asarray(xyz[-1]).ravel() == pytest.approx(final, abs=1e-5)  # float32 in the file
+
+
+def test_a_recorded_collision_is_an_event_and_a_point(capsys, tmp_path):
+    data = run_json(capsys, "h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz",
+                    "--duration", "1.2", "--no-crosscheck", "--out", str(tmp_path), "--name", "w")
+    rec = read_recording(tmp_path / "w.rrd")
+    _, texts = rec.column("/events", "TextLog:text")
+    hits = [t for row in texts for t in row if t.startswith("collision:")]
+    assert hits and "h6/vehicle hit wall_east" in hits[0]
+    t, points = rec.column("/world/collisions", "Points3D:positions")
+    assert t[0] == pytest.approx(data["events"][0]["time_s"], abs=1e-9)
+    assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["position_m"], abs=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--scene", "room", "--spawn", "spwan"], "has no site 'spwan' (did you mean 'spawn'?)"),
+        (["--scene", "room", "--spawn", "1.8,1,0"], "starts inside 'pillar'"),
+        (["--scene", "rom"], "unknown scene 'rom' (did you mean 'room'?)"),
+        (["--vehicles", "0"], "--vehicles takes a whole number >= 1"),
+        (["--scene", "room", "--spawn", "1,2"], "x,y,z[,yaw_deg]"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    assert main(["h6", "--scenario", "hover_hold", "--duration", "0.1", "--no-record", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert needle in err[-1] and err[-1].startswith(("error:", "mjrotor", "python -m", "usage"))
+    assert not any("Traceback" in line for line in err)
+
+
+def test_a_scene_that_does_not_parse_exits_2_naming_the_file(capsys, tmp_path):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body name='a'></worldbody></mujoco>")
+    assert main(["h6", "--scene", str(bad), "--no-record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len([line for line in err if line.startswith("error:")]) == 1
+    assert str(bad) in err[-1] and "MuJoCo cannot load it" in err[-1]
