@@ -43,3 +43,18 @@ def bounded_number(what: str, low: float, high: float) -> Callable[[str], float]
         return value
 
     return parse
+
+
+def positive_int(flag: str) -> Callable[[str], int]:
+    """A whole number >= 1; the message names the flag."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip())
+        except ValueError:
+            value = 0
+        if value < 1 or value > 10**12:
+            raise argparse.ArgumentTypeError(f"{flag} must be a whole number >= 1, got {text!r}")
+        return value
+
+    return parse

@@ -15,6 +15,7 @@ import json
 import os
 import random
 import shlex
+import shutil
 import sys
 import tempfile
 import time
@@ -32,7 +33,7 @@ from ..physics.forcemodel import feels_the_air
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
-from ..scenarios.flight import FlightResult, fly
+from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
 from ..util.progress import progress_bar as _bar
@@ -57,6 +58,8 @@ class RunOptions:
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
     command: str = ""  # the command line, for the run document
+    record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
+    crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
 
 
 def _stderr(message: str) -> None:
@@ -75,6 +78,17 @@ def check_writable_dir(out: Path) -> Path:
     except OSError as exc:
         raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
     return out
+
+
+def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
+    """InputError, with the numbers, when the recording would not fit on the disk of ``folder``."""
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise InputError(
+            f"--out {folder}: the recording of {fp.kept_samples:,} samples needs about {need / 1024**2:,.0f} MiB, "
+            f"the disk has {free / 1024**2:,.0f} MiB free; free some space, keep fewer samples (--record-every) "
+            "or give --no-record"
+        )
 
 
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
@@ -178,6 +192,7 @@ def _versions() -> dict[str, str]:
     return out
 
 
+CROSSCHECK_SECONDS = 120.0  # a longer flight is cross-checked over its first 120 s (unless asked otherwise)
 LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
 
 
@@ -207,6 +222,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     if options.record:
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
+    flight_s = options.duration or get_scenario(options.scenario).duration
+    dt = options.timestep or airframe.simulation.timestep
+    fp = plan(get_scenario(options.scenario), airframe.n_rotors, flight_s, dt, options.record_every,
+              analytic=options.crosscheck and options.record)
+    if out_path is not None:
+        check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
     if wind is not None and not feels_the_air(airframe):
@@ -215,6 +236,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             " the wind does not act on it (h6_aero has them)"
         )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
+    cc_seconds = options.crosscheck_seconds
+    if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
+        cc_seconds = CROSSCHECK_SECONDS
 
     with progress_bar("flying", airframe, options) as bar:
         result = fly(
@@ -228,6 +252,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
             wind=wind,
+            record_every=options.record_every,
+            crosscheck_seconds=cc_seconds,
             on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
     traj = result.trajectory
@@ -239,10 +265,17 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         timings["crosscheck"] = result.crosscheck_wall_time_s
 
     figures = airframe_figures(airframe)
+    notes: list[str] = []
+    every = int(traj.meta.get("record_every", 1))
+    if every > 1:
+        notes.append(f"kept every {every}th of {traj.meta['n_steps']:,} steps ({traj.n_samples:,} samples; "
+                     "the metrics are over every step)")
+    if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
+        notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
-        return report(
+        data = report(
             airframe=airframe,
             figures=figures,
             scenario=result.scenario.name,
@@ -254,6 +287,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             timings=dict(timings),
             run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
         )
+        data["notes"] = [*data["notes"], *notes]
+        return data
 
     if out_path is not None:
         from ..recording import record_flight, recording_id_for  # rerun is imported only when recording

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..util.errors import InputError, MjrotorError
-from .args import positive_seconds
+from .args import positive_int, positive_seconds
 from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
 if TYPE_CHECKING:
@@ -60,6 +60,11 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
     p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")
     p.add_argument("--no-crosscheck", action="store_true", help="skip the analytic-model cross-check")
+    p.add_argument("--crosscheck-seconds", type=positive_seconds("--crosscheck-seconds"), metavar="S",
+                   help="cross-check the first S s of flight (default: all of it, up to 120 s)")
+    p.add_argument("--record-every", type=positive_int("--record-every"), metavar="K",
+                   help="keep every K-th physics step (default: every step up to 100,000 steps, then the "
+                   "fewest that keep 100,000 samples; the metrics are over every step either way)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--seed", type=int, default=0, help="seed of every random generator (default: 0)")
     p.add_argument(
@@ -191,6 +196,8 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         wind=tuple(args.wind),
         params=params,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
+        record_every=args.record_every,
+        crosscheck_seconds=args.crosscheck_seconds,
     )
 
 

@@ -12,7 +12,11 @@ SETTLING_BAND = 0.02  # of the step size
 
 def tilt_deg(traj: Trajectory) -> np.ndarray:
     """Angle between the body z axis and the vertical, degrees, per sample."""
-    q = traj.quaternion
+    return tilt_of(traj.quaternion)
+
+
+def tilt_of(q: np.ndarray) -> np.ndarray:
+    """Angle between the body z axis and the vertical, degrees, of quaternions (..., 4) w x y z."""
     r22 = 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
     return np.degrees(np.arccos(np.clip(r22, -1.0, 1.0)))
 

@@ -25,11 +25,23 @@ class Bounds:
     rate_rad_s: float = 1.0e4
 
 
+MAX_STEPS = 100_000_000  # physics steps one run may take (27.8 h of flight at 1 kHz; days of wall time)
+
+
 def steps_for(duration: float, dt: float) -> int:
-    """The number of physics steps of ``duration`` seconds (a positive whole number)."""
+    """The number of physics steps of ``duration`` seconds (a positive whole number, at most
+    :data:`MAX_STEPS`: a longer run is refused before anything is allocated)."""
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration!r}")
-    n = int(round(duration / dt))
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError(f"timestep must be a positive number of seconds, got {dt!r}")
+    steps = duration / dt
+    if not steps < MAX_STEPS + 0.5:
+        raise InputError(
+            f"a flight of {duration:g} s at a timestep of {dt:g} s is {steps:.3g} physics steps, more than the "
+            f"{MAX_STEPS:.0e} one run may take; shorten the duration or lengthen the timestep"
+        )
+    n = int(round(steps))
     if n < 1:
         raise InputError(f"duration {duration} s is shorter than one step ({dt} s)")
     return n

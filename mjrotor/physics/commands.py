@@ -23,9 +23,10 @@ class HeldCommands:
     omega2: np.ndarray
     period: float
 
-    def per_step(self, n_steps: int, dt: float) -> np.ndarray:
-        """The command of each physics step, (n_steps, N); the last row holds past the end."""
-        starts = np.arange(n_steps) * dt
+    def per_step(self, n_steps: int, dt: float, start: int = 0) -> np.ndarray:
+        """The command of each physics step ``start`` .. ``n_steps - 1``, (n_steps - start, N); the last
+        row holds past the end (a chunk of a run costs its own length, not the run's)."""
+        starts = np.arange(start, n_steps) * dt
         rows = np.minimum(np.floor(starts / self.period + 1e-9).astype(int), len(self.omega2) - 1)
         return np.asarray(self.omega2, dtype=float)[rows]
 

@@ -380,9 +380,7 @@ class MujocoEngine:
         self.set_state(initial or VehicleState.at_rest(N))
         t0 = float(self._state[0, self.layout.time])
         winds = self._winds(wind)
-        dist = None
-        if disturbance is not None and not disturbance.is_zero:
-            dist = disturbance.sample(t0 + np.arange(n_steps) * self.dt)
+        dist_of = None if disturbance is None or disturbance.is_zero else disturbance
         policy, per_step, tick = None, None, CHUNK_STEPS
         if isinstance(commands, HeldCommands):
             held = commands
@@ -403,7 +401,7 @@ class MujocoEngine:
         self._pending = []
         self._pending_steps = 0
         self._checked = self._state.copy()
-        keep = _Recorder(every, n_steps, self._state, dist)
+        keep = _Recorder(every, n_steps, self._state)
         step = 0
         while step < n_steps:
             k = min(tick, n_steps - step)
@@ -411,7 +409,7 @@ class MujocoEngine:
                 cmd = self._policy_command(policy)
                 ctrl = np.broadcast_to(cmd[:, None, :], (B, k, N))
             elif held is not None:
-                rows = held.per_step(step + k, self.dt)[step:]
+                rows = held.per_step(step + k, self.dt, start=step)
                 if rows.shape[1] != N:
                     raise InputError(f"commands have {rows.shape[1]} columns, the airframe has {N} rotors")
                 ctrl = self.clamp(np.broadcast_to(rows[None], (B, k, N)), self.omega2_max[:, None, :])
@@ -428,15 +426,16 @@ class MujocoEngine:
                 ud = np.empty((B, k, fm.userdata_size(1)))
                 ud[:, :, fm.USERDATA_T0] = t0 + (step + np.arange(k)) * self.dt
                 ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
-            qf = None if dist is None else np.ascontiguousarray(np.broadcast_to(dist[step : step + k], (B, k, 6)))
+            dist = None if dist_of is None else dist_of.sample(t0 + np.arange(step, step + k) * self.dt)
+            qf = None if dist is None else np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
             states = self._advance(ctrl, ud, qf)
             self._pending.append(states)
             self._pending_steps += k
             if self._pending_steps >= CHECK_EVERY or step + k == n_steps or self._warning_vehicle is not None:
                 self._check_pending()
             omega2 = self.rotor_omega2(states, ctrl)
-            keep.add(step, states, ctrl, stage_wind)
-            chunk = Chunk(step, states, ctrl, None if dist is None else dist[step : step + k], stage_wind, self.layout)
+            keep.add(step, states, ctrl, stage_wind, dist)
+            chunk = Chunk(step, states, ctrl, dist, stage_wind, self.layout)
             for obs in observers:
                 obs.on_chunk(chunk)
             self._state = states[:, -1].copy()
@@ -527,24 +526,31 @@ class MujocoEngine:
 
 class _Recorder:
     """The samples a run keeps: the states after every ``every``-th step (with the first and the
-    last), and the command, disturbance and wind of the step that starts at each sample."""
+    last), and the command, disturbance and wind of the step that starts at each sample. Only
+    these are kept: memory grows with the kept samples, not with the steps flown."""
 
-    def __init__(self, every: int, n_steps: int, first: np.ndarray, dist: np.ndarray | None) -> None:
-        self.every, self.n_steps, self.dist = every, n_steps, dist
+    def __init__(self, every: int, n_steps: int, first: np.ndarray) -> None:
+        self.every, self.n_steps = every, n_steps
         self.rows: list[np.ndarray] = [first[:, None, :].copy()]  # (B, 1, size)
         self.steps: list[int] = [0]  # the step index of each kept sample
         self.cmd: list[np.ndarray] = []  # (B, m, N) commands of the steps starting at kept samples
         self.wind: list[np.ndarray] = []  # (B, m, 3)
+        self.dist: list[np.ndarray] = []  # (m, 6) disturbances of the steps starting at kept samples
         self._last_cmd: np.ndarray | None = None
         self._last_wind: np.ndarray | None = None
+        self._last_dist: np.ndarray | None = None
 
-    def add(self, start: int, states: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None) -> None:
+    def add(self, start: int, states: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None,
+            dist: np.ndarray | None = None) -> None:
         k = states.shape[1]
         steps = start + np.arange(k)  # the steps of this chunk start at these samples
         starting = np.flatnonzero(steps % self.every == 0)
         self.cmd.append(ctrl[:, starting])
         if wind is not None:
             self.wind.append(wind[:, starting, 0])
+        if dist is not None:
+            self.dist.append(dist[starting])
+            self._last_dist = dist[-1:]
         ends = steps + 1  # the states of this chunk are those after these steps
         kept = np.flatnonzero((ends % self.every == 0) | (ends == self.n_steps))
         if kept.size:
@@ -562,11 +568,11 @@ class _Recorder:
         assert self._last_cmd is not None
         cmd = np.concatenate([*self.cmd, self._last_cmd], axis=1)[:, :T]  # the last sample repeats the last
         omega2 = engine.rotor_omega2(rows, cmd)
-        steps = np.asarray(self.steps)
-        if self.dist is None:
+        if not self.dist:
             dist = np.zeros((B, T, 6))
         else:
-            dist = np.broadcast_to(self.dist[np.minimum(steps, self.n_steps - 1)][None], (B, T, 6))
+            assert self._last_dist is not None
+            dist = np.broadcast_to(np.concatenate([*self.dist, self._last_dist], axis=0)[:T][None], (B, T, 6))
         wind = None
         if self.wind:
             assert self._last_wind is not None

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..control.allocator import Allocator
 from ..control.failure import RotorFailure
-from ..control.metrics import step_response, tilt_deg, tracking
+from ..control.metrics import step_response, tilt_deg, tilt_of, tracking
 from ..control.position_cascade import CascadeController
 from ..control.reference import Chain, FigureEight, Hold, Reference, Steps, Waypoint, Waypoints, end_point
 from ..control.refspec import load_reference, setpoint_from_text, waypoints_from_text
@@ -30,6 +30,7 @@ from ..model.airframe import Airframe
 from ..physics.disturbance import Disturbance
 from ..physics.trajectory import Trajectory
 from ..util.errors import InputError
+from .everystep import Reduction, Samples
 from .registry import Scenario, ScenarioSetup, hover_start, register
 
 
@@ -75,6 +76,26 @@ def _hover_hold(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 
 def _tracking_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
     return {**tracking(traj, setup.info["reference"]), **_common(traj)}
+
+
+def _tracking_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    """:func:`_tracking_metrics`' reductions, over every step of a thinned flight."""
+    ref = setup.info["reference"]
+
+    def error(s: Samples) -> np.ndarray:
+        pos_ref, _ = ref.sample(s.time)
+        return np.linalg.norm(s.position - pos_ref, axis=1)
+
+    return {
+        "max_position_error_m": ("max", error),
+        "rmse_position_m": ("rms", error),
+        "max_tilt_deg": ("max", lambda s: tilt_of(s.quaternion)),
+    }
+
+
+def _figure8_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    speed: Reduction = ("max", lambda s: np.linalg.norm(s.velocity, axis=1))
+    return {**_tracking_every_step(af, setup, p), "max_speed_m_s": speed}
 
 
 # -- steps ---------------------------------------------------------------------------------------
@@ -199,7 +220,7 @@ register(Scenario(
     "hover_hold", "closed loop: hold a hover under a 1 N, 0.5 s (1 - cos) gust", 2.5, _hover_hold,
     {**BASE, "gust_force": 1.0, "gust_heading_deg": 0.0, "gust_start": 0.5, "gust_duration": 0.5,
      "gust_profile": "gust"},
-    _tracking_metrics, closed_loop=True,
+    _tracking_metrics, closed_loop=True, every_step=_tracking_every_step,
 ))
 register(Scenario(
     "step_xyz", "closed loop: setpoint step of (dx, dy, dz) = (1, 1, 1) m", 3.0, _step_xyz,
@@ -212,6 +233,7 @@ register(Scenario(
 register(Scenario(
     "figure8", "closed loop: figure-eight tracking", 8.0, _figure8,
     {**BASE, "size": 1.0, "period": 5.0, "laps": 1.0, "ramp": 2.0}, _figure8_metrics, closed_loop=True,
+    every_step=_figure8_every_step,
 ))
 register(Scenario(
     "motor_failure", "closed loop: a rotor fails (default the highest-numbered) at fail_time", 5.0, _motor_failure,
@@ -221,10 +243,10 @@ register(Scenario(
     "mission", "closed loop: take-off, figure-eight, descent to landing-height hover", 14.0, _mission,
     {**BASE, "height": 1.5, "land_height": 0.3, "climb_time": 2.5, "size": 1.0, "period": 5.0, "laps": 1.0,
      "ramp": 2.0},
-    _tracking_metrics, closed_loop=True,
+    _tracking_metrics, closed_loop=True, every_step=_tracking_every_step,
 ))
 register(Scenario(
     "track", "closed loop: a reference from reference=FILE.yaml, waypoints='x,y,z;...' or setpoint='x,y,z'", 10.0,
     _track, {**BASE, "reference": "", "waypoints": "", "setpoint": "", "speed": 1.0, "hold": 0.0},
-    _tracking_metrics, closed_loop=True,
+    _tracking_metrics, closed_loop=True, every_step=_tracking_every_step,
 ))

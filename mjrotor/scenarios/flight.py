@@ -13,11 +13,14 @@ from dataclasses import dataclass, field
 
 from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
+from ..physics.checks import steps_for
 from ..physics.commands import HeldCommands
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..util.errors import InputError
+from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 
@@ -36,6 +39,95 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+
+
+FULL_RATE_STEPS = 100_000  # a flight up to this many steps keeps every step; a longer one every k-th (see plan)
+RUN_MEMORY_LIMIT = 2 * 1024**3  # bytes the kept samples of one run may take (MJROTOR_MAX_RUN_MEMORY overrides)
+
+
+def sample_bytes(n_rotors: int, analytic: bool = False) -> int:
+    """Memory one kept sample of a run takes, an upper estimate: the trajectory's arrays
+    (35 + 2N columns), the engine's state rows and commands while flying (about 20 + 2N) and
+    the copies made when they are joined; with the analytic model's samples (the recording's
+    cross-check) about twice that."""
+    return 3 * 8 * (55 + 4 * n_rotors) * (2 if analytic else 1)
+
+
+def recording_bytes(n_rotors: int) -> int:
+    """Disk one kept sample takes in a ``.rrd`` recording, an upper estimate (measured: 519 B for six
+    rotors without the cross-check, ``mjrotor run h6 --duration 8`` less ``--duration 2``)."""
+    return 8 * (60 + 6 * n_rotors)
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    """What a flight will take, worked out before anything is flown."""
+
+    n_steps: int
+    record_every: int
+    kept_samples: int
+    memory_bytes: int  # the kept samples' estimate (sample_bytes)
+
+    @property
+    def thinned(self) -> bool:
+        return self.record_every > 1
+
+
+def _memory_limit() -> int:
+    import os
+
+    text = os.environ.get("MJROTOR_MAX_RUN_MEMORY")
+    limit = RUN_MEMORY_LIMIT
+    if text:
+        try:
+            limit = int(float(text))
+        except ValueError:
+            raise InputError(f"MJROTOR_MAX_RUN_MEMORY={text!r}: expected a number of bytes") from None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    limit = min(limit, int(line.split()[1]) * 1024 * 8 // 10)
+    except (OSError, ValueError, IndexError):
+        pass
+    return limit
+
+
+def _gib(n: float) -> str:
+    return f"{n / 1024**3:.3g} GiB" if n >= 1024**3 else f"{n / 1024**2:.3g} MiB"
+
+
+def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: int | None = None,
+         analytic: bool = False) -> FlightPlan:
+    """The steps of a flight, the samples it keeps and their memory; InputError (with the numbers)
+    for a flight beyond the limits, before anything is built or flown.
+
+    ``record_every`` None picks it: every step up to :data:`FULL_RATE_STEPS` steps, beyond that the
+    fewest samples that keep at most that many (``ceil(n_steps / FULL_RATE_STEPS)``), for a scenario
+    whose metrics are exact from a thinned flight (``Scenario.every_step``); one that needs every
+    step keeps every step."""
+    n_steps = steps_for(duration, dt)
+    if record_every is None:
+        thin = sc.every_step is not None and n_steps > FULL_RATE_STEPS
+        every = -(-n_steps // FULL_RATE_STEPS) if thin else 1
+    else:
+        every = record_every
+        if not (isinstance(every, int) and not isinstance(every, bool) and every >= 1):
+            raise InputError(f"record_every must be a whole number >= 1, got {record_every!r}")
+        if every > 1 and sc.every_step is None:
+            raise InputError(f"scenario {sc.name!r} computes its metrics from every step: record_every must be 1, "
+                             f"got {every}")
+    kept = n_steps // every + 2
+    memory = kept * sample_bytes(n_rotors, analytic)
+    limit = _memory_limit()
+    if memory > limit:
+        raise InputError(
+            f"a flight of {duration:g} s at a timestep of {dt:g} s is {n_steps:,} steps; keeping {kept:,} samples "
+            f"(every {every} step{'s' if every > 1 else ''}) takes about {_gib(memory)}, more than the "
+            f"{_gib(limit)} a run may use (MJROTOR_MAX_RUN_MEMORY); "
+            + ("shorten the duration" if sc.every_step is None else "keep fewer samples (--record-every)")
+        )
+    return FlightPlan(n_steps, every, kept, memory)
 
 
 class _Timed:
@@ -62,7 +154,7 @@ def fly(
     simulator: Simulator | None = None,
     progress=None,
     wind: Wind | None = None,
-    record_every: int = 1,
+    record_every: int | None = None,
     crosscheck_seconds: float | None = None,
     keep_analytic: bool = False,
     battery: bool = True,
@@ -83,6 +175,8 @@ def fly(
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
+    fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
+    every = fp.record_every
     setup = sc.build(airframe, p, dur)
     if on_start is not None:
         on_start()
@@ -96,19 +190,28 @@ def fly(
     observers = []
     if with_crosscheck:
         check = StreamingCrossCheck(
-            sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
+            sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
         observers.append(_Timed(check))
+    exact = None
+    if fp.thinned and sc.metrics is not None:
+        assert sc.every_step is not None
+        metric_fn = sc.metrics
+        exact = EveryStepMetrics(sc.every_step(airframe, setup, p), lambda t: metric_fn(airframe, t, setup, p))
     t0 = time.perf_counter()
     traj = sim.run(
-        commands, dur, setup.initial, setup.disturbance, record_every=record_every,
-        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
+        commands, dur, setup.initial, setup.disturbance, record_every=every,
+        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+        observers=observers if exact is None else [*observers, exact],
     )
     sim_time = time.perf_counter() - t0
     cc_time = observers[0].seconds if observers else 0.0
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
-    metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
+    if exact is not None:
+        metrics = exact.result(traj)
+    else:
+        metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
         air, pack,

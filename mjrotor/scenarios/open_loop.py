@@ -25,6 +25,7 @@ from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
+from .everystep import Reduction
 from .registry import Scenario, ScenarioSetup, hover_omega2, hover_start, register
 
 COMMAND_PERIOD = 0.002  # s: open-loop profiles are sampled at 500 Hz
@@ -62,6 +63,11 @@ def _sample_at(traj: Trajectory, t: float) -> int:
     return int(np.argmin(np.abs(traj.time - t)))
 
 
+def _endpoints(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    """No reductions: the metrics use only the first and the last samples (always kept)."""
+    return {}
+
+
 # ---------------------------------------------------------------------------------------------
 # open-loop scenarios
 
@@ -73,6 +79,11 @@ def _hover(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 def _hover_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
     drift = np.linalg.norm(traj.position - traj.position[0], axis=1)
     return {"max_drift_m": float(drift.max()), "hover_omega_rad_s": float(np.sqrt(hover_omega2(af)).mean())}
+
+
+def _hover_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    p0 = np.asarray(setup.initial.position, dtype=float)
+    return {"max_drift_m": ("max", lambda s: np.linalg.norm(s.position - p0, axis=1))}
 
 
 def _climb(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
@@ -189,6 +200,11 @@ def _gust_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict)
     }
 
 
+def _gust_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    p0 = np.asarray(setup.initial.position, dtype=float)
+    return {"max_horizontal_displacement_m": ("max", lambda s: np.linalg.norm(s.position[:, :2] - p0[:2], axis=1))}
+
+
 def _demo(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     hover = hover_omega2(af)
     climb = af.omega_max**2
@@ -221,10 +237,19 @@ def _demo_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict)
     }
 
 
-register(Scenario("hover", "exact hover allocation, held", 10.0, _hover, {"height": 1.0}, _hover_metrics))
+def _demo_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
+    return {
+        "max_height_m": ("max", lambda s: s.position[:, 2]),
+        "max_tilt_deg": ("max", lambda s: np.degrees(np.max(np.abs(s.euler[:, :2]), axis=1))),
+    }
+
+
+register(Scenario("hover", "exact hover allocation, held", 10.0, _hover, {"height": 1.0}, _hover_metrics,
+                  every_step=_hover_every_step))
 register(
     Scenario(
-        "climb_max", "every rotor at w_max from hover (paper Fig. 7)", 1.0, _climb, {"height": 1.0}, _climb_metrics
+        "climb_max", "every rotor at w_max from hover (paper Fig. 7)", 1.0, _climb, {"height": 1.0}, _climb_metrics,
+        every_step=_endpoints,
     )
 )
 for _axis, _name in enumerate(("roll", "pitch", "yaw")):
@@ -247,6 +272,7 @@ register(
         _spin_up,
         {"height": 1.0, "fraction": 0.5},
         _spin_metrics,
+        every_step=_endpoints,
     )
 )
 register(
@@ -257,6 +283,7 @@ register(
         _gust,
         {"height": 1.0, "force_x": 1.0, "force_y": 0.0, "start": 0.5, "gust_duration": 0.5},
         _gust_metrics,
+        every_step=_gust_every_step,
     )
 )
 register(
@@ -267,5 +294,6 @@ register(
         _demo,
         {"height": 1.0, "fraction": 0.15, "doublet": 0.08, "climb_duration": 0.4},
         _demo_metrics,
+        every_step=_demo_every_step,
     )
 )

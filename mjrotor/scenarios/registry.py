@@ -24,6 +24,7 @@ from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..util.errors import InputError
 from ..util.suggest import suggest
+from .everystep import Reduction
 
 
 @dataclass
@@ -44,6 +45,9 @@ class Scenario:
     defaults: dict = field(default_factory=dict)
     metrics: Callable[[Airframe, Trajectory, ScenarioSetup, dict], dict] | None = None
     closed_loop: bool = False
+    # the metrics that reduce over samples, as every-step reductions (see .everystep); {}: the metrics use
+    # only the first and last samples; None: the metrics need every step kept (no thinned recording)
+    every_step: Callable[[Airframe, ScenarioSetup, dict], dict[str, Reduction]] | None = None
 
     def params(self, overrides: dict | None = None) -> dict:
         params = dict(self.defaults)
