@@ -267,15 +267,26 @@ def test_rotor_limit_refuses_quickly():
     )
 
 
+def _best_load_and_mjcf(text: str, repeat: int) -> tuple[float, int, int]:
+    best, n, generals = float("inf"), 0, 0
+    for _ in range(repeat):
+        t0 = time.process_time()  # CPU time: waiting for a core on a loaded machine does not count
+        af = parse_airframe_text(text, source="big.yaml")
+        xml = to_mjcf(af)
+        best = min(best, time.process_time() - t0)
+        n, generals = af.n_rotors, xml.count("<general ")
+    return best, n, generals
+
+
 def test_ten_thousand_rotors_load_and_write_mjcf_in_linear_time(monkeypatch):
+    """Linear, not a wall-clock figure: 10x the rotors costs well under 100x the time (what a quadratic
+    step gave: 128 s to load 10,000 rotors), both measured here in CPU time, best of a few, so a loaded
+    machine slows neither. The absolute figure (10,000 rotors in under 5 s) is scripts/bench_rotors.py's."""
     monkeypatch.setenv("MJROTOR_MAX_ROTORS", "10000")
-    text = _many_rotors(10_000)
-    t0 = time.perf_counter()
-    af = parse_airframe_text(text, source="big.yaml")
-    xml = to_mjcf(af)
-    elapsed = time.perf_counter() - t0
-    assert af.n_rotors == 10_000 and xml.count("<general ") == 10_000
-    assert elapsed < 5.0, elapsed
+    small, n_small, g_small = _best_load_and_mjcf(_many_rotors(1_000), repeat=3)
+    large, n_large, g_large = _best_load_and_mjcf(_many_rotors(10_000), repeat=2)
+    assert (n_small, g_small, n_large, g_large) == (1_000, 1_000, 10_000, 10_000)
+    assert large / small < 30.0, (small, large)  # linear: ~10x; quadratic: ~100x
 
 
 def test_rotors_at_the_same_place_found_among_many(monkeypatch):
