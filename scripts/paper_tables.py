@@ -30,6 +30,7 @@ from mjrotor.performance.design import analyze, with_coax, with_propeller  # noq
 from mjrotor.propulsion.coax import COAX_MODELS  # noqa: E402
 from mjrotor.util.atomic import atomic_path, atomic_write_text  # noqa: E402
 from mjrotor.util.errors import MjrotorError  # noqa: E402
+from mjrotor.util.jsonable import jsonable  # noqa: E402
 
 SINGLE_FRAMES = ("x4", "h6", "o8")
 COAX_FRAMES = ("y6", "x8")
@@ -255,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
             },
             "conclusions_hold": ok,
         }
-        atomic_write_text(out / "paper_tables.json", json.dumps(data, indent=2) + "\n")
+        atomic_write_text(out / "paper_tables.json", json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
         print(f"wrote {out / 'paper_tables.json'}")
     return 0
 

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
+from ..control.metrics import null_reason
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.forcemodel import feels_the_air
@@ -36,6 +37,7 @@ from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
+from ..util.jsonable import nonfinite
 from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
@@ -273,6 +275,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
         notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
 
+    run_battery = battery_report(result)
+
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
         data = report(
@@ -285,9 +289,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery},
         )
         data["notes"] = [*data["notes"], *notes]
+        reasons = {path: null_reason(path, value) for path, value in nonfinite(
+            {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
+        if reasons:  # strict JSON: a non-finite figure is null, and says why here
+            data["null_reasons"] = reasons
         return data
 
     if out_path is not None:

@@ -26,6 +26,7 @@ from ..propulsion.fitting import Fit, fit_series
 from ..propulsion.standdata import read_stand_csv
 from ..util.atomic import atomic_path
 from ..util.errors import InputError
+from ..util.jsonable import jsonable
 from .args import bounded_number
 from .exits import EPILOG, EXIT_OK, run_command
 
@@ -62,7 +63,7 @@ def _fit(args: argparse.Namespace) -> int:
     if args.plot:
         plot_fits(series, fits, args.plot)
     if args.json:
-        print(json.dumps([f.to_dict() for f in fits], indent=2))
+        print(json.dumps(jsonable([f.to_dict() for f in fits]), indent=2, allow_nan=False))
         return EXIT_OK
     for f in fits:
         print(f.describe())

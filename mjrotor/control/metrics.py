@@ -9,6 +9,21 @@ from .reference import Reference
 
 SETTLING_BAND = 0.02  # of the step size
 
+# why a metric can be NaN (null in JSON): by metric name, without an axis suffix (_x, _y, _z)
+NULL_REASONS = {
+    "rise_time_s": "the response never rose from 10 % to 90 % of the step before the end of the flight",
+    "settling_time_s": "the response never settled within +-2 % of the step before the end of the flight",
+}
+
+
+def null_reason(key: str, value: float) -> str:
+    """Why metric ``key`` is ``value`` (NaN or inf), in words."""
+    base = key.rsplit(".", 1)[-1]
+    for suffix in ("_x", "_y", "_z"):
+        if base.endswith(suffix):
+            base = base[: -len(suffix)]
+    return NULL_REASONS.get(base, f"the value is {value!r}, not a finite number")
+
 
 def tilt_deg(traj: Trajectory) -> np.ndarray:
     """Angle between the body z axis and the vertical, degrees, per sample."""

@@ -11,6 +11,7 @@ MuJoCo steps at the airframe's own timestep (RK4 by default); the battery at the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,6 +20,7 @@ import numpy as np
 from ..control.battery import BatteryInLoop, BatteryState
 from ..model.airframe import Airframe
 from ..model.cas import hover_allocation
+from ..physics.checks import MAX_STEPS
 from ..physics.engine import Simulator
 from ..physics.state import VehicleState
 from ..propulsion.battery import Discharge, constant_power_discharge
@@ -100,6 +102,14 @@ def simulate_hover_endurance(
     hover = hover_point(airframe)
     p_el = float(pt.electrical_power(hover.shaft_power_total))
     analytic = constant_power_discharge(bat, p_el, min_voltage=bat.nominal_voltage * float(hover.throttle.max()))
+    limit = max_time if max_time is not None else 2.0 * analytic.time + 10.0 * battery_period
+    dt = airframe.simulation.timestep
+    if not (math.isfinite(limit) and limit / dt <= MAX_STEPS):
+        raise InputError(
+            f"{airframe.source}: battery: simulating the hover until the battery ends it would fly up to {limit:.4g} s "
+            f"(twice the analytic autonomy of {analytic.time / 3600:.4g} h), {limit / dt:.3g} physics steps, more than "
+            f"the {MAX_STEPS:.0e} one run may take; check capacity_mah, or analyze without --simulate"
+        )
     hold = AltitudeHold(airframe, altitude=1.0, control_period=control_period)
     policy = BatteryInLoop(hold, airframe, period=battery_period)
     hold.battery = policy.state
@@ -107,7 +117,6 @@ def simulate_hover_endurance(
     state = VehicleState.at_rest(
         airframe.n_rotors, position=(0.0, 0.0, 1.0 - start_below), rotor_omega2=hold.hover_omega2
     )
-    limit = max_time if max_time is not None else 2.0 * analytic.time + 10.0 * battery_period
     steps = 0
     while policy.state.ended is None and state.time < limit:
         duration = min(chunk, limit - state.time)

@@ -231,6 +231,10 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
     )
     lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    reasons: dict[str, list[str]] = {}
+    for path, why in rep.get("null_reasons", {}).items():
+        reasons.setdefault(why, []).append(path.rsplit(".", 1)[-1])
+    lines.extend(f"  None: {', '.join(keys)}: {why}" for why, keys in reasons.items())
     cc = rep["crosscheck"]
     if cc is None:
         lines.append("cross-check: off")

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..model.mjcf import MOTOR_OFF
 from ..util.atomic import atomic_path
+from ..util.jsonable import jsonable
 from ..util.rotations import quat_to_euler, quat_to_matrix
 
 ARRAY_FIELDS = (
@@ -126,7 +127,7 @@ class Trajectory:
         arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as fh:
-                np.savez(fh, meta=np.array(json.dumps(self.meta, default=str)), **arrays)
+                np.savez(fh, meta=np.array(json.dumps(jsonable(self.meta), default=str, allow_nan=False)), **arrays)
         return path
 
     @classmethod

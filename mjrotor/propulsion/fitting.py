@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..util.errors import InputError
 from .powertrain import GRAM_FORCE
 from .standdata import StandSeries
 
@@ -102,6 +103,11 @@ class Fit:
             "cp": self.cp,
             "efficiency_electrical": bands(self.electrical),
             "efficiency_shaft": bands(self.mechanical),
+            "null_reasons": {
+                key: "the fitted quantity is constant over the data (R^2 is undefined)"
+                for key, value in (("r2", self.r2), ("r2_d", self.r2_d))
+                if value is not None and not math.isfinite(value)
+            },
         }
 
     def describe(self) -> str:
@@ -164,6 +170,11 @@ def fit_series(series: StandSeries) -> Fit:
     w, t = series.omega, series.thrust
     x = w**2
     b = slope_through_origin(x, t)
+    if not (math.isfinite(b) and b > 0):
+        raise InputError(
+            f"{series.prop}: the thrust fits b = {b:.6g} N s^2, not a positive number (thrust must grow with the "
+            f"speed: the data's thrust runs from {float(t.min()):.6g} to {float(t.max()):.6g} N)"
+        )
     res = t - b * x
     d = r2_d = None
     n_d = 0

@@ -117,10 +117,17 @@ class _Reader:
                 raise self.error(line, name, f"{text!r} is not a finite number", k + 1)
             if nonnegative and value < 0:
                 raise self.error(line, name, f"negative value {text} (expected a rotor speed >= 0)", k + 1)
+            if nonnegative and value != 0 and not MIN_SPEED <= value * scale <= MAX_SPEED:
+                raise self.error(line, name, f"rotor speed {text} is outside [{MIN_SPEED:g}, {MAX_SPEED:g}] rad/s "
+                                 "(or 0)", k + 1)
+            if abs(value) > MAX_VALUE:
+                raise self.error(line, name, f"{text} is beyond +-{MAX_VALUE:g} (expected a measurement)", k + 1)
             out[k] = value * scale
         return out
 
 
+MIN_SPEED, MAX_SPEED = 1e-2, 1e5  # rad/s a measured rotor speed lies in (0 allowed): 0.1 rpm to ~955,000 rpm
+MAX_VALUE = 1e9  # any other measurement (N, N m, W, V, A)
 MAX_CSV_BYTES = 16 * 1024 * 1024  # 16 MiB: a thrust-stand log of 100,000 rows is ~5 MB
 MAX_CSV_ROWS = 200_000  # data rows; a stand sweep has hundreds to a few thousand
 

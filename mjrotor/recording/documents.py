@@ -65,7 +65,8 @@ def cas_markdown(airframe: Airframe) -> str:
 
 
 def run_markdown(run_info: dict) -> str:
-    return "# Run parameters\n\n```json\n" + json.dumps(jsonable(run_info), indent=2, default=str) + "\n```\n"
+    text = json.dumps(jsonable(run_info), indent=2, default=str, allow_nan=False)
+    return "# Run parameters\n\n```json\n" + text + "\n```\n"
 
 
 def log_documents(

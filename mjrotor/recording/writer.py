@@ -36,7 +36,7 @@ RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed
 
 def recording_id_for(run_info: dict) -> str:
     """A UUID derived from the run parameters: the same run always gets the same id."""
-    text = json.dumps(jsonable(run_info), sort_keys=True, default=str)
+    text = json.dumps(jsonable(run_info), sort_keys=True, default=str, allow_nan=False)
     return str(uuid.uuid5(RECORDING_NAMESPACE, hashlib.sha256(text.encode()).hexdigest()))
 
 

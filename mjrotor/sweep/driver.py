@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..util.atomic import atomic_write_text
 from ..util.errors import InputError
+from ..util.jsonable import jsonable
 from .environment import fingerprint
 from .plan import DEFAULT_BATCH_SIZE, plan_tasks
 from .points import RunPoint
@@ -147,4 +148,4 @@ def _write_manifest(store: ResultStore, spec: SweepSpec, points: list[RunPoint])
         "fingerprint": fingerprint(),
         "runs": [{"run_id": p.run_id, **p.inputs} for p in points],
     }
-    atomic_write_text(store.out / "sweep.json", json.dumps(doc, indent=1) + "\n")
+    atomic_write_text(store.out / "sweep.json", json.dumps(jsonable(doc), indent=1, allow_nan=False) + "\n")

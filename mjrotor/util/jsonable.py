@@ -41,3 +41,16 @@ def jsonable(value: Any, *, canonical: bool = False) -> Any:
 def canonical_json(value: Any) -> str:
     """Sorted-key, compact JSON with integers as floats: equal inputs give equal text."""
     return json.dumps(jsonable(value, canonical=True), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def nonfinite(value: Any, path: str = "") -> list[tuple[str, float]]:
+    """(dotted path, value) of every non-finite float in ``value`` (what :func:`jsonable` turns into null)."""
+    if isinstance(value, dict):
+        return [hit for k, v in value.items() for hit in nonfinite(v, f"{path}.{k}" if path else str(k))]
+    if isinstance(value, (list, tuple)):
+        return [hit for i, v in enumerate(value) for hit in nonfinite(v, f"{path}[{i}]")]
+    if hasattr(value, "tolist") and not isinstance(value, (bool, int, float, str)):
+        return nonfinite(value.tolist(), path)
+    if isinstance(value, float) and not math.isfinite(value):
+        return [(path, value)]
+    return []
