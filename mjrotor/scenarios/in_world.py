@@ -36,7 +36,7 @@ from ..world.engine import WorldEngine
 from ..world.events import Event
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
-from .flight import FlightResult
+from .flight import FlightResult, plan
 from .registry import Scenario, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
@@ -215,7 +215,8 @@ def fly_in_world(
     timestep: float | None = None,
     with_crosscheck: bool = True,
     wind: Wind | None = None,
-    record_every: int = 1,
+    record_every: int | None = None,
+    crosscheck_seconds: float | None = None,
     keep_analytic: bool = False,
     battery: bool = True,
     progress=None,
@@ -237,6 +238,10 @@ def fly_in_world(
         poses = [_place(s, pose) for s, pose in zip(base, poses, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
     engine = WorldEngine(world)
+    if record_every not in (None, 1):  # a world's metrics are computed from the kept samples
+        raise InputError(f"a flight in a world keeps every step: record_every must be 1, got {record_every!r}")
+    every = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
+                 analytic=with_crosscheck and keep_analytic).record_every  # refuses a flight beyond the limits
     setups = [sc.build(a, p, dur) for a in airframes]
     if on_start is not None:
         on_start()
@@ -245,10 +250,11 @@ def fly_in_world(
     commands = _commands(setups, poses, airframes, engine, dur, battery)
     check, observers = None, []
     if with_crosscheck and len({id(a) for a in airframes}) == 1:
-        check = StreamingCrossCheck(engine, initial, record_every=record_every if keep_analytic else None)
+        check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
+                                    max_seconds=crosscheck_seconds)
         observers.append(_UntilContact(check, engine))
     t0 = time.perf_counter()
-    traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=record_every,
+    traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
                       meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)
     sim_time = time.perf_counter() - t0
     cc_time = observers[0].seconds if observers else 0.0
