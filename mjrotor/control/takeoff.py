@@ -179,4 +179,6 @@ def rotors_stopped(omega2: np.ndarray, tolerance_rad_s: float = 1.0) -> bool:
     return bool(np.all(np.sqrt(np.maximum(np.asarray(omega2, dtype=float), 0.0)) < tolerance_rad_s))
 
 
-__all__ = ["DISARMED", "FLIGHT", "IDLE", "LAND", "SPINUP", "Descent", "GroundPhases", "GroundReference", "rotors_stopped"]
+__all__ = [
+    "DISARMED", "FLIGHT", "IDLE", "LAND", "SPINUP", "Descent", "GroundPhases", "GroundReference", "rotors_stopped",
+]
