@@ -56,11 +56,12 @@ def test_a_recorded_collision_is_an_event_and_a_point(capsys, tmp_path):
                     "--duration", "1.2", "--no-crosscheck", "--out", str(tmp_path), "--name", "w")
     rec = read_recording(tmp_path / "w.rrd")
     _, texts = rec.column("/events", "TextLog:text")
-    hits = [t for row in texts for t in row if t.startswith("collision:")]
-    assert hits and "h6/vehicle hit wall_east" in hits[0]
+    hits = [t for row in texts for t in row if t.startswith("collision at t = ")]
+    assert hits and "h6/vehicle - wall_east" in hits[0]
     t, points = rec.column("/world/collisions", "Points3D:positions")
     assert t[0] == pytest.approx(data["events"][0]["time_s"], abs=1e-9)
-    assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["position_m"], abs=1e-5)
+    assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["contact_point_m"], abs=1e-5)
+    assert data["events"][0]["contact_point_m"][0] == pytest.approx(4.0, abs=3e-3)  # the wall's face
 
 
 @pytest.mark.parametrize(

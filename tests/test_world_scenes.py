@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mjrotor.model.airframe import load_airframe
-from mjrotor.model.geometry import vehicle_parts
+from mjrotor.model.collision import collision_parts
 from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
 from mjrotor.physics.state import VehicleState
@@ -27,11 +27,14 @@ HOVER = hover_omega2(AF)
 
 
 def reach_x(af) -> float:
-    """How far the vehicle's geoms reach along body +x from the COG (m), from the airframe's parts."""
+    """How far the vehicle's colliding geoms reach along body +x from the COG (m), from the
+    airframe's parts (not from MuJoCo)."""
     out = []
-    for p in vehicle_parts(af):
+    for p in collision_parts(af):
         if p.kind in ("box", "cylinder"):  # boxes: half extent; cylinders here stand along z: the radius
             assert p.kind == "box" or abs(p.axis[2]) == 1.0
+            out.append(p.pos[0] + p.size[0])
+        elif p.kind == "sphere":
             out.append(p.pos[0] + p.size[0])
         else:  # capsule
             out.append(p.pos[0] + abs(p.half_length * p.axis[0]) + p.size[0])
@@ -105,7 +108,8 @@ def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
     assert first.bodies == ("h6/vehicle", "wall_east")
     assert hit <= first.time_s < hit + engine.dt + 1e-9
     assert first.speed_m_s == pytest.approx(v, rel=1e-9)
-    assert first.as_dict()["position_m"][0] == pytest.approx(4.0, abs=2.5e-3)  # on the wall's face
+    assert engine.collisions()[1][0][0] == pytest.approx(4.0, abs=2.5e-3)  # the contact point: on the wall's face
+    assert first.parts and first.parts[0].startswith("h6/")
 
 
 def test_two_vehicles_flown_into_each_other_report_a_vehicle_vehicle_collision():

@@ -266,7 +266,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         timings["total"] = time.perf_counter() - start
         out = _report(recording)
         if result.world is not None:
-            out["events"] = jsonable([e.as_dict() for e in result.world.events])
+            w = result.world
+            out["events"] = jsonable([{**e.as_dict(), "contact_point_m": [float(x) for x in p]}
+                                      for e, p in zip(w.events, w.collision_points, strict=True)])
             out["world"] = jsonable(result.world.describe())
         return out
 

@@ -203,7 +203,8 @@ def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str
         return lines
     lines.append(f"collisions: {len(events)}")
     for e in events[:MAX_EVENT_LINES]:
-        lines.append(f"  t = {e['time_s']:.3f} s: {' hit '.join(e['bodies'])} at {e['speed_m_s']:.3g} m/s")
+        lines.append(f"  t = {e['time_s']:.3f} s: {' hit '.join(e['bodies'])} at {e['speed_m_s']:.3g} m/s"
+                     + (f" ({', '.join(e['parts'])})" if e.get("parts") else ""))
     if len(events) > MAX_EVENT_LINES:
         lines.append(f"  ... and {len(events) - MAX_EVENT_LINES} more (--json lists them all)")
     return lines

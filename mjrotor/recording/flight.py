@@ -80,4 +80,4 @@ def world_recording(result: FlightResult) -> WorldRecording | None:
     if w is None:
         return None
     others = list(zip(w.names[1:], w.airframes[1:], w.trajectories[1:], strict=True))
-    return WorldRecording(w.geometry, others, list(w.events))
+    return WorldRecording(w.geometry, others, list(w.events), list(w.collision_points))

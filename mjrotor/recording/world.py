@@ -21,8 +21,8 @@ import numpy as np
 import rerun as rr
 
 from ..model.airframe import Airframe
+from ..physics.contacts import ContactEvent
 from ..physics.trajectory import Trajectory
-from ..world.events import Event as WorldEvent
 from ..world.geometry import SceneGeom, SceneGeometry
 from .blocks import row_blocks
 from .convert import quat_wxyz_to_xyzw
@@ -41,7 +41,8 @@ class WorldRecording:
 
     geometry: SceneGeometry
     others: Sequence[tuple[str, Airframe, Trajectory]] = ()  # the vehicles after the first
-    collisions: Sequence[WorldEvent] = field(default_factory=list)
+    collisions: Sequence[ContactEvent] = field(default_factory=list)
+    points: Sequence[np.ndarray] = field(default_factory=list)  # the contact point of each collision
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
         """A box around the scene's geoms (no planes) and the other vehicles' paths."""
@@ -124,12 +125,13 @@ def log_other_vehicles(rec: rr.RecordingStream, others: Sequence[tuple[str, Airf
                              columns=rr.LineStrips3D.columns(strips=segments[rows]))
 
 
-def send_collisions(rec: rr.RecordingStream, collisions: Sequence[WorldEvent]) -> None:
+def send_collisions(rec: rr.RecordingStream, collisions: Sequence[ContactEvent], where: Sequence[np.ndarray]) -> None:
     """A point at each contact from the time it happened on (all of them so far at each time)."""
-    hits = sorted((e for e in collisions if "position_m" in e.detail), key=lambda e: e.time_s)
-    if not hits:
+    order = sorted(range(len(collisions)), key=lambda i: collisions[i].time_s)
+    if not order:
         return
-    points = np.array([e.detail["position_m"] for e in hits], dtype=np.float32)
+    hits = [collisions[i] for i in order]
+    points = np.array([where[i] for i in order], dtype=np.float32).reshape(-1, 3)
     rec.log(COLLISIONS, rr.Points3D.from_fields(colors=[_rgba8(COLLISION_RGBA)],
                                                 radii=[ui_radius(COLLISION_MARKER_UI)]), static=True)
     for k, e in enumerate(hits):
@@ -143,12 +145,12 @@ def other_path_entities(world: WorldRecording) -> list[str]:
     return [f"{OTHER_PATHS}/{entity_name(name)}" for name, _, _ in world.others]
 
 
-def collision_log_events(collisions: Sequence[WorldEvent]) -> list[Event]:
+def collision_log_events(collisions: Sequence[ContactEvent]) -> list[Event]:
     """The collisions as lines of the recording's text log."""
-    return [Event(e.time_s, e.text(), "WARN") for e in collisions]
+    return [Event(e.time_s, e.describe(), "WARN") for e in collisions]
 
 
 def log_world_recording(rec: rr.RecordingStream, world: WorldRecording) -> None:
     log_scene_geometry(rec, world.geometry)
     log_other_vehicles(rec, world.others)
-    send_collisions(rec, world.collisions)
+    send_collisions(rec, world.collisions, world.points)

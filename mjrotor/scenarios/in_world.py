@@ -26,6 +26,7 @@ from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
 from ..model.airframe import Airframe
 from ..physics.commands import GroupedPolicy, HeldCommands, Policy
+from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import StreamingCrossCheck
 from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
@@ -33,7 +34,6 @@ from ..physics.wind import Wind
 from ..util.errors import InputError
 from ..world.compose import World, compose
 from ..world.engine import WorldEngine
-from ..world.events import Event
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
 from .flight import FlightResult
@@ -146,7 +146,8 @@ class WorldInfo:
     metrics: list[dict]  # the scenario's metrics per vehicle (in its own frame)
     targets: list[Reference | None]  # each vehicle's reference in the world frame (closed loop)
     geometry: SceneGeometry
-    events: list[Event] = field(default_factory=list)
+    events: list[ContactEvent] = field(default_factory=list)  # collisions, in time order
+    collision_points: list[np.ndarray] = field(default_factory=list)  # the contact point of each (world frame)
     first_contact_s: float | None = None
 
     def describe(self) -> dict:
@@ -265,7 +266,7 @@ def fly_in_world(
         targets.append(FramedReference(ref, pose) if isinstance(ref, Reference) else None)
     info = WorldInfo(
         world, [v.name for v in world.vehicles], list(airframes), poses, trajs, metrics, targets,
-        scene_geometry(world), engine.events, engine.first_contact_time,
+        scene_geometry(world), *engine.collisions(), engine.first_contact_time,
     )
     first = setups[0]
     shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)

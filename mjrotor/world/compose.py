@@ -24,23 +24,24 @@ import mujoco
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.mjcf import MJ_INTEGRATORS, ROOT_JOINT, VEHICLE_BODY, to_mjcf
+from ..model.spec import MJ_INTEGRATORS, ROOT_JOINT, VEHICLE_BODY
+from ..model.spec import vehicle_spec as model_vehicle_spec
 from ..physics import forcemodel as fm
 from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from .scene import Pose, Spawn, load_scene, resolve_spawn
 
-PENETRATION_TOLERANCE_M = 1e-6  # a contact deeper than this at the start is a vehicle spawned inside something
+# a contact deeper than this at the start is a vehicle spawned inside something (a vehicle placed
+# standing on its gear sinks mjrotor.model.collision.STANDING_DEPTH_M = 1e-5 m into the ground)
+PENETRATION_TOLERANCE_M = 1e-4
 
 
 def vehicle_spec(airframe: Airframe) -> mujoco.MjSpec:
     """The vehicle as a spec to attach into a world: mjrotor's engine model (the motor on w as
-    user dynamics), no ground plane of its own, every geom colliding (the scene's defaults)."""
-    spec = mujoco.MjSpec.from_string(to_mjcf(airframe, engine=(0, 0), ground=False))
-    for geom in spec.geoms:
-        geom.contype, geom.conaffinity = 1, 1
-    return spec
+    user dynamics; :func:`mjrotor.model.spec.vehicle_spec` with its collision geometry), with no
+    parameter block of its own (the world has one for every vehicle)."""
+    return model_vehicle_spec(airframe, engine=(0, 0))
 
 
 @dataclass(frozen=True)
@@ -125,8 +126,7 @@ def compose(
     sim = first.simulation
     opt = spec.option
     opt.timestep = float(timestep if timestep is not None else sim.timestep)
-    integ = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
-    opt.integrator = int(getattr(mujoco.mjtIntegrator, f"mjINT_{integ.upper()}"))
+    opt.integrator = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
     opt.gravity = [0.0, 0.0, -GRAVITY]
     opt.density, opt.viscosity = 0.0, 0.0
     opt.disableflags = int(opt.disableflags) & ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

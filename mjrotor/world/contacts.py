@@ -5,7 +5,8 @@ step with contacts are looked at again: the state is set into a scratch ``MjData
 propagated (``mj_kinematics``) and MuJoCo's own collision detection (``mj_collision``) lists the
 contacts. A pair of bodies (a vehicle's, and a scene body, another vehicle's, or a geom of the
 world body) that touches (contact distance <= 0) and did not touch at the states looked at before
-is a collision; it is reported at the time of the first state at which it touches, with the
+is a collision (a :class:`~mjrotor.physics.contacts.ContactEvent` of kind ``collision``); it is
+reported at the time of the first state at which it touches, with the
 approach speed along the contact normal computed from the state one step before. A pair must be
 apart for ``REARM_S`` before a new touch counts again (a bounce or a sliding contact that flickers
 is one event).
@@ -16,10 +17,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from ..physics.contacts import COLLISION, ContactEvent
 from ..physics.engine import STATE_SPEC
 from ..util.callbacks import python_callbacks_suspended
 from .compose import World, geom_owner_name, vehicle_side
-from .events import COLLISION, Event
 
 REARM_S = 0.05
 
@@ -33,13 +34,14 @@ class CollisionWatch:
         self._data = mujoco.MjData(self.model)
         self._owner = world.vehicle_of_body()
         self.rearm_steps = max(1, int(round(REARM_S / self.model.opt.timestep)))
-        self.events: list[Event] = []
+        self.events: list[ContactEvent] = []
+        self.points: list[np.ndarray] = []  # the contact point of each event (world frame)
         self.first_contact_step: int | None = None  # the step after which a vehicle first touched anything
         self.reset(None)
 
     def reset(self, start: np.ndarray | None) -> None:
         """A new run from the full state row ``start``."""
-        self.events = []
+        self.events, self.points = [], []
         self.first_contact_step = None
         self._last_seen: dict[tuple[int, str], int] = {}  # pair -> the last state index it touched at
         self._prev = None if start is None else start.copy()
@@ -97,9 +99,10 @@ class CollisionWatch:
             self._last_seen[key] = step
             if step == 0 or (last is not None and step - last <= self.rearm_steps):
                 continue
-            self.events.append(self._event(row, step, before if before is not None else row, mine, other, pos, normal))
+            self.events.append(self._event(row, before if before is not None else row, mine, other, pos, normal))
+            self.points.append(pos)
 
-    def _event(self, row, step, before, mine: int, other: int, pos, normal) -> Event:
+    def _event(self, row, before, mine: int, other: int, pos, normal) -> ContactEvent:
         m = self.model
         d = self._set(before)
         with python_callbacks_suspended():
@@ -107,21 +110,18 @@ class CollisionWatch:
         rel = self._point_velocity(d, int(m.geom_bodyid[mine]), pos) - self._point_velocity(
             d, int(m.geom_bodyid[other]), pos
         )
-        v = int(self._owner[m.geom_bodyid[mine]])
-        time = float(row[0])
-        return Event(
-            time_s=time,
+        v = self.world.vehicles[int(self._owner[m.geom_bodyid[mine]])]
+        cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
+        vz = float(before[1 + m.nq + v.dofadr + 2])
+        return ContactEvent(
+            time_s=float(row[0]),
             kind=COLLISION,
             bodies=(geom_owner_name(m, mine), geom_owner_name(m, other)),
             speed_m_s=float(abs(rel @ normal)),
-            vehicle=v,
-            detail={
-                "geoms": [m.geom(mine).name or f"geom{mine}", m.geom(other).name or f"geom{other}"],
-                "position_m": [float(x) for x in pos],
-                "normal": [float(x) for x in normal],
-                "relative_speed_m_s": float(np.linalg.norm(rel)),
-                "step": int(step),
-            },
+            vertical_speed_m_s=vz,
+            position_m=(float(cog[0]), float(cog[1]), float(cog[2])),
+            parts=(m.geom(mine).name or f"geom{mine}",),
+            vehicle=v.index,
         )
 
     def _point_velocity(self, d: mujoco.MjData, body: int, point: np.ndarray) -> np.ndarray:

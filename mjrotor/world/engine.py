@@ -23,6 +23,7 @@ from ..model.airframe import check_timestep_for_motors
 from ..model.cas import cas_matrix
 from ..physics import forcemodel as fm
 from ..physics.checks import Bounds
+from ..physics.contacts import ContactEvent
 from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout
 from ..physics.forcemodel import ALL_EFFECTS, Effects
 from ..physics.native import install
@@ -70,7 +71,10 @@ class WorldEngine(MujocoEngine):
             int(mujoco.mjtIntegrator.mjINT_RK4): "rk4", int(mujoco.mjtIntegrator.mjINT_EULER): "euler",
         }.get(int(m.opt.integrator), "implicitfast")
         self.effects = effects
-        self.ground = ground
+        self.ground = None if ground is None else float(ground)
+        self.contacts = True  # a world's contacts are on (the scene's geoms, the other vehicles)
+        self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # the last chunk's (B, k) ncon, (B, k, 6) force
+        self.stopped_at: float | None = None
         self.bounds = bounds or Bounds()
         self.check_start = check_start
         self.backend = install()
@@ -201,27 +205,35 @@ class WorldEngine(MujocoEngine):
         control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
         if self._batch is not None:
             try:
-                out = self._batch.rollout(k, control[None], control_spec=spec, record=(STATE_SPEC, "ncon"))
+                out = self._batch.rollout(k, control[None], control_spec=spec,
+                                          record=(STATE_SPEC, "ncon", "qfrc_constraint"))
             except mjbatch.SimulationError as exc:
                 raise SimulationError(f"MuJoCo failed: {exc}") from None
             full = out[STATE_SPEC][0]
             ncon = np.asarray(out["ncon"][0]).reshape(k)
+            constraint = out["qfrc_constraint"][0]
             warned = int(self._batch.warning[0, [int(w) for w in BAD_WARNINGS], 1].sum())
         else:
             assert self._data is not None
             d = self._data
             full = np.empty((k, self._full_size))
             ncon = np.empty(k, dtype=int)
+            constraint = np.empty((k, m.nv))
             for j in range(k):
                 mujoco.mj_setState(m, d, control[j], spec)
                 mujoco.mj_step(m, d)
                 mujoco.mj_getState(m, d, full[j], STATE_SPEC)
                 ncon[j] = d.ncon
+                constraint[j] = d.qfrc_constraint
             warned = int(sum(d.warning[w].number for w in BAD_WARNINGS))
         if warned > self._world_warned and self._warning_vehicle is None:
             self._warning_vehicle = self._worst_vehicle(full)
         self._world_warned = warned
         self.watch.on_chunk(self._step, full, ncon)
+        # for the engine's chunk: the world's contact count (shared by its vehicles) and the
+        # constraint force on each vehicle's free joint
+        force = constraint[:, self._dof_cols].reshape(k, B, 6).transpose(1, 0, 2)
+        self._contacts = (np.broadcast_to(ncon, (B, k)).copy(), np.ascontiguousarray(force))
         self._step += k
         self._full = full[-1].copy()
         return self.vehicle_rows(full)
@@ -236,9 +248,15 @@ class WorldEngine(MujocoEngine):
 
     # --- what a world adds ----------------------------------------------------------------------
     @property
-    def events(self):
+    def events(self) -> list[ContactEvent]:
         """The collision events of the last run, in time order."""
-        return sorted(self.watch.events, key=lambda e: (e.time_s, e.vehicle or 0))
+        return self.collisions()[0]
+
+    def collisions(self) -> tuple[list[ContactEvent], list[np.ndarray]]:
+        """The collision events of the last run in time order, and the contact point of each."""
+        order = sorted(range(len(self.watch.events)), key=lambda i: (self.watch.events[i].time_s,
+                                                                       self.watch.events[i].vehicle))
+        return [self.watch.events[i] for i in order], [self.watch.points[i] for i in order]
 
     @property
     def first_contact_time(self) -> float | None:
