@@ -318,7 +318,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         if reasons:  # strict JSON: a non-finite figure is null, and says why here
             data["null_reasons"] = reasons
         if result.world is not None:
-            data["events"] = jsonable([e.as_dict() for e in result.world.events])
+            w = result.world
+            data["events"] = jsonable([{**e.as_dict(), "contact_point_m": [float(x) for x in p]}
+                                       for e, p in zip(w.events, w.collision_points, strict=True)])
             data["world"] = jsonable(result.world.describe())
         return data
 
