@@ -18,7 +18,7 @@ def run_json(capsys, *argv: str) -> dict:
 
 def test_json_lists_the_collision_with_the_wall(capsys):
     """step_xyz spawned 0.5 m from the room's east wall steps 1 m toward it: the JSON names the
-    vehicle and the wall, and the cross-check stops at the first contact."""
+    vehicle and the wall, and the cross-check leaves out the intervals in contact."""
     data = run_json(capsys, "h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz",
                     "--duration", "1.2", "--no-record")
     events = data["events"]
@@ -28,7 +28,11 @@ def test_json_lists_the_collision_with_the_wall(capsys):
     assert 0.3 < first["time_s"] < 1.2 and first["speed_m_s"] > 0.1
     world = data["world"]
     assert world["scene"] == "room" and world["first_contact_s"] <= first["time_s"]
-    assert data["crosscheck"]["max_position_error_m"] < 1e-6  # compared until the contact only
+    cc = data["crosscheck"]  # compared over the airborne intervals only
+    spans = cc["contact_intervals"]
+    assert spans and spans[0][0] <= first["time_s"] <= spans[0][1] and spans[-1][1] == pytest.approx(1.2)
+    assert cc["seconds"] == pytest.approx(1.2 - sum(b - a for a, b in spans)) and cc["contact_s"] > 0
+    assert cc["max_position_error_m"] < 1e-6
 
 
 def test_a_formation_is_recorded_with_the_scene_and_every_vehicle(capsys, tmp_path):

@@ -322,6 +322,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             data["events"] = jsonable([{**e.as_dict(), "contact_point_m": [float(x) for x in p]}
                                        for e, p in zip(w.events, w.collision_points, strict=True)])
             data["world"] = jsonable(result.world.describe())
+        elif result.events or result.scenario.on_ground:  # a flight on the ground: touch-down, lift-off, crash
+            data["events"] = jsonable([e.as_dict() for e in result.events])
         return data
 
     if out_path is not None:

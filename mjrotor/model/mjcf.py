@@ -4,7 +4,7 @@ The model is built with ``mujoco.MjSpec`` (:mod:`mjrotor.model.spec`: one free b
 with an explicit inertial at the COG, one site and one ``general`` actuator per rotor with
 ``gear = "0 0 b 0 0 P_i d"`` so that ctrl = w_i^2 gives exactly CAS column i (eq. 16), the drawn
 parts and the landing gear, all massless). The text is that spec written by the exact writer
-(:mod:`mjrotor.model.mjcfwriter`: floats with ``repr``), so the file holds the airframe's numbers
+(:mod:`mjrotor.model.xmlwriter`: floats with ``repr``), so the file holds the airframe's numbers
 to the last bit; ``MjSpec.to_xml`` would round them to 6 significant digits.
 
     mjrotor mjcf h6 -o h6.xml            # the command line: mjrotor.cli.mjcf
@@ -18,7 +18,7 @@ import mujoco
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import AirframeError
 from .airframe import Airframe
-from .mjcfwriter import write_mjcf
+from .xmlwriter import write_mjcf
 from .spec import (
     MAGIC,
     MJ_INTEGRATORS,

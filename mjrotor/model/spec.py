@@ -12,7 +12,7 @@ vehicle in with ``scene.attach(vehicle_spec(af), frame=..., prefix="v1/")`` (one
 attach: an attached body is moved, not copied).
 
 ``MjSpec.to_xml`` writes 6 significant digits (and drops an explicit full inertia), so the MJCF
-export is :func:`mjrotor.model.mjcfwriter.write_mjcf`, which writes these specs' numbers with
+export is :func:`mjrotor.model.xmlwriter.write_mjcf`, which writes these specs' numbers with
 ``repr``: the file compiles to the same model, bit for bit (tests/test_world_spec.py).
 """
 

@@ -210,6 +210,36 @@ def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str
     return lines
 
 
+def contact_note(cc: dict[str, Any]) -> str:
+    """The cross-check's note on the contacts: where they made it inapplicable (the analytic model
+    flies in free air), and over how many seconds in the air it compared."""
+    spans = cc.get("contact_intervals") or []
+    if not spans:
+        return ""
+    shown = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans[:MAX_EVENT_LINES])
+    more = f" and {len(spans) - MAX_EVENT_LINES} more" if len(spans) > MAX_EVENT_LINES else ""
+    return (f" (over the {cc['seconds']:.3f} s in the air; not applicable in contact: {shown}{more}:"
+            " the analytic model has no contacts)")
+
+
+def event_lines(events: list[dict[str, Any]]) -> list[str]:
+    """The summary's lines of the contact events of a flight on the ground (touch-down, lift-off, crash)."""
+    if not events:
+        return []
+    parts = []
+    for e in events[:MAX_EVENT_LINES]:
+        text = f"{e['kind']} at {e['time_s']:.3f} s"
+        if e["kind"] == "touchdown":
+            text += f" ({-e.get('vertical_speed_m_s', 0.0):.3g} m/s down)"
+        elif e["kind"] in ("crash", "collision"):
+            cause = f", {e['cause']}" if e.get("cause") else ""
+            text += f" ({' hit '.join(e['bodies'])}, {e['speed_m_s']:.3g} m/s{cause})"
+        parts.append(text)
+    extra = len(events) - MAX_EVENT_LINES
+    more = f", ... and {extra} more (--json lists them all)" if extra > 0 else ""
+    return [f"events: {', '.join(parts)}{more}"]
+
+
 def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
     """The short text summary of a run's report (``timings=False``: without the wall-time line,
     as stored in a recording, which must not depend on the machine's speed)."""
@@ -263,6 +293,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
     lines.extend(f"  None: {', '.join(keys)}: {why}" for why, keys in reasons.items())
     if rep.get("world"):
         lines.extend(world_lines(rep["world"], rep.get("events", [])))
+    else:
+        lines.extend(event_lines(rep.get("events", [])))
     cc = rep["crosscheck"]
     if cc is None:
         lines.append("cross-check: off")
@@ -270,9 +302,7 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         note = ""
         if rep.get("integrator") not in (None, "rk4"):
             note = f" (MuJoCo {rep['integrator']} is first order; the analytic model is RK4, so expect O(dt) here)"
-        contact = (rep.get("world") or {}).get("first_contact_s")
-        if contact is not None:
-            note += f" (until the first contact, at {contact:.3f} s: the analytic model has no contacts)"
+        note += contact_note(cc)
         lines.append(
             f"cross-check vs the analytic model: max position error {cc['max_position_error_m']:.2e} m, "
             f"max attitude error {cc['max_attitude_error_rad']:.2e} rad{note}"

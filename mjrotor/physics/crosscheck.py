@@ -51,6 +51,7 @@ class CrossCheck:
     def as_dict(self) -> dict:
         out = asdict(self)
         out["contact_intervals"] = [list(x) for x in self.contact_intervals]
+        out["contact_s"] = self.contact_s
         return out
 
     @property
@@ -141,9 +142,21 @@ class StreamingCrossCheck:
         self._cmds: list[np.ndarray] = []
         self._last: tuple[np.ndarray, int, np.ndarray] | None = None
         self.engine = engine
-        self._touching = np.zeros(engine.B, dtype=bool)  # in contact at the last state
+        self._touching = self._touching_at(initial)  # in contact at the last state
         self._contact_start: float | None = None
         self._intervals: list[tuple[float, float]] = []
+
+    def _touching_at(self, state: VehicleState) -> np.ndarray:
+        """(B,) whether each vehicle touches something at ``state`` (for the start)."""
+        e, L = self.engine, self.engine.layout
+        if not getattr(e, "contacts", False):
+            return np.zeros(e.B, dtype=bool)
+        s = state.batched(e.B) if state.n_vehicles is None else state
+        rows = np.zeros((e.B, 1, L.size))
+        rows[:, 0, L.time] = s.time
+        rows[:, 0, L.position] = s.position
+        rows[:, 0, L.quaternion] = s.quaternion / np.linalg.norm(s.quaternion, axis=-1, keepdims=True)
+        return e.in_contact(rows)[:, 0]
 
     @property
     def done(self) -> bool:
@@ -158,7 +171,8 @@ class StreamingCrossCheck:
         if chunk.ncon is None:
             self._fly(chunk, 0, k, None)
             return
-        touch = chunk.ncon[:, :k] > 0
+        # a step is in contact if MuJoCo found contacts in it, or a state it starts or ends at touches
+        touch = (chunk.ncon[:, :k] > 0) | self.engine.in_contact(chunk.states[:, :k])
         j = 0
         while j < k:  # airborne stretches in one call; a step with a contact before or after it alone
             t_start = self.t  # the time at the start of step j

@@ -16,6 +16,7 @@ length of the flight.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -208,6 +209,7 @@ class MujocoEngine:
         self._checked = self._state.copy()  # the state before them
         self._record = (STATE_SPEC, "ncon", "qfrc_constraint") if self.contacts else (STATE_SPEC,)
         self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # of the last chunk
+        self._probes: list[tuple[mujoco.MjModel, mujoco.MjData, float]] | None = None  # for in_contact
         self.stopped_at: float | None = None  # the time an observer ended the last run (None: it ran to the end)
 
     # --- models --------------------------------------------------------------------------------
@@ -285,6 +287,28 @@ class MujocoEngine:
             omega2,
             float(rows[0, L.time]),
         )
+
+    def in_contact(self, states: np.ndarray) -> np.ndarray:
+        """(B, k) whether at each state row (B, k, size) a collision geom of the vehicle touches
+        another or is within one step's travel of it (:func:`near_contact`); all False without
+        contacts. The engine's recorded ``ncon`` is that of a step's last evaluation (RK4's fourth
+        stage), so a contact that acted only at an earlier stage of a step shows here, at a state
+        the step starts or ends at. Only states within reach of the ground are looked at."""
+        B, k = states.shape[:2]
+        out = np.zeros((B, k), dtype=bool)
+        if not self.contacts or self.ground is None:
+            return out
+        if self._probes is None:
+            self._probes = [contact_probe(m) for m in self._vehicle_models]
+        L = self.layout
+        z = states[:, :, L.position.start + 2] - self.ground
+        for b in range(B):
+            m, d, reach = self._probes[b]
+            travel = self.dt * (np.linalg.norm(states[b, :, L.velocity], axis=1)
+                                + reach * np.linalg.norm(states[b, :, L.omega_body], axis=1))
+            for j in np.flatnonzero(z[b] <= reach + travel):
+                out[b, j] = near_contact(m, d, states[b, j], float(travel[j]))
+        return out
 
     def rotor_omega2(self, rows: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         """Squared rotor speeds of state rows (..., size); ``cmd`` for a model without lag."""
@@ -574,6 +598,38 @@ class MujocoEngine:
         prev = before[b] if j == 0 else states[b, j - 1]
         last = describe_state(prev[L.time], prev[L.position], prev[L.quaternion], prev[L.velocity], prev[L.omega_body])
         raise diverged(why, last["time"] + self.dt, last, b if self.batched else None)
+
+
+def contact_probe(model: mujoco.MjModel) -> tuple[mujoco.MjModel, mujoco.MjData, float]:
+    """A scratch copy of ``model`` (its geom margins are set per state by :func:`near_contact`),
+    its MjData, and the reach of the vehicle's collision geoms: the largest distance from the
+    free body's origin to a point of one (m), plus a millimetre."""
+    m = copy.copy(model)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    root = int(m.jnt_bodyid[m.joint(ROOT_JOINT).id]) if _has_joint(m, ROOT_JOINT) else 0
+    origin = d.xpos[root]
+    colliding = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+    mine = colliding & (m.geom_bodyid != 0)
+    dist = np.linalg.norm(d.geom_xpos[mine] - origin, axis=1) + m.geom_rbound[mine]
+    return m, d, float(dist.max(initial=0.0)) + 1e-3
+
+
+def _has_joint(model: mujoco.MjModel, name: str) -> bool:
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
+
+
+def near_contact(model: mujoco.MjModel, data: mujoco.MjData, row: np.ndarray, margin: float) -> bool:
+    """Whether two geoms touch or are within ``margin`` (m) of each other at the state row ``row``
+    (STATE_SPEC): MuJoCo's collision detection with every geom's margin set to ``margin`` on a
+    probe model (:func:`contact_probe`), the way MuJoCo reports a contact before it acts."""
+    if model.geom_margin[0] != margin:
+        model.geom_margin[:] = margin
+    mujoco.mj_setState(model, data, row, STATE_SPEC)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_collision(model, data)
+    n = data.ncon
+    return bool(n and np.any(data.contact.dist[:n] <= margin))
 
 
 class _Recorder:

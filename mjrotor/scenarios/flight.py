@@ -148,7 +148,7 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
-class _Timed:
+class Timed:
     """An engine observer that times another (the cross-check's share of a run's wall time)."""
 
     def __init__(self, observer: StreamingCrossCheck) -> None:
@@ -217,7 +217,7 @@ def fly(
         check = StreamingCrossCheck(
             sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
-        observers.append(_Timed(check))
+        observers.append(Timed(check))
     exact = None
     if fp.thinned and sc.metrics is not None:
         assert sc.every_step is not None
@@ -230,7 +230,7 @@ def fly(
         observers=observers if exact is None else [*observers, exact],
     )
     sim_time = time.perf_counter() - t0
-    cc_time = sum(o.seconds for o in observers if isinstance(o, _Timed))
+    cc_time = sum(o.seconds for o in observers if isinstance(o, Timed))
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
     events = contacts.events if contacts is not None else []

@@ -36,7 +36,7 @@ from ..world.compose import World, compose
 from ..world.engine import WorldEngine
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
-from .flight import FlightResult, plan
+from .flight import FlightResult, Timed, plan
 from .registry import Scenario, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
@@ -164,23 +164,6 @@ class WorldInfo:
         }
 
 
-class _UntilContact:
-    """The cross-check over the flight until a vehicle first touches anything (the analytic model
-    knows no contact): the steps after the first contact are not compared."""
-
-    def __init__(self, check: StreamingCrossCheck, engine: WorldEngine) -> None:
-        self.check, self.engine, self.seconds = check, engine, 0.0
-
-    def on_chunk(self, chunk) -> None:
-        step = self.engine.watch.first_contact_step
-        if step is not None:
-            limit = max(step - 1, 0)  # the states up to the one before the touch
-            self.check.limit = limit if self.check.limit is None else min(self.check.limit, limit)
-        t0 = time.perf_counter()
-        self.check.on_chunk(chunk)
-        self.seconds += time.perf_counter() - t0
-
-
 def formation(n: int, spawn: Spawn | Pose, airframe: Airframe,
               spacing: float | None = None) -> list[Spawn | Pose | _GridSpawn]:
     """``n`` spawn poses on a grid centred on ``spawn`` (a pose, or a site resolved later)."""
@@ -253,7 +236,7 @@ def fly_in_world(
     if with_crosscheck and len({id(a) for a in airframes}) == 1:
         check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
                                     max_seconds=crosscheck_seconds)
-        observers.append(_UntilContact(check, engine))
+        observers.append(Timed(check))  # over the airborne intervals (StreamingCrossCheck)
     t0 = time.perf_counter()
     traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
                       meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)

@@ -24,7 +24,7 @@ from ..model.cas import cas_matrix
 from ..physics import forcemodel as fm
 from ..physics.checks import Bounds
 from ..physics.contacts import ContactEvent
-from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout
+from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout, contact_probe, near_contact
 from ..physics.forcemodel import ALL_EFFECTS, Effects
 from ..physics.native import install
 from ..util.callbacks import python_callbacks_suspended
@@ -128,6 +128,7 @@ class WorldEngine(MujocoEngine):
         self._pending: list[np.ndarray] = []
         self._pending_steps = 0
         self._checked = self._state.copy()
+        self._probe: tuple[mujoco.MjModel, mujoco.MjData, float] | None = None  # for in_contact
 
     # --- the world's rows and the vehicles' rows ----------------------------------------------
     def full_row(self, rows: np.ndarray) -> np.ndarray:
@@ -263,6 +264,22 @@ class WorldEngine(MujocoEngine):
         """When a vehicle first touched anything in the last run (None: never)."""
         step = self.watch.first_contact_step
         return None if step is None else float(step * self.dt)
+
+    def in_contact(self, states: np.ndarray) -> np.ndarray:
+        """(B, k): whether anything in the world touches, or is within one step's travel of
+        touching, at each state (vehicle rows (B, k, size)); the world's contacts are shared by
+        its vehicles, as its ``ncon`` is (see the engine's)."""
+        B, k = states.shape[:2]
+        if self._probe is None:
+            self._probe = contact_probe(self.model)
+        m, d, _ = self._probe
+        L = self.layout
+        reach = max(float(np.max(np.linalg.norm(a.positions, axis=1), initial=0.0)) for a in self.airframes) + 0.5
+        travel = self.dt * np.max(np.linalg.norm(states[:, :, L.velocity], axis=2)
+                                  + reach * np.linalg.norm(states[:, :, L.omega_body], axis=2), axis=0)
+        hit = np.array([near_contact(m, d, self.full_row(states[:, j]), float(travel[j])) for j in range(k)],
+                       dtype=bool)
+        return np.broadcast_to(hit, (B, k)).copy()
 
     def accelerations(self, state, omega2=None, disturbance=None) -> np.ndarray:
         raise InputError("accelerations() is defined for one vehicle in free air: use a Simulator")
