@@ -121,7 +121,8 @@ print(repr(float(d.qpos[2])), float(np.abs(d.qvel).max()), ",".join(names), int(
 
 def test_the_exported_world_alone_in_mujoco_lands_on_its_gear(tmp_path):
     out = tmp_path / "h6.xml"
-    r = subprocess.run([sys.executable, "-m", "mjrotor.mjcf", "h6", "--ground", "-o", str(out)], cwd=ROOT,
+    mjrotor_command = [sys.executable, "-c", "import sys; from mjrotor.cli.main import main; sys.exit(main())"]
+    r = subprocess.run([*mjrotor_command, "mjcf", "h6", "--ground", "-o", str(out)], cwd=ROOT,  # mjrotor mjcf ...
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     h = gear_dimensions(mjrotor.load_airframe("h6"))["height"]
