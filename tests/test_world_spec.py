@@ -14,8 +14,8 @@ from conftest import ROOT, SHIPPED
 
 import mjrotor
 from mjrotor.model.collision import gear_dimensions
-from mjrotor.model.xmlwriter import write_mjcf
 from mjrotor.model.spec import compile_spec, vehicle_spec, world_spec
+from mjrotor.model.xmlwriter import write_mjcf
 from mjrotor.physics import forcemodel as fm
 from mjrotor.physics.engine import Simulator
 

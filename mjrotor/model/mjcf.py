@@ -18,7 +18,6 @@ import mujoco
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import AirframeError
 from .airframe import Airframe
-from .xmlwriter import write_mjcf
 from .spec import (
     MAGIC,
     MJ_INTEGRATORS,
@@ -31,6 +30,7 @@ from .spec import (
     rotor_site_name,
     world_spec,
 )
+from .xmlwriter import write_mjcf
 
 __all__ = [
     "MAGIC",
