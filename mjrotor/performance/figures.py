@@ -188,7 +188,7 @@ MAX_EVENT_LINES = 5  # collision events listed in a summary (the rest are counte
 
 
 def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str]:
-    """The summary's lines of a flight in a world: the scene, the vehicles, the collisions."""
+    """The summary's lines of a flight in a world: the scene, the vehicles, the crashes, the collisions."""
     vehicles = world["vehicles"]
     names = ", ".join(v["name"] for v in vehicles[:8]) + (" ..." if len(vehicles) > 8 else "")
     lines = [f"world: scene {world['scene']} ({world['scene_source']}), {len(vehicles)} vehicle"
@@ -198,15 +198,23 @@ def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str
         errs = [e for e in errs if isinstance(e, (int, float)) and math.isfinite(e)]
         if errs:
             lines.append(f"vehicles: final position error max {max(errs):.3g} m over the {len(vehicles)} vehicles")
-    if not events:
+    crashes = [e for e in events if e["kind"] == "crash"]
+    for e in crashes[:MAX_EVENT_LINES]:
+        who = vehicles[e["vehicle"]]["name"] if 0 <= e.get("vehicle", -1) < len(vehicles) else e["bodies"][0]
+        lines.append(f"crash: {who} at t = {e['time_s']:.3f} s ({e['cause']}): {' hit '.join(e['bodies'])} "
+                     f"at {e['speed_m_s']:.3g} m/s")
+    if world.get("ended_at_s") is not None:
+        lines.append(f"the flight ended at t = {world['ended_at_s']:.3f} s: every vehicle had crashed")
+    hits = [e for e in events if e["kind"] != "crash"]
+    if not hits:
         lines.append("collisions: none")
         return lines
-    lines.append(f"collisions: {len(events)}")
-    for e in events[:MAX_EVENT_LINES]:
+    lines.append(f"collisions: {len(hits)}")
+    for e in hits[:MAX_EVENT_LINES]:
         lines.append(f"  t = {e['time_s']:.3f} s: {' hit '.join(e['bodies'])} at {e['speed_m_s']:.3g} m/s"
                      + (f" ({', '.join(e['parts'])})" if e.get("parts") else ""))
-    if len(events) > MAX_EVENT_LINES:
-        lines.append(f"  ... and {len(events) - MAX_EVENT_LINES} more (--json lists them all)")
+    if len(hits) > MAX_EVENT_LINES:
+        lines.append(f"  ... and {len(hits) - MAX_EVENT_LINES} more (--json lists them all)")
     return lines
 
 

@@ -10,7 +10,12 @@ everything that reads one flight (the summary, ``--json``, the recording) reads 
 are in ``world.trajectories``.
 
     result = fly_in_world("room", [af], [Spawn(site="spawn")], "hover_hold")
-    result.events  # collisions: which vehicle body hit which body, when, how fast
+    result.world.events  # collisions: which vehicle body hit which body, when, how fast; crashes
+
+A crash (:mod:`mjrotor.world.contacts`: a rotor strike, an impact above the crash speed, a
+tip-over) is an outcome, not an error: in closed loop the crashed vehicle's controller is disarmed
+(its rotors are commanded to stop from the next control tick), and the flight ends when every
+vehicle of the world has crashed (``result.world.ended_at``); the run returns normally.
 """
 
 from __future__ import annotations
@@ -149,6 +154,11 @@ class WorldInfo:
     events: list[ContactEvent] = field(default_factory=list)  # collisions, in time order
     collision_points: list[np.ndarray] = field(default_factory=list)  # the contact point of each (world frame)
     first_contact_s: float | None = None
+    ended_at: float | None = None  # s: when the last vehicle's crash ended the flight (None: it flew its duration)
+
+    @property
+    def crashes(self) -> list[ContactEvent]:
+        return [e for e in self.events if e.kind == "crash"]
 
     def describe(self) -> dict:
         return {
@@ -161,6 +171,8 @@ class WorldInfo:
                                          strict=True)
             ],
             "first_contact_s": self.first_contact_s,
+            "crashed": [self.names[e.vehicle] for e in self.crashes],
+            "ended_at_s": self.ended_at,
         }
 
 
@@ -179,6 +191,40 @@ class _UntilContact:
         t0 = time.perf_counter()
         self.check.on_chunk(chunk)
         self.seconds += time.perf_counter() - t0
+
+
+class _EndWhenAllCrashed:
+    """Ends the run at the crash of the last vehicle still flying (an engine observer)."""
+
+    def __init__(self, engine: WorldEngine) -> None:
+        self.engine = engine
+
+    def on_chunk(self, chunk) -> None:
+        pass
+
+    @property
+    def stop(self) -> bool:
+        return len(self.engine.watch.crashed) == self.engine.B
+
+    @property
+    def stop_time(self) -> float | None:
+        return max(self.engine.watch.crashed.values()) if self.stop else None
+
+
+class _DisarmCrashed:
+    """A world's policy with each crashed vehicle's commands set to zero (rotors stopped)."""
+
+    def __init__(self, policy: Policy, engine: WorldEngine) -> None:
+        self.policy, self.engine = policy, engine
+        self.period = policy.period
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        out = np.asarray(self.policy(t, state), dtype=float)
+        crashed = list(self.engine.watch.crashed)
+        if crashed:
+            out = out.copy()
+            out[crashed] = 0.0
+        return out
 
 
 def formation(n: int, spawn: Spawn | Pose, airframe: Airframe,
@@ -249,6 +295,8 @@ def fly_in_world(
     air = wind if wind is not None else setups[0].wind
     initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
     commands = _commands(setups, poses, airframes, engine, dur, battery)
+    if isinstance(commands, GroupedPolicy):
+        commands = _DisarmCrashed(commands, engine)
     check, observers = None, []
     if with_crosscheck and len({id(a) for a in airframes}) == 1:
         check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
@@ -256,7 +304,8 @@ def fly_in_world(
         observers.append(_UntilContact(check, engine))
     t0 = time.perf_counter()
     traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
-                      meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)
+                      meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+                      observers=[*observers, _EndWhenAllCrashed(engine)])
     sim_time = time.perf_counter() - t0
     cc_time = observers[0].seconds if observers else 0.0
     trajs = [traj.vehicle(i) for i in range(engine.B)]
@@ -272,7 +321,7 @@ def fly_in_world(
         targets.append(FramedReference(ref, pose) if isinstance(ref, Reference) else None)
     info = WorldInfo(
         world, [v.name for v in world.vehicles], list(airframes), poses, trajs, metrics, targets,
-        scene_geometry(world), *engine.collisions(), engine.first_contact_time,
+        scene_geometry(world), *engine.collisions(), engine.first_contact_time, engine.stopped_at,
     )
     first = setups[0]
     shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)
@@ -288,6 +337,8 @@ def fly_in_world(
 
 def _first_pack(commands):
     """The first vehicle's battery state when its battery was in the loop."""
+    if isinstance(commands, _DisarmCrashed):
+        commands = commands.policy
     if isinstance(commands, GroupedPolicy):
         inner = getattr(commands.policies[0], "policy", None)
         if isinstance(inner, BatteryInLoop):

@@ -10,14 +10,24 @@ reported at the time of the first state at which it touches, with the
 approach speed along the contact normal computed from the state one step before. A pair must be
 apart for ``REARM_S`` before a new touch counts again (a bounce or a sliding contact that flickers
 is one event).
+
+A collision is also a crash (a second event, of kind ``crash``, at the same time and with the same
+bodies) when one of the vehicle's rotor discs is in it (``rotor strike``) or its approach speed is
+above :attr:`~mjrotor.physics.contacts.CrashLimits.crash_speed_m_s` (``impact``); a vehicle tilted
+more than ``tip_over_deg`` while it touches anything has crashed too (``tip-over``). A vehicle
+crashes once; a collision of two vehicles is judged for each of them. The watch's ``crashed``
+lists the vehicles that have, and the time of each.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import mujoco
 import numpy as np
 
-from ..physics.contacts import COLLISION, ContactEvent
+from ..model.collision import ROLE_ROTOR, part_role
+from ..physics.contacts import COLLISION, CRASH, IMPACT, ROTOR_STRIKE, TIP_OVER, ContactEvent, CrashLimits, tilt_deg
 from ..physics.engine import STATE_SPEC
 from ..util.callbacks import python_callbacks_suspended
 from .compose import World, geom_owner_name, vehicle_side
@@ -25,11 +35,17 @@ from .compose import World, geom_owner_name, vehicle_side
 REARM_S = 0.05
 
 
+def _unprefixed(name: str) -> str:
+    """A vehicle geom's name without its world prefix (``h6_2/disc3`` -> ``disc3``)."""
+    return name.rsplit("/", 1)[-1]
+
+
 class CollisionWatch:
     """Watches the full world states of a run, chunk by chunk, and keeps its collision events."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, limits: CrashLimits | None = None) -> None:
         self.world = world
+        self.limits = limits or CrashLimits()
         self.model = world.model
         self._data = mujoco.MjData(self.model)
         self._owner = world.vehicle_of_body()
@@ -42,6 +58,7 @@ class CollisionWatch:
     def reset(self, start: np.ndarray | None) -> None:
         """A new run from the full state row ``start``."""
         self.events, self.points = [], []
+        self.crashed: dict[int, float] = {}  # vehicle index -> the time of its crash
         self.first_contact_step = None
         self._last_seen: dict[tuple[int, str], int] = {}  # pair -> the last state index it touched at
         self._prev = None if start is None else start.copy()
@@ -80,6 +97,8 @@ class CollisionWatch:
             mujoco.mj_kinematics(m, d)
             mujoco.mj_collision(m, d)
         fresh: dict[tuple[int, str], tuple[int, int, np.ndarray, np.ndarray]] = {}
+        parts: dict[tuple[int, str], set[str]] = {}  # the vehicle's geoms in each pair's contacts
+        theirs: dict[tuple[int, str], set[str]] = {}  # the other body's
         for i in range(d.ncon):
             c = d.contact[i]
             if c.exclude != 0 or c.dist > 0:
@@ -92,6 +111,8 @@ class CollisionWatch:
             normal = np.array(c.frame[:3]) * (1.0 if mine == c.geom1 else -1.0)  # from the vehicle outward
             if key not in fresh:
                 fresh[key] = (mine, other, np.array(c.pos), normal)
+            parts.setdefault(key, set()).add(m.geom(mine).name or f"geom{mine}")
+            theirs.setdefault(key, set()).add(m.geom(other).name or f"geom{other}")
         if fresh and self.first_contact_step is None and step > 0:
             self.first_contact_step = step
         for key, (mine, other, pos, normal) in fresh.items():
@@ -99,10 +120,58 @@ class CollisionWatch:
             self._last_seen[key] = step
             if step == 0 or (last is not None and step - last <= self.rearm_steps):
                 continue
-            self.events.append(self._event(row, before if before is not None else row, mine, other, pos, normal))
-            self.points.append(pos)
+            event = self._event(row, before if before is not None else row, mine, other, pos, normal,
+                                tuple(sorted(parts[key])))
+            self._add(event, pos)
+            self._judge(event, pos)
+            hit = int(self._owner[m.geom_bodyid[other]])
+            if hit >= 0:  # another vehicle: the same contact seen from its side
+                self._judge(replace(event, bodies=event.bodies[::-1], parts=tuple(sorted(theirs[key])), vehicle=hit,
+                                    **self._cog(row, before if before is not None else row, hit)), pos)
+        if step > 0:
+            self._tip_over(row, fresh)
 
-    def _event(self, row, before, mine: int, other: int, pos, normal) -> ContactEvent:
+    def _judge(self, event: ContactEvent, pos: np.ndarray) -> None:
+        """A crash beside the collision: a rotor disc in it, or an approach above the crash speed."""
+        strike = any(part_role(_unprefixed(x)) == ROLE_ROTOR for x in event.parts)
+        if strike or event.speed_m_s > self.limits.crash_speed_m_s:
+            self._crash(event, ROTOR_STRIKE if strike else IMPACT, pos)
+
+    def _cog(self, row: np.ndarray, before: np.ndarray, vehicle: int) -> dict:
+        """Vehicle ``vehicle``'s COG in ``row`` and its vertical speed in ``before`` (event fields)."""
+        v = self.world.vehicles[vehicle]
+        cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
+        vz = float(before[1 + self.model.nq + v.dofadr + 2])
+        return {"position_m": (float(cog[0]), float(cog[1]), float(cog[2])), "vertical_speed_m_s": vz}
+
+    def _add(self, event: ContactEvent, point: np.ndarray) -> None:
+        self.events.append(event)
+        self.points.append(point)
+
+    def _crash(self, event: ContactEvent, cause: str, point: np.ndarray) -> None:
+        if event.vehicle in self.crashed:
+            return
+        self.crashed[event.vehicle] = event.time_s
+        self._add(replace(event, kind=CRASH, cause=cause), point)
+
+    def _tip_over(self, row: np.ndarray, fresh) -> None:
+        """A vehicle touching anything tilted more than the limit has crashed (tip-over)."""
+        m = self.model
+        for (body, other), (mine, _, pos, _) in fresh.items():
+            v = self.world.vehicles[int(self._owner[body])]
+            if v.index in self.crashed:
+                continue
+            q = row[1 + v.qposadr + 3 : 1 + v.qposadr + 7]
+            if float(tilt_deg(q)) > self.limits.tip_over_deg:
+                cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
+                vz = float(row[1 + m.nq + v.dofadr + 2])
+                self._crash(ContactEvent(
+                    float(row[0]), CRASH, (geom_owner_name(m, mine), other), 0.0, vz,
+                    (float(cog[0]), float(cog[1]), float(cog[2])), (m.geom(mine).name or f"geom{mine}",),
+                    vehicle=v.index,
+                ), TIP_OVER, pos)
+
+    def _event(self, row, before, mine: int, other: int, pos, normal, parts: tuple[str, ...]) -> ContactEvent:
         m = self.model
         d = self._set(before)
         with python_callbacks_suspended():
@@ -110,18 +179,15 @@ class CollisionWatch:
         rel = self._point_velocity(d, int(m.geom_bodyid[mine]), pos) - self._point_velocity(
             d, int(m.geom_bodyid[other]), pos
         )
-        v = self.world.vehicles[int(self._owner[m.geom_bodyid[mine]])]
-        cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
-        vz = float(before[1 + m.nq + v.dofadr + 2])
+        v = int(self._owner[m.geom_bodyid[mine]])
         return ContactEvent(
             time_s=float(row[0]),
             kind=COLLISION,
             bodies=(geom_owner_name(m, mine), geom_owner_name(m, other)),
             speed_m_s=float(abs(rel @ normal)),
-            vertical_speed_m_s=vz,
-            position_m=(float(cog[0]), float(cog[1]), float(cog[2])),
-            parts=(m.geom(mine).name or f"geom{mine}",),
-            vehicle=v.index,
+            parts=parts,
+            vehicle=v,
+            **self._cog(row, before, v),
         )
 
     def _point_velocity(self, d: mujoco.MjData, body: int, point: np.ndarray) -> np.ndarray:

@@ -249,14 +249,15 @@ class WorldEngine(MujocoEngine):
     # --- what a world adds ----------------------------------------------------------------------
     @property
     def events(self) -> list[ContactEvent]:
-        """The collision events of the last run, in time order."""
+        """The collision and crash events of the last run, in time order."""
         return self.collisions()[0]
 
     def collisions(self) -> tuple[list[ContactEvent], list[np.ndarray]]:
         """The collision events of the last run in time order, and the contact point of each."""
-        order = sorted(range(len(self.watch.events)), key=lambda i: (self.watch.events[i].time_s,
-                                                                       self.watch.events[i].vehicle))
-        return [self.watch.events[i] for i in order], [self.watch.points[i] for i in order]
+        ev = self.watch.events
+        end = math.inf if self.stopped_at is None else self.stopped_at + 0.5 * self.dt  # a run ended at a crash
+        order = sorted((i for i in range(len(ev)) if ev[i].time_s <= end), key=lambda i: (ev[i].time_s, ev[i].vehicle))
+        return [ev[i] for i in order], [self.watch.points[i] for i in order]
 
     @property
     def first_contact_time(self) -> float | None:
