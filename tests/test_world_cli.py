@@ -58,6 +58,10 @@ def test_a_recorded_collision_is_an_event_and_a_point(capsys, tmp_path):
     _, texts = rec.column("/events", "TextLog:text")
     hits = [t for row in texts for t in row if t.startswith("collision at t = ")]
     assert hits and "h6/vehicle - wall_east" in hits[0]
+    _, levels = rec.column("/events", "TextLog:level")
+    crashes = [lv for row_t, row_l in zip(texts, levels, strict=True) for t, lv in zip(row_t, row_l, strict=True)
+               if t.startswith("crash (rotor strike) at t = ")]
+    assert crashes == ["ERROR"]
     t, points = rec.column("/world/collisions", "Points3D:positions")
     assert t[0] == pytest.approx(data["events"][0]["time_s"], abs=1e-9)
     assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["contact_point_m"], abs=1e-5)

@@ -146,8 +146,8 @@ def other_path_entities(world: WorldRecording) -> list[str]:
 
 
 def collision_log_events(collisions: Sequence[ContactEvent]) -> list[Event]:
-    """The collisions as lines of the recording's text log."""
-    return [Event(e.time_s, e.describe(), "WARN") for e in collisions]
+    """The collisions (WARN) and crashes (ERROR) as lines of the recording's text log."""
+    return [Event(e.time_s, e.describe(), "ERROR" if e.kind == "crash" else "WARN") for e in collisions]
 
 
 def log_world_recording(rec: rr.RecordingStream, world: WorldRecording) -> None:
