@@ -30,8 +30,10 @@ def test_json_lists_the_collision_with_the_wall(capsys):
     assert world["scene"] == "room" and world["first_contact_s"] <= first["time_s"]
     cc = data["crosscheck"]  # compared over the airborne intervals only
     spans = cc["contact_intervals"]
-    assert spans and spans[0][0] <= first["time_s"] <= spans[0][1] and spans[-1][1] == pytest.approx(1.2)
-    assert cc["seconds"] == pytest.approx(1.2 - sum(b - a for a, b in spans)) and cc["contact_s"] > 0
+    assert spans and spans[0][0] <= first["time_s"] <= spans[0][1] + 1e-9
+    flown = data["duration_s"]  # to the end, or to the crash that ended it
+    assert spans[-1][1] == pytest.approx(flown) and flown <= 1.2
+    assert cc["seconds"] == pytest.approx(flown - sum(b - a for a, b in spans)) and cc["contact_s"] > 0
     assert cc["max_position_error_m"] < 1e-6
 
 
@@ -62,6 +64,10 @@ def test_a_recorded_collision_is_an_event_and_a_point(capsys, tmp_path):
     _, texts = rec.column("/events", "TextLog:text")
     hits = [t for row in texts for t in row if t.startswith("collision at t = ")]
     assert hits and "h6/vehicle - wall_east" in hits[0]
+    _, levels = rec.column("/events", "TextLog:level")
+    crashes = [lv for row_t, row_l in zip(texts, levels, strict=True) for t, lv in zip(row_t, row_l, strict=True)
+               if t.startswith("crash (rotor strike) at t = ")]
+    assert crashes == ["ERROR"]
     t, points = rec.column("/world/collisions", "Points3D:positions")
     assert t[0] == pytest.approx(data["events"][0]["time_s"], abs=1e-9)
     assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["contact_point_m"], abs=1e-5)
