@@ -147,3 +147,18 @@ def test_the_paper_scenarios_stay_in_free_flight():
     assert r.events == [] and r.crosscheck is not None and r.crosscheck.contact_intervals == ()
     assert r.crosscheck.seconds == pytest.approx(1.0) and r.crosscheck.max_position_error_m < 1e-9
     assert r.trajectory.meta.get("ground") is None
+
+
+def test_takeoff_land_on_the_rooms_landing_pad():
+    """In a scene: from the room's pad (its site ``spawn``) and back onto it; the touch-down is
+    the collision with the pad after the lift-off."""
+    from mjrotor.scenarios.in_world import fly_in_world
+
+    af = mjrotor.load_airframe("x4")
+    r = fly_in_world("room", [af], ["spawn"], "takeoff_land", duration=SHORT_S, params=SHORT, timestep=0.002,
+                     with_crosscheck=False)
+    m = r.metrics
+    assert [(e.kind, e.bodies[1]) for e in r.world.events] == [("collision", "landing_pad")]
+    assert SHORT["idle_time"] + SHORT["spinup_time"] < m["liftoff_time_s"] < m["touchdown_time_s"]
+    assert 0.0 < m["touchdown_vertical_speed_m_s"] < 0.5 and m["landing_position_error_m"] < 0.05
+    assert m["rotors_stopped"] and not m["crashed"]

@@ -243,17 +243,32 @@ def _takeoff_land(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     return _ground_setup(af, flight, p)
 
 
+LIFTOFF_RISE_M = 1e-4  # m: a world's lift-off, the COG this far above its start (at rest it stands within ~0.01 mm)
+
+
+def _risen(traj: Trajectory, z0: float) -> float | None:
+    above = np.flatnonzero(traj.position[:, 2] > z0 + LIFTOFF_RISE_M)
+    return float(traj.time[above[0]]) if above.size else None
+
+
 def _landing_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup) -> dict:
-    """Lift-off time, touch-down vertical speed, landing position error, the phases' times."""
+    """Lift-off time, touch-down vertical speed, landing position error, the phases' times.
+
+    From the contact events: the lift-off event, the last touch-down after it. In a world (a
+    scene), whose events are collisions, the lift-off is the first sample with the COG
+    :data:`LIFTOFF_RISE_M` above its start and the touch-down the first collision after it."""
     events = setup.info.get("contact_events", [])
     phases: GroundPhases = setup.info["phases"]
     lift = next((e for e in events if e.kind == "liftoff"), None)
-    after = [e for e in events if e.kind == "touchdown" and (lift is None or e.time_s > lift.time_s)]
+    lift_s = lift.time_s if lift is not None else _risen(traj, float(setup.info["home"][2]))
+    after = [e for e in events if e.kind == "touchdown" and (lift_s is None or e.time_s > lift_s)]
+    if lift is None and not after and lift_s is not None:  # a world's collision events
+        after = [e for e in events if e.kind == "collision" and e.time_s > lift_s][:1]
     land = after[-1] if after else None
     crash = next((e for e in events if e.kind == "crash"), None)
     home = setup.info["home"]
     return {
-        "liftoff_time_s": float(lift.time_s) if lift else math.nan,
+        "liftoff_time_s": float(lift_s) if lift_s is not None else math.nan,
         "touchdown_time_s": float(land.time_s) if land else math.nan,
         "touchdown_vertical_speed_m_s": float(-land.vertical_speed_m_s) if land else math.nan,
         "landing_position_error_m": float(np.linalg.norm(traj.position[-1, :2] - home[:2])) if land else math.nan,

@@ -294,6 +294,8 @@ def fly_in_world(
     trajs = [traj.vehicle(i) for i in range(engine.B)]
     for t in trajs:
         t.meta.pop("vehicle", None)
+    for i, s in enumerate(setups):  # each vehicle's contacts, for the metrics of a landing
+        s.info["contact_events"] = [e for e in engine.events if e.vehicle == i]
     metrics = [
         sc.metrics(a, trajectory_to_local(t, pose), s, p) if sc.metrics else {}
         for a, t, pose, s in zip(airframes, trajs, poses, setups, strict=True)
