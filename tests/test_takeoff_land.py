@@ -20,6 +20,7 @@ from mjrotor.physics.contacts import LIFTOFF, TOUCHDOWN, ContactEvents
 from mjrotor.physics.engine import Simulator
 from mjrotor.physics.forcemodel import Effects, rotor_radii
 from mjrotor.physics.state import VehicleState
+from mjrotor.recording.flight import scenario_events
 from mjrotor.scenarios.flight import fly
 from mjrotor.util.constants import GRAVITY
 
@@ -93,6 +94,9 @@ def test_takeoff_land_in_a_wind_lands_near_the_take_off_point():
     m = r.metrics
     assert 0.0 < m["landing_position_error_m"] < 0.05
     assert m["touchdown_vertical_speed_m_s"] < 0.5 and m["rotors_stopped"]
+    texts = [e.text for e in scenario_events(r)]  # the recording's event log
+    assert "lift-off" in texts and any(t.startswith("touch-down: ") for t in texts)
+    assert "landed (detected): disarmed, the rotors spin down" in texts
 
 
 def test_takeoff_land_json_cross_checks_the_airborne_interval(capsys):

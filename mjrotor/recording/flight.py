@@ -37,10 +37,31 @@ def flight_target(result: FlightResult) -> np.ndarray | None:
 
 
 def scenario_events(result: FlightResult) -> list[Event]:
-    """The scenario's own events: its reference's phases and a rotor failure with its detection."""
+    """The scenario's own events: its reference's phases, a rotor failure with its detection, and
+    on the ground the contact events (touch-down, lift-off, crash) and the landing's detection."""
     ref = result.setup.info.get("reference")
     events = reference_events(ref, result.trajectory) if isinstance(ref, Reference) else []
-    return events + failure_events(result.setup.commands, result.trajectory)
+    return events + failure_events(result.setup.commands, result.trajectory) + ground_events(result)
+
+
+def ground_events(result: FlightResult) -> list[Event]:
+    """A flight on the ground's contact events and its landing's detection (a flight in a world
+    records its collisions with the world)."""
+    out = []
+    for e in result.events:
+        if e.kind == "touchdown":
+            out.append(Event(e.time_s, f"touch-down: {e.vertical_speed_m_s:.3g} m/s vertical ({', '.join(e.parts)})"))
+        elif e.kind == "liftoff":
+            out.append(Event(e.time_s, "lift-off"))
+        elif e.kind == "crash":
+            out.append(Event(e.time_s, f"crash ({e.cause}): {' hit '.join(e.bodies)} at {e.speed_m_s:.3g} m/s",
+                             "ERROR"))
+        else:
+            out.append(Event(e.time_s, f"{e.kind}: {' hit '.join(e.bodies)} at {e.speed_m_s:.3g} m/s", "WARN"))
+    landed = getattr(result.setup.commands, "landed_at", None)
+    if landed is not None:
+        out.append(Event(float(landed), "landed (detected): disarmed, the rotors spin down"))
+    return out
 
 
 def record_flight(
