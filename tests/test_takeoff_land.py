@@ -166,3 +166,14 @@ def test_takeoff_land_on_the_rooms_landing_pad():
     assert SHORT["idle_time"] + SHORT["spinup_time"] < m["liftoff_time_s"] < m["touchdown_time_s"]
     assert 0.0 < m["touchdown_vertical_speed_m_s"] < 0.5 and m["landing_position_error_m"] < 0.05
     assert m["rotors_stopped"] and not m["crashed"]
+
+
+@pytest.mark.parametrize("param, message", [
+    ("height=-1", "takeoff_land: height must be > 0 m (the climb above the take-off point), got -1.0"),
+    ("land_speed=0", "takeoff_land: land_speed must be > 0 m/s, got 0.0"),
+    ("spinup_time=0", "takeoff_land: spinup_time must be > 0 s, got 0.0"),
+    ("idle_time=-0.5", "takeoff_land: idle_time must be >= 0 s, got -0.5"),
+])
+def test_bad_takeoff_land_parameters_are_one_line_errors(capsys, param, message):
+    assert main(["x4", "--scenario", "takeoff_land", "--param", param, "--no-record"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f"error: {message}"]

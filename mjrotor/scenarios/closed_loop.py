@@ -208,7 +208,19 @@ def on_the_ground(af: Airframe) -> VehicleState:
     return VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, standing_height(af)))
 
 
-def _ground_setup(af: Airframe, flight: Reference, p: dict, **info) -> ScenarioSetup:
+def _require(name: str, p: dict, key: str, positive: bool, unit: str) -> None:
+    """InputError unless parameter ``key`` is > 0 (``positive``) or >= 0."""
+    value = p[key]
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and (
+        value > 0 if positive else value >= 0)
+    if not ok:
+        raise InputError(f"{name}: {key} must be {'> 0' if positive else '>= 0'} {unit}, got {value!r}")
+
+
+def _ground_setup(af: Airframe, flight: Reference, p: dict, name: str, **info) -> ScenarioSetup:
+    _require(name, p, "idle_time", False, "s")
+    _require(name, p, "spinup_time", True, "s")
+    _require(name, p, "land_speed", True, "m/s")
     start = on_the_ground(af)
     ctrl = _controller(af, flight, p)
     phases = GroundPhases(ctrl, flight, start, idle_time=p["idle_time"], spinup_time=p["spinup_time"],
@@ -226,7 +238,7 @@ def _mission(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 
 def _mission_land(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     """The mission from the ground, rotors stopped, and a landing after its descent."""
-    return _ground_setup(af, mission_reference(p, standing_height(af), land=True), p)
+    return _ground_setup(af, mission_reference(p, standing_height(af), land=True), p, "mission_land")
 
 
 def _mission_land_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
@@ -236,11 +248,12 @@ def _mission_land_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, 
 # -- takeoff_land --------------------------------------------------------------------------------
 def _takeoff_land(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
     z0 = standing_height(af)
-    if p["height"] <= 0 or p["hover_time"] < 0 or p["climb_time"] <= 0:
-        raise InputError("takeoff_land: height and climb_time must be > 0, hover_time >= 0")
+    _require("takeoff_land", p, "height", True, "m (the climb above the take-off point)")
+    _require("takeoff_land", p, "climb_time", True, "s")
+    _require("takeoff_land", p, "hover_time", False, "s")
     flight = Waypoints((0.0, 0.0, z0), [Waypoint((0.0, 0.0, z0 + p["height"]), duration=p["climb_time"],
                                                  hold=p["hover_time"])])
-    return _ground_setup(af, flight, p)
+    return _ground_setup(af, flight, p, "takeoff_land")
 
 
 LIFTOFF_RISE_M = 1e-4  # m: a world's lift-off, the COG this far above its start (at rest it stands within ~0.01 mm)
