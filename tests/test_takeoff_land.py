@@ -177,3 +177,14 @@ def test_takeoff_land_on_the_rooms_landing_pad():
 def test_bad_takeoff_land_parameters_are_one_line_errors(capsys, param, message):
     assert main(["x4", "--scenario", "takeoff_land", "--param", param, "--no-record"]) == 2
     assert capsys.readouterr().err.strip().splitlines() == [f"error: {message}"]
+
+
+def test_a_sweep_refuses_a_ground_scenario(tmp_path, capsys):
+    from mjrotor.cli.sweep import main as sweep_main
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text("name: t\nairframes: [x4]\nscenarios: [takeoff_land]\n")
+    assert sweep_main([str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"error: {spec}:3: scenarios[0]: scenario 'takeoff_land' starts on the ground: sweeps fly in "
+                   "free flight only for now; fly it with mjrotor run AIRFRAME --scenario takeoff_land (docs/world.md)")

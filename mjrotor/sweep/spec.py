@@ -356,6 +356,12 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
             name_at,
         )
     sc = get_scenario(spec.name)
+    if sc.on_ground:  # a sweep flies free flight (Simulator, BatchSimulator without a ground)
+        raise FieldProblem(
+            f"scenario {spec.name!r} starts on the ground: sweeps fly in free flight only for now; fly it with "
+            f"mjrotor run AIRFRAME --scenario {spec.name} (docs/world.md)",
+            name_at,
+        )
     durations = spec.duration if isinstance(spec.duration, list) else [spec.duration]
     axes = [[(key, v) for v in (value if isinstance(value, list) else [value])] for key, value in spec.params.items()]
     winds = list(spec.wind) if isinstance(spec.wind, list) else [spec.wind]
