@@ -188,3 +188,10 @@ def test_a_sweep_refuses_a_ground_scenario(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err == (f"error: {spec}:3: scenarios[0]: scenario 'takeoff_land' starts on the ground: sweeps fly in "
                    "free flight only for now; fly it with mjrotor run AIRFRAME --scenario takeoff_land (docs/world.md)")
+
+
+def test_a_ground_scenario_in_an_empty_world_is_refused(capsys):
+    assert main(["x4", "--vehicles", "2", "--scenario", "takeoff_land", "--no-record"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: scenario 'takeoff_land' starts on the ground, and an empty world has none: give a scene with a "
+        "floor (--scene room, --scene field or an MJCF file)")

@@ -258,6 +258,9 @@ def fly_in_world(
     if len(airframes) < 1:
         raise InputError("a world needs at least one vehicle (N >= 1)")
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    if sc.on_ground and scene is None:
+        raise InputError(f"scenario {sc.name!r} starts on the ground, and an empty world has none: give a scene "
+                         "with a floor (--scene room, --scene field or an MJCF file)")
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
     base = [s if isinstance(s, _GridSpawn) else as_spawn(s) for s in spawns]
