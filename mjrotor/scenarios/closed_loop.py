@@ -344,7 +344,7 @@ register(Scenario(
     _tracking_metrics, closed_loop=True, every_step=_tracking_every_step,
 ))
 register(Scenario(
-    "mission_land", "closed loop: the mission from the ground, rotors stopped, with a landing and disarm", 20.0,
+    "mission_land", "closed loop: the mission from the ground, rotors stopped, with a landing and disarm", 16.0,
     _mission_land, {**BASE, **GROUND, "height": 1.5, "land_height": 0.3, "climb_time": 2.5, "size": 1.0,
                     "period": 5.0, "laps": 1.0, "ramp": 2.0},
     _mission_land_metrics, closed_loop=True, on_ground=True,
