@@ -197,8 +197,9 @@ def fly(
     every = fp.record_every
     setup = sc.build(airframe, p, dur)
     if setup.info.get("needs_ground") and not sim.contacts:
-        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground "
-                         f"(the airframe {airframe.name!r} sets simulation.ground: false)")
+        why = (f"the airframe {airframe.name!r} sets simulation.ground: false" if not airframe.simulation.ground
+               else "the simulator given has no ground with contacts: Simulator(airframe, ground=0.0)")
+        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground ({why})")
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setup.wind
