@@ -40,9 +40,9 @@ from ..util.errors import InputError
 from ..world.compose import World, compose
 from ..world.engine import WorldEngine
 from ..world.geometry import SceneGeometry, scene_geometry
-from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
+from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
 from .flight import FlightResult, plan
-from .registry import Scenario, get_scenario
+from .registry import Scenario, ScenarioSetup, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
 
@@ -333,6 +333,50 @@ def fly_in_world(
         airframes[0], sc, p, shown, trajs[0], cc, metrics[0], time.perf_counter() - start, sim_time - cc_time,
         analytic, cc_time, air, _first_pack(commands), world=info,
     )
+
+
+@dataclass
+class SetupFlight:
+    """One prepared scenario flown in a scene (:func:`fly_setup_in_world`)."""
+
+    trajectory: Trajectory  # world frame
+    local: Trajectory  # the same flight in the scenario's frame (for its metrics and the cross-check)
+    pose: Pose
+    events: list[ContactEvent]  # collisions and crashes, in time order
+    first_contact_s: float | None  # when the vehicle first touched anything (None: never)
+    ended_at: float | None  # when its crash ended the flight (None: it flew its duration)
+    scene: str  # the scene's name
+
+
+def fly_setup_in_world(
+    airframe: Airframe,
+    setup: ScenarioSetup,
+    scene: str | None,
+    spawn: Spawn | Pose | str | None,
+    duration: float,
+    *,
+    wind: Wind | None = None,
+    meta: dict | None = None,
+    battery: bool = False,
+) -> SetupFlight:
+    """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
+    in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
+    :func:`fly_in_world` flies it: a crash disarms it and ends the flight. ``battery``: the pack in
+    the loop (the sweep's single-run path flies without, as its free flights do)."""
+    where = default_spawn(scene) if spawn is None else as_spawn(spawn)
+    world = compose(scene, [airframe], [where])
+    engine = WorldEngine(world)
+    pose = world.vehicles[0].pose
+    initial = _stack([to_world(setup.initial, pose)])
+    commands = _commands([setup], [pose], [airframe], engine, duration, battery)
+    if isinstance(commands, GroupedPolicy):
+        commands = _DisarmCrashed(commands, engine)
+    traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
+                      wind=wind if wind is not None else setup.wind, observers=[_EndWhenAllCrashed(engine)])
+    flown = traj.vehicle(0)
+    flown.meta.pop("vehicle", None)
+    return SetupFlight(flown, trajectory_to_local(flown, pose), pose, engine.collisions()[0],
+                       engine.first_contact_time, engine.stopped_at, world.scene_name)
 
 
 def _first_pack(commands):

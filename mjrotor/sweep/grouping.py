@@ -65,6 +65,7 @@ class Flown:
     error: Exception | None
     sim_time_s: float
     path: str = "single"  # the backend that flew it
+    world: Any = None  # a flight in a scene: its mjrotor.scenarios.in_world.SetupFlight
 
 
 def _fly_single(airframe: Airframe, setup: ScenarioSetup, duration: float, meta: dict, path: str = "single") -> Flown:

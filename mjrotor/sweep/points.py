@@ -38,6 +38,8 @@ class RunPoint:
     backend: str = "single"  # "single" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
     wind: str | None = None  # as mjrotor run --wind takes it (seeded by ``seed``); None: still air
+    scene: str | None = None  # a shipped scene or an MJCF file's absolute path; None: free air
+    spawn: str | None = None  # as mjrotor run --spawn takes it; None: the scene's site "spawn" or the origin
 
 
 def run_id_for(resolved: dict) -> str:

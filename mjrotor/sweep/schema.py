@@ -73,6 +73,40 @@ class ScenarioSpec(SpecModel):
         "(seeded by the run's seed), as mjrotor run --wind takes it; a list is an axis of the grid.",
     )
 
+    scene: Any = Field(
+        None,
+        description="A scene to fly in (mjrotor run --scene): a shipped name (room, field) or an MJCF file "
+        "(relative to the sweep file); a list is an axis of the grid. Default: free air.",
+    )
+    spawn: Any = Field(
+        None,
+        description="Where in the scene (mjrotor run --spawn): 'x,y,z[,yaw_deg]', [x, y, z(, yaw_deg)] or a site "
+        "of the scene; default: its site 'spawn' if it has one, else the origin.",
+    )
+
+    @field_validator("scene", mode="before")
+    @classmethod
+    def _scenes(cls, value: Any) -> Any:
+        values = value if isinstance(value, list) else [value]
+        if not values:
+            raise bad("empty list: the grid would have no runs")
+        for v in values:
+            if v is not None and not isinstance(v, str):
+                raise bad(f"expected a scene: a shipped name such as room, an MJCF file or a list of them, "
+                          f"got {kind(v)}")
+        return value
+
+    @field_validator("spawn", mode="before")
+    @classmethod
+    def _spawn(cls, value: Any) -> Any:
+        if value is None or isinstance(value, str):
+            return value
+        if isinstance(value, list) and len(value) in (3, 4) and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value
+        ):
+            return ",".join(repr(float(v)) for v in value)
+        raise bad(f"expected a spawn pose 'x,y,z[,yaw_deg]', [x, y, z(, yaw_deg)] or a site name, got {kind(value)}")
+
     @field_validator("wind", mode="before")
     @classmethod
     def _winds(cls, value: Any) -> Any:

@@ -14,6 +14,7 @@
     scenarios:                            # a name, or a mapping; a list in duration/params is an axis
       - climb_max
       - {name: step_roll, duration: 1.5, params: {fraction: [0.1, 0.2]}}
+      - {name: step_xyz, scene: [room, null], spawn: "3.5,0,0"}   # in a scene (a list: an axis)
     seeds: [0, 1, 2]                      # or a count: seeds: 3
     perturb: {euler_deg: 2.0}             # initial-state noise drawn from each run's seed
     crosscheck: true                      # the analytic cross-check of every flight
@@ -47,6 +48,7 @@ from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
 from ..util.validation import FieldProblem, excerpt, field_names, suggest, validate
 from ..util.yamlio import LineMap, SpecError, read_yaml_file
+from ..world.scene import load_scene, parse_spawn, shipped_scenes, site_names
 from .grouping import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
 from .points import RunPoint, run_id_for
@@ -115,6 +117,8 @@ class ScenarioChoice:
     closed_loop: bool
     where: str
     wind: str | None = None  # as mjrotor run --wind takes it (None: still air)
+    scene: str | None = None  # a shipped scene's name or an MJCF file's absolute path (None: free air)
+    spawn: str | None = None  # as mjrotor run --spawn takes it (None: the scene's default)
 
 
 @dataclass(frozen=True)
@@ -251,7 +255,7 @@ def _grid(top: SweepSpecModel, grid: GridSpec | None, grid_path: str, name: str,
         )
     scenarios: list[ScenarioChoice] = []
     for i, item in enumerate(raw):
-        scenarios.extend(_scenarios(_at(owner, f"scenarios[{i}]"), item))
+        scenarios.extend(_scenarios(_at(owner, f"scenarios[{i}]"), item, base_dir))
     seeds_owner, raw = _pick(top, grid, grid_path, "seeds")
     seeds: tuple[int, ...] = (0,) if seeds_owner is None else raw
     owner, raw = _pick(top, grid, grid_path, "perturb")
@@ -341,7 +345,35 @@ def _fields(top: Axes, grid: Axes | None, grid_path: str) -> tuple[FieldAxis, ..
     return tuple(out)
 
 
-def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
+def _scene(where: str, value: str, base_dir: Path) -> str:
+    """A scene entry as a run carries it: a shipped name as is, a file as an absolute path
+    (relative to the sweep file), checked by loading it."""
+    shipped = shipped_scenes()
+    relative = value not in shipped and value.endswith(".xml") and not Path(value).is_absolute()
+    try:
+        _, path = load_scene(str(base_dir / value) if relative else value)
+    except InputError as exc:
+        raise FieldProblem(str(exc), where) from None
+    return value if value in shipped else str(path.resolve())
+
+
+def _spawn_for(where: str, spawn: str | None, scene: str) -> str | None:
+    """The spawn entry, checked against ``scene`` (a site must be one of its sites)."""
+    if spawn is None:
+        return None
+    try:
+        parsed = parse_spawn(spawn, "spawn")
+    except InputError as exc:
+        raise FieldProblem(str(exc).removeprefix("spawn: "), where) from None
+    if parsed.site is not None:
+        sites = site_names(load_scene(scene)[0])
+        if parsed.site not in sites:
+            raise FieldProblem(f"scene {scene} has no site {parsed.site!r}{suggest(parsed.site, sites)}; its sites: "
+                               f"{', '.join(sites) or 'none'}", where)
+    return spawn
+
+
+def _scenarios(where: str, item: Any, base_dir: Path) -> list[ScenarioChoice]:
 
     if isinstance(item, str):
         spec = ScenarioSpec(name=item)
@@ -371,6 +403,17 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
                 parse_wind_argument(text)
             except InputError as exc:
                 raise FieldProblem(str(exc).replace("--wind ", "", 1), at) from None
+    raw_scenes = spec.scene if isinstance(spec.scene, list) else [spec.scene]
+    scenes: list[tuple[str | None, str | None]] = []
+    for i, value in enumerate(raw_scenes):
+        at = f"{where}.scene[{i}]" if isinstance(spec.scene, list) else f"{where}.scene"
+        if value is None:
+            scenes.append((None, None))
+            continue
+        resolved = _scene(at, value, base_dir)
+        scenes.append((resolved, _spawn_for(f"{where}.spawn", spec.spawn, resolved)))
+    if spec.spawn is not None and all(sc_ is None for sc_, _ in scenes):
+        raise FieldProblem("a spawn pose needs a scene (scene: room, field or an MJCF file)", f"{where}.spawn")
     out = []
     for duration in durations:
         dur = sc.duration if duration is None else float(duration)
@@ -380,8 +423,9 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
             except InputError as exc:
                 bad = next((k for k in spec.params if k not in sc.defaults), None)
                 raise FieldProblem(str(exc), f"{where}.params.{bad}" if bad else f"{where}.params") from None
-            for text in winds:
-                out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, text))
+            for air in winds:
+                for scene_, spawn_ in scenes:
+                    out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, air, scene_, spawn_))
     return out
 
 
@@ -528,6 +572,9 @@ class Expander:
         inputs.update({"scenario": sc.name, "duration_s": sc.duration})
         if sc.wind is not None:
             inputs["wind"] = sc.wind
+        if sc.scene is not None:
+            inputs["scene"] = sc.scene
+            inputs["spawn"] = sc.spawn
         for k, v in sc.params.items():
             inputs[f"param.{k}"] = v
         inputs.update({"seed": seed, "integrator": af.simulation.integrator, "timestep_s": af.simulation.timestep})
@@ -553,7 +600,11 @@ class Expander:
         }
         if sc.wind is not None:  # only then: the run ids of sweeps without wind stay as they were
             resolved["wind"] = sc.wind
+        if sc.scene is not None:  # only then, as for the wind
+            resolved["scene"] = {"scene": sc.scene, "spawn": sc.spawn}
         backend, key = backend_for(af, sc.name, sc.closed_loop, sc.duration, params)
+        if sc.scene is not None:  # a flight in a scene flies alone in its world
+            backend, key = "single", None
         if sc.wind is not None and key is not None:
             key = (*key, sc.wind, seed if "dryden" in sc.wind else None)  # a batch shares its wind
         return RunPoint(
@@ -571,6 +622,8 @@ class Expander:
             backend=backend,
             batch_key=key,
             wind=sc.wind,
+            scene=sc.scene,
+            spawn=sc.spawn,
         )
 
 

@@ -166,8 +166,11 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
 
 
 def _fly_single(p: _Prepared) -> Flown:
-    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does."""
+    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does (in a scene:
+    :func:`mjrotor.scenarios.in_world.fly_setup_in_world`)."""
     t0 = time.perf_counter()
+    if p.point.scene is not None:
+        return _fly_in_scene(p, t0)
     try:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
         setup = p.setup
@@ -177,6 +180,51 @@ def _fly_single(p: _Prepared) -> Flown:
         return Flown(traj, None, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0)
+
+
+def _fly_in_scene(p: _Prepared, t0: float) -> Flown:
+    """The point flown in its scene; the trajectory is the scenario's frame's (its metrics and
+    the cross-check read it), the events and the world's figures go to ``world``."""
+    from ..scenarios.in_world import fly_setup_in_world
+
+    try:
+        assert p.airframe is not None and p.setup is not None
+        flight = fly_setup_in_world(p.airframe, p.setup, p.point.scene, p.point.spawn, p.point.duration,
+                                    wind=p.setup.wind, meta=_meta(p))
+        return Flown(flight.local, None, time.perf_counter() - t0, "scene", world=flight)
+    except Exception as exc:  # noqa: BLE001
+        return Flown(None, exc, time.perf_counter() - t0, "scene")
+
+
+def world_columns(flight: Any) -> dict:
+    """A flight in a scene as ``world.*`` columns: its collisions, its crash, when it ended."""
+    crash = next((e for e in flight.events if e.kind == "crash"), None)
+    hits = [e for e in flight.events if e.kind == "collision"]
+    first = hits[0] if hits else None
+    return {
+        "world.scene": flight.scene,
+        "world.collisions": len(hits),
+        "world.first_collision_s": first.time_s if first else None,
+        "world.first_collision_with": first.bodies[1] if first else None,
+        "world.first_collision_speed_m_s": first.speed_m_s if first else None,
+        "world.crashed": crash is not None,
+        "world.crash_time_s": crash.time_s if crash else None,
+        "world.crash_cause": crash.cause if crash else None,
+        "world.ended_at_s": flight.ended_at,
+        "world.first_contact_s": flight.first_contact_s,
+    }
+
+
+def _until_contact(traj: Trajectory, first_contact_s: float | None) -> Trajectory | None:
+    """The samples before the first contact (the analytic model knows no contact); None: none."""
+    if first_contact_s is None:
+        return traj
+    k = int(np.searchsorted(traj.time, first_contact_s - 1e-9))  # the samples before the touching one
+    if k < 2:
+        return None
+    arrays = {f.name: getattr(traj, f.name)[:k] for f in dataclasses.fields(traj)
+              if isinstance(getattr(traj, f.name), np.ndarray)}
+    return dataclasses.replace(traj, **arrays, meta=dict(traj.meta))
 
 
 def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes | None]:
@@ -196,11 +244,16 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
                 row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
         except Exception as exc:  # noqa: BLE001
             p.errors.append(f"metrics: {_message(exc)}")
-        if p.point.crosscheck:
+        world = flown.world if flown is not None else None
+        if world is not None:
+            row.update(world_columns(world))
+        # in a scene: compared in the world frame (the air is the world's), up to the first contact
+        compared = traj if world is None else _until_contact(world.trajectory, world.first_contact_s)
+        if p.point.crosscheck and compared is not None:
             t0 = time.perf_counter()
             try:
-                reference = analytic_replay(p.airframe, traj, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
-                row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
+                reference = analytic_replay(p.airframe, compared, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
+                row.update(flatten(CrossCheck.compare(compared, reference).as_dict(), "crosscheck."))
             except Exception as exc:  # noqa: BLE001
                 p.errors.append(f"cross-check: {_message(exc)}")
             time_cc = time.perf_counter() - t0
@@ -211,7 +264,8 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
     t_rec = 0.0
     if record == "all" or (record == "failed" and failed):
         t0 = time.perf_counter()
-        rrd, note = _record(p, traj, reference, flown)
+        shown = traj if flown is None or flown.world is None else flown.world.trajectory  # a scene's: world frame
+        rrd, note = _record(p, shown, reference, flown)
         t_rec = time.perf_counter() - t0
         row["recording"] = f"recordings/{p.point.run_id}.rrd" if rrd is not None else None
         if note:

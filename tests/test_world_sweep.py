@@ -1,0 +1,69 @@
+"""A sweep's ``scene:`` entry: scenario points flown in a scene at a spawn pose, with the world's
+columns (collisions, crash), the cross-check up to the first contact, and bad entries."""
+
+from __future__ import annotations
+
+import pytest
+
+from mjrotor.model.airframe import load_airframe
+from mjrotor.scenarios.in_world import fly_in_world
+from mjrotor.sweep import expand, load_sweep
+from mjrotor.sweep.spec import SweepError
+from mjrotor.sweep.worker import Task, run_task
+
+SPEC = """airframes: [h6]
+scenarios:
+  - {name: step_xyz, duration: 1.5, scene: [room, null], spawn: '3.5,0,0'}
+  - {name: step_xyz, duration: 1.5, scene: room}
+"""
+
+
+def test_a_scene_entry_is_an_axis_and_each_point_flies_alone_in_its_world(tmp_path):
+    spec = tmp_path / "s.yaml"
+    spec.write_text(SPEC)
+    points = expand(load_sweep(spec))
+    assert [(p.scene, p.spawn, p.backend) for p in points] == [
+        ("room", "3.5,0,0", "single"), (None, None, "batch"), ("room", None, "single"),
+    ]
+    assert points[0].inputs["scene"] == "room" and points[0].inputs["spawn"] == "3.5,0,0"
+    assert "scene" not in points[1].inputs  # a free-flight point's inputs (and run id) are as before
+    assert len({p.run_id for p in points}) == 3
+    rows = [run_task(Task((p,), p.backend)).rows[0] for p in points]
+    wall, free, pad = rows
+    assert all(r["status"] == "ok" for r in rows)
+    # into the wall: the crash the same flight has in fly_in_world (the sweep flies without the battery)
+    alone = fly_in_world("room", [load_airframe("h6")], ["3.5,0,0"], "step_xyz", duration=1.5,
+                         with_crosscheck=False, battery=False).world
+    crash = alone.crashes[0]
+    assert wall["world.crashed"] is True and wall["world.crash_cause"] == "rotor strike"
+    assert wall["world.crash_time_s"] == crash.time_s == wall["world.ended_at_s"]
+    assert wall["world.first_collision_with"] == "wall_east" and wall["world.collisions"] == 1
+    assert wall["world.first_collision_speed_m_s"] == pytest.approx(crash.speed_m_s, rel=1e-12)
+    assert wall["crosscheck.max_position_error_m"] < 1e-6  # compared up to the contact only
+    # on the room's pad, nothing touched: the free point's metrics, in the scenario's frame
+    assert pad["world.collisions"] == 0 and pad["world.crashed"] is False and pad["world.scene"] == "room"
+    for k, v in free.items():
+        if k.startswith("metric.") and isinstance(v, float):
+            assert pad[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
+    assert free.get("world.scene") is None
+
+
+@pytest.mark.parametrize(
+    ("entry", "needle"),
+    [
+        ("{name: hover_hold, scene: rom}", "scenarios[0].scene: unknown scene 'rom' (did you mean 'room'?)"),
+        ("{name: hover_hold, scene: room, spawn: spwan}", "scenarios[0].spawn: scene room has no site 'spwan' "
+         "(did you mean 'spawn'?)"),
+        ("{name: hover_hold, spawn: '1,2,0'}", "scenarios[0].spawn: a spawn pose needs a scene"),
+        ("{name: hover_hold, scene: room, spawn: '1,2'}", "scenarios[0].spawn: expected 3 or 4 finite numbers x,y,z[,yaw_deg], got '1,2'"),
+        ("{name: hover_hold, scene: 3}", "scenarios[0].scene: expected a scene"),
+        ("{name: hover_hold, scene: missing.xml}", "scenarios[0].scene: "),
+    ],
+)
+def test_a_bad_scene_entry_is_one_line_naming_the_file_line_and_field(tmp_path, entry, needle):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(f"airframes: [h6]\nscenarios:\n  - {entry}\n")
+    with pytest.raises(SweepError) as info:
+        load_sweep(spec)
+    text = str(info.value)
+    assert text.startswith(f"{spec}:3:") and needle in text and "\n" not in text
