@@ -55,7 +55,8 @@ def test_a_scene_entry_is_an_axis_and_each_point_flies_alone_in_its_world(tmp_pa
         ("{name: hover_hold, scene: room, spawn: spwan}", "scenarios[0].spawn: scene room has no site 'spwan' "
          "(did you mean 'spawn'?)"),
         ("{name: hover_hold, spawn: '1,2,0'}", "scenarios[0].spawn: a spawn pose needs a scene"),
-        ("{name: hover_hold, scene: room, spawn: '1,2'}", "scenarios[0].spawn: expected 3 or 4 finite numbers x,y,z[,yaw_deg], got '1,2'"),
+        ("{name: hover_hold, scene: room, spawn: '1,2'}",
+         "scenarios[0].spawn: expected 3 or 4 finite numbers x,y,z[,yaw_deg], got '1,2'"),
         ("{name: hover_hold, scene: 3}", "scenarios[0].scene: expected a scene"),
         ("{name: hover_hold, scene: missing.xml}", "scenarios[0].scene: "),
     ],
