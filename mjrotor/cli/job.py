@@ -61,7 +61,7 @@ class RunOptions:
     params: dict[str, Any] = field(default_factory=dict)
     scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
     spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
-    vehicles: int = 1  # --vehicles: a formation of N in one world
+    vehicles: int | str = 1  # --vehicles: a formation of N in one world, or a vehicles file (mjrotor.world.vehicles)
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
@@ -222,6 +222,14 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
+    listed = None  # a vehicles file: every vehicle's airframe and spawn
+    if isinstance(options.vehicles, str):
+        from ..world.vehicles import load_vehicles
+
+        if options.spawn is not None:
+            raise InputError("--spawn and a vehicles file: give each vehicle's spawn in the file")
+        listed = load_vehicles(options.vehicles, airframe, options.scene)
+        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
     params = scenario_params(options)
     out_path = None
     if options.record:
@@ -263,13 +271,21 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             from ..scenarios.in_world import fly_in_world, formation
             from ..world.scene import default_spawn, parse_spawn
 
-            spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
-            where = f" in scene {options.scene}" if options.scene else ""
-            count = f"{options.vehicles} x " if options.vehicles > 1 else ""
+            spawns: list[Any]
+            if listed is not None:
+                scene, airframes, spawns = listed.scene, listed.airframes, list(listed.spawns)
+                names = ", ".join(dict.fromkeys(a.name for a in airframes))
+                who = f"{len(airframes)} vehicles ({names}) from {listed.source}"
+            else:
+                assert isinstance(options.vehicles, int)
+                n = options.vehicles
+                spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
+                scene, airframes, spawns = options.scene, [airframe] * n, formation(n, spawn, airframe)
+                who = f"{n} x {airframe.name}" if n > 1 else airframe.name
+            where = f" in scene {scene}" if scene else ""
             result = fly_in_world(
-                options.scene, [airframe] * options.vehicles, formation(options.vehicles, spawn, airframe),
-                options.scenario,
-                on_start=lambda: log(f"mjrotor: flying {count}{airframe.name}{where}, scenario {options.scenario} ..."),
+                scene, airframes, spawns, options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {who}{where}, scenario {options.scenario} ..."),
                 **common,  # type: ignore[arg-type]
             )
         else:

@@ -42,11 +42,15 @@ def _param(text: str) -> tuple[str, str]:
 
 
 
-def _vehicle_count(text: str) -> int:
+def _vehicle_count(text: str) -> int | str:
+    """A whole number N >= 1, or a vehicles file (``.yaml``/``.yml``: mjrotor.world.vehicles)."""
+    if text.lower().endswith((".yaml", ".yml")):
+        return text
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"--vehicles takes a whole number >= 1 or a vehicles file (.yaml), got {text!r}") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}")
     return n
@@ -99,9 +103,9 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--spawn", metavar="X,Y,Z[,YAW_DEG]|SITE",
                    help="where the scenario's origin goes in the scene: a pose in m and degrees, or a site of the "
                    "scene (default: the scene's site 'spawn', else the origin); a negative x needs --spawn=-2,0,0")
-    p.add_argument("--vehicles", type=_vehicle_count, default=1, metavar="N",
+    p.add_argument("--vehicles", type=_vehicle_count, default=1, metavar="N|FILE.yaml",
                    help="N vehicles in one world, a formation on a grid around the spawn, each with its own controller "
-                   "(default: 1)")
+                   "(default: 1); or a vehicles file: an airframe and a spawn pose each (docs/scenes.md)")
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
