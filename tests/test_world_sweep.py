@@ -68,3 +68,22 @@ def test_a_bad_scene_entry_is_one_line_naming_the_file_line_and_field(tmp_path, 
         load_sweep(spec)
     text = str(info.value)
     assert text.startswith(f"{spec}:3:") and needle in text and "\n" not in text
+
+
+def test_a_recorded_scene_point_draws_the_scene_and_its_collision(tmp_path):
+    from mjrotor.recording.reader import read_recording
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text("airframes: [h6]\nscenarios:\n  - {name: step_xyz, duration: 1.2, scene: room, spawn: '3.5,0,0'}\n")
+    (point,) = expand(load_sweep(spec))
+    result = run_task(Task((point,), point.backend, record="all"))
+    row = result.rows[0]
+    assert row["status"] == "ok" and row["recording"] == f"recordings/{point.run_id}.rrd"
+    path = tmp_path / "r.rrd"
+    path.write_bytes(result.recordings[point.run_id])
+    rec = read_recording(path)
+    assert "/world/scene/wall_east" in {e.rsplit("/", 1)[0] for e in rec.entities if e.startswith("/world/scene/")}
+    t, _ = rec.column("/world/collisions", "Points3D:positions")
+    assert t[0] == pytest.approx(row["world.first_collision_s"], abs=1e-9)
+    _, texts = rec.column("/events", "TextLog:text")
+    assert any(x.startswith("crash (rotor strike) at t = ") for r in texts for x in r)

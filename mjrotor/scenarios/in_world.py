@@ -346,6 +346,8 @@ class SetupFlight:
     first_contact_s: float | None  # when the vehicle first touched anything (None: never)
     ended_at: float | None  # when its crash ended the flight (None: it flew its duration)
     scene: str  # the scene's name
+    geometry: SceneGeometry  # the scene's geoms, for a recording
+    points: list[np.ndarray] = field(default_factory=list)  # the contact point of each event
 
 
 def fly_setup_in_world(
@@ -375,8 +377,9 @@ def fly_setup_in_world(
                       wind=wind if wind is not None else setup.wind, observers=[_EndWhenAllCrashed(engine)])
     flown = traj.vehicle(0)
     flown.meta.pop("vehicle", None)
-    return SetupFlight(flown, trajectory_to_local(flown, pose), pose, engine.collisions()[0],
-                       engine.first_contact_time, engine.stopped_at, world.scene_name)
+    events, points = engine.collisions()
+    return SetupFlight(flown, trajectory_to_local(flown, pose), pose, events, engine.first_contact_time,
+                       engine.stopped_at, world.scene_name, scene_geometry(world), points)
 
 
 def _first_pack(commands):

@@ -425,10 +425,18 @@ def _record(
             return None, "diverged in its first step: nothing to record"
         events.append(Event(float(traj.time[-1]), f"run failed: {err}", "ERROR"))
     info = {"run_id": p.point.run_id, **p.point.inputs, "params": p.point.params}
+    world = None
+    if flown is not None and flown.world is not None:  # a flight in a scene: its geoms and collisions
+        from ..recording.world import WorldRecording
+
+        w = flown.world
+        world = WorldRecording(w.geometry, (), list(w.events), list(w.points))  # its collisions: log lines too
+        if reference is not None and reference.n_samples != traj.n_samples:
+            reference = None  # compared up to the first contact only: not drawn beside the whole flight
     with tempfile.TemporaryDirectory(prefix="mjrotor-rrd-") as tmp:
         path = Path(tmp) / f"{p.point.run_id}.rrd"
         try:
-            write_recording(path, p.airframe, traj, analytic=reference, run_info=info, events=events)
+            write_recording(path, p.airframe, traj, analytic=reference, run_info=info, events=events, world=world)
         except Exception as exc:  # noqa: BLE001
             return None, f"recording failed: {_message(exc)}"
         return path.read_bytes(), None
