@@ -133,3 +133,39 @@ def test_a_crashed_vehicle_is_disarmed_and_the_others_fly_on_as_alone():
     assert np.all(np.any(crashed.omega_cmd[crashed.time < crash.time_s - 1e-9] > 0.0, axis=1))  # armed before
     assert np.array_equal(other.position, alone.trajectory.position)
     assert np.array_equal(other.omega, alone.trajectory.omega)
+
+
+def x_reach(part, position: np.ndarray, R: np.ndarray) -> float:
+    """How far along world +x the collision part reaches with the body at ``position``, turned by
+    ``R`` (body to world), from the part's own shape (not from MuJoCo)."""
+    c = position + R @ part.pos
+    if part.kind == "box":  # the box's axes are the body's
+        return float(c[0] + np.abs(R[0]) @ np.asarray(part.size))
+    if part.kind == "sphere":
+        return float(c[0] + part.size[0])
+    a = R @ part.axis
+    if part.kind == "capsule":
+        return float(c[0] + abs(a[0]) * part.half_length + part.size[0])
+    assert part.kind == "cylinder"
+    radius, half = part.size
+    return float(c[0] + abs(a[0]) * half + radius * math.sqrt(max(0.0, 1.0 - a[0] ** 2)))
+
+
+def test_the_closed_loop_wall_strike_is_at_the_first_sample_whose_shape_reaches_the_wall():
+    """step_xyz toward the room's east wall (its face at x = 4 m), tilting as it accelerates: the
+    collision is reported at the first sample at which the vehicle's collision shapes, placed by
+    the flown position and attitude, reach x = 4 m, and names the disc that reaches furthest."""
+    from mjrotor.model.collision import collision_parts
+    from mjrotor.util.rotations import quat_to_matrix
+
+    r = fly_in_world("room", [AF], ["3.5,0,0"], "step_xyz", duration=1.5, with_crosscheck=False)
+    traj = r.trajectory
+    parts = collision_parts(AF)
+    reach = np.array([[x_reach(p, traj.position[i], quat_to_matrix(traj.quaternion[i])) for p in parts]
+                      for i in range(traj.n_samples)])
+    first = int(np.argmax(reach.max(axis=1) >= 4.0))
+    assert reach[first].max() - 4.0 > 1e-6 and 4.0 - reach[first - 1].max() > 1e-6  # not a borderline sample
+    hit = r.world.events[0]
+    assert hit.kind == "collision" and hit.bodies == ("h6/vehicle", "wall_east")
+    assert hit.time_s == pytest.approx(traj.time[first], abs=1e-12)
+    assert f"h6/{parts[int(np.argmax(reach[first]))].name}" in hit.parts
