@@ -169,3 +169,61 @@ def test_the_closed_loop_wall_strike_is_at_the_first_sample_whose_shape_reaches_
     assert hit.kind == "collision" and hit.bodies == ("h6/vehicle", "wall_east")
     assert hit.time_s == pytest.approx(traj.time[first], abs=1e-12)
     assert f"h6/{parts[int(np.argmax(reach[first]))].name}" in hit.parts
+
+
+def counting_looks(watch) -> list[int]:
+    """Record the step of every state the watch lists the contacts of."""
+    steps: list[int] = []
+    look = watch._look
+
+    def counted(row, step, before):
+        steps.append(step)
+        return look(row, step, before)
+
+    watch._look = counted
+    return steps
+
+
+def test_a_landing_then_rest_is_one_collision_and_the_rest_is_listed_rarely():
+    """h6, rotors off, dropped from 3 cm onto the room's floor and left 1 s: one collision (below
+    the crash speed), and of the 1000 states only the few where the contact count changes and one
+    every refresh_steps in the steady contact are listed again."""
+    from mjrotor.model.collision import standing_height
+
+    engine = WorldEngine(compose("room", [AF], [Pose((-2.0, -2.0, 0.0))]))
+    steps = counting_looks(engine.watch)
+    start = VehicleState.at_rest(6, position=(-2.0, -2.0, standing_height(AF) + 0.03))
+    engine.run(HeldCommands.constant(np.zeros(6), 1.0), 1.0, start)
+    assert [(e.kind, e.bodies) for e in engine.events] == [("collision", ("h6/vehicle", "floor"))]
+    periodic = 1000 // engine.watch.refresh_steps
+    assert periodic <= len(steps) < periodic + 100  # not the ~920 states in contact
+
+
+def test_a_slow_tip_over_in_a_steady_contact_is_caught_between_two_looks():
+    """States handed to the watch by hand: h6 standing on the floor, turning about x by 0.8 deg a
+    step with the contact count unchanged: the tip-over is the first state above 60 deg (step 77,
+    between the looks at steps 75 and 100)."""
+    from mjrotor.model.collision import standing_height
+    from mjrotor.world.contacts import CollisionWatch
+
+    world = compose("room", [AF], [Pose((-2.0, -2.0, 0.0))])
+    engine = WorldEngine(world)
+    row = np.zeros(engine.layout.size)
+    row[1:4], row[4] = (-2.0, -2.0, standing_height(AF)), 1.0
+    watch = CollisionWatch(world)
+    steps = counting_looks(watch)
+    watch.reset(engine.full_row(row[None]))
+    resting = watch._prev_ncon
+    assert resting > 0
+    rows = []
+    for j in range(100):
+        r = row.copy()
+        r[0] = (j + 1) * engine.dt
+        half = math.radians(0.8 * j) / 2
+        r[4:8] = (math.cos(half), math.sin(half), 0.0, 0.0)
+        rows.append(engine.full_row(r[None]))
+    watch.on_chunk(0, np.array(rows), np.full(100, resting))
+    assert steps == [0, 25, 50, 75, 100]  # the start, then every refresh_steps only
+    (crash,) = [e for e in watch.events if e.kind == "crash"]
+    assert crash.cause == "tip-over" and crash.time_s == rows[76][0]
+    assert not [e for e in watch.events if e.kind == "collision"]  # the touch went on: no new collision

@@ -50,6 +50,7 @@ class CollisionWatch:
         self._data = mujoco.MjData(self.model)
         self._owner = world.vehicle_of_body()
         self.rearm_steps = max(1, int(round(REARM_S / self.model.opt.timestep)))
+        self.refresh_steps = max(1, self.rearm_steps // 2)  # a steady contact is listed again this often
         self.events: list[ContactEvent] = []
         self.points: list[np.ndarray] = []  # the contact point of each event (world frame)
         self.first_contact_step: int | None = None  # the step after which a vehicle first touched anything
@@ -64,25 +65,59 @@ class CollisionWatch:
         self._prev = None if start is None else start.copy()
         self._prev_step = 0
         self._prev_scanned = False
+        self._prev_ncon = 0  # the contacts MuJoCo found at the last state handed over
+        self._touching: dict[int, tuple[int, str, np.ndarray]] = {}  # vehicle -> (its geom, other, point) last seen
         if start is not None:
-            self._look(start, 0, None)  # touching at the start (resting on a pad) is no collision
+            self._prev_ncon = self._look(start, 0, None)  # touching at the start (resting on a pad) is no collision
             self._prev_scanned = True
 
     def on_chunk(self, start_step: int, states: np.ndarray, ncon: np.ndarray) -> None:
         """``states[j]`` (k, size) is the full state after step ``start_step + j``; ``ncon[j]`` the
-        contacts MuJoCo found while taking that step."""
+        contacts MuJoCo found while taking that step (at the state before it).
+
+        The contacts are listed again (:meth:`_look`) at the states next to a step whose contact
+        count differs from the step before (a touch begins or ends), and in a steady contact (a
+        vehicle resting on the ground, sliding along a wall) every ``refresh_steps``, which keeps
+        a continuing touch one collision; in between, a touching vehicle's tilt is checked from
+        its state (tip-over). So a vehicle at rest costs little: the count does not change."""
         k = states.shape[0]
-        busy = np.asarray(ncon).reshape(k) > 0
-        if busy[0] and not self._prev_scanned and self._prev is not None:
+        n = np.asarray(ncon).reshape(k)
+        busy = n > 0
+        change = n != np.concatenate(([self._prev_ncon], n[:-1]))
+        if busy[0] and change[0] and not self._prev_scanned and self._prev is not None:
             self._look(self._prev, self._prev_step, None)
-        wanted = busy.copy()
-        wanted[:-1] |= busy[1:]
-        for j in np.flatnonzero(wanted):
-            before = states[j - 1] if j > 0 else self._prev
-            self._look(states[j], int(start_step + j + 1), before)
+        near = busy.copy()
+        near[:-1] |= busy[1:]
+        around = change.copy()
+        around[:-1] |= change[1:]
+        periodic = (start_step + 1 + np.arange(k)) % self.refresh_steps == 0
+        wanted = near & (around | periodic)
+        looks = np.flatnonzero(wanted)
+        skipped = near & ~wanted
+        edges = [0, *(looks + 1).tolist()]
+        for i, start in enumerate(edges):  # the skipped states before each look (and after the last)
+            stop = int(looks[i]) if i < len(looks) else k
+            if self._touching and skipped[start:stop].any():
+                self._tilt_only(states[start:stop][skipped[start:stop]])
+            if i < len(looks):
+                j = stop
+                before = states[j - 1] if j > 0 else self._prev
+                self._look(states[j], int(start_step + j + 1), before)
         self._prev = states[-1].copy()
         self._prev_step = start_step + k
         self._prev_scanned = bool(wanted[-1])
+        self._prev_ncon = int(n[-1])
+
+    def _tilt_only(self, rows: np.ndarray) -> None:
+        """Between two looks in a steady contact: the touching vehicles' tilt at the states
+        ``rows`` (m, size), in time order (tip-over at the first state above the limit)."""
+        for index, (mine, other, pos) in self._touching.items():
+            if index in self.crashed:
+                continue
+            v = self.world.vehicles[index]
+            over = tilt_deg(rows[:, 1 + v.qposadr + 3 : 1 + v.qposadr + 7]) > self.limits.tip_over_deg
+            if over.any():
+                self._tip(rows[int(np.argmax(over))], index, mine, other, pos)
 
     # -- one state -------------------------------------------------------------------------------
     def _set(self, row: np.ndarray) -> mujoco.MjData:
@@ -90,7 +125,7 @@ class CollisionWatch:
         mujoco.mj_setState(self.model, d, row, STATE_SPEC)
         return d
 
-    def _look(self, row: np.ndarray, step: int, before: np.ndarray | None) -> None:
+    def _look(self, row: np.ndarray, step: int, before: np.ndarray | None) -> int:
         m = self.model
         d = self._set(row)
         with python_callbacks_suspended():
@@ -128,8 +163,11 @@ class CollisionWatch:
             if hit >= 0:  # another vehicle: the same contact seen from its side
                 self._judge(replace(event, bodies=event.bodies[::-1], parts=tuple(sorted(theirs[key])), vehicle=hit,
                                     **self._cog(row, before if before is not None else row, hit)), pos)
+        self._touching = {int(self._owner[body]): (mine, other_name, pos)
+                          for (body, other_name), (mine, _, pos, _) in fresh.items()}
         if step > 0:
             self._tip_over(row, fresh)
+        return int(d.ncon)
 
     def _judge(self, event: ContactEvent, pos: np.ndarray) -> None:
         """A crash beside the collision: a rotor disc in it, or an approach above the crash speed."""
@@ -156,20 +194,25 @@ class CollisionWatch:
 
     def _tip_over(self, row: np.ndarray, fresh) -> None:
         """A vehicle touching anything tilted more than the limit has crashed (tip-over)."""
-        m = self.model
         for (body, other), (mine, _, pos, _) in fresh.items():
-            v = self.world.vehicles[int(self._owner[body])]
-            if v.index in self.crashed:
+            index = int(self._owner[body])
+            if index in self.crashed:
                 continue
+            v = self.world.vehicles[index]
             q = row[1 + v.qposadr + 3 : 1 + v.qposadr + 7]
             if float(tilt_deg(q)) > self.limits.tip_over_deg:
-                cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
-                vz = float(row[1 + m.nq + v.dofadr + 2])
-                self._crash(ContactEvent(
-                    float(row[0]), CRASH, (geom_owner_name(m, mine), other), 0.0, vz,
-                    (float(cog[0]), float(cog[1]), float(cog[2])), (m.geom(mine).name or f"geom{mine}",),
-                    vehicle=v.index,
-                ), TIP_OVER, pos)
+                self._tip(row, index, mine, other, pos)
+
+    def _tip(self, row: np.ndarray, index: int, mine: int, other: str, pos: np.ndarray) -> None:
+        m = self.model
+        v = self.world.vehicles[index]
+        cog = row[1 + v.qposadr : 1 + v.qposadr + 3]
+        vz = float(row[1 + m.nq + v.dofadr + 2])
+        self._crash(ContactEvent(
+            float(row[0]), CRASH, (geom_owner_name(m, mine), other), 0.0, vz,
+            (float(cog[0]), float(cog[1]), float(cog[2])), (m.geom(mine).name or f"geom{mine}",),
+            vehicle=index,
+        ), TIP_OVER, pos)
 
     def _event(self, row, before, mine: int, other: int, pos, normal, parts: tuple[str, ...]) -> ContactEvent:
         m = self.model
