@@ -311,6 +311,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                      "the metrics are over every step)")
     if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
         notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
+    if options.crosscheck and crosscheck is None and result.world is not None:
+        notes.append("no cross-check: the vehicles of this world are of different airframes (the analytic "
+                     "model flies one airframe's batch)")
 
     run_battery = battery_report(result)
 
