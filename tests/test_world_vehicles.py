@@ -28,7 +28,8 @@ def test_a_vehicles_file_flies_each_airframe_at_its_spawn_as_alone(tmp_path, cap
                  "--no-record", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["crosscheck"] is None
-    assert any(n.startswith("no cross-check: the vehicles of this world are of different airframes") for n in data["notes"])
+    why = "no cross-check: the vehicles of this world are of different airframes"
+    assert any(n.startswith(why) for n in data["notes"])
     vehicles = data["world"]["vehicles"]
     assert [(v["name"], v["airframe"]) for v in vehicles] == [("h6_1", "h6"), ("hex_plus_2", "hex_plus")]
     assert vehicles[1]["spawn"] == {"position_m": [1.0, -1.0, 0.0], "yaw_deg": pytest.approx(90.0, abs=1e-12)}
