@@ -106,6 +106,7 @@ def test_takeoff_land_json_cross_checks_the_airborne_interval(capsys):
     argv += [f"--param={k}={v}" for k, v in SHORT.items()]
     assert main(argv) == 0
     data = json.loads(capsys.readouterr().out)
+    assert data["ground_z_m"] == 0.0 and data["contacts"] is True
     kinds = [e["kind"] for e in data["events"]]
     assert kinds == [LIFTOFF, TOUCHDOWN]
     lift, touch = data["events"]

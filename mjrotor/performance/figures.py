@@ -128,6 +128,8 @@ def report(
             "steps": int(meta.get("n_steps", traj.n_samples - 1)),
             "timestep_s": meta.get("timestep"),
             "integrator": meta.get("integrator"),
+            "ground_z_m": meta.get("ground"),  # the world's ground plane (None: free flight)
+            "contacts": bool(meta.get("contacts", False)),
             "seed": run.get("seed"),
             "wind": run.get("wind", "still air"),
             "battery": run.get("battery"),
@@ -254,7 +256,9 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
     lines = [
         f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
         f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
-        f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}",
+        f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}"
+        + (f", ground at z = {rep['ground_z_m']:g} m (contacts on)"
+           if rep.get("ground_z_m") is not None and rep.get("contacts") and not rep.get("world") else ""),
     ]
     if rep.get("battery"):
         b = rep["battery"]
