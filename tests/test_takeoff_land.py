@@ -196,3 +196,13 @@ def test_a_ground_scenario_in_an_empty_world_is_refused(capsys):
     assert capsys.readouterr().err.strip() == (
         "error: scenario 'takeoff_land' starts on the ground, and an empty world has none: give a scene with a "
         "floor (--scene room, --scene field or an MJCF file)")
+
+
+def test_a_flight_cut_before_the_landing_says_why_its_landing_metrics_are_null(capsys):
+    argv = ["x4", "--scenario", "takeoff_land", "--duration", "1.5", "--dt", "0.002", "--no-record",
+            "--no-crosscheck", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["metrics"]["touchdown_vertical_speed_m_s"] is None and data["metrics"]["rotors_stopped"] is False
+    assert data["null_reasons"]["metrics.touchdown_vertical_speed_m_s"] == (
+        "the vehicle did not touch down after its lift-off before the end of the flight")

@@ -13,6 +13,12 @@ SETTLING_BAND = 0.02  # of the step size
 NULL_REASONS = {
     "rise_time_s": "the response never rose from 10 % to 90 % of the step before the end of the flight",
     "settling_time_s": "the response never settled within +-2 % of the step before the end of the flight",
+    # take-off and landing (scenarios takeoff_land, mission_land)
+    "liftoff_time_s": "the vehicle did not lift off before the end of the flight",
+    "touchdown_time_s": "the vehicle did not touch down after its lift-off before the end of the flight",
+    "touchdown_vertical_speed_m_s": "the vehicle did not touch down after its lift-off before the end of the flight",
+    "landing_position_error_m": "the vehicle did not land before the end of the flight",
+    "landed_detected_s": "the land detection had not fired by the end of the flight (a longer --duration lands it)",
 }
 
 
