@@ -206,3 +206,20 @@ def test_a_flight_cut_before_the_landing_says_why_its_landing_metrics_are_null(c
     assert data["metrics"]["touchdown_vertical_speed_m_s"] is None and data["metrics"]["rotors_stopped"] is False
     assert data["null_reasons"]["metrics.touchdown_vertical_speed_m_s"] == (
         "the vehicle did not touch down after its lift-off before the end of the flight")
+
+
+def test_in_a_batch_the_vehicle_on_the_ground_is_left_out_and_the_one_in_the_air_compared():
+    from mjrotor.physics.crosscheck import StreamingCrossCheck
+    from mjrotor.physics.engine import BatchSimulator
+
+    af = mjrotor.load_airframe("x4")
+    sim = BatchSimulator([af, af], ground=0.0)
+    w2 = hover_allocation(af).omega2
+    init = VehicleState(np.array([[0.0, 0.0, standing_height(af)], [0.0, 0.0, 1.0]]), np.tile([1.0, 0, 0, 0], (2, 1)),
+                        np.zeros((2, 3)), np.zeros((2, 3)), np.stack([np.zeros(4), w2]), 0.0)
+    cmd = np.stack([np.zeros((500, 4)), np.tile(w2 * 1.01, (500, 1))])  # one resting, one climbing slowly
+    check = StreamingCrossCheck(sim, init)
+    sim.run(cmd, 0.5, init, observers=[check])
+    cc = check.result()
+    assert cc.contact_intervals == ((0.0, 0.5),) and cc.seconds == 0.0  # a vehicle touched throughout
+    assert cc.n_samples == 500 and cc.max_position_error_m < 1e-12  # the one in the air, every step

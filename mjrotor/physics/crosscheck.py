@@ -110,7 +110,9 @@ class StreamingCrossCheck:
 
     In a world with contacts the analytic model (free flight) applies only in the air: a step
     that starts or ends with a contact is not compared, and after it the analytic model restarts
-    from MuJoCo's state; the result lists those contact intervals."""
+    from MuJoCo's state; the result lists those contact intervals. In a batch, a vehicle that
+    touches is left out of the step while the others are compared, and the intervals are those
+    in which any vehicle touched."""
 
     def __init__(
         self,
@@ -237,7 +239,7 @@ class StreamingCrossCheck:
                 merged[-1] = (merged[-1][0], b)
             else:
                 merged.append((a, b))
-        compared = self.steps * self.dt - sum(b - a for a, b in merged)
+        compared = max(self.steps * self.dt - sum(b - a for a, b in merged), 0.0)
         return self.errors.result(compared, tuple((round(a, 9), round(b, 9)) for a, b in merged))
 
     def analytic_trajectory(self):
