@@ -187,8 +187,9 @@ def test_a_sweep_refuses_a_ground_scenario(tmp_path, capsys):
     spec.write_text("name: t\nairframes: [x4]\nscenarios: [takeoff_land]\n")
     assert sweep_main([str(spec), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == (f"error: {spec}:3: scenarios[0]: scenario 'takeoff_land' starts on the ground: sweeps fly in "
-                   "free flight only for now; fly it with mjrotor run AIRFRAME --scenario takeoff_land (docs/world.md)")
+    assert err == (f"error: {spec}:3: scenarios[0]: scenario 'takeoff_land' starts on the ground: a sweep flies it "
+                   "in a scene only (scene: room, field or an MJCF file with a floor), or fly it with mjrotor run "
+                   "AIRFRAME --scenario takeoff_land (docs/world.md)")
 
 
 def test_a_ground_scenario_in_an_empty_world_is_refused(capsys):
@@ -223,3 +224,21 @@ def test_in_a_batch_the_vehicle_on_the_ground_is_left_out_and_the_one_in_the_air
     cc = check.result()
     assert cc.contact_intervals == ((0.0, 0.5),) and cc.seconds == 0.0  # a vehicle touched throughout
     assert cc.n_samples == 500 and cc.max_position_error_m < 1e-12  # the one in the air, every step
+
+
+def test_a_sweep_flies_takeoff_land_in_a_scene(tmp_path):
+    """A sweep point in the room: the landing metrics from the world's events, the cross-check
+    over the airborne intervals, exact there."""
+    from mjrotor.sweep import expand, load_sweep
+    from mjrotor.sweep.worker import Task, run_task
+
+    spec = tmp_path / "s.yaml"
+    params = ", ".join(f"{k}: {v}" for k, v in SHORT.items())
+    spec.write_text(f"airframes: [x4]\nscenarios:\n  - {{name: takeoff_land, duration: {SHORT_S}, scene: room, "
+                    f"params: {{{params}}}}}\n")
+    (point,) = expand(load_sweep(spec))
+    row = run_task(Task((point,), point.backend)).rows[0]
+    assert row["status"] == "ok"
+    assert 0.0 < row["metric.touchdown_vertical_speed_m_s"] < 0.5 and row["metric.landing_position_error_m"] < 0.05
+    assert row["metric.rotors_stopped"] is True
+    assert row["crosscheck.contact_s"] > 0 and row["crosscheck.max_position_error_m"] < 1e-9

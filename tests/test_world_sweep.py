@@ -1,5 +1,5 @@
 """A sweep's ``scene:`` entry: scenario points flown in a scene at a spawn pose, with the world's
-columns (collisions, crash), the cross-check up to the first contact, and bad entries."""
+columns (collisions, crash), the cross-check over the airborne intervals, and bad entries."""
 
 from __future__ import annotations
 
@@ -39,7 +39,9 @@ def test_a_scene_entry_is_an_axis_and_each_point_flies_alone_in_its_world(tmp_pa
     assert wall["world.crash_time_s"] == crash.time_s == wall["world.ended_at_s"]
     assert wall["world.first_collision_with"] == "wall_east" and wall["world.collisions"] == 1
     assert wall["world.first_collision_speed_m_s"] == pytest.approx(crash.speed_m_s, rel=1e-12)
-    assert wall["crosscheck.max_position_error_m"] < 1e-6  # compared up to the contact only
+    assert wall["crosscheck.max_position_error_m"] < 1e-9  # compared over the airborne intervals
+    assert wall["crosscheck.contact_s"] > 0 and wall["crosscheck.contact_intervals"]  # the contact left out
+    assert wall["crosscheck.seconds"] == pytest.approx(crash.time_s - wall["crosscheck.contact_s"], abs=1e-9)
     # on the room's pad, nothing touched: the free point's metrics, in the scenario's frame
     assert pad["world.collisions"] == 0 and pad["world.crashed"] is False and pad["world.scene"] == "room"
     for k, v in free.items():

@@ -32,7 +32,7 @@ from ..control.reference import Reference, ReferenceSample
 from ..model.airframe import Airframe
 from ..physics.commands import GroupedPolicy, HeldCommands, Policy
 from ..physics.contacts import ContactEvent
-from ..physics.crosscheck import StreamingCrossCheck
+from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
@@ -336,6 +336,9 @@ class SetupFlight:
     scene: str  # the scene's name
     geometry: SceneGeometry  # the scene's geoms, for a recording
     points: list[np.ndarray] = field(default_factory=list)  # the contact point of each event
+    crosscheck: CrossCheck | None = None  # over the airborne intervals (``crosscheck=True``)
+    analytic: Trajectory | None = None  # the analytic model at every sample (world frame), with it
+    crosscheck_s: float = 0.0  # its wall time
 
 
 def fly_setup_in_world(
@@ -348,11 +351,14 @@ def fly_setup_in_world(
     wind: Wind | None = None,
     meta: dict | None = None,
     battery: bool = False,
+    crosscheck: bool = False,
 ) -> SetupFlight:
     """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
     in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
     :func:`fly_in_world` flies it: a crash disarms it and ends the flight. ``battery``: the pack in
-    the loop (the sweep's single-run path flies without, as its free flights do)."""
+    the loop (the sweep's single-run path flies without, as its free flights do); ``crosscheck``:
+    the analytic model flies beside it over the airborne intervals, as in :func:`fly_in_world`.
+    The setup's ``contact_events`` are the vehicle's events (a landing's metrics read them)."""
     where = default_spawn(scene) if spawn is None else as_spawn(spawn)
     world = compose(scene, [airframe], [where])
     engine = WorldEngine(world)
@@ -361,13 +367,19 @@ def fly_setup_in_world(
     commands = _commands([setup], [pose], [airframe], engine, duration, battery)
     if isinstance(commands, GroupedPolicy):
         commands = _DisarmCrashed(commands, engine)
+    check = StreamingCrossCheck(engine, initial, record_every=1) if crosscheck else None
+    timed = [Timed(check)] if check is not None else []
     traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
-                      wind=wind if wind is not None else setup.wind, observers=[_EndWhenAllCrashed(engine)])
+                      wind=wind if wind is not None else setup.wind, observers=[*timed, _EndWhenAllCrashed(engine)])
     flown = traj.vehicle(0)
     flown.meta.pop("vehicle", None)
     events, points = engine.collisions()
+    setup.info["contact_events"] = list(events)
     return SetupFlight(flown, trajectory_to_local(flown, pose), pose, events, engine.first_contact_time,
-                       engine.stopped_at, world.scene_name, scene_geometry(world), points)
+                       engine.stopped_at, world.scene_name, scene_geometry(world), points,
+                       check.result() if check is not None else None,
+                       check.analytic_trajectory().vehicle(0) if check is not None else None,
+                       timed[0].seconds if timed else 0.0)
 
 
 def _first_pack(commands):

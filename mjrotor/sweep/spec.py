@@ -388,12 +388,6 @@ def _scenarios(where: str, item: Any, base_dir: Path) -> list[ScenarioChoice]:
             name_at,
         )
     sc = get_scenario(spec.name)
-    if sc.on_ground:  # a sweep flies free flight (Simulator, BatchSimulator without a ground)
-        raise FieldProblem(
-            f"scenario {spec.name!r} starts on the ground: sweeps fly in free flight only for now; fly it with "
-            f"mjrotor run AIRFRAME --scenario {spec.name} (docs/world.md)",
-            name_at,
-        )
     durations = spec.duration if isinstance(spec.duration, list) else [spec.duration]
     axes = [[(key, v) for v in (value if isinstance(value, list) else [value])] for key, value in spec.params.items()]
     winds = list(spec.wind) if isinstance(spec.wind, list) else [spec.wind]
@@ -418,6 +412,12 @@ def _scenarios(where: str, item: Any, base_dir: Path) -> list[ScenarioChoice]:
             continue
         resolved = _scene(at, value, base_dir)
         scenes.append((resolved, _spawn_for(f"{where}.spawn", spec.spawn, resolved)))
+    if sc.on_ground and any(sc_ is None for sc_, _ in scenes):  # free air: Simulator, BatchSimulator, no ground
+        raise FieldProblem(
+            f"scenario {spec.name!r} starts on the ground: a sweep flies it in a scene only (scene: room, field or "
+            f"an MJCF file with a floor), or fly it with mjrotor run AIRFRAME --scenario {spec.name} (docs/world.md)",
+            name_at,
+        )
     if spec.spawn is not None and all(sc_ is None for sc_, _ in scenes):
         raise FieldProblem("a spawn pose needs a scene (scene: room, field or an MJCF file)", f"{where}.spawn")
     out = []

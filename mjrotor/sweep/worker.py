@@ -190,7 +190,7 @@ def _fly_in_scene(p: _Prepared, t0: float) -> Flown:
     try:
         assert p.airframe is not None and p.setup is not None
         flight = fly_setup_in_world(p.airframe, p.setup, p.point.scene, p.point.spawn, p.point.duration,
-                                    wind=p.setup.wind, meta=_meta(p))
+                                    wind=p.setup.wind, meta=_meta(p), crosscheck=p.point.crosscheck)
         return Flown(flight.local, None, time.perf_counter() - t0, "scene", world=flight)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0, "scene")
@@ -215,18 +215,6 @@ def world_columns(flight: Any) -> dict:
     }
 
 
-def _until_contact(traj: Trajectory, first_contact_s: float | None) -> Trajectory | None:
-    """The samples before the first contact (the analytic model knows no contact); None: none."""
-    if first_contact_s is None:
-        return traj
-    k = int(np.searchsorted(traj.time, first_contact_s - 1e-9))  # the samples before the touching one
-    if k < 2:
-        return None
-    arrays = {f.name: getattr(traj, f.name)[:k] for f in dataclasses.fields(traj)
-              if isinstance(getattr(traj, f.name), np.ndarray)}
-    return dataclasses.replace(traj, **arrays, meta=dict(traj.meta))
-
-
 def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes | None]:
     started = time.perf_counter()
     row = p.row
@@ -247,13 +235,15 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
         world = flown.world if flown is not None else None
         if world is not None:
             row.update(world_columns(world))
-        # in a scene: compared in the world frame (the air is the world's), up to the first contact
-        compared = traj if world is None else _until_contact(world.trajectory, world.first_contact_s)
-        if p.point.crosscheck and compared is not None:
+        if world is not None and world.crosscheck is not None:
+            # in a scene: flown beside the world over the airborne intervals (world frame: the air is the world's)
+            row.update(flatten(world.crosscheck.as_dict(), "crosscheck."))
+            reference, time_cc = world.analytic, world.crosscheck_s
+        elif p.point.crosscheck and world is None:
             t0 = time.perf_counter()
             try:
-                reference = analytic_replay(p.airframe, compared, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
-                row.update(flatten(CrossCheck.compare(compared, reference).as_dict(), "crosscheck."))
+                reference = analytic_replay(p.airframe, traj, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
+                row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
             except Exception as exc:  # noqa: BLE001
                 p.errors.append(f"cross-check: {_message(exc)}")
             time_cc = time.perf_counter() - t0
