@@ -1,0 +1,390 @@
+"""Fuzz the airframe loader end to end: generated airframe files through load -> CAS -> MJCF -> compile -> 0.1 s flight.
+
+Every example is one airframe file of one of four families:
+
+* ``valid``: a spec that should load: a shipped airframe with its numbers perturbed, or an
+  instance of the airframe JSON Schema (schemas/airframe.schema.json) drawn within its bounds;
+* ``mutation``: a valid spec with one to four fields deleted, retyped, replaced by extreme or
+  odd values (huge integers, NaN, infinities, empty containers, strings), or unknown keys added;
+* ``raw``: text that is not a spec: random characters, a shipped file with bytes flipped or cut
+  short, YAML tags, anchors, aliases (an alias bomb), deep nesting, NULs, long lines, bad UTF-8;
+* ``special``: a path that is not a plain file: a folder, a FIFO, /dev/zero, /dev/null, a link
+  loop, a missing file, an empty file, /proc and /etc files.
+
+Each ends in one outcome: ``accepted`` (flew 0.1 s, every metric, cross-check figure and final
+state finite), ``refused`` (a one-line MjrotorError naming the file), ``diverged`` (a one-line
+SimulationError), or a defect: ``crash`` (any other exception), ``nan`` (a non-finite result),
+``hang`` (over ``--timeout`` s), ``bad_message`` (a message of several lines, longer than 400
+characters or not naming the file). It prints the counts per family and outcome, the wall time,
+and the first defects with their files (kept under ``--keep``); exit 1 if any defect.
+
+    python scripts/fuzz.py --examples 10000 [--seed 0] [--timeout 20] [--no-crosscheck] [--keep fuzz_out]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import os
+import random
+import shutil
+import signal
+import sys
+import tempfile
+import time
+import traceback
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+FAMILIES = ("valid", "mutation", "raw", "special")
+DEFECTS = ("crash", "nan", "hang", "bad_message")
+MAX_MESSAGE = 400  # characters: an error quotes at most a short excerpt of a file
+
+# ---------------------------------------------------------------------------------------------
+# generators (random.Random in, airframe data or text out)
+
+
+def _schema() -> dict:
+    import json
+
+    return json.loads((ROOT / "schemas" / "airframe.schema.json").read_text())
+
+
+def _shipped() -> list[dict]:
+    out = []
+    for p in sorted((ROOT / "airframes").glob("*.yaml")):
+        data = yaml.safe_load(p.read_text())
+        out.append(data)
+    return out
+
+
+SCHEMA = _schema()
+SHIPPED = _shipped()
+
+
+def _number(rnd: random.Random, node: dict, integer: bool = False) -> float | int:
+    lo = node.get("minimum", node.get("exclusiveMinimum"))
+    hi = node.get("maximum", node.get("exclusiveMaximum"))
+    if integer:
+        a = int(lo) if lo is not None else -5
+        b = int(hi) if hi is not None else 20
+        return rnd.randint(a, min(b, a + 50))
+    if lo is not None and hi is not None and lo > 0:
+        return math.exp(rnd.uniform(math.log(lo), math.log(hi))) * (1 + 1e-12)
+    if lo is not None and lo >= 0:
+        return 10 ** rnd.uniform(-4, 2) + lo
+    if hi is not None and lo is not None:
+        return rnd.uniform(lo, hi)
+    return rnd.choice([-1.0, 1.0]) * 10 ** rnd.uniform(-4, 2)
+
+
+def schema_instance(rnd: random.Random, node: dict, depth: int = 0) -> Any:
+    """A random instance of a JSON Schema node (the airframe schema's subset)."""
+    if "$ref" in node:
+        return schema_instance(rnd, SCHEMA["$defs"][node["$ref"].split("/")[-1]], depth)
+    if "anyOf" in node:
+        options = [o for o in node["anyOf"] if o.get("type") != "null"] or node["anyOf"]
+        return schema_instance(rnd, rnd.choice(options), depth)
+    if "enum" in node:
+        return rnd.choice(node["enum"])
+    kind = node.get("type")
+    if kind == "object":
+        props = node.get("properties", {})
+        required = set(node.get("required", []))
+        out = {}
+        for key, sub in props.items():
+            if key in required or (depth < 3 and rnd.random() < 0.35):
+                out[key] = schema_instance(rnd, sub, depth + 1)
+        return out
+    if kind == "array":
+        lo = node.get("minItems", 0)
+        hi = node.get("maxItems", lo + 8)
+        return [schema_instance(rnd, node.get("items", {}), depth + 1) for _ in range(rnd.randint(lo, hi))]
+    if kind == "number":
+        return _number(rnd, node)
+    if kind == "integer":
+        return _number(rnd, node, integer=True)
+    if kind == "boolean":
+        return rnd.random() < 0.5
+    if kind == "string":
+        return rnd.choice(["a", "fuzz_1", "x4", "rotor-A.b", "5030_2", "cw", "ccw"])
+    return None
+
+
+def _perturb(rnd: random.Random, value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _perturb(rnd, v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_perturb(rnd, v) for v in value]
+    if isinstance(value, float) and rnd.random() < 0.3:
+        return value * rnd.uniform(0.5, 2.0)
+    return value
+
+
+def valid_spec(rnd: random.Random) -> dict:
+    """A spec that should load: a shipped airframe perturbed, or a schema instance on a layout."""
+    if rnd.random() < 0.6:
+        return _perturb(rnd, copy.deepcopy(rnd.choice(SHIPPED)))
+    spec = schema_instance(rnd, SCHEMA)
+    spec.pop("propulsion_bottom", None)
+    if rnd.random() < 0.7:
+        spec.pop("rotors", None)
+        spec["layout"] = rnd.choice(["quad_x", "quad_plus", "hex_x", "hex_plus", "octa_x", "octa_plus"])
+        spec["arm_length"] = rnd.uniform(0.05, 1.0)
+    return spec
+
+
+ODD_VALUES: list[Any] = [
+    None, "", "x", "nan", ".nan", float("nan"), float("inf"), -float("inf"), 0, -1, 0.0, -0.0, 1e-320, 1e308,
+    -1e308, 10**400, -(10**30), True, [], {}, [1, 2], {"a": 1}, "1e999", "0x10", [[]], "\x00", "a" * 5000,
+    [0.0, 0.0, 0.0], [[1, 0, 0], [0, 1, 0], [0, 0, 1]], [1e-12, 1e-12, 1e-12], [1.0, 1.0, 5.0],
+]
+
+
+def _paths(value: Any, prefix: tuple = ()) -> list[tuple]:
+    out = [prefix]
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out += _paths(v, (*prefix, k))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+def mutate(rnd: random.Random, spec: dict) -> Any:
+    """``spec`` with one to four random edits."""
+    spec = copy.deepcopy(spec)
+    for _ in range(rnd.randint(1, 4)):
+        paths = [p for p in _paths(spec) if p]
+        if not paths:
+            return rnd.choice(ODD_VALUES)
+        path = rnd.choice(paths)
+        parent: Any = spec
+        for key in path[:-1]:
+            parent = parent[key]
+        key = path[-1]
+        op = rnd.random()
+        if op < 0.2 and isinstance(parent, dict):
+            del parent[key]
+        elif op < 0.3 and isinstance(parent, dict):
+            parent[rnd.choice(["extra", "mass ", "Mass", "rotors2", "propeller"])] = rnd.choice(ODD_VALUES)
+        elif op < 0.4 and isinstance(parent, list):
+            parent.append(copy.deepcopy(parent[key]))
+        elif op < 0.55 and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
+            parent[key] = parent[key] * rnd.choice([-1, 0, 1e-9, 1e9, 1e155, 1e300, 3.0, 0.5])
+        else:
+            parent[key] = copy.deepcopy(rnd.choice(ODD_VALUES))
+    return spec
+
+
+def _alias_bomb(levels: int) -> str:
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for k in range(1, levels):
+        lines.append(f"a{k}: &a{k} [" + ", ".join([f"*a{k - 1}"] * 9) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def raw_text(rnd: random.Random) -> bytes:
+    """Text that is not a spec (or barely one)."""
+    shipped = (ROOT / "airframes" / rnd.choice(sorted(os.listdir(ROOT / "airframes")))).read_bytes()
+    choice = rnd.randrange(12)
+    if choice == 0:
+        return bytes(rnd.randrange(256) for _ in range(rnd.randint(0, 400)))
+    if choice == 1:
+        return "".join(chr(rnd.randrange(32, 0x2FFF)) for _ in range(rnd.randint(0, 300))).encode("utf-8", "replace")
+    if choice == 2:  # a shipped file with bytes flipped
+        data = bytearray(shipped)
+        for _ in range(rnd.randint(1, 10)):
+            data[rnd.randrange(len(data))] = rnd.randrange(256)
+        return bytes(data)
+    if choice == 3:  # cut short
+        return shipped[: rnd.randrange(len(shipped))]
+    if choice == 4:
+        return _alias_bomb(rnd.randint(3, 10)).encode()
+    if choice == 5:
+        depth = rnd.choice([50, 200, 1000, 5000])
+        return ("mass: " + "[" * depth + "]" * depth + "\n").encode()
+    if choice == 6:
+        tag = rnd.choice(["!!python/object/apply:os.system ['true']", "!!binary aGVsbG8=", "!custom 1", "!!set {a}",
+                          "!!timestamp 2001-12-14", "!!float nan", "!!int 0x1F"])
+        return f"name: t\nmass: {tag}\n".encode()
+    if choice == 7:
+        return b"name: t\x00\nmass: 1\n"
+    if choice == 8:
+        return ("name: " + "x" * rnd.choice([100, 10_000, 1_000_000]) + "\n").encode()
+    if choice == 9:
+        return "\ufeffname: t\nmass: 1\n".encode() + b"\xff\xfe\n"
+    if choice == 10:  # duplicate keys, anchors and merges
+        return b"a: &a {mass: 1}\n<<: *a\nmass: 2\nmass: 3\n"
+    return yaml.safe_dump(rnd.choice(ODD_VALUES[:20]), allow_unicode=True).encode()
+
+
+def special_file(rnd: random.Random, tmp: Path) -> Path:
+    """A path that is not a plain spec file."""
+    choice = rnd.randrange(11)
+    p = tmp / f"special{rnd.randrange(10**9)}.yaml"
+    if choice == 0:
+        p.mkdir()
+    elif choice == 1:
+        os.mkfifo(p)
+    elif choice == 2:
+        return Path("/dev/zero")
+    elif choice == 3:
+        return Path("/dev/null")
+    elif choice == 4:
+        os.symlink(p, p)
+    elif choice == 5:
+        pass  # missing
+    elif choice == 6:
+        p.write_bytes(b"")
+    elif choice == 7:
+        return Path("/proc/self/status")
+    elif choice == 8:
+        return Path("/etc/passwd")
+    elif choice == 9:
+        os.symlink(tmp / "nowhere", p)
+    else:
+        with open(p, "wb") as fh:  # sparse and large
+            fh.truncate(64 * 1024 * 1024)
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# the property
+
+
+class Hang(Exception):
+    pass
+
+
+def _alarm(signum, frame):  # pragma: no cover - signal handler
+    raise Hang()
+
+
+def check_airframe_file(path: Path, *, crosscheck: bool = True, timeout: float = 20.0) -> tuple[str, str]:
+    """(outcome, detail) of one airframe file: load, CAS, MJCF, compile, fly 0.1 s."""
+    import numpy as np
+
+    from mjrotor import load_airframe
+    from mjrotor.model.cas import cas_matrix
+    from mjrotor.model.mjcf import to_mjcf
+    from mjrotor.scenarios.flight import fly
+    from mjrotor.util.errors import MjrotorError, SimulationError
+    from mjrotor.util.jsonable import nonfinite
+
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    try:
+        af = load_airframe(path)
+        cas_matrix(af)
+        to_mjcf(af)
+        result = fly(af, "hover", duration=0.1, with_crosscheck=crosscheck)
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        traj = result.trajectory
+        values = {
+            "metrics": result.metrics,
+            "crosscheck": None if result.crosscheck is None else result.crosscheck.as_dict(),
+            "final": [traj.position[-1], traj.velocity[-1], traj.quaternion[-1], traj.omega[-1]],
+        }
+        bad = nonfinite(values)
+        if bad or not np.isfinite(traj.position).all():
+            return "nan", f"non-finite {[p for p, _ in bad][:5]}"
+        return "accepted", ""
+    except Hang:
+        return "hang", f"over {timeout:g} s"
+    except MjrotorError as exc:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        msg = str(exc)
+        named = msg.startswith(str(path)) or msg.startswith(f"unknown airframe {str(path)!r}")
+        if "\n" in msg or len(msg) > MAX_MESSAGE or not named:
+            return "bad_message", msg[:300]
+        return ("diverged" if isinstance(exc, SimulationError) else "refused"), msg[:160]
+    except Exception as exc:  # the defect this script looks for
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        tb = traceback.extract_tb(exc.__traceback__)[-1]
+        return "crash", f"{type(exc).__name__}: {str(exc)[:160]} ({Path(tb.filename).name}:{tb.lineno})"
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def make_example(family: str, rnd: random.Random, tmp: Path, index: int) -> Path:
+    """Write example ``index`` of ``family`` under ``tmp``; its path."""
+    if family == "special":
+        return special_file(rnd, tmp)
+    p = tmp / f"ex{index}.yaml"
+    if family == "raw":
+        p.write_bytes(raw_text(rnd))
+        return p
+    spec = valid_spec(rnd)
+    data = mutate(rnd, spec) if family == "mutation" else spec
+    try:
+        text = yaml.safe_dump(data, allow_unicode=True, sort_keys=False)
+    except (yaml.YAMLError, OverflowError, ValueError):
+        text = repr(data)
+    p.write_text(text, encoding="utf-8", errors="surrogatepass")
+    return p
+
+
+def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: float = 20.0,
+         keep: Path | None = None, log: Callable[[str], None] = print) -> Counter:
+    """Run ``examples`` examples (the families in turn); Counter of (family, outcome)."""
+    rnd = random.Random(seed)
+    counts: Counter = Counter()
+    shown = 0
+    with tempfile.TemporaryDirectory(prefix="mjrotor-fuzz-") as tmpdir:
+        tmp = Path(tmpdir)
+        for i in range(examples):
+            family = FAMILIES[i % len(FAMILIES)]
+            path = make_example(family, rnd, tmp, i)
+            outcome, detail = check_airframe_file(path, crosscheck=crosscheck, timeout=timeout)
+            counts[family, outcome] += 1
+            if outcome in DEFECTS:
+                kept = path
+                if keep is not None and path.is_file() and path.parent == tmp:
+                    keep.mkdir(parents=True, exist_ok=True)
+                    kept = keep / f"{outcome}_{i}.yaml"
+                    shutil.copyfile(path, kept)
+                if shown < 30:
+                    log(f"  {outcome} [{family} #{i}] {kept}: {detail}")
+                    shown += 1
+            if path.parent == tmp and (path.is_file() or path.is_symlink() or path.exists()):
+                if path.is_dir() and not path.is_symlink():
+                    path.rmdir()
+                else:
+                    path.unlink(missing_ok=True)
+    return counts
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--examples", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--timeout", type=float, default=20.0, help="seconds one example may take (default 20)")
+    ap.add_argument("--no-crosscheck", action="store_true", help="fly without the analytic cross-check")
+    ap.add_argument("--keep", type=Path, default=None, help="copy the files of defects here")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    counts = fuzz(args.examples, args.seed, crosscheck=not args.no_crosscheck, timeout=args.timeout, keep=args.keep)
+    wall = time.perf_counter() - t0
+    outcomes = ["accepted", "refused", "diverged", *DEFECTS]
+    print(f"{'family':<10}" + "".join(f"{o:>12}" for o in outcomes) + f"{'total':>8}")
+    for family in FAMILIES:
+        row = [counts[family, o] for o in outcomes]
+        print(f"{family:<10}" + "".join(f"{n:>12}" for n in row) + f"{sum(row):>8}")
+    totals = [sum(counts[f, o] for f in FAMILIES) for o in outcomes]
+    print(f"{'all':<10}" + "".join(f"{n:>12}" for n in totals) + f"{sum(totals):>8}")
+    defects = sum(counts[f, o] for f in FAMILIES for o in DEFECTS)
+    print(f"{args.examples} examples (seed {args.seed}) in {wall:.1f} s wall; defects: {defects}")
+    return 1 if defects else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
