@@ -37,7 +37,7 @@ from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
-from ..util.jsonable import nonfinite
+from ..util.jsonable import jsonable, nonfinite
 from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
@@ -59,6 +59,9 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
+    spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
+    vehicles: int = 1  # --vehicles: a formation of N in one world
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
@@ -242,10 +245,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
         cc_seconds = CROSSCHECK_SECONDS
 
+    in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
     with progress_bar("flying", airframe, options) as bar:
-        result = fly(
-            airframe,
-            options.scenario,
+        common = dict(
             duration=options.duration,
             params=params,
             integrator=options.integrator,
@@ -256,8 +258,27 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             wind=wind,
             record_every=options.record_every,
             crosscheck_seconds=cc_seconds,
-            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
+        if in_world:
+            from ..scenarios.in_world import fly_in_world, formation
+            from ..world.scene import default_spawn, parse_spawn
+
+            spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
+            where = f" in scene {options.scene}" if options.scene else ""
+            count = f"{options.vehicles} x " if options.vehicles > 1 else ""
+            result = fly_in_world(
+                options.scene, [airframe] * options.vehicles, formation(options.vehicles, spawn, airframe),
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {count}{airframe.name}{where}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
+        else:
+            result = fly(
+                airframe,
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
     analytic = result.analytic
@@ -296,6 +317,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
         if reasons:  # strict JSON: a non-finite figure is null, and says why here
             data["null_reasons"] = reasons
+        if result.world is not None:
+            data["events"] = jsonable([e.as_dict() for e in result.world.events])
+            data["world"] = jsonable(result.world.describe())
         return data
 
     if out_path is not None:
