@@ -12,13 +12,15 @@ Every example is one airframe file of one of four families:
   loop, a missing file, an empty file, /proc and /etc files.
 
 Each ends in one outcome: ``accepted`` (flew 0.1 s, every metric, cross-check figure and final
-state finite), ``refused`` (a one-line MjrotorError naming the file), ``diverged`` (a one-line
-SimulationError), or a defect: ``crash`` (any other exception), ``nan`` (a non-finite result),
-``hang`` (over ``--timeout`` s), ``bad_message`` (a message of several lines, longer than 400
-characters or not naming the file). It prints the counts per family and outcome, the wall time,
+state finite), ``refused`` (a one-line MjrotorError naming the file, at most 400 characters),
+``diverged`` (a one-line SimulationError: the flight left its bounds or became non-finite, which
+a spec within the schema's bounds can do, e.g. 40 pg lifted by 3 N s^2 rotors), or a defect:
+``crash`` (any other exception), ``nan`` (a non-finite result), ``hang`` (over ``--timeout`` s),
+``bad_message`` (a message of several lines; a refusal longer than 400 characters or not naming
+the file). It prints the counts per family and outcome, the wall time,
 and the first defects with their files (kept under ``--keep``); exit 1 if any defect.
 
-    python scripts/fuzz.py --examples 10000 [--seed 0] [--timeout 20] [--no-crosscheck] [--keep fuzz_out]
+    python scripts/fuzz.py --examples 10000 [--seed 0] [--timeout 20] [--no-crosscheck] [--keep DIR] [--progress 30]
 """
 
 from __future__ import annotations
@@ -77,6 +79,8 @@ def _number(rnd: random.Random, node: dict, integer: bool = False) -> float | in
         return rnd.randint(a, min(b, a + 50))
     if lo is not None and hi is not None and lo > 0:
         return math.exp(rnd.uniform(math.log(lo), math.log(hi))) * (1 + 1e-12)
+    if lo is not None and lo >= 0 and hi is not None:
+        return lo + (hi - lo) * 10 ** rnd.uniform(-4, 0)
     if lo is not None and lo >= 0:
         return 10 ** rnd.uniform(-4, 2) + lo
     if hi is not None and lo is not None:
@@ -84,13 +88,21 @@ def _number(rnd: random.Random, node: dict, integer: bool = False) -> float | in
     return rnd.choice([-1.0, 1.0]) * 10 ** rnd.uniform(-4, 2)
 
 
-def schema_instance(rnd: random.Random, node: dict, depth: int = 0) -> Any:
+def _propellers() -> list[str]:
+    from mjrotor.propulsion import load_database
+
+    return sorted(load_database().propellers)
+
+
+def schema_instance(rnd: random.Random, node: dict, depth: int = 0, key: str = "") -> Any:
     """A random instance of a JSON Schema node (the airframe schema's subset)."""
     if "$ref" in node:
-        return schema_instance(rnd, SCHEMA["$defs"][node["$ref"].split("/")[-1]], depth)
+        return schema_instance(rnd, SCHEMA["$defs"][node["$ref"].split("/")[-1]], depth, key)
+    if key in ("propeller", "propeller_bottom"):
+        return rnd.choice(_propellers())
     if "anyOf" in node:
         options = [o for o in node["anyOf"] if o.get("type") != "null"] or node["anyOf"]
-        return schema_instance(rnd, rnd.choice(options), depth)
+        return schema_instance(rnd, rnd.choice(options), depth, key)
     if "enum" in node:
         return rnd.choice(node["enum"])
     kind = node.get("type")
@@ -100,7 +112,7 @@ def schema_instance(rnd: random.Random, node: dict, depth: int = 0) -> Any:
         out = {}
         for key, sub in props.items():
             if key in required or (depth < 3 and rnd.random() < 0.35):
-                out[key] = schema_instance(rnd, sub, depth + 1)
+                out[key] = schema_instance(rnd, sub, depth + 1, key)
         return out
     if kind == "array":
         lo = node.get("minItems", 0)
@@ -117,14 +129,37 @@ def schema_instance(rnd: random.Random, node: dict, depth: int = 0) -> Any:
     return None
 
 
-def _perturb(rnd: random.Random, value: Any) -> Any:
+# numbers a perturbation may scale freely (a factor in [0.5, 2] keeps them physical); the others
+# (fractions, efficiencies, voltages, exponents) are bounded and kept as written
+SCALABLE = {"mass", "arm_length", "b", "d", "omega_max", "motor_time_constant", "rotor_inertia", "capacity_mah",
+            "avionics_power", "position", "cell_resistance", "k_d", "k_z", "k_h", "k_flap", "radius", "height"}
+
+
+def _perturb(rnd: random.Random, value: Any, key: str | None = None) -> Any:
+    if key == "inertia" and isinstance(value, list):  # one factor for the whole tensor: still a valid body
+        factor = rnd.uniform(0.5, 2.0)
+        return [[v * factor for v in row] if isinstance(row, list) else row * factor for row in value]
     if isinstance(value, dict):
-        return {k: _perturb(rnd, v) for k, v in value.items()}
+        return {k: _perturb(rnd, v, k) for k, v in value.items()}
     if isinstance(value, list):
-        return [_perturb(rnd, v) for v in value]
-    if isinstance(value, float) and rnd.random() < 0.3:
+        return [_perturb(rnd, v, key) for v in value]
+    if isinstance(value, float) and key in SCALABLE and rnd.random() < 0.3:
         return value * rnd.uniform(0.5, 2.0)
     return value
+
+
+def _inertia(rnd: random.Random) -> list:
+    """Principal moments inside the triangle inequality (with a margin), diagonal or rotated."""
+    scale = 10 ** rnd.uniform(-4, 0)
+    i1, i2 = scale * rnd.uniform(0.3, 1.0), scale * rnd.uniform(0.3, 1.0)
+    i3 = rnd.uniform(abs(i1 - i2) * 1.05 + 1e-3 * scale, 0.95 * (i1 + i2))
+    if rnd.random() < 0.6:
+        return [i1, i2, i3]
+    import numpy as np
+
+    q = np.linalg.qr(np.random.default_rng(rnd.randrange(2**32)).normal(size=(3, 3)))[0]
+    m = q @ np.diag([i1, i2, i3]) @ q.T
+    return [[float(v) for v in row] for row in 0.5 * (m + m.T)]
 
 
 def valid_spec(rnd: random.Random) -> dict:
@@ -133,10 +168,19 @@ def valid_spec(rnd: random.Random) -> dict:
         return _perturb(rnd, copy.deepcopy(rnd.choice(SHIPPED)))
     spec = schema_instance(rnd, SCHEMA)
     spec.pop("propulsion_bottom", None)
+    spec["inertia"] = _inertia(rnd)
+    spec.pop("coax", None)
+    prop = spec.setdefault("propulsion", {})
+    if "propeller" not in prop:
+        prop.setdefault("b", 10 ** rnd.uniform(-7, -4))
+        prop.setdefault("d", prop["b"] * 10 ** rnd.uniform(-3, -1))
+        prop.setdefault("omega_max", rnd.uniform(200, 5000))
     if rnd.random() < 0.7:
         spec.pop("rotors", None)
         spec["layout"] = rnd.choice(["quad_x", "quad_plus", "hex_x", "hex_plus", "octa_x", "octa_plus"])
         spec["arm_length"] = rnd.uniform(0.05, 1.0)
+    if not str(spec.get("layout", "")).endswith("_cox"):
+        spec.pop("coax_spacing", None)
     return spec
 
 
@@ -302,10 +346,12 @@ def check_airframe_file(path: Path, *, crosscheck: bool = True, timeout: float =
     except MjrotorError as exc:
         signal.setitimer(signal.ITIMER_REAL, 0)
         msg = str(exc)
+        if isinstance(exc, SimulationError):  # the flight's own report (time and last good state): one line
+            return ("bad_message", msg[:300]) if "\n" in msg else ("diverged", msg[:160])
         named = msg.startswith(str(path)) or msg.startswith(f"unknown airframe {str(path)!r}")
         if "\n" in msg or len(msg) > MAX_MESSAGE or not named:
             return "bad_message", msg[:300]
-        return ("diverged" if isinstance(exc, SimulationError) else "refused"), msg[:160]
+        return "refused", msg[:160]
     except Exception as exc:  # the defect this script looks for
         signal.setitimer(signal.ITIMER_REAL, 0)
         tb = traceback.extract_tb(exc.__traceback__)[-1]
@@ -313,6 +359,15 @@ def check_airframe_file(path: Path, *, crosscheck: bool = True, timeout: float =
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+
+
+def warm_up(crosscheck: bool) -> None:
+    """Import everything and compile what is compiled once (numba, MuJoCo) before the clock runs:
+    the first example would otherwise pay for it and could pass for a hang."""
+    from mjrotor import load_airframe
+    from mjrotor.scenarios.flight import fly
+
+    fly(load_airframe("x4"), "hover", duration=0.1, with_crosscheck=crosscheck)
 
 
 def make_example(family: str, rnd: random.Random, tmp: Path, index: int) -> Path:
@@ -333,12 +388,20 @@ def make_example(family: str, rnd: random.Random, tmp: Path, index: int) -> Path
     return p
 
 
+def _print(line: str) -> None:
+    print(line, flush=True)
+
+
 def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: float = 20.0,
-         keep: Path | None = None, log: Callable[[str], None] = print) -> Counter:
-    """Run ``examples`` examples (the families in turn); Counter of (family, outcome)."""
+         keep: Path | None = None, log: Callable[[str], None] = _print, progress_every: float = 30.0) -> Counter:
+    """Run ``examples`` examples (the families in turn); Counter of (family, outcome).
+
+    Every ``progress_every`` seconds it logs how many are done, the counts so far and the rate."""
     rnd = random.Random(seed)
     counts: Counter = Counter()
     shown = 0
+    warm_up(crosscheck)
+    t0 = last = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mjrotor-fuzz-") as tmpdir:
         tmp = Path(tmpdir)
         for i in range(examples):
@@ -355,6 +418,14 @@ def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: floa
                 if shown < 30:
                     log(f"  {outcome} [{family} #{i}] {kept}: {detail}")
                     shown += 1
+            now = time.perf_counter()
+            if progress_every and now - last >= progress_every:
+                last = now
+                totals: Counter = Counter()
+                for (_, outcome_), n in counts.items():
+                    totals[outcome_] += n
+                log(f"  [{i + 1}/{examples}, {now - t0:.0f} s, {(i + 1) / (now - t0):.1f}/s] "
+                    + ", ".join(f"{o} {n}" for o, n in sorted(totals.items())))
             if path.parent == tmp and (path.is_file() or path.is_symlink() or path.exists()):
                 if path.is_dir() and not path.is_symlink():
                     path.rmdir()
@@ -370,9 +441,11 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=20.0, help="seconds one example may take (default 20)")
     ap.add_argument("--no-crosscheck", action="store_true", help="fly without the analytic cross-check")
     ap.add_argument("--keep", type=Path, default=None, help="copy the files of defects here")
+    ap.add_argument("--progress", type=float, default=30.0, help="seconds between progress lines (0: none)")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    counts = fuzz(args.examples, args.seed, crosscheck=not args.no_crosscheck, timeout=args.timeout, keep=args.keep)
+    counts = fuzz(args.examples, args.seed, crosscheck=not args.no_crosscheck, timeout=args.timeout, keep=args.keep,
+                  progress_every=args.progress)
     wall = time.perf_counter() - t0
     outcomes = ["accepted", "refused", "diverged", *DEFECTS]
     print(f"{'family':<10}" + "".join(f"{o:>12}" for o in outcomes) + f"{'total':>8}")

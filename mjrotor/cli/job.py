@@ -17,7 +17,6 @@ import random
 import shlex
 import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_by
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
 from ..util.jsonable import jsonable, nonfinite
+from ..util.outdir import writable_folder
 from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
@@ -73,16 +73,7 @@ def _stderr(message: str) -> None:
 
 def check_writable_dir(out: Path) -> Path:
     """Create ``out`` if needed and prove a file can be written there; InputError if not."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".mjrotor-probe-", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
-    return out
+    return writable_folder(out)
 
 
 def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:

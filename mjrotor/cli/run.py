@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..util.errors import InputError, MjrotorError
+from ..util.outdir import describe_os_error
 from .args import positive_int, positive_seconds
 from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
@@ -256,13 +257,25 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
                     text = format_summary(data, cmd)
     except OSError as exc:  # e.g. the disk filled while writing the recording
-        print_error(f"cannot write: {exc}")
+        print_error(f"cannot write: {describe_os_error(exc)}; no recording was kept")
+        exit_now_if_the_writer_is_stuck(EXIT_FAILED)
         return EXIT_FAILED
     if args.json:
         print(json.dumps(data, allow_nan=False))
     else:
         print(text)
     return EXIT_OK
+
+
+def exit_now_if_the_writer_is_stuck(code: int) -> None:
+    """End the process at once when a failed recording left Rerun's writer thread blocked (it
+    would otherwise keep the interpreter from exiting: a full disk must never hang a run)."""
+    from ..recording.writer import writer_stuck
+
+    if writer_stuck():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _fly_policy(args: argparse.Namespace) -> int:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..util.errors import InputError
 from ..util.validation import FieldProblem, suggest, validate
-from ..util.yamlio import LineMap, SpecError, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, excerpt, read_yaml_file
 from .dbschema import PropellerDatabaseSpec, PropellerEntrySpec
 
 INCH = 0.0254  # m
@@ -163,7 +163,7 @@ class PropellerDatabase:
             hits = [p for k, p in self.propellers.items() if k.replace("_", "") == str(name)]
             if len(hits) == 1:
                 return hits[0]
-        shown = repr(name)
+        shown = excerpt(repr(name))  # a message quotes at most a short excerpt
         if isinstance(name, int) and not isinstance(name, bool):  # what an unquoted name did to it
             shown = f"{name} (YAML reads an unquoted name with '_' as a number: quote it, e.g. \"5030_2\")"
         raise KeyError(

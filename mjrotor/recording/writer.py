@@ -9,9 +9,12 @@ recording id is derived from the run parameters, so the same run gives the same 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import shutil
+import threading
 import uuid
 from collections.abc import Iterable
 from pathlib import Path
@@ -32,6 +35,9 @@ from .series import flight_plots, send_plots
 from .world import WorldRecording, collision_log_events, log_world_recording, other_path_entities
 
 APP_ID = "mjrotor"
+FLUSH_TIMEOUT_S = 300.0  # a write that has not finished by then has failed (never a hang)
+DISCONNECT_TIMEOUT_S = 10.0  # closing a recording whose write failed
+FULL_DISK_BYTES = 1024**2  # less free than this after a failed write: the disk is full
 RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed: ids are reproducible
 
 
@@ -119,11 +125,45 @@ def write_recording(
             if target_position is not None:
                 derived += tracking_events(traj, np.asarray(target_position, dtype=float))
             send_events(rec, [*derived, *events])
-            rec.flush()
-        finally:
-            rec.disconnect()  # closes the file and writes its footer (also on an interrupt)
+            rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            rec.disconnect()  # closes the file and writes its footer
+        except RuntimeError as exc:  # Rerun's file-writer stopped (the disk filled) or is stuck (flush timed out)
+            _close_or_abandon(rec)
+            raise _write_failure(tmp, exc) from None
+        except BaseException:
+            _close_or_abandon(rec)  # also on an interrupt: the temporary file is closed, then removed
+            raise
         _default_permissions(tmp)
     return path
+
+
+_STUCK: list[threading.Thread] = []
+
+
+def writer_stuck() -> bool:
+    """True when a failed recording left Rerun's file-writer thread blocked (a full disk can): the
+    process would then wait for it at exit, so a command ends with ``os._exit`` instead."""
+    return any(t.is_alive() for t in _STUCK)
+
+
+def _close_or_abandon(rec: rr.RecordingStream) -> None:
+    """Disconnect ``rec``, waiting at most DISCONNECT_TIMEOUT_S (a blocked writer never returns)."""
+    closer = threading.Thread(target=rec.disconnect, name="mjrotor-rrd-close", daemon=True)
+    closer.start()
+    closer.join(DISCONNECT_TIMEOUT_S)
+    if closer.is_alive():
+        _STUCK.append(closer)
+
+
+def _write_failure(tmp: Path, exc: RuntimeError) -> OSError:
+    """The OSError a failed Rerun write stands for (ENOSPC when the disk is full)."""
+    try:
+        free = shutil.disk_usage(tmp.parent).free
+    except OSError:
+        free = None
+    if free is not None and free < FULL_DISK_BYTES:
+        return OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} (Rerun: {exc})", str(tmp.parent))
+    return OSError(errno.EIO, f"Rerun could not write the recording ({exc})", str(tmp.parent))
 
 
 def _default_permissions(path: Path) -> None:

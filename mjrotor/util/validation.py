@@ -244,7 +244,8 @@ class Choice(_Marker):
             if not isinstance(value, str):
                 raise bad(f"expected a {self.noun} name such as {self.choices[0]}, got {kind(value)}")
             raise bad(
-                f"unknown {self.noun} {value!r}{suggest(value.lower(), names)}; expected one of {', '.join(names)}"
+                f"unknown {self.noun} {excerpt(repr(value))}{suggest(value.lower(), names)}; "
+                f"expected one of {', '.join(names)}"
                 + self.hint
             )
         shown = excerpt(value) if isinstance(value, str) else value

@@ -46,16 +46,22 @@ def _walk(node: yaml.Node, path: str, lines: LineMap) -> None:
             _walk(item, f"{path}[{i}]", lines)
 
 
-def _yaml_error(exc: yaml.YAMLError, prefix: str = "") -> SpecError:
+def _yaml_error(exc: yaml.YAMLError, prefix: str = "", text: str | None = None) -> SpecError:
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     problem = getattr(exc, "problem", None) or str(exc)
+    line = mark.line + 1 if mark else None
+    if isinstance(exc, yaml.reader.ReaderError):  # a character YAML does not allow (NUL, a C1 control)
+        code = exc.character if isinstance(exc.character, int) else ord(exc.character)
+        problem = f"character #x{code:04x} is not allowed in YAML ({exc.reason})"
+        if text is not None:
+            line = text.count("\n", 0, exc.position) + 1
     if "maximum nesting depth" in str(problem):
         problem = f"refused: nested deeper than {yamlsafe.MAX_DEPTH} levels"
     elif "could not determine a constructor" in str(exc):
         problem = f"tag not allowed ({problem}); only plain YAML data is accepted"
     elif prefix:
         problem = prefix + str(problem)
-    return SpecError(excerpt(str(problem), 200), line=mark.line + 1 if mark else None)
+    return SpecError(excerpt(" ".join(str(problem).split()), 200), line=line)  # one line, whatever YAML said
 
 
 def load_yaml(text: str) -> tuple[Any, LineMap]:
@@ -66,7 +72,7 @@ def load_yaml(text: str) -> tuple[Any, LineMap]:
     except yamlsafe.YamlLimitError as exc:
         raise _yaml_error(exc, "refused: ") from None
     except yaml.YAMLError as exc:
-        raise _yaml_error(exc, "not valid YAML: ") from None
+        raise _yaml_error(exc, "not valid YAML: ", text) from None
     lines: LineMap = {}
     if node is not None:
         _walk(node, "", lines)

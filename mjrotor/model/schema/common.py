@@ -62,15 +62,14 @@ class InertiaTensor(_Marker):
                     raise bad(f"expected {what}, got {kind(v)}, too large for a number") from None
                 if not np.isfinite(x):
                     raise bad(f"expected {what}, got a non-finite number ({v})")
+        matrix = np.array(rows, dtype=float) if full else np.diag(np.array(rows[0], dtype=float))
+        if np.abs(matrix).max() > MAX_INERTIA:  # first: the sums below would overflow near 1e308
+            got = fmt(np.diag(matrix)) if not full else f"an entry of {fmt([np.abs(matrix).max()])[1:-1]}"
+            raise bad(f"expected moments of inertia of at most {MAX_INERTIA:g} kg m^2, got {got}")
         if full:
-            matrix = np.array(rows, dtype=float)
             if not np.allclose(matrix, matrix.T, rtol=0, atol=1e-12 * max(1.0, np.abs(matrix).max())):
                 raise bad("the 3x3 inertia matrix must be symmetric")
             matrix = 0.5 * (matrix + matrix.T)
-        else:
-            matrix = np.diag(np.array(rows[0], dtype=float))
-        if np.abs(matrix).max() > MAX_INERTIA:
-            raise bad(f"expected moments of inertia of at most {MAX_INERTIA:g} kg m^2, got {fmt(np.diag(matrix))}")
         eig = np.linalg.eigvalsh(matrix)
         if eig.min() <= 0:
             raise bad(f"must be positive definite (principal moments {fmt(eig)})")
