@@ -1,6 +1,7 @@
 """Exit statuses of every mjrotor command, and the one wrapper that turns errors into them.
 
-0 ok; 1 a simulation failed (for a sweep: some of its runs failed); 2 bad input; 130 interrupted.
+0 ok; 1 a simulation failed (for a sweep: some of its runs failed) or the output could not be written
+(a full disk); 2 bad input; 130 interrupted.
 A user's error prints one line on stderr (``error: ...``) and no traceback; an error that is not
 one of mjrotor's own (a bug) keeps its traceback.
 """
@@ -11,7 +12,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from ..util.errors import MjrotorError, SimulationError
+from ..util.errors import MjrotorError, OutputError, SimulationError
 
 EXIT_OK = 0
 EXIT_FAILED = 1  # a simulation failed (a sweep: some runs failed)
@@ -49,6 +50,9 @@ def run_command(
         return EXIT_INTERRUPTED
     except SimulationError as exc:
         print_error(f"simulation failed: {exc}")
+        return EXIT_FAILED
+    except OutputError as exc:
+        print_error(str(exc))
         return EXIT_FAILED
     except MjrotorError as exc:
         print_error(str(exc))

@@ -35,10 +35,12 @@ from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
+from ..util.atomic import clean_stale_temporaries
 from ..util.errors import InputError
 from ..util.jsonable import jsonable, nonfinite
 from ..util.outdir import writable_folder
 from ..util.progress import progress_bar as _bar
+from ..util.yamlio import excerpt
 
 DEFAULT_OUT = "runs"
 
@@ -87,13 +89,23 @@ def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
         )
 
 
+MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
+
+
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
     """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or ``<airframe>_<scenario>``."""
     name = options.name if options.name is not None else f"{airframe.name}_{scenario}"
     if name.endswith(".rrd"):
         name = name[:-4]
     if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
-        raise InputError(f"--name {options.name!r}: give a file name without a folder (use --out for the folder)")
+        raise InputError(f"--name {excerpt(repr(options.name))}: give a file name without a folder (use --out for "
+                         "the folder)")
+    size = len(os.fsencode(name))
+    if size > MAX_NAME_BYTES:
+        raise InputError(
+            f"--name {excerpt(repr(options.name))}: {size} bytes, at most {MAX_NAME_BYTES} (a file name: the file "
+            "system allows 255 bytes, with room for the .rrd suffix and the temporary file's)"
+        )
     return name
 
 
@@ -218,6 +230,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     if options.record:
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
+        stale = clean_stale_temporaries(out_path.parent)
+        if stale:
+            log(f"mjrotor: removed {len(stale)} temporary file(s) that killed runs left in {out_path.parent}")
     flight_s = options.duration or get_scenario(options.scenario).duration
     dt = options.timestep or airframe.simulation.timestep
     fp = plan(get_scenario(options.scenario), airframe.n_rotors, flight_s, dt, options.record_every,

@@ -6,16 +6,18 @@ path, an empty grid, a missing executor) is found before the first run starts.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
 
 from ..util.atomic import atomic_write_text
-from ..util.errors import InputError
+from ..util.errors import InputError, OutputError
 from ..util.jsonable import jsonable
+from ..util.outdir import describe_os_error, writable_folder
 from .environment import fingerprint
 from .plan import DEFAULT_BATCH_SIZE, plan_tasks
-from .points import RunPoint
+from .points import RunPoint, run_id_for
 from .report import SweepReport, summary_text
 from .results import ResultStore
 from .spec import SweepSpec, expand, load_sweep
@@ -76,8 +78,32 @@ def run_sweep(
 
 def _run(runner, spec_path, out, jobs, record, retry_failed, batch, batch_size, progress, plot) -> SweepReport:
     spec = load_sweep(spec_path)
-    points = expand(spec)
-    out = Path(out) if out is not None else Path(DEFAULT_OUT) / spec.name
+    points = with_engine(expand(spec), batch)
+    out = writable_folder(Path(out) if out is not None else Path(DEFAULT_OUT) / spec.name)
+    try:
+        return _run_in(runner, spec, points, out, jobs, record, retry_failed, batch, batch_size, progress, plot)
+    except OSError as exc:  # the disk filled, the folder went away: what finished is in parts/
+        raise OutputError(
+            f"--out {out}: cannot write: {describe_os_error(exc)}; the runs that finished are kept "
+            "(the same command resumes)"
+        ) from None
+
+
+def with_engine(points: list[RunPoint], batch: bool) -> list[RunPoint]:
+    """The points as this invocation flies them. ``--no-batch`` flies a batchable point on its own,
+    which changes its numbers in the last digits (up to ~1e-13), so it gets its own run id: a
+    resume with the other flag flies it again rather than mixing the two in one table."""
+    if batch:
+        return points
+    return [
+        dataclasses.replace(p, run_id=run_id_for({"run_id": p.run_id, "engine": "single (--no-batch)"}))
+        if p.backend != "single" and p.batch_key is not None
+        else p
+        for p in points
+    ]
+
+
+def _run_in(runner, spec, points, out, jobs, record, retry_failed, batch, batch_size, progress, plot) -> SweepReport:
     with ResultStore(out) as store:
         done = store.done(retry_failed)
         todo = [p for p in points if p.run_id not in done]

@@ -4,13 +4,16 @@ Workers are started with ``spawn`` (no state inherited from the driver; safe wit
 with MuJoCo) and rebuild every airframe from its spec themselves. ``jobs = 1`` runs the tasks
 in this process. A worker that dies (a crash in native code, out of memory) breaks the pool: a
 new one is started for the tasks left, the tasks that were in flight are retried point by
-point, and a point that kills its worker twice is recorded as failed.
+point, and a point that kills its worker twice is recorded as failed. A worker whose driver
+dies (SIGKILL included) ends itself within half a second.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -18,6 +21,8 @@ from concurrent.futures.process import BrokenProcessPool
 from .worker import EnvironmentMismatch, Task, TaskResult, failed_result, run_task
 
 OnResult = Callable[[Task, TaskResult], None]
+PARENT_POLL_S = 0.5  # how often a worker checks that its driver is alive
+EXIT_ORPHANED = 70  # a worker's exit status when its driver died
 MAX_ATTEMPTS = 2  # a single point that kills its worker this many times is recorded as failed
 # keep numerical libraries single-threaded in workers: the pool already uses every core
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -68,7 +73,12 @@ class LocalExecutor:
     def _new_pool(workers: int) -> ProcessPoolExecutor:
         for key, value in WORKER_ENV.items():
             os.environ.setdefault(key, value)
-        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        return ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_die_with,
+            initargs=(os.getpid(),),
+        )
 
     def _pool_round(self, tasks: list[Task], attempts: dict[int, int], on_result: OnResult) -> list[Task]:
         """Run tasks until done or the pool breaks; return the tasks still to run."""
@@ -116,6 +126,19 @@ class LocalExecutor:
             else:
                 out.append(single)
         return out
+
+
+def _die_with(driver: int, poll_s: float = PARENT_POLL_S) -> None:
+    """In a worker: end this process as soon as the driver ``driver`` is gone (killed with
+    SIGKILL, it cannot stop its pool): a watcher thread polls the parent pid, which changes when
+    the worker is orphaned."""
+
+    def watch() -> None:
+        while os.getppid() == driver:
+            time.sleep(poll_s)
+        os._exit(EXIT_ORPHANED)
+
+    threading.Thread(target=watch, name="mjrotor-die-with-driver", daemon=True).start()
 
 
 def _warm_worker() -> None:

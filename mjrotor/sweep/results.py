@@ -4,6 +4,8 @@ Layout of ``--out DIR``::
 
     DIR/parts/part-*.parquet     one per finished task, each written to a temporary file and
                                  renamed into place (os.replace): complete or absent
+    DIR/parts/unreadable/        parts found truncated, corrupted or foreign, set aside (once,
+                                 with a warning); their runs are flown again
     DIR/recordings/RUN_ID.rrd    per-run recordings (--record), written the same way
     DIR/results.parquet          every run of the current sweep, one row each, in grid order
     DIR/results.csv              the same table as CSV
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import sys
 import uuid
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -34,6 +37,7 @@ from .points import RunPoint
 RESULTS = "results.parquet"
 RESULTS_CSV = "results.csv"
 PARTS = "parts"
+UNREADABLE = "unreadable"  # parts/unreadable/: parts set aside (truncated, corrupted, foreign)
 RECORDINGS = "recordings"
 # column order of the table: run_id, inputs, then these groups, then anything else
 GROUP_ORDER = ("analysis.", "metric.", "crosscheck.")
@@ -103,7 +107,7 @@ class ResultStore:
         """run_ids that already have a row (with ``retry_failed``: only the successful ones)."""
         ids: set[str] = set()
         for part in self.part_files():
-            table = _read(part, columns=["run_id", "status"])
+            table = self._read(part, columns=["run_id", "status"])
             if table is None:
                 continue
             if retry_failed:
@@ -124,9 +128,18 @@ class ResultStore:
         return target
 
     # -- the table ----------------------------------------------------------------------------
-    def load_rows(self) -> pa.Table | None:
-        """Every row of every part (deduplicated by run_id, the newest kept), or None if none."""
-        tables = [t for t in (_read(p) for p in self.part_files()) if t is not None and t.num_rows]
+    def load_rows(self, run_ids: Iterable[str] | None = None) -> pa.Table | None:
+        """Every row of every part (deduplicated by run_id, the newest kept), or None if none.
+        With ``run_ids`` only those rows, and only the columns of the parts that have some (a
+        part of another grid or another program adds no columns)."""
+        wanted = None if run_ids is None else pa.array(list(run_ids), pa.string())
+        tables = []
+        for p in self.part_files():
+            t = self._read(p)
+            if t is not None and wanted is not None:
+                t = t.filter(pc.is_in(t["run_id"], value_set=wanted))
+            if t is not None and t.num_rows:
+                tables.append(t)
         if not tables:
             return None
         table = _unify(tables)
@@ -138,8 +151,8 @@ class ResultStore:
 
     def compact(self, points: Sequence[RunPoint]) -> pa.Table:
         """Rebuild results.parquet and results.csv: the current grid's rows in grid order."""
-        table = self.load_rows()
         order = {p.run_id: p.index for p in points}
+        table = self.load_rows(order)
         if table is None:
             table = pa.table({"run_id": pa.array([], pa.string())})
         table = table.filter(pc.is_in(table["run_id"], value_set=pa.array(list(order), pa.string())))
@@ -153,6 +166,39 @@ class ResultStore:
             pcsv.write_csv(table, tmp)
             _fsync(tmp)
         return table
+
+
+    # -- parts that cannot be used --------------------------------------------------------------
+    def _read(self, path: Path, columns: list[str] | None = None) -> pa.Table | None:
+        """A part's table, or None when it is unreadable (truncated, corrupted) or not a result
+        part (no string ``run_id`` and ``status`` columns): such a file is moved to
+        ``parts/unreadable/`` with one warning, so its runs are flown again and the warning is
+        not repeated by later invocations."""
+        try:
+            schema = pq.read_schema(path)
+            for name in ("run_id", "status"):
+                if schema.get_field_index(name) < 0 or schema.field(name).type != pa.string():
+                    raise _Foreign(f"not a result part of a sweep (no text column {name!r})")
+            return pq.read_table(path, columns=columns)
+        except FileNotFoundError:  # set aside already (by this invocation)
+            return None
+        except (OSError, pa.ArrowException, _Foreign) as exc:
+            self._set_aside(path, exc)
+            return None
+
+    def _set_aside(self, path: Path, exc: Exception) -> None:
+        aside = self.parts / UNREADABLE
+        aside.mkdir(exist_ok=True)
+        os.replace(path, aside / path.name)
+        reason = " ".join(str(exc).split())[:160]
+        print(
+            f"warning: result part {path} is unusable ({reason}); moved to {aside}/, its runs will be flown again",
+            file=sys.stderr,
+        )
+
+
+class _Foreign(Exception):
+    """A Parquet file in parts/ that is not one of a sweep's result parts."""
 
 
 def rows_to_table(rows: Sequence[dict]) -> pa.Table:
@@ -242,16 +288,6 @@ def column_order(names: Iterable[str], points: Sequence[RunPoint]) -> list[str]:
     used.update(timings)
     rest = sorted(n for n in names if n not in used)
     return head + inputs + groups + rest + tail + timings
-
-
-def _read(path: Path, columns: list[str] | None = None) -> pa.Table | None:
-    try:
-        return pq.read_table(path, columns=columns)
-    except (OSError, pa.ArrowException) as exc:
-        import sys
-
-        print(f"warning: ignoring unreadable result part {path}: {exc}", file=sys.stderr)
-        return None
 
 
 def _fsync(path: Path) -> None:

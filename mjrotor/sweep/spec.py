@@ -33,6 +33,7 @@ import copy
 import dataclasses
 import itertools
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -595,6 +596,35 @@ def _describe_source(
     return f"{choice.path}" + (f" [{', '.join(parts)}]" if parts else "")
 
 
+MAX_SWEEP_RUNS = 100_000  # runs in one sweep (each is validated and listed before any flies)
+
+
+def max_sweep_runs() -> int:
+    """The limit in force: ``MJROTOR_MAX_SWEEP_RUNS`` if set, else :data:`MAX_SWEEP_RUNS`."""
+    text = os.environ.get("MJROTOR_MAX_SWEEP_RUNS")
+    return int(text) if text else MAX_SWEEP_RUNS
+
+
 def expand(spec: SweepSpec) -> list[RunPoint]:
-    """Every run of the sweep, validated, in grid order (duplicates listed once)."""
+    """Every run of the sweep, validated, in grid order (duplicates listed once). A grid larger
+    than :func:`max_sweep_runs` is refused at once, from the sizes of its axes (bounded work:
+    a 1,000 x 1,000 grid is never expanded)."""
+    limit = max_sweep_runs()
+    if spec.size > limit:
+        sizes = ", ".join(f"{g.name!r}: {_axes(g)}" for g in spec.grids if g.size)
+        raise spec.error(
+            None,
+            f"refused: the sweep has {spec.size:,} runs ({sizes}), more than the {limit:,} one sweep may have "
+            "(MJROTOR_MAX_SWEEP_RUNS raises the limit); split it into several sweeps",
+        )
     return Expander(spec).points()
+
+
+def _axes(grid: Grid) -> str:
+    """``2 airframes x 1000 mass x 3 scenarios`` (the axes with more than one value)."""
+    axes = [(len(grid.airframes), "airframes"), (len(grid.propellers or ()), "propellers"),
+            (len(grid.batteries or ()), "batteries")]
+    axes += [(len(a.values), a.path) for a in grid.fields]
+    axes += [(len(grid.scenarios), "scenarios"), (len(grid.seeds), "seeds")]
+    shown = [f"{n:,} {what}" for n, what in axes if n > 1]
+    return " x ".join(shown) or "1 run"

@@ -59,6 +59,11 @@ class InputError(MjrotorError, ValueError):
     """A bad command-line argument, scenario parameter or data file (not an airframe)."""
 
 
+class OutputError(MjrotorError, OSError):
+    """Output could not be written (the disk filled, the folder went away) once the work had
+    started: one line, exit 1; what had finished is kept (a sweep resumes from it)."""
+
+
 class ControlError(MjrotorError, RuntimeError):
     """A controller cannot do what is asked: e.g. the rotors left after a failure cannot control
     the vehicle (the message names the controls that are lost)."""
