@@ -47,6 +47,7 @@ from .schema import (
 from .schema.limits import MIN_ROTOR_SEPARATION_M
 from .schema.propulsion import INHERITED as INHERITED_PROPULSION
 from .schema.propulsion import REQUIRED as REQUIRED_PROPULSION
+from .schema.sensors import SENSOR_KINDS, CameraSection, SensorsSection
 
 __all__ = ["INTEGRATORS", "LEVELS", "SPINS"]
 
@@ -175,6 +176,8 @@ class Airframe:
     coax: CoaxModel | None = None  # wake penalty applied to the bottom rotors (None: no bottom rotors)
     power: PowerTrain | None = None  # motor/ESC efficiency, avionics power (None: not given)
     battery: Battery | None = None  # None: not given
+    sensors: SensorsSection | None = None  # the validated ``sensors`` section (mjrotor.sensors builds from it)
+    camera: CameraSection | None = None  # the validated ``camera`` section
 
     @property
     def n_rotors(self) -> int:
@@ -356,6 +359,7 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         rotors = _layout_rotors(spec, base, bottom)
     _check_separation(rotors, explicit=spec.rotors is not None)
     _check_motors(rotors, spec.simulation.timestep)
+    _check_sensor_rates(spec)
     coax = _coax(spec)
     if coax is not None:
         rotors = [_in_wake(r, coax) if r.level == "bottom" else r for r in rotors]
@@ -378,6 +382,8 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         coax=coax,
         power=_power(spec.power),
         battery=_battery(spec.battery),
+        sensors=spec.sensors,
+        camera=spec.camera,
     )
 
 
@@ -409,6 +415,28 @@ def _propulsion(section: PropulsionSpec, base: Propulsion | None, path: str) -> 
 
 
 MOTOR_STEPS_PER_TAU = 2.0  # the timestep must be at most tau / 2 (explicit integration is unstable beyond 2 tau)
+
+
+def sensor_rate_problem(rate: float, timestep: float) -> str | None:
+    """Why a sensor's ``rate`` cannot sample on a ``timestep`` grid (None when it can: its period
+    is a whole number of physics steps)."""
+    steps = 1.0 / (rate * timestep)
+    if steps < 1.0 - 1e-9:
+        return f"{rate:g} Hz is faster than the physics step ({1.0 / timestep:g} Hz)"
+    if abs(steps - round(steps)) > 1e-6 * steps:
+        return f"{rate:g} Hz is not a whole number of {timestep:g} s physics steps per sample ({steps:.6g})"
+    return None
+
+
+def _check_sensor_rates(spec: AirframeSpec) -> None:
+    dt = spec.simulation.timestep
+    sections = [(f"sensors.{k}", getattr(spec.sensors, k)) for k in SENSOR_KINDS] if spec.sensors else []
+    sections.append(("camera", spec.camera))
+    for path, section in sections:
+        if section is not None:
+            why = sensor_rate_problem(section.rate, dt)
+            if why is not None:
+                raise FieldProblem(why, f"{path}.rate")
 
 
 def check_timestep_for_motors(rotors: Sequence[Rotor], timestep: float) -> str | None:

@@ -43,6 +43,68 @@ def _v(values) -> str:
     return " ".join(_f(v) for v in np.asarray(values, dtype=float).ravel())
 
 
+# the sites and MuJoCo sensors of an airframe's ``sensors`` section (mjrotor.sensors reads them by name)
+SENSOR_SITE = {k: f"sensor_{k}" for k in ("imu", "magnetometer", "barometer", "gps", "mocap", "rangefinder")}
+MJ_SENSORS = {  # kind -> ((MuJoCo sensor element, name), ...)
+    "imu": (("accelerometer", "imu_accel"), ("gyro", "imu_gyro")),
+    "magnetometer": (("magnetometer", "mag_field"),),
+    "barometer": (("framepos", "baro_pos"),),
+    "gps": (("framepos", "gps_pos"), ("framelinvel", "gps_vel")),
+    "mocap": (("framepos", "mocap_pos"), ("framequat", "mocap_quat")),
+    "rangefinder": (("rangefinder", "range"),),
+}
+CAMERA_NAME = "onboard"
+# a camera that looks forward (optical axis body +x, image up body +z) in MuJoCo's camera frame
+# (looking along -z, image up +y): its x, y, z axes are body -y, +z, -x
+FORWARD_CAMERA = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def _mount_quat(orientation_deg, base: np.ndarray | None = None) -> np.ndarray:
+    from ..util.rotations import euler_to_matrix
+
+    R = euler_to_matrix(np.radians(np.asarray(orientation_deg, dtype=float)))
+    if base is not None:
+        R = R @ base
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
+    return q
+
+
+def _sensor_sites(airframe: Airframe) -> list[str]:
+    out = []
+    sensors = airframe.sensors
+    if sensors is not None:
+        for kind in sensors.kinds():
+            sec = getattr(sensors, kind)
+            out.append(
+                f'      <site name="{SENSOR_SITE[kind]}" pos="{_v(sec.position)}" '
+                f'quat="{_v(_mount_quat(sec.orientation))}" '
+                'size="0.004" group="3"/>'
+            )
+    cam = airframe.camera
+    if cam is not None:
+        q = _mount_quat(cam.orientation, FORWARD_CAMERA)
+        pose = f'pos="{_v(cam.position)}" quat="{_v(q)}"'
+        out.append(f'      <camera name="{CAMERA_NAME}" {pose} fovy="{_f(cam.fovy)}"/>')
+    return out
+
+
+def _sensor_elements(airframe: Airframe) -> list[str]:
+    sensors = airframe.sensors
+    if sensors is None or not sensors.kinds():
+        return []
+    out = ["  <sensor>"]
+    for kind in sensors.kinds():
+        site = SENSOR_SITE[kind]
+        for element, name in MJ_SENSORS[kind]:
+            if element.startswith("frame"):
+                out.append(f'    <{element} name="{name}" objtype="site" objname="{site}"/>')
+            else:
+                out.append(f'    <{element} name="{name}" site="{site}"/>')
+    out.append("  </sensor>")
+    return out
+
+
 def rotor_site_name(i: int) -> str:
     return f"rotor{i + 1}"
 
@@ -77,10 +139,17 @@ def to_mjcf(
     w = out.append
     w(f"<mujoco model={quoteattr(airframe.name)}>")
     w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
-    w(f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="0 0 {_f(-GRAVITY)}" density="0" viscosity="0">')
+    mag = airframe.sensors.magnetometer if airframe.sensors is not None else None
+    magnetic = f' magnetic="{_v(mag.field)}"' if mag is not None else ""
+    w(
+        f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="0 0 {_f(-GRAVITY)}" density="0" viscosity="0"'
+        f"{magnetic}>"
+    )
     w('    <flag contact="disable"/>')
     w("  </option>")
-    w('  <visual><global offwidth="1280" offheight="720"/></visual>')
+    cam = airframe.camera
+    offw, offh = (1280, 720) if cam is None else (max(1280, cam.width), max(720, cam.height))
+    w(f'  <visual><global offwidth="{offw}" offheight="{offh}"/></visual>')
     w("  <default>")
     w('    <geom contype="0" conaffinity="0" group="1" density="0"/>')
     w("  </default>")
@@ -115,6 +184,7 @@ def to_mjcf(
             f'      <site name="{rotor_site_name(i)}" pos="{_v(rotor.position)}" zaxis="{_v(rotor.axis)}" '
             f'size="0.005" group="2"/>'
         )
+    out.extend(_sensor_sites(airframe))
     w("    </body>")
     w("  </worldbody>")
     if engine is not None and engine[0] > 0:
@@ -143,6 +213,7 @@ def to_mjcf(
             f'ctrlrange="{low} {_f(p.omega_max**2)}"{lag}/>'
         )
     w("  </actuator>")
+    out.extend(_sensor_elements(airframe))
     w("</mujoco>")
     return "\n".join(out) + "\n"
 

@@ -21,6 +21,7 @@ from .energy import BatterySection, PowerSection
 from .limits import MAX_LENGTH, MAX_MASS, MJ_MINVAL, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
 from .rotors import RotorSpec
+from .sensors import CameraSection, SensorsSection
 from .simulation import DragSection, SimulationSection
 
 LAYOUT_CHOICE = Choice(tuple(LAYOUTS), noun="layout", aliases=tuple(ALIASES))
@@ -66,6 +67,10 @@ class AirframeSpec(SpecModel):
     battery: BatterySection | None = Field(None, description="Battery pack.")
     simulation: SimulationSection = Field(default_factory=SimulationSection, description="MuJoCo settings.")
     drag: DragSection = Field(default_factory=DragSection, description="Linear body drag.")
+    sensors: SensorsSection | None = Field(
+        None, description="Onboard sensors (IMU, magnetometer, barometer, GPS, motion capture, rangefinder)."
+    )
+    camera: CameraSection | None = Field(None, description="An onboard colour and depth camera.")
 
     @field_validator("rotors", mode="before")
     @classmethod

@@ -1,0 +1,109 @@
+"""Noise processes of the sensor models, each a few lines, all drawn from one numpy Generator.
+
+Discrete forms at a sample period T (rate f = 1/T):
+
+* white noise of density N (unit/sqrt(Hz)): sigma = N sqrt(f) per sample;
+* bias random walk of density K (unit/s/sqrt(Hz)): b_{k+1} = b_k + K sqrt(T) w_k;
+* first-order Gauss-Markov of steady-state sigma s and correlation time tau (exact):
+  x_{k+1} = a x_k + s sqrt(1 - a^2) w_k, a = exp(-T / tau), x_0 ~ N(0, s^2);
+* scale factor and misalignment: y = (I + S + M) x, S = diag(s_i), M off-diagonal, drawn at
+  turn-on; a constant bias b_0 ~ N(0, turn-on^2) drawn at turn-on;
+* saturation at +-range, then quantisation to the resolution (round to the nearest step).
+
+:func:`allan_deviation` is the overlapping Allan deviation, for checking the processes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.schema.sensors import InertialAxis
+
+
+def white(rng: np.random.Generator, n: int, density: float, rate: float, dim: int = 3) -> np.ndarray:
+    """n samples of white noise of ``density`` (unit/sqrt(Hz)) at ``rate`` Hz, (n, dim)."""
+    return rng.standard_normal((n, dim)) * (density * np.sqrt(rate))
+
+
+def random_walk(
+    rng: np.random.Generator, n: int, density: float, rate: float, start: np.ndarray
+) -> np.ndarray:
+    """n samples of a random walk of ``density`` (unit/s/sqrt(Hz)) from ``start`` (the value before
+    the first sample), (n, dim)."""
+    steps = rng.standard_normal((n, start.shape[-1])) * (density / np.sqrt(rate))
+    return start + np.cumsum(steps, axis=0)
+
+
+def gauss_markov(
+    rng: np.random.Generator, n: int, sigma: np.ndarray, tau: float, rate: float, start: np.ndarray
+) -> np.ndarray:
+    """n samples of a first-order Gauss-Markov process (exact discretisation) after ``start``."""
+    a = float(np.exp(-1.0 / (rate * tau)))
+    drive = rng.standard_normal((n, start.shape[-1])) * (np.asarray(sigma) * np.sqrt(1.0 - a * a))
+    out = np.empty((n, start.shape[-1]))
+    x = np.asarray(start, dtype=float)
+    for k in range(n):
+        x = a * x + drive[k]
+        out[k] = x
+    return out
+
+
+def saturate_quantise(x: np.ndarray, full_scale: float, resolution: float) -> np.ndarray:
+    """Clip to +-full_scale, then round to the nearest multiple of ``resolution`` (0: no rounding)."""
+    y = np.clip(x, -full_scale, full_scale)
+    if resolution > 0:
+        y = np.round(y / resolution) * resolution
+    return y
+
+
+class InertialErrors:
+    """The error model of a three-axis accelerometer or gyro (mjrotor.model.schema.sensors.InertialAxis),
+    sampled at ``rate`` Hz; the turn-on draws happen here, the walk continues across calls."""
+
+    def __init__(self, spec: InertialAxis, rate: float, rng: np.random.Generator, enabled: bool = True) -> None:
+        self.spec, self.rate, self.rng, self.enabled = spec, float(rate), rng, enabled
+        if enabled:
+            self.bias0 = rng.standard_normal(3) * spec.bias_turn_on
+            scale = rng.standard_normal(3) * spec.scale_factor
+            mis = rng.standard_normal((3, 3)) * spec.misalignment
+            np.fill_diagonal(mis, 0.0)
+            self.matrix = np.eye(3) + np.diag(scale) + mis
+        else:
+            self.bias0 = np.zeros(3)
+            self.matrix = np.eye(3)
+        self.walk = np.zeros(3)  # the random-walk part of the bias now
+
+    @property
+    def bias(self) -> np.ndarray:
+        """The total bias now (turn-on plus walk)."""
+        return self.bias0 + self.walk
+
+    def apply(self, truth: np.ndarray) -> np.ndarray:
+        """Measurements of the true values (n, 3), in order."""
+        truth = np.atleast_2d(np.asarray(truth, dtype=float))
+        if not self.enabled:
+            return truth.copy()
+        n = truth.shape[0]
+        s = self.spec
+        walk = random_walk(self.rng, n, s.bias_random_walk, self.rate, self.walk)
+        self.walk = walk[-1].copy()
+        y = truth @ self.matrix.T + self.bias0 + walk + white(self.rng, n, s.noise_density, self.rate)
+        return saturate_quantise(y, s.range, s.resolution)
+
+
+def allan_deviation(x: np.ndarray, rate: float, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Overlapping Allan deviation of a rate signal ``x`` (n,) sampled at ``rate`` Hz at averaging
+    times near ``taus`` (s; rounded to whole samples): (taus used, sigma(tau))."""
+    x = np.asarray(x, dtype=float)
+    theta = np.concatenate([[0.0], np.cumsum(x)]) / rate  # the integral
+    n = x.size
+    out_t, out_s = [], []
+    for tau in taus:
+        m = int(round(tau * rate))
+        if m < 1 or 2 * m >= n:
+            continue
+        d = theta[2 * m :] - 2.0 * theta[m:-m] + theta[: -2 * m]
+        t = m / rate
+        out_t.append(t)
+        out_s.append(np.sqrt(np.mean(d * d) / (2.0 * t * t)))
+    return np.array(out_t), np.array(out_s)

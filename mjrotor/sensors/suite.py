@@ -1,0 +1,165 @@
+"""The sensors of one vehicle, sampled from the flight as MuJoCo flies it.
+
+A :class:`SensorSuite` watches the engine's chunks (an engine observer: it sees the state after
+every physics step). At each sensor's sample times (t0 + n / rate, a whole number of physics
+steps apart) it evaluates MuJoCo's own sensors on the vehicle's model at that state
+(:class:`SensorProbe`: ``mj_forward`` on a private MjData, so the accelerometer sees every force of
+the force model), passes the exact readings through the sensor's noise model
+(:mod:`mjrotor.sensors.measurement`) and stamps each sample ``truth time + latency``. Estimators take
+the samples whose stamp has come (:meth:`SensorSuite.take`); the whole record is kept for the
+trajectory and the recording (:meth:`SensorSuite.streams`).
+
+Seeds: sensor ``kind`` of vehicle ``vehicle`` in a run seeded ``seed`` draws from
+``SeedSequence([seed, sensors.seed, vehicle, index of kind])``: reproducible per run and per
+vehicle, independent across sensors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..model.airframe import Airframe, sensor_rate_problem
+from ..model.mjcf import MJ_SENSORS
+from ..model.schema.sensors import SENSOR_KINDS
+from ..physics.engine import STATE_SPEC, Chunk
+from ..physics.forcemodel import USERDATA_T0, WIND_VALUES
+from ..util.errors import InputError
+from .measurement import FIELDS, MODELS
+
+# which MuJoCo sensor gives which field of a kind's exact reading
+FIELD_OF = {
+    "imu_accel": "accel", "imu_gyro": "gyro", "mag_field": "field", "baro_pos": "altitude", "gps_pos": "position",
+    "gps_vel": "velocity", "mocap_pos": "position", "mocap_quat": "quaternion", "range": "distance",
+}
+
+
+class SensorProbe:
+    """MuJoCo's sensors of a compiled vehicle model evaluated at given states."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.slices = {
+            model.sensor(i).name: slice(int(model.sensor_adr[i]), int(model.sensor_adr[i] + model.sensor_dim[i]))
+            for i in range(model.nsensor)
+        }
+
+    def read(self, row: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+        """sensordata at the state ``row`` (engine STATE_SPEC) under the command ``ctrl`` and the wind."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, row, STATE_SPEC)
+        d.ctrl[:] = ctrl
+        if m.nuserdata >= 1 + WIND_VALUES:
+            d.userdata[USERDATA_T0] = d.time
+            d.userdata[1 : 1 + WIND_VALUES] = np.tile(wind if wind is not None else np.zeros(3), 3)
+        mujoco.mj_forward(m, d)
+        return d.sensordata.copy()
+
+
+@dataclass
+class Sample:
+    """One measurement: ``stamp`` = ``truth_time`` + latency; ``values`` by field."""
+
+    stamp: float
+    truth_time: float
+    kind: str
+    values: dict[str, np.ndarray]
+
+
+class SensorSuite:
+    """The sensors of one vehicle (``vehicle``: its index in the engine's batch)."""
+
+    def __init__(
+        self, airframe: Airframe, model: mujoco.MjModel, dt: float, *, seed: int = 0, vehicle: int = 0,
+        noise: bool | None = None,
+    ) -> None:
+        spec = airframe.sensors
+        if spec is None or not spec.kinds():
+            raise InputError(
+                f"{airframe.source}: the airframe has no sensors: add a 'sensors:' section (docs/sensors.md)"
+            )
+        self.kinds = spec.kinds()
+        self.vehicle = vehicle
+        self.dt = float(dt)
+        enabled = spec.noise if noise is None else noise
+        self.sections = {k: getattr(spec, k) for k in self.kinds}
+        self.period: dict[str, int] = {}
+        for k, sec in self.sections.items():
+            why = sensor_rate_problem(sec.rate, dt)
+            if why is not None:
+                raise InputError(f"{airframe.source}: sensors.{k}.rate: {why}")
+            self.period[k] = round(1.0 / (sec.rate * dt))
+        root = [int(seed) & (2**63 - 1), int(spec.seed), int(vehicle)]
+        self.models = {
+            k: MODELS[k](sec, np.random.default_rng(np.random.SeedSequence([*root, SENSOR_KINDS.index(k)])), enabled)
+            for k, sec in self.sections.items()
+        }
+        self.probe = SensorProbe(model)
+        self.pending: list[Sample] = []
+        self._log: dict[str, list[Sample]] = {k: [] for k in self.kinds}
+
+    # --- sampling ------------------------------------------------------------------------------
+    def on_chunk(self, chunk: Chunk) -> None:
+        b = self.vehicle if chunk.states.shape[0] > 1 else 0  # a one-vehicle engine: its only row
+        k = chunk.states.shape[1]
+        steps = chunk.start + np.arange(k) + 1  # the state after step j is step number j + 1 from the start
+        due = {kind: np.flatnonzero(steps % p == 0) for kind, p in self.period.items()}
+        rows = sorted(set().union(*(set(v.tolist()) for v in due.values())))
+        if not rows:
+            return
+        t_index = chunk.layout.time
+        data = {}
+        for j in rows:
+            wind = None if chunk.wind is None else chunk.wind[b, j, 2]
+            data[j] = self.probe.read(chunk.states[b, j], chunk.omega2_cmd[b, j], wind)
+        for kind in self.kinds:
+            js = due[kind]
+            if not js.size:
+                continue
+            exact = {
+                FIELD_OF[name]: np.stack([data[int(j)][self.probe.slices[name]] for j in js])
+                for _, name in MJ_SENSORS[kind]
+            }
+            if kind == "barometer":
+                exact["altitude"] = exact["altitude"][:, 2:3]
+            measured = self.models[kind].measure(exact)
+            latency = self.sections[kind].latency
+            for n, j in enumerate(js.tolist()):
+                t = float(chunk.states[b, j, t_index])
+                s = Sample(t + latency, t, kind, {f: v[n] for f, v in measured.items()})
+                self.pending.append(s)
+                self._log[kind].append(s)
+
+    def take(self, now: float) -> list[Sample]:
+        """The samples stamped at or before ``now`` not taken yet, in stamp order."""
+        ready = [s for s in self.pending if s.stamp <= now + 1e-12]
+        if ready:
+            self.pending = [s for s in self.pending if s.stamp > now + 1e-12]
+            ready.sort(key=lambda s: (s.stamp, SENSOR_KINDS.index(s.kind)))
+        return ready
+
+    # --- the record ----------------------------------------------------------------------------
+    def streams(self) -> dict[str, np.ndarray]:
+        """Every sample so far as arrays: ``<kind>.time`` (stamps), ``<kind>.truth_time``, ``<kind>.<field>``."""
+        out: dict[str, np.ndarray] = {}
+        for kind, samples in self._log.items():
+            out[f"{kind}.time"] = np.array([s.stamp for s in samples])
+            out[f"{kind}.truth_time"] = np.array([s.truth_time for s in samples])
+            for f in FIELDS[kind]:
+                out[f"{kind}.{f}"] = np.array([s.values[f] for s in samples]).reshape(len(samples), -1)
+        return out
+
+
+class SensorObserver:
+    """The suites of a batch's vehicles as one engine observer."""
+
+    def __init__(self, suites: Sequence[SensorSuite]) -> None:
+        self.suites = list(suites)
+
+    def on_chunk(self, chunk: Chunk) -> None:
+        for s in self.suites:
+            s.on_chunk(chunk)

@@ -1,0 +1,239 @@
+"""Sensors: the airframe's ``sensors:`` section, MuJoCo's sensors on the vehicle, mjrotor's noise.
+
+Noise off, the readings are exact (1e-9 against closed forms); the timestamps lag the truth by
+the latency exactly; the noise processes have the Allan deviation they are configured with."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjrotor.model.airframe import parse_airframe_text
+from mjrotor.model.mjcf import to_mjcf
+from mjrotor.model.schema.sensors import InertialAxis
+from mjrotor.physics import forcemodel as fm
+from mjrotor.physics.commands import HeldCommands
+from mjrotor.physics.engine import Simulator
+from mjrotor.scenarios.registry import hover_start
+from mjrotor.sensors import InertialErrors, SensorProbe, SensorSuite, allan_deviation
+from mjrotor.util.constants import GRAVITY
+from mjrotor.util.errors import AirframeError
+from mjrotor.util.rotations import euler_to_matrix, quat_to_matrix
+
+
+@pytest.fixture(scope="module")
+def h6_text() -> str:
+    from pathlib import Path
+
+    return (Path(__file__).resolve().parents[1] / "airframes" / "h6.yaml").read_text(encoding="utf-8")
+
+
+def with_sensors(text: str, sensors: str) -> object:
+    return parse_airframe_text(text + "\n" + sensors + "\n", "h6.yaml")
+
+
+ALL_EXACT = (
+    "sensors: {noise: false, imu: {position: [0.01, -0.02, 0.03], orientation: [10, -20, 30]}, gps: {}, mocap: {},"
+    " magnetometer: {}, barometer: {}, rangefinder: {}}"
+)
+
+
+def fly_with_suite(af, initial, omega2, duration, **suite_kw):
+    sim = Simulator(af)
+    suite = SensorSuite(af, sim.model, sim.dt, **suite_kw)
+    traj = sim.run(HeldCommands.constant(omega2, duration), duration, initial, observers=[suite])
+    return sim, traj, suite.streams()
+
+
+def at(traj, times):
+    i = np.searchsorted(traj.time, times - 1e-12)
+    assert np.allclose(traj.time[i], times, atol=1e-12, rtol=0)
+    return i
+
+
+# --- the schema -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("sensors", "message"),
+    [
+        ("sensors: {imu: {rate: -5}}", "sensors.imu.rate: expected a positive number (Hz), got -5"),
+        ("sensors: {lidar: {}}", "sensors.lidar: unknown sensor kind 'lidar'"),
+        ("sensors: {gps: {rate: 7}}", "sensors.gps.rate: 7 Hz is not a whole number of 0.001 s physics steps"),
+        ("sensors: {imu: {gyroscope: {noise_density: -1}}}", "sensors.imu.gyroscope.noise_density: expected a non-neg"),
+        ("sensors: {barometer: {noise: -0.1}}", "sensors.barometer.noise: expected a non-negative number"),
+        ("sensors: {rangefinder: {max_range: 0.01}}", "sensors.rangefinder.max_range: expected a max_range above"),
+        ("camera: {rate: 0}", "camera.rate: expected a positive number (Hz), got 0"),
+    ],
+)
+def test_bad_sensor_fields_name_the_field(h6_text, sensors, message):
+    with pytest.raises(AirframeError) as info:
+        with_sensors(h6_text, sensors)
+    text = str(info.value)
+    assert message in text and "\n" not in text and text.startswith("h6.yaml:")
+
+
+def test_defaults_are_the_datasheets(h6_text):
+    af = with_sensors(h6_text, "sensors: {imu: {}, gps: {}}")
+    imu = af.sensors.imu
+    assert imu.gyroscope.noise_density == pytest.approx(0.0028 * np.pi / 180, rel=1e-12)  # ICM-42688-P
+    assert imu.accelerometer.noise_density == pytest.approx(70e-6 * 9.80665, rel=1e-12)
+    assert af.sensors.gps.rate == 10.0 and af.sensors.kinds() == ("imu", "gps")
+
+
+def test_mjcf_has_mujoco_sensors_on_sites(h6_text):
+    af = with_sensors(h6_text, ALL_EXACT)
+    xml = to_mjcf(af)
+    m = mujoco.MjModel.from_xml_string(xml)
+    names = [m.sensor(i).name for i in range(m.nsensor)]
+    assert names == ["imu_accel", "imu_gyro", "mag_field", "baro_pos", "gps_pos", "gps_vel", "mocap_pos", "mocap_quat",
+                     "range"]
+    assert np.allclose(m.opt.magnetic, [2.1e-5, 0.0, -4.3e-5])
+    assert to_mjcf(parse_airframe_text(h6_text, "h6.yaml")).count("<sensor>") == 0  # nothing without the section
+
+
+# --- exact readings (noise off) -------------------------------------------------------------------
+
+
+def test_accelerometer_in_hover_reads_thrust_over_mass_and_gyro_reads_body_rates(h6_text):
+    af = with_sensors(h6_text, "sensors: {noise: false, imu: {rate: 1000}}")
+    start = hover_start(af, 1.0)
+    omega2 = start.rotor_omega2 * np.linspace(0.97, 1.05, af.n_rotors)  # uneven: the vehicle turns and climbs
+    sim, traj, st = fly_with_suite(af, start, omega2, 0.3)
+    i = at(traj, st["imu.truth_time"])
+    thrust = (af.b * traj.omega[i] ** 2).sum(axis=1) / af.mass
+    # a site at the COG, axes = body axes: specific force is sum(b w^2)/m along body z, exactly
+    assert np.abs(st["imu.accel"][:, 2] - thrust).max() < 1e-9
+    assert np.abs(st["imu.accel"][:, :2]).max() < 1e-9
+    assert np.abs(st["imu.gyro"] - traj.omega_body[i]).max() < 1e-9
+    assert np.abs(traj.omega_body[i]).max() > 0.1  # it did turn
+
+
+def test_mounted_imu_reads_specific_force_identity_and_rotated_rates(h6_text):
+    af = with_sensors(h6_text, ALL_EXACT)
+    start = hover_start(af, 1.0)
+    omega2 = start.rotor_omega2 * np.linspace(0.95, 1.06, af.n_rotors)
+    sim, traj, st = fly_with_suite(af, start, omega2, 0.3)
+    i = at(traj, st["imu.truth_time"])
+    Rm = euler_to_matrix(np.radians([10.0, -20.0, 30.0]))  # sensor -> body
+    r = np.array([0.01, -0.02, 0.03])
+    assert np.abs(st["imu.gyro"] - traj.omega_body[i] @ Rm).max() < 1e-9
+    # specific force at an offset site r: R_m^T (R^T (a - g) + w_dot x r + w x (w x r)), with a, w_dot
+    # MuJoCo's qacc at the same state (the probe's MjData after its mj_forward)
+    probe = SensorProbe(sim.model)
+    L = sim.layout
+    for j in i[5::20]:
+        row = np.zeros(L.size)
+        row[L.time] = traj.time[j]
+        row[L.position], row[L.quaternion] = traj.position[j], traj.quaternion[j]
+        row[L.velocity], row[L.omega_body] = traj.velocity[j], traj.omega_body[j]
+        row[L.act] = traj.omega[j] if sim.mode == fm.MODE_OMEGA else traj.omega[j] ** 2
+        sd = probe.read(row, omega2)
+        d = probe.data
+        R = quat_to_matrix(traj.quaternion[j])
+        w, wdot = d.qvel[3:6], d.qacc[3:6]
+        f_body = R.T @ (d.qacc[:3] + np.array([0.0, 0.0, GRAVITY])) + np.cross(wdot, r) + np.cross(w, np.cross(w, r))
+        assert np.abs(sd[probe.slices["imu_accel"]] - Rm.T @ f_body).max() < 1e-9
+        assert np.abs(wdot).max() > 0.1  # the terms at the offset are not zero
+    assert np.abs(st["mocap.position"] - traj.position[at(traj, st["mocap.truth_time"])]).max() < 1e-12
+
+
+def test_accelerometer_at_rest_reads_plus_g_in_the_body_frame(h6_text):
+    """Held by a weld to the world (test only: the vehicle has no ground contact here), tilted."""
+    af = with_sensors(h6_text, "sensors: {noise: false, imu: {}}")
+    xml = to_mjcf(af)
+    xml = xml.replace('<body name="vehicle" pos="0 0 1">', '<body name="vehicle" pos="0 0 1" euler="0.3 -0.2 0.1">')
+    xml = xml.replace("  <sensor>", '  <equality><weld body1="vehicle"/></equality>\n  <sensor>')
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    for _ in range(3000):  # the soft weld settles
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    R = d.xmat[m.body("vehicle").id].reshape(3, 3)
+    accel = d.sensor("imu_accel").data
+    assert np.abs(accel - R.T @ np.array([0.0, 0.0, GRAVITY])).max() < 1e-9
+    assert abs(np.linalg.norm(accel) - GRAVITY) < 1e-9
+
+
+def test_samples_lag_the_truth_by_their_latency_exactly_on_their_own_rates(h6_text):
+    text = (
+        "sensors: {noise: false, gps: {rate: 5, latency: 0.137}, mocap: {rate: 250, latency: 0.0031},"
+        " barometer: {rate: 20, latency: 0.02}}"
+    )
+    af = with_sensors(h6_text, text)
+    start = hover_start(af, 1.0)
+    sim, traj, st = fly_with_suite(af, start, start.rotor_omega2 * 1.02, 1.0)
+    for kind, rate, latency in (("gps", 5, 0.137), ("mocap", 250, 0.0031), ("barometer", 20, 0.02)):
+        truth, stamp = st[f"{kind}.truth_time"], st[f"{kind}.time"]
+        assert np.array_equal(stamp, truth + latency)
+        assert np.allclose(truth, np.arange(1, len(truth) + 1) / rate, atol=1e-12, rtol=0)
+        assert len(truth) == int(round(rate * 1.0))
+    i = at(traj, st["gps.truth_time"])
+    assert np.abs(st["gps.position"] - traj.position[i]).max() < 1e-12
+    assert np.abs(st["gps.velocity"] - traj.velocity[i]).max() < 1e-12
+    assert np.abs(st["barometer.altitude"][:, 0] - traj.position[at(traj, st["barometer.truth_time"]), 2]).max() < 1e-12
+    assert traj.position[-1, 2] - traj.position[0, 2] > 0.05  # it moved: the comparison means something
+
+
+def test_rangefinder_reads_the_height_above_the_ground(h6_text):
+    text = h6_text.replace("  integrator: rk4", "  integrator: rk4\n  ground: true")
+    af = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 4.0}}")
+    start = hover_start(af, 1.3)
+    sim, traj, st = fly_with_suite(af, start, start.rotor_omega2, 0.2)
+    height = traj.position[at(traj, st["rangefinder.truth_time"]), 2]
+    assert np.abs(st["rangefinder.distance"][:, 0] - height).max() < 1e-9
+    af_short = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 1.0}}")
+    _, _, st2 = fly_with_suite(af_short, start, start.rotor_omega2, 0.1)
+    assert np.all(st2["rangefinder.distance"] == -1.0)  # beyond its range: no return
+
+
+# --- noise ----------------------------------------------------------------------------------------
+
+
+def test_noise_is_seeded_per_run_and_per_vehicle(h6_text):
+    af = with_sensors(h6_text, "sensors: {imu: {}, gps: {}, barometer: {}}")
+    start = hover_start(af, 1.0)
+    runs = [fly_with_suite(af, start, start.rotor_omega2, 0.3, seed=s, vehicle=v)[2] for s, v in ((3, 0), (3, 0),
+                                                                                                  (4, 0), (3, 1))]
+    for key in ("imu.accel", "imu.gyro", "gps.position", "barometer.altitude"):
+        assert np.array_equal(runs[0][key], runs[1][key])
+        assert not np.array_equal(runs[0][key], runs[2][key])
+        assert not np.array_equal(runs[0][key], runs[3][key])
+
+
+def test_inertial_error_model_terms():
+    spec = InertialAxis(noise_density=0.0, bias_random_walk=0.0, bias_turn_on=0.1, scale_factor=0.01,
+                        misalignment=0.02, range=2.0, resolution=0.001)
+    e = InertialErrors(spec, 100.0, np.random.default_rng(0))
+    x = np.array([[0.3, -0.4, 0.5], [10.0, 0.0, -10.0]])
+    y = e.apply(x)
+    expected = np.round(np.clip(x @ e.matrix.T + e.bias0, -2.0, 2.0) / 0.001) * 0.001
+    assert np.array_equal(y, expected)
+    assert y[1, 0] == 2.0 and y[1, 2] == -2.0  # saturated
+    assert np.count_nonzero(e.matrix - np.eye(3)) == 9 and np.abs(e.bias0).max() > 0
+
+
+def test_allan_deviation_of_a_static_gyro():
+    """4 h at 100 Hz, three axes: the white noise's -1/2 line gives N at 1 s (5 %), the bias random
+    walk's +1/2 line gives K (10 %)."""
+    N, K = 0.0028 * np.pi / 180, 3.8785e-5
+    spec = InertialAxis(noise_density=N, bias_random_walk=K, bias_turn_on=0.0, scale_factor=0.0, misalignment=0.0,
+                        range=1e9, resolution=0.0)
+    rate, hours = 100.0, 4.0
+    y = InertialErrors(spec, rate, np.random.default_rng(2026)).apply(np.zeros((int(3600 * rate * hours), 3)))
+    taus = np.logspace(-1.5, np.log10(3600 * hours / 10), 30)
+    var = np.mean([allan_deviation(y[:, a], rate, taus)[1] ** 2 for a in range(3)], axis=0)
+    t = allan_deviation(y[:, 0], rate, taus)[0]
+    s = np.sqrt(var)
+    short = t <= 0.2
+    slope, icpt = np.polyfit(np.log(t[short]), np.log(s[short]), 1)
+    assert abs(slope + 0.5) < 0.02
+    assert abs(np.exp(icpt) / N - 1) < 0.05  # sigma(1 s) on the -1/2 line
+    long = t >= 20 * np.sqrt(3) * N / K  # well past the crossover
+    slope_long = np.polyfit(np.log(t[long]), np.log(s[long]), 1)[0]
+    assert abs(slope_long - 0.5) < 0.1
+    # sigma^2 = N^2 / tau + K^2 tau / 3 fitted (relative weights) on the long taus
+    A = np.c_[1 / t[long], t[long] / 3] / var[long, None]
+    coef = np.linalg.lstsq(A, np.ones(long.sum()), rcond=None)[0]
+    assert abs(np.sqrt(coef[1]) / K - 1) < 0.10
