@@ -222,18 +222,20 @@ def test_allan_deviation_of_a_static_gyro():
                         range=1e9, resolution=0.0)
     rate, hours = 100.0, 4.0
     y = InertialErrors(spec, rate, np.random.default_rng(2026)).apply(np.zeros((int(3600 * rate * hours), 3)))
-    taus = np.logspace(-1.5, np.log10(3600 * hours / 10), 30)
+    taus = np.logspace(np.log10(2 / rate), np.log10(3600 * hours / 30), 40)  # up to T/30: enough clusters
     var = np.mean([allan_deviation(y[:, a], rate, taus)[1] ** 2 for a in range(3)], axis=0)
     t = allan_deviation(y[:, 0], rate, taus)[0]
     s = np.sqrt(var)
-    short = t <= 0.2
+    short = t <= 0.2  # well below the crossover (~2 s)
     slope, icpt = np.polyfit(np.log(t[short]), np.log(s[short]), 1)
     assert abs(slope + 0.5) < 0.02
     assert abs(np.exp(icpt) / N - 1) < 0.05  # sigma(1 s) on the -1/2 line
-    long = t >= 20 * np.sqrt(3) * N / K  # well past the crossover
-    slope_long = np.polyfit(np.log(t[long]), np.log(s[long]), 1)[0]
+    crossover = np.sqrt(3) * N / K  # N / sqrt(tau) = K sqrt(tau / 3)
+    longest = t >= 20 * crossover
+    slope_long = np.polyfit(np.log(t[longest]), np.log(s[longest]), 1)[0]
     assert abs(slope_long - 0.5) < 0.1
-    # sigma^2 = N^2 / tau + K^2 tau / 3 fitted (relative weights) on the long taus
+    # sigma^2 = N^2 / tau + K^2 tau / 3 fitted (relative weights) past the crossover
+    long = t >= 5 * crossover
     A = np.c_[1 / t[long], t[long] / 3] / var[long, None]
     coef = np.linalg.lstsq(A, np.ones(long.sum()), rcond=None)[0]
     assert abs(np.sqrt(coef[1]) / K - 1) < 0.10

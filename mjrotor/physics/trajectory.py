@@ -36,6 +36,7 @@ ARRAY_FIELDS = (
     "disturbance",
     "wind",
 )
+STREAM_PREFIX = "stream:"
 
 
 @dataclass
@@ -54,6 +55,9 @@ class Trajectory:
     disturbance: np.ndarray  # (T, 6) [F (E-frame) N, T (B-frame) N m]
     wind: np.ndarray  # (T, 3) m/s, E-frame
     meta: dict = field(default_factory=dict)
+    # sensor samples and the estimate, by name (mjrotor.sensors, mjrotor.estimation): "<kind>.time" (stamps),
+    # "<kind>.truth_time", "<kind>.<field>", "estimate.<field>"; each its own length, not T
+    streams: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def n_samples(self) -> int:
@@ -124,6 +128,7 @@ class Trajectory:
         """Write ``.npz`` atomically (arrays plus the metadata as JSON)."""
         path = Path(path)
         arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
+        arrays.update({STREAM_PREFIX + k: np.asarray(v) for k, v in self.streams.items()})
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as fh:
                 np.savez(fh, meta=np.array(json.dumps(self.meta, default=str)), **arrays)
@@ -135,9 +140,12 @@ class Trajectory:
             arrays = {name: npz[name] for name in ARRAY_FIELDS if name in npz}
             arrays.setdefault("wind", np.zeros(arrays["position"].shape))
             meta = json.loads(str(npz["meta"]))
-        return cls(**arrays, meta=meta)
+            streams = {k[len(STREAM_PREFIX):]: npz[k] for k in npz.files if k.startswith(STREAM_PREFIX)}
+        return cls(**arrays, meta=meta, streams=streams)
 
     def equals(self, other: Trajectory) -> bool:
         return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self) if f.name != "meta"
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)
+            if f.name not in ("meta", "streams")
         )

@@ -18,6 +18,10 @@ from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
+from ..estimation.errors import estimation_errors
+from ..sensors import SensorSuite
+from ..util.errors import InputError
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 
@@ -36,6 +40,7 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    estimator: str = "truth"  # what the controller flew on (mjrotor.estimation)
 
 
 class _Timed:
@@ -67,6 +72,8 @@ def fly(
     keep_analytic: bool = False,
     battery: bool = True,
     on_start: Callable[[], None] | None = None,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
 
@@ -77,7 +84,12 @@ def fly(
     flies with the battery in the loop (its voltage sag caps w_max; ``battery=False`` turns it off);
     open-loop commands are flown as given. ``on_start()`` is called once the scenario is built and
     its parameters have been checked, just before MuJoCo steps (the command line says "flying"
-    there, so that a bad parameter is reported before anything is announced)."""
+    there, so that a bad parameter is reported before anything is announced).
+
+    An airframe with a ``sensors:`` section flies with its sensors sampled (``seed`` seeds their
+    noise); ``estimator`` (``ekf``, ``complementary``; default ``truth``) flies a closed-loop
+    controller on that estimator's estimate. The samples and the estimate land in
+    ``trajectory.streams``, the estimation errors in the metrics."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
@@ -88,28 +100,49 @@ def fly(
         on_start()
     air = wind if wind is not None else setup.wind
     commands = setup.commands
+    observers: list = []
+    suite = onboard = None
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
+    if estimator != "truth" and isinstance(commands, HeldCommands):
+        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
+    if estimator != "truth" and airframe.sensors is None:
+        raise InputError(f"{airframe.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
+                         "or choose a sensor set (--sensors mocap|gps)")
+    if airframe.sensors is not None and airframe.sensors.kinds():
+        suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
+        observers.append(suite)
+        if estimator != "truth":
+            onboard = EstimatedPolicy(commands, suite, make_estimator(estimator, airframe, setup.initial))
+            commands = onboard
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)
         pack = commands.state
     check = None
-    observers = []
     if with_crosscheck:
         check = StreamingCrossCheck(
             sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
-        observers.append(_Timed(check))
+        timed = _Timed(check)
+        observers.append(timed)
     t0 = time.perf_counter()
     traj = sim.run(
         commands, dur, setup.initial, setup.disturbance, record_every=record_every,
         meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
     )
     sim_time = time.perf_counter() - t0
-    cc_time = observers[0].seconds if observers else 0.0
+    cc_time = timed.seconds if check is not None else 0.0
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
+    if suite is not None:
+        traj.streams.update(suite.streams())
+    if onboard is not None:
+        traj.streams.update(onboard.streams())
     metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
+    if onboard is not None:
+        metrics.update(estimation_errors(traj))
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack,
+        air, pack, estimator,
     )

@@ -33,6 +33,8 @@ class ImuModel:
         self.gyro = InertialErrors(spec.gyroscope, spec.rate, rng, enabled)
 
     def measure(self, exact: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if exact["accel"].shape[0] == 1:  # one sample (a closed loop's tick): the short path
+            return {"accel": self.accel.one(exact["accel"][0])[None], "gyro": self.gyro.one(exact["gyro"][0])[None]}
         return {"accel": self.accel.apply(exact["accel"]), "gyro": self.gyro.apply(exact["gyro"])}
 
 

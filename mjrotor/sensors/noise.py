@@ -19,6 +19,8 @@ import numpy as np
 
 from ..model.schema.sensors import InertialAxis
 
+NORMAL_BLOCK = 4096  # rows of normals drawn at once by an inertial sensor
+
 
 def white(rng: np.random.Generator, n: int, density: float, rate: float, dim: int = 3) -> np.ndarray:
     """n samples of white noise of ``density`` (unit/sqrt(Hz)) at ``rate`` Hz, (n, dim)."""
@@ -50,9 +52,9 @@ def gauss_markov(
 
 def saturate_quantise(x: np.ndarray, full_scale: float, resolution: float) -> np.ndarray:
     """Clip to +-full_scale, then round to the nearest multiple of ``resolution`` (0: no rounding)."""
-    y = np.clip(x, -full_scale, full_scale)
+    y = np.minimum(np.maximum(x, -full_scale), full_scale)
     if resolution > 0:
-        y = np.round(y / resolution) * resolution
+        y = np.rint(y / resolution) * resolution
     return y
 
 
@@ -72,11 +74,34 @@ class InertialErrors:
             self.bias0 = np.zeros(3)
             self.matrix = np.eye(3)
         self.walk = np.zeros(3)  # the random-walk part of the bias now
+        self._walk_step = spec.bias_random_walk / np.sqrt(self.rate)
+        self._white = spec.noise_density * np.sqrt(self.rate)
+        self._normals = np.empty((0, 6))  # drawn ahead in blocks: the same numbers however the samples come
+        self._next = 0
 
     @property
     def bias(self) -> np.ndarray:
         """The total bias now (turn-on plus walk)."""
         return self.bias0 + self.walk
+
+    def _draw(self, n: int) -> np.ndarray:
+        """n rows of 6 standard normals (3 for the walk, 3 for the white noise)."""
+        if self._next + n > len(self._normals):
+            rest = self._normals[self._next :]
+            self._normals = np.concatenate([rest, self.rng.standard_normal((max(NORMAL_BLOCK, n), 6))])
+            self._next = 0
+        out = self._normals[self._next : self._next + n]
+        self._next += n
+        return out
+
+    def one(self, truth: np.ndarray) -> np.ndarray:
+        """The measurement of one true value (3,): :meth:`apply` of one row, with less overhead."""
+        if not self.enabled:
+            return truth.copy()
+        z = self._draw(1)[0]
+        self.walk = self.walk + z[:3] * self._walk_step
+        y = self.matrix @ truth + self.bias0 + self.walk + z[3:] * self._white
+        return saturate_quantise(y, self.spec.range, self.spec.resolution)
 
     def apply(self, truth: np.ndarray) -> np.ndarray:
         """Measurements of the true values (n, 3), in order."""
@@ -85,9 +110,10 @@ class InertialErrors:
             return truth.copy()
         n = truth.shape[0]
         s = self.spec
-        walk = random_walk(self.rng, n, s.bias_random_walk, self.rate, self.walk)
+        z = self._draw(n)
+        walk = self.walk + np.cumsum(z[:, :3] * self._walk_step, axis=0)
         self.walk = walk[-1].copy()
-        y = truth @ self.matrix.T + self.bias0 + walk + white(self.rng, n, s.noise_density, self.rate)
+        y = truth @ self.matrix.T + self.bias0 + walk + z[:, 3:] * self._white
         return saturate_quantise(y, s.range, s.resolution)
 
 

@@ -43,6 +43,7 @@ class SensorProbe:
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
+        self._windy = False
         self.slices = {
             model.sensor(i).name: slice(int(model.sensor_adr[i]), int(model.sensor_adr[i] + model.sensor_dim[i]))
             for i in range(model.nsensor)
@@ -55,7 +56,11 @@ class SensorProbe:
         d.ctrl[:] = ctrl
         if m.nuserdata >= 1 + WIND_VALUES:
             d.userdata[USERDATA_T0] = d.time
-            d.userdata[1 : 1 + WIND_VALUES] = np.tile(wind if wind is not None else np.zeros(3), 3)
+            if wind is not None:
+                d.userdata[1 : 1 + WIND_VALUES] = np.tile(wind, 3)
+            elif self._windy:
+                d.userdata[1 : 1 + WIND_VALUES] = 0.0
+            self._windy = wind is not None
         mujoco.mj_forward(m, d)
         return d.sensordata.copy()
 
@@ -99,40 +104,46 @@ class SensorSuite:
             for k, sec in self.sections.items()
         }
         self.probe = SensorProbe(model)
+        self._periods = [(k, self.period[k]) for k in self.kinds]
+        # per kind: (field, slice of sensordata) of its MuJoCo sensors (the barometer: framepos's z)
+        self._fields = {
+            k: [(FIELD_OF[name], self._slice(name, k)) for _, name in MJ_SENSORS[k]] for k in self.kinds
+        }
         self.pending: list[Sample] = []
         self._log: dict[str, list[Sample]] = {k: [] for k in self.kinds}
+
+    def _slice(self, name: str, kind: str) -> slice:
+        sl = self.probe.slices[name]
+        return slice(sl.start + 2, sl.start + 3) if kind == "barometer" else sl
 
     # --- sampling ------------------------------------------------------------------------------
     def on_chunk(self, chunk: Chunk) -> None:
         b = self.vehicle if chunk.states.shape[0] > 1 else 0  # a one-vehicle engine: its only row
         k = chunk.states.shape[1]
-        steps = chunk.start + np.arange(k) + 1  # the state after step j is step number j + 1 from the start
-        due = {kind: np.flatnonzero(steps % p == 0) for kind, p in self.period.items()}
-        rows = sorted(set().union(*(set(v.tolist()) for v in due.values())))
-        if not rows:
+        due: dict[str, list[int]] = {}
+        for j in range(k):
+            step = chunk.start + j + 1  # the state after step j of the chunk is step number start + j + 1
+            for kind, p in self._periods:
+                if step % p == 0:
+                    due.setdefault(kind, []).append(j)
+        if not due:
             return
-        t_index = chunk.layout.time
+        rows = sorted({j for js in due.values() for j in js})
         data = {}
         for j in rows:
             wind = None if chunk.wind is None else chunk.wind[b, j, 2]
             data[j] = self.probe.read(chunk.states[b, j], chunk.omega2_cmd[b, j], wind)
-        for kind in self.kinds:
-            js = due[kind]
-            if not js.size:
-                continue
-            exact = {
-                FIELD_OF[name]: np.stack([data[int(j)][self.probe.slices[name]] for j in js])
-                for _, name in MJ_SENSORS[kind]
-            }
-            if kind == "barometer":
-                exact["altitude"] = exact["altitude"][:, 2:3]
+        t_index = chunk.layout.time
+        for kind, js in due.items():
+            exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}
             measured = self.models[kind].measure(exact)
             latency = self.sections[kind].latency
-            for n, j in enumerate(js.tolist()):
+            log = self._log[kind]
+            for n, j in enumerate(js):
                 t = float(chunk.states[b, j, t_index])
-                s = Sample(t + latency, t, kind, {f: v[n] for f, v in measured.items()})
-                self.pending.append(s)
-                self._log[kind].append(s)
+                sample = Sample(t + latency, t, kind, {f: v[n] for f, v in measured.items()})
+                self.pending.append(sample)
+                log.append(sample)
 
     def take(self, now: float) -> list[Sample]:
         """The samples stamped at or before ``now`` not taken yet, in stamp order."""

@@ -1,0 +1,8 @@
+"""State estimation on the sensors' samples: an error-state EKF (:mod:`.ekf`), a complementary
+filter (:mod:`.complementary`), and a controller flown on the estimate (:mod:`.onboard`)."""
+
+from .complementary import ComplementaryFilter
+from .ekf import ErrorStateEkf, Estimate
+from .onboard import ESTIMATORS, EstimatedPolicy, make_estimator
+
+__all__ = ["ESTIMATORS", "ComplementaryFilter", "ErrorStateEkf", "EstimatedPolicy", "Estimate", "make_estimator"]
