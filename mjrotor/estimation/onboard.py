@@ -35,10 +35,12 @@ class Estimator(Protocol):
 
 def make_estimator(name: str, airframe: Airframe, initial: VehicleState) -> Estimator:
     """An estimator by name, started at the initial pose (``truth`` has none: None is refused)."""
-    kinds = {"ekf": ErrorStateEkf, "complementary": ComplementaryFilter}
-    if name not in kinds:
-        raise InputError(f"unknown estimator {name!r}; expected one of {', '.join(ESTIMATORS)}")
-    return kinds[name](airframe, initial.position, initial.quaternion, initial.velocity, initial.time)
+    start = (airframe, initial.position, initial.quaternion, initial.velocity, initial.time)
+    if name == "ekf":
+        return ErrorStateEkf(*start)
+    if name == "complementary":
+        return ComplementaryFilter(*start)
+    raise InputError(f"unknown estimator {name!r}; expected one of {', '.join(ESTIMATORS)}")
 
 
 class EstimatedPolicy:

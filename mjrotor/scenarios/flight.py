@@ -12,14 +12,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..control.battery import BatteryInLoop, BatteryState
+from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.commands import HeldCommands
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
-from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
-from ..estimation.errors import estimation_errors
 from ..sensors import SensorSuite
 from ..util.errors import InputError
 from .registry import Scenario, ScenarioSetup, get_scenario
@@ -112,7 +112,7 @@ def fly(
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
         observers.append(suite)
-        if estimator != "truth":
+        if estimator != "truth" and not isinstance(commands, HeldCommands):
             onboard = EstimatedPolicy(commands, suite, make_estimator(estimator, airframe, setup.initial))
             commands = onboard
     pack = None
