@@ -131,7 +131,13 @@ class ErrorStateEkf:
         self.bg = np.zeros(3)
         ba0 = max(acc.bias_turn_on, 1e-3)
         bg0 = max(gyr.bias_turn_on, 1e-4)
-        self.P = np.diag(np.concatenate([np.full(3, 0.01**2), np.full(3, 0.05**2), np.full(3, math.radians(2.0) ** 2),
+        # the initial position is as uncertain as the position sensor (the first fixes pull it)
+        if sensors.mocap is not None:
+            p0 = np.full(3, max(sensors.mocap.position_noise, 1e-3))
+        else:
+            assert sensors.gps is not None
+            p0 = np.maximum(np.hypot(np.asarray(sensors.gps.position_sigma), sensors.gps.position_noise), 0.01)
+        self.P = np.diag(np.concatenate([p0**2, np.full(3, 0.05**2), np.full(3, math.radians(2.0) ** 2),
                                          np.full(3, ba0**2), np.full(3, bg0**2)]))
         self.time = float(time)
         self.omega = np.zeros(3)
