@@ -76,3 +76,30 @@ def test_bad_estimator_requests(h6):
         fly(with_sensors(h6, "mocap"), "hover", duration=0.1, with_crosscheck=False, estimator="ekf")
     with pytest.raises(InputError, match="unknown sensor set 'lab'"):
         with_sensors(h6, "lab")
+
+
+def test_command_line_flies_on_the_estimate_and_refuses_bad_input(tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from mjrotor.cli.run import main
+
+    args = ["h6", "--scenario", "track", "--param", "setpoint=0,0,1", "--duration", "0.5", "--no-record",
+            "--no-crosscheck", "--json", "--estimator", "ekf"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["estimator"] == "ekf" and out["sensors"] == ["imu", "mocap"]
+    assert out["metrics"]["est_position_rmse_m"] < 0.01
+    h6 = (Path(__file__).resolve().parents[1] / "airframes" / "h6.yaml").read_text(encoding="utf-8")
+    for extra, message in (
+        ("sensors: {imu: {rate: -5}}", "sensors.imu.rate: expected a positive number (Hz), got -5"),
+        ("sensors: {sonar: {}}", "sensors.sonar: unknown sensor kind 'sonar'"),
+        ("sensors: {gps: {position_noise: -1.0}}", "sensors.gps.position_noise: expected a non-negative number"),
+    ):
+        path = tmp_path / "bad.yaml"
+        path.write_text(h6 + "\n" + extra + "\n", encoding="utf-8")
+        assert main([str(path), "--no-record", "--estimator", "ekf"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert message in err[-1] and "Traceback" not in "\n".join(err)
+    assert main(["h6", "--no-record", "--estimator", "ekf", "--sensors", "lab"]) == 2
+    assert "unknown sensor set 'lab'" in capsys.readouterr().err

@@ -56,6 +56,8 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
+    sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
     command: str = ""  # the command line, for the run document
 
 
@@ -202,6 +204,10 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
+    if options.sensors is not None or options.estimator != "truth":
+        from ..sensors.presets import with_sensors
+
+        airframe = with_sensors(airframe, options.sensors)
     params = scenario_params(options)
     out_path = None
     if options.record:
@@ -228,6 +234,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
             wind=wind,
+            estimator=options.estimator,
+            seed=options.seed,
             on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
     traj = result.trajectory
@@ -252,7 +260,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result),
+                 "estimator": options.estimator},
         )
 
     if out_path is not None:

@@ -81,6 +81,12 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
+    p.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
+                   help="what the controller flies on: the true state (default), the error-state EKF or the "
+                   "complementary filter on the sensors' samples (docs/sensors.md)")
+    p.add_argument("--sensors", metavar="SET",
+                   help="sensor set for an airframe without a 'sensors:' section: mocap (IMU + motion capture, the "
+                   "default with --estimator) or gps (IMU, GPS, barometer, magnetometer); replaces the airframe's own")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -189,6 +195,8 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         record=not args.no_record,
         seed=args.seed,
         wind=tuple(args.wind),
+        estimator=args.estimator,
+        sensors=args.sensors,
         params=params,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
     )

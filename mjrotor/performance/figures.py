@@ -131,6 +131,8 @@ def report(
             "seed": run.get("seed"),
             "wind": run.get("wind", "still air"),
             "battery": run.get("battery"),
+            "estimator": run.get("estimator", "truth"),
+            "sensors": list(airframe.sensors.kinds()) if airframe.sensors is not None else [],
             "cas_rank": cas.rank,
             "cas_controls": list(cas.controls),
             "cas_missing": list(cas.missing),
@@ -199,6 +201,9 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
             f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
             f"{b['voltage_v']:.2f} V at the end, w_max x {b['speed_scale']:.3f}{ended}"
         )
+    if rep.get("sensors"):
+        on = "the true state" if rep.get("estimator", "truth") == "truth" else f"the {rep['estimator']} estimate"
+        lines.append(f"sensors: {', '.join(rep['sensors'])}; the controller flew on {on}")
     controls = ", ".join(rep["cas_controls"]) or "none"
     cas = f"CAS: Gamma_B 6 x {rep['n_rotors']}, rank {rep['cas_rank']}; independent controls {controls}"
     if rep["cas_missing"]:

@@ -96,19 +96,19 @@ def fly(
     dur = sc.duration if duration is None else duration
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
     setup = sc.build(airframe, p, dur)
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
+    if estimator != "truth" and isinstance(setup.commands, HeldCommands):
+        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
+    if estimator != "truth" and airframe.sensors is None:
+        raise InputError(f"{airframe.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
+                         "or choose a sensor set (--sensors mocap|gps)")
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setup.wind
     commands = setup.commands
     observers: list = []
     suite = onboard = None
-    if estimator not in ESTIMATORS:
-        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
-    if estimator != "truth" and isinstance(commands, HeldCommands):
-        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
-    if estimator != "truth" and airframe.sensors is None:
-        raise InputError(f"{airframe.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
-                         "or choose a sensor set (--sensors mocap|gps)")
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
         observers.append(suite)
