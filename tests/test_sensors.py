@@ -39,8 +39,8 @@ ALL_EXACT = (
 )
 
 
-def fly_with_suite(af, initial, omega2, duration, **suite_kw):
-    sim = Simulator(af)
+def fly_with_suite(af, initial, omega2, duration, ground=None, **suite_kw):
+    sim = Simulator(af, ground=ground)
     suite = SensorSuite(af, sim.model, sim.dt, **suite_kw)
     traj = sim.run(HeldCommands.constant(omega2, duration), duration, initial, observers=[suite])
     return sim, traj, suite.streams()
@@ -93,6 +93,39 @@ def test_mjcf_has_mujoco_sensors_on_sites(h6_text):
     assert to_mjcf(parse_airframe_text(h6_text, "h6.yaml")).count("<sensor>") == 0  # nothing without the section
 
 
+def test_sensors_and_camera_are_in_the_spec_and_its_exact_export(h6_text):
+    """The sites, MuJoCo's sensors, the camera, the field and the offscreen buffer come from the
+    MjSpec; the exact writer's text compiles to the same model, array for array; without the
+    sections the free-flight text is the frozen reference (tests/test_world_spec.py)."""
+    from pathlib import Path
+
+    from mjrotor.model.mjcfwriter import write_mjcf
+    from mjrotor.model.spec import compile_spec, vehicle_spec
+
+    camera = "camera: {width: 1600, height: 900, fovy: 75, position: [0.05, 0, 0.01], orientation: [0, 15, 0]}"
+    af = with_sensors(h6_text, ALL_EXACT + "\n" + camera)
+    for engine in (None, (fm.block_size([fm.vehicle_forces(af)]), fm.userdata_size(1))):
+        spec = vehicle_spec(af, engine=engine)
+        built, text = compile_spec(spec, af), write_mjcf(spec)
+        exported = mujoco.MjModel.from_xml_string(text)
+        for k in dir(built):
+            a = getattr(built, k)
+            if not k.startswith("_") and isinstance(a, np.ndarray):
+                assert np.array_equal(a, getattr(exported, k), equal_nan=True), k
+    assert (built.nsensor, built.ncam) == (9, 1)
+    assert (built.vis.global_.offwidth, built.vis.global_.offheight) == (1600, 900)
+    assert built.cam_fovy[0] == 75.0
+    # the camera looks along body +x pitched down 15 deg (MuJoCo's camera looks along its -z)
+    R = built.cam_mat0[0].reshape(3, 3)
+    down = np.radians(15.0)
+    assert np.allclose(-R[:, 2], [np.cos(down), 0.0, -np.sin(down)], atol=1e-12)
+    reference = Path(__file__).resolve().parent / "data" / "mjcf_reference" / "h6.xml"
+    plain = mujoco.MjModel.from_xml_string(to_mjcf(parse_airframe_text(h6_text, "h6.yaml")))
+    old = mujoco.MjModel.from_xml_path(str(reference))
+    assert (plain.nsensor, plain.ncam, plain.nsite) == (old.nsensor, old.ncam, old.nsite) == (0, 0, 6)
+    assert np.array_equal(plain.opt.magnetic, old.opt.magnetic)
+
+
 # --- exact readings (noise off) -------------------------------------------------------------------
 
 
@@ -143,7 +176,9 @@ def test_accelerometer_at_rest_reads_plus_g_in_the_body_frame(h6_text):
     """Held by a weld to the world (test only: the vehicle has no ground contact here), tilted."""
     af = with_sensors(h6_text, "sensors: {noise: false, imu: {}}")
     xml = to_mjcf(af)
-    xml = xml.replace('<body name="vehicle" pos="0 0 1">', '<body name="vehicle" pos="0 0 1" euler="0.3 -0.2 0.1">')
+    body = '<body name="vehicle" pos="0 0 1.0">'
+    assert body in xml
+    xml = xml.replace(body, '<body name="vehicle" pos="0 0 1" euler="0.3 -0.2 0.1">')
     xml = xml.replace("  <sensor>", '  <equality><weld body1="vehicle"/></equality>\n  <sensor>')
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
@@ -177,14 +212,14 @@ def test_samples_lag_the_truth_by_their_latency_exactly_on_their_own_rates(h6_te
 
 
 def test_rangefinder_reads_the_height_above_the_ground(h6_text):
-    text = h6_text.replace("  integrator: rk4", "  integrator: rk4\n  ground: true")
+    text = h6_text
     af = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 4.0}}")
     start = hover_start(af, 1.3)
-    sim, traj, st = fly_with_suite(af, start, start.rotor_omega2, 0.2)
+    sim, traj, st = fly_with_suite(af, start, start.rotor_omega2, 0.2, ground=0.0)
     height = traj.position[at(traj, st["rangefinder.truth_time"]), 2]
     assert np.abs(st["rangefinder.distance"][:, 0] - height).max() < 1e-9
     af_short = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 1.0}}")
-    _, _, st2 = fly_with_suite(af_short, start, start.rotor_omega2, 0.1)
+    _, _, st2 = fly_with_suite(af_short, start, start.rotor_omega2, 0.1, ground=0.0)
     assert np.all(st2["rangefinder.distance"] == -1.0)  # beyond its range: no return
 
 

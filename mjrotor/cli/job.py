@@ -15,6 +15,7 @@ import json
 import os
 import random
 import shlex
+import shutil
 import sys
 import tempfile
 import time
@@ -26,15 +27,17 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
+from ..control.metrics import null_reason
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.forcemodel import feels_the_air
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
-from ..scenarios.flight import FlightResult, fly
+from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
 from ..util.errors import InputError
+from ..util.jsonable import jsonable, nonfinite
 from ..util.progress import progress_bar as _bar
 
 DEFAULT_OUT = "runs"
@@ -58,7 +61,12 @@ class RunOptions:
     params: dict[str, Any] = field(default_factory=dict)
     estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
     sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
+    scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
+    spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
+    vehicles: int = 1  # --vehicles: a formation of N in one world
     command: str = ""  # the command line, for the run document
+    record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
+    crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
 
 
 def _stderr(message: str) -> None:
@@ -77,6 +85,17 @@ def check_writable_dir(out: Path) -> Path:
     except OSError as exc:
         raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
     return out
+
+
+def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
+    """InputError, with the numbers, when the recording would not fit on the disk of ``folder``."""
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise InputError(
+            f"--out {folder}: the recording of {fp.kept_samples:,} samples needs about {need / 1024**2:,.0f} MiB, "
+            f"the disk has {free / 1024**2:,.0f} MiB free; free some space, keep fewer samples (--record-every) "
+            "or give --no-record"
+        )
 
 
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
@@ -180,6 +199,7 @@ def _versions() -> dict[str, str]:
     return out
 
 
+CROSSCHECK_SECONDS = 120.0  # a longer flight is cross-checked over its first 120 s (unless asked otherwise)
 LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
 
 
@@ -213,6 +233,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     if options.record:
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
+    flight_s = options.duration or get_scenario(options.scenario).duration
+    dt = options.timestep or airframe.simulation.timestep
+    fp = plan(get_scenario(options.scenario), airframe.n_rotors, flight_s, dt, options.record_every,
+              analytic=options.crosscheck and options.record)
+    if out_path is not None:
+        check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
     if wind is not None and not feels_the_air(airframe):
@@ -221,11 +247,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             " the wind does not act on it (h6_aero has them)"
         )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
+    cc_seconds = options.crosscheck_seconds
+    if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
+        cc_seconds = CROSSCHECK_SECONDS
 
+    in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
     with progress_bar("flying", airframe, options) as bar:
-        result = fly(
-            airframe,
-            options.scenario,
+        common = dict(
             duration=options.duration,
             params=params,
             integrator=options.integrator,
@@ -234,10 +262,31 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
             wind=wind,
+            record_every=options.record_every,
+            crosscheck_seconds=cc_seconds,
             estimator=options.estimator,
             seed=options.seed,
-            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
         )
+        if in_world:
+            from ..scenarios.in_world import fly_in_world, formation
+            from ..world.scene import default_spawn, parse_spawn
+
+            spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
+            where = f" in scene {options.scene}" if options.scene else ""
+            count = f"{options.vehicles} x " if options.vehicles > 1 else ""
+            result = fly_in_world(
+                options.scene, [airframe] * options.vehicles, formation(options.vehicles, spawn, airframe),
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {count}{airframe.name}{where}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
+        else:
+            result = fly(
+                airframe,
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
     analytic = result.analytic
@@ -247,10 +296,19 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         timings["crosscheck"] = result.crosscheck_wall_time_s
 
     figures = airframe_figures(airframe)
+    notes: list[str] = []
+    every = int(traj.meta.get("record_every", 1))
+    if every > 1:
+        notes.append(f"kept every {every}th of {traj.meta['n_steps']:,} steps ({traj.n_samples:,} samples; "
+                     "the metrics are over every step)")
+    if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
+        notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
+
+    run_battery = battery_report(result)
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
-        return report(
+        data = report(
             airframe=airframe,
             figures=figures,
             scenario=result.scenario.name,
@@ -260,9 +318,18 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result),
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery,
                  "estimator": options.estimator},
         )
+        data["notes"] = [*data["notes"], *notes]
+        reasons = {path: null_reason(path, value) for path, value in nonfinite(
+            {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
+        if reasons:  # strict JSON: a non-finite figure is null, and says why here
+            data["null_reasons"] = reasons
+        if result.world is not None:
+            data["events"] = jsonable([e.as_dict() for e in result.world.events])
+            data["world"] = jsonable(result.world.describe())
+        return data
 
     if out_path is not None:
         from ..recording import record_flight, recording_id_for  # rerun is imported only when recording

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..util.errors import InputError, MjrotorError
-from .args import positive_seconds
+from .args import positive_int, positive_seconds
 from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
 if TYPE_CHECKING:
@@ -40,6 +40,16 @@ def _param(text: str) -> tuple[str, str]:
         raise argparse.ArgumentTypeError(f"--param takes KEY=VALUE, got {text!r}")
     return key.strip(), raw
 
+
+
+def _vehicle_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}")
+    return n
 
 
 def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser:
@@ -60,6 +70,11 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
     p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")
     p.add_argument("--no-crosscheck", action="store_true", help="skip the analytic-model cross-check")
+    p.add_argument("--crosscheck-seconds", type=positive_seconds("--crosscheck-seconds"), metavar="S",
+                   help="cross-check the first S s of flight (default: all of it, up to 120 s)")
+    p.add_argument("--record-every", type=positive_int("--record-every"), metavar="K",
+                   help="keep every K-th physics step (default: every step up to 100,000 steps, then the "
+                   "fewest that keep 100,000 samples; the metrics are over every step either way)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--seed", type=int, default=0, help="seed of every random generator (default: 0)")
     p.add_argument(
@@ -78,6 +93,15 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
         metavar="KEY=VALUE",
         help="scenario parameter (repeatable); --list shows each scenario's parameters",
     )
+    p.add_argument("--scene", metavar="NAME|FILE.xml",
+                   help="fly inside a scene: a shipped one (room, field) or any MJCF world; contacts on, collisions "
+                   "reported as events (docs/scenes.md)")
+    p.add_argument("--spawn", metavar="X,Y,Z[,YAW_DEG]|SITE",
+                   help="where the scenario's origin goes in the scene: a pose in m and degrees, or a site of the "
+                   "scene (default: the scene's site 'spawn', else the origin); a negative x needs --spawn=-2,0,0")
+    p.add_argument("--vehicles", type=_vehicle_count, default=1, metavar="N",
+                   help="N vehicles in one world, a formation on a grid around the spawn, each with its own controller "
+                   "(default: 1)")
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
@@ -198,7 +222,12 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         estimator=args.estimator,
         sensors=args.sensors,
         params=params,
+        scene=args.scene,
+        spawn=args.spawn,
+        vehicles=args.vehicles,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
+        record_every=args.record_every,
+        crosscheck_seconds=args.crosscheck_seconds,
     )
 
 

@@ -60,6 +60,7 @@ class StateLayout:
     velocity: slice
     omega_body: slice
     act: slice
+    dof: int = 0  # the vehicle's first dof (qvel, qfrc_* index)
 
     @classmethod
     def of(cls, model: mujoco.MjModel, joint: str = ROOT_JOINT) -> StateLayout:
@@ -79,6 +80,7 @@ class StateLayout:
             velocity=slice(v0 + dadr, v0 + dadr + 3),
             omega_body=slice(v0 + dadr + 3, v0 + dadr + 6),
             act=slice(a0, size),
+            dof=dadr,
         )
 
 
@@ -92,10 +94,14 @@ class Chunk:
     disturbance: np.ndarray | None  # (k, 6) held over each step
     wind: np.ndarray | None  # (B, k, 3, 3) at each step's start, middle and end
     layout: StateLayout
+    ncon: np.ndarray | None = None  # (B, k) contacts in each world after each step (a world with contacts)
+    contact_force: np.ndarray | None = None  # (B, k, 6) constraint force on the vehicle's free joint
+    #   (linear part world frame, angular part body frame) after each step: the contacts' total
 
 
 class Observer(Protocol):
-    """Sees every chunk of a run (e.g. the streaming cross-check)."""
+    """Sees every chunk of a run (e.g. the streaming cross-check). An observer whose ``stop``
+    attribute is true after a chunk ends the run there (a crash: an outcome, not an error)."""
 
     def on_chunk(self, chunk: Chunk) -> None: ...
 
@@ -104,7 +110,10 @@ class MujocoEngine:
     """B vehicles of one rotor count and motor model, each in its own world.
 
     ``effects`` switches terms of the force model off (the older ``gyroscopic=`` / ``drag=``
-    keywords too); ``ground`` is the height of a ground plane (ground effect), None for free air;
+    keywords too); ``ground`` is the height of a ground plane (ground effect and, with
+    ``contacts`` (the default when there is a ground), MuJoCo's contacts with the vehicle's
+    collision geometry), None for free air; with a ground and ``contacts=False`` the plane is
+    drawn only, and a vehicle whose COG passes below it is a SimulationError;
     ``nthread`` the batch's threads (default: 1 for one vehicle, every core for more);
     ``per_data`` steps each vehicle's MjData from Python instead of in ``mujoco.batch`` (what the
     engine does when the force model runs as Python callbacks)."""
@@ -118,6 +127,7 @@ class MujocoEngine:
         timestep: float | None = None,
         effects: Effects = ALL_EFFECTS,
         ground: float | None = None,
+        contacts: bool | None = None,
         nthread: int | None = None,
         bounds: Bounds | None = None,
         batched: bool = True,
@@ -153,7 +163,8 @@ class MujocoEngine:
         self.n_rotors = first.n_rotors
         self.integrator = (integrator or first.simulation.integrator).lower()
         self.effects = effects
-        self.ground = ground
+        self.ground = None if ground is None else float(ground)
+        self.contacts = self.ground is not None and (contacts is None or bool(contacts))
         self.bounds = bounds or Bounds()
         self.backend: Backend = install()
         distinct = list({id(a): a for a in self.airframes}.values())
@@ -195,13 +206,17 @@ class MujocoEngine:
         self._pending: list[np.ndarray] = []  # states flown since the last divergence check
         self._pending_steps = 0
         self._checked = self._state.copy()  # the state before them
+        self._record = (STATE_SPEC, "ncon", "qfrc_constraint") if self.contacts else (STATE_SPEC,)
+        self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # of the last chunk
+        self.stopped_at: float | None = None  # the time an observer ended the last run (None: it ran to the end)
 
     # --- models --------------------------------------------------------------------------------
     def _compile(self, airframe: Airframe, timestep: float | None) -> mujoco.MjModel:
         forces = self.forces[id(airframe)]
         size = fm.block_size([forces])
         model = build_model(
-            airframe, integrator=self.integrator, timestep=timestep, engine=(size, fm.userdata_size(1))
+            airframe, integrator=self.integrator, timestep=timestep, engine=(size, fm.userdata_size(1)),
+            ground=self.ground, contacts=self.contacts,
         )
         jid = model.joint(ROOT_JOINT).id
         placement = fm.Placement(int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), 0, 1)
@@ -326,10 +341,13 @@ class MujocoEngine:
                 parts.append(userdata)
             control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
             try:
-                out = self._batch.rollout(k, control, control_spec=int(spec), record=(STATE_SPEC,))
+                out = self._batch.rollout(k, control, control_spec=int(spec), record=self._record)
             except mjbatch.SimulationError as exc:
                 raise SimulationError(f"MuJoCo failed: {exc}") from None
             states = out[STATE_SPEC]
+            if self.contacts:
+                dof = self.layout.dof
+                self._contacts = (out["ncon"], out["qfrc_constraint"][:, :, dof : dof + 6])
             warned = self._batch.warning[:, [int(w) for w in BAD_WARNINGS], 1].sum(axis=1)
             if np.any(warned > self._warned):
                 self._warning_vehicle = int(np.argmax(warned > self._warned))
@@ -337,6 +355,9 @@ class MujocoEngine:
             return states
         assert self._datas is not None
         states = np.empty((B, k, self.layout.size))
+        ncon = np.zeros((B, k), dtype=np.int32)
+        force = np.zeros((B, k, 6))
+        dof = self.layout.dof
         for b, (m, d) in enumerate(zip(self._vehicle_models, self._datas, strict=True)):
             for j in range(k):
                 d.ctrl[:] = ctrl[b, j]
@@ -346,8 +367,13 @@ class MujocoEngine:
                     d.userdata[:] = userdata[b, j]
                 mujoco.mj_step(m, d)
                 mujoco.mj_getState(m, d, states[b, j], STATE_SPEC)
+                if self.contacts:
+                    ncon[b, j] = d.ncon
+                    force[b, j] = d.qfrc_constraint[dof : dof + 6]
             if any(d.warning[w].number for w in BAD_WARNINGS) and self._warning_vehicle is None:
                 self._warning_vehicle = b
+        if self.contacts:
+            self._contacts = (ncon, force)
         return states
 
     def run(
@@ -380,9 +406,7 @@ class MujocoEngine:
         self.set_state(initial or VehicleState.at_rest(N))
         t0 = float(self._state[0, self.layout.time])
         winds = self._winds(wind)
-        dist = None
-        if disturbance is not None and not disturbance.is_zero:
-            dist = disturbance.sample(t0 + np.arange(n_steps) * self.dt)
+        dist_of = None if disturbance is None or disturbance.is_zero else disturbance
         policy, per_step, tick = None, None, CHUNK_STEPS
         if isinstance(commands, HeldCommands):
             held = commands
@@ -400,10 +424,11 @@ class MujocoEngine:
             tick = steps_per_tick(policy.period, self.dt)
         self._warned = np.zeros(B, dtype=int)
         self._warning_vehicle = None
+        self.stopped_at = None
         self._pending = []
         self._pending_steps = 0
         self._checked = self._state.copy()
-        keep = _Recorder(every, n_steps, self._state, dist)
+        keep = _Recorder(every, n_steps, self._state)
         step = 0
         while step < n_steps:
             k = min(tick, n_steps - step)
@@ -411,7 +436,7 @@ class MujocoEngine:
                 cmd = self._policy_command(policy)
                 ctrl = np.broadcast_to(cmd[:, None, :], (B, k, N))
             elif held is not None:
-                rows = held.per_step(step + k, self.dt)[step:]
+                rows = held.per_step(step + k, self.dt, start=step)
                 if rows.shape[1] != N:
                     raise InputError(f"commands have {rows.shape[1]} columns, the airframe has {N} rotors")
                 ctrl = self.clamp(np.broadcast_to(rows[None], (B, k, N)), self.omega2_max[:, None, :])
@@ -428,31 +453,50 @@ class MujocoEngine:
                 ud = np.empty((B, k, fm.userdata_size(1)))
                 ud[:, :, fm.USERDATA_T0] = t0 + (step + np.arange(k)) * self.dt
                 ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
-            qf = None if dist is None else np.ascontiguousarray(np.broadcast_to(dist[step : step + k], (B, k, 6)))
+            dist = None if dist_of is None else dist_of.sample(t0 + np.arange(step, step + k) * self.dt)
+            qf = None if dist is None else np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
             states = self._advance(ctrl, ud, qf)
             self._pending.append(states)
             self._pending_steps += k
             if self._pending_steps >= CHECK_EVERY or step + k == n_steps or self._warning_vehicle is not None:
                 self._check_pending()
             omega2 = self.rotor_omega2(states, ctrl)
-            keep.add(step, states, ctrl, stage_wind)
-            chunk = Chunk(step, states, ctrl, None if dist is None else dist[step : step + k], stage_wind, self.layout)
+            ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
+            chunk = Chunk(step, states, ctrl, dist, stage_wind, self.layout, ncon, force)
             for obs in observers:
                 obs.on_chunk(chunk)
+            stop = any(getattr(obs, "stop", False) for obs in observers)
+            if stop:  # the run ends at the first step an observer named (stop_time), else with the chunk
+                times = [getattr(obs, "stop_time", None) for obs in observers if getattr(obs, "stop", False)]
+                at = min((t for t in times if t is not None), default=None)
+                if at is not None:
+                    k = int(np.searchsorted(states[0, :, self.layout.time], at - 0.5 * self.dt)) + 1
+                    k = min(max(k, 1), states.shape[1])
+                    states, ctrl, omega2 = states[:, :k], ctrl[:, :k], omega2[:, :k]
+                    stage_wind = None if stage_wind is None else stage_wind[:, :k]
+                    dist = None if dist is None else dist[:k]
+                keep.n_steps = step + k
+            keep.add(step, states, ctrl, stage_wind, dist)
             self._state = states[:, -1].copy()
             self._omega2_now = omega2[:, -1].copy()
             step += k
             if progress is not None:
                 progress(step, n_steps)
+            if stop:
+                self._check_pending()
+                self.stopped_at = float(self._state[0, self.layout.time])
+                break
         info = {
             "airframe": self.airframes[0].name,
             "integrator": self.integrator,
             "timestep": self.dt,
-            "n_steps": n_steps,
+            "n_steps": step,
             "record_every": every,
             "gyroscopic": bool(self.forces[id(self.airframes[0])].flags & fm.F_GYRO),
             "force_model": self.backend.kind,
             "n_vehicles": B,
+            "ground": self.ground,
+            "contacts": self.contacts,
         }
         info.update(meta or {})
         traj = keep.trajectory(self, info)
@@ -515,6 +559,13 @@ class MujocoEngine:
             j = int(np.argmax(reset.any(axis=0)))
             why = "MuJoCo reported a bad acceleration and reset the state"
             candidates.append((j, int(np.argmax(reset[:, j])), why))
+        if self.ground is not None and not self.contacts:
+            below = states[:, :, L.position][:, :, 2] < self.ground
+            if below.any():
+                j = int(np.argmax(below.any(axis=0)))
+                why = (f"the vehicle left through the ground (its COG below the ground plane at z = {self.ground:g} m) "
+                       "with contacts off; a world with contacts (ground: true) stops it there")
+                candidates.append((j, int(np.argmax(below[:, j])), why))
         if self._warning_vehicle is not None and not candidates:
             candidates.append((states.shape[1] - 1, self._warning_vehicle, "MuJoCo warned of a bad state"))
         if not candidates:
@@ -527,24 +578,31 @@ class MujocoEngine:
 
 class _Recorder:
     """The samples a run keeps: the states after every ``every``-th step (with the first and the
-    last), and the command, disturbance and wind of the step that starts at each sample."""
+    last), and the command, disturbance and wind of the step that starts at each sample. Only
+    these are kept: memory grows with the kept samples, not with the steps flown."""
 
-    def __init__(self, every: int, n_steps: int, first: np.ndarray, dist: np.ndarray | None) -> None:
-        self.every, self.n_steps, self.dist = every, n_steps, dist
+    def __init__(self, every: int, n_steps: int, first: np.ndarray) -> None:
+        self.every, self.n_steps = every, n_steps
         self.rows: list[np.ndarray] = [first[:, None, :].copy()]  # (B, 1, size)
         self.steps: list[int] = [0]  # the step index of each kept sample
         self.cmd: list[np.ndarray] = []  # (B, m, N) commands of the steps starting at kept samples
         self.wind: list[np.ndarray] = []  # (B, m, 3)
+        self.dist: list[np.ndarray] = []  # (m, 6) disturbances of the steps starting at kept samples
         self._last_cmd: np.ndarray | None = None
         self._last_wind: np.ndarray | None = None
+        self._last_dist: np.ndarray | None = None
 
-    def add(self, start: int, states: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None) -> None:
+    def add(self, start: int, states: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None,
+            dist: np.ndarray | None = None) -> None:
         k = states.shape[1]
         steps = start + np.arange(k)  # the steps of this chunk start at these samples
         starting = np.flatnonzero(steps % self.every == 0)
         self.cmd.append(ctrl[:, starting])
         if wind is not None:
             self.wind.append(wind[:, starting, 0])
+        if dist is not None:
+            self.dist.append(dist[starting])
+            self._last_dist = dist[-1:]
         ends = steps + 1  # the states of this chunk are those after these steps
         kept = np.flatnonzero((ends % self.every == 0) | (ends == self.n_steps))
         if kept.size:
@@ -562,11 +620,11 @@ class _Recorder:
         assert self._last_cmd is not None
         cmd = np.concatenate([*self.cmd, self._last_cmd], axis=1)[:, :T]  # the last sample repeats the last
         omega2 = engine.rotor_omega2(rows, cmd)
-        steps = np.asarray(self.steps)
-        if self.dist is None:
+        if not self.dist:
             dist = np.zeros((B, T, 6))
         else:
-            dist = np.broadcast_to(self.dist[np.minimum(steps, self.n_steps - 1)][None], (B, T, 6))
+            assert self._last_dist is not None
+            dist = np.broadcast_to(np.concatenate([*self.dist, self._last_dist], axis=0)[:T][None], (B, T, 6))
         wind = None
         if self.wind:
             assert self._last_wind is not None

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from ..model.airframe import Airframe, sensor_rate_problem
-from ..model.mjcf import MJ_SENSORS
+from ..model.mounts import MJ_SENSORS
 from ..model.schema.sensors import SENSOR_KINDS
 from ..physics.engine import STATE_SPEC, Chunk
 from ..physics.forcemodel import USERDATA_T0, WIND_VALUES
