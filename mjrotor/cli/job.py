@@ -61,6 +61,7 @@ class RunOptions:
     params: dict[str, Any] = field(default_factory=dict)
     estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
     sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
+    camera: bool = False  # fit the default onboard camera (an airframe without a 'camera:' section)
     scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
     spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
     vehicles: int = 1  # --vehicles: a formation of N in one world
@@ -228,6 +229,10 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         from ..sensors.presets import with_sensors
 
         airframe = with_sensors(airframe, options.sensors)
+    if options.camera:
+        from ..sensors.presets import with_camera
+
+        airframe = with_camera(airframe)
     params = scenario_params(options)
     out_path = None
     if options.record:

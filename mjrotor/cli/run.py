@@ -111,6 +111,9 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--sensors", metavar="SET",
                    help="sensor set for an airframe without a 'sensors:' section: mocap (IMU + motion capture, the "
                    "default with --estimator) or gps (IMU, GPS, barometer, magnetometer); replaces the airframe's own")
+    p.add_argument("--camera", action="store_true",
+                   help="fit the default onboard camera (160 x 120 colour and depth at 10 Hz, looking forward) to an "
+                   "airframe without a 'camera:' section; its frames go into the recording")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -221,6 +224,7 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         wind=tuple(args.wind),
         estimator=args.estimator,
         sensors=args.sensors,
+        camera=args.camera,
         params=params,
         scene=args.scene,
         spawn=args.spawn,

@@ -23,6 +23,7 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..sensors import SensorSuite
+from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
@@ -136,6 +137,20 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
+def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: list[Airframe]) -> None:
+    """InputError when ``estimator`` cannot fly this scenario with these airframes."""
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
+    if estimator == "truth":
+        return
+    if isinstance(setup.commands, HeldCommands):
+        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
+    for a in airframes:
+        if a.sensors is None or not a.sensors.kinds():
+            raise InputError(f"{a.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
+                             "or choose a sensor set (--sensors mocap|gps)")
+
+
 class _Timed:
     """An engine observer that times another (the cross-check's share of a run's wall time)."""
 
@@ -191,18 +206,14 @@ def fly(
     fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
     every = fp.record_every
     setup = sc.build(airframe, p, dur)
-    if estimator not in ESTIMATORS:
-        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
-    if estimator != "truth" and isinstance(setup.commands, HeldCommands):
-        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
-    if estimator != "truth" and airframe.sensors is None:
-        raise InputError(f"{airframe.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
-                         "or choose a sensor set (--sensors mocap|gps)")
+    check_estimator(estimator, sc, setup, [airframe])
+    check_frame_memory(airframe, dur)
+    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setup.wind
     commands = setup.commands
-    observers: list = []
+    observers: list = [] if camera is None else [camera]
     suite = onboard = None
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
@@ -227,11 +238,15 @@ def fly(
         metric_fn = sc.metrics
         exact = EveryStepMetrics(sc.every_step(airframe, setup, p), lambda t: metric_fn(airframe, t, setup, p))
     t0 = time.perf_counter()
-    traj = sim.run(
-        commands, dur, setup.initial, setup.disturbance, record_every=every,
-        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
-        observers=observers if exact is None else [*observers, exact],
-    )
+    try:
+        traj = sim.run(
+            commands, dur, setup.initial, setup.disturbance, record_every=every,
+            meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+            observers=observers if exact is None else [*observers, exact],
+        )
+    finally:
+        if camera is not None:
+            camera.close()
     sim_time = time.perf_counter() - t0
     cc_time = timed.seconds if check is not None else 0.0
     cc = check.result() if check is not None else None
@@ -240,6 +255,9 @@ def fly(
         traj.streams.update(suite.streams())
     if onboard is not None:
         traj.streams.update(onboard.streams())
+    if camera is not None:
+        traj.streams.update(camera.streams())
+        traj.meta["camera_render_s"] = camera.render_seconds
     if exact is not None:
         metrics = exact.result(traj)
     else:

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.commands import GroupedPolicy, HeldCommands, Policy
 from ..physics.crosscheck import StreamingCrossCheck
@@ -36,7 +37,8 @@ from ..world.engine import WorldEngine
 from ..world.events import Event
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
-from .flight import FlightResult, plan
+from .flight import FlightResult, check_estimator, plan
+from .onboard import WorldOnboard, world_onboard
 from .registry import Scenario, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
@@ -221,6 +223,8 @@ def fly_in_world(
     battery: bool = True,
     progress=None,
     on_start=None,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> FlightResult:
     """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
     an MJCF path, or None for an empty world with contacts on); see the module docstring."""
@@ -243,19 +247,25 @@ def fly_in_world(
     every = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
                  analytic=with_crosscheck and keep_analytic).record_every  # refuses a flight beyond the limits
     setups = [sc.build(a, p, dur) for a in airframes]
+    check_estimator(estimator, sc, setups[0], airframes)
+    onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setups[0].wind
     initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
-    commands = _commands(setups, poses, airframes, engine, dur, battery)
+    commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
     check, observers = None, []
     if with_crosscheck and len({id(a) for a in airframes}) == 1:
         check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
                                     max_seconds=crosscheck_seconds)
         observers.append(_UntilContact(check, engine))
     t0 = time.perf_counter()
-    traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
-                      meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)
+    try:
+        traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
+                          meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+                          observers=[*observers, *onboard.observers])
+    finally:
+        onboard.close()
     sim_time = time.perf_counter() - t0
     cc_time = observers[0].seconds if observers else 0.0
     trajs = [traj.vehicle(i) for i in range(engine.B)]
@@ -265,6 +275,10 @@ def fly_in_world(
         sc.metrics(a, trajectory_to_local(t, pose), s, p) if sc.metrics else {}
         for a, t, pose, s in zip(airframes, trajs, poses, setups, strict=True)
     ]
+    for i, t in enumerate(trajs):
+        t.streams.update(onboard.streams(i))
+        if "estimate.time" in t.streams:
+            metrics[i].update(estimation_errors(t))
     targets: list[Reference | None] = []
     for s, pose in zip(setups, poses, strict=True):
         ref = s.info.get("reference")
@@ -281,14 +295,16 @@ def fly_in_world(
         analytic = check.analytic_trajectory().vehicle(0)
     return FlightResult(
         airframes[0], sc, p, shown, trajs[0], cc, metrics[0], time.perf_counter() - start, sim_time - cc_time,
-        analytic, cc_time, air, _first_pack(commands), world=info,
+        analytic, cc_time, air, _first_pack(commands), world=info, estimator=estimator,
     )
 
 
 def _first_pack(commands):
     """The first vehicle's battery state when its battery was in the loop."""
     if isinstance(commands, GroupedPolicy):
-        inner = getattr(commands.policies[0], "policy", None)
+        inner = commands.policies[0]
+        inner = getattr(inner, "controller", inner)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
+        inner = getattr(inner, "policy", None)
         if isinstance(inner, BatteryInLoop):
             return inner.state
     return None
@@ -310,9 +326,10 @@ def _stack(states: list[VehicleState]) -> VehicleState:
     )
 
 
-def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool):
-    """One command source for the world: each vehicle's policy in its own frame, or the open-loop
-    commands of each vehicle side by side."""
+def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool,
+              onboard: WorldOnboard | None = None, estimator: str = "truth"):
+    """One command source for the world: each vehicle's policy in its own frame (on its
+    estimator's estimate, where it has one), or the open-loop commands of each vehicle side by side."""
     kinds = {isinstance(s.commands, HeldCommands) for s in setups}
     if kinds == {True}:
         from ..physics.checks import steps_for
@@ -324,5 +341,8 @@ def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, ba
         policy = s.commands
         if battery and a.battery is not None and a.power:
             policy = BatteryInLoop(policy, a)
-        policies.append(FramedPolicy(policy, pose))
+        framed: Policy = FramedPolicy(policy, pose)
+        if onboard is not None:
+            framed = onboard.estimated(len(policies), framed, a, to_world(s.initial, pose), estimator)
+        policies.append(framed)
     return GroupedPolicy(policies, [[i] for i in range(len(policies))], len(policies), engine.n_rotors)

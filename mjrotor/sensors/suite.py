@@ -40,14 +40,21 @@ FIELD_OF = {
 class SensorProbe:
     """MuJoCo's sensors of a compiled vehicle model evaluated at given states."""
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(self, model: mujoco.MjModel, prefix: str = "") -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self._windy = False
-        self.slices = {
-            model.sensor(i).name: slice(int(model.sensor_adr[i]), int(model.sensor_adr[i] + model.sensor_dim[i]))
+        self.slices = {  # the sensors of the vehicle under ``prefix`` (a world's ``h6_2/``), by their own name
+            model.sensor(i).name[len(prefix):]: slice(int(model.sensor_adr[i]),
+                                                      int(model.sensor_adr[i] + model.sensor_dim[i]))
             for i in range(model.nsensor)
+            if model.sensor(i).name.startswith(prefix)
         }
+
+    def read_chunk(self, chunk: Chunk, b: int, j: int) -> np.ndarray:
+        """sensordata at step ``j`` of ``chunk`` (vehicle row ``b``: the probe's own model's)."""
+        wind = None if chunk.wind is None else chunk.wind[b, j, 2]
+        return self.read(chunk.states[b, j], chunk.omega2_cmd[b, j], wind)
 
     def read(self, row: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
         """sensordata at the state ``row`` (engine STATE_SPEC) under the command ``ctrl`` and the wind."""
@@ -76,11 +83,13 @@ class Sample:
 
 
 class SensorSuite:
-    """The sensors of one vehicle (``vehicle``: its index in the engine's batch)."""
+    """The sensors of one vehicle (``vehicle``: its index in the engine's batch). ``probe`` reads
+    MuJoCo's sensors (default: a :class:`SensorProbe` of ``model``; in a world, one that poses
+    the whole world)."""
 
     def __init__(
         self, airframe: Airframe, model: mujoco.MjModel, dt: float, *, seed: int = 0, vehicle: int = 0,
-        noise: bool | None = None,
+        noise: bool | None = None, probe: SensorProbe | None = None,
     ) -> None:
         spec = airframe.sensors
         if spec is None or not spec.kinds():
@@ -103,7 +112,7 @@ class SensorSuite:
             k: MODELS[k](sec, np.random.default_rng(np.random.SeedSequence([*root, SENSOR_KINDS.index(k)])), enabled)
             for k, sec in self.sections.items()
         }
-        self.probe = SensorProbe(model)
+        self.probe = probe if probe is not None else SensorProbe(model)
         self._periods = [(k, self.period[k]) for k in self.kinds]
         # per kind: (field, slice of sensordata) of its MuJoCo sensors (the barometer: framepos's z)
         self._fields = {
@@ -129,10 +138,7 @@ class SensorSuite:
         if not due:
             return
         rows = sorted({j for js in due.values() for j in js})
-        data = {}
-        for j in rows:
-            wind = None if chunk.wind is None else chunk.wind[b, j, 2]
-            data[j] = self.probe.read(chunk.states[b, j], chunk.omega2_cmd[b, j], wind)
+        data = {j: self.probe.read_chunk(chunk, b, j) for j in rows}
         t_index = chunk.layout.time
         for kind, js in due.items():
             exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.mjcf import MJ_INTEGRATORS, ROOT_JOINT, VEHICLE_BODY, to_mjcf
+from ..model.mounts import offscreen_size
 from ..physics import forcemodel as fm
 from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY
@@ -125,11 +126,11 @@ def compose(
     sim = first.simulation
     opt = spec.option
     opt.timestep = float(timestep if timestep is not None else sim.timestep)
-    integ = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]
-    opt.integrator = int(getattr(mujoco.mjtIntegrator, f"mjINT_{integ.upper()}"))
+    opt.integrator = MJ_INTEGRATORS[(integrator or sim.integrator).lower()]  # MuJoCo's enum (model.spec)
     opt.gravity = [0.0, 0.0, -GRAVITY]
     opt.density, opt.viscosity = 0.0, 0.0
     opt.disableflags = int(opt.disableflags) & ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    _onboard_options(spec, airframes)
     prefixes = vehicle_prefixes(airframes)
     for airframe, pose, prefix in zip(airframes, poses, prefixes, strict=True):
         child = vehicle_spec(airframe)
@@ -154,6 +155,18 @@ def compose(
     world = World(model, slots, scene_name, source)
     fill_parameters(world, forces, ground=None)
     return world
+
+
+def _onboard_options(spec: mujoco.MjSpec, airframes: Sequence[Airframe]) -> None:
+    """The world's magnetic field (the first magnetometer's) and an offscreen buffer that holds
+    the scene's and every onboard camera's frame."""
+    fields = [a.sensors.magnetometer.field for a in airframes if a.sensors is not None and a.sensors.magnetometer]
+    if fields:
+        spec.option.magnetic = np.asarray(fields[0], dtype=float)
+    vis = spec.visual.global_
+    for a in airframes:
+        w, h = offscreen_size(a)
+        vis.offwidth, vis.offheight = max(int(vis.offwidth), w), max(int(vis.offheight), h)
 
 
 def _slot(model: mujoco.MjModel, index: int, prefix: str, airframe: Airframe, pose: Pose) -> VehicleSlot:

@@ -107,6 +107,11 @@ class WorldEngine(MujocoEngine):
         self._rest = np.empty(self._full_size)
         mujoco.mj_getState(m, rest, self._rest, STATE_SPEC)
         self.watch = CollisionWatch(world)
+        # the one-vehicle engine's contact record (Chunk.ncon, contact_force) is not kept here: the
+        # world's collision watch records its contacts
+        self.contacts = False
+        self._contacts = None
+        self.stopped_at = None
         if self.backend.batch_capable and not per_data:
             self._batch: mjbatch.Batch | None = mjbatch.Batch(m, 1, nthread=1)
             self._data: mujoco.MjData | None = None
@@ -132,6 +137,12 @@ class WorldEngine(MujocoEngine):
         for v in range(self.B):
             full[self._gather[v]] = rows[v]
         return full
+
+    def full_ctrl(self, omega2: np.ndarray) -> np.ndarray:
+        """The world's ctrl (nu,) with every vehicle's command (B, N) on its actuators."""
+        c = np.zeros(self.model.nu)
+        c[self._ctrl_cols] = np.asarray(omega2, dtype=float).reshape(-1)
+        return c
 
     def vehicle_rows(self, full: np.ndarray) -> np.ndarray:
         """(B, k, size) vehicle rows of world rows (k, full size)."""

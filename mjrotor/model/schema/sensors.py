@@ -244,7 +244,10 @@ class SensorsSection(SpecModel):
 
 
 SENSOR_KINDS = ("imu", "magnetometer", "barometer", "gps", "mocap", "rangefinder")
-MAX_PIXELS = 4096  # per side: mujoco.Renderer's offscreen buffer (EGL/OSMesa) is refused far above this
+# pixels per side: beyond any OpenGL's renderbuffer (Mesa's here: 16384); what the renderer can really
+# allocate is found when the camera is made (mjrotor.sensors.camera: an InputError naming the back-end)
+MAX_PIXELS = 32768
+Pixels = Annotated[int, Int(f"a whole number of pixels in [1, {MAX_PIXELS}]", minimum=1, maximum=MAX_PIXELS)]
 
 
 class CameraSection(Mounted):
@@ -254,13 +257,16 @@ class CameraSection(Mounted):
     what: ClassVar[str] = "a camera mapping (width, height, fovy, rate, position, orientation)"
 
     rate: Rate = Field(10.0, description="Frames per second.")
-    width: Annotated[int, Int(f"a whole number of pixels in [1, {MAX_PIXELS}]", minimum=1)] = Field(
+    width: Pixels = Field(
         160, description="Image width, pixels."
     )
-    height: Annotated[int, Int(f"a whole number of pixels in [1, {MAX_PIXELS}]", minimum=1)] = Field(
+    height: Pixels = Field(
         120, description="Image height, pixels."
     )
     fovy: Annotated[float, Num(positive=True, unit="deg, vertical field of view", maximum=179.0)] = Field(
         60.0, description="Vertical field of view, deg."
     )
     depth: Annotated[bool, Flag()] = Field(True, description="Render a depth frame beside the colour frame.")
+    shadows: Annotated[bool, Flag()] = Field(
+        False, description="Render shadows (costly with software OpenGL: see docs/sensors.md for the cost per frame)."
+    )
