@@ -8,6 +8,7 @@ DATA = Path(__file__).resolve().parent / "data"
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+import mjrotor.cli  # noqa: E402,F401  (before MuJoCo is imported: MUJOCO_GL=egl when there is no display)
 from mjrotor.model.airframe import shipped_airframes  # noqa: E402
 
 SHIPPED = sorted(shipped_airframes())

@@ -71,11 +71,13 @@ def make_blueprint(
     controller: bool = False,
     flight_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
     growing_paths: Sequence[str] = (),
+    camera_views: Sequence[tuple[str, str]] = (),
 ) -> rrb.Blueprint:
     """The default blueprint: one view per plot of :func:`.series.flight_plots`. ``arm`` (m, the
     rotors' distance from the COG) places the body-frame camera; ``flight_bounds`` (the corners
     of the box the flown path fills, m) places the world camera so that the whole flight is in view;
-    ``growing_paths`` are more flown paths (other vehicles') shown, like the first, up to the cursor."""
+    ``growing_paths`` are more flown paths (other vehicles') shown, like the first, up to the cursor;
+    ``camera_views`` (entity, name) the onboard camera's frames, first among the tabs under the 3D views."""
     left = rrb.Vertical(
         rrb.Horizontal(
             rrb.Spatial3DView(
@@ -95,6 +97,7 @@ def make_blueprint(
             column_shares=[3, 2],
         ),
         rrb.Tabs(
+            *[rrb.Spatial2DView(origin=entity, name=name) for entity, name in camera_views],
             events_view(),
             rrb.TextDocumentView(origin=E.DOC_SUMMARY, name="summary"),
             rrb.TextDocumentView(origin=E.DOC_RUN, name="run"),

@@ -49,6 +49,7 @@ class Series:
     names: list[str]
     colors: list[Color] | None = None
     widths: list[float] | None = None
+    time: np.ndarray | None = None  # its own times (a sensor's samples); None: the plot's (the trajectory's)
 
 
 @dataclass
@@ -242,5 +243,5 @@ def send_plots(rec: rr.RecordingStream, time: np.ndarray, plots: list[Plot]) -> 
     for plot in plots:
         for s in plot.series:
             rec.log(s.entity, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths), static=True)
-            send_scalars(rec, s.entity, time, s.values)
+            send_scalars(rec, s.entity, time if s.time is None else s.time, s.values)
 

@@ -27,6 +27,7 @@ from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
 from .events import Event, flight_events, tracking_events, wind_events
+from .onboard import camera_views, estimate_plots, has_camera, send_camera, sensor_plots
 from .scene import arm_length, log_scene
 from .series import flight_plots, send_plots
 from .world import WorldRecording, collision_log_events, log_world_recording, other_path_entities
@@ -92,6 +93,8 @@ def write_recording(
     main, tabs = flight_plots(
         airframe, traj, analytic=analytic, electrical_power=electrical_power, target_position=target_position
     )
+    tabs = [*tabs, *estimate_plots(traj), *sensor_plots(traj)]
+    camera = has_camera(traj)
     lo, hi = traj.position.min(axis=0), traj.position.max(axis=0)
     extra = world.bounds() if world is not None else None
     if extra is not None:
@@ -103,6 +106,7 @@ def write_recording(
         controller=bool(controller_text),
         flight_bounds=(tuple(lo.tolist()), tuple(hi.tolist())),
         growing_paths=other_path_entities(world) if world is not None else (),
+        camera_views=camera_views(traj) if camera else (),
     )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
@@ -115,6 +119,8 @@ def write_recording(
                 log_world_recording(rec, world)
                 events = [*events, *collision_log_events(world.collisions)]
             send_plots(rec, traj.time, [*main, *tabs])
+            if camera:
+                send_camera(rec, traj, TIMELINE)
             derived = [*flight_events(airframe, traj), *wind_events(traj)]
             if target_position is not None:
                 derived += tracking_events(traj, np.asarray(target_position, dtype=float))
