@@ -37,6 +37,7 @@ def test_ekf_figure_eight_with_gps_baro_mag(h6):
     r = fly(with_sensors(h6, "gps"), "figure8", with_crosscheck=False, estimator="ekf", seed=0)
     m = r.metrics
     assert m["est_horizontal_rmse_m"] <= 1.0
+    assert m["est_attitude_rmse_deg"] <= 1.0  # the magnetometer's heading and the GPS velocity's tilt
     assert m["est_velocity_rmse_m_s"] < 0.2
     # the GPS error the estimate cannot remove (a Gauss-Markov process with tau = 60 s) is of that size
     s = r.trajectory.streams

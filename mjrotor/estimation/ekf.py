@@ -9,7 +9,9 @@ Propagation, one IMU sample (f, w) in the body frame over T = 1 / rate:
 
     a = R (f - b_a) + g,   p += v T + a T^2 / 2,   v += a T,   q = q Exp((w - b_g) T)
     dv' = -R [f - b_a]x dtheta - R db_a,   dtheta' = -[w - b_g]x dtheta - db_g,   dp' = dv
-    Q: velocity (N_a^2 T), angle (N_g^2 T), biases (K_a^2 T, K_g^2 T) from the IMU's noise figures.
+    Q: velocity (N_a^2 T), angle (N_g^2 T), biases (K_a^2 T, K_g^2 T) from the IMU's noise figures;
+    the scale-factor and misalignment errors, which are not states, as floors: the accelerometer's
+    on the velocity, the gyro's on the angle ((k |w|)^2 tau T, k from the gyro's scale and misalignment).
 
 Updates (each measurement against the nominal state at its truth time, ``stamp - latency``, kept in
 a short history; the correction applies to the state now): motion-capture position and attitude,
@@ -34,6 +36,10 @@ from ..util.rotations import euler_to_matrix
 
 GRAVITY_W = np.array([0.0, 0.0, -GRAVITY])
 HISTORY_S = 0.5  # s of nominal states kept for delayed measurements
+# s: the correlation time given to the angle error the gyro's scale and misalignment errors make (k |w|):
+# about how long a manoeuvre's rate keeps its sign. On the h6 figure-eight with GPS, baro and mag (seeds 0-2)
+# it takes the attitude RMSE from 1.10/1.31/- deg (none) to 0.83/0.91/0.80 deg (0.3 s; 1 s: 0.89/0.97/0.85)
+RATE_ERROR_TIME = 0.3
 COVARIANCE_PERIOD = 0.01  # s: the covariance is propagated at 100 Hz (PX4 EKF2's default prediction rate)
 P, V, TH, BA, BG = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
 
@@ -124,6 +130,7 @@ class ErrorStateEkf:
         ])
         # scale-factor and misalignment errors are not states: a floor on the accelerometer's noise covers them
         self.q_diag[V] += (0.5 * (acc.scale_factor + acc.misalignment) * GRAVITY) ** 2 * T * 0.01
+        self.gyro_k = math.hypot(gyr.scale_factor, gyr.misalignment)
         self.p = np.array(position, dtype=float)
         self.v = np.array(velocity, dtype=float)
         self.q = np.array(quaternion, dtype=float) / np.linalg.norm(quaternion)
@@ -194,6 +201,9 @@ class ErrorStateEkf:
         F[TH, TH] = self._I3 - skew(w) * dt
         self.P = F @ self.P @ F.T
         self.P[self._diag] += self.q_diag * n
+        # the gyro's scale-factor and misalignment errors are not states: an angle error growing with the
+        # rate (k |w|, correlated over RATE_ERROR_TIME) covers them, as the accelerometer's floor does
+        self.P[TH, TH] += self._I3 * (self.gyro_k**2 * float(w @ w) * RATE_ERROR_TIME * dt)
         self._sum_f, self._sum_w, self._n = np.zeros(3), np.zeros(3), 0
 
     def _past(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
