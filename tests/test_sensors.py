@@ -99,8 +99,8 @@ def test_sensors_and_camera_are_in_the_spec_and_its_exact_export(h6_text):
     sections the free-flight text is the frozen reference (tests/test_world_spec.py)."""
     from pathlib import Path
 
-    from mjrotor.model.mjcfwriter import write_mjcf
     from mjrotor.model.spec import compile_spec, vehicle_spec
+    from mjrotor.model.xmlwriter import write_mjcf
 
     camera = "camera: {width: 1600, height: 900, fovy: 75, position: [0.05, 0, 0.01], orientation: [0, 15, 0]}"
     af = with_sensors(h6_text, ALL_EXACT + "\n" + camera)
