@@ -111,11 +111,6 @@ class WorldEngine(MujocoEngine):
         self._rest = np.empty(self._full_size)
         mujoco.mj_getState(m, rest, self._rest, STATE_SPEC)
         self.watch = CollisionWatch(world)
-        # the one-vehicle engine's contact record (Chunk.ncon, contact_force) is not kept here: the
-        # world's collision watch records its contacts
-        self.contacts = False
-        self._contacts = None
-        self.stopped_at = None
         if self.backend.batch_capable and not per_data:
             self._batch: mjbatch.Batch | None = mjbatch.Batch(m, 1, nthread=1)
             self._data: mujoco.MjData | None = None
