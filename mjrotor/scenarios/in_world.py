@@ -382,11 +382,11 @@ def _first_pack(commands):
     if isinstance(commands, _DisarmCrashed):
         commands = commands.policy
     if isinstance(commands, GroupedPolicy):
-        inner = commands.policies[0]
-        inner = getattr(inner, "controller", inner)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
-        inner = getattr(inner, "policy", None)
-        if isinstance(inner, BatteryInLoop):
-            return inner.state
+        first: object = commands.policies[0]
+        first = getattr(first, "controller", first)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
+        pack = getattr(first, "policy", None)
+        if isinstance(pack, BatteryInLoop):
+            return pack.state
     return None
 
 
