@@ -17,7 +17,6 @@ import random
 import shlex
 import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -36,9 +35,12 @@ from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
 from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
+from ..util.atomic import clean_stale_temporaries
 from ..util.errors import InputError
 from ..util.jsonable import jsonable, nonfinite
+from ..util.outdir import writable_folder
 from ..util.progress import progress_bar as _bar
+from ..util.yamlio import excerpt
 
 DEFAULT_OUT = "runs"
 
@@ -59,6 +61,9 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
+    sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
+    camera: bool = False  # fit the default onboard camera (an airframe without a 'camera:' section)
     scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
     spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
     vehicles: int | str = 1  # --vehicles: a formation of N in one world, or a vehicles file (mjrotor.world.vehicles)
@@ -73,16 +78,7 @@ def _stderr(message: str) -> None:
 
 def check_writable_dir(out: Path) -> Path:
     """Create ``out`` if needed and prove a file can be written there; InputError if not."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".mjrotor-probe-", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
-    return out
+    return writable_folder(out)
 
 
 def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
@@ -96,13 +92,23 @@ def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
         )
 
 
+MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
+
+
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
     """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or ``<airframe>_<scenario>``."""
     name = options.name if options.name is not None else f"{airframe.name}_{scenario}"
     if name.endswith(".rrd"):
         name = name[:-4]
     if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
-        raise InputError(f"--name {options.name!r}: give a file name without a folder (use --out for the folder)")
+        raise InputError(f"--name {excerpt(repr(options.name))}: give a file name without a folder (use --out for "
+                         "the folder)")
+    size = len(os.fsencode(name))
+    if size > MAX_NAME_BYTES:
+        raise InputError(
+            f"--name {excerpt(repr(options.name))}: {size} bytes, at most {MAX_NAME_BYTES} (a file name: the file "
+            "system allows 255 bytes, with room for the .rrd suffix and the temporary file's)"
+        )
     return name
 
 
@@ -230,11 +236,22 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             raise InputError("--spawn and a vehicles file: give each vehicle's spawn in the file")
         listed = load_vehicles(options.vehicles, airframe, options.scene)
         airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
+    if options.sensors is not None or options.estimator != "truth":
+        from ..sensors.presets import with_sensors
+
+        airframe = with_sensors(airframe, options.sensors)
+    if options.camera:
+        from ..sensors.presets import with_camera
+
+        airframe = with_camera(airframe)
     params = scenario_params(options)
     out_path = None
     if options.record:
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
+        stale = clean_stale_temporaries(out_path.parent)
+        if stale:
+            log(f"mjrotor: removed {len(stale)} temporary file(s) that killed runs left in {out_path.parent}")
     flight_s = options.duration or get_scenario(options.scenario).duration
     dt = options.timestep or airframe.simulation.timestep
     fp = plan(get_scenario(options.scenario), airframe.n_rotors, flight_s, dt, options.record_every,
@@ -266,6 +283,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             wind=wind,
             record_every=options.record_every,
             crosscheck_seconds=cc_seconds,
+            estimator=options.estimator,
+            seed=options.seed,
         )
         if in_world:
             from ..scenarios.in_world import fly_in_world, formation
@@ -329,7 +348,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery,
+                 "estimator": options.estimator},
         )
         data["notes"] = [*data["notes"], *notes]
         reasons = {path: null_reason(path, value) for path, value in nonfinite(

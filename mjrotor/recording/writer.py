@@ -9,9 +9,12 @@ recording id is derived from the run parameters, so the same run gives the same 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import shutil
+import threading
 import uuid
 from collections.abc import Iterable
 from pathlib import Path
@@ -27,11 +30,15 @@ from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
 from .events import Event, flight_events, tracking_events, wind_events
+from .onboard import camera_views, estimate_plots, has_camera, send_camera, sensor_plots
 from .scene import arm_length, log_scene
 from .series import flight_plots, send_plots
 from .world import WorldRecording, collision_log_events, log_world_recording, other_path_entities
 
 APP_ID = "mjrotor"
+FLUSH_TIMEOUT_S = 300.0  # a write that has not finished by then has failed (never a hang)
+DISCONNECT_TIMEOUT_S = 10.0  # closing a recording whose write failed
+FULL_DISK_BYTES = 1024**2  # less free than this after a failed write: the disk is full
 RECORDING_NAMESPACE = uuid.UUID("6a1c5e0e-5f4b-4c1e-9d2b-6d6a726f746f")  # fixed: ids are reproducible
 
 
@@ -92,6 +99,8 @@ def write_recording(
     main, tabs = flight_plots(
         airframe, traj, analytic=analytic, electrical_power=electrical_power, target_position=target_position
     )
+    tabs = [*tabs, *estimate_plots(traj), *sensor_plots(traj)]
+    camera = has_camera(traj)
     lo, hi = traj.position.min(axis=0), traj.position.max(axis=0)
     extra = world.bounds() if world is not None else None
     if extra is not None:
@@ -103,6 +112,7 @@ def write_recording(
         controller=bool(controller_text),
         flight_bounds=(tuple(lo.tolist()), tuple(hi.tolist())),
         growing_paths=other_path_entities(world) if world is not None else (),
+        camera_views=camera_views(traj) if camera else (),
     )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
@@ -115,15 +125,51 @@ def write_recording(
                 log_world_recording(rec, world)
                 events = [*events, *collision_log_events(world.collisions)]
             send_plots(rec, traj.time, [*main, *tabs])
+            if camera:
+                send_camera(rec, traj, TIMELINE)
             derived = [*flight_events(airframe, traj), *wind_events(traj)]
             if target_position is not None:
                 derived += tracking_events(traj, np.asarray(target_position, dtype=float))
             send_events(rec, [*derived, *events])
-            rec.flush()
-        finally:
-            rec.disconnect()  # closes the file and writes its footer (also on an interrupt)
+            rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            rec.disconnect()  # closes the file and writes its footer
+        except RuntimeError as exc:  # Rerun's file-writer stopped (the disk filled) or is stuck (flush timed out)
+            _close_or_abandon(rec)
+            raise _write_failure(tmp, exc) from None
+        except BaseException:
+            _close_or_abandon(rec)  # also on an interrupt: the temporary file is closed, then removed
+            raise
         _default_permissions(tmp)
     return path
+
+
+_STUCK: list[threading.Thread] = []
+
+
+def writer_stuck() -> bool:
+    """True when a failed recording left Rerun's file-writer thread blocked (a full disk can): the
+    process would then wait for it at exit, so a command ends with ``os._exit`` instead."""
+    return any(t.is_alive() for t in _STUCK)
+
+
+def _close_or_abandon(rec: rr.RecordingStream) -> None:
+    """Disconnect ``rec``, waiting at most DISCONNECT_TIMEOUT_S (a blocked writer never returns)."""
+    closer = threading.Thread(target=rec.disconnect, name="mjrotor-rrd-close", daemon=True)
+    closer.start()
+    closer.join(DISCONNECT_TIMEOUT_S)
+    if closer.is_alive():
+        _STUCK.append(closer)
+
+
+def _write_failure(tmp: Path, exc: RuntimeError) -> OSError:
+    """The OSError a failed Rerun write stands for (ENOSPC when the disk is full)."""
+    try:
+        free = shutil.disk_usage(tmp.parent).free
+    except OSError:
+        free = None
+    if free is not None and free < FULL_DISK_BYTES:
+        return OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} (Rerun: {exc})", str(tmp.parent))
+    return OSError(errno.EIO, f"Rerun could not write the recording ({exc})", str(tmp.parent))
 
 
 def _default_permissions(path: Path) -> None:

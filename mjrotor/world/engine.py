@@ -138,6 +138,12 @@ class WorldEngine(MujocoEngine):
             full[self._gather[v]] = rows[v]
         return full
 
+    def full_ctrl(self, omega2: np.ndarray) -> np.ndarray:
+        """The world's ctrl (nu,) with every vehicle's command (B, N) on its actuators."""
+        c = np.zeros(self.model.nu)
+        c[self._ctrl_cols] = np.asarray(omega2, dtype=float).reshape(-1)
+        return c
+
     def vehicle_rows(self, full: np.ndarray) -> np.ndarray:
         """(B, k, size) vehicle rows of world rows (k, full size)."""
         return np.ascontiguousarray(full[:, self._gather].transpose(1, 0, 2))
