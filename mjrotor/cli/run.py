@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..util.errors import InputError, MjrotorError
+from ..util.outdir import describe_os_error
 from .args import positive_int, positive_seconds
 from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
@@ -109,6 +110,15 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
+    p.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
+                   help="what the controller flies on: the true state (default), the error-state EKF or the "
+                   "complementary filter on the sensors' samples (docs/sensors.md)")
+    p.add_argument("--sensors", metavar="SET",
+                   help="sensor set for an airframe without a 'sensors:' section: mocap (IMU + motion capture, the "
+                   "default with --estimator) or gps (IMU, GPS, barometer, magnetometer); replaces the airframe's own")
+    p.add_argument("--camera", action="store_true",
+                   help="fit the default onboard camera (160 x 120 colour and depth at 10 Hz, looking forward) to an "
+                   "airframe without a 'camera:' section; its frames go into the recording")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -217,6 +227,9 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         record=not args.no_record,
         seed=args.seed,
         wind=tuple(args.wind),
+        estimator=args.estimator,
+        sensors=args.sensors,
+        camera=args.camera,
         params=params,
         scene=args.scene,
         spawn=args.spawn,
@@ -260,13 +273,25 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
                     text = format_summary(data, cmd)
     except OSError as exc:  # e.g. the disk filled while writing the recording
-        print_error(f"cannot write: {exc}")
+        print_error(f"cannot write: {describe_os_error(exc)}; no recording was kept")
+        exit_now_if_the_writer_is_stuck(EXIT_FAILED)
         return EXIT_FAILED
     if args.json:
         print(json.dumps(data, allow_nan=False))
     else:
         print(text)
     return EXIT_OK
+
+
+def exit_now_if_the_writer_is_stuck(code: int) -> None:
+    """End the process at once when a failed recording left Rerun's writer thread blocked (it
+    would otherwise keep the interpreter from exiting: a full disk must never hang a run)."""
+    from ..recording.writer import writer_stuck
+
+    if writer_stuck():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _fly_policy(args: argparse.Namespace) -> int:

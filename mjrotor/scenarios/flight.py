@@ -8,21 +8,28 @@ This is the one function the command line, the recorder and the sweeps call::
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..control.battery import BatteryInLoop, BatteryState
+from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
 from ..physics.commands import HeldCommands
+from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..sensors import SensorSuite
+from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
+
+GROUND_Z = 0.0  # m: the world's ground plane, for the scenarios that fly on the ground
 
 
 @dataclass
@@ -40,7 +47,21 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    events: list[ContactEvent] = field(default_factory=list)  # touch-down, lift-off, collisions, crash
+    ended_at: float | None = None  # s: the time a crash ended the flight (None: it flew its duration)
     world: Any = None  # a flight in a world (a scene, many vehicles): scenarios.in_world.WorldInfo
+    estimator: str = "truth"  # what the controller flew on (mjrotor.estimation)
+
+    @property
+    def crash(self) -> ContactEvent | None:
+        return next((e for e in self.events if e.kind == "crash"), None)
+
+
+def world_of(airframe: Airframe, scenario: Scenario) -> float | None:
+    """The ground height of the world ``scenario`` flies in: the ground (z = 0, contacts) for a
+    scenario on the ground when the airframe's ``simulation.ground`` is true, else None (free
+    flight: the scenarios that start and stay in the air, the paper's analyses)."""
+    return GROUND_Z if scenario.on_ground and airframe.simulation.ground else None
 
 
 FULL_RATE_STEPS = 100_000  # a flight up to this many steps keeps every step; a longer one every k-th (see plan)
@@ -132,7 +153,21 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
-class _Timed:
+def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: Sequence[Airframe]) -> None:
+    """InputError when ``estimator`` cannot fly this scenario with these airframes."""
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
+    if estimator == "truth":
+        return
+    if isinstance(setup.commands, HeldCommands):
+        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
+    for a in airframes:
+        if a.sensors is None or not a.sensors.kinds():
+            raise InputError(f"{a.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
+                             "or choose a sensor set (--sensors mocap|gps)")
+
+
+class Timed:
     """An engine observer that times another (the cross-check's share of a run's wall time)."""
 
     def __init__(self, observer: StreamingCrossCheck) -> None:
@@ -161,6 +196,8 @@ def fly(
     keep_analytic: bool = False,
     battery: bool = True,
     on_start: Callable[[], None] | None = None,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
 
@@ -171,50 +208,87 @@ def fly(
     flies with the battery in the loop (its voltage sag caps w_max; ``battery=False`` turns it off);
     open-loop commands are flown as given. ``on_start()`` is called once the scenario is built and
     its parameters have been checked, just before MuJoCo steps (the command line says "flying"
-    there, so that a bad parameter is reported before anything is announced)."""
+    there, so that a bad parameter is reported before anything is announced).
+
+    An airframe with a ``sensors:`` section flies with its sensors sampled (``seed`` seeds their
+    noise); ``estimator`` (``ekf``, ``complementary``; default ``truth``) flies a closed-loop
+    controller on that estimator's estimate. The samples and the estimate land in
+    ``trajectory.streams``, the estimation errors in the metrics."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
-    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
+    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
     fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
     every = fp.record_every
     setup = sc.build(airframe, p, dur)
+    if setup.info.get("needs_ground") and not sim.contacts:
+        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground "
+                         f"(the airframe {airframe.name!r} sets simulation.ground: false)")
+    check_estimator(estimator, sc, setup, [airframe])
+    check_frame_memory(airframe, dur)
+    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setup.wind
     commands = setup.commands
+    observers: list = [] if camera is None else [camera]
+    suite = onboard = None
+    if airframe.sensors is not None and airframe.sensors.kinds():
+        suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
+        observers.append(suite)
+        if estimator != "truth" and not isinstance(commands, HeldCommands):
+            onboard = EstimatedPolicy(commands, suite, make_estimator(estimator, airframe, setup.initial))
+            commands = onboard
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)
         pack = commands.state
     check = None
-    observers = []
+    contacts = None
+    if sim.contacts:  # a crash ends a closed-loop flight: an outcome, not a divergence
+        contacts = ContactEvents(sim, setup.initial, stop_on_crash=sc.closed_loop)
+        observers.append(contacts)
     if with_crosscheck:
         check = StreamingCrossCheck(
             sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
-        observers.append(_Timed(check))
+        observers.append(Timed(check))
     exact = None
     if fp.thinned and sc.metrics is not None:
         assert sc.every_step is not None
         metric_fn = sc.metrics
         exact = EveryStepMetrics(sc.every_step(airframe, setup, p), lambda t: metric_fn(airframe, t, setup, p))
     t0 = time.perf_counter()
-    traj = sim.run(
-        commands, dur, setup.initial, setup.disturbance, record_every=every,
-        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
-        observers=observers if exact is None else [*observers, exact],
-    )
+    try:
+        traj = sim.run(
+            commands, dur, setup.initial, setup.disturbance, record_every=every,
+            meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+            observers=observers if exact is None else [*observers, exact],
+        )
+    finally:
+        if camera is not None:
+            camera.close()
     sim_time = time.perf_counter() - t0
-    cc_time = observers[0].seconds if observers else 0.0
+    cc_time = sum(o.seconds for o in observers if isinstance(o, Timed))
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
+    events = contacts.events if contacts is not None else []
+    setup.info["contact_events"] = events
+    if suite is not None:
+        traj.streams.update(suite.streams())
+    if onboard is not None:
+        traj.streams.update(onboard.streams())
+    if camera is not None:
+        traj.streams.update(camera.streams())
+        traj.meta["camera_render_s"] = camera.render_seconds
     if exact is not None:
         metrics = exact.result(traj)
     else:
         metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
+    if onboard is not None:
+        metrics.update(estimation_errors(traj))
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack,
+        air, pack, events, sim.stopped_at, estimator=estimator,
     )

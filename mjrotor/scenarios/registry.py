@@ -48,6 +48,9 @@ class Scenario:
     # the metrics that reduce over samples, as every-step reductions (see .everystep); {}: the metrics use
     # only the first and last samples; None: the metrics need every step kept (no thinned recording)
     every_step: Callable[[Airframe, ScenarioSetup, dict], dict[str, Reduction]] | None = None
+    # flies in a world with the ground (z = 0, contacts) when the airframe's simulation.ground is
+    # true: it starts on the ground or comes back to it (take-off, landing)
+    on_ground: bool = False
 
     def params(self, overrides: dict | None = None) -> dict:
         params = dict(self.defaults)

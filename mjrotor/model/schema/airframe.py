@@ -22,6 +22,7 @@ from .landing_gear import LandingGearSection
 from .limits import MAX_LENGTH, MAX_MASS, MJ_MINVAL, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
 from .rotors import RotorSpec
+from .sensors import CameraSection, SensorsSection
 from .simulation import DragSection, SimulationSection
 
 LAYOUT_CHOICE = Choice(tuple(LAYOUTS), noun="layout", aliases=tuple(ALIASES))
@@ -70,6 +71,10 @@ class AirframeSpec(SpecModel):
     landing_gear: LandingGearSection = Field(
         default_factory=LandingGearSection, description="Landing gear (collision geometry; adds no mass)."
     )
+    sensors: SensorsSection | None = Field(
+        None, description="Onboard sensors (IMU, magnetometer, barometer, GPS, motion capture, rangefinder)."
+    )
+    camera: CameraSection | None = Field(None, description="An onboard colour and depth camera.")
 
     @field_validator("rotors", mode="before")
     @classmethod
