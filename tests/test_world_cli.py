@@ -98,3 +98,25 @@ def test_a_scene_that_does_not_parse_exits_2_naming_the_file(capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len([line for line in err if line.startswith("error:")]) == 1
     assert str(bad) in err[-1] and "MuJoCo cannot load it" in err[-1]
+
+
+def test_any_mjcf_file_is_a_scene_with_its_own_sites_and_names(capsys, tmp_path):
+    """A user's world: a wall written straight into <worldbody> (named by its geom) and a site
+    0.5 m before it, yawed 90 degrees: step_xyz from the site steps 1 m along the site's x, which is
+    the world's +y, into the wall."""
+    scene = tmp_path / "corridor.xml"
+    scene.write_text(
+        "<mujoco><worldbody>"
+        "<geom name='floor' type='plane' size='5 5 0.1'/>"
+        "<geom name='end_wall' type='box' size='2 0.05 1.5' pos='0 1.05 1.5'/>"
+        "<site name='start' pos='0 0.5 0' euler='0 0 90'/>"
+        "</worldbody></mujoco>"
+    )
+    data = run_json(capsys, "h6", "--scene", str(scene), "--spawn", "start", "--scenario", "step_xyz",
+                    "--duration", "1.5", "--no-record", "--no-crosscheck")
+    assert data["world"]["scene"] == "corridor" and data["world"]["scene_source"] == str(scene)
+    spawn = data["world"]["vehicles"][0]["spawn"]
+    assert spawn["position_m"] == [0.0, 0.5, 0.0] and spawn["yaw_deg"] == pytest.approx(90.0, abs=1e-9)
+    first = data["events"][0]
+    assert first["bodies"] == ["h6/vehicle", "end_wall"]
+    assert first["contact_point_m"][1] == pytest.approx(1.0, abs=3e-3)  # the wall's face at y = 1 m
