@@ -91,7 +91,8 @@ def test_a_recorded_scene_point_draws_the_scene_and_its_collision(tmp_path):
 
 def test_a_point_with_no_room_at_its_spawn_is_a_failed_row_saying_so(tmp_path):
     spec = tmp_path / "s.yaml"
-    spec.write_text("airframes: [h6]\nscenarios:\n  - {name: hover_hold, duration: 0.3, scene: room, spawn: '1.8,1,0'}\n")
+    spec.write_text("airframes: [h6]\nscenarios:\n"
+                    "  - {name: hover_hold, duration: 0.3, scene: room, spawn: '1.8,1,0'}\n")
     (point,) = expand(load_sweep(spec))
     row = run_task(Task((point,), point.backend)).rows[0]
     assert row["status"] == "failed" and row["sim_path"] == "scene"
