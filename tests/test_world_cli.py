@@ -120,3 +120,14 @@ def test_any_mjcf_file_is_a_scene_with_its_own_sites_and_names(capsys, tmp_path)
     first = data["events"][0]
     assert first["bodies"] == ["h6/vehicle", "end_wall"]
     assert first["contact_point_m"][1] == pytest.approx(1.0, abs=3e-3)  # the wall's face at y = 1 m
+
+
+def test_list_names_the_shipped_scenes_with_their_sites_and_bodies(capsys):
+    assert main(["--list"]) == 0
+    text = capsys.readouterr().out
+    assert "scenes (--scene NAME, --spawn SITE; docs/scenes.md):" in text
+    assert main(["--list", "--json"]) == 0
+    scenes = {s["name"]: s for s in json.loads(capsys.readouterr().out)["scenes"]}
+    assert {"room", "field"} <= set(scenes)
+    assert "spawn" in scenes["room"]["sites"] and "wall_east" in scenes["room"]["bodies"]
+    assert "gate" in scenes["field"]["sites"] and "tree_1" in scenes["field"]["bodies"]

@@ -129,7 +129,7 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
 
 
 def listing() -> dict[str, list[dict[str, Any]]]:
-    """Shipped airframes and registered scenarios, with one line of description each."""
+    """Shipped airframes, registered scenarios and shipped scenes, with one line of description each."""
     from ..model.airframe import load_airframe, shipped_airframes
     from ..scenarios.registry import default_scenario_name, get_scenario, scenario_names
 
@@ -154,11 +154,21 @@ def listing() -> dict[str, list[dict[str, Any]]]:
                 "params": sc.defaults,
             }
         )
-    return {"airframes": airframes, "scenarios": scenarios}
+    from ..world.scene import load_scene, shipped_scenes, site_names
+
+    scenes = []
+    for name, path in shipped_scenes().items():
+        try:
+            spec, _ = load_scene(path)
+            bodies = [b.name for b in spec.bodies if b.name and b.name != "world"]
+            scenes.append({"name": name, "sites": site_names(spec), "bodies": bodies, "path": str(path)})
+        except MjrotorError as exc:
+            scenes.append({"name": name, "error": str(exc)})
+    return {"airframes": airframes, "scenarios": scenarios, "scenes": scenes}
 
 
 def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
-    """One line per airframe and per scenario, in columns as wide as their longest entry."""
+    """One line per airframe, scenario and scene, in columns as wide as their longest entry."""
     lines = ["airframes:"]
     airframes = data["airframes"]
     name_w = max((len(a["name"]) for a in airframes), default=0)
@@ -180,6 +190,16 @@ def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
         lines.append(
             f"  {s['name']:<{name_w}}  {dur:>{dur_w}}  {s['description']}{mark}" + (f"  [{params}]" if params else "")
         )
+    scenes = data.get("scenes", [])
+    if scenes:
+        lines.append("scenes (--scene NAME, --spawn SITE; docs/scenes.md):")
+        name_w = max(len(s["name"]) for s in scenes)
+        for sc in scenes:
+            if "error" in sc:
+                lines.append(f"  {sc['name']:<{name_w}}  (invalid: {sc['error']})")
+            else:
+                lines.append(f"  {sc['name']:<{name_w}}  sites: {', '.join(sc['sites'])}; "
+                             f"bodies: {', '.join(sc['bodies'])}")
     return "\n".join(lines)
 
 
