@@ -82,7 +82,8 @@ def test_listing_columns_hold_with_long_names():
                               "description": "BIG"})  # fmt: skip
     lines = run.format_listing(data).splitlines()
     split = lines.index("scenarios:")
-    for block, descriptions in ((lines[1:split], data["airframes"]), (lines[split + 1 :], data["scenarios"])):
+    end = next(i for i, line in enumerate(lines) if line.startswith("scenes "))  # the shipped scenes follow
+    for block, descriptions in ((lines[1:split], data["airframes"]), (lines[split + 1 : end], data["scenarios"])):
         starts = {line.index(d["description"], 2 + len(d["name"])) for line, d in zip(block, descriptions, strict=True)}
         assert len(starts) == 1, block  # every description starts in the same column
     assert "  an_airframe_name_longer_than_any  12 rotors  1.500 kg  BIG" in lines
