@@ -77,3 +77,11 @@ def test_no_such_vehicles_file_and_spawn_beside_a_file(tmp_path, capsys):
     spec.write_text("vehicles:\n  - {airframe: h6}\n")
     assert main(["h6", "--vehicles", str(spec), "--spawn", "1,1,1", "--no-record"]) == 2
     assert "--spawn and a vehicles file: give each vehicle's spawn in the file" in capsys.readouterr().err
+
+
+def test_a_vehicles_file_with_the_commands_sensor_flags_is_refused(tmp_path, capsys):
+    spec = tmp_path / "one.yaml"
+    spec.write_text("vehicles:\n  - {airframe: h6}\n")
+    assert main(["h6", "--vehicles", str(spec), "--camera", "--no-record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: --vehicles FILE.yaml with --sensors, --estimator or --camera")

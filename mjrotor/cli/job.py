@@ -228,14 +228,6 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
-    listed = None  # a vehicles file: every vehicle's airframe and spawn
-    if isinstance(options.vehicles, str):
-        from ..world.vehicles import load_vehicles
-
-        if options.spawn is not None:
-            raise InputError("--spawn and a vehicles file: give each vehicle's spawn in the file")
-        listed = load_vehicles(options.vehicles, airframe, options.scene)
-        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
 
@@ -244,6 +236,17 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         from ..sensors.presets import with_camera
 
         airframe = with_camera(airframe)
+    listed = None  # a vehicles file: every vehicle's airframe and spawn
+    if isinstance(options.vehicles, str):
+        from ..world.vehicles import load_vehicles
+
+        if options.spawn is not None:
+            raise InputError("--spawn and a vehicles file: give each vehicle's spawn in the file")
+        if options.sensors is not None or options.estimator != "truth" or options.camera:
+            raise InputError("--vehicles FILE.yaml with --sensors, --estimator or --camera: give each airframe "
+                             "its sensors in its own file (a vehicle without an airframe flies the command's)")
+        listed = load_vehicles(options.vehicles, airframe, options.scene)
+        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
     params = scenario_params(options)
     out_path = None
     if options.record:
