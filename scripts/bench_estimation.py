@@ -1,7 +1,7 @@
 """The cost of flying on an estimate, and of the onboard camera (issue 14).
 
 Flies the h6 figure-eight (closed loop, 8 s at 1 kHz, no cross-check) three ways in one process,
-best of ``--repeat`` each:
+best of ``--repeat`` each (interleaved):
 
 * on the truth, no sensors (the baseline);
 * with the IMU, barometer, magnetometer and GPS sampled (``--sensors gps``), still on the truth;
@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -44,12 +45,14 @@ def flight_times(repeat: int) -> None:
         "truth, IMU + baro + mag + GPS sampled": (gps, "truth"),
         "EKF on IMU + baro + mag + GPS": (gps, "ekf"),
     }
-    times, last = {}, {}
-    for label, (af, est) in runs.items():
-        def run(af=af, est=est, label=label):
+    times = {label: float("inf") for label in runs}
+    last = {}
+    for _ in range(repeat):  # interleaved: a load that comes and goes touches every variant alike
+        for label, (af, est) in runs.items():
+            t0 = time.perf_counter()
             last[label] = fly(af, SCENARIO, with_crosscheck=False, estimator=est, seed=0)
-
-        times[label] = best_of(repeat, run)
+            times[label] = min(times[label], time.perf_counter() - t0)
+    for label in runs:
         steps = last[label].trajectory.n_samples - 1
         print(f"{label:<40} {times[label]:.3f} s  ({steps / times[label]:,.0f} steps/s)")
     base, ekf = times["truth, no sensors"], times["EKF on IMU + baro + mag + GPS"]

@@ -8,7 +8,7 @@ This is the one function the command line, the recorder and the sweeps call::
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -137,7 +137,7 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
-def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: list[Airframe]) -> None:
+def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: Sequence[Airframe]) -> None:
     """InputError when ``estimator`` cannot fly this scenario with these airframes."""
     if estimator not in ESTIMATORS:
         raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")

@@ -302,9 +302,9 @@ def fly_in_world(
 def _first_pack(commands):
     """The first vehicle's battery state when its battery was in the loop."""
     if isinstance(commands, GroupedPolicy):
-        inner = commands.policies[0]
-        inner = getattr(inner, "controller", inner)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
-        inner = getattr(inner, "policy", None)
+        first: object = commands.policies[0]
+        first = getattr(first, "controller", first)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
+        inner = getattr(first, "policy", None)
         if isinstance(inner, BatteryInLoop):
             return inner.state
     return None

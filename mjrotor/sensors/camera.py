@@ -66,10 +66,12 @@ def make_renderer(model: mujoco.MjModel, width: int, height: int, source: str) -
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo's FatalError, a ValueError, or the GL binding's own
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
+        headless = os.environ.get("MUJOCO_GL", "").lower() in ("egl", "osmesa")
+        hint = "choose a smaller camera.width/height" if headless else (
+            "on a machine without a display set MUJOCO_GL=egl (or osmesa); else choose a smaller camera.width/height")
         raise InputError(
             f"{source}: camera: the renderer (MUJOCO_GL={gl_backend()}) cannot allocate a {width} x {height} "
-            f"offscreen frame ({first}); choose a smaller camera.width/height, or on a machine without a display "
-            "set MUJOCO_GL=egl (or osmesa)"
+            f"offscreen frame ({first}); {hint}"
         ) from None
 
 
