@@ -104,3 +104,26 @@ def test_command_line_flies_on_the_estimate_and_refuses_bad_input(tmp_path, caps
         assert message in err[-1] and "Traceback" not in "\n".join(err)
     assert main(["h6", "--no-record", "--estimator", "ekf", "--sensors", "lab"]) == 2
     assert "unknown sensor set 'lab'" in capsys.readouterr().err
+
+
+def test_a_sweep_axis_of_estimators_puts_the_estimation_rmse_in_the_metrics(tmp_path):
+    from mjrotor.sweep import expand, load_sweep
+    from mjrotor.sweep.worker import Task, run_task
+
+    spec = tmp_path / "e.yaml"
+    spec.write_text("airframes: [h6]\nscenarios: [{name: figure8, duration: 1.0, estimator: [truth, ekf]}]\n")
+    points = expand(load_sweep(spec))
+    assert [p.estimator for p in points] == ["truth", "ekf"] and [p.backend for p in points] == ["batch", "single"]
+    rows = run_task(Task(tuple(points), "single", "none", 1, None)).rows
+    truth, ekf = rows
+    assert truth["estimator"] == "truth" and "metric.est_position_rmse_m" not in truth
+    assert ekf["status"] == "ok" and ekf["estimator"] == "ekf"
+    assert 0 < ekf["metric.est_position_rmse_m"] < 0.01 and ekf["metric.est_attitude_rmse_deg"] < 1.0  # mocap
+    assert 0 < ekf["metric.rmse_position_m"] < 0.05
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("airframes: [h6]\nscenarios: [{name: figure8, estimator: kalman}]\n")
+    with pytest.raises(Exception, match="unknown estimator 'kalman'; expected one of truth, ekf, complementary"):
+        load_sweep(bad)
+    bad.write_text("airframes: [h6]\nscenarios: [{name: hover, estimator: ekf}]\n")
+    with pytest.raises(Exception, match="open loop: an estimator needs a closed-loop scenario"):
+        expand(load_sweep(bad))

@@ -38,6 +38,7 @@ class RunPoint:
     backend: str = "single"  # "single" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
     wind: str | None = None  # as mjrotor run --wind takes it (seeded by ``seed``); None: still air
+    estimator: str | None = None  # as mjrotor run --estimator takes it (sensors seeded by ``seed``); None: truth
 
 
 def run_id_for(resolved: dict) -> str:

@@ -17,6 +17,7 @@ from pydantic_core import core_schema
 from ..model.schema import BatterySection
 from ..model.schema.common import Name
 from ..util.validation import Flag, Num, SpecModel, _Marker, bad, kind, validate
+from ..util.yamlio import excerpt
 
 MAX_SEEDS = 100_000
 
@@ -72,6 +73,27 @@ class ScenarioSpec(SpecModel):
         description="The air: a constant 'wx,wy,wz' (m/s, E-frame) or 'dryden:light|moderate|severe[,wx,wy,wz]' "
         "(seeded by the run's seed), as mjrotor run --wind takes it; a list is an axis of the grid.",
     )
+
+    estimator: Any = Field(
+        None,
+        description="What the controller flies on: truth (the default), ekf or complementary, on the airframe's "
+        "sensors (an airframe without a 'sensors:' section gets the mocap set: IMU and motion capture), as mjrotor "
+        "run --estimator; the estimation RMSEs join the metrics; a list is an axis of the grid.",
+    )
+
+    @field_validator("estimator", mode="before")
+    @classmethod
+    def _estimators(cls, value: Any) -> Any:
+        from ..estimation import ESTIMATORS
+
+        values = value if isinstance(value, list) else [value]
+        if not values:
+            raise bad("empty list: the grid would have no runs")
+        for v in values:
+            if v is not None and v not in ESTIMATORS:
+                raise bad(f"unknown estimator {excerpt(str(v))!r}; expected one of {', '.join(ESTIMATORS)} "
+                          "or a list of them")
+        return value
 
     @field_validator("wind", mode="before")
     @classmethod

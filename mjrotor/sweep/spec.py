@@ -115,6 +115,7 @@ class ScenarioChoice:
     closed_loop: bool
     where: str
     wind: str | None = None  # as mjrotor run --wind takes it (None: still air)
+    estimator: str | None = None  # as mjrotor run --estimator takes it (None: the truth, no sensors added)
 
 
 @dataclass(frozen=True)
@@ -371,6 +372,11 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
                 parse_wind_argument(text)
             except InputError as exc:
                 raise FieldProblem(str(exc).replace("--wind ", "", 1), at) from None
+    estimators = list(spec.estimator) if isinstance(spec.estimator, list) else [spec.estimator]
+    estimators = [None if e == "truth" and not isinstance(spec.estimator, list) else e for e in estimators]
+    if any(e not in (None, "truth") for e in estimators) and not sc.closed_loop:
+        at = f"{where}.estimator"
+        raise FieldProblem(f"scenario {spec.name!r} is open loop: an estimator needs a closed-loop scenario", at)
     out = []
     for duration in durations:
         dur = sc.duration if duration is None else float(duration)
@@ -381,7 +387,8 @@ def _scenarios(where: str, item: Any) -> list[ScenarioChoice]:
                 bad = next((k for k in spec.params if k not in sc.defaults), None)
                 raise FieldProblem(str(exc), f"{where}.params.{bad}" if bad else f"{where}.params") from None
             for text in winds:
-                out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, text))
+                for est in estimators:
+                    out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, text, est))
     return out
 
 
@@ -528,6 +535,8 @@ class Expander:
         inputs.update({"scenario": sc.name, "duration_s": sc.duration})
         if sc.wind is not None:
             inputs["wind"] = sc.wind
+        if sc.estimator is not None:
+            inputs["estimator"] = sc.estimator
         for k, v in sc.params.items():
             inputs[f"param.{k}"] = v
         inputs.update({"seed": seed, "integrator": af.simulation.integrator, "timestep_s": af.simulation.timestep})
@@ -553,7 +562,11 @@ class Expander:
         }
         if sc.wind is not None:  # only then: the run ids of sweeps without wind stay as they were
             resolved["wind"] = sc.wind
+        if sc.estimator is not None:  # likewise
+            resolved["estimator"] = sc.estimator
         backend, key = backend_for(af, sc.name, sc.closed_loop, sc.duration, params)
+        if sc.estimator not in (None, "truth"):  # each vehicle's own sensors and estimator: flown one by one
+            backend, key = "single", None
         if sc.wind is not None and key is not None:
             key = (*key, sc.wind, seed if "dryden" in sc.wind else None)  # a batch shares its wind
         return RunPoint(
@@ -571,6 +584,7 @@ class Expander:
             backend=backend,
             batch_key=key,
             wind=sc.wind,
+            estimator=sc.estimator,
         )
 
 

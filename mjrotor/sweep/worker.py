@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ..estimation import EstimatedPolicy, make_estimator
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
@@ -27,6 +29,8 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
+from ..sensors import SensorSuite
+from ..sensors.presets import with_sensors
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
@@ -151,6 +155,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         errors: list[str] = []
         cache[key] = (af, {"columns": analysis_columns(af, errors), "errors": errors})
     prep.airframe, analysis = cache[key]
+    if point.estimator not in (None, "truth"):
+        prep.airframe = with_sensors(prep.airframe, None)  # its own sensors, else the mocap set
     prep.row.update(analysis["columns"])
     prep.errors.extend(analysis["errors"])
     try:
@@ -171,9 +177,18 @@ def _fly_single(p: _Prepared) -> Flown:
     try:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
         setup = p.setup
-        assert setup is not None
-        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
-                       wind=setup.wind)
+        assert setup is not None and p.airframe is not None
+        commands, observers, onboard = setup.commands, [], None
+        if p.point.estimator not in (None, "truth"):  # as mjrotor run --estimator: the controller on the estimate
+            suite = SensorSuite(p.airframe, sim.model, sim.dt, seed=p.point.seed)
+            estimator = make_estimator(str(p.point.estimator), p.airframe, setup.initial)
+            commands = onboard = EstimatedPolicy(commands, suite, estimator)  # type: ignore[arg-type]
+            observers.append(suite)
+        traj = sim.run(commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
+                       wind=setup.wind, observers=observers)
+        if onboard is not None:
+            traj.streams.update(onboard.suite.streams())
+            traj.streams.update(onboard.streams())
         return Flown(traj, None, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0)
@@ -194,6 +209,8 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
             assert sc is not None and p.setup is not None and p.airframe is not None
             if sc.metrics:
                 row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
+            if "estimate.time" in traj.streams:
+                row.update(flatten(estimation_errors(traj), "metric."))
         except Exception as exc:  # noqa: BLE001
             p.errors.append(f"metrics: {_message(exc)}")
         if p.point.crosscheck:
