@@ -127,3 +127,26 @@ def test_a_sweep_axis_of_estimators_puts_the_estimation_rmse_in_the_metrics(tmp_
     bad.write_text("airframes: [h6]\nscenarios: [{name: hover, estimator: ekf}]\n")
     with pytest.raises(Exception, match="open loop: an estimator needs a closed-loop scenario"):
         expand(load_sweep(bad))
+
+
+def test_the_estimator_is_aligned_at_the_start_as_a_flight_controller_is(h6):
+    """With GPS the estimate starts where the GPS puts the vehicle (its correlated error then; the
+    height from the barometer referenced at take-off) and the controller flies relative to that
+    home: no jump at the first fix (the take-off tilted 35 deg before this alignment)."""
+    from mjrotor.physics.engine import Simulator
+    from mjrotor.sensors import SensorSuite
+
+    af = with_sensors(h6, "gps")
+    r = fly(af, "mission", duration=2.0, with_crosscheck=False, estimator="ekf", seed=4)
+    t, s = r.trajectory, r.trajectory.streams
+    sim = Simulator(af)
+    offset = SensorSuite(af, sim.model, sim.dt, seed=4).start_offset()  # the same seed: the same draw
+    assert np.linalg.norm(offset[:2]) > 0.05 and offset[2] == 0.0
+    np.testing.assert_allclose(s["estimate.position"][0] - t.position[0], offset, rtol=0, atol=1e-12)
+    first = s["gps.position"][0] - t.position[np.searchsorted(t.time, s["gps.truth_time"][0] - 1e-9)]
+    assert np.abs(first[:2] - offset[:2]).max() < 0.25  # the first fix agrees with the start (white noise 0.05 m)
+    tilt = np.degrees(np.arccos(np.clip(1 - 2 * (t.quaternion[:, 1] ** 2 + t.quaternion[:, 2] ** 2), -1, 1)))
+    assert tilt.max() < 20.0
+    mocap = with_sensors(h6, "mocap")
+    sim_m = Simulator(mocap)
+    assert not np.any(SensorSuite(mocap, sim_m.model, sim_m.dt, seed=4).start_offset())

@@ -3,6 +3,7 @@ filter (:mod:`.complementary`), and a controller flown on the estimate (:mod:`.o
 
 from .complementary import ComplementaryFilter
 from .ekf import ErrorStateEkf, Estimate
-from .onboard import ESTIMATORS, EstimatedPolicy, make_estimator
+from .onboard import ESTIMATORS, EstimatedPolicy, fly_on_estimate, make_estimator
 
-__all__ = ["ESTIMATORS", "ComplementaryFilter", "ErrorStateEkf", "EstimatedPolicy", "Estimate", "make_estimator"]
+__all__ = ["ESTIMATORS", "ComplementaryFilter", "ErrorStateEkf", "EstimatedPolicy", "Estimate", "fly_on_estimate",
+           "make_estimator"]

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..control.battery import BatteryInLoop, BatteryState
-from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
+from ..estimation import ESTIMATORS, fly_on_estimate
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
@@ -219,7 +219,7 @@ def fly(
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
         observers.append(suite)
         if estimator != "truth" and not isinstance(commands, HeldCommands):
-            onboard = EstimatedPolicy(commands, suite, make_estimator(estimator, airframe, setup.initial))
+            onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
             commands = onboard
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:

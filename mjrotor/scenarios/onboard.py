@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from ..estimation import EstimatedPolicy, make_estimator
+from ..estimation import EstimatedPolicy, fly_on_estimate
 from ..model.airframe import Airframe
 from ..model.mounts import CAMERA_NAME
 from ..physics import forcemodel as fm
@@ -81,7 +81,7 @@ class WorldOnboard:
         suite = self.suites[i]
         if estimator == "truth" or suite is None:
             return policy
-        self.estimates[i] = EstimatedPolicy(policy, suite, make_estimator(estimator, airframe, initial))
+        self.estimates[i] = fly_on_estimate(policy, suite, estimator, airframe, initial)
         return self.estimates[i]
 
     def streams(self, i: int) -> dict[str, np.ndarray]:

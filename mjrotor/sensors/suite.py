@@ -125,6 +125,18 @@ class SensorSuite:
         sl = self.probe.slices[name]
         return slice(sl.start + 2, sl.start + 3) if kind == "barometer" else sl
 
+    def start_offset(self) -> np.ndarray:
+        """Where the vehicle's position sensors put it at the start, less where it is (m, world frame):
+        the GPS's correlated error then (its white noise averages out while a vehicle waits to take
+        off), with the height referenced to the barometer at take-off when there is one (PX4's
+        default height source); zero with motion capture or with the noise off."""
+        if "mocap" in self.kinds or "gps" not in self.kinds:
+            return np.zeros(3)
+        offset = np.array(getattr(self.models["gps"], "error", np.zeros(3)), dtype=float)
+        if "barometer" in self.kinds:
+            offset[2] = 0.0
+        return offset
+
     # --- sampling ------------------------------------------------------------------------------
     def on_chunk(self, chunk: Chunk) -> None:
         b = self.vehicle if chunk.states.shape[0] > 1 else 0  # a one-vehicle engine: its only row

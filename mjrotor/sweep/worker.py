@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..estimation import EstimatedPolicy, make_estimator
+from ..estimation import fly_on_estimate
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
@@ -181,8 +181,8 @@ def _fly_single(p: _Prepared) -> Flown:
         commands, observers, onboard = setup.commands, [], None
         if p.point.estimator not in (None, "truth"):  # as mjrotor run --estimator: the controller on the estimate
             suite = SensorSuite(p.airframe, sim.model, sim.dt, seed=p.point.seed)
-            estimator = make_estimator(str(p.point.estimator), p.airframe, setup.initial)
-            commands = onboard = EstimatedPolicy(commands, suite, estimator)  # type: ignore[arg-type]
+            onboard = fly_on_estimate(commands, suite, str(p.point.estimator), p.airframe, setup.initial)  # type: ignore[arg-type]
+            commands = onboard
             observers.append(suite)
         traj = sim.run(commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
                        wind=setup.wind, observers=observers)
