@@ -120,6 +120,13 @@ def test_a_sweep_axis_of_estimators_puts_the_estimation_rmse_in_the_metrics(tmp_
     assert ekf["status"] == "ok" and ekf["estimator"] == "ekf"
     assert 0 < ekf["metric.est_position_rmse_m"] < 0.01 and ekf["metric.est_attitude_rmse_deg"] < 1.0  # mocap
     assert 0 < ekf["metric.rmse_position_m"] < 0.05
+    # in a scene (its world frame: the spawn is moved and turned), the same columns
+    spec.write_text("airframes: [h6]\nscenarios: [{name: hover_hold, duration: 0.5, estimator: ekf, scene: room, "
+                    "spawn: '1,1,0.02,90'}]\n")
+    (point,) = expand(load_sweep(spec))
+    (row,) = run_task(Task((point,), "single", "none", 1, None)).rows
+    assert row["status"] == "ok" and row["sim_path"] == "scene", row.get("error")
+    assert 0 < row["metric.est_position_rmse_m"] < 0.01 and row["metric.est_attitude_rmse_deg"] < 1.0
     bad = tmp_path / "bad.yaml"
     bad.write_text("airframes: [h6]\nscenarios: [{name: figure8, estimator: kalman}]\n")
     with pytest.raises(Exception, match="unknown estimator 'kalman'; expected one of truth, ekf, complementary"):

@@ -18,6 +18,7 @@ from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
 from ..physics.commands import HeldCommands
+from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
@@ -27,6 +28,8 @@ from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
+
+GROUND_Z = 0.0  # m: the world's ground plane, for the scenarios that fly on the ground
 
 
 @dataclass
@@ -44,8 +47,21 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    events: list[ContactEvent] = field(default_factory=list)  # touch-down, lift-off, collisions, crash
+    ended_at: float | None = None  # s: the time a crash ended the flight (None: it flew its duration)
     world: Any = None  # a flight in a world (a scene, many vehicles): scenarios.in_world.WorldInfo
     estimator: str = "truth"  # what the controller flew on (mjrotor.estimation)
+
+    @property
+    def crash(self) -> ContactEvent | None:
+        return next((e for e in self.events if e.kind == "crash"), None)
+
+
+def world_of(airframe: Airframe, scenario: Scenario) -> float | None:
+    """The ground height of the world ``scenario`` flies in: the ground (z = 0, contacts) for a
+    scenario on the ground when the airframe's ``simulation.ground`` is true, else None (free
+    flight: the scenarios that start and stay in the air, the paper's analyses)."""
+    return GROUND_Z if scenario.on_ground and airframe.simulation.ground else None
 
 
 FULL_RATE_STEPS = 100_000  # a flight up to this many steps keeps every step; a longer one every k-th (see plan)
@@ -151,7 +167,7 @@ def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframe
                              "or choose a sensor set (--sensors mocap|gps)")
 
 
-class _Timed:
+class Timed:
     """An engine observer that times another (the cross-check's share of a run's wall time)."""
 
     def __init__(self, observer: StreamingCrossCheck) -> None:
@@ -202,10 +218,13 @@ def fly(
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
-    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
+    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
     fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
     every = fp.record_every
     setup = sc.build(airframe, p, dur)
+    if setup.info.get("needs_ground") and not sim.contacts:
+        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground "
+                         f"(the airframe {airframe.name!r} sets simulation.ground: false)")
     check_estimator(estimator, sc, setup, [airframe])
     check_frame_memory(airframe, dur)
     camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
@@ -226,12 +245,15 @@ def fly(
         commands = BatteryInLoop(commands, airframe)
         pack = commands.state
     check = None
+    contacts = None
+    if sim.contacts:  # a crash ends a closed-loop flight: an outcome, not a divergence
+        contacts = ContactEvents(sim, setup.initial, stop_on_crash=sc.closed_loop)
+        observers.append(contacts)
     if with_crosscheck:
         check = StreamingCrossCheck(
             sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
-        timed = _Timed(check)
-        observers.append(timed)
+        observers.append(Timed(check))
     exact = None
     if fp.thinned and sc.metrics is not None:
         assert sc.every_step is not None
@@ -248,9 +270,11 @@ def fly(
         if camera is not None:
             camera.close()
     sim_time = time.perf_counter() - t0
-    cc_time = timed.seconds if check is not None else 0.0
+    cc_time = sum(o.seconds for o in observers if isinstance(o, Timed))
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
+    events = contacts.events if contacts is not None else []
+    setup.info["contact_events"] = events
     if suite is not None:
         traj.streams.update(suite.streams())
     if onboard is not None:
@@ -266,5 +290,5 @@ def fly(
         metrics.update(estimation_errors(traj))
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack, estimator=estimator,
+        air, pack, events, sim.stopped_at, estimator=estimator,
     )

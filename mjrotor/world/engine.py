@@ -23,7 +23,8 @@ from ..model.airframe import check_timestep_for_motors
 from ..model.cas import cas_matrix
 from ..physics import forcemodel as fm
 from ..physics.checks import Bounds
-from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout
+from ..physics.contacts import ContactEvent
+from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout, contact_probe, near_contact
 from ..physics.forcemodel import ALL_EFFECTS, Effects
 from ..physics.native import install
 from ..util.callbacks import python_callbacks_suspended
@@ -70,7 +71,10 @@ class WorldEngine(MujocoEngine):
             int(mujoco.mjtIntegrator.mjINT_RK4): "rk4", int(mujoco.mjtIntegrator.mjINT_EULER): "euler",
         }.get(int(m.opt.integrator), "implicitfast")
         self.effects = effects
-        self.ground = ground
+        self.ground = None if ground is None else float(ground)
+        self.contacts = True  # a world's contacts are on (the scene's geoms, the other vehicles)
+        self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # the last chunk's (B, k) ncon, (B, k, 6) force
+        self.stopped_at: float | None = None
         self.bounds = bounds or Bounds()
         self.check_start = check_start
         self.backend = install()
@@ -107,11 +111,6 @@ class WorldEngine(MujocoEngine):
         self._rest = np.empty(self._full_size)
         mujoco.mj_getState(m, rest, self._rest, STATE_SPEC)
         self.watch = CollisionWatch(world)
-        # the one-vehicle engine's contact record (Chunk.ncon, contact_force) is not kept here: the
-        # world's collision watch records its contacts
-        self.contacts = False
-        self._contacts = None
-        self.stopped_at = None
         if self.backend.batch_capable and not per_data:
             self._batch: mjbatch.Batch | None = mjbatch.Batch(m, 1, nthread=1)
             self._data: mujoco.MjData | None = None
@@ -129,6 +128,7 @@ class WorldEngine(MujocoEngine):
         self._pending: list[np.ndarray] = []
         self._pending_steps = 0
         self._checked = self._state.copy()
+        self._probe: tuple[mujoco.MjModel, mujoco.MjData, float] | None = None  # for in_contact
 
     # --- the world's rows and the vehicles' rows ----------------------------------------------
     def full_row(self, rows: np.ndarray) -> np.ndarray:
@@ -212,27 +212,35 @@ class WorldEngine(MujocoEngine):
         control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
         if self._batch is not None:
             try:
-                out = self._batch.rollout(k, control[None], control_spec=spec, record=(STATE_SPEC, "ncon"))
+                out = self._batch.rollout(k, control[None], control_spec=spec,
+                                          record=(STATE_SPEC, "ncon", "qfrc_constraint"))
             except mjbatch.SimulationError as exc:
                 raise SimulationError(f"MuJoCo failed: {exc}") from None
             full = out[STATE_SPEC][0]
             ncon = np.asarray(out["ncon"][0]).reshape(k)
+            constraint = out["qfrc_constraint"][0]
             warned = int(self._batch.warning[0, [int(w) for w in BAD_WARNINGS], 1].sum())
         else:
             assert self._data is not None
             d = self._data
             full = np.empty((k, self._full_size))
             ncon = np.empty(k, dtype=int)
+            constraint = np.empty((k, m.nv))
             for j in range(k):
                 mujoco.mj_setState(m, d, control[j], spec)
                 mujoco.mj_step(m, d)
                 mujoco.mj_getState(m, d, full[j], STATE_SPEC)
                 ncon[j] = d.ncon
+                constraint[j] = d.qfrc_constraint
             warned = int(sum(d.warning[w].number for w in BAD_WARNINGS))
         if warned > self._world_warned and self._warning_vehicle is None:
             self._warning_vehicle = self._worst_vehicle(full)
         self._world_warned = warned
         self.watch.on_chunk(self._step, full, ncon)
+        # for the engine's chunk: the world's contact count (shared by its vehicles) and the
+        # constraint force on each vehicle's free joint
+        force = constraint[:, self._dof_cols].reshape(k, B, 6).transpose(1, 0, 2)
+        self._contacts = (np.broadcast_to(ncon, (B, k)).copy(), np.ascontiguousarray(force))
         self._step += k
         self._full = full[-1].copy()
         return self.vehicle_rows(full)
@@ -247,15 +255,38 @@ class WorldEngine(MujocoEngine):
 
     # --- what a world adds ----------------------------------------------------------------------
     @property
-    def events(self):
-        """The collision events of the last run, in time order."""
-        return sorted(self.watch.events, key=lambda e: (e.time_s, e.vehicle or 0))
+    def events(self) -> list[ContactEvent]:
+        """The collision and crash events of the last run, in time order."""
+        return self.collisions()[0]
+
+    def collisions(self) -> tuple[list[ContactEvent], list[np.ndarray]]:
+        """The collision events of the last run in time order, and the contact point of each."""
+        ev = self.watch.events
+        end = math.inf if self.stopped_at is None else self.stopped_at + 0.5 * self.dt  # a run ended at a crash
+        order = sorted((i for i in range(len(ev)) if ev[i].time_s <= end), key=lambda i: (ev[i].time_s, ev[i].vehicle))
+        return [ev[i] for i in order], [self.watch.points[i] for i in order]
 
     @property
     def first_contact_time(self) -> float | None:
         """When a vehicle first touched anything in the last run (None: never)."""
         step = self.watch.first_contact_step
         return None if step is None else float(step * self.dt)
+
+    def in_contact(self, states: np.ndarray) -> np.ndarray:
+        """(B, k): whether anything in the world touches, or is within one step's travel of
+        touching, at each state (vehicle rows (B, k, size)); the world's contacts are shared by
+        its vehicles, as its ``ncon`` is (see the engine's)."""
+        B, k = states.shape[:2]
+        if self._probe is None:
+            self._probe = contact_probe(self.model)
+        m, d, _ = self._probe
+        L = self.layout
+        reach = max(float(np.max(np.linalg.norm(a.positions, axis=1), initial=0.0)) for a in self.airframes) + 0.5
+        travel = self.dt * np.max(np.linalg.norm(states[:, :, L.velocity], axis=2)
+                                  + reach * np.linalg.norm(states[:, :, L.omega_body], axis=2), axis=0)
+        hit = np.array([near_contact(m, d, self.full_row(states[:, j]), float(travel[j])) for j in range(k)],
+                       dtype=bool)
+        return np.broadcast_to(hit, (B, k)).copy()
 
     def accelerations(self, state, omega2=None, disturbance=None) -> np.ndarray:
         raise InputError("accelerations() is defined for one vehicle in free air: use a Simulator")
