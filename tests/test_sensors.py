@@ -274,3 +274,30 @@ def test_allan_deviation_of_a_static_gyro():
     A = np.c_[1 / t[long], t[long] / 3] / var[long, None]
     coef = np.linalg.lstsq(A, np.ones(long.sum()), rcond=None)[0]
     assert abs(np.sqrt(coef[1]) / K - 1) < 0.10
+
+
+def test_each_vehicle_of_a_batch_reads_its_own_state_and_draws_its_own_noise(h6_text):
+    """Two vehicles in one batch, 0.5 m apart: noise off, each one's GPS and barometer read its own
+    truth (1e-9); noise on, the two draw different streams from the same run seed."""
+    from mjrotor.physics.engine import BatchSimulator
+    from mjrotor.sensors import SensorObserver
+
+    exact = with_sensors(h6_text, "sensors: {noise: false, gps: {latency: 0.0}, barometer: {}}")
+    noisy = with_sensors(h6_text, "sensors: {gps: {}, barometer: {}}")
+    for af in (exact, noisy):
+        start = hover_start(af, 1.0).batched(2)
+        start.position[1] = [0.5, 0.0, 1.5]
+        sim = BatchSimulator(af, 2)
+        suites = [SensorSuite(af, sim.model, sim.dt, seed=7, vehicle=v) for v in range(2)]
+        traj = sim.run(HeldCommands.constant(start.rotor_omega2[0], 0.3), 0.3, start, observers=[SensorObserver(suites)])
+        st = [s.streams() for s in suites]
+        if af is exact:
+            for v in range(2):
+                one = traj.vehicle(v)
+                i = at(one, st[v]["gps.truth_time"])
+                assert np.abs(st[v]["gps.position"] - one.position[i]).max() < 1e-9
+                j = at(one, st[v]["barometer.truth_time"])
+                assert np.abs(st[v]["barometer.altitude"][:, 0] - one.position[j, 2]).max() < 1e-9
+            assert np.abs(st[1]["gps.position"][0] - st[0]["gps.position"][0] - [0.5, 0.0, 0.5]).max() < 1e-9
+        else:
+            assert not np.array_equal(st[0]["barometer.altitude"], st[1]["barometer.altitude"])
