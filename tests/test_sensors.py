@@ -289,7 +289,8 @@ def test_each_vehicle_of_a_batch_reads_its_own_state_and_draws_its_own_noise(h6_
         start.position[1] = [0.5, 0.0, 1.5]
         sim = BatchSimulator(af, 2)
         suites = [SensorSuite(af, sim.model, sim.dt, seed=7, vehicle=v) for v in range(2)]
-        traj = sim.run(HeldCommands.constant(start.rotor_omega2[0], 0.3), 0.3, start, observers=[SensorObserver(suites)])
+        held = HeldCommands.constant(start.rotor_omega2[0], 0.3)
+        traj = sim.run(held, 0.3, start, observers=[SensorObserver(suites)])
         st = [s.streams() for s in suites]
         if af is exact:
             for v in range(2):
