@@ -97,3 +97,14 @@ def test_bad_camera_exits_2_with_one_line(tmp_path, capsys, extra, message):
     assert main([str(path), "--scenario", "hover", "--duration", "0.1", "--no-record", "--no-crosscheck"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1] and "Traceback" not in "\n".join(err), err
+
+
+def test_frames_beyond_the_run_memory_are_refused_before_flying(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("MJROTOR_MAX_RUN_MEMORY", "1e7")
+    path = tmp_path / "big.yaml"
+    camera = "\ncamera: {width: 640, height: 480, rate: 25}\n"
+    path.write_text(H6.read_text(encoding="utf-8") + camera, encoding="utf-8")
+    assert main([str(path), "--scenario", "hover_hold", "--duration", "1", "--no-record", "--no-crosscheck"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "of sensor records, estimates and camera frames, more than the 9.54 MiB a run may use" in err[-1], err
+    assert "flying" not in "\n".join(err)  # refused before anything flew

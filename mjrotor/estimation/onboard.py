@@ -53,6 +53,7 @@ class EstimatedPolicy:
 
     def __init__(self, controller: Policy, suite: SensorSuite, estimator: Estimator, home=None) -> None:
         self.controller, self.suite, self.estimator = controller, suite, estimator
+        suite.live = True  # the suite keeps its samples until the estimator takes them
         self.period = controller.period
         self.home = np.zeros(3) if home is None else np.asarray(home, dtype=float)
         self._rows: list[np.ndarray] = []  # time, p(3), v(3), q(4), w(3) per tick

@@ -24,7 +24,8 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..sensors import SensorSuite
-from ..sensors.camera import OnboardCamera, check_frame_memory
+from ..sensors.camera import OnboardCamera, check_frame_memory, frame_bytes, frame_rate
+from ..sensors.suite import stream_bytes
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
@@ -153,6 +154,27 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
+ESTIMATE_ROW_BYTES = 14 * 8  # time, position, velocity, quaternion, body rates per control tick
+
+
+def check_onboard_memory(airframes: Sequence[Airframe], fp: FlightPlan, duration: float, estimator: str,
+                         control_rate: float) -> None:
+    """InputError, with the numbers, when the flight's kept samples and its vehicles' sensor
+    records, estimates and camera frames would not fit in the memory a run may use."""
+    onboard = 0
+    for a in airframes:
+        onboard += stream_bytes(a, duration) + int(duration * frame_rate(a) + 1) * frame_bytes(a)
+        if estimator != "truth":
+            onboard += int(duration * control_rate + 1) * ESTIMATE_ROW_BYTES
+    limit = _memory_limit()
+    if onboard and fp.memory_bytes + onboard > limit:
+        raise InputError(
+            f"a flight of {duration:g} s keeps {_gib(fp.memory_bytes)} of samples and {_gib(onboard)} of sensor "
+            f"records, estimates and camera frames, more than the {_gib(limit)} a run may use "
+            "(MJROTOR_MAX_RUN_MEMORY); shorten the duration or lower the sensors' and the camera's rates"
+        )
+
+
 def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: Sequence[Airframe]) -> None:
     """InputError when ``estimator`` cannot fly this scenario with these airframes."""
     if estimator not in ESTIMATORS:
@@ -227,6 +249,7 @@ def fly(
                          f"(the airframe {airframe.name!r} sets simulation.ground: false)")
     check_estimator(estimator, sc, setup, [airframe])
     check_frame_memory(airframe, dur)
+    check_onboard_memory([airframe], fp, dur, estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
     camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
     if on_start is not None:
         on_start()

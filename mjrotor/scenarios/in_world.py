@@ -42,7 +42,7 @@ from ..world.compose import World, compose
 from ..world.engine import WorldEngine
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
-from .flight import FlightResult, Timed, check_estimator, plan
+from .flight import FlightResult, Timed, check_estimator, check_onboard_memory, plan
 from .onboard import WorldOnboard, world_onboard
 from .registry import Scenario, ScenarioSetup, get_scenario
 
@@ -274,10 +274,12 @@ def fly_in_world(
     engine = WorldEngine(world)
     if record_every not in (None, 1):  # a world's metrics are computed from the kept samples
         raise InputError(f"a flight in a world keeps every step: record_every must be 1, got {record_every!r}")
-    every = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
-                 analytic=with_crosscheck and keep_analytic).record_every  # refuses a flight beyond the limits
+    fp = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
+              analytic=with_crosscheck and keep_analytic)  # refuses a flight beyond the limits
+    every = fp.record_every
     setups = [sc.build(a, p, dur) for a in airframes]
     check_estimator(estimator, sc, setups[0], airframes)
+    check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
     if on_start is not None:
         on_start()

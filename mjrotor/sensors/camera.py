@@ -45,6 +45,11 @@ def frame_bytes(airframe: Airframe) -> int:
     return cam.width * cam.height * (3 + (4 if cam.depth else 0))
 
 
+def frame_rate(airframe: Airframe) -> float:
+    """Frames per second of the airframe's camera (0: none)."""
+    return 0.0 if airframe.camera is None else float(airframe.camera.rate)
+
+
 def check_frame_memory(airframe: Airframe, duration: float, what: str = "") -> None:
     """InputError, with the numbers, when the frames of a ``duration`` s flight would not fit in memory."""
     cam = airframe.camera

@@ -30,6 +30,11 @@ from ..physics.forcemodel import USERDATA_T0, WIND_VALUES
 from ..util.errors import InputError
 from .measurement import FIELDS, MODELS
 
+# values per sample of each kind's fields
+FIELD_SIZE = {
+    "imu": {"accel": 3, "gyro": 3}, "magnetometer": {"field": 3}, "barometer": {"altitude": 1},
+    "gps": {"position": 3, "velocity": 3}, "mocap": {"position": 3, "quaternion": 4}, "rangefinder": {"distance": 1},
+}
 # which MuJoCo sensor gives which field of a kind's exact reading
 FIELD_OF = {
     "imu_accel": "accel", "imu_gyro": "gyro", "mag_field": "field", "baro_pos": "altitude", "gps_pos": "position",
@@ -118,8 +123,9 @@ class SensorSuite:
         self._fields = {
             k: [(FIELD_OF[name], self._slice(name, k)) for _, name in MJ_SENSORS[k]] for k in self.kinds
         }
-        self.pending: list[Sample] = []
-        self._log: dict[str, list[Sample]] = {k: [] for k in self.kinds}
+        self.pending: list[Sample] = []  # samples not taken yet (only when ``live``: an estimator takes them)
+        self.live = False
+        self._log: dict[str, list[tuple[np.ndarray, np.ndarray, dict]]] = {k: [] for k in self.kinds}
 
     def _slice(self, name: str, kind: str) -> slice:
         sl = self.probe.slices[name]
@@ -155,13 +161,13 @@ class SensorSuite:
         for kind, js in due.items():
             exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}
             measured = self.models[kind].measure(exact)
-            latency = self.sections[kind].latency
-            log = self._log[kind]
-            for n, j in enumerate(js):
-                t = float(chunk.states[b, j, t_index])
-                sample = Sample(t + latency, t, kind, {f: v[n] for f, v in measured.items()})
-                self.pending.append(sample)
-                log.append(sample)
+            truth_t = chunk.states[b, js, t_index].astype(float)
+            stamps = truth_t + self.sections[kind].latency
+            self._log[kind].append((stamps, truth_t, measured))  # compact: arrays per chunk, not a Sample each
+            if self.live:
+                for n in range(len(js)):
+                    self.pending.append(Sample(float(stamps[n]), float(truth_t[n]), kind,
+                                               {f: v[n] for f, v in measured.items()}))
 
     def take(self, now: float) -> list[Sample]:
         """The samples stamped at or before ``now`` not taken yet, in stamp order."""
@@ -175,12 +181,21 @@ class SensorSuite:
     def streams(self) -> dict[str, np.ndarray]:
         """Every sample so far as arrays: ``<kind>.time`` (stamps), ``<kind>.truth_time``, ``<kind>.<field>``."""
         out: dict[str, np.ndarray] = {}
-        for kind, samples in self._log.items():
-            out[f"{kind}.time"] = np.array([s.stamp for s in samples])
-            out[f"{kind}.truth_time"] = np.array([s.truth_time for s in samples])
+        for kind, chunks in self._log.items():
+            out[f"{kind}.time"] = np.concatenate([c[0] for c in chunks]) if chunks else np.zeros(0)
+            out[f"{kind}.truth_time"] = np.concatenate([c[1] for c in chunks]) if chunks else np.zeros(0)
             for f in FIELDS[kind]:
-                out[f"{kind}.{f}"] = np.array([s.values[f] for s in samples]).reshape(len(samples), -1)
+                rows = [np.asarray(c[2][f], dtype=float).reshape(len(c[0]), -1) for c in chunks]
+                out[f"{kind}.{f}"] = np.concatenate(rows) if rows else np.zeros((0, 1))
         return out
+
+def stream_bytes(airframe: Airframe, duration: float) -> int:
+    """Bytes the sensors' record of a ``duration`` s flight of ``airframe`` takes (stamps, truth times, values)."""
+    spec = airframe.sensors
+    if spec is None:
+        return 0
+    per_sample = {k: (2 + sum(FIELD_SIZE[k].values())) * 8 for k in spec.kinds()}
+    return int(sum(n * (duration * getattr(spec, k).rate + 1) for k, n in per_sample.items()))
 
 
 class SensorObserver:
