@@ -162,6 +162,7 @@ class ErrorStateEkf:
         )
         self.history.append((self.time, self.p.copy(), self.v.copy(), self.q.copy(), self.corr.copy()))
         self.mag_field = None if sensors.magnetometer is None else np.asarray(sensors.magnetometer.field, dtype=float)
+        self.mag_mount = np.eye(3) if sensors.magnetometer is None else mount_matrix(sensors.magnetometer.orientation)
 
     # --- propagation ---------------------------------------------------------------------------
     def predict(self, accel: np.ndarray, gyro: np.ndarray, stamp: float) -> None:
@@ -315,7 +316,7 @@ class ErrorStateEkf:
                 self.update_height(float(vals["altitude"][0]), np.asarray(b.position, dtype=float), sig, x.truth_time)
             elif k == "magnetometer" and s.magnetometer is not None:
                 mg = s.magnetometer
-                self.update_field(vals["field"], mount_matrix(mg.orientation), max(mg.noise, 1e-7) * 3, x.truth_time)
+                self.update_field(vals["field"], self.mag_mount, max(mg.noise, 1e-7) * 3, x.truth_time)
 
     def estimate(self) -> Estimate:
         return Estimate(self.time, self.p.copy(), self.v.copy(), self.q.copy(), self.omega.copy())

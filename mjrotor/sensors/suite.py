@@ -159,7 +159,11 @@ class SensorSuite:
         data = {j: self.probe.read_chunk(chunk, b, j) for j in rows}
         t_index = chunk.layout.time
         for kind, js in due.items():
-            exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}
+            if len(js) == 1:  # the common case (a sample per control period): no stacking
+                row = data[js[0]]
+                exact = {field: row[sl][None, :] for field, sl in self._fields[kind]}
+            else:
+                exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}
             measured = self.models[kind].measure(exact)
             truth_t = chunk.states[b, js, t_index].astype(float)
             stamps = truth_t + self.sections[kind].latency
