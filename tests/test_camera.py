@@ -108,3 +108,14 @@ def test_frames_beyond_the_run_memory_are_refused_before_flying(tmp_path, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert "of sensor records, estimates and camera frames, more than the 9.54 MiB a run may use" in err[-1], err
     assert "flying" not in "\n".join(err)  # refused before anything flew
+
+
+def test_streams_and_frames_survive_a_trajectory_file(room_flight, tmp_path):
+    from mjrotor.physics.trajectory import Trajectory
+
+    traj = room_flight.trajectory
+    traj.save(tmp_path / "t.npz")
+    back = Trajectory.load(tmp_path / "t.npz")
+    assert set(back.streams) == set(traj.streams)
+    for k, v in traj.streams.items():
+        assert back.streams[k].dtype == v.dtype and np.array_equal(back.streams[k], v), k
