@@ -18,6 +18,7 @@ an InputError naming the camera, the size and the back-end.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 
 import mujoco
@@ -142,8 +143,6 @@ class OnboardCamera:
         mujoco.mj_camlight(self.model, self.data)
 
     def on_chunk(self, chunk: Chunk) -> None:
-        import time
-
         t_index = chunk.layout.time
         for j in range(chunk.states.shape[1]):
             if (chunk.start + j + 1) % self.period:
