@@ -104,6 +104,11 @@ def test_command_line_flies_on_the_estimate_and_refuses_bad_input(tmp_path, caps
         assert message in err[-1] and "Traceback" not in "\n".join(err)
     assert main(["h6", "--no-record", "--estimator", "ekf", "--sensors", "lab"]) == 2
     assert "unknown sensor set 'lab'" in capsys.readouterr().err
+    path.write_text(h6 + "\nsensors: {imu: {}}\n", encoding="utf-8")  # no position sensor
+    for scene in ([], ["--scene", "room"]):
+        assert main([str(path), "--no-record", "--scenario", "hover_hold", "--estimator", "ekf", *scene]) == 2
+        err = capsys.readouterr().err
+        assert "the EKF needs motion capture or a GPS in 'sensors:'" in err and "flying" not in err, err
 
 
 def test_a_sweep_axis_of_estimators_puts_the_estimation_rmse_in_the_metrics(tmp_path):

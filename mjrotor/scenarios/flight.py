@@ -250,12 +250,8 @@ def fly(
     check_estimator(estimator, sc, setup, [airframe])
     check_frame_memory(airframe, dur)
     check_onboard_memory([airframe], fp, dur, estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
-    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
-    if on_start is not None:
-        on_start()
-    air = wind if wind is not None else setup.wind
     commands = setup.commands
-    observers: list = [] if camera is None else [camera]
+    observers: list = []
     suite = onboard = None
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
@@ -263,6 +259,12 @@ def fly(
         if estimator != "truth" and not isinstance(commands, HeldCommands):
             onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
             commands = onboard
+    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
+    if camera is not None:
+        observers.insert(0, camera)
+    if on_start is not None:  # everything checked and built: the flight starts now
+        on_start()
+    air = wind if wind is not None else setup.wind
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)

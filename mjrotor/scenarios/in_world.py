@@ -281,11 +281,15 @@ def fly_in_world(
     check_estimator(estimator, sc, setups[0], airframes)
     check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
-    if on_start is not None:
+    try:
+        commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
+    except BaseException:
+        onboard.close()
+        raise
+    if on_start is not None:  # everything checked and built: the flight starts now
         on_start()
     air = wind if wind is not None else setups[0].wind
     initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
-    commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
     if isinstance(commands, GroupedPolicy):
         commands = _DisarmCrashed(commands, engine)
     check, observers = None, []
