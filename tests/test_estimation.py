@@ -162,3 +162,13 @@ def test_the_estimator_is_aligned_at_the_start_as_a_flight_controller_is(h6):
     mocap = with_sensors(h6, "mocap")
     sim_m = Simulator(mocap)
     assert not np.any(SensorSuite(mocap, sim_m.model, sim_m.dt, seed=4).start_offset())
+
+
+def test_takeoff_and_landing_on_a_barometric_height(h6):
+    """With GPS and a barometer the height is noisier than the land detector's 3 cm: it tells the
+    ground by the descent reference pressing below a vehicle that does not follow, and disarms."""
+    r = fly(with_sensors(h6, "gps"), "takeoff_land", with_crosscheck=False, estimator="ekf", seed=0)
+    m = r.metrics
+    assert m["landed_detected_s"] is not None and m["landed_detected_s"] > m["touchdown_time_s"]
+    assert m["rotors_stopped"] and not m["crashed"]
+    assert m["landing_position_error_m"] < 0.25  # the GPS drift since take-off, not its 0.5 m error

@@ -13,7 +13,10 @@ flight controller's commander does:
   the flight ended at ``land_speed`` straight down past the take-off height (so that the vehicle
   is pressed gently onto the ground rather than hovering just above it);
 * land detection - the controller sees only the state: landed when the COG is within
-  ``detect_height`` of the take-off height and its vertical speed stays below ``detect_speed``
+  ``detect_height`` of the take-off height, or the descent reference is ``PRESSED_BELOW`` under a
+  vehicle that does not follow it (the ground holds it: how a flight controller on a barometric
+  height tells, its height being noisier than ``detect_height``), and its vertical speed stays below
+  ``detect_speed``
   for ``detect_time``;
 * ``disarmed`` - every motor commanded 0: the rotors brake to a stop.
 
@@ -31,6 +34,7 @@ from .position_cascade import CascadeController
 from .reference import Reference, ReferenceSample, at_rest
 
 IDLE, SPINUP, FLIGHT, LAND, DISARMED = "idle", "spinup", "flight", "land", "disarmed"
+PRESSED_BELOW = 0.1  # m: the descent reference this far below the vehicle that does not follow it: on the ground
 TICK = 1e-9  # s
 
 
@@ -125,7 +129,7 @@ class GroundPhases:
         z, vz = float(state.position[2]), float(state.velocity[2])
         if self.airborne_at is None and self.phase in (FLIGHT, LAND) and z > self.home[2] + self.liftoff_height:
             self.airborne_at = t
-        if self.phase == LAND and self._landed(t, z, vz):
+        if self.phase == LAND and self._landed(t, z, vz, self.reference_at(t).pz):
             self.landed_at = t
             self._enter(t, DISARMED)
         if self.phase in (IDLE, DISARMED):
@@ -134,8 +138,11 @@ class GroundPhases:
             return self.spinup * min(max((t - self.t_spinup) / self.spinup_time, 0.0), 1.0)
         return self.controller.command(state, self.reference_at(t))
 
-    def _landed(self, t: float, z: float, vz: float) -> bool:
-        if z < self.home[2] + self.detect_height and abs(vz) < self.detect_speed:
+    def _landed(self, t: float, z: float, vz: float, z_ref: float) -> bool:
+        # down: near the take-off height, or (a height from a barometer or a GPS, noisier than
+        # detect_height) held up by the ground while the descent reference is well below it
+        down = z < self.home[2] + self.detect_height or z_ref < z - PRESSED_BELOW
+        if down and abs(vz) < self.detect_speed:
             if self._still_since is None:
                 self._still_since = t
             return t - self._still_since >= self.detect_time - TICK
