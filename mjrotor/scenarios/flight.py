@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..control.battery import BatteryInLoop, BatteryState
-from ..estimation import ESTIMATORS, EstimatedPolicy, make_estimator
+from ..estimation import ESTIMATORS, fly_on_estimate
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
@@ -24,7 +24,8 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..sensors import SensorSuite
-from ..sensors.camera import OnboardCamera, check_frame_memory
+from ..sensors.camera import OnboardCamera, check_frame_memory, frame_bytes, frame_rate
+from ..sensors.suite import stream_bytes
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
@@ -153,6 +154,27 @@ def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: 
     return FlightPlan(n_steps, every, kept, memory)
 
 
+ESTIMATE_ROW_BYTES = 14 * 8  # time, position, velocity, quaternion, body rates per control tick
+
+
+def check_onboard_memory(airframes: Sequence[Airframe], fp: FlightPlan, duration: float, estimator: str,
+                         control_rate: float) -> None:
+    """InputError, with the numbers, when the flight's kept samples and its vehicles' sensor
+    records, estimates and camera frames would not fit in the memory a run may use."""
+    onboard = 0
+    for a in airframes:
+        onboard += stream_bytes(a, duration) + int(duration * frame_rate(a) + 1) * frame_bytes(a)
+        if estimator != "truth":
+            onboard += int(duration * control_rate + 1) * ESTIMATE_ROW_BYTES
+    limit = _memory_limit()
+    if onboard and fp.memory_bytes + onboard > limit:
+        raise InputError(
+            f"a flight of {duration:g} s keeps {_gib(fp.memory_bytes)} of samples and {_gib(onboard)} of sensor "
+            f"records, estimates and camera frames, more than the {_gib(limit)} a run may use "
+            "(MJROTOR_MAX_RUN_MEMORY); shorten the duration or lower the sensors' and the camera's rates"
+        )
+
+
 def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: Sequence[Airframe]) -> None:
     """InputError when ``estimator`` cannot fly this scenario with these airframes."""
     if estimator not in ESTIMATORS:
@@ -228,19 +250,22 @@ def fly(
         raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground ({why})")
     check_estimator(estimator, sc, setup, [airframe])
     check_frame_memory(airframe, dur)
-    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
-    if on_start is not None:
-        on_start()
-    air = wind if wind is not None else setup.wind
+    check_onboard_memory([airframe], fp, dur, estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
     commands = setup.commands
-    observers: list = [] if camera is None else [camera]
+    observers: list = []
     suite = onboard = None
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
         observers.append(suite)
         if estimator != "truth" and not isinstance(commands, HeldCommands):
-            onboard = EstimatedPolicy(commands, suite, make_estimator(estimator, airframe, setup.initial))
+            onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
             commands = onboard
+    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
+    if camera is not None:
+        observers.insert(0, camera)
+    if on_start is not None:  # everything checked and built: the flight starts now
+        on_start()
+    air = wind if wind is not None else setup.wind
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)

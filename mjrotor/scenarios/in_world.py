@@ -42,7 +42,7 @@ from ..world.compose import World, compose
 from ..world.engine import WorldEngine
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
-from .flight import FlightResult, Timed, check_estimator, plan
+from .flight import FlightResult, Timed, check_estimator, check_onboard_memory, plan
 from .onboard import WorldOnboard, world_onboard
 from .registry import Scenario, ScenarioSetup, get_scenario
 
@@ -277,16 +277,22 @@ def fly_in_world(
     engine = WorldEngine(world)
     if record_every not in (None, 1):  # a world's metrics are computed from the kept samples
         raise InputError(f"a flight in a world keeps every step: record_every must be 1, got {record_every!r}")
-    every = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
-                 analytic=with_crosscheck and keep_analytic).record_every  # refuses a flight beyond the limits
+    fp = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
+              analytic=with_crosscheck and keep_analytic)  # refuses a flight beyond the limits
+    every = fp.record_every
     setups = [sc.build(a, p, dur) for a in airframes]
     check_estimator(estimator, sc, setups[0], airframes)
+    check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
-    if on_start is not None:
+    try:
+        commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
+    except BaseException:
+        onboard.close()
+        raise
+    if on_start is not None:  # everything checked and built: the flight starts now
         on_start()
     air = wind if wind is not None else setups[0].wind
     initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
-    commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
     if isinstance(commands, GroupedPolicy):
         commands = _DisarmCrashed(commands, engine)
     check, observers = None, []
@@ -365,27 +371,36 @@ def fly_setup_in_world(
     meta: dict | None = None,
     battery: bool = False,
     crosscheck: bool = False,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> SetupFlight:
     """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
     in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
     :func:`fly_in_world` flies it: a crash disarms it and ends the flight. ``battery``: the pack in
     the loop (the sweep's single-run path flies without, as its free flights do); ``crosscheck``:
-    the analytic model flies beside it over the airborne intervals, as in :func:`fly_in_world`.
-    The setup's ``contact_events`` are the vehicle's events (a landing's metrics read them)."""
+    the analytic model flies beside it over the airborne intervals, as in :func:`fly_in_world`;
+    ``estimator`` and ``seed`` as for :func:`fly_in_world`. The setup's ``contact_events`` are the
+    vehicle's events (a landing's metrics read them)."""
     where = default_spawn(scene) if spawn is None else as_spawn(spawn)
     world = compose(scene, [airframe], [where])
     engine = WorldEngine(world)
     pose = world.vehicles[0].pose
     initial = _stack([to_world(setup.initial, pose)])
-    commands = _commands([setup], [pose], [airframe], engine, duration, battery)
+    onboard = world_onboard(engine, [airframe], [world.vehicles[0].prefix], duration, seed)
+    commands = _commands([setup], [pose], [airframe], engine, duration, battery, onboard, estimator)
     if isinstance(commands, GroupedPolicy):
         commands = _DisarmCrashed(commands, engine)
     check = StreamingCrossCheck(engine, initial, record_every=1) if crosscheck else None
     timed = [Timed(check)] if check is not None else []
-    traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
-                      wind=wind if wind is not None else setup.wind, observers=[*timed, _EndWhenAllCrashed(engine)])
+    try:
+        traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
+                          wind=wind if wind is not None else setup.wind,
+                          observers=[*timed, _EndWhenAllCrashed(engine), *onboard.observers])
+    finally:
+        onboard.close()
     flown = traj.vehicle(0)
     flown.meta.pop("vehicle", None)
+    flown.streams.update(onboard.streams(0))  # world frame: estimation errors are taken against this one
     events, points = engine.collisions()
     setup.info["contact_events"] = list(events)
     return SetupFlight(flown, trajectory_to_local(flown, pose), pose, events, engine.first_contact_time,

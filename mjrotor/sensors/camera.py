@@ -18,6 +18,7 @@ an InputError naming the camera, the size and the back-end.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 
 import mujoco
@@ -45,6 +46,11 @@ def frame_bytes(airframe: Airframe) -> int:
     return cam.width * cam.height * (3 + (4 if cam.depth else 0))
 
 
+def frame_rate(airframe: Airframe) -> float:
+    """Frames per second of the airframe's camera (0: none)."""
+    return 0.0 if airframe.camera is None else float(airframe.camera.rate)
+
+
 def check_frame_memory(airframe: Airframe, duration: float, what: str = "") -> None:
     """InputError, with the numbers, when the frames of a ``duration`` s flight would not fit in memory."""
     cam = airframe.camera
@@ -66,10 +72,12 @@ def make_renderer(model: mujoco.MjModel, width: int, height: int, source: str) -
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo's FatalError, a ValueError, or the GL binding's own
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
+        headless = os.environ.get("MUJOCO_GL", "").lower() in ("egl", "osmesa")
+        hint = "choose a smaller camera.width/height" if headless else (
+            "on a machine without a display set MUJOCO_GL=egl (or osmesa); else choose a smaller camera.width/height")
         raise InputError(
             f"{source}: camera: the renderer (MUJOCO_GL={gl_backend()}) cannot allocate a {width} x {height} "
-            f"offscreen frame ({first}); choose a smaller camera.width/height, or on a machine without a display "
-            "set MUJOCO_GL=egl (or osmesa)"
+            f"offscreen frame ({first}); {hint}"
         ) from None
 
 
@@ -135,8 +143,6 @@ class OnboardCamera:
         mujoco.mj_camlight(self.model, self.data)
 
     def on_chunk(self, chunk: Chunk) -> None:
-        import time
-
         t_index = chunk.layout.time
         for j in range(chunk.states.shape[1]):
             if (chunk.start + j + 1) % self.period:

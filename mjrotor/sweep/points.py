@@ -40,6 +40,7 @@ class RunPoint:
     wind: str | None = None  # as mjrotor run --wind takes it (seeded by ``seed``); None: still air
     scene: str | None = None  # a shipped scene or an MJCF file's absolute path; None: free air
     spawn: str | None = None  # as mjrotor run --spawn takes it; None: the scene's site "spawn" or the origin
+    estimator: str | None = None  # as mjrotor run --estimator takes it (sensors seeded by ``seed``); None: truth
 
 
 def run_id_for(resolved: dict) -> str:

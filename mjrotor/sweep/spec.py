@@ -120,6 +120,7 @@ class ScenarioChoice:
     wind: str | None = None  # as mjrotor run --wind takes it (None: still air)
     scene: str | None = None  # a shipped scene's name or an MJCF file's absolute path (None: free air)
     spawn: str | None = None  # as mjrotor run --spawn takes it (None: the scene's default)
+    estimator: str | None = None  # as mjrotor run --estimator takes it (None: the truth, no sensors added)
 
 
 @dataclass(frozen=True)
@@ -404,6 +405,11 @@ def _scenarios(where: str, item: Any, base_dir: Path) -> list[ScenarioChoice]:
                 parse_wind_argument(text)
             except InputError as exc:
                 raise FieldProblem(str(exc).replace("--wind ", "", 1), at) from None
+    estimators = list(spec.estimator) if isinstance(spec.estimator, list) else [spec.estimator]
+    estimators = [None if e == "truth" and not isinstance(spec.estimator, list) else e for e in estimators]
+    if any(e not in (None, "truth") for e in estimators) and not sc.closed_loop:
+        at = f"{where}.estimator"
+        raise FieldProblem(f"scenario {spec.name!r} is open loop: an estimator needs a closed-loop scenario", at)
     raw_scenes = spec.scene if isinstance(spec.scene, list) else [spec.scene]
     scenes: list[tuple[str | None, str | None]] = []
     for i, value in enumerate(raw_scenes):
@@ -432,7 +438,9 @@ def _scenarios(where: str, item: Any, base_dir: Path) -> list[ScenarioChoice]:
                 raise FieldProblem(str(exc), f"{where}.params.{bad}" if bad else f"{where}.params") from None
             for air in winds:
                 for scene_, spawn_ in scenes:
-                    out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, air, scene_, spawn_))
+                    for est in estimators:
+                        out.append(ScenarioChoice(spec.name, dur, params, sc.closed_loop, where, air, scene_, spawn_,
+                                                  est))
     return out
 
 
@@ -582,6 +590,8 @@ class Expander:
         if sc.scene is not None:
             inputs["scene"] = sc.scene
             inputs["spawn"] = sc.spawn
+        if sc.estimator is not None:
+            inputs["estimator"] = sc.estimator
         for k, v in sc.params.items():
             inputs[f"param.{k}"] = v
         inputs.update({"seed": seed, "integrator": af.simulation.integrator, "timestep_s": af.simulation.timestep})
@@ -609,8 +619,11 @@ class Expander:
             resolved["wind"] = sc.wind
         if sc.scene is not None:  # only then, as for the wind
             resolved["scene"] = {"scene": sc.scene, "spawn": sc.spawn}
+        if sc.estimator is not None:  # likewise
+            resolved["estimator"] = sc.estimator
         backend, key = backend_for(af, sc.name, sc.closed_loop, sc.duration, params)
-        if sc.scene is not None:  # a flight in a scene flies alone in its world
+        # a flight in a scene flies alone in its world; one on an estimate has its own sensors and estimator
+        if sc.scene is not None or sc.estimator not in (None, "truth"):
             backend, key = "single", None
         if sc.wind is not None and key is not None:
             key = (*key, sc.wind, seed if "dryden" in sc.wind else None)  # a batch shares its wind
@@ -631,6 +644,7 @@ class Expander:
             wind=sc.wind,
             scene=sc.scene,
             spawn=sc.spawn,
+            estimator=sc.estimator,
         )
 
 

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ..estimation import fly_on_estimate
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
@@ -27,6 +29,8 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
+from ..sensors import SensorSuite
+from ..sensors.presets import with_sensors
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
@@ -151,6 +155,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         errors: list[str] = []
         cache[key] = (af, {"columns": analysis_columns(af, errors), "errors": errors})
     prep.airframe, analysis = cache[key]
+    if point.estimator not in (None, "truth"):
+        prep.airframe = with_sensors(prep.airframe, None)  # its own sensors, else the mocap set
     prep.row.update(analysis["columns"])
     prep.errors.extend(analysis["errors"])
     try:
@@ -174,9 +180,18 @@ def _fly_single(p: _Prepared) -> Flown:
     try:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
         setup = p.setup
-        assert setup is not None
-        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
-                       wind=setup.wind)
+        assert setup is not None and p.airframe is not None
+        commands, observers, onboard = setup.commands, [], None
+        if p.point.estimator not in (None, "truth"):  # as mjrotor run --estimator: the controller on the estimate
+            suite = SensorSuite(p.airframe, sim.model, sim.dt, seed=p.point.seed)
+            onboard = fly_on_estimate(commands, suite, str(p.point.estimator), p.airframe, setup.initial)  # type: ignore[arg-type]
+            commands = onboard
+            observers.append(suite)
+        traj = sim.run(commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
+                       wind=setup.wind, observers=observers)
+        if onboard is not None:
+            traj.streams.update(onboard.suite.streams())
+            traj.streams.update(onboard.streams())
         return Flown(traj, None, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0)
@@ -190,7 +205,8 @@ def _fly_in_scene(p: _Prepared, t0: float) -> Flown:
     try:
         assert p.airframe is not None and p.setup is not None
         flight = fly_setup_in_world(p.airframe, p.setup, p.point.scene, p.point.spawn, p.point.duration,
-                                    wind=p.setup.wind, meta=_meta(p), crosscheck=p.point.crosscheck)
+                                    wind=p.setup.wind, meta=_meta(p), crosscheck=p.point.crosscheck,
+                                    estimator=p.point.estimator or "truth", seed=p.point.seed)
         return Flown(flight.local, None, time.perf_counter() - t0, "scene", world=flight)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0, "scene")
@@ -230,6 +246,9 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
             assert sc is not None and p.setup is not None and p.airframe is not None
             if sc.metrics:
                 row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
+            flown_world = flown.world.trajectory if flown is not None and flown.world is not None else traj
+            if "estimate.time" in flown_world.streams:  # the estimate against the truth in its own (world) frame
+                row.update(flatten(estimation_errors(flown_world), "metric."))
         except Exception as exc:  # noqa: BLE001
             p.errors.append(f"metrics: {_message(exc)}")
         world = flown.world if flown is not None else None
