@@ -361,3 +361,138 @@ def test_mujoco_minimum_is_what_the_compiler_uses():
     mujoco.MjModel.from_xml_string(xml.format(repr(MJ_MINVAL)))
     with pytest.raises(ValueError, match="mjMINVAL"):
         mujoco.MjModel.from_xml_string(xml.format(repr(MJ_MINVAL / 2)))
+
+
+# ---------------------------------------------------------------------------------------------
+# what the long fuzz campaign (scripts/fuzz.py) found: one-line messages, short excerpts
+
+
+def test_control_character_in_yaml_is_one_line_with_its_line(tmp_path):
+    assert message(tmp_path, QUAD.replace("name: t", "name: t\x00")) == (
+        ":1: not valid YAML: character #x0000 is not allowed in YAML (control characters are not allowed)"
+    )
+    assert message(tmp_path, QUAD + "description: a\x9db\n").startswith(
+        ":7: not valid YAML: character #x009d is not allowed in YAML"
+    )
+
+
+@pytest.mark.parametrize("key, where", [("layout: quad_x", "layout"), ("omega_max: 2000", "propulsion.omega_max")])
+def test_a_long_unknown_name_is_quoted_as_an_excerpt(tmp_path, key, where):
+    long = "a" * 5000
+    if where == "layout":
+        text = QUAD.replace(key, f"layout: {long}")
+    else:
+        text = QUAD.replace(key, f"omega_max: 2000, propeller: {long}").replace("b: 1.0e-6, d: 1.0e-8, ", "")
+    msg = message(tmp_path, text)
+    shown = "'" + "a" * 56 + "..."  # the first 60 characters of the name's repr
+    head = {"layout": f":5: layout: unknown layout {shown}; expected one of quad_x, quad_plus, hex_x",
+            "propulsion.omega_max": f":4: propulsion.propeller: unknown propeller {shown}; known propellers: 4040_2, "}
+    assert msg.startswith(head[where]) and len(msg) < 400, msg
+
+
+def test_huge_full_inertia_refused_before_it_overflows(tmp_path):
+    import warnings
+
+    text = QUAD.replace("[1.0e-3, 1.0e-3, 2.0e-3]", "[[1.0e+308, 1.0e+308, 0], [1.0e+308, 1.0e+308, 0], [0, 0, 1]]")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no 'overflow encountered in add'
+        msg = message(tmp_path, text)
+    assert msg == ":3: inertia: expected moments of inertia of at most 1e+06 kg m^2, got an entry of 1e+308", msg
+
+
+def test_duration_of_a_million_seconds_refused_before_flying(capsys):
+    from mjrotor.cli import run
+
+    assert run.main(["h6", "--duration", "1e6", "--no-record"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("error: a flight of 1e+06 s at a timestep of 0.001 s is 1e+09 physics steps, more than the 1e+08 "
+                   "one run may take; shorten the duration or lengthen the timestep")
+
+
+def test_name_of_300_characters_refused_before_flying(capsys, tmp_path):
+    from mjrotor.cli import run
+
+    assert run.main(["x4", "--duration", "0.05", "--name", "n" * 300, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: --name '{'n' * 56}...: 300 bytes, at most 200 (a file name: the file system allows 255 "
+                   "bytes, with room for the .rrd suffix and the temporary file's)"], err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------------------------
+# sweep output folders and sizes
+
+
+TINY_SWEEP = "name: t\nairframes: [x4]\nscenarios: [{name: hover, duration: 0.05}]\n"
+
+
+def sweep_error(capsys, *argv: str) -> str:
+    from mjrotor.cli import sweep
+
+    code = sweep.main([*argv, "-q", "--no-plot"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, (code, err)
+    return err[0]
+
+
+def test_sweep_out_naming_a_file(tmp_path, capsys):
+    spec = tmp_path / "s.yaml"
+    spec.write_text(TINY_SWEEP)
+    (tmp_path / "afile").write_text("x")
+    assert sweep_error(capsys, str(spec), "--out", str(tmp_path / "afile")) == (
+        f"error: --out {tmp_path / 'afile'}: exists and is not a directory"
+    )
+
+
+def test_sweep_out_under_proc(tmp_path, capsys):
+    spec = tmp_path / "s.yaml"
+    spec.write_text(TINY_SWEEP)
+    assert sweep_error(capsys, str(spec), "--out", "/proc/mjrotor/out") == (
+        "error: --out /proc/mjrotor/out: cannot write there (No such file or directory)"
+    )
+
+
+def _read_only(folder, monkeypatch):
+    """A folder nothing can be written to: chmod 555, or (as root, whom permissions do not stop)
+    the same refusal injected where the probe file is created."""
+    import errno
+    import os
+
+    from mjrotor.util import outdir
+
+    folder.mkdir()
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        return
+
+    def refuse(*args, dir=None, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", str(dir))
+
+    monkeypatch.setattr(outdir.tempfile, "mkstemp", refuse)
+
+
+def test_read_only_out_folder_for_a_sweep_and_a_run(tmp_path, capsys, monkeypatch):
+    from mjrotor.cli import run
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text(TINY_SWEEP)
+    ro = tmp_path / "ro"
+    _read_only(ro, monkeypatch)
+    refused = f"error: --out {ro}: cannot write there (Permission denied)"
+    assert sweep_error(capsys, str(spec), "--out", str(ro)) == refused
+    assert run.main(["x4", "--duration", "0.05", "--out", str(ro)]) == 2
+    assert capsys.readouterr().err.strip() == refused
+    assert list(ro.iterdir()) == []
+
+
+def test_a_million_point_grid_is_refused_at_once(tmp_path, capsys):
+    values = ", ".join(str(0.5 + i * 1e-4) for i in range(1000))
+    spec = tmp_path / "big.yaml"
+    spec.write_text(f"name: big\nairframes: [x4]\nfields:\n  mass: [{values}]\n  arm_length: [{values}]\n"
+                    "scenarios: [{name: hover, duration: 0.05}]\n")
+    t0 = time.perf_counter()
+    msg = sweep_error(capsys, str(spec), "--dry-run")
+    assert time.perf_counter() - t0 < 5.0
+    assert msg == (f"error: {spec}: refused: the sweep has 1,000,000 runs ('main': 1,000 mass x 1,000 arm_length), "
+                   "more than the 100,000 one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit); split it into "
+                   "several sweeps")
