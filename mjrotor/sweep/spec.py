@@ -624,7 +624,7 @@ def _axes(grid: Grid) -> str:
     """``2 airframes x 1000 mass x 3 scenarios`` (the axes with more than one value)."""
     axes = [(len(grid.airframes), "airframes"), (len(grid.propellers or ()), "propellers"),
             (len(grid.batteries or ()), "batteries")]
-    axes += [(len(a.values), a.path) for a in grid.fields]
+    axes += [(len(a.values), str(a.path)) for a in grid.fields]
     axes += [(len(grid.scenarios), "scenarios"), (len(grid.seeds), "seeds")]
     shown = [f"{n:,} {what}" for n, what in axes if n > 1]
     return " x ".join(shown) or "1 run"
