@@ -156,3 +156,18 @@ def test_memory_limit_is_read_from_the_environment(monkeypatch):
     with pytest.raises(InputError, match=r"keeping 14,002 samples \(every 1 step\) takes about 25.3 MiB, more "
                                          r"than the 0.954 MiB a run may use"):
         plan(get_scenario("mission"), 6, 14.0, 1e-3)
+
+
+def test_chunks_that_keep_nothing_add_nothing():
+    """A closed-loop flight steps in chunks of a control period (a step or two): over an hour that
+    is millions of chunks, so one that keeps no sample must not leave even an empty array behind
+    (they took ~200 B a step: 720 MB over 3,600 s; measured with /usr/bin/time, docs/running.md)."""
+    from mjrotor.physics.engine import _Recorder
+
+    size, n_rotors, every, n_steps = 20, 6, 100, 1000
+    rec = _Recorder(every, n_steps, np.zeros((1, size)))
+    for start in range(0, n_steps, 2):
+        states = np.full((1, 2, size), float(start))
+        rec.add(start, states, np.ones((1, 2, n_rotors)), np.zeros((1, 2, 3, 3)), np.zeros((2, 6)))
+    assert len(rec.cmd) == len(rec.wind) == len(rec.dist) == n_steps // every  # one per kept sample
+    assert len(rec.rows) == 1 + n_steps // every and rec.steps == [0, *range(every, n_steps + 1, every)]

@@ -146,12 +146,15 @@ class StreamingCrossCheck:
         _compare(self.errors, ys, s[..., L.position], s[..., L.quaternion], s[..., L.velocity], s[..., L.omega_body])
         if self.every is not None:
             starts = self.steps + np.arange(k)
-            self._cmds.append(cmd[:, starts % self.every == 0])
+            starting = starts % self.every == 0
+            if starting.any():  # a chunk of a step or two mostly keeps nothing: append nothing
+                self._cmds.append(cmd[:, starting])
             ends = starts + 1
             kept = ends % self.every == 0
-            self._rows.append(ys[:, kept])
-            self._steps.extend(int(x) for x in ends[kept])
-            self._last = (ys[:, -1:], int(ends[-1]), cmd[:, -1:])
+            if kept.any():
+                self._rows.append(ys[:, kept])
+                self._steps.extend(int(x) for x in ends[kept])
+            self._last = (ys[:, -1:].copy(), int(ends[-1]), cmd[:, -1:].copy())
         self.y = ys[:, -1]
         self.t += k * self.dt
         self.steps += k

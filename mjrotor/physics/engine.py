@@ -597,19 +597,21 @@ class _Recorder:
         k = states.shape[1]
         steps = start + np.arange(k)  # the steps of this chunk start at these samples
         starting = np.flatnonzero(steps % self.every == 0)
-        self.cmd.append(ctrl[:, starting])
-        if wind is not None:
-            self.wind.append(wind[:, starting, 0])
+        if starting.size:  # most chunks of a thinned closed-loop flight (a step or two each) keep nothing
+            self.cmd.append(ctrl[:, starting])
+            if wind is not None:
+                self.wind.append(wind[:, starting, 0])
+            if dist is not None:
+                self.dist.append(dist[starting])
         if dist is not None:
-            self.dist.append(dist[starting])
-            self._last_dist = dist[-1:]
+            self._last_dist = dist[-1:].copy()
         ends = steps + 1  # the states of this chunk are those after these steps
         kept = np.flatnonzero((ends % self.every == 0) | (ends == self.n_steps))
         if kept.size:
             self.rows.append(states[:, kept])
             self.steps.extend(int(x) for x in ends[kept])
-        self._last_cmd = ctrl[:, -1:]
-        self._last_wind = None if wind is None else wind[:, -1:, 2]
+        self._last_cmd = ctrl[:, -1:].copy()  # not a view: it would keep the whole chunk alive
+        self._last_wind = None if wind is None else wind[:, -1:, 2].copy()
 
     def trajectory(self, engine: MujocoEngine, meta: dict):
         from .trajectory import Trajectory
