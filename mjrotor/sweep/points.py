@@ -8,7 +8,9 @@ parameters, duration and seed. Workers rebuild the airframe from the spec themse
 spaces, integers written as floats so ``mass: 1`` and ``mass: 1.0`` agree) of everything that
 determines the run: the resolved airframe spec, the per-rotor b, d, omega_max it resolves to (so
 a changed propeller database gives new ids), integrator and timestep, scenario, parameters,
-duration, seed, perturbation and whether the cross-check runs.
+duration, seed, perturbation and whether the cross-check runs. A batchable point flown with
+``--no-batch`` gets an id derived from this one and the engine
+(:func:`mjrotor.sweep.driver.with_engine`): its numbers can differ in the last digits.
 """
 
 from __future__ import annotations
