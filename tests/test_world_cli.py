@@ -18,7 +18,7 @@ def run_json(capsys, *argv: str) -> dict:
 
 def test_json_lists_the_collision_with_the_wall(capsys):
     """step_xyz spawned 0.5 m from the room's east wall steps 1 m toward it: the JSON names the
-    vehicle and the wall, and the cross-check stops at the first contact."""
+    vehicle and the wall, and the cross-check leaves out the intervals in contact."""
     data = run_json(capsys, "h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz",
                     "--duration", "1.2", "--no-record")
     events = data["events"]
@@ -28,7 +28,13 @@ def test_json_lists_the_collision_with_the_wall(capsys):
     assert 0.3 < first["time_s"] < 1.2 and first["speed_m_s"] > 0.1
     world = data["world"]
     assert world["scene"] == "room" and world["first_contact_s"] <= first["time_s"]
-    assert data["crosscheck"]["max_position_error_m"] < 1e-6  # compared until the contact only
+    cc = data["crosscheck"]  # compared over the airborne intervals only
+    spans = cc["contact_intervals"]
+    assert spans and spans[0][0] <= first["time_s"] <= spans[0][1] + 1e-9
+    flown = data["duration_s"]  # to the end, or to the crash that ended it
+    assert spans[-1][1] == pytest.approx(flown) and flown <= 1.2
+    assert cc["seconds"] == pytest.approx(flown - sum(b - a for a, b in spans)) and cc["contact_s"] > 0
+    assert cc["max_position_error_m"] < 1e-6
 
 
 def test_a_formation_is_recorded_with_the_scene_and_every_vehicle(capsys, tmp_path):
@@ -56,11 +62,16 @@ def test_a_recorded_collision_is_an_event_and_a_point(capsys, tmp_path):
                     "--duration", "1.2", "--no-crosscheck", "--out", str(tmp_path), "--name", "w")
     rec = read_recording(tmp_path / "w.rrd")
     _, texts = rec.column("/events", "TextLog:text")
-    hits = [t for row in texts for t in row if t.startswith("collision:")]
-    assert hits and "h6/vehicle hit wall_east" in hits[0]
+    hits = [t for row in texts for t in row if t.startswith("collision at t = ")]
+    assert hits and "h6/vehicle - wall_east" in hits[0]
+    _, levels = rec.column("/events", "TextLog:level")
+    crashes = [lv for row_t, row_l in zip(texts, levels, strict=True) for t, lv in zip(row_t, row_l, strict=True)
+               if t.startswith("crash (rotor strike) at t = ")]
+    assert crashes == ["ERROR"]
     t, points = rec.column("/world/collisions", "Points3D:positions")
     assert t[0] == pytest.approx(data["events"][0]["time_s"], abs=1e-9)
-    assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["position_m"], abs=1e-5)
+    assert np.asarray(points[0]).ravel() == pytest.approx(data["events"][0]["contact_point_m"], abs=1e-5)
+    assert data["events"][0]["contact_point_m"][0] == pytest.approx(4.0, abs=3e-3)  # the wall's face
 
 
 @pytest.mark.parametrize(

@@ -61,6 +61,9 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
+    sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
+    camera: bool = False  # fit the default onboard camera (an airframe without a 'camera:' section)
     scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
     spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
     vehicles: int = 1  # --vehicles: a formation of N in one world
@@ -225,6 +228,14 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
+    if options.sensors is not None or options.estimator != "truth":
+        from ..sensors.presets import with_sensors
+
+        airframe = with_sensors(airframe, options.sensors)
+    if options.camera:
+        from ..sensors.presets import with_camera
+
+        airframe = with_camera(airframe)
     params = scenario_params(options)
     out_path = None
     if options.record:
@@ -264,6 +275,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             wind=wind,
             record_every=options.record_every,
             crosscheck_seconds=cc_seconds,
+            estimator=options.estimator,
+            seed=options.seed,
         )
         if in_world:
             from ..scenarios.in_world import fly_in_world, formation
@@ -316,7 +329,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery,
+                 "estimator": options.estimator},
         )
         data["notes"] = [*data["notes"], *notes]
         reasons = {path: null_reason(path, value) for path, value in nonfinite(
@@ -324,8 +338,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         if reasons:  # strict JSON: a non-finite figure is null, and says why here
             data["null_reasons"] = reasons
         if result.world is not None:
-            data["events"] = jsonable([e.as_dict() for e in result.world.events])
+            w = result.world
+            data["events"] = jsonable([{**e.as_dict(), "contact_point_m": [float(x) for x in p]}
+                                       for e, p in zip(w.events, w.collision_points, strict=True)])
             data["world"] = jsonable(result.world.describe())
+        elif result.events or result.scenario.on_ground:  # a flight on the ground: touch-down, lift-off, crash
+            data["events"] = jsonable([e.as_dict() for e in result.events])
         return data
 
     if out_path is not None:

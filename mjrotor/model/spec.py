@@ -5,14 +5,16 @@ the free joint takes torques about the body origin), one site per rotor at its C
 position with ``zaxis`` = rotor axis, one ``general`` actuator per rotor on its site with
 ``gear = "0 0 b 0 0 P_i d"`` (ctrl = w_i^2 gives exactly CAS column i, eq. 16) and the motor's
 dynamics; the drawn parts (:mod:`mjrotor.model.geometry`) and the landing gear
-(:mod:`mjrotor.model.collision`), none with mass. Alone it is today's free flight: contacts are
-off. :func:`world_spec` adds a ground plane at ``ground`` (m) with contacts on (``contacts=False``:
-the plane is drawn only, and passing through it is the engine's error). A scene can take the
+(:mod:`mjrotor.model.collision`), none with mass; the sensors' sites, MuJoCo's sensors and the
+onboard camera of the ``sensors`` and ``camera`` sections (:mod:`mjrotor.model.mounts`).
+Alone it is today's free flight: contacts are off. :func:`world_spec` adds a ground plane at
+``ground`` (m) with contacts on (``contacts=False``: the plane is drawn only, and passing through
+it is the engine's error). A scene can take the
 vehicle in with ``scene.attach(vehicle_spec(af), frame=..., prefix="v1/")`` (one fresh spec per
 attach: an attached body is moved, not copied).
 
 ``MjSpec.to_xml`` writes 6 significant digits (and drops an explicit full inertia), so the MJCF
-export is :func:`mjrotor.model.mjcfwriter.write_mjcf`, which writes these specs' numbers with
+export is :func:`mjrotor.model.xmlwriter.write_mjcf`, which writes these specs' numbers with
 ``repr``: the file compiles to the same model, bit for bit (tests/test_world_spec.py).
 """
 
@@ -27,6 +29,7 @@ from ..util.errors import AirframeError
 from .airframe import Airframe
 from .collision import gear_parts, is_colliding
 from .geometry import Part, vehicle_parts
+from .mounts import add_onboard
 
 MJ_INTEGRATORS = {
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -152,6 +155,7 @@ def vehicle_spec(
         _zaxis(site, rotor.axis)
         site.size = [SITE_SIZE, SITE_SIZE, SITE_SIZE]
         site.group = 2
+    add_onboard(spec, body, airframe)
     if engine is not None and engine[0] > 0:
         spec.add_numeric(name="mjrotor", size=int(engine[0]))
     if engine is not None and engine[1] > 0:

@@ -10,7 +10,12 @@ everything that reads one flight (the summary, ``--json``, the recording) reads 
 are in ``world.trajectories``.
 
     result = fly_in_world("room", [af], [Spawn(site="spawn")], "hover_hold")
-    result.events  # collisions: which vehicle body hit which body, when, how fast
+    result.world.events  # collisions: which vehicle body hit which body, when, how fast; crashes
+
+A crash (:mod:`mjrotor.world.contacts`: a rotor strike, an impact above the crash speed, a
+tip-over) is an outcome, not an error: in closed loop the crashed vehicle's controller is disarmed
+(its rotors are commanded to stop from the next control tick), and the flight ends when every
+vehicle of the world has crashed (``result.world.ended_at``); the run returns normally.
 """
 
 from __future__ import annotations
@@ -24,8 +29,10 @@ import numpy as np
 
 from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.commands import GroupedPolicy, HeldCommands, Policy
+from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import StreamingCrossCheck
 from ..physics.state import VehicleState
 from ..physics.trajectory import Trajectory
@@ -33,11 +40,11 @@ from ..physics.wind import Wind
 from ..util.errors import InputError
 from ..world.compose import World, compose
 from ..world.engine import WorldEngine
-from ..world.events import Event
 from ..world.geometry import SceneGeometry, scene_geometry
-from ..world.scene import Pose, Spawn, as_spawn, grid_offsets
-from .flight import FlightResult, plan
-from .registry import Scenario, get_scenario
+from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
+from .flight import FlightResult, Timed, check_estimator, plan
+from .onboard import WorldOnboard, world_onboard
+from .registry import Scenario, ScenarioSetup, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
 
@@ -146,8 +153,14 @@ class WorldInfo:
     metrics: list[dict]  # the scenario's metrics per vehicle (in its own frame)
     targets: list[Reference | None]  # each vehicle's reference in the world frame (closed loop)
     geometry: SceneGeometry
-    events: list[Event] = field(default_factory=list)
+    events: list[ContactEvent] = field(default_factory=list)  # collisions, in time order
+    collision_points: list[np.ndarray] = field(default_factory=list)  # the contact point of each (world frame)
     first_contact_s: float | None = None
+    ended_at: float | None = None  # s: when the last vehicle's crash ended the flight (None: it flew its duration)
+
+    @property
+    def crashes(self) -> list[ContactEvent]:
+        return [e for e in self.events if e.kind == "crash"]
 
     def describe(self) -> dict:
         return {
@@ -160,24 +173,43 @@ class WorldInfo:
                                          strict=True)
             ],
             "first_contact_s": self.first_contact_s,
+            "crashed": [self.names[e.vehicle] for e in self.crashes],
+            "ended_at_s": self.ended_at,
         }
 
 
-class _UntilContact:
-    """The cross-check over the flight until a vehicle first touches anything (the analytic model
-    knows no contact): the steps after the first contact are not compared."""
+class _EndWhenAllCrashed:
+    """Ends the run at the crash of the last vehicle still flying (an engine observer)."""
 
-    def __init__(self, check: StreamingCrossCheck, engine: WorldEngine) -> None:
-        self.check, self.engine, self.seconds = check, engine, 0.0
+    def __init__(self, engine: WorldEngine) -> None:
+        self.engine = engine
 
     def on_chunk(self, chunk) -> None:
-        step = self.engine.watch.first_contact_step
-        if step is not None:
-            limit = max(step - 1, 0)  # the states up to the one before the touch
-            self.check.limit = limit if self.check.limit is None else min(self.check.limit, limit)
-        t0 = time.perf_counter()
-        self.check.on_chunk(chunk)
-        self.seconds += time.perf_counter() - t0
+        pass
+
+    @property
+    def stop(self) -> bool:
+        return len(self.engine.watch.crashed) == self.engine.B
+
+    @property
+    def stop_time(self) -> float | None:
+        return max(self.engine.watch.crashed.values()) if self.stop else None
+
+
+class _DisarmCrashed:
+    """A world's policy with each crashed vehicle's commands set to zero (rotors stopped)."""
+
+    def __init__(self, policy: Policy, engine: WorldEngine) -> None:
+        self.policy, self.engine = policy, engine
+        self.period = policy.period
+
+    def __call__(self, t: float, state: VehicleState) -> np.ndarray:
+        out = np.asarray(self.policy(t, state), dtype=float)
+        crashed = list(self.engine.watch.crashed)
+        if crashed:
+            out = out.copy()
+            out[crashed] = 0.0
+        return out
 
 
 def formation(n: int, spawn: Spawn | Pose, airframe: Airframe,
@@ -221,6 +253,8 @@ def fly_in_world(
     battery: bool = True,
     progress=None,
     on_start=None,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> FlightResult:
     """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
     an MJCF path, or None for an empty world with contacts on); see the module docstring."""
@@ -243,35 +277,49 @@ def fly_in_world(
     every = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
                  analytic=with_crosscheck and keep_analytic).record_every  # refuses a flight beyond the limits
     setups = [sc.build(a, p, dur) for a in airframes]
+    check_estimator(estimator, sc, setups[0], airframes)
+    onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
     if on_start is not None:
         on_start()
     air = wind if wind is not None else setups[0].wind
     initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
-    commands = _commands(setups, poses, airframes, engine, dur, battery)
+    commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
+    if isinstance(commands, GroupedPolicy):
+        commands = _DisarmCrashed(commands, engine)
     check, observers = None, []
     if with_crosscheck and len({id(a) for a in airframes}) == 1:
         check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
                                     max_seconds=crosscheck_seconds)
-        observers.append(_UntilContact(check, engine))
+        observers.append(Timed(check))  # over the airborne intervals (StreamingCrossCheck)
     t0 = time.perf_counter()
-    traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
-                      meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers)
+    try:
+        traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
+                          meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+                          observers=[*observers, *onboard.observers, _EndWhenAllCrashed(engine)])
+    finally:
+        onboard.close()
     sim_time = time.perf_counter() - t0
     cc_time = observers[0].seconds if observers else 0.0
     trajs = [traj.vehicle(i) for i in range(engine.B)]
     for t in trajs:
         t.meta.pop("vehicle", None)
+    for i, s in enumerate(setups):  # each vehicle's contacts, for the metrics of a landing
+        s.info["contact_events"] = [e for e in engine.events if e.vehicle == i]
     metrics = [
         sc.metrics(a, trajectory_to_local(t, pose), s, p) if sc.metrics else {}
         for a, t, pose, s in zip(airframes, trajs, poses, setups, strict=True)
     ]
+    for i, t in enumerate(trajs):
+        t.streams.update(onboard.streams(i))
+        if "estimate.time" in t.streams:
+            metrics[i].update(estimation_errors(t))
     targets: list[Reference | None] = []
     for s, pose in zip(setups, poses, strict=True):
         ref = s.info.get("reference")
         targets.append(FramedReference(ref, pose) if isinstance(ref, Reference) else None)
     info = WorldInfo(
         world, [v.name for v in world.vehicles], list(airframes), poses, trajs, metrics, targets,
-        scene_geometry(world), engine.events, engine.first_contact_time,
+        scene_geometry(world), *engine.collisions(), engine.first_contact_time, engine.stopped_at,
     )
     first = setups[0]
     shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)
@@ -281,16 +329,64 @@ def fly_in_world(
         analytic = check.analytic_trajectory().vehicle(0)
     return FlightResult(
         airframes[0], sc, p, shown, trajs[0], cc, metrics[0], time.perf_counter() - start, sim_time - cc_time,
-        analytic, cc_time, air, _first_pack(commands), world=info,
+        analytic, cc_time, air, _first_pack(commands), world=info, estimator=estimator,
     )
+
+
+@dataclass
+class SetupFlight:
+    """One prepared scenario flown in a scene (:func:`fly_setup_in_world`)."""
+
+    trajectory: Trajectory  # world frame
+    local: Trajectory  # the same flight in the scenario's frame (for its metrics and the cross-check)
+    pose: Pose
+    events: list[ContactEvent]  # collisions and crashes, in time order
+    first_contact_s: float | None  # when the vehicle first touched anything (None: never)
+    ended_at: float | None  # when its crash ended the flight (None: it flew its duration)
+    scene: str  # the scene's name
+
+
+def fly_setup_in_world(
+    airframe: Airframe,
+    setup: ScenarioSetup,
+    scene: str | None,
+    spawn: Spawn | Pose | str | None,
+    duration: float,
+    *,
+    wind: Wind | None = None,
+    meta: dict | None = None,
+    battery: bool = False,
+) -> SetupFlight:
+    """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
+    in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
+    :func:`fly_in_world` flies it: a crash disarms it and ends the flight. ``battery``: the pack in
+    the loop (the sweep's single-run path flies without, as its free flights do)."""
+    where = default_spawn(scene) if spawn is None else as_spawn(spawn)
+    world = compose(scene, [airframe], [where])
+    engine = WorldEngine(world)
+    pose = world.vehicles[0].pose
+    initial = _stack([to_world(setup.initial, pose)])
+    commands = _commands([setup], [pose], [airframe], engine, duration, battery)
+    if isinstance(commands, GroupedPolicy):
+        commands = _DisarmCrashed(commands, engine)
+    traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
+                      wind=wind if wind is not None else setup.wind, observers=[_EndWhenAllCrashed(engine)])
+    flown = traj.vehicle(0)
+    flown.meta.pop("vehicle", None)
+    return SetupFlight(flown, trajectory_to_local(flown, pose), pose, engine.collisions()[0],
+                       engine.first_contact_time, engine.stopped_at, world.scene_name)
 
 
 def _first_pack(commands):
     """The first vehicle's battery state when its battery was in the loop."""
+    if isinstance(commands, _DisarmCrashed):
+        commands = commands.policy
     if isinstance(commands, GroupedPolicy):
-        inner = getattr(commands.policies[0], "policy", None)
-        if isinstance(inner, BatteryInLoop):
-            return inner.state
+        first: object = commands.policies[0]
+        first = getattr(first, "controller", first)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
+        pack = getattr(first, "policy", None)
+        if isinstance(pack, BatteryInLoop):
+            return pack.state
     return None
 
 
@@ -310,9 +406,10 @@ def _stack(states: list[VehicleState]) -> VehicleState:
     )
 
 
-def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool):
-    """One command source for the world: each vehicle's policy in its own frame, or the open-loop
-    commands of each vehicle side by side."""
+def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool,
+              onboard: WorldOnboard | None = None, estimator: str = "truth"):
+    """One command source for the world: each vehicle's policy in its own frame (on its
+    estimator's estimate, where it has one), or the open-loop commands of each vehicle side by side."""
     kinds = {isinstance(s.commands, HeldCommands) for s in setups}
     if kinds == {True}:
         from ..physics.checks import steps_for
@@ -324,5 +421,8 @@ def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, ba
         policy = s.commands
         if battery and a.battery is not None and a.power:
             policy = BatteryInLoop(policy, a)
-        policies.append(FramedPolicy(policy, pose))
+        framed: Policy = FramedPolicy(policy, pose)
+        if onboard is not None:
+            framed = onboard.estimated(len(policies), framed, a, to_world(s.initial, pose), estimator)
+        policies.append(framed)
     return GroupedPolicy(policies, [[i] for i in range(len(policies))], len(policies), engine.n_rotors)

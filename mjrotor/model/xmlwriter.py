@@ -1,8 +1,8 @@
 """An exact MJCF writer for the specs mjrotor builds (``MjSpec.to_xml`` writes 6 significant digits).
 
 :func:`write_mjcf` walks an :class:`mujoco.MjSpec` (compiler, option, visual size, lights,
-geoms, bodies with a free joint and an explicit inertial, sites, custom numerics, userdata,
-site actuators, contact sensors) and writes every number with ``repr``, so the file holds the
+geoms, bodies with a free joint and an explicit inertial, sites, cameras, custom numerics,
+userdata, site actuators, site sensors, the magnetic field) and writes every number with ``repr``, so the file holds the
 spec's doubles to the last bit and compiles to the same model (tests/test_world_spec.py compares
 every array of the two compiled models). An element outside that set is an InputError naming it,
 not a file that silently lacks it.
@@ -35,6 +35,17 @@ _GEOM_TYPES = {
 _DYN = {mujoco.mjtDyn.mjDYN_NONE: None, mujoco.mjtDyn.mjDYN_FILTER: "filter", mujoco.mjtDyn.mjDYN_USER: "user",
         mujoco.mjtDyn.mjDYN_FILTEREXACT: "filterexact"}
 _GAIN = {mujoco.mjtGain.mjGAIN_FIXED: None, mujoco.mjtGain.mjGAIN_USER: "user"}
+_SENSORS = {  # MuJoCo sensor type -> (element, on a frame: objtype/objname, else site=)
+    mujoco.mjtSensor.mjSENS_ACCELEROMETER: ("accelerometer", False),
+    mujoco.mjtSensor.mjSENS_GYRO: ("gyro", False),
+    mujoco.mjtSensor.mjSENS_MAGNETOMETER: ("magnetometer", False),
+    mujoco.mjtSensor.mjSENS_RANGEFINDER: ("rangefinder", False),
+    mujoco.mjtSensor.mjSENS_FRAMEPOS: ("framepos", True),
+    mujoco.mjtSensor.mjSENS_FRAMEQUAT: ("framequat", True),
+    mujoco.mjtSensor.mjSENS_FRAMELINVEL: ("framelinvel", True),
+}
+_DEFAULT_MAGNETIC = (0.0, -0.5, 0.0)  # MuJoCo's
+_DEFAULT_FOVY = 45.0
 _DEFAULT_FRICTION = (1.0, 0.005, 0.0001)
 _DEFAULT_SOLREF = (0.02, 1.0)
 
@@ -55,7 +66,7 @@ def _attrs(pairs: list[tuple[str, str]]) -> str:
     return "".join(f" {k}={quoteattr(val)}" if k in _TEXT else f' {k}="{val}"' for k, val in pairs)
 
 
-_TEXT = frozenset(("name", "site", "target"))
+_TEXT = frozenset(("name", "site", "target", "objname"))
 
 
 def _orientation(el, pairs: list[tuple[str, str]]) -> None:
@@ -107,6 +118,28 @@ def _site(s, pad: str) -> str:
     return f"{pad}<site{_attrs(pairs)}/>"
 
 
+def _camera(c, pad: str) -> str:
+    if c.mode != mujoco.mjtCamLight.mjCAMLIGHT_FIXED or c.targetbody:
+        raise InputError(f"the MJCF writer writes fixed cameras only, not {c.name!r}")
+    pairs = [("name", c.name), ("pos", v(c.pos))]
+    _orientation(c, pairs)
+    if c.fovy != _DEFAULT_FOVY:
+        pairs.append(("fovy", f(c.fovy)))
+    return f"{pad}<camera{_attrs(pairs)}/>"
+
+
+def _sensor(s) -> str:
+    if s.type not in _SENSORS or s.objtype != mujoco.mjtObj.mjOBJ_SITE:
+        raise InputError(f"the MJCF writer writes site sensors ({', '.join(e for e, _ in _SENSORS.values())}) "
+                         f"only, not {s.name!r}")
+    element, frame = _SENSORS[s.type]
+    if s.type == mujoco.mjtSensor.mjSENS_RANGEFINDER and s.intprm.tolist() != [1, 0, 0]:
+        raise InputError(f"the MJCF writer writes rangefinders of the distance only, not {s.name!r}")
+    pairs = [("name", s.name)]
+    pairs += [("objtype", "site"), ("objname", s.objname)] if frame else [("site", s.objname)]
+    return f"    <{element}{_attrs(pairs)}/>"
+
+
 def _body(b, depth: int, out: list[str]) -> None:
     pad = "  " * depth
     pairs = [("name", b.name), ("pos", v(b.pos))]
@@ -126,6 +159,8 @@ def _body(b, depth: int, out: list[str]) -> None:
         out.append(_geom(g, pad + "  "))
     for s in b.sites:
         out.append(_site(s, pad + "  "))
+    for c in b.cameras:
+        out.append(_camera(c, pad + "  "))
     for child in b.bodies:
         _body(child, depth + 1, out)
     out.append(f"{pad}</body>")
@@ -146,6 +181,11 @@ def _actuator(a) -> str:
     return f"    <general{_attrs(pairs)}/>"
 
 
+def _magnetic(o) -> str:
+    field = tuple(o.magnetic.tolist())
+    return "" if field == _DEFAULT_MAGNETIC else f' magnetic="{v(field)}"'
+
+
 def write_mjcf(spec: mujoco.MjSpec) -> str:
     """MJCF text of ``spec`` with every number exact."""
     out: list[str] = []
@@ -159,7 +199,7 @@ def write_mjcf(spec: mujoco.MjSpec) -> str:
       f'autolimits="{"true" if c.autolimits else "false"}"/>')
     o = spec.option
     w(f'  <option timestep="{f(o.timestep)}" integrator="{_INTEGRATOR_NAMES[o.integrator]}" '
-      f'gravity="{v(o.gravity)}" density="{f(o.density)}" viscosity="{f(o.viscosity)}">')
+      f'gravity="{v(o.gravity)}" density="{f(o.density)}" viscosity="{f(o.viscosity)}"{_magnetic(o)}>')
     if o.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT):
         w('    <flag contact="disable"/>')
     w("  </option>")
@@ -192,7 +232,10 @@ def write_mjcf(spec: mujoco.MjSpec) -> str:
             w(_actuator(a))
         w("  </actuator>")
     if spec.sensors:
-        raise InputError(f"the MJCF writer writes no sensors (the spec has {len(spec.sensors)})")
+        w("  <sensor>")
+        for sensor in spec.sensors:
+            w(_sensor(sensor))
+        w("  </sensor>")
     w("</mujoco>")
     return "\n".join(out) + "\n"
 
