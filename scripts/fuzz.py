@@ -43,6 +43,11 @@ from typing import Any
 
 import yaml
 
+# as the mjrotor command does (mjrotor.cli.headless_gl), before anything imports MuJoCo: without a
+# display, EGL renders the onboard camera of an airframe with a 'camera' section
+if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
 ROOT = Path(__file__).resolve().parents[1]
 FAMILIES = ("valid", "mutation", "raw", "special")
 DEFECTS = ("crash", "nan", "hang", "bad_message")

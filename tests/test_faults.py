@@ -299,3 +299,29 @@ def test_no_batch_gets_its_own_run_ids(tmp_path):
     assert (other.ran, other.skipped) == (n_batched, len(points) - n_batched)  # flown again, not mixed
     assert other.table["run_id"].to_pylist() == [s.run_id for s in single]
     assert first.table["run_id"].to_pylist() == [p.run_id for p in points]
+
+
+# ---------------------------------------------------------------------------------------------
+# a GL back-end without a context is asked once (GLFW aborts the process the second time)
+
+TWO_RENDERERS = """
+import mujoco
+from mjrotor.sensors.camera import make_renderer
+from mjrotor.util.errors import InputError
+model = mujoco.MjModel.from_xml_string("<mujoco/>")
+for _ in range(3):
+    try:
+        make_renderer(model, 160, 120, "cam.yaml")
+        print("rendered")
+    except InputError as exc:
+        print(str(exc)[:60])
+"""
+
+
+def test_a_renderer_without_a_display_is_a_message_every_time_never_an_abort(tmp_path):
+    env = {k: v for k, v in ENV.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    res = subprocess.run([sys.executable, "-c", TWO_RENDERERS], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stderr[-500:]  # SIGABRT (-6) before: 'recursive initialization'
+    lines = res.stdout.strip().splitlines()
+    assert lines == ["cam.yaml: camera: the renderer (MUJOCO_GL=glfw (MuJoCo's def"] * 3, lines

@@ -60,17 +60,31 @@ def check_frame_memory(airframe: Airframe, duration: float, what: str = "") -> N
         )
 
 
+_NO_CONTEXT: list[str] = []  # why this process's GL back-end gave no context (then it is not tried again)
+
+
 def make_renderer(model: mujoco.MjModel, width: int, height: int, source: str) -> mujoco.Renderer:
-    """A ``mujoco.Renderer`` of ``width`` x ``height``; InputError when the back-end cannot allocate it."""
+    """A ``mujoco.Renderer`` of ``width`` x ``height``; InputError when the back-end cannot allocate it.
+
+    A back-end that could not make a GL context once is not asked again in this process: GLFW
+    without a display aborts the whole process (a C++ ``recursive initialization``) the second
+    time it is initialised, which the fuzz campaign (scripts/fuzz.py) found."""
+    if _NO_CONTEXT:
+        raise _renderer_error(source, width, height, _NO_CONTEXT[0])
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # MuJoCo's FatalError, a ValueError, or the GL binding's own
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
-        raise InputError(
-            f"{source}: camera: the renderer (MUJOCO_GL={gl_backend()}) cannot allocate a {width} x {height} "
-            f"offscreen frame ({first}); choose a smaller camera.width/height, or on a machine without a display "
-            "set MUJOCO_GL=egl (or osmesa)"
-        ) from None
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:100]
+        if "context" in first.lower() or "platform" in first.lower() or "glfw" in first.lower():
+            _NO_CONTEXT.append(first)
+        raise _renderer_error(source, width, height, first) from None
+
+
+def _renderer_error(source: str, width: int, height: int, why: str) -> InputError:
+    return InputError(
+        f"{source}: camera: the renderer (MUJOCO_GL={gl_backend()}) cannot allocate a {width} x {height} "
+        f"offscreen frame ({why}); choose a smaller camera.width/height, or without a display set MUJOCO_GL=egl"
+    )
 
 
 def vehicle_rows(vehicle: int = 0) -> RowFn:
