@@ -227,7 +227,10 @@ def mutate(rnd: random.Random, spec: dict) -> Any:
         elif op < 0.4 and isinstance(parent, list):
             parent.append(copy.deepcopy(parent[key]))
         elif op < 0.55 and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
-            parent[key] = parent[key] * rnd.choice([-1, 0, 1e-9, 1e9, 1e155, 1e300, 3.0, 0.5])
+            try:
+                parent[key] = parent[key] * rnd.choice([-1, 0, 1e-9, 1e9, 1e155, 1e300, 3.0, 0.5])
+            except OverflowError:  # an integer beyond a float times a float
+                parent[key] = -parent[key]
         else:
             parent[key] = copy.deepcopy(rnd.choice(ODD_VALUES))
     return spec
