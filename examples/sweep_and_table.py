@@ -28,17 +28,29 @@ scenarios:
   - {{name: climb_max, duration: {0.3 if QUICK else 1.0}}}   # every rotor at omega_max (the paper's Fig. 7)
 """
 
-with tempfile.TemporaryDirectory() as tmp:
-    spec = Path(tmp) / "example.yaml"
-    spec.write_text(SPEC)
-    out = Path("runs/examples/sweep_quick" if QUICK else "runs/examples/sweep")  # rerun: resumes
-    report = run_sweep(spec, out, jobs=1 if QUICK else None, progress=not QUICK, plot=False)
 
-# The summary pivots hover autonomy, thrust-to-weight and climb height by airframe x propeller...
-print(summary_text(report))
+def main() -> None:
+    # the sweep's workers are separate processes that import this file again as they start:
+    # the call that starts the sweep belongs under ``if __name__ == "__main__":``
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "example.yaml"
+        spec.write_text(SPEC)
+        out = Path("runs/examples/sweep_quick" if QUICK else "runs/examples/sweep")  # rerun: resumes
+        report = run_sweep(spec, out, jobs=2 if QUICK else None, progress=not QUICK, plot=False)
 
-# ...and every run is a row of results.parquet / results.csv, inputs and outputs side by side.
-print("\nairframe  propeller  arm [m]  climb after the run [m]  cross-check [m]")
-for row in sorted(rows_of(report.table), key=lambda r: (r["airframe"], r["propeller"], r["field.arm_length"])):
-    print(f"{row['airframe']:9s} {row['propeller']:10s} {row['field.arm_length']:7.2f}  "
-          f"{row['metric.climb_height_m']:23.3f}  {row['crosscheck.max_position_error_m']:.1e}")
+    # The summary pivots hover autonomy, thrust-to-weight and climb height by airframe x propeller...
+    print(summary_text(report))
+
+    # ...and every run is a row of results.parquet / results.csv, inputs and outputs side by side.
+    print("\nairframe  propeller  arm [m]  climb after the run [m]  cross-check [m]")
+    for row in sorted(rows_of(report.table), key=lambda r: (r["airframe"], r["propeller"], r["field.arm_length"])):
+        if row.get("status") != "ok":  # a failed run has no metrics: its row says why
+            print(f"{row['airframe']:9s} {row['propeller']:10s} {row['field.arm_length']:7.2f}  "
+                  f"failed: {row.get('error', '')}")
+            continue
+        print(f"{row['airframe']:9s} {row['propeller']:10s} {row['field.arm_length']:7.2f}  "
+              f"{row['metric.climb_height_m']:23.3f}  {row['crosscheck.max_position_error_m']:.1e}")
+
+
+if __name__ == "__main__":
+    main()

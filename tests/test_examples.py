@@ -52,7 +52,7 @@ def test_example_runs_quickly(path, tmp_path):
                          env=env, timeout=300)  # fmt: skip
     wall = time.perf_counter() - start
     assert res.returncode == 0, res.stderr[-3000:]
-    assert "Traceback" not in res.stderr
+    assert "Traceback" not in res.stderr and "reached a sweep of its own" not in res.stderr, res.stderr[-3000:]
     lines = res.stdout.splitlines()
     for pattern in EXPECT[path.name]:
         assert any(re.search(pattern, line) for line in lines), f"{pattern!r} not in:\n{res.stdout}"
@@ -62,3 +62,23 @@ def test_example_runs_quickly(path, tmp_path):
         texts = [x[0] for x in rec.column("events", "TextLog:text")[1]]
         assert "failure: rotor 6 fails (its motor is switched off)" in texts
         assert any(x.startswith("phase: move to (1, 0, 1.5) m in 2 s") for x in texts)
+
+
+UNGUARDED_SWEEP = """
+from pathlib import Path
+from mjrotor.sweep import run_sweep
+
+Path("s.yaml").write_text("name: unguarded\\nairframes: [x4, h6]\\nscenarios: [{name: climb_max, duration: 0.05}]\\n")
+run_sweep(Path("s.yaml"), Path("out"), jobs=2, progress=False, plot=False)  # no `if __name__ == "__main__":`
+"""
+
+
+def test_a_sweep_script_without_the_main_guard_is_told_what_to_change(tmp_path):
+    """Workers start with spawn, which runs the driver's script again: a script that starts a
+    sweep at its top level gets one line saying what to change, not multiprocessing's traceback."""
+    (tmp_path / "unguarded.py").write_text(UNGUARDED_SWEEP)
+    res = subprocess.run([sys.executable, "unguarded.py"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert "Traceback" not in res.stderr, res.stderr[-3000:]
+    told = [line for line in res.stderr.splitlines() if "reached a sweep of its own" in line]
+    assert told, res.stderr[-3000:]
+    assert str(tmp_path / "unguarded.py") in told[0] and 'if __name__ == "__main__":' in told[0]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -25,6 +26,8 @@ PARENT_POLL_S = 0.5  # how often a worker checks that its driver is alive
 EXIT_ORPHANED = 70  # a worker's exit status when its driver died
 MAX_ATTEMPTS = 2  # a single point that kills its worker this many times is recorded as failed
 # keep numerical libraries single-threaded in workers: the pool already uses every core
+DIED_WHY = ("a crash in native code, out of memory, or a script that starts the sweep without "
+            "`if __name__ == \"__main__\":`, which every worker runs again as it starts")
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -71,6 +74,7 @@ class LocalExecutor:
 
     @staticmethod
     def _new_pool(workers: int) -> ProcessPoolExecutor:
+        _refuse_in_a_starting_worker()
         for key, value in WORKER_ENV.items():
             os.environ.setdefault(key, value)
         return ProcessPoolExecutor(
@@ -120,12 +124,41 @@ class LocalExecutor:
                     single,
                     failed_result(
                         single,
-                        "the worker process died running this point (a crash in native code or out of memory), twice",
+                        f"the worker process died running this point ({DIED_WHY}), twice",
                     ),
                 )
             else:
                 out.append(single)
         return out
+
+
+def _refuse_in_a_starting_worker() -> None:
+    """End a worker that is importing the driver's script and reached a pool of its own.
+
+    Workers are started with ``spawn``, which runs the driver's ``__main__`` script again (as
+    ``__mp_main__``) before the worker takes tasks; a script that calls ``run_sweep`` at its top
+    level, without ``if __name__ == "__main__":``, would start a sweep inside each worker.
+    multiprocessing refuses that with a long traceback; this says what to change, in one line,
+    and ends the worker (the driver then reports its points as lost with :data:`DIED_WHY`)."""
+    # ``_inheriting`` is multiprocessing's own mark of a process still importing its parent's
+    # script (the test behind its RuntimeError "an attempt has been made to start a new process
+    # before the current process has finished its bootstrapping phase")
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        script = _importing_script() or "the script"
+        print(f"mjrotor: a sweep worker, importing {script} as it starts, reached a sweep of its own: "
+              f"put the call that starts the sweep under `if __name__ == \"__main__\":` "
+              "(workers are started with spawn, which runs the script again)", file=sys.stderr)
+        raise SystemExit(1)
+
+
+def _importing_script() -> str | None:
+    """The file of the script a starting worker is running again (its frames' ``__mp_main__``)."""
+    frame = sys._getframe(1)
+    while frame is not None:
+        if frame.f_globals.get("__name__") == "__mp_main__":
+            return frame.f_code.co_filename
+        frame = frame.f_back  # type: ignore[assignment]
+    return None
 
 
 def _die_with(driver: int, poll_s: float = PARENT_POLL_S) -> None:
