@@ -180,6 +180,10 @@ def test_ctrl_c_while_recording_leaves_no_rrd(tmp_path):
 def test_python_dash_m_mjrotor(tmp_path):
     res = subprocess.run([sys.executable, "-m", "mjrotor", "--list"], capture_output=True, text=True, cwd=tmp_path)
     assert res.returncode == 0 and "scenarios:" in res.stdout
+    # a sub-command's name is the mjrotor command's (python -m mjrotor export px4 x4 is mjrotor export px4 x4)
+    res = subprocess.run([sys.executable, "-m", "mjrotor", "export", "px4", "x4", "-o", "x4.params"],
+                         capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 0 and "CA_ROTOR_COUNT" in (tmp_path / "x4.params").read_text(), res.stderr
 
 
 @pytest.mark.skipif("hover_hold" not in scenario_names(), reason="no closed-loop scenarios (mjrotor.control)")

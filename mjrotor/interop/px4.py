@@ -142,7 +142,8 @@ def px4_rotors(params: ParameterSet) -> tuple[list[Px4Rotor], list[int]]:
             described = f"only rotors 0-{i - 1} ({i} rotors)" if i else "no rotor at all"
             raise params.error(
                 "CA_ROTOR_COUNT",
-                f"is {count} but the parameters describe {described}: no CA_ROTOR{i}_* to CA_ROTOR{count - 1}_*",
+                f"is {count} but the parameters describe {described}: "
+                + (f"no CA_ROTOR{i}_*" if i == count - 1 else f"no CA_ROTOR{i}_* to CA_ROTOR{count - 1}_*"),
             )
         raise params.error(
             None,
