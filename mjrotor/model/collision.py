@@ -141,6 +141,12 @@ def collision_parts(airframe: Airframe) -> list[Part]:
     return gear_parts(airframe) + drawn
 
 
+def lowest_collision_point(airframe: Airframe) -> float:
+    """The lowest z (body frame, the vehicle level) of its collision geometry: the bottom of its
+    landing gear (``-height``: the gear's feet lie below every part of the frame)."""
+    return min(lowest_point(p) for p in collision_parts(airframe))
+
+
 def is_colliding(part: Part) -> bool:
     return part.name.startswith("gear_") or part.name.rstrip("0123456789") in COLLIDING_PARTS
 
@@ -155,6 +161,7 @@ __all__ = [
     "gear_dimensions",
     "gear_parts",
     "is_colliding",
+    "lowest_collision_point",
     "part_role",
     "standing_height",
 ]

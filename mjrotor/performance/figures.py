@@ -197,6 +197,12 @@ def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str
     names = ", ".join(v["name"] for v in vehicles[:8]) + (" ..." if len(vehicles) > 8 else "")
     lines = [f"world: scene {world['scene']} ({world['scene_source']}), {len(vehicles)} vehicle"
              f"{'s' if len(vehicles) != 1 else ''} ({names})"]
+    lifted = [v for v in vehicles if v.get("lift_m")]
+    if lifted:  # a free-flight start below the gear's height, lifted clear of the spawn surface
+        most = max(v["lift_m"] for v in lifted)
+        who = "" if len(vehicles) == 1 else f" ({len(lifted)} of {len(vehicles)} vehicles)"
+        lines.append(f"start: the scenario's origin lifted {most * 100:.3g} cm above the spawn{who}, so that the "
+                     "hover it starts in clears the surface (landing gear 1 cm above it)")
     if len(vehicles) > 1:
         errs = [v["metrics"].get("final_position_error_m") for v in vehicles]
         errs = [e for e in errs if isinstance(e, (int, float)) and math.isfinite(e)]

@@ -16,6 +16,20 @@ A crash (:mod:`mjrotor.world.contacts`: a rotor strike, an impact above the cras
 tip-over) is an outcome, not an error: in closed loop the crashed vehicle's controller is disarmed
 (its rotors are commanded to stop from the next control tick), and the flight ends when every
 vehicle of the world has crashed (``result.world.ended_at``); the run returns normally.
+
+**A spawn point in a scene is a surface** (a site on a landing pad, a point on the floor): a
+scenario that starts on the ground (``takeoff_land``, ``mission_land``) stands there on its gear.
+A free-flight scenario starts in a hover at its reference, and the paper's ``mission`` starts at
+z = 0, which in free air is no problem but in a scene would put the landing gear into the floor.
+So in a scene (not in an empty world, which has no floor) a free-flight scenario whose start is
+lower than that has its **origin lifted** (:func:`start_lift`) until the vehicle's lowest
+collision point, level, is ``START_CLEARANCE_M`` above the spawn point: it starts hovering just
+clear of the surface, and its whole reference is lifted with it (one frame), so that it flies the
+scenario exactly as it would alone, its metrics (computed in the scenario's frame) unchanged. A
+scenario that starts higher (``hover_hold``, ``step_xyz`` ... at 1 m) is not moved. The lift is
+relative to the spawn point, not to whatever lies there, so a spawn inside an obstacle (a pillar
+taller than the lift) is still refused as "no room at the spawn pose". Without a scene nothing
+changes: the paper's free flight stays bit for bit as it was.
 """
 
 from __future__ import annotations
@@ -31,6 +45,7 @@ from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
+from ..model.collision import lowest_collision_point
 from ..physics.commands import GroupedPolicy, HeldCommands, Policy
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
@@ -47,6 +62,27 @@ from .onboard import WorldOnboard, world_onboard
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
+START_CLEARANCE_M = 0.01  # m: a lifted free-flight start has the gear's bottom this far above the spawn point
+
+
+def start_lift(airframe: Airframe, setup: ScenarioSetup) -> float:
+    """How far (m, >= 0) a scenario's origin is raised in a scene so that its start, a hover, is
+    clear of the spawn surface: the vehicle's lowest collision point (level: the bottom of its
+    landing gear, :func:`~mjrotor.model.collision.lowest_collision_point`) ``START_CLEARANCE_M``
+    above the spawn point. 0 for a start that is that high already, and for a scenario that starts
+    on the ground (it stands on the surface, feet in contact). See the module docstring."""
+    if setup.info.get("needs_ground"):
+        return 0.0
+    z0 = float(np.min(np.asarray(setup.initial.position, dtype=float)[..., 2]))
+    need = START_CLEARANCE_M - lowest_collision_point(airframe)
+    return max(0.0, need - z0)
+
+
+def _lifted(pose: Pose, lift: float) -> Pose:
+    if lift == 0.0:
+        return pose
+    x, y, z = pose.position
+    return Pose((x, y, z + lift), pose.yaw)
 
 
 # --- frames -------------------------------------------------------------------------------------
@@ -148,15 +184,23 @@ class WorldInfo:
     world: World
     names: list[str]  # the vehicles' prefixes without the slash: h6, or h6_1, h6_2 ...
     airframes: list[Airframe]
-    poses: list[Pose]
+    poses: list[Pose]  # where each scenario's origin is: its spawn, lifted by lifts[i]
     trajectories: list[Trajectory]  # world frame, one per vehicle
     metrics: list[dict]  # the scenario's metrics per vehicle (in its own frame)
     targets: list[Reference | None]  # each vehicle's reference in the world frame (closed loop)
     geometry: SceneGeometry
+    lifts: list[float] = field(default_factory=list)  # m: each vehicle's origin above its spawn (start_lift)
+    spawned: list[Pose] = field(default_factory=list)  # each vehicle's spawn pose as placed, before a lift
     events: list[ContactEvent] = field(default_factory=list)  # collisions, in time order
     collision_points: list[np.ndarray] = field(default_factory=list)  # the contact point of each (world frame)
     first_contact_s: float | None = None
     ended_at: float | None = None  # s: when the last vehicle's crash ended the flight (None: it flew its duration)
+
+    def _lifts(self) -> list[float]:
+        return self.lifts if self.lifts else [0.0] * len(self.poses)
+
+    def _spawned(self) -> list[Pose]:
+        return self.spawned if self.spawned else self.poses
 
     @property
     def crashes(self) -> list[ContactEvent]:
@@ -167,10 +211,10 @@ class WorldInfo:
             "scene": self.world.scene_name,
             "scene_source": self.world.scene_source,
             "vehicles": [
-                {"name": n, "airframe": a.name, "spawn": p.describe(), "metrics": m,
-                 "final_position_m": t.position[-1].tolist()}
-                for n, a, p, t, m in zip(self.names, self.airframes, self.poses, self.trajectories, self.metrics,
-                                         strict=True)
+                {"name": n, "airframe": a.name, "spawn": p.describe(), "lift_m": lift,
+                 "metrics": m, "final_position_m": t.position[-1].tolist()}
+                for n, a, p, lift, t, m in zip(self.names, self.airframes, self._spawned(), self._lifts(),
+                                               self.trajectories, self.metrics, strict=True)
             ],
             "first_contact_s": self.first_contact_s,
             "crashed": [self.names[e.vehicle] for e in self.crashes],
@@ -281,6 +325,12 @@ def fly_in_world(
               analytic=with_crosscheck and keep_analytic)  # refuses a flight beyond the limits
     every = fp.record_every
     setups = [sc.build(a, p, dur) for a in airframes]
+    lifts = [start_lift(a, s) if scene is not None else 0.0 for a, s in zip(airframes, setups, strict=True)]
+    spawned = poses
+    if any(lifts):  # a free-flight start below the gear's height: lift its origin (module docstring)
+        poses = [_lifted(pose, lift) for pose, lift in zip(poses, lifts, strict=True)]
+        world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
+        engine = WorldEngine(world)
     check_estimator(estimator, sc, setups[0], airframes)
     check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
@@ -289,10 +339,15 @@ def fly_in_world(
     except BaseException:
         onboard.close()
         raise
+    initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
+    try:
+        engine.set_state(initial)  # refuses a vehicle that starts inside something, before the flight is announced
+    except BaseException:
+        onboard.close()
+        raise
     if on_start is not None:  # everything checked and built: the flight starts now
         on_start()
     air = wind if wind is not None else setups[0].wind
-    initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
     if isinstance(commands, GroupedPolicy):
         commands = _DisarmCrashed(commands, engine)
     check, observers = None, []
@@ -328,7 +383,7 @@ def fly_in_world(
         targets.append(FramedReference(ref, pose) if isinstance(ref, Reference) else None)
     info = WorldInfo(
         world, [v.name for v in world.vehicles], list(airframes), poses, trajs, metrics, targets,
-        scene_geometry(world), *engine.collisions(), engine.first_contact_time, engine.stopped_at,
+        scene_geometry(world), lifts, spawned, *engine.collisions(), engine.first_contact_time, engine.stopped_at,
     )
     first = setups[0]
     shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)
@@ -358,6 +413,7 @@ class SetupFlight:
     crosscheck: CrossCheck | None = None  # over the airborne intervals (``crosscheck=True``)
     analytic: Trajectory | None = None  # the analytic model at every sample (world frame), with it
     crosscheck_s: float = 0.0  # its wall time
+    lift_m: float = 0.0  # how far the scenario's origin was lifted above the spawn (start_lift)
 
 
 def fly_setup_in_world(
@@ -376,13 +432,17 @@ def fly_setup_in_world(
 ) -> SetupFlight:
     """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
     in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
-    :func:`fly_in_world` flies it: a crash disarms it and ends the flight. ``battery``: the pack in
+    :func:`fly_in_world` flies it (a free-flight start lifted clear of the spawn surface:
+    :func:`start_lift`): a crash disarms it and ends the flight. ``battery``: the pack in
     the loop (the sweep's single-run path flies without, as its free flights do); ``crosscheck``:
     the analytic model flies beside it over the airborne intervals, as in :func:`fly_in_world`;
     ``estimator`` and ``seed`` as for :func:`fly_in_world`. The setup's ``contact_events`` are the
     vehicle's events (a landing's metrics read them)."""
     where = default_spawn(scene) if spawn is None else as_spawn(spawn)
     world = compose(scene, [airframe], [where])
+    lift = start_lift(airframe, setup) if scene is not None else 0.0
+    if lift:  # a free-flight start below the gear's height: its origin lifted, as fly_in_world does
+        world = compose(scene, [airframe], [_lifted(world.vehicles[0].pose, lift)])
     engine = WorldEngine(world)
     pose = world.vehicles[0].pose
     initial = _stack([to_world(setup.initial, pose)])
@@ -407,7 +467,7 @@ def fly_setup_in_world(
                        engine.stopped_at, world.scene_name, scene_geometry(world), points,
                        check.result() if check is not None else None,
                        check.analytic_trajectory().vehicle(0) if check is not None else None,
-                       timed[0].seconds if timed else 0.0)
+                       timed[0].seconds if timed else 0.0, lift)
 
 
 def _first_pack(commands):
