@@ -89,6 +89,7 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     err = capsys.readouterr().err.strip().splitlines()
     assert needle in err[-1] and err[-1].startswith(("error:", "mjrotor", "python -m", "usage"))
     assert not any("Traceback" in line for line in err)
+    assert not any("flying" in line for line in err)  # refused before the flight is announced
 
 
 def test_a_scene_that_does_not_parse_exits_2_naming_the_file(capsys, tmp_path):

@@ -10,13 +10,21 @@ import numpy as np
 import pytest
 
 from mjrotor.model.airframe import load_airframe
-from mjrotor.model.collision import collision_parts
+from mjrotor.model.collision import collision_parts, gear_dimensions, lowest_collision_point
 from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
 from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios.flight import fly
-from mjrotor.scenarios.in_world import fly_in_world, formation, to_local, to_world
-from mjrotor.scenarios.registry import hover_omega2
+from mjrotor.scenarios.in_world import (
+    START_CLEARANCE_M,
+    fly_in_world,
+    fly_setup_in_world,
+    formation,
+    start_lift,
+    to_local,
+    to_world,
+)
+from mjrotor.scenarios.registry import get_scenario, hover_omega2
 from mjrotor.util.errors import InputError
 from mjrotor.world.compose import compose
 from mjrotor.world.engine import WorldEngine
@@ -179,3 +187,88 @@ def test_free_flight_engine_unchanged():
     """The one-vehicle engine keeps contacts off (its model is the airframe's, with no scene)."""
     sim = Simulator(AF)
     assert sim.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+
+
+def _lowest_collision_z(world, data) -> float:
+    """The lowest point of the vehicles' collision geoms in ``data`` (after mj_forward), from MuJoCo's
+    own geometry: a capsule's end caps, a sphere's bottom, a box's or cylinder's lowest corner."""
+    m = world.model
+    owner = world.vehicle_of_body()
+    low = math.inf
+    for g in range(m.ngeom):
+        if owner[m.geom_bodyid[g]] < 0 or (m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0):
+            continue
+        c, R, size = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+        kind = int(m.geom_type[g])
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            z = c[2] - size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            z = c[2] - abs(R[2, 2]) * size[1] - size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            z = c[2] - abs(R[2, 2]) * size[1] - math.hypot(R[2, 0], R[2, 1]) * size[0]
+        else:  # box
+            z = c[2] - float(np.abs(R[2]) @ size)
+        low = min(low, float(z))
+    return low
+
+
+def test_the_default_mission_in_a_scene_starts_lifted_clear_of_the_spawn_surface():
+    """mission starts hovering at z = 0, which in the room put h6's gear 3.1 cm into the floor (the
+    run was refused). In a scene its origin is lifted so that the gear's bottom is 1 cm above the
+    spawn point (the pad's site, z = 0.02 m): checked on MuJoCo's own geoms. It flies the mission
+    as it does alone (same metrics, the same path lifted), touching nothing."""
+    r = fly_in_world("room", [AF], [Spawn(site="spawn")], "mission", duration=1.0, with_crosscheck=False)
+    lift = r.world.lifts[0]
+    assert lift == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
+    assert lowest_collision_point(AF) == pytest.approx(-gear_dimensions(AF)["height"], abs=1e-12)
+    assert r.world.poses[0].position == pytest.approx((0.0, 0.0, 0.02 + lift), abs=1e-12)
+    d = mujoco.MjData(r.world.world.model)
+    vehicle = r.world.world.vehicles[0]
+    d.qpos[vehicle.qposadr : vehicle.qposadr + 3] = r.trajectory.position[0]
+    d.qpos[vehicle.qposadr + 3 : vehicle.qposadr + 7] = r.trajectory.quaternion[0]
+    mujoco.mj_forward(r.world.world.model, d)
+    assert _lowest_collision_z(r.world.world, d) == pytest.approx(0.02 + START_CLEARANCE_M, abs=1e-9)
+    assert r.world.events == []
+    described = r.world.describe()["vehicles"][0]
+    assert described["spawn"]["position_m"] == pytest.approx([0.0, 0.0, 0.02], abs=1e-12)  # as placed
+    assert described["lift_m"] == lift
+    alone = fly(AF, "mission", duration=1.0, with_crosscheck=False)
+    for key, value in alone.metrics.items():
+        assert r.metrics[key] == pytest.approx(value, abs=1e-9), key
+    shifted = alone.trajectory.position + np.array([0.0, 0.0, 0.02 + lift])
+    assert np.max(np.abs(r.trajectory.position - shifted)) < 1e-9
+
+
+def test_a_start_high_enough_or_on_the_ground_is_not_lifted():
+    """hover_hold starts 1 m up: not moved (step_xyz from 1 m flies the one-vehicle engine's path
+    bit for bit in the room: test_free_flight_in_a_scene_is_the_one_vehicle_engine_exactly); at
+    2 cm it is. takeoff_land stands on the surface: not moved. In an empty world (no floor) nothing
+    is lifted."""
+    params = get_scenario("takeoff_land").params(None)
+    assert start_lift(AF, get_scenario("takeoff_land").build(AF, params, 10.0)) == 0.0
+    params = get_scenario("hover_hold").params(None)
+    assert start_lift(AF, get_scenario("hover_hold").build(AF, params, 1.0)) == 0.0
+    low = get_scenario("hover_hold").params({"height": 0.02})
+    assert start_lift(AF, get_scenario("hover_hold").build(AF, low, 1.0)) == pytest.approx(
+        gear_dimensions(AF)["height"] + START_CLEARANCE_M - 0.02, abs=1e-12)
+    r = fly_in_world(None, [AF], ["0,0,0"], "mission", duration=0.2, with_crosscheck=False)
+    assert r.world.lifts == [0.0] and r.trajectory.position[0, 2] == 0.0
+
+
+def test_a_lifted_start_inside_an_obstacle_is_still_refused():
+    """The lift is relative to the spawn point, not a search for room: the mission spawned at the
+    pillar (2.5 m tall) starts 6.1 cm up, still inside it."""
+    with pytest.raises(InputError) as exc:
+        fly_in_world("room", [AF], ["1.8,1.0,0"], "mission", duration=0.1)
+    message = str(exc.value)
+    assert "starts inside 'pillar'" in message and "no room at the spawn pose" in message
+
+
+def test_a_prepared_setup_in_a_scene_is_lifted_as_a_flight_is():
+    """The sweep's path (fly_setup_in_world) lifts a low free-flight start the same way."""
+    sc = get_scenario("mission")
+    setup = sc.build(AF, sc.params(None), 0.3)
+    flown = fly_setup_in_world(AF, setup, "field", None, 0.3)
+    assert flown.lift_m == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
+    assert flown.events == [] and flown.ended_at is None
+    assert flown.local.position[0] == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)  # the scenario's frame
