@@ -131,3 +131,81 @@ def test_the_exported_world_alone_in_mujoco_lands_on_its_gear(tmp_path):
     z, speed, names, ncon = r.stdout.split()
     assert abs(float(z) - h) < 1e-4 and float(speed) < 1e-6
     assert names.split(",") == ["gear_leg1", "gear_leg2", "gear_leg3", "gear_leg4", "ground"] and int(ncon) == 4
+
+
+# the two gear types besides the default legs, on x4 (a YAML airframe as a user writes it: x4's
+# file with a landing_gear section): skids with their sizes given, points with a count and the
+# sizes from the frame
+GEARS = {
+    "skids": ("{type: skids, height: 0.06, spread: 0.07, length: 0.09}", ["gear_skid1", "gear_skid2"]),
+    "points": ("{type: points, count: 3}", ["gear_foot1", "gear_foot2", "gear_foot3"]),
+}
+
+
+def x4_with_gear(tmp_path, gear: str):
+    path = tmp_path / f"x4_{gear}.yaml"
+    text = (ROOT / "airframes" / "x4.yaml").read_text(encoding="utf-8").replace("name: x4", f"name: x4_{gear}")
+    path.write_text(text + f"landing_gear: {GEARS[gear][0]}\n", encoding="utf-8")
+    return mjrotor.load_airframe(str(path))
+
+
+def contacts_at(model, traj) -> list[tuple[str, np.ndarray]]:
+    """(the vehicle's geom, the contact point) of every contact at the trajectory's last state."""
+    d = mujoco.MjData(model)
+    d.qpos[:3], d.qpos[3:7] = traj.position[-1], traj.quaternion[-1]
+    mujoco.mj_forward(model, d)
+    out = []
+    for c in d.contact[: d.ncon]:
+        names = [model.geom(int(g)).name for g in c.geom]
+        assert "ground" in names
+        out.append((next(n for n in names if n != "ground"), np.array(c.pos)))
+    return out
+
+
+@pytest.mark.parametrize("gear", sorted(GEARS))
+def test_at_rest_on_skids_and_on_points(tmp_path, gear):
+    """x4 on skids (sizes given) and on three points (sizes from the frame) rests 2 s on the ground
+    with the rotors off: touching with its gear only, each skid and each foot where the airframe
+    puts it, the COG at the gear's height, the weight carried, no drift, level."""
+    af = x4_with_gear(tmp_path, gear)
+    dims = gear_dimensions(af)
+    if gear == "skids":
+        assert (dims["height"], dims["spread"], dims["length"]) == (0.06, 0.07, 0.09)
+    sim = Simulator(af, ground=0.0)
+    init = VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, standing_height(af)))
+    events = ContactEvents(sim, init)
+    traj = sim.run(HeldCommands.constant(np.zeros(af.n_rotors), 2.0), 2.0, init, record_every=10, observers=[events])
+    assert traj.position[-1, 2] == pytest.approx(dims["height"], abs=1e-4)  # the COG on the gear
+    assert normal_force(sim.model, traj) == pytest.approx(af.mass * GRAVITY, rel=5e-3)
+    assert np.linalg.norm(traj.position - traj.position[0], axis=1).max() < 1e-3
+    assert tilt_deg(traj.quaternion).max() < 0.01
+    assert events.events == [] and events.on_ground()
+    found = contacts_at(sim.model, traj)
+    assert sorted({name for name, _ in found}) == GEARS[gear][1]  # the gear only: no arm, hub or disc
+    for name, point in found:
+        k = int(name[-1]) - 1
+        if gear == "skids":  # a tube along body x at y = +-spread, within its length
+            assert point[1] == pytest.approx((1.0, -1.0)[k] * dims["spread"], abs=1e-3)
+            assert abs(point[0]) <= dims["length"] + 1e-9
+        else:  # a foot at the spread, between the arms: azimuth (k + 1/2) 360/count
+            az = 2.0 * np.pi * (k + 0.5) / 3
+            assert point[:2] == pytest.approx(dims["spread"] * np.array([np.cos(az), np.sin(az)]), abs=1e-3)
+        assert point[2] == pytest.approx(0.0, abs=1e-4)
+
+
+@pytest.mark.parametrize("gear", sorted(GEARS))
+def test_takeoff_land_on_skids_and_on_points(tmp_path, gear):
+    """A short takeoff_land on x4 with that gear: lift-off, a touch-down on the gear below 0.5 m/s,
+    back on its gear at the take-off point with the rotors stopped."""
+    from mjrotor.scenarios.flight import fly
+
+    af = x4_with_gear(tmp_path, gear)
+    short = {"height": 0.3, "climb_time": 0.6, "hover_time": 0.3, "idle_time": 0.2, "spinup_time": 0.3}
+    r = fly(af, "takeoff_land", duration=3.3, params=short, timestep=0.002, with_crosscheck=False)
+    m = r.metrics
+    assert [e.kind for e in r.events] == [LIFTOFF, TOUCHDOWN] and not m["crashed"]
+    touch = r.events[1]
+    assert touch.parts and all(p in GEARS[gear][1] for p in touch.parts)
+    assert 0.0 < m["touchdown_vertical_speed_m_s"] < 0.5
+    assert m["landing_position_error_m"] < 0.05 and m["rotors_stopped"]
+    assert r.trajectory.position[-1, 2] == pytest.approx(standing_height(af), abs=2e-3)

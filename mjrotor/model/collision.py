@@ -121,8 +121,10 @@ def gear_parts(airframe: Airframe, parts: list[Part] | None = None) -> list[Part
             a, b = np.array([-length, side * s, zf]), np.array([length, side * s, zf])
             out.append(_capsule(f"gear_skid{k + 1}", a, b, r))
             for j, x in enumerate((-0.5 * length, 0.5 * length)):
+                # a strut ends on the tube's top (its cap inside the tube): the skids alone meet the
+                # ground (a strut down to the tube's centre line touched it too, at the skid's place)
                 strut_top = np.array([x, side * 0.3 * s, top])
-                out.append(_capsule(f"gear_strut{2 * k + j + 1}", strut_top, np.array([x, side * s, zf]), r))
+                out.append(_capsule(f"gear_strut{2 * k + j + 1}", strut_top, np.array([x, side * s, zf + r]), r))
         return out
     for k in range(g.count):
         az = 2.0 * math.pi * (k + 0.5) / g.count
