@@ -262,6 +262,7 @@ def test_a_lifted_start_inside_an_obstacle_is_still_refused():
         fly_in_world("room", [AF], ["1.8,1.0,0"], "mission", duration=0.1)
     message = str(exc.value)
     assert "starts inside 'pillar'" in message and "no room at the spawn pose" in message
+    assert "the vehicle at (1.8, 1, 0.061) m, its start lifted 6.1 cm clear of the spawn surface" in message
 
 
 def test_a_prepared_setup_in_a_scene_is_lifted_as_a_flight_is():

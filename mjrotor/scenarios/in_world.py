@@ -331,6 +331,7 @@ def fly_in_world(
         poses = [_lifted(pose, lift) for pose, lift in zip(poses, lifts, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
         engine = WorldEngine(world)
+        engine.start_lifts = lifts
     check_estimator(estimator, sc, setups[0], airframes)
     check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
@@ -444,6 +445,7 @@ def fly_setup_in_world(
     if lift:  # a free-flight start below the gear's height: its origin lifted, as fly_in_world does
         world = compose(scene, [airframe], [_lifted(world.vehicles[0].pose, lift)])
     engine = WorldEngine(world)
+    engine.start_lifts = [lift]
     pose = world.vehicles[0].pose
     initial = _stack([to_world(setup.initial, pose)])
     onboard = world_onboard(engine, [airframe], [world.vehicles[0].prefix], duration, seed)

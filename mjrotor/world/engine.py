@@ -129,6 +129,9 @@ class WorldEngine(MujocoEngine):
         self._pending_steps = 0
         self._checked = self._state.copy()
         self._probe: tuple[mujoco.MjModel, mujoco.MjData, float] | None = None  # for in_contact
+        # m per vehicle: how far a caller lifted each start above its spawn (in_world.start_lift), for the
+        # no-room message (a vehicle spawned at z = 0 is reported at the height it was lifted to)
+        self.start_lifts: list[float] | None = None
 
     # --- the world's rows and the vehicles' rows ----------------------------------------------
     def full_row(self, rows: np.ndarray) -> np.ndarray:
@@ -184,9 +187,11 @@ class WorldEngine(MujocoEngine):
             worst = max(found, key=lambda o: o.depth_m)
             v = self.world.vehicles[worst.vehicle]
             x, y, z = (float(c) for c in full[self._gather[worst.vehicle]][1:4])
+            lift = self.start_lifts[worst.vehicle] if self.start_lifts else 0.0
+            lifted = f", its start lifted {lift * 100:.3g} cm clear of the spawn surface" if lift else ""
             raise InputError(
                 f"scene {self.world.scene_source}: {v.name} starts inside {worst.bodies[1]!r} "
-                f"({worst.depth_m * 100:.3g} cm deep, the vehicle at ({x:.3g}, {y:.3g}, {z:.3g}) m): "
+                f"({worst.depth_m * 100:.3g} cm deep, the vehicle at ({x:.3g}, {y:.3g}, {z:.3g}) m{lifted}): "
                 "no room at the spawn pose; move the spawn (--spawn) or start the scenario higher"
             )
 
