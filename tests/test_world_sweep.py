@@ -50,6 +50,20 @@ def test_a_scene_entry_is_an_axis_and_each_point_flies_alone_in_its_world(tmp_pa
     assert free.get("world.scene") is None
 
 
+def test_a_mission_point_in_a_scene_is_lifted_clear_of_the_floor(tmp_path):
+    """mission starts at z = 0: in the room its point failed ("starts inside 'floor'"); now
+    its start is lifted (world.start_lift_m: h6's 5.1 cm gear + 1 cm) and it flies the free
+    point's metrics."""
+    spec = tmp_path / "s.yaml"
+    spec.write_text("airframes: [h6]\nscenarios:\n  - {name: mission, duration: 0.5, scene: [room, null]}\n")
+    room, free = (run_task(Task((p,), p.backend)).rows[0] for p in expand(load_sweep(spec)))
+    assert room["status"] == "ok" and room["sim_path"] == "scene", room.get("error")
+    assert room["world.start_lift_m"] == pytest.approx(0.061, abs=1e-9) and room["world.collisions"] == 0
+    for k, v in free.items():
+        if k.startswith("metric.") and isinstance(v, float):
+            assert room[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
+
+
 @pytest.mark.parametrize(
     ("entry", "needle"),
     [

@@ -228,6 +228,7 @@ def world_columns(flight: Any) -> dict:
         "world.crash_cause": crash.cause if crash else None,
         "world.ended_at_s": flight.ended_at,
         "world.first_contact_s": flight.first_contact_s,
+        "world.start_lift_m": flight.lift_m,  # a low free-flight start lifted clear of the spawn surface
     }
 
 
