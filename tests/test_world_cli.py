@@ -132,3 +132,18 @@ def test_list_names_the_shipped_scenes_with_their_sites_and_bodies(capsys):
     assert {"room", "field"} <= set(scenes)
     assert "spawn" in scenes["room"]["sites"] and "wall_east" in scenes["room"]["bodies"]
     assert "gate" in scenes["field"]["sites"] and "tree_1" in scenes["field"]["bodies"]
+
+
+def test_the_default_mission_in_a_scene_says_its_start_was_lifted(capsys):
+    """`mjrotor run h6 --scene room` once exited 2 ("h6 starts inside 'floor'"): the mission's start,
+    a hover at z = 0, is lifted clear of the pad, and the summary and --json say by how much."""
+    assert main(["h6", "--scene", "room", "--duration", "0.3", "--no-record", "--no-crosscheck"]) == 0
+    out = capsys.readouterr().out
+    assert "start: the scenario's origin lifted 6.1 cm above the spawn" in out and "collisions: none" in out
+    data = run_json(capsys, "h6", "--scene", "room", "--vehicles", "2", "--duration", "0.3", "--no-record",
+                    "--no-crosscheck")
+    for v in data["world"]["vehicles"]:
+        assert v["lift_m"] == pytest.approx(0.061, abs=1e-9) and v["spawn"]["position_m"][2] == 0.02
+    data = run_json(capsys, "h6", "--scene", "room", "--scenario", "hover_hold", "--duration", "0.3",
+                    "--no-record", "--no-crosscheck")
+    assert data["world"]["vehicles"][0]["lift_m"] == 0.0  # 1 m up already

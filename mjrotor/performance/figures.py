@@ -200,8 +200,9 @@ def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str
     lifted = [v for v in vehicles if v.get("lift_m")]
     if lifted:  # a free-flight start below the gear's height, lifted clear of the spawn surface
         most = max(v["lift_m"] for v in lifted)
+        upto = "up to " if len({round(v["lift_m"], 9) for v in lifted}) > 1 else ""
         who = "" if len(vehicles) == 1 else f" ({len(lifted)} of {len(vehicles)} vehicles)"
-        lines.append(f"start: the scenario's origin lifted {most * 100:.3g} cm above the spawn{who}, so that the "
+        lines.append(f"start: the scenario's origin lifted {upto}{most * 100:.3g} cm above the spawn{who}, so that the "
                      "hover it starts in clears the surface (landing gear 1 cm above it)")
     if len(vehicles) > 1:
         errs = [v["metrics"].get("final_position_error_m") for v in vehicles]
