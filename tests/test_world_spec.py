@@ -13,8 +13,9 @@ import pytest
 from conftest import ROOT, SHIPPED
 
 import mjrotor
+from mjrotor.model.airframe import parse_airframe_text
 from mjrotor.model.collision import gear_dimensions
-from mjrotor.model.spec import compile_spec, vehicle_spec, world_spec
+from mjrotor.model.spec import VEHICLE_BODY, compile_spec, vehicle_spec, world_spec, world_spec_and_children
 from mjrotor.model.xmlwriter import write_mjcf
 from mjrotor.physics import forcemodel as fm
 from mjrotor.physics.engine import Simulator
@@ -92,6 +93,29 @@ def test_the_export_is_exact(name):
     rounded = mujoco.MjModel.from_xml_string(vehicle_spec(af).to_xml())
     assert rounded.body_mass[1] != af.mass or not np.array_equal(rounded.actuator_gear, compile_spec(
         vehicle_spec(af), af).actuator_gear)
+
+
+def test_the_builders_children_give_the_same_text_and_a_changed_body_is_walked_whole():
+    """to_mjcf walks the vehicle body through the children its builder added (MuJoCo's own lists of
+    a body's children are quadratic): the same text as the walk through MuJoCo's lists, sensors and
+    camera included; a geom, site or camera added after the builder is written too (MuJoCo's lists)."""
+    from test_sensors import ALL_EXACT
+
+    text = (ROOT / "airframes" / "h6.yaml").read_text(encoding="utf-8")
+    camera = "camera: {position: [0.05, 0, 0.01], orientation: [0, 15, 0]}"
+    af = parse_airframe_text(text + "\n" + ALL_EXACT + "\n" + camera + "\n", "h6.yaml")
+    for ground in (None, 0.0):
+        spec, children = world_spec_and_children(af, ground=ground)
+        kids = children[VEHICLE_BODY]
+        assert (len(kids.geoms), len(kids.sites), len(kids.cameras)) == (len(spec.body(VEHICLE_BODY).geoms), 12, 1)
+        assert write_mjcf(spec, children) == write_mjcf(spec) == mjrotor.to_mjcf(af, ground=ground)
+    body = spec.body(VEHICLE_BODY)
+    body.add_geom(name="late_geom", size=[0.01, 0.0, 0.0])
+    body.add_site(name="late_site")
+    body.add_camera(name="late_camera")
+    late = write_mjcf(spec, children)
+    assert late == write_mjcf(spec)
+    assert all(f'name="late_{kind}"' in late for kind in ("geom", "site", "camera"))
 
 
 @pytest.mark.parametrize("name", SHIPPED)

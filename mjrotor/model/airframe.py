@@ -28,6 +28,7 @@ from ..propulsion.database import get_propeller
 from ..propulsion.powertrain import PowerTrain
 from ..util.constants import GRAVITY
 from ..util.errors import AirframeError, UnknownAirframeError
+from ..util.gcpause import gc_paused
 from ..util.suggest import suggest
 from ..util.validation import FieldProblem, field_names, fmt, validate
 from ..util.yamlio import LineMap, SpecError, load_yaml, read_yaml_file
@@ -326,11 +327,13 @@ def parse_airframe_text(text: str, source: str = "<string>", default_name: str |
 def parse_airframe(
     data: Any, source: str = "<dict>", lines: LineMap | None = None, default_name: str | None = None
 ) -> Airframe:
-    """Validate a spec mapping (as read from YAML) against the schema and build the Airframe."""
+    """Validate a spec mapping (as read from YAML) against the schema and build the Airframe (the
+    garbage collector paused meanwhile: linear time for many rotors, :mod:`mjrotor.util.gcpause`)."""
     lines = lines or {}
     try:
-        spec = validate(AirframeSpec, data)
-        return build_airframe(spec, data, source=source, default_name=default_name)
+        with gc_paused():
+            spec = validate(AirframeSpec, data)
+            return build_airframe(spec, data, source=source, default_name=default_name)
     except FieldProblem as exc:
         raise AirframeError(exc.message, source=source, line=line_of(lines, exc.path), path=exc.path) from None
 

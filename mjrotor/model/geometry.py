@@ -6,6 +6,7 @@ the Rerun recording (as a trimesh mesh), so the two always show the same vehicle
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,8 +52,8 @@ def closest_distinct_distance(points: np.ndarray, same: float) -> float | None:
     (O(N log^2 N)) instead of comparing every pair."""
     kept: list[tuple[float, float]] = []
     grid: dict[tuple[int, int], list[int]] = {}
-    for x, y in np.asarray(points, dtype=float).reshape(-1, 2):
-        key = (int(np.floor(x / same)), int(np.floor(y / same)))
+    for x, y in np.asarray(points, dtype=float).reshape(-1, 2).tolist():  # Python floats: faster, the same values
+        key = (math.floor(x / same), math.floor(y / same))
         near = any(
             np.hypot(x - kept[k][0], y - kept[k][1]) <= same
             for dx in (-1, 0, 1)

@@ -29,6 +29,7 @@ from .spec import (
     motor_dynprm,
     rotor_site_name,
     world_spec,
+    world_spec_and_children,
 )
 from .xmlwriter import write_mjcf
 
@@ -70,11 +71,11 @@ def to_mjcf(
     on w^2 with the mean of the spin-up and spin-down constants (a comment says so).
     ``engine=(numeric_size, nuserdata)`` writes the model mjrotor's engine runs instead (see
     :func:`mjrotor.model.spec.vehicle_spec`)."""
-    spec = world_spec(
+    spec, children = world_spec_and_children(
         airframe, ground=_ground_height(ground), contacts=contacts, integrator=integrator, timestep=timestep,
         engine=engine,
     )
-    return write_mjcf(spec)
+    return write_mjcf(spec, children)
 
 
 def build_model(

@@ -55,9 +55,11 @@ def offscreen_size(airframe: Airframe) -> tuple[int, int]:
     return max(OFFSCREEN[0], cam.width), max(OFFSCREEN[1], cam.height)
 
 
-def add_onboard(spec: mujoco.MjSpec, body, airframe: Airframe) -> None:
-    """Put the airframe's sensors and camera into ``spec`` on ``body`` (the vehicle)."""
+def add_onboard(spec: mujoco.MjSpec, body, airframe: Airframe) -> tuple[list, list]:
+    """Put the airframe's sensors and camera into ``spec`` on ``body`` (the vehicle); the sites
+    and cameras added, in order (for the MJCF writer: :class:`mjrotor.model.xmlwriter.Children`)."""
     sensors = airframe.sensors
+    sites, cameras = [], []
     kinds = sensors.kinds() if sensors is not None else ()
     for kind in kinds:
         sec = getattr(sensors, kind)
@@ -65,11 +67,13 @@ def add_onboard(spec: mujoco.MjSpec, body, airframe: Airframe) -> None:
         site.quat = mount_quat(sec.orientation)
         site.size = [SENSOR_SITE_SIZE] * 3
         site.group = SENSOR_SITE_GROUP
+        sites.append(site)
     cam = airframe.camera
     if cam is not None:
         camera = body.add_camera(name=CAMERA_NAME, pos=np.asarray(cam.position, dtype=float))
         camera.quat = mount_quat(cam.orientation, FORWARD_CAMERA)
         camera.fovy = float(cam.fovy)
+        cameras.append(camera)
     spec.visual.global_.offwidth, spec.visual.global_.offheight = offscreen_size(airframe)
     if sensors is not None and sensors.magnetometer is not None:
         spec.option.magnetic = np.asarray(sensors.magnetometer.field, dtype=float)
@@ -79,3 +83,4 @@ def add_onboard(spec: mujoco.MjSpec, body, airframe: Airframe) -> None:
                                      objname=SENSOR_SITE[kind])
             if sensor_type == _S.mjSENS_RANGEFINDER:
                 sensor.intprm = RANGEFINDER_DATA
+    return sites, cameras

@@ -16,6 +16,9 @@ attach: an attached body is moved, not copied).
 ``MjSpec.to_xml`` writes 6 significant digits (and drops an explicit full inertia), so the MJCF
 export is :func:`mjrotor.model.xmlwriter.write_mjcf`, which writes these specs' numbers with
 ``repr``: the file compiles to the same model, bit for bit (tests/test_world_spec.py).
+:func:`world_spec_and_children` also gives the vehicle body's children as added, in order, with
+which that writer walks the body in linear time (MuJoCo's lists of a body's children are
+quadratic: see :mod:`mjrotor.model.xmlwriter`).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from .airframe import Airframe
 from .collision import gear_parts, is_colliding
 from .geometry import Part, vehicle_parts
 from .mounts import add_onboard
+from .xmlwriter import Children
 
 MJ_INTEGRATORS = {
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -76,7 +80,8 @@ def _contact_params(airframe: Airframe) -> tuple[list[float], list[float]]:
     return [g.friction, 0.005, 0.0001], [g.time_constant, g.damping_ratio]
 
 
-def _add_part(body, part: Part, contact: tuple[list[float], list[float]]) -> None:
+def _add_part(body, part: Part, contact: tuple[list[float], list[float]]):
+    """The part as a massless geom of ``body`` (returned)."""
     G = mujoco.mjtGeom
     geom = body.add_geom(name=part.name, rgba=list(part.rgba), density=0.0, group=1)
     kind = part.kind
@@ -104,6 +109,7 @@ def _add_part(body, part: Part, contact: tuple[list[float], list[float]]) -> Non
         geom.friction, geom.solref = contact
     else:
         geom.contype, geom.conaffinity = 0, 0
+    return geom
 
 
 def vehicle_spec(
@@ -114,8 +120,24 @@ def vehicle_spec(
     engine: tuple[int, int] | None = None,
     position=VEHICLE_START,
 ) -> mujoco.MjSpec:
+    """The airframe as an MjSpec (see :func:`vehicle_spec_and_children`)."""
+    return vehicle_spec_and_children(
+        airframe, integrator=integrator, timestep=timestep, engine=engine, position=position
+    )[0]
+
+
+def vehicle_spec_and_children(
+    airframe: Airframe,
+    *,
+    integrator: str | None = None,
+    timestep: float | None = None,
+    engine: tuple[int, int] | None = None,
+    position=VEHICLE_START,
+) -> tuple[mujoco.MjSpec, dict[str, Children]]:
     """The airframe as an MjSpec: the vehicle in free air, contacts off (settings default to the
-    airframe's ``simulation`` block).
+    airframe's ``simulation`` block); and the vehicle body's geoms, sites and cameras as added
+    ({``vehicle``: Children}, with which :func:`mjrotor.model.xmlwriter.write_mjcf` walks it in
+    linear time).
 
     A standalone model by default: the motor on w, which plain MuJoCo cannot express, is MuJoCo's
     first-order filter on w^2 with the mean of the spin-up and spin-down constants (the spec's
@@ -148,14 +170,16 @@ def vehicle_spec(
     body.explicitinertial = True
     drawn = vehicle_parts(airframe)
     contact = _contact_params(airframe)
-    for part in drawn + gear_parts(airframe, drawn):
-        _add_part(body, part, contact)
+    kids = Children()
+    kids.geoms = [_add_part(body, part, contact) for part in drawn + gear_parts(airframe, drawn)]
     for i, rotor in enumerate(airframe.rotors):
         site = body.add_site(name=rotor_site_name(i), pos=np.asarray(rotor.position, dtype=float))
         _zaxis(site, rotor.axis)
         site.size = [SITE_SIZE, SITE_SIZE, SITE_SIZE]
         site.group = 2
-    add_onboard(spec, body, airframe)
+        kids.sites.append(site)
+    onboard_sites, kids.cameras = add_onboard(spec, body, airframe)
+    kids.sites += onboard_sites
     if engine is not None and engine[0] > 0:
         spec.add_numeric(name="mjrotor", size=int(engine[0]))
     if engine is not None and engine[1] > 0:
@@ -184,7 +208,7 @@ def vehicle_spec(
         if dynprm is not None:
             act.dynprm = dynprm + [0.0] * (10 - len(dynprm))
         act.ctrlrange = [low, p.omega_max**2]
-    return spec
+    return spec, {VEHICLE_BODY: kids}
 
 
 def add_ground(spec: mujoco.MjSpec, height: float = 0.0, *, contacts: bool = True) -> mujoco.MjSpec:
@@ -214,10 +238,30 @@ def world_spec(
 ) -> mujoco.MjSpec:
     """The vehicle in a world: a ground plane at z = ``ground`` with contacts on by default
     (``ground=None``: free flight, no ground, the vehicle spec alone)."""
-    spec = vehicle_spec(airframe, integrator=integrator, timestep=timestep, engine=engine, position=position)
+    return world_spec_and_children(
+        airframe, ground=ground, contacts=contacts, integrator=integrator, timestep=timestep, engine=engine,
+        position=position,
+    )[0]
+
+
+def world_spec_and_children(
+    airframe: Airframe,
+    *,
+    ground: float | None = 0.0,
+    contacts: bool = True,
+    integrator: str | None = None,
+    timestep: float | None = None,
+    engine: tuple[int, int] | None = None,
+    position=VEHICLE_START,
+) -> tuple[mujoco.MjSpec, dict[str, Children]]:
+    """:func:`world_spec`, and the vehicle body's children as added (see
+    :func:`vehicle_spec_and_children`): what :func:`mjrotor.model.mjcf.to_mjcf` writes."""
+    spec, children = vehicle_spec_and_children(
+        airframe, integrator=integrator, timestep=timestep, engine=engine, position=position
+    )
     if ground is not None:
         add_ground(spec, ground, contacts=contacts)
-    return spec
+    return spec, children
 
 
 def compile_spec(spec: mujoco.MjSpec, airframe: Airframe) -> mujoco.MjModel:

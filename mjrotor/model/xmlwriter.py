@@ -6,11 +6,20 @@ userdata, site actuators, site sensors, the magnetic field) and writes every num
 spec's doubles to the last bit and compiles to the same model (tests/test_world_spec.py compares
 every array of the two compiled models). An element outside that set is an InputError naming it,
 not a file that silently lacks it.
+
+Linear in the number of elements: MuJoCo's own lists of a body's children (``body.geoms``,
+``body.sites``, ``first_geom``/``next_geom``) find each next child by a scan from the start, so
+walking a body of N geoms costs N^2 (30,006 geoms of 10,000 rotors: 2 s of the 3.6 s). The spec
+builder (:func:`mjrotor.model.spec.world_spec_and_children`) hands the writer the children it
+added, in order (:class:`Children`); the writer takes them where they are still the body's (its
+first child and nothing after its last, one scan each) and MuJoCo's lists otherwise.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from xml.sax.saxutils import escape, quoteattr
 
 import mujoco
@@ -57,13 +66,22 @@ def f(x: float) -> str:
 
 
 def v(values: Iterable[float]) -> str:
-    seq = values.tolist() if isinstance(values, np.ndarray) else [float(x) for x in values]
+    """Numbers as MJCF text, exactly (see :func:`f`), separated by spaces."""
+    seq = values.tolist() if isinstance(values, np.ndarray) else values
     return " ".join(["0" if x == 0 else repr(float(x)) for x in seq])
+
+
+def _quote(text: str) -> str:
+    """``quoteattr(text)``, without its five passes over a text that needs none (most names)."""
+    return quoteattr(text) if _NEEDS_ESCAPE.search(text) else f'"{text}"'
+
+
+_NEEDS_ESCAPE = re.compile('[&<>"\n\r\t]')  # what quoteattr changes (a lone ' stays, in double quotes)
 
 
 def _attrs(pairs: list[tuple[str, str]]) -> str:
     """Attributes; names are quoted (escaped), numbers written as they are."""
-    return "".join(f" {k}={quoteattr(val)}" if k in _TEXT else f' {k}="{val}"' for k, val in pairs)
+    return "".join(f" {k}={_quote(val)}" if k in _TEXT else f' {k}="{val}"' for k, val in pairs)
 
 
 _TEXT = frozenset(("name", "site", "target", "objname"))
@@ -140,7 +158,36 @@ def _sensor(s) -> str:
     return f"    <{element}{_attrs(pairs)}/>"
 
 
-def _body(b, depth: int, out: list[str]) -> None:
+@dataclass
+class Children:
+    """A body's geoms, sites and cameras in the order they were added (MjSpec element handles)."""
+
+    geoms: list = field(default_factory=list)
+    sites: list = field(default_factory=list)
+    cameras: list = field(default_factory=list)
+
+
+def _still_all(elements: list, first, following) -> bool:
+    """``elements`` are still the body's children of one kind: its first is theirs and nothing
+    comes after their last (children are only ever appended: no builder here deletes one)."""
+    if not elements:
+        return first() is None
+    return first() == elements[0] and following(elements[-1]) is None
+
+
+def _children(b, known: Mapping[str, Children]) -> tuple[list, list, list]:
+    """The body's geoms, sites and cameras: the builder's lists where they are still exact, else
+    MuJoCo's (a scan per child: quadratic, fine for a few)."""
+    kids = known.get(b.name)
+    if kids is None:
+        return b.geoms, b.sites, b.cameras
+    geoms = kids.geoms if _still_all(kids.geoms, b.first_geom, b.next_geom) else b.geoms
+    sites = kids.sites if _still_all(kids.sites, b.first_site, b.next_site) else b.sites
+    cameras = kids.cameras if _still_all(kids.cameras, b.first_camera, b.next_camera) else b.cameras
+    return geoms, sites, cameras
+
+
+def _body(b, depth: int, out: list[str], known: Mapping[str, Children]) -> None:
     pad = "  " * depth
     pairs = [("name", b.name), ("pos", v(b.pos))]
     _orientation(b, pairs)
@@ -155,14 +202,15 @@ def _body(b, depth: int, out: list[str]) -> None:
         else:
             inertia = ("diaginertia", v(b.inertia))
         out.append(f"{pad}  <inertial{_attrs([('pos', v(b.ipos)), ('mass', f(b.mass)), inertia])}/>")
-    for g in b.geoms:
+    geoms, sites, cameras = _children(b, known)
+    for g in geoms:
         out.append(_geom(g, pad + "  "))
-    for s in b.sites:
+    for s in sites:
         out.append(_site(s, pad + "  "))
-    for c in b.cameras:
+    for c in cameras:
         out.append(_camera(c, pad + "  "))
     for child in b.bodies:
-        _body(child, depth + 1, out)
+        _body(child, depth + 1, out, known)
     out.append(f"{pad}</body>")
 
 
@@ -186,8 +234,10 @@ def _magnetic(o) -> str:
     return "" if field == _DEFAULT_MAGNETIC else f' magnetic="{v(field)}"'
 
 
-def write_mjcf(spec: mujoco.MjSpec) -> str:
-    """MJCF text of ``spec`` with every number exact."""
+def write_mjcf(spec: mujoco.MjSpec, children: Mapping[str, Children] | None = None) -> str:
+    """MJCF text of ``spec`` with every number exact. ``children``: body name -> the children its
+    builder added (:class:`Children`), which makes the walk linear; the same text without it."""
+    known = children or {}
     out: list[str] = []
     w = out.append
     w(f"<mujoco model={quoteattr(spec.modelname)}>")
@@ -215,7 +265,7 @@ def write_mjcf(spec: mujoco.MjSpec) -> str:
     for s in spec.worldbody.sites:
         w(_site(s, "    "))
     for b in spec.worldbody.bodies:
-        _body(b, 2, out)
+        _body(b, 2, out, known)
     w("  </worldbody>")
     if spec.numerics:
         w("  <custom>")

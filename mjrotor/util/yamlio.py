@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from . import yamlsafe
+from .gcpause import gc_paused
 
 LineMap = dict[str, int]
 
@@ -66,7 +67,13 @@ def _yaml_error(exc: yaml.YAMLError, prefix: str = "", text: str | None = None) 
 
 def load_yaml(text: str) -> tuple[Any, LineMap]:
     """Parse YAML text safely, within the limits of :mod:`mjrotor.util.yamlsafe` (size, nesting,
-    alias expansion; YAML 1.2 numbers); return (data, line map). Raises SpecError with the line."""
+    alias expansion; YAML 1.2 numbers); return (data, line map). Raises SpecError with the line.
+    The garbage collector is paused meanwhile (linear time for a large file: :mod:`mjrotor.util.gcpause`)."""
+    with gc_paused():
+        return _load_yaml(text)
+
+
+def _load_yaml(text: str) -> tuple[Any, LineMap]:
     try:
         node = yamlsafe.compose(text)
     except yamlsafe.YamlLimitError as exc:
