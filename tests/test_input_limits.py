@@ -279,14 +279,17 @@ def _best_load_and_mjcf(text: str, repeat: int) -> tuple[float, int, int]:
 
 
 def test_ten_thousand_rotors_load_and_write_mjcf_in_linear_time(monkeypatch):
-    """Linear, not a wall-clock figure: 10x the rotors costs well under 100x the time (what a quadratic
-    step gave: 128 s to load 10,000 rotors), both measured here in CPU time, best of a few, so a loaded
-    machine slows neither. The absolute figure (10,000 rotors in under 5 s) is scripts/bench_rotors.py's."""
+    """Linear, not a wall-clock figure: 10x the rotors costs under 15x the time, both measured here in
+    CPU time, best of a few, so a loaded machine slows neither. Linear work measured 10.5x-11.1x (five
+    runs at a load of 3.5 on 2 cores); what this fails: the MJCF writer walking MuJoCo's lists of the
+    body's children (quadratic) and the garbage collector's full collections during the load gave
+    16.8x-19.8x, a quadratic step 100x (128 s to load 10,000 rotors). The absolute figure (10,000
+    rotors in under 5 s) is scripts/bench_rotors.py's (docs/running.md)."""
     monkeypatch.setenv("MJROTOR_MAX_ROTORS", "10000")
     small, n_small, g_small = _best_load_and_mjcf(_many_rotors(1_000), repeat=3)
     large, n_large, g_large = _best_load_and_mjcf(_many_rotors(10_000), repeat=2)
     assert (n_small, g_small, n_large, g_large) == (1_000, 1_000, 10_000, 10_000)
-    assert large / small < 30.0, (small, large)  # linear: ~10x; quadratic: ~100x
+    assert large / small < 15.0, (small, large)  # linear: ~10x; quadratic: ~100x
 
 
 def test_rotors_at_the_same_place_found_among_many(monkeypatch):

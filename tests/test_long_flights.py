@@ -171,3 +171,17 @@ def test_chunks_that_keep_nothing_add_nothing():
         rec.add(start, states, np.ones((1, 2, n_rotors)), np.zeros((1, 2, 3, 3)), np.zeros((2, 6)))
     assert len(rec.cmd) == len(rec.wind) == len(rec.dist) == n_steps // every  # one per kept sample
     assert len(rec.rows) == 1 + n_steps // every and rec.steps == [0, *range(every, n_steps + 1, every)]
+
+
+def test_ordinals():
+    assert [job.ordinal(n) for n in (1, 2, 3, 4, 11, 12, 13, 21, 22, 23, 36, 101, 102, 111, 112, 113, 1000)] == [
+        "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "23rd", "36th", "101st", "102nd",
+        "111th", "112th", "113th", "1000th"]
+
+
+def test_a_thinned_run_says_which_steps_it_kept(capsys):
+    assert run.main(["h6", "--scenario", "hover", "--duration", "0.2", "--record-every", "2", "--no-record",
+                     "--no-crosscheck"]) == 0
+    out = capsys.readouterr()
+    text = out.out + out.err
+    assert "kept every 2nd of 200 steps (101 samples; the metrics are over every step)" in text, text

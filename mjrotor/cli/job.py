@@ -72,6 +72,12 @@ class RunOptions:
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
 
 
+def ordinal(n: int) -> str:
+    """``1st``, ``2nd``, ``3rd``, ``4th``, ``11th``, ``12th``, ``13th``, ``21st``, ``36th``, ``102nd``."""
+    suffix = "th" if n % 100 in (11, 12, 13) else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def _stderr(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
@@ -329,7 +335,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     notes: list[str] = []
     every = int(traj.meta.get("record_every", 1))
     if every > 1:
-        notes.append(f"kept every {every}th of {traj.meta['n_steps']:,} steps ({traj.n_samples:,} samples; "
+        notes.append(f"kept every {ordinal(every)} of {traj.meta['n_steps']:,} steps ({traj.n_samples:,} samples; "
                      "the metrics are over every step)")
     if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
         notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
