@@ -136,3 +136,73 @@ def test_closed_loop_batch_without_step_forces_steps_whole_ticks():
     assert np.array_equal(mine.time, single.time[::2])
     assert np.max(np.abs(mine.position - single.position[::2])) < 1e-12
     assert np.max(np.abs(mine.quaternion - single.quaternion[::2])) < 1e-12
+
+
+TRAJECTORY_ARRAYS = ("time", "position", "quaternion", "euler", "velocity", "velocity_body", "omega_body",
+                     "omega_cmd", "omega", "force_body", "torque_body", "disturbance", "wind")
+
+
+def test_batch_is_bit_identical_across_thread_counts():
+    """mujoco.batch splits a batch's vehicles among its threads (``BatchSimulator(nthread=...)``, what
+    a sweep's batch group is flown with: mjrotor/sweep/grouping.py says a vehicle's trajectory does
+    not depend on the thread count, so grouping and chunking are free): 4 different vehicles, open
+    loop under a gust and closed loop, flown on 1 and on 2 threads, give equal arrays, bit for bit."""
+    from mjrotor.control import CascadeController, Hold
+    from mjrotor.physics.commands import GroupedPolicy
+
+    afs = varied("hex_tilted", 4)
+    B, N = len(afs), afs[0].n_rotors
+    rng = np.random.default_rng(17)
+    hover = mjrotor.hover_allocation(afs[0]).omega2
+    cmds = hover * rng.uniform(0.8, 1.2, size=(B, 400, N))
+    init = VehicleState(np.array([0.0, 0.0, 1.0]) + 0.1 * rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)),
+                        rng.normal(size=(B, 3)), 0.2 * rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
+    gust = Disturbance(force=(0.5, -0.2, 0.1), torque=(0.001, 0.0, -0.002), profile="gust", start=0.1, duration=0.2)
+    target = Hold((0.3, -0.2, 1.5))
+
+    def flown(nthread: int) -> list:
+        out = []
+        for closed_loop in (False, True):
+            sim = BatchSimulator(afs, nthread=nthread)
+            assert sim._batch is not None  # mujoco.batch flies it (not MjData by MjData from Python)
+            commands = (GroupedPolicy([CascadeController(af, target) for af in afs], [[i] for i in range(B)], B, N)
+                        if closed_loop else cmds)
+            out.append(sim.run(commands, 0.4, init, gust))
+        return out
+
+    one, two = flown(1), flown(2)
+    for a, b in zip(one, two, strict=True):
+        for i in range(B):
+            for name in TRAJECTORY_ARRAYS:
+                x, y = getattr(a.vehicle(i), name), getattr(b.vehicle(i), name)
+                assert x.shape == y.shape and np.array_equal(x, y), (i, name)
+        assert np.abs(a.vehicle(0).position - a.vehicle(1).position).max() > 1e-3  # the vehicles differ
+
+
+@pytest.mark.skipif(not __import__("mjrotor.util.jit", fromlist=["ENABLED"]).ENABLED, reason="numba not installed")
+def test_analytic_batch_is_bit_identical_across_numba_thread_counts():
+    """The analytic model flies a batch on numba's threads (``prange`` over the vehicles): 4 vehicles
+    under random commands give equal arrays on 1 and on 2 threads."""
+    import numba
+
+    from mjrotor.physics.analytic import AnalyticModel
+
+    af = mjrotor.load_airframe("x8")
+    model = AnalyticModel(af, 0.002, integrator="rk4")
+    B = 4
+    rng = np.random.default_rng(3)
+    hover = mjrotor.hover_allocation(af).omega2
+    cmds = hover * rng.uniform(0.8, 1.2, size=(B, 300, af.n_rotors))
+    init = VehicleState(np.array([0.0, 0.0, 1.0]) + 0.1 * rng.normal(size=(B, 3)), np.tile([1.0, 0, 0, 0], (B, 1)),
+                        np.zeros((B, 3)), 0.2 * rng.normal(size=(B, 3)), np.tile(hover, (B, 1)))
+    before = numba.get_num_threads()
+    runs = []
+    try:
+        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(threads)
+            runs.append(model.run(cmds, 0.6, init))
+    finally:
+        numba.set_num_threads(before)
+    for i in range(B):
+        for name in ("time", "position", "euler", "velocity", "omega_body", "omega"):
+            assert np.array_equal(getattr(runs[0].vehicle(i), name), getattr(runs[1].vehicle(i), name)), (i, name)

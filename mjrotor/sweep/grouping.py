@@ -8,7 +8,8 @@ resumed or distributed sweep simulates each run exactly as an uninterrupted loca
   (``mujoco.batch``, each vehicle on its own compiled model); closed-loop points each keep their
   own controller (:class:`mjrotor.physics.commands.GroupedPolicy`). A batch gives every vehicle
   exactly the trajectory a batch of one (a single run) gives it, bit for bit, whatever its
-  companions and the thread count (tested), so grouping and chunking are free;
+  companions and the thread count (tests/test_batch.py: batch against single runs, and 1 against
+  2 threads, array for array), so grouping and chunking are free;
 * ``single``: one point at a time, as :func:`mjrotor.scenarios.flight.fly` flies it (``--no-batch``, or a
   group that could not fly together).
 """
