@@ -45,8 +45,8 @@ def reduced_paper(folder: Path) -> Path:
     return path
 
 
-def sweep_cmd(spec: Path, out: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "mjrotor.sweep", str(spec), "--out", str(out), "--jobs", "2", *extra]
+def sweep_cmd(spec: Path, out: Path, *extra: str, jobs: int = 2) -> list[str]:
+    return [sys.executable, "-m", "mjrotor.sweep", str(spec), "--out", str(out), "--jobs", str(jobs), *extra]
 
 
 def same_rows(a, b) -> None:
@@ -96,37 +96,74 @@ def test_paper_sweep_end_to_end(paper_run):
     assert all(r["metric.measured_mean_angular_accel_rad_s2"] > 0 for r in roll)
 
 
-def test_sigkill_half_way_then_resume_gives_the_same_table(paper_run, tmp_path):
-    spec, full_out, _ = paper_run
-    out = tmp_path / "killed"
-    proc = subprocess.Popen(
-        sweep_cmd(spec, out, "-q", "--no-plot"),
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+def _rows_in_parts(parts: Path, seen: dict[Path, list[str]]) -> list[str]:
+    """run_ids of every finished part (parts are renamed into place whole; each read once)."""
+    for part in parts.glob("part-*.parquet"):
+        if part not in seen:
+            seen[part] = pq.read_table(part, columns=["run_id"])["run_id"].to_pylist()
+    return [r for ids in seen.values() for r in ids]
+
+
+def _kill_when(proc: subprocess.Popen, parts: Path, rows: int, delay: float) -> int:
+    """SIGKILL the sweep (its process group: the pool's workers too) ``delay`` s after its parts
+    first hold ``rows`` rows; the distinct runs done then."""
+    seen: dict[Path, list[str]] = {}
     try:
         deadline = time.monotonic() + 120
-        while len(list((out / "parts").glob("part-*.parquet"))) < 2:
-            assert proc.poll() is None, "the sweep ended before it could be killed"
+        while len(_rows_in_parts(parts, seen)) < rows:
+            assert proc.poll() is None, f"the sweep ended before {rows} runs were done"
             assert time.monotonic() < deadline
             time.sleep(0.005)
+        time.sleep(delay)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
         try:
-            os.killpg(proc.pid, signal.SIGKILL)  # the pool's workers too
+            os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-    done = sum(pq.read_table(p).num_rows for p in (out / "parts").glob("part-*.parquet"))
-    assert 0 < done < N_REDUCED, f"killed after {done} of {N_REDUCED} runs: not half-way"
-    again = subprocess.run(sweep_cmd(spec, out, "-q"), capture_output=True, text=True, cwd=ROOT, timeout=300)
+    time.sleep(0.1)  # a part the workers were renaming as they died is in place (or never will be)
+    return len(set(_rows_in_parts(parts, {})))
+
+
+def test_sigkill_at_random_points_then_resume_gives_the_same_table(paper_run, tmp_path):
+    """Issue 17: SIGKILL of a sweep at random points, each followed by a rerun, gives every run
+    exactly once with results equal to an uninterrupted sweep's, bit for bit. Three moments drawn
+    from a seeded RNG over the sweep's progress: the k-th once a random number of runs in the k-th
+    third of them is done (short of the last two), then after a random delay of up to 50 ms, so
+    that the kill lands anywhere in flying or writing the next part (or in writing the table,
+    should the last runs finish meanwhile). The first kill stops a pool of 2 workers, the later
+    ones a sweep running in its own process (``--jobs 1``: 2 s of start-up instead of 5 to 8 on
+    this machine, which keeps the test under 30 s); the uninterrupted table is the 2-job one, so
+    the resumed table also shows that the job count changes nothing."""
+    import random
+
+    spec, full_out, _ = paper_run
+    out = tmp_path / "killed"
+    parts = out / "parts"
+    rng = random.Random(17)
+    done, kills = 0, []
+    for k, jobs in enumerate((2, 1, 1)):
+        if done >= N_REDUCED - 1:
+            break  # nothing left to kill in the middle of
+        low = max(done + 1, k * N_REDUCED // 3 + 1)
+        target = rng.randint(low, max(low, (k + 1) * N_REDUCED // 3 if k < 2 else N_REDUCED - 2))
+        proc = subprocess.Popen(
+            sweep_cmd(spec, out, "-q", "--no-plot", jobs=jobs),
+            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        )
+        now = _kill_when(proc, parts, target, rng.uniform(0.0, 0.05))
+        assert target <= now <= N_REDUCED, (target, now)
+        kills.append((target, now))
+        done = now
+    assert sum(now < N_REDUCED for _, now in kills) >= 2, kills  # at least two kills in the middle of the runs
+    again = subprocess.run(sweep_cmd(spec, out, "-q", jobs=1), capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert again.returncode == 0, again.stderr
     ran, skipped = map(int, re.search(r"ran (\d+) \(0 failed\), (\d+) already done", again.stdout).groups())
     assert (ran, skipped) == (N_REDUCED - done, done)
     resumed = pq.read_table(out / "results.parquet")
-    assert sorted(resumed["run_id"].to_pylist()) == sorted(set(resumed["run_id"].to_pylist()))
+    ids = resumed["run_id"].to_pylist()
+    assert len(ids) == len(set(ids)) == N_REDUCED  # every run exactly once
     same_rows(resumed, pq.read_table(full_out / "results.parquet"))
     assert not list(out.rglob(".*.part"))  # no temporary file left behind
 
