@@ -280,8 +280,8 @@ def _best_load_and_mjcf(text: str, repeat: int) -> tuple[float, int, int]:
 
 def test_ten_thousand_rotors_load_and_write_mjcf_in_linear_time(monkeypatch):
     """Linear, not a wall-clock figure: 10x the rotors costs under 15x the time, both measured here in
-    CPU time, best of a few, so a loaded machine slows neither. Linear work measured 10.5x-11.1x (five
-    runs at a load of 3.5 on 2 cores); what this fails: the MJCF writer walking MuJoCo's lists of the
+    CPU time, best of a few, so a loaded machine slows neither. Linear work measured 7.5x-11.9x (nine
+    runs at load averages 1.9-3.6 on 2 cores); what this fails: the MJCF writer walking MuJoCo's lists of the
     body's children (quadratic) and the garbage collector's full collections during the load gave
     16.8x-19.8x, a quadratic step 100x (128 s to load 10,000 rotors). The absolute figure (10,000
     rotors in under 5 s) is scripts/bench_rotors.py's (docs/running.md)."""
