@@ -106,6 +106,32 @@ def test_file_size_limit(tmp_path, monkeypatch):
         load_yaml("x" * 1001)
 
 
+@pytest.mark.parametrize("name, default", [("MJROTOR_YAML_MAX_BYTES", "8,388,608"),
+                                           ("MJROTOR_YAML_MAX_NODES", "1,000,000")])
+@pytest.mark.parametrize("value", ["abc", "0", "-3", "1.5", "1e999", "nan"])
+def test_a_bad_yaml_limit_in_the_environment_is_named(monkeypatch, name, default, value):
+    monkeypatch.setenv(name, value)
+    with pytest.raises(InputError) as info:
+        load_yaml("a: 1\n")
+    assert str(info.value) == f"{name}={value!r}: expected a whole number >= 1 (unset: {default})"
+
+
+def test_a_bad_rotor_or_sweep_limit_in_the_environment_is_named(monkeypatch, tmp_path):
+    monkeypatch.setenv("MJROTOR_MAX_ROTORS", "many")
+    with pytest.raises(AirframeError) as info:
+        parse_airframe_text(_many_rotors(4), source="big.yaml")
+    assert str(info.value) == ("big.yaml:5: rotors: MJROTOR_MAX_ROTORS='many': expected a whole number >= 1 "
+                               "(unset: 256)")
+    monkeypatch.setenv("MJROTOR_MAX_SWEEP_RUNS", "0")
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text("airframes: [x4]\nscenarios: [hover]\n")
+    with pytest.raises(InputError) as sweep_info:
+        expand(load_sweep(spec))
+    assert str(sweep_info.value) == "MJROTOR_MAX_SWEEP_RUNS='0': expected a whole number >= 1 (unset: 100,000)"
+    monkeypatch.setenv("MJROTOR_MAX_SWEEP_RUNS", "1e1")  # a whole number in any notation float() reads
+    assert len(expand(load_sweep(spec))) == 1
+
+
 def test_huge_integers(tmp_path):
     assert message(tmp_path, QUAD.replace("mass: 0.5", "mass: " + "9" * 330)) == (
         ":2: mass: expected a positive number (kg), got an integer of 330 digits, too large for a number"

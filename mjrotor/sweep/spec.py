@@ -34,7 +34,6 @@ import copy
 import dataclasses
 import itertools
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +44,7 @@ from ..performance.design import propeller_labels, with_propeller
 from ..physics.wind import parse_wind_argument
 from ..propulsion.database import get_propeller
 from ..scenarios.registry import get_scenario, scenario_names
+from ..util.envlimit import env_limit
 from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
 from ..util.validation import FieldProblem, excerpt, field_names, suggest, validate
@@ -674,8 +674,7 @@ MAX_SWEEP_RUNS = 100_000  # runs in one sweep (each is validated and listed befo
 
 def max_sweep_runs() -> int:
     """The limit in force: ``MJROTOR_MAX_SWEEP_RUNS`` if set, else :data:`MAX_SWEEP_RUNS`."""
-    text = os.environ.get("MJROTOR_MAX_SWEEP_RUNS")
-    return int(text) if text else MAX_SWEEP_RUNS
+    return env_limit("MJROTOR_MAX_SWEEP_RUNS", MAX_SWEEP_RUNS)
 
 
 def expand(spec: SweepSpec) -> list[RunPoint]:

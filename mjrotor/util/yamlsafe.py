@@ -22,11 +22,12 @@ them for a larger file (read on every call).
 from __future__ import annotations
 
 import math
-import os
 import re
 from typing import Any
 
 import yaml
+
+from .envlimit import env_limit
 
 MAX_BYTES = 8 * 1024 * 1024  # 8 MiB: the largest shipped file is ~10 kB; 10,000 rotors are ~0.7 MB
 MAX_DEPTH = 64  # the deepest shipped spec nests 6 levels (grids[i].scenarios[j].params.key[k])
@@ -55,11 +56,13 @@ class YamlLimitError(yaml.YAMLError):
 
 
 def max_bytes() -> int:
-    return int(os.environ.get("MJROTOR_YAML_MAX_BYTES", MAX_BYTES))
+    """The size limit in force: ``MJROTOR_YAML_MAX_BYTES`` if set, else :data:`MAX_BYTES`."""
+    return env_limit("MJROTOR_YAML_MAX_BYTES", MAX_BYTES)
 
 
 def max_nodes() -> int:
-    return int(os.environ.get("MJROTOR_YAML_MAX_NODES", MAX_NODES))
+    """The expanded-size limit in force: ``MJROTOR_YAML_MAX_NODES`` if set, else :data:`MAX_NODES`."""
+    return env_limit("MJROTOR_YAML_MAX_NODES", MAX_NODES)
 
 
 class Resolver12(yaml.resolver.Resolver):

@@ -14,6 +14,7 @@ from typing import Annotated, Any, ClassVar
 
 from pydantic import Field, field_validator, model_validator
 
+from ...util.errors import InputError
 from ...util.validation import Choice, Num, SpecModel, bad
 from ..layouts import ALIASES, COAXIAL, LAYOUTS, resolve_layout
 from .common import InertiaTensor, Name
@@ -83,7 +84,10 @@ class AirframeSpec(SpecModel):
             return None
         if not isinstance(value, list) or not value:
             raise bad("no rotors: expected a non-empty list of rotors")
-        limit = max_rotors()
+        try:
+            limit = max_rotors()
+        except InputError as exc:  # a ValueError that pydantic would prefix with "Value error,"
+            raise bad(str(exc)) from None
         if len(value) > limit:
             raise bad(
                 f"{len(value)} rotors: at most {limit} are allowed (MJROTOR_MAX_ROTORS raises the limit)"

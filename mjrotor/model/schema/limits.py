@@ -17,9 +17,9 @@
 
 from __future__ import annotations
 
-import os
-
 import mujoco
+
+from ...util.envlimit import env_limit
 
 NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}$"
 NAME_RULE = "letters, digits, _ - . only, at most 64 characters, not starting with - or ."
@@ -40,5 +40,4 @@ MAX_TIMESTEP = 0.1  # s
 
 def max_rotors() -> int:
     """The rotor limit in force: ``MJROTOR_MAX_ROTORS`` if set, else :data:`MAX_ROTORS`."""
-    text = os.environ.get("MJROTOR_MAX_ROTORS")
-    return int(text) if text else MAX_ROTORS
+    return env_limit("MJROTOR_MAX_ROTORS", MAX_ROTORS)
