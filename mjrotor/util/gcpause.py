@@ -2,8 +2,9 @@
 
 Reading a large spec creates its objects (YAML nodes, dicts, pydantic models, rotors) faster than
 any of them become garbage, and the collector traverses all of them again at every full
-collection it triggers meanwhile: for 10,000 rotors that made the load 17x slower than for 1,000
-instead of 10x (with it paused: 11x; scripts/bench_rotors.py). Nothing is lost by the pause: the
+collection it triggers meanwhile: ``parse_airframe_text`` of 10,000 rotors took 17x the CPU time
+of 1,000 (1.29 s against 0.075 s, best of 3), 11x with the collector paused (0.70 s against
+0.064 s), on a loaded 2-core machine. Nothing is lost by the pause: the
 collector runs again on leaving, and the input it covers is bounded (the YAML limits of
 :mod:`mjrotor.util.yamlsafe`).
 """
