@@ -525,3 +525,23 @@ def test_a_million_point_grid_is_refused_at_once(tmp_path, capsys):
     assert msg == (f"error: {spec}: refused: the sweep has 1,000,000 runs ('main': 1,000 mass x 1,000 arm_length), "
                    "more than the 100,000 one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit); split it into "
                    "several sweeps")
+
+
+def test_the_garbage_collector_is_back_on_after_a_load_good_or_bad():
+    """Reading a spec pauses the collector (linear time for many rotors, mjrotor.util.gcpause); it is
+    on again after the load, after a refused one, and stays off where the caller had it off."""
+    import gc
+
+    assert gc.isenabled()
+    parse_airframe_text(_many_rotors(4), source="big.yaml")
+    assert gc.isenabled()
+    for bad_text in ("a: [1\n", _many_rotors(4).replace("mass: 50.0", "mass: -1")):
+        with pytest.raises(AirframeError):
+            parse_airframe_text(bad_text, source="bad.yaml")
+        assert gc.isenabled()
+    gc.disable()
+    try:
+        parse_airframe_text(_many_rotors(4), source="big.yaml")
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
