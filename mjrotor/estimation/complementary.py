@@ -45,6 +45,12 @@ class ComplementaryFilter:
         self.vel_err = np.zeros(3)
         self.mag_field = None if s.magnetometer is None else np.asarray(s.magnetometer.field, dtype=float)
 
+    def align_gyro(self, gyro: np.ndarray, seconds: float) -> None:
+        """The gyro bias: the mean of the gyro's readings (n, 3, the sensor frame) at rest before the flight."""
+        gyro = np.atleast_2d(np.asarray(gyro, dtype=float))
+        if gyro.shape[0] and seconds > 0:
+            self.bg = self.imu_mount @ gyro.mean(axis=0)
+
     def _imu(self, accel: np.ndarray, gyro: np.ndarray, stamp: float) -> None:
         T = self.T
         f = self.imu_mount @ accel

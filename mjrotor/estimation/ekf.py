@@ -10,8 +10,14 @@ Propagation, one IMU sample (f, w) in the body frame over T = 1 / rate:
     a = R (f - b_a) + g,   p += v T + a T^2 / 2,   v += a T,   q = q Exp((w - b_g) T)
     dv' = -R [f - b_a]x dtheta - R db_a,   dtheta' = -[w - b_g]x dtheta - db_g,   dp' = dv
     Q: velocity (N_a^2 T), angle (N_g^2 T), biases (K_a^2 T, K_g^2 T) from the IMU's noise figures;
-    the scale-factor and misalignment errors, which are not states, as floors: the accelerometer's
-    on the velocity, the gyro's on the angle ((k |w|)^2 tau T, k from the gyro's scale and misalignment).
+    the accelerometer's scale-factor and misalignment errors, which are not states, as a floor on the
+    velocity. The gyro's are not modelled (see ``_propagate_covariance``).
+
+Initialisation: the filter starts at the pose it is given (mjrotor.estimation.onboard: the
+truth's attitude, the position where the position sensor puts the vehicle), its attitude
+uncertain by INITIAL_ATTITUDE_SIGMA_DEG only; the gyro bias comes from the IMU at rest before
+the flight (:meth:`ErrorStateEkf.align_gyro`, as PX4 and ArduPilot calibrate the gyro while the
+vehicle stands still), the accelerometer bias starts at zero with the turn-on spread.
 
 Updates (each measurement against the nominal state at its truth time, ``stamp - latency``, kept in
 a short history; the correction applies to the state now): motion-capture position and attitude,
@@ -36,10 +42,14 @@ from ..util.rotations import euler_to_matrix
 
 GRAVITY_W = np.array([0.0, 0.0, -GRAVITY])
 HISTORY_S = 0.5  # s of nominal states kept for delayed measurements
-# s: the correlation time given to the angle error the gyro's scale and misalignment errors make (k |w|):
-# about how long a manoeuvre's rate keeps its sign. On the h6 figure-eight with GPS, baro and mag (seeds 0-2)
-# it takes the attitude RMSE from 1.10/1.31/- deg (none) to 0.83/0.91/0.80 deg (0.3 s; 1 s: 0.89/0.97/0.85)
-RATE_ERROR_TIME = 0.3
+# deg, 1 sigma: the initial attitude's uncertainty. The filter starts at the attitude it is given, the
+# truth's (a floor, not zero). With the 2 deg it had before, the accelerometer's turn-on bias (20 mg, a
+# tilt of 1.15 deg that no measurement tells from a tilt while the vehicle does not yaw) went mostly into
+# the attitude, and through the magnetometer (whose field is inclined 64 deg: a tilt about north is read
+# as 2.05 times that heading) into the heading: on the h6 figure-eight with GPS, baro and mag, seeds 0-9,
+# attitude RMSE 0.65-1.47 deg; with 0.1 deg (and align_gyro, no gyro rate floor) 0.12-0.35 deg; with
+# 0.3 deg 0.16-0.47; with 1 deg 0.36-1.10 (docs/sensors.md)
+INITIAL_ATTITUDE_SIGMA_DEG = 0.1
 COVARIANCE_PERIOD = 0.01  # s: the covariance is propagated at 100 Hz (PX4 EKF2's default prediction rate)
 P, V, TH, BA, BG = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
 
@@ -130,7 +140,6 @@ class ErrorStateEkf:
         ])
         # scale-factor and misalignment errors are not states: a floor on the accelerometer's noise covers them
         self.q_diag[V] += (0.5 * (acc.scale_factor + acc.misalignment) * GRAVITY) ** 2 * T * 0.01
-        self.gyro_k = math.hypot(gyr.scale_factor, gyr.misalignment)
         self.p = np.array(position, dtype=float)
         self.v = np.array(velocity, dtype=float)
         self.q = np.array(quaternion, dtype=float) / np.linalg.norm(quaternion)
@@ -144,7 +153,8 @@ class ErrorStateEkf:
         else:
             assert sensors.gps is not None
             p0 = np.maximum(np.hypot(np.asarray(sensors.gps.position_sigma), sensors.gps.position_noise), 0.01)
-        self.P = np.diag(np.concatenate([p0**2, np.full(3, 0.05**2), np.full(3, math.radians(2.0) ** 2),
+        th0 = math.radians(INITIAL_ATTITUDE_SIGMA_DEG)
+        self.P = np.diag(np.concatenate([p0**2, np.full(3, 0.05**2), np.full(3, th0**2),
                                          np.full(3, ba0**2), np.full(3, bg0**2)]))
         self.time = float(time)
         self.omega = np.zeros(3)
@@ -202,9 +212,12 @@ class ErrorStateEkf:
         F[TH, TH] = self._I3 - skew(w) * dt
         self.P = F @ self.P @ F.T
         self.P[self._diag] += self.q_diag * n
-        # the gyro's scale-factor and misalignment errors are not states: an angle error growing with the
-        # rate (k |w|, correlated over RATE_ERROR_TIME) covers them, as the accelerometer's floor does
-        self.P[TH, TH] += self._I3 * (self.gyro_k**2 * float(w @ w) * RATE_ERROR_TIME * dt)
+        # The gyro's scale-factor and misalignment errors are not states and get no floor: the angle error
+        # they make is k times the angle turned, which stays bounded while the attitude comes back (a
+        # figure-eight, a hover), whereas a floor growing with the rate (k |w|)^2 tau T, as there was, is a
+        # random walk: it let the attitude wander about the magnetic field's axis, which only the GPS
+        # velocity and the tilt (tied to the accelerometer bias) see. Seeds 0-9 of the figure-eight with
+        # GPS: 0.12-0.35 deg without it, 0.25-0.74 deg with tau = 0.05 s (docs/sensors.md)
         self._sum_f, self._sum_w, self._n = np.zeros(3), np.zeros(3), 0
 
     def _past(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -218,6 +231,21 @@ class ErrorStateEkf:
             return self.p, self.v, self.q
         d = self.corr - c
         return p + d[0:3], v + d[3:6], qmul(q, exp_quat(d[6:9]))
+
+    def align_gyro(self, gyro: np.ndarray, seconds: float) -> None:
+        """The gyro bias from ``gyro`` (n, 3, the sensor frame): the IMU's readings over ``seconds``
+        with the vehicle at rest before the flight, whose mean is the bias (the true rate is zero),
+        uncertain by the white noise averaged (N^2 / seconds) and the walk since (K^2 seconds / 3)."""
+        gyro = np.atleast_2d(np.asarray(gyro, dtype=float))
+        if gyro.shape[0] == 0 or seconds <= 0:
+            return
+        g = self.sensors.imu
+        assert g is not None
+        self.bg = self.imu_mount @ gyro.mean(axis=0)
+        n, k = g.gyroscope.noise_density, g.gyroscope.bias_random_walk
+        self.P[BG, :] = 0.0
+        self.P[:, BG] = 0.0
+        self.P[BG, BG] = self._I3 * max(n * n / seconds + k * k * seconds / 3.0, 1e-14)
 
     # --- updates -------------------------------------------------------------------------------
     def _update(self, H: np.ndarray, residual: np.ndarray, noise_var: np.ndarray) -> None:

@@ -25,6 +25,7 @@ from .complementary import ComplementaryFilter
 from .ekf import ErrorStateEkf, Estimate
 
 ESTIMATORS = ("truth", "ekf", "complementary")
+ALIGN_S = 2.0  # s of IMU readings at rest before the flight, for the gyro bias (0.002 deg/s of white noise left)
 
 
 class Estimator(Protocol):
@@ -83,6 +84,13 @@ def fly_on_estimate(controller: Policy, suite: SensorSuite, name: str, airframe:
     :meth:`~mjrotor.sensors.SensorSuite.start_offset`), and the controller sees positions relative
     to that start, as PX4 flies a mission relative to the home its estimator set: the scenario's
     references are relative to the start, so no jump greets the first fix, and the GPS's error
-    (and its slow drift) is what the vehicle flies off the truth by."""
+    (and its slow drift) is what the vehicle flies off the truth by. Before the flight the IMU
+    stands still for ALIGN_S seconds and the estimator takes the gyro's bias from it
+    (``align_gyro``), as PX4 and ArduPilot calibrate the gyro at rest before arming."""
     offset = suite.start_offset()
-    return EstimatedPolicy(controller, suite, make_estimator(name, airframe, initial, offset), home=offset)
+    estimator = make_estimator(name, airframe, initial, offset)
+    align = getattr(estimator, "align_gyro", None)
+    if align is not None:  # the gyro's bias from the IMU at rest before take-off
+        _, gyro = suite.imu_at_rest(ALIGN_S, initial.quaternion)
+        align(gyro, ALIGN_S)
+    return EstimatedPolicy(controller, suite, estimator, home=offset)

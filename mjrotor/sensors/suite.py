@@ -27,7 +27,9 @@ from ..model.mounts import MJ_SENSORS
 from ..model.schema.sensors import SENSOR_KINDS
 from ..physics.engine import STATE_SPEC, Chunk
 from ..physics.forcemodel import USERDATA_T0, WIND_VALUES
+from ..util.constants import GRAVITY
 from ..util.errors import InputError
+from ..util.rotations import euler_to_matrix, quat_to_matrix
 from .measurement import FIELDS, MODELS
 
 # values per sample of each kind's fields
@@ -142,6 +144,24 @@ class SensorSuite:
         if "barometer" in self.kinds:
             offset[2] = 0.0
         return offset
+
+    def imu_at_rest(self, seconds: float, quaternion) -> tuple[np.ndarray, np.ndarray]:
+        """The IMU's readings (accelerometer, gyro; (n, 3) each, the sensor frame) over ``seconds`` at
+        its rate with the vehicle standing still at attitude ``quaternion`` (w, x, y, z, body -> world)
+        before the flight: the true specific force R^T (0, 0, g), the true rate zero, through the
+        IMU's own error model, whose bias walk then goes on into the flight. For an estimator's
+        alignment (mjrotor.estimation.onboard); (0, 3) arrays when the vehicle has no IMU."""
+        if "imu" not in self.kinds or seconds <= 0:
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        imu = self.models["imu"]
+        sec = self.sections["imu"]
+        n = max(1, int(round(seconds * sec.rate)))
+        body_to_world = quat_to_matrix(np.asarray(quaternion, dtype=float))
+        mount = euler_to_matrix(np.radians(np.asarray(sec.orientation, dtype=float)))  # sensor -> body
+        f = mount.T @ body_to_world.T @ np.array([0.0, 0.0, GRAVITY])
+        accel = imu.accel.apply(np.tile(f, (n, 1)))
+        gyro = imu.gyro.apply(np.zeros((n, 3)))
+        return accel, gyro
 
     # --- sampling ------------------------------------------------------------------------------
     def on_chunk(self, chunk: Chunk) -> None:
