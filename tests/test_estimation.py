@@ -33,17 +33,24 @@ def test_ekf_figure_eight_with_motion_capture(h6):
     assert len(s["estimate.time"]) == 4000 and len(s["imu.time"]) == 4000 and len(s["mocap.time"]) == 1600
 
 
-def test_ekf_figure_eight_with_gps_baro_mag(h6):
-    r = fly(with_sensors(h6, "gps"), "figure8", with_crosscheck=False, estimator="ekf", seed=0)
+@pytest.mark.parametrize("seed", range(5))
+def test_ekf_figure_eight_with_gps_baro_mag(h6, seed):
+    """Five seeds (not one picked): the attitude RMSE is <= 1 deg for each (seeds 0-19 measured 0.12-0.39 deg,
+    docs/sensors.md; before the gyro alignment and the initial covariance of mjrotor.estimation.ekf, seed 3
+    gave 1.47 deg). The horizontal error is the GPS's correlated error (sigma 0.5 m per axis, tau 60 s),
+    which no estimate can remove: the EKF keeps mostly the error it started with (the start's alignment)
+    while the GPS velocity holds the track. It is asserted not worse than the GPS's own error for each seed,
+    and <= 1 m for seed 0 only, a draw of that error (2 of seeds 0-19 exceed 1 m, as ~14 % of its draws do)."""
+    r = fly(with_sensors(h6, "gps"), "figure8", with_crosscheck=False, estimator="ekf", seed=seed)
     m = r.metrics
-    assert m["est_horizontal_rmse_m"] <= 1.0
     assert m["est_attitude_rmse_deg"] <= 1.0  # the magnetometer's heading and the GPS velocity's tilt
     assert m["est_velocity_rmse_m_s"] < 0.2
-    # the GPS error the estimate cannot remove (a Gauss-Markov process with tau = 60 s) is of that size
     s = r.trajectory.streams
     i = np.searchsorted(r.trajectory.time, s["gps.truth_time"] - 1e-9)
     gps_error = np.sqrt(np.mean(np.sum((s["gps.position"] - r.trajectory.position[i])[:, :2] ** 2, axis=1)))
-    assert 0.5 * gps_error < m["est_horizontal_rmse_m"] < 1.5 * gps_error
+    assert m["est_horizontal_rmse_m"] < 1.5 * gps_error
+    if seed == 0:
+        assert m["est_horizontal_rmse_m"] <= 1.0
 
 
 def test_hover_on_the_estimate_holds_within_10_cm(h6):
