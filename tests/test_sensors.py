@@ -1,7 +1,9 @@
 """Sensors: the airframe's ``sensors:`` section, MuJoCo's sensors on the vehicle, mjrotor's noise.
 
 Noise off, the readings are exact (1e-9 against closed forms); the timestamps lag the truth by
-the latency exactly; the noise processes have the Allan deviation they are configured with."""
+the latency exactly; the noise processes have the Allan deviation (inertial), the standard deviation
+and correlation time (GPS), the drift (barometer) and the sizes they are configured with, each within
+a tolerance of about four standard errors of the statistic over the record it is drawn from."""
 
 from __future__ import annotations
 
@@ -11,12 +13,19 @@ import pytest
 
 from mjrotor.model.airframe import parse_airframe_text
 from mjrotor.model.mjcf import to_mjcf
-from mjrotor.model.schema.sensors import InertialAxis
+from mjrotor.model.schema.sensors import (
+    BarometerSection,
+    GpsSection,
+    InertialAxis,
+    MagnetometerSection,
+    MocapSection,
+)
 from mjrotor.physics import forcemodel as fm
 from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios.registry import hover_start
 from mjrotor.sensors import InertialErrors, SensorProbe, SensorSuite, allan_deviation
+from mjrotor.sensors.measurement import BarometerModel, GpsModel, MagnetometerModel, MocapModel
 from mjrotor.util.constants import GRAVITY
 from mjrotor.util.errors import AirframeError
 from mjrotor.util.rotations import euler_to_matrix, quat_to_matrix
@@ -191,15 +200,44 @@ def test_accelerometer_at_rest_reads_plus_g_in_the_body_frame(h6_text):
     assert abs(np.linalg.norm(accel) - GRAVITY) < 1e-9
 
 
+def test_accelerometer_at_rest_on_the_ground_of_a_world_reads_plus_g(h6_text):
+    """Standing on its landing gear on the room's floor, rotors stopped (takeoff_land's idle phase), through
+    the world engine and the SensorSuite of a world, the IMU mounted tilted and off the COG: after the gear
+    settles (0.3 s) it reads R_m^T R^T (0, 0, +g) and the gyro zero, each to 1e-9. At rest the contact holds
+    the vehicle still (|v| ~ 1e-12 m/s) and MuJoCo's contact solver leaves a residual acceleration of
+    ~2e-15 m/s^2 (measured); during the first 0.1 s, while the gear settles, it is up to 0.05 m/s^2."""
+    from mjrotor.scenarios.in_world import fly_in_world
+    from mjrotor.world.scene import Pose
+
+    imu = "imu: {position: [0.01, -0.02, 0.03], orientation: [10, -20, 30]}"
+    af = with_sensors(h6_text, f"sensors: {{noise: false, {imu}}}")
+    r = fly_in_world("room", [af], [Pose((1.0, 0.5, 0.0), 30.0)], "takeoff_land", duration=1.0,
+                     params={"idle_time": 5.0}, with_crosscheck=False)
+    traj, st = r.trajectory, r.trajectory.streams
+    settled = st["imu.truth_time"] >= 0.3
+    i = at(traj, st["imu.truth_time"][settled])
+    Rm = euler_to_matrix(np.radians([10.0, -20.0, 30.0]))  # sensor -> body
+    expected = np.einsum("ji,njk,k->ni", Rm, quat_to_matrix(traj.quaternion[i]), np.array([0.0, 0.0, GRAVITY]))
+    assert np.abs(st["imu.accel"][settled] - expected).max() < 1e-9
+    assert np.abs(st["imu.gyro"][settled]).max() < 1e-9
+    assert np.abs(np.linalg.norm(st["imu.accel"][settled], axis=1) - GRAVITY).max() < 1e-9
+    assert np.abs(traj.velocity[i]).max() < 1e-9 and traj.position[i, 2].max() < 0.1  # on its gear, still
+    assert np.abs(expected[:, :2]).max() > 1.0  # the tilted mount: the check is not (0, 0, g) by chance
+
+
 def test_samples_lag_the_truth_by_their_latency_exactly_on_their_own_rates(h6_text):
     text = (
         "sensors: {noise: false, gps: {rate: 5, latency: 0.137}, mocap: {rate: 250, latency: 0.0031},"
-        " barometer: {rate: 20, latency: 0.02}}"
+        " barometer: {rate: 20, latency: 0.02}, imu: {rate: 500, latency: 0.0017},"
+        " magnetometer: {rate: 25, latency: 0.013}, rangefinder: {rate: 40, latency: 0.029}}"
     )
     af = with_sensors(h6_text, text)
     start = hover_start(af, 1.0)
-    sim, traj, st = fly_with_suite(af, start, start.rotor_omega2 * 1.02, 1.0)
-    for kind, rate, latency in (("gps", 5, 0.137), ("mocap", 250, 0.0031), ("barometer", 20, 0.02)):
+    omega2 = start.rotor_omega2 * np.linspace(1.0, 1.04, af.n_rotors)  # it climbs and turns
+    sim, traj, st = fly_with_suite(af, start, omega2, 1.0, ground=0.0)
+    lags = (("gps", 5, 0.137), ("mocap", 250, 0.0031), ("barometer", 20, 0.02), ("imu", 500, 0.0017),
+            ("magnetometer", 25, 0.013), ("rangefinder", 40, 0.029))
+    for kind, rate, latency in lags:
         truth, stamp = st[f"{kind}.truth_time"], st[f"{kind}.time"]
         assert np.array_equal(stamp, truth + latency)
         assert np.allclose(truth, np.arange(1, len(truth) + 1) / rate, atol=1e-12, rtol=0)
@@ -208,7 +246,16 @@ def test_samples_lag_the_truth_by_their_latency_exactly_on_their_own_rates(h6_te
     assert np.abs(st["gps.position"] - traj.position[i]).max() < 1e-12
     assert np.abs(st["gps.velocity"] - traj.velocity[i]).max() < 1e-12
     assert np.abs(st["barometer.altitude"][:, 0] - traj.position[at(traj, st["barometer.truth_time"]), 2]).max() < 1e-12
+    # the values are the truth at the truth time (not at the stamp): the gyro, the field, the height
+    assert np.abs(st["imu.gyro"] - traj.omega_body[at(traj, st["imu.truth_time"])]).max() < 1e-9
+    j = at(traj, st["magnetometer.truth_time"])
+    field = np.einsum("nji,j->ni", quat_to_matrix(traj.quaternion[j]), np.array([2.1e-5, 0.0, -4.3e-5]))
+    assert np.abs(st["magnetometer.field"] - field).max() < 1e-9 * np.linalg.norm(field[0])
+    k = at(traj, st["rangefinder.truth_time"])  # the beam (body -z) tilted with the body: height / cos(tilt)
+    slant = traj.position[k, 2] / quat_to_matrix(traj.quaternion[k])[:, 2, 2]
+    assert np.abs(st["rangefinder.distance"][:, 0] - slant).max() < 1e-9
     assert traj.position[-1, 2] - traj.position[0, 2] > 0.05  # it moved: the comparison means something
+    assert np.abs(traj.omega_body).max() > 0.1  # and turned: a field or a rate a step late would differ
 
 
 def test_rangefinder_reads_the_height_above_the_ground(h6_text):
@@ -216,8 +263,9 @@ def test_rangefinder_reads_the_height_above_the_ground(h6_text):
     af = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 4.0}}")
     start = hover_start(af, 1.3)
     sim, traj, st = fly_with_suite(af, start, start.rotor_omega2, 0.2, ground=0.0)
-    height = traj.position[at(traj, st["rangefinder.truth_time"]), 2]
-    assert np.abs(st["rangefinder.distance"][:, 0] - height).max() < 1e-9
+    k = at(traj, st["rangefinder.truth_time"])  # the beam (body -z) tilted with the body: height / cos(tilt)
+    slant = traj.position[k, 2] / quat_to_matrix(traj.quaternion[k])[:, 2, 2]
+    assert np.abs(st["rangefinder.distance"][:, 0] - slant).max() < 1e-9
     af_short = with_sensors(text, "sensors: {noise: false, rangefinder: {max_range: 1.0}}")
     _, _, st2 = fly_with_suite(af_short, start, start.rotor_omega2, 0.1, ground=0.0)
     assert np.all(st2["rangefinder.distance"] == -1.0)  # beyond its range: no return
@@ -274,6 +322,106 @@ def test_allan_deviation_of_a_static_gyro():
     A = np.c_[1 / t[long], t[long] / 3] / var[long, None]
     coef = np.linalg.lstsq(A, np.ones(long.sum()), rcond=None)[0]
     assert abs(np.sqrt(coef[1]) / K - 1) < 0.10
+
+
+def test_magnetometer_reads_the_world_field_in_its_frame_with_hard_and_soft_iron(h6_text):
+    """Noise off: the world field B rotated into the (tilted) sensor frame, R_m^T R^T B, to 1e-9 of |B|
+    while the vehicle turns. With the white noise and the quantisation set to zero but the noise models on,
+    the hard and soft iron as documented: y = S (R_m^T R^T B) + b_hard, to 1e-9 of |B|."""
+    mount = "orientation: [5, 10, -40], position: [0.02, 0.0, 0.01]"
+    iron = "hard_iron: [3.0e-6, -2.0e-6, 1.5e-6], soft_iron: [1.05, 0.02, -0.01, 0.02, 0.97, 0.03, -0.01, 0.03, 1.01]"
+    Rm = euler_to_matrix(np.radians([5.0, 10.0, -40.0]))
+    B = np.array([2.1e-5, 0.0, -4.3e-5])
+    S = np.array([1.05, 0.02, -0.01, 0.02, 0.97, 0.03, -0.01, 0.03, 1.01]).reshape(3, 3)
+    h = np.array([3.0e-6, -2.0e-6, 1.5e-6])
+    for sensors, with_iron in ((f"sensors: {{noise: false, magnetometer: {{{mount}, {iron}}}}}", False),
+                               (f"sensors: {{magnetometer: {{{mount}, {iron}, noise: 0, resolution: 0}}}}", True)):
+        af = with_sensors(h6_text, sensors)
+        start = hover_start(af, 1.0)
+        sim, traj, st = fly_with_suite(af, start, start.rotor_omega2 * np.linspace(0.96, 1.05, af.n_rotors), 0.5)
+        R = quat_to_matrix(traj.quaternion[at(traj, st["magnetometer.truth_time"])])
+        exact = np.einsum("ji,nkj,k->ni", Rm, R, B)  # R_m^T R^T B
+        expected = exact @ S.T + h if with_iron else exact
+        assert np.abs(st["magnetometer.field"] - expected).max() < 1e-9 * np.linalg.norm(B)
+        assert np.abs(exact - exact[0]).max() > 0.1 * np.linalg.norm(B)  # it turned: the field moved in its frame
+
+
+def test_magnetometer_noise_and_quantisation():
+    """200 000 samples of a static field: the white noise's standard deviation is the configured 0.3 uT
+    within 1 % (its standard error 0.16 %); with the BMM150's 0.3 uT resolution every reading is a
+    whole number of steps."""
+    b = np.tile([2.1e-5, 0.0, -4.3e-5], (200_000, 1))
+    model = MagnetometerModel(MagnetometerSection(resolution=0.0), np.random.default_rng(5), True)
+    err = model.measure({"field": b})["field"] - b
+    assert np.abs(err.std(axis=0) / 3e-7 - 1).max() < 0.01
+    assert np.abs(err.mean(axis=0)).max() < 4 * 3e-7 / np.sqrt(len(b))  # unbiased: 4 standard errors
+    steps = MagnetometerModel(MagnetometerSection(), np.random.default_rng(5), True).measure({"field": b[:1000]})
+    k = steps["field"] / 3e-7
+    assert np.abs(k - np.rint(k)).max() < 1e-6
+
+
+def test_gps_error_is_gauss_markov_of_its_sigma_and_correlation_time():
+    """A static receiver, 200 000 fixes at 10 Hz (5.6 h), white noise off, tau = 5 s (the same code as the
+    default 60 s, whose record would be 12 times longer for the same tolerance): per axis the correlated
+    error's standard deviation is sigma (0.5, 0.5, 1.0) m within 3 % (pooled standard error ~0.65 %:
+    (2/N)(1 + a^2)/(1 - a^2) for an AR(1) of a = exp(-T/tau)), its lag-one correlation gives tau within 5 %
+    (standard error ~1.3 %), and it is correlated over tau: exp(-1) at a lag of tau (within 0.05). Started
+    stationary: over 4000 receivers the first error's spread is sigma within 6 % (standard error 1.1 %).
+    The velocity's white noise is 0.05 m/s within 1 %."""
+    sigma, tau, rate, n = np.array([0.5, 0.5, 1.0]), 5.0, 10.0, 200_000
+    spec = GpsSection(rate=rate, correlation_time=tau, position_noise=0.0)
+    zeros = np.zeros((n, 3))
+    out = GpsModel(spec, np.random.default_rng(11), True).measure({"position": zeros, "velocity": zeros})
+    x = out["position"] / sigma  # each axis in units of its sigma
+    assert np.abs(x.std(axis=0) - 1).max() < 0.045  # each axis: 4 standard errors of one axis (1.1 %)
+    assert abs(np.sqrt(np.mean(x**2)) - 1) < 0.03  # pooled
+    a = float(np.sum(x[1:] * x[:-1]) / np.sum(x[:-1] ** 2))
+    assert abs(-1.0 / (rate * np.log(a)) / tau - 1) < 0.05
+    lag = int(tau * rate)
+    rho = float(np.sum(x[lag:] * x[:-lag]) / np.sum(x**2))
+    assert abs(rho - np.exp(-1.0)) < 0.05
+    assert np.abs(out["velocity"].std(axis=0) / 0.05 - 1).max() < 0.01
+    first = np.array([GpsModel(GpsSection(), np.random.default_rng(s), True).error for s in range(4000)])
+    assert np.abs(first.std(axis=0) / sigma - 1).max() < 0.06
+
+
+def test_barometer_drift_noise_and_offset():
+    """A static barometer at 50 Hz, 200 000 samples (67 min): with the white noise off the altitude error is
+    a random walk of the configured 0.01 m/sqrt(s) (its steps' standard deviation 0.01/sqrt(50) m within 1 %,
+    standard error 0.16 %, and uncorrelated: lag-one correlation of the steps within 4/sqrt(N) = 0.009 of 0);
+    with the drift off the white noise is 0.1 m within 1 %; the turn-on offset's spread over 4000
+    barometers is the configured 0.66 m within 6 % (standard error 1.1 %), constant through a record."""
+    n, rate = 200_000, 50.0
+    z = np.zeros((n, 1))
+    walk = BarometerModel(BarometerSection(noise=0.0), np.random.default_rng(3), True).measure({"altitude": z})
+    steps = np.diff(walk["altitude"][:, 0])
+    assert abs(steps.std() / (0.01 / np.sqrt(rate)) - 1) < 0.01
+    assert abs(np.corrcoef(steps[1:], steps[:-1])[0, 1]) < 4 / np.sqrt(n)
+    white = BarometerModel(BarometerSection(drift=0.0), np.random.default_rng(3), True).measure({"altitude": z})
+    assert abs(white["altitude"].std() / 0.1 - 1) < 0.01
+    offsets = []
+    for s in range(4000):
+        m = BarometerModel(BarometerSection(drift=0.0, noise=0.0, bias_turn_on=0.66), np.random.default_rng(s), True)
+        y = m.measure({"altitude": np.full((3, 1), 10.0)})["altitude"][:, 0] - 10.0
+        assert np.abs(y - m.offset).max() < 1e-12
+        offsets.append(m.offset)
+    assert abs(np.std(offsets) / 0.66 - 1) < 0.06
+
+
+def test_mocap_noise_size():
+    """200 000 poses of a still marker: the position noise is the configured 0.5 mm and the attitude noise
+    0.1 deg per axis (the rotation vector of the measured attitude relative to the true one), each within
+    1 % (standard error 0.16 %)."""
+    n = 200_000
+    q_true = np.tile([np.cos(0.3), 0.0, 0.0, np.sin(0.3)], (n, 1))  # turned 34 deg about z
+    out = MocapModel(MocapSection(), np.random.default_rng(9), True).measure(
+        {"position": np.zeros((n, 3)), "quaternion": q_true})
+    assert np.abs(out["position"].std(axis=0) / 5e-4 - 1).max() < 0.01
+    R_true, R_meas = quat_to_matrix(q_true), quat_to_matrix(out["quaternion"])
+    D = np.einsum("nji,njk->nik", R_true, R_meas)  # R_true^T R_meas: the error in the marker frame
+    dtheta = 0.5 * np.stack([D[:, 2, 1] - D[:, 1, 2], D[:, 0, 2] - D[:, 2, 0], D[:, 1, 0] - D[:, 0, 1]], axis=1)
+    assert np.abs(np.degrees(dtheta).std(axis=0) / 0.1 - 1).max() < 0.01
+    assert np.allclose(np.linalg.norm(out["quaternion"], axis=1), 1.0, atol=1e-12)
 
 
 def test_each_vehicle_of_a_batch_reads_its_own_state_and_draws_its_own_noise(h6_text):
