@@ -10,8 +10,9 @@ Propagation, one IMU sample (f, w) in the body frame over T = 1 / rate:
     a = R (f - b_a) + g,   p += v T + a T^2 / 2,   v += a T,   q = q Exp((w - b_g) T)
     dv' = -R [f - b_a]x dtheta - R db_a,   dtheta' = -[w - b_g]x dtheta - db_g,   dp' = dv
     Q: velocity (N_a^2 T), angle (N_g^2 T), biases (K_a^2 T, K_g^2 T) from the IMU's noise figures;
-    the accelerometer's scale-factor and misalignment errors, which are not states, as a floor on the
-    velocity. The gyro's are not modelled (see ``_propagate_covariance``).
+    the scale-factor and misalignment errors, which are not states, as floors: the accelerometer's
+    on the velocity; the gyro's on the angle ((k |w|)^2 tau T, k from the gyro's scale and
+    misalignment) with motion capture only (RATE_ERROR_TIME).
 
 Initialisation: the filter starts at the pose it is given (mjrotor.estimation.onboard: the
 truth's attitude, the position where the position sensor puts the vehicle), its attitude
@@ -50,6 +51,14 @@ HISTORY_S = 0.5  # s of nominal states kept for delayed measurements
 # attitude RMSE 0.65-1.47 deg; with 0.1 deg (and align_gyro, no gyro rate floor) 0.12-0.35 deg; with
 # 0.3 deg 0.16-0.47; with 1 deg 0.36-1.10 (docs/sensors.md)
 INITIAL_ATTITUDE_SIGMA_DEG = 0.1
+# s: the gyro's scale-factor and misalignment errors (k = hypot(scale, misalignment)), not states, as an
+# angle error growing with the rate, (k |w|)^2 tau T, where the attitude is measured in every axis (motion
+# capture): it lets the pose fixes correct what they cause (figure-eight, seed 0: 0.05 deg; 0.17 without).
+# Not with GPS and a magnetometer: the error it covers is k times the angle turned, bounded while the
+# attitude comes back, and as a random walk it let the attitude wander about the magnetic field's axis,
+# which only the GPS velocity and the tilt (tied to the accelerometer bias) see: seeds 0-9 of the
+# figure-eight 0.12-0.35 deg without it, 0.25-0.74 deg with tau = 0.05 s (docs/sensors.md)
+RATE_ERROR_TIME = 0.3
 COVARIANCE_PERIOD = 0.01  # s: the covariance is propagated at 100 Hz (PX4 EKF2's default prediction rate)
 P, V, TH, BA, BG = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
 
@@ -140,6 +149,8 @@ class ErrorStateEkf:
         ])
         # scale-factor and misalignment errors are not states: a floor on the accelerometer's noise covers them
         self.q_diag[V] += (0.5 * (acc.scale_factor + acc.misalignment) * GRAVITY) ** 2 * T * 0.01
+        self.gyro_k = math.hypot(gyr.scale_factor, gyr.misalignment)
+        self.rate_error_time = RATE_ERROR_TIME if sensors.mocap is not None else 0.0
         self.p = np.array(position, dtype=float)
         self.v = np.array(velocity, dtype=float)
         self.q = np.array(quaternion, dtype=float) / np.linalg.norm(quaternion)
@@ -212,12 +223,8 @@ class ErrorStateEkf:
         F[TH, TH] = self._I3 - skew(w) * dt
         self.P = F @ self.P @ F.T
         self.P[self._diag] += self.q_diag * n
-        # The gyro's scale-factor and misalignment errors are not states and get no floor: the angle error
-        # they make is k times the angle turned, which stays bounded while the attitude comes back (a
-        # figure-eight, a hover), whereas a floor growing with the rate (k |w|)^2 tau T, as there was, is a
-        # random walk: it let the attitude wander about the magnetic field's axis, which only the GPS
-        # velocity and the tilt (tied to the accelerometer bias) see. Seeds 0-9 of the figure-eight with
-        # GPS: 0.12-0.35 deg without it, 0.25-0.74 deg with tau = 0.05 s (docs/sensors.md)
+        if self.rate_error_time > 0:  # the gyro's scale and misalignment (RATE_ERROR_TIME)
+            self.P[TH, TH] += self._I3 * (self.gyro_k**2 * float(w @ w) * self.rate_error_time * dt)
         self._sum_f, self._sum_w, self._n = np.zeros(3), np.zeros(3), 0
 
     def _past(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
