@@ -179,3 +179,45 @@ def test_takeoff_and_landing_on_a_barometric_height(h6):
     assert m["landed_detected_s"] is not None and m["landed_detected_s"] > m["touchdown_time_s"]
     assert m["rotors_stopped"] and not m["crashed"]
     assert m["landing_position_error_m"] < 0.25  # the GPS drift since take-off, not its 0.5 m error
+
+
+def test_the_gyro_bias_is_taken_at_rest_before_the_flight(h6):
+    """fly_on_estimate's alignment: 2 s of the IMU standing still (its own error model, the bias walk going on
+    into the flight) give the EKF the gyro's turn-on bias (0.5 deg/s spread) to within 4 sigma of the white
+    noise averaged (N / sqrt(2 s) = 0.002 deg/s), the covariance saying so; the complementary filter takes the
+    same mean. With the noise off the readings are exactly zero and so is the bias."""
+    from dataclasses import replace
+
+    from mjrotor.estimation import fly_on_estimate
+    from mjrotor.estimation.onboard import ALIGN_S
+    from mjrotor.physics.engine import Simulator
+    from mjrotor.scenarios.registry import hover_start
+    from mjrotor.sensors import SensorSuite
+
+    class Idle:  # a controller: its period and a command (never called here)
+        period = 0.002
+
+        def __call__(self, t, state):
+            return np.zeros(6)
+
+    af = with_sensors(h6, "gps")
+    sim = Simulator(af)
+    start = hover_start(af, 1.0)
+    gyro = af.sensors.imu.gyroscope
+    sigma = np.sqrt(gyro.noise_density**2 / ALIGN_S + gyro.bias_random_walk**2 * ALIGN_S / 3)
+    for name in ("ekf", "complementary"):
+        suite = SensorSuite(af, sim.model, sim.dt, seed=3)
+        policy = fly_on_estimate(Idle(), suite, name, af, start)
+        true_bias = suite.models["imu"].gyro.bias  # the mount is the identity: sensor frame = body frame
+        est = policy.estimator
+        assert np.abs(true_bias).max() > 50 * sigma  # a bias worth finding (0.24 deg/s here)
+        assert np.abs(est.bg - true_bias).max() < 4 * sigma
+        if name == "ekf":
+            np.testing.assert_allclose(np.diag(est.P)[12:15], sigma**2, rtol=1e-9)
+            assert not np.any(est.P[12:15, :12])
+    quiet = replace(af, sensors=af.sensors.model_copy(update={"noise": False}))
+    suite = SensorSuite(quiet, sim.model, sim.dt, seed=3)
+    accel, rates = suite.imu_at_rest(ALIGN_S, start.quaternion)
+    assert rates.shape == (1000, 3) and not np.any(rates)
+    assert np.abs(accel - [0.0, 0.0, 9.81]).max() < 1e-12  # level: R^T (0, 0, g)
+    assert not np.any(fly_on_estimate(Idle(), suite, "ekf", quiet, start).estimator.bg)
