@@ -52,6 +52,7 @@ from ..model.cas import cas_columns, cas_matrix
 from ..physics.state import VehicleState
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
+from . import inner
 from .allocator import FX, FY, Allocator
 from .gains import Gains, derive_gains
 from .ops import SCALAR, VECTOR, SqrtLaw
@@ -221,6 +222,7 @@ class CascadeController:
         self._yaw, self._cy, self._sy = 0.0, 1.0, 0.0
         self.last_u: Any = None  # last demanded [Fx Fy Fz Tphi Ttheta Tpsi]
         self.last_omega2_des: Any = None  # last Omega_des (before the lag compensation), active rotors
+        self._inner: Any = None  # (control.inner.constants, the active rotors and gains they were packed for)
         self.set_gains(gains or derive_gains(airframe, self.period, **gain_options))
 
     def set_gains(self, gains: Gains) -> None:
@@ -357,12 +359,19 @@ class CascadeController:
         """Omega (B, N) for a collective thrust (B,) N along body z and body-rate setpoints (B, 3)
         rad/s: the rate loop, the allocator, the lag compensation and the yaw-reaction feedforward
         (steps 5-8), the interface a flight controller's rate mode offers."""
-        w, oa = np.asarray(state.omega_body, float), np.asarray(state.rotor_omega2, float)
-        h = _products(np.sqrt(np.maximum(oa, 0.0)).T, self._gyro).T  # (B, 3)
-        r = np.asarray(rates, float)
-        tx, ty, tz = self._torque(VECTOR, tuple(w.T), (r[:, 0], r[:, 1], r[:, 2]), h[:, 0], h[:, 1], h[:, 2])
-        zero = np.zeros(w.shape[0])
-        return self._rotor_commands(np.stack([zero, zero, np.asarray(thrust, float), tx, ty, tz]), oa)
+        w = np.ascontiguousarray(state.omega_body, dtype=float)
+        oa = np.ascontiguousarray(state.rotor_omega2, dtype=float)
+        B = w.shape[0]
+        thrust = np.ascontiguousarray(np.broadcast_to(np.asarray(thrust, float), (B,)))
+        rates = np.ascontiguousarray(rates, dtype=float)
+        if self._inner is None or self._inner[1] is not self.allocator.active or self._inner[2] is not self.gains:
+            self._inner = (inner.constants(self), self.allocator.active, self.gains)
+        out, demand = np.zeros((B, self.n_rotors)), np.empty((B, 6))
+        work = np.empty((B, inner.work_size(self.n_rotors)))
+        run = inner.rate_commands_serial if B == 1 else inner.rate_commands_batch
+        run(self._inner[0], w, thrust, rates, oa, out, demand, work)  # steps 5-8, compiled (control.inner)
+        self.last_u, self.last_omega2_des = demand, work[:, : len(self._act)].copy()
+        return out
 
     def attitude_commands(self, state: VehicleState, thrust: np.ndarray, attitude: np.ndarray,
                           yaw_rate: np.ndarray | float = 0.0) -> np.ndarray:

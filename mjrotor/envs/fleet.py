@@ -30,14 +30,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..control import inner
 from ..control.position_cascade import CascadeController
 from ..model.airframe import Airframe, load_airframe
 from ..model.cas import cas_matrix, hover_allocation
 from ..physics import newton_euler as ne
 from ..physics.analytic import parameter_row, parameter_rows, rotor_state_of
 from ..physics.state import VehicleState
+from ..util import jit
 from ..util.errors import InputError, MjrotorError
 from ..util.suggest import suggest
+from . import kernel
 from .randomization import Randomization, between, uniforms
 from .tasks import TASKS, Task
 
@@ -133,6 +136,8 @@ class Fleet:
         self.thrust_max = float(np.clip(gamma[2], 0.0, None) @ self.omega2_max)
         self.hover_omega = np.sqrt(np.clip(hover_allocation(af, gamma).omega2, 0.0, self.omega2_max))
         self.controller = None
+        self.ctl = np.zeros(inner.HEADER)  # the packed inner loops (ctbr, cta): control.inner.constants
+        self.rate_limit = np.zeros(3)
         if action != "rotors":
             try:
                 self.controller = CascadeController(af, period=1.0 / control_hz)
@@ -141,6 +146,7 @@ class Fleet:
             g = self.controller.gains
             self.rate_limit = np.asarray(g.rate_max, dtype=float)
             self.tilt_limit = float(g.tilt_max)
+            self.ctl = inner.constants(self.controller)
         self.action_size = self.N if action == "rotors" else 4
         self.obs_size = 18 + self.N
         n_slots = START_SLOTS + TASK_SLOTS + 3 + 3 * self.N + 3
@@ -157,8 +163,20 @@ class Fleet:
         self.prm = np.tile(self._nominal_row, (B, 1))
         self.params = self._nominal_report(B)
         self.task_state = self.task.allocate(B)
+        self._task_arrays = self.task.arrays(self.task_state, B)
         self.last_action = np.zeros((B, self.action_size))
         self.returns = np.zeros(B)
+        # the fused step's outputs (mjrotor.envs.kernel), allocated once
+        self.obs = np.zeros((B, self.obs_size), dtype=np.float32)
+        self.reward = np.zeros(B)
+        self.terminated = np.zeros(B, dtype=bool)
+        self.truncated = np.zeros(B, dtype=bool)
+        self.position_error = np.zeros(B)
+        self._rotor_code = {"none": kernel.ROTOR_NONE, "omega": kernel.ROTOR_OMEGA,
+                            "omega2": kernel.ROTOR_OMEGA2}[self.rotor_state]
+        self._mode = {"rotors": kernel.MODE_ROTORS, "ctbr": kernel.MODE_CTBR, "cta": kernel.MODE_SCORE}[action]
+        self._kernel = kernel.step_worlds_serial if B == 1 else kernel.step_worlds
+        self._chunk = max(1, -(-B // max(1, jit.threads())))
 
     # --- parameters -----------------------------------------------------------------------------
     def _nominal(self, m: int):
@@ -296,45 +314,33 @@ class Fleet:
         return self.controller.attitude_commands(state, thrust, Rd)
 
     # --- stepping -----------------------------------------------------------------------------
-    def advance(self, a: np.ndarray) -> None:
-        """Fly every world one action period under the clipped actions a (B, A)."""
-        n = self.rates.substeps
-        for _ in range(self.rates.ticks):
-            cmd = self.rotor_commands(a)
-            self.cmd = np.ascontiguousarray(np.clip(cmd, 0.0, self.omega2_max))
-            advance = ne.advance_held_serial if self.B == 1 else ne.advance_held
-            advance(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
-        self.steps += 1
+    def step(self, a: np.ndarray) -> None:
+        """Fly every world one action period under the clipped actions a (B, A) and score it: one
+        call of the fused kernel (:func:`mjrotor.envs.kernel.step_worlds`) writes ``obs``,
+        ``reward``, ``terminated``, ``truncated``, ``position_error`` and ``returns``."""
+        if self._mode == kernel.MODE_SCORE:  # cta: the attitude loop in numpy, tick by tick
+            n = self.rates.substeps
+            for _ in range(self.rates.ticks):
+                cmd = self.rotor_commands(a)
+                self.cmd[:] = np.clip(cmd, 0.0, self.omega2_max)
+                advance = ne.advance_held_serial if self.B == 1 else ne.advance_held
+                advance(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
+            self.steps += 1
+        self._kernel(a, self._mode, self.rates.ticks, self.rates.substeps, self.dt, self.rk4, self.y, self.cmd,
+                     self.wind, self.prm, self.ctl, self.thrust_max, self.rate_limit, self.omega_max,
+                     self.omega2_max, self._rotor_code, self.task.task_id, *self._task_arrays, self.steps,
+                     self.rates.action_hz, self.max_steps, self.returns, self.obs, self.reward, self.terminated,
+                     self.truncated, self.position_error, self._chunk)
         self.last_action = a
 
-    def observe(self) -> np.ndarray:
-        """(B, 18 + N): position error (reference - position, 3), velocity error (3), R row-major
-        (9), body rates (3), rotor speeds / w_max (N); float32."""
-        y = self.y
-        ref_p, ref_v = self.task.reference(self.task_state, self.steps / self.rates.action_hz)
-        obs = np.empty((self.B, self.obs_size), dtype=np.float32)
-        obs[:, 0:3] = ref_p - y[:, 0:3]
-        obs[:, 3:6] = ref_v - y[:, 7:10]
-        qw, qx, qy, qz = y[:, 3], y[:, 4], y[:, 5], y[:, 6]
-        obs[:, 6] = 1.0 - 2.0 * (qy * qy + qz * qz)
-        obs[:, 7] = 2.0 * (qx * qy - qw * qz)
-        obs[:, 8] = 2.0 * (qx * qz + qw * qy)
-        obs[:, 9] = 2.0 * (qx * qy + qw * qz)
-        obs[:, 10] = 1.0 - 2.0 * (qx * qx + qz * qz)
-        obs[:, 11] = 2.0 * (qy * qz - qw * qx)
-        obs[:, 12] = 2.0 * (qx * qz - qw * qy)
-        obs[:, 13] = 2.0 * (qy * qz + qw * qx)
-        obs[:, 14] = 1.0 - 2.0 * (qx * qx + qy * qy)
-        obs[:, 15:18] = y[:, 10:13]
-        obs[:, 18:] = np.sqrt(self.rotor_omega2()) / self.omega_max
-        return obs
-
-    def outcome(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        """(reward, terminated, truncated, details) after a step (:mod:`mjrotor.envs.tasks`)."""
-        reward, crashed, details = self.task.evaluate(self.task_state, self.y, self.steps / self.rates.action_hz)
-        truncated = (self.steps >= self.max_steps) & ~crashed
-        self.returns += reward
-        return reward, crashed, truncated, details
+    def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
+        """The observation rows of the worlds ``idx`` (all when None) written into ``obs`` (B, 18 + N):
+        position error (reference - position, 3), velocity error (3), R row-major (9), body rates
+        (3), rotor speeds / w_max (N); float32. Returns ``obs``."""
+        idx = np.arange(self.B) if idx is None else np.asarray(idx, dtype=np.int64)
+        kernel.observe_worlds(idx, self.steps, self.rates.action_hz, self.y, self._rotor_code, self.cmd,
+                              self.omega_max, self.omega2_max, self.task.task_id, *self._task_arrays, self.obs)
+        return self.obs
 
     def report(self) -> dict[str, np.ndarray]:
         """Each world's parameters of its current episode (copies)."""

@@ -47,19 +47,20 @@ class RotorEnv(gym.Env):
             self._seeded = True
         f.reset_worlds(np.arange(1))
         self._history = [self._sample()] if self.keep_history else []
-        return f.observe()[0], self._info({"randomization": f.report()})
+        return f.observe()[0].copy(), self._info({"randomization": f.report()})
 
     def step(self, action):
         f = self.fleet
         a = f.check_action(action)
-        f.advance(a)
-        reward, terminated, truncated, details = f.outcome()
+        f.step(a)  # the fused kernel: flight, reward, episode ends, observation
         if self.keep_history:
             self._history.append(self._sample())
-        info = self._info({**details, "randomization": f.report()})
-        if terminated[0] or truncated[0]:
+        terminated, truncated = bool(f.terminated[0]), bool(f.truncated[0])
+        info = self._info({"position_error": f.position_error, "crashed": f.terminated,
+                           "randomization": f.report()})
+        if terminated or truncated:
             info["episode_return"], info["episode_length"] = float(f.returns[0]), int(f.steps[0])
-        return f.observe()[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+        return f.obs[0].copy(), float(f.reward[0]), terminated, truncated, info
 
     @staticmethod
     def _info(d: dict) -> dict:

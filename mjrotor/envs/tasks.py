@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ..model.airframe import Airframe
+from ..util.jit import njit, njit_inline
 from .randomization import between
 
 ALIVE = 1.0
@@ -34,18 +35,90 @@ MAX_SPEED = 20.0  # m/s
 MAX_RATE = 35.0  # rad/s
 MAX_DISTANCE = 5.0  # m from the reference
 HOME = np.array([0.0, 0.0, 1.0])
+COS_MAX_TILT = math.cos(math.radians(MAX_TILT_DEG))
+HOVER, WAYPOINTS, TRACK = 0, 1, 2  # the task ids the compiled step (mjrotor.envs.kernel) reads
+WAYPOINT_COUNT = 4
+TRACK_SIZE = 1.5  # m
+TRACK_PERIOD = 8.0  # s
+
+
+# --- one world's reference and outcome, compiled (mjrotor.util.jit): the one text of the tasks' numbers --
+
+
+@njit_inline
+def reference_world(task, b, t, points, index, phase, heading):
+    """World b's reference position and velocity (6 floats) at its episode time t (s): ``points``
+    (B, 4, 3) and ``index`` (B,) the waypoints and the current one, ``phase`` and ``heading`` (B,)
+    the figure-eight's (arrays of the other tasks are not read)."""
+    if task == WAYPOINTS:
+        k = index[b]
+        return points[b, k, 0], points[b, k, 1], points[b, k, 2], 0.0, 0.0, 0.0
+    if task == TRACK:
+        w = 2.0 * math.pi / TRACK_PERIOD
+        s = w * t + phase[b]
+        a = TRACK_SIZE
+        x, y = a * math.sin(s), 0.5 * a * math.sin(2.0 * s)
+        dx, dy = a * w * math.cos(s), a * w * math.cos(2.0 * s)
+        ch, sh = math.cos(heading[b]), math.sin(heading[b])
+        return ch * x - sh * y, sh * x + ch * y, 1.0, ch * dx - sh * dy, sh * dx + ch * dy, 0.0
+    return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0
+
+
+@njit_inline
+def outcome_world(task, b, t, y, points, index, phase, heading):
+    """World b's (reward, crashed, position error) for its state y (13 + N, quaternion
+    representation) at its episode time t; a waypoint reached moves ``index[b]`` on."""
+    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(task, b, t, points, index, phase, heading)
+    ex, ey, ez = rpx - y[0], rpy - y[1], rpz - y[2]
+    fx, fy, fz = rvx - y[7], rvy - y[8], rvz - y[9]
+    e_p = math.sqrt(ex * ex + ey * ey + ez * ez)
+    e_v = math.sqrt(fx * fx + fy * fy + fz * fz)
+    rate = math.sqrt(y[10] * y[10] + y[11] * y[11] + y[12] * y[12])
+    speed = math.sqrt(y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
+    up = 1.0 - 2.0 * (y[4] * y[4] + y[5] * y[5])  # R_22: cos of the tilt
+    finite = True
+    for j in range(len(y)):
+        if not math.isfinite(y[j]):
+            finite = False
+    crashed = (not finite) or y[2] < 0.0 or up < COS_MAX_TILT or speed > MAX_SPEED or rate > MAX_RATE or (
+        e_p > MAX_DISTANCE)
+    bonus = 0.0
+    if task == WAYPOINTS and e_p < WAYPOINT_RADIUS and index[b] < WAYPOINT_COUNT - 1:
+        index[b] += 1
+        bonus = WAYPOINT_BONUS
+    reward = ALIVE - e_p - 0.1 * e_v - 0.05 * rate + bonus
+    if crashed or not math.isfinite(reward):
+        reward = CRASH_PENALTY
+    return reward, crashed, e_p
+
+
+@njit
+def references(task, t, points, index, phase, heading, out):
+    """Every world's reference (B, 6: position, velocity) at their times t (B,)."""
+    for b in range(out.shape[0]):
+        out[b, 0], out[b, 1], out[b, 2], out[b, 3], out[b, 4], out[b, 5] = reference_world(
+            task, b, t[b], points, index, phase, heading)
+
 
 
 class Task:
-    """A task over B worlds; its per-world state lives in a dict of arrays."""
+    """A task over B worlds: its per-world state (:meth:`arrays`), starts and references."""
 
     name = ""
+    task_id = HOVER
 
     def __init__(self, airframe: Airframe) -> None:
         self.airframe = airframe
 
     def allocate(self, B: int) -> dict[str, np.ndarray]:
         return {}
+
+    @staticmethod
+    def arrays(ts: dict, B: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(points (B, 4, 3), index (B,), phase (B,), heading (B,)) of the task state ``ts``, those a
+        task does not use as small placeholders (the compiled functions above take all four)."""
+        return (ts.get("points", np.zeros((1, WAYPOINT_COUNT, 3))), ts.get("index", np.zeros(1, np.int64)),
+                ts.get("phase", np.zeros(1)), ts.get("heading", np.zeros(1)))
 
     def reset(self, ts: dict, idx: np.ndarray, u: np.ndarray) -> None:
         """New episodes of the worlds idx from their task draws u (len(idx), 16)."""
@@ -55,29 +128,10 @@ class Task:
 
     def reference(self, ts: dict, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference position and velocity (B, 3) at the worlds' episode times t (B,)."""
-        B = t.shape[0]
-        return np.broadcast_to(HOME, (B, 3)), np.zeros((B, 3))
-
-    def bonus(self, ts: dict, distance: np.ndarray) -> np.ndarray:
-        return np.zeros_like(distance)
-
-    def evaluate(self, ts: dict, y: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
-        """Reward, crashed (B,) and details of the worlds' states y (B, 13 + N) (quaternion
-        representation) at their episode times t (B,)."""
-        ref_p, ref_v = self.reference(ts, t)
-        e_p = np.linalg.norm(ref_p - y[:, 0:3], axis=1)
-        e_v = np.linalg.norm(ref_v - y[:, 7:10], axis=1)
-        rate = np.linalg.norm(y[:, 10:13], axis=1)
-        qx, qy = y[:, 4], y[:, 5]
-        up = 1.0 - 2.0 * (qx * qx + qy * qy)  # R_22: cos of the tilt
-        speed = np.linalg.norm(y[:, 7:10], axis=1)
-        finite = np.isfinite(y).all(axis=1)
-        crashed = ~finite | (y[:, 2] < 0.0) | (up < math.cos(math.radians(MAX_TILT_DEG))) | (speed > MAX_SPEED) | (
-            rate > MAX_RATE) | (e_p > MAX_DISTANCE)
-        reward = ALIVE - e_p - 0.1 * e_v - 0.05 * rate + self.bonus(ts, e_p)
-        reward = np.where(crashed, CRASH_PENALTY, reward)
-        reward = np.where(np.isfinite(reward), reward, CRASH_PENALTY)
-        return reward, crashed, {"position_error": e_p, "crashed": crashed}
+        t = np.ascontiguousarray(t, dtype=float)
+        out = np.empty((t.shape[0], 6))
+        references(self.task_id, t, *self.arrays(ts, t.shape[0]), out)
+        return out[:, 0:3], out[:, 3:6]
 
 
 class Hover(Task):
@@ -86,7 +140,8 @@ class Hover(Task):
 
 class Waypoints(Task):
     name = "waypoints"
-    COUNT = 4
+    task_id = WAYPOINTS
+    COUNT = WAYPOINT_COUNT
 
     def allocate(self, B: int) -> dict[str, np.ndarray]:
         return {"points": np.zeros((B, self.COUNT, 3)), "index": np.zeros(B, dtype=np.int64)}
@@ -100,23 +155,12 @@ class Waypoints(Task):
         ts["points"][idx] = pts
         ts["index"][idx] = 0
 
-    def start_position(self, ts: dict, idx: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(HOME, (idx.size, 3))
-
-    def reference(self, ts: dict, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        B = t.shape[0]
-        return ts["points"][np.arange(B), ts["index"]], np.zeros((B, 3))
-
-    def bonus(self, ts: dict, distance: np.ndarray) -> np.ndarray:
-        reached = (distance < WAYPOINT_RADIUS) & (ts["index"] < self.COUNT - 1)
-        ts["index"] += reached
-        return np.where(reached, WAYPOINT_BONUS, 0.0)
-
 
 class Track(Task):
     name = "track"
-    SIZE = 1.5  # m
-    PERIOD = 8.0  # s
+    task_id = TRACK
+    SIZE = TRACK_SIZE
+    PERIOD = TRACK_PERIOD
 
     def allocate(self, B: int) -> dict[str, np.ndarray]:
         return {"phase": np.zeros(B), "heading": np.zeros(B)}
@@ -125,23 +169,9 @@ class Track(Task):
         ts["phase"][idx] = 2.0 * math.pi * u[:, 0]
         ts["heading"][idx] = 2.0 * math.pi * u[:, 1]
 
-    def _curve(self, ts: dict, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        w = 2.0 * math.pi / self.PERIOD
-        s = w * t + ts["phase"]
-        a = self.SIZE
-        x, y = a * np.sin(s), 0.5 * a * np.sin(2.0 * s)
-        dx, dy = a * w * np.cos(s), a * w * np.cos(2.0 * s)
-        ch, sh = np.cos(ts["heading"]), np.sin(ts["heading"])
-        p = np.stack([ch * x - sh * y, sh * x + ch * y, np.ones_like(x)], axis=1)
-        v = np.stack([ch * dx - sh * dy, sh * dx + ch * dy, np.zeros_like(x)], axis=1)
-        return p, v
-
     def start_position(self, ts: dict, idx: np.ndarray) -> np.ndarray:
         sub = {k: v[idx] for k, v in ts.items()}
-        return self._curve(sub, np.zeros(idx.size))[0]
-
-    def reference(self, ts: dict, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._curve(ts, t)
+        return self.reference(sub, np.zeros(idx.size))[0]
 
 
 TASKS: dict[str, type[Task]] = {"hover": Hover, "waypoints": Waypoints, "track": Track}

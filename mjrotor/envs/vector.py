@@ -61,25 +61,26 @@ class RotorVectorEnv(VectorEnv):
             f.seed(seed)
             self._seeded = True
         f.reset_worlds(np.arange(f.B))
-        return f.observe(), {"randomization": f.report()}
+        return f.observe().copy(), {"randomization": f.report()}
 
     def step(self, actions):
         f = self.fleet
         a = f.check_action(actions)
-        f.advance(a)
-        reward, terminated, truncated, details = f.outcome()
+        f.step(a)  # the fused kernel: flight, reward, episode ends, observation
+        terminated, truncated = f.terminated.copy(), f.truncated.copy()
         done = terminated | truncated
-        info: dict[str, Any] = dict(details)
+        info: dict[str, Any] = {"position_error": f.position_error.copy(), "crashed": terminated}
         if done.any():
             idx = np.flatnonzero(done)
-            info["final_obs"] = f.observe()
+            info["final_obs"] = f.obs.copy()
             info["_final_obs"] = done
             info["final_info"] = {"episode_return": f.returns.copy(), "episode_length": f.steps.copy(),
-                                  "position_error": details["position_error"], "crashed": details["crashed"],
+                                  "position_error": info["position_error"], "crashed": terminated,
                                   "randomization": f.report(), "_episode_return": done}
             f.reset_worlds(idx)
+            f.observe(idx)
         info["randomization"] = f.report()
-        return f.observe(), reward, terminated, truncated, info
+        return f.obs.copy(), f.reward.copy(), terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":

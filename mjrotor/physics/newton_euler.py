@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ..util.jit import njit, njit_parallel, prange
+from ..util.jit import njit, njit_inline, njit_parallel, prange
 
 # --- a vehicle's parameter row: the header -----------------------------------------------------
 P_MASS = 0  # kg
@@ -82,7 +82,7 @@ TANGENT = 12  # the quaternion representation's derivative: xi_dot, omega^B, acc
 OK, SINGULAR = 0, 1  # what a derivative returns
 
 
-@njit
+@njit_inline
 def motor_rate(w, cmd, prm, k):
     """d w/dt of rotor k's motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop): first order
     toward the command with the spin-up or spin-down constant, idle speed, w_max, slew limit; below
@@ -106,7 +106,7 @@ def motor_rate(w, cmd, prm, k):
     return rate
 
 
-@njit
+@njit_inline
 def wrench(y, rot0, pz, R, vb, wb, cmd, wind, prm, out, out0):
     """Body-frame force and torque (fx, fy, fz, tx, ty, tz) of eq. (9) less gravity and the
     disturbance: u_B = Gamma_B Omega (11), rotor aerodynamics and ground effect in each rotor's
@@ -215,7 +215,7 @@ def wrench(y, rot0, pz, R, vb, wb, cmd, wind, prm, out, out0):
     return fx, fy, fz, tx, ty, tz
 
 
-@njit
+@njit_inline
 def angular_acceleration(wb, T, prm):
     """eq. (8): omega_dot^B = I^-1 (T - omega^B x I omega^B)."""
     p, q, r = wb
@@ -272,7 +272,7 @@ def derivative_euler_angles(y, cmd, fw, tb, wind, prm, out):
     return OK
 
 
-@njit
+@njit_inline
 def _axpy(y, k, scale, out, size):
     for j in range(size):
         out[j] = y[j] + scale * k[j]
@@ -338,7 +338,7 @@ def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, work):
 # --- the quaternion representation (the environments') ---------------------------------------
 
 
-@njit
+@njit_inline
 def rotation(y):
     """R (body -> E-frame, 9 entries row-major) of the quaternion y[3:7] (w x y z, normalised here)."""
     qw, qx, qy, qz = y[3], y[4], y[5], y[6]
@@ -350,7 +350,7 @@ def rotation(y):
     )  # fmt: skip
 
 
-@njit
+@njit_inline
 def derivative_quaternion(y, cmd, fw, tb, wind, prm, out):
     """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out``: xi_dot, q_dot = q (0, omega^B) / 2,
     xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
@@ -375,7 +375,7 @@ def derivative_quaternion(y, cmd, fw, tb, wind, prm, out):
     return OK
 
 
-@njit
+@njit_inline
 def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
     """One classical RK4 step of the quaternion representation into ``out``, the quaternion
     normalised at the end of the step."""
@@ -398,7 +398,7 @@ def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
     return OK
 
 
-@njit
+@njit_inline
 def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
     """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
     velocities, rates and rotor states first, then the position with the new velocity and the
@@ -432,8 +432,14 @@ def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
     """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
     steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
     (N,) and a held wind (3,), with its parameter row ``prm``."""
+    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, np.empty((6, len(y))))
+
+
+@njit_inline
+def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work):
+    """:func:`advance_world` with the caller's scratch ``work`` (at least 6 rows of len(y)): no
+    allocation (the learning environments' fused step calls this once per world and tick)."""
     S = len(y)
-    work = np.empty((6, S))
     k1, k2, k3, k4, ys, yn = work[0], work[1], work[2], work[3], work[4], work[5]
     wx, wy, wz = wind[0], wind[1], wind[2]
     stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)

@@ -41,6 +41,17 @@ def njit(fn: F) -> F:
     return _numba.njit(cache=True, error_model="numpy")(fn)
 
 
+def njit_inline(fn: F) -> F:
+    """``fn`` compiled and inlined into its compiled callers (numba's ``inline="always"``): no call
+    boundary, so no reference counting of its array arguments at each call (numba increments and
+    decrements an array's count, atomically, around a call it does not inline; in a function
+    called a few times per physics step that costs more than the arithmetic). Plain Python as
+    :func:`njit` without numba."""
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, error_model="numpy", inline="always")(fn)
+
+
 def njit_parallel(fn: F) -> F:
     """``fn`` compiled with ``parallel=True`` (its ``prange`` loops on threads), else ``fn``."""
     if _numba is None:
