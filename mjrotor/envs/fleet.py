@@ -176,7 +176,8 @@ class Fleet:
                             "omega2": kernel.ROTOR_OMEGA2}[self.rotor_state]
         self._mode = {"rotors": kernel.MODE_ROTORS, "ctbr": kernel.MODE_CTBR, "cta": kernel.MODE_SCORE}[action]
         self._kernel = kernel.step_worlds_serial if B == 1 else kernel.step_worlds
-        self._chunk = max(1, -(-B // max(1, jit.threads())))
+        chunks = 1 if B == 1 else min(B, max(1, jit.threads()))  # one chunk of worlds per thread
+        self._physics, self._flat = kernel.scratch(chunks, S, self.N)
 
     # --- parameters -----------------------------------------------------------------------------
     def _nominal(self, m: int):
@@ -330,7 +331,7 @@ class Fleet:
                      self.wind, self.prm, self.ctl, self.thrust_max, self.rate_limit, self.omega_max,
                      self.omega2_max, self._rotor_code, self.task.task_id, *self._task_arrays, self.steps,
                      self.rates.action_hz, self.max_steps, self.returns, self.obs, self.reward, self.terminated,
-                     self.truncated, self.position_error, self._chunk)
+                     self.truncated, self.position_error, self._physics, self._flat)
         self.last_action = a
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:

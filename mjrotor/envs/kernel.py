@@ -63,69 +63,92 @@ def observe_world(b, t, y, rotor_state, cmd, omega_max, omega2_max, task, points
         obs[b, 18 + i] = math.sqrt(rotor_omega2(y, rotor_state, cmd, omega2_max, i)) / omega_max[i]
 
 
+SCRATCH_ROWS = 6  # the physics' rows of len(y) per chunk: k1, k2, k3, k4, the stage state, the next state
+
+
+def scratch(chunks: int, state_size: int, n_rotors: int) -> tuple[np.ndarray, np.ndarray]:
+    """The fused step's scratch for ``chunks`` chunks of worlds, allocated once by the caller:
+    (physics (chunks, SCRATCH_ROWS + 1, S): the integrator's rows and the world's state; flat
+    (chunks, :func:`flat_size`): commands, measured Omega, demand, wind and the inner loops' work)."""
+    return np.zeros((chunks, SCRATCH_ROWS + 1, state_size)), np.zeros((chunks, flat_size(n_rotors)))
+
+
+def flat_size(n_rotors: int) -> int:
+    return 2 * n_rotors + 6 + 3 + WORK * n_rotors
+
+
+@njit_inline
+def chunk_scratch(physics, flat, c, N):
+    """Chunk c's scratch rows: the world's state yl, commands cl, measured Omega oa, demand u, wind
+    wl, the inner loops' work, and the integrator's k1, k2, k3, k4, ys, yn."""
+    rows, fl = physics[c], flat[c]
+    return (rows[6], fl[0:N], fl[N : 2 * N], fl[2 * N : 2 * N + 6], fl[2 * N + 6 : 2 * N + 9], fl[2 * N + 9 :],
+            rows[0], rows[1], rows[2], rows[3], rows[4], rows[5])
+
+
 @njit
-def _step_world(b, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit,
-                omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
-                max_steps, returns, obs, reward, terminated, truncated, position_error, yl, cl, wl, oa, u, work,
-                physics):
-    """One world's action period and score (see :func:`step_worlds`); yl, cl, wl, oa, u, work and
-    physics are the chunk's scratch."""
+def step_chunk(lo, hi, c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit,
+               omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz, max_steps,
+               returns, obs, reward, terminated, truncated, position_error, physics, flat):
+    """The action period and score of the worlds lo .. hi - 1 (see :func:`step_worlds`) on chunk
+    c's scratch (:func:`chunk_scratch`): one compiled call per chunk, no call or view per world."""
     S, N = y.shape[1], cmd.shape[1]
-    for j in range(S):
-        yl[j] = y[b, j]
-    for i in range(N):
-        cl[i] = cmd[b, i]
-    wl[0], wl[1], wl[2] = wind[b, 0], wind[b, 1], wind[b, 2]
-    if mode != MODE_SCORE:
-        row = prm[b]
-        for _ in range(ticks):
-            if mode == MODE_ROTORS:
-                for i in range(N):
-                    w = 0.5 * (actions[b, i] + 1.0) * omega_max[i]
-                    cl[i] = w * w
-            else:
-                for i in range(N):
-                    oa[i] = rotor_omega2(yl, rotor_state, cl, omega2_max, i)
-                thrust = 0.5 * (actions[b, 0] + 1.0) * thrust_max
-                rate_command(ctl, yl[10], yl[11], yl[12], thrust, actions[b, 1] * rate_limit[0],
-                             actions[b, 2] * rate_limit[1], actions[b, 3] * rate_limit[2], oa, u, cl, work)
-            for i in range(N):
-                cl[i] = min(max(cl[i], 0.0), omega2_max[i])
-            advance_world_into(yl, cl, wl, row, h, substeps, rk4, physics)
+    yl, cl, oa, u, wl, work, k1, k2, k3, k4, ys, yn = chunk_scratch(physics, flat, c, N)
+    for b in range(lo, hi):
         for j in range(S):
-            y[b, j] = yl[j]
+            yl[j] = y[b, j]
         for i in range(N):
-            cmd[b, i] = cl[i]
-        steps[b] += 1
-    t = steps[b] / action_hz
-    r, crashed, e_p = outcome_world(task, b, t, yl, points, index, phase, heading)
-    reward[b], terminated[b], position_error[b] = r, crashed, e_p
-    truncated[b] = steps[b] >= max_steps and not crashed
-    returns[b] += r
-    observe_world(b, t, yl, rotor_state, cl, omega_max, omega2_max, task, points, index, phase, heading, obs)
+            cl[i] = cmd[b, i]
+        wl[0], wl[1], wl[2] = wind[b, 0], wind[b, 1], wind[b, 2]
+        if mode != MODE_SCORE:
+            row = prm[b]
+            for _ in range(ticks):
+                if mode == MODE_ROTORS:
+                    for i in range(N):
+                        w = 0.5 * (actions[b, i] + 1.0) * omega_max[i]
+                        cl[i] = w * w
+                else:
+                    for i in range(N):
+                        oa[i] = rotor_omega2(yl, rotor_state, cl, omega2_max, i)
+                    thrust = 0.5 * (actions[b, 0] + 1.0) * thrust_max
+                    rate_command(ctl, yl[10], yl[11], yl[12], thrust, actions[b, 1] * rate_limit[0],
+                                 actions[b, 2] * rate_limit[1], actions[b, 3] * rate_limit[2], oa, u, cl, work)
+                for i in range(N):
+                    cl[i] = min(max(cl[i], 0.0), omega2_max[i])
+                advance_world_into(yl, cl, wl, row, h, substeps, rk4, k1, k2, k3, k4, ys, yn)
+            for j in range(S):
+                y[b, j] = yl[j]
+            for i in range(N):
+                cmd[b, i] = cl[i]
+            steps[b] += 1
+        t = steps[b] / action_hz
+        r, crashed, e_p = outcome_world(task, b, t, yl, points, index, phase, heading)
+        reward[b], terminated[b], position_error[b] = r, crashed, e_p
+        truncated[b] = steps[b] >= max_steps and not crashed
+        returns[b] += r
+        observe_world(b, t, yl, rotor_state, cl, omega_max, omega2_max, task, points, index, phase, heading, obs)
 
 
 @njit_parallel
 def step_worlds(actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit, omega_max,
                 omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz, max_steps, returns,
-                obs, reward, terminated, truncated, position_error, chunk):
+                obs, reward, terminated, truncated, position_error, physics, flat):
     """Every world one action: ``actions`` (B, A) clipped to [-1, 1] (``mode`` MODE_ROTORS: N
     normalised rotor speeds; MODE_CTBR: thrust and body rates through ``ctl``, the packed inner
     loops of :func:`mjrotor.control.inner.constants`; MODE_SCORE: no flight, score only), ``ticks``
     control ticks of ``substeps`` physics steps of h each (RK4, or semi-implicit Euler); the state
     ``y`` (B, 13 + N), commands ``cmd`` (B, N), winds (B, 3), parameter rows ``prm`` and the task's
     arrays are updated in place, and ``steps``, ``returns``, ``obs`` (float32), ``reward``,
-    ``terminated``, ``truncated`` and ``position_error`` (B,) written. Worlds run in chunks of
-    ``chunk`` on numba's threads, each chunk with its own scratch."""
-    B, S, N = y.shape[0], y.shape[1], cmd.shape[1]
-    for c in prange((B + chunk - 1) // chunk):
-        yl, cl, wl, oa, u = np.empty(S), np.empty(N), np.empty(3), np.empty(N), np.empty(6)
-        work, physics = np.empty(WORK * N), np.empty((6, S))
-        for b in range(c * chunk, min(B, (c + 1) * chunk)):
-            _step_world(b, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit,
-                        omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
-                        max_steps, returns, obs, reward, terminated, truncated, position_error, yl, cl, wl, oa, u,
-                        work, physics)
+    ``terminated``, ``truncated`` and ``position_error`` (B,) written. The worlds run in
+    ``physics.shape[0]`` chunks on numba's threads, each chunk on its rows of the caller's scratch
+    (:func:`scratch`): nothing is allocated."""
+    B, chunks = y.shape[0], physics.shape[0]
+    size = (B + chunks - 1) // chunks
+    for c in prange(chunks):
+        step_chunk(c * size, min(B, (c + 1) * size), c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm,
+                   ctl, thrust_max, rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase,
+                   heading, steps, action_hz, max_steps, returns, obs, reward, terminated, truncated,
+                   position_error, physics, flat)
 
 
 @njit
@@ -141,13 +164,9 @@ def observe_worlds(idx, steps, action_hz, y, rotor_state, cmd, omega_max, omega2
 @njit
 def step_worlds_serial(actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit,
                        omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
-                       max_steps, returns, obs, reward, terminated, truncated, position_error, chunk):
-    """:func:`step_worlds` on one thread (no thread start: the single environment's)."""
-    S, N = y.shape[1], cmd.shape[1]
-    yl, cl, wl, oa, u = np.empty(S), np.empty(N), np.empty(3), np.empty(N), np.empty(6)
-    work, physics = np.empty(WORK * N), np.empty((6, S))
-    for b in range(y.shape[0]):
-        _step_world(b, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max, rate_limit,
-                    omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
-                    max_steps, returns, obs, reward, terminated, truncated, position_error, yl, cl, wl, oa, u,
-                    work, physics)
+                       max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat):
+    """:func:`step_worlds` on one thread, on the first chunk's scratch (no thread start: the
+    single environment's)."""
+    step_chunk(0, y.shape[0], 0, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max,
+               rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
+               max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat)

@@ -432,15 +432,15 @@ def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
     """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
     steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
     (N,) and a held wind (3,), with its parameter row ``prm``."""
-    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, np.empty((6, len(y))))
+    work = np.empty((6, len(y)))
+    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work[0], work[1], work[2], work[3], work[4], work[5])
 
 
 @njit_inline
-def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work):
-    """:func:`advance_world` with the caller's scratch ``work`` (at least 6 rows of len(y)): no
-    allocation (the learning environments' fused step calls this once per world and tick)."""
+def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k1, k2, k3, k4, ys, yn):
+    """:func:`advance_world` with the caller's scratch k1 .. yn (each len(y)): no allocation and
+    no array view made (the learning environments' fused step calls this once per world and tick)."""
     S = len(y)
-    k1, k2, k3, k4, ys, yn = work[0], work[1], work[2], work[3], work[4], work[5]
     wx, wy, wz = wind[0], wind[1], wind[2]
     stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
     zero = (0.0, 0.0, 0.0)

@@ -1,0 +1,96 @@
+"""The environments' fused step (mjrotor.envs.kernel) against the package's own paths, bit for bit:
+the compiled inner loops (mjrotor.control.inner) against the controller's numpy steps 5-8, and
+the kernel's flight against the analytic model's batch integrator under the same commands."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mjrotor
+from mjrotor.control import CascadeController, inner
+from mjrotor.control import position_cascade as pc
+from mjrotor.control.ops import VECTOR
+from mjrotor.envs.fleet import Fleet
+from mjrotor.model.cas import cas_matrix, hover_allocation
+from mjrotor.physics import newton_euler as ne
+from mjrotor.physics.state import VehicleState
+
+SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]
+
+
+def numpy_rate_commands(c: CascadeController, state: VehicleState, thrust: np.ndarray, rates: np.ndarray):
+    """Steps 5-8 through the controller's numpy batch path (its _torque and _rotor_commands)."""
+    w, oa = np.asarray(state.omega_body, float), np.asarray(state.rotor_omega2, float)
+    h = pc._products(np.sqrt(np.maximum(oa, 0.0)).T, c._gyro).T
+    tx, ty, tz = c._torque(VECTOR, tuple(w.T), (rates[:, 0], rates[:, 1], rates[:, 2]), h[:, 0], h[:, 1], h[:, 2])
+    zero = np.zeros(w.shape[0])
+    return c._rotor_commands(np.stack([zero, zero, thrust, tx, ty, tz]), oa)
+
+
+def random_states(af, B: int, rng) -> VehicleState:
+    hover = np.sqrt(hover_allocation(af, cas_matrix(af)).omega2.clip(0))
+    w = hover * rng.uniform(0.2, 1.3, size=(B, af.n_rotors))  # some rotors past w_max: saturation
+    q = rng.normal(size=(B, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return VehicleState(rng.normal(size=(B, 3)), q, rng.normal(size=(B, 3)), rng.normal(scale=3.0, size=(B, 3)), w * w)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_compiled_inner_loops_equal_the_controllers_numpy_path(name):
+    """Rotor commands of control.inner equal the numpy steps 5-8 bit for bit, over hover,
+    saturating and rotor-failure cases."""
+    af = mjrotor.load_airframe(name)
+    c = CascadeController(af, period=0.01)
+    rng = np.random.default_rng(7)
+    B = 400
+    state = random_states(af, B, rng)
+    thrust = af.weight * rng.uniform(0.0, 2.5, size=B)
+    rates = rng.normal(scale=4.0, size=(B, 3))
+    rates[:10] = 0.0  # steady hover demands
+    got = c.rate_commands(state, thrust, rates)
+    want = numpy_rate_commands(c, state, thrust, rates)
+    assert np.array_equal(got, want), np.abs(got - want).max()
+    des = c.last_omega2_des  # the allocation: on the box's faces where the desaturation was flown
+    assert ((des == c._top) | (des == 0.0)).any(axis=1).sum() > B // 10
+    # one vehicle (the serial path) equals the batch
+    assert np.array_equal(c.rate_commands(VehicleState(*(x[:1] for x in (
+        state.position, state.quaternion, state.velocity, state.omega_body, state.rotor_omega2))), thrust[:1],
+        rates[:1]), got[:1])
+    if name == "h6":  # a failed rotor: the allocation the controller rebuilds, compiled again
+        c.fail_rotor(0)
+        got = c.rate_commands(state, thrust, rates)
+        assert np.array_equal(got, numpy_rate_commands(c, state, thrust, rates))
+        assert (got[:, 0] == 0.0).all()
+
+
+def test_constants_match_the_controllers():
+    assert inner.ROUNDING == pc.ROUNDING and inner.REGULARISATION == pc.REGULARISATION
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+@pytest.mark.parametrize("name", ["x4", "hex_tilted"])
+def test_fused_step_flies_as_the_batch_integrator(name, integrator):
+    """Fleet.step (one compiled call: actions, the inner loops, physics, score) leaves every world
+    where the controller's rotor commands and newton_euler.advance_held leave it, bit for bit."""
+    B = 5  # two chunks of unequal size on two threads
+    rng = np.random.default_rng(3)
+    for action in ("rotors", "ctbr"):
+        fused = Fleet(B, name, action=action, integrator=integrator)
+        ref = Fleet(B, name, action=action, integrator=integrator)
+        for f in (fused, ref):
+            f.seed(5)
+            f.reset_worlds(np.arange(B))
+        for _ in range(8):
+            a = fused.check_action(rng.uniform(-0.6, 0.8, size=(B, fused.action_size)))
+            fused.step(a)
+            cmd = np.ascontiguousarray(np.clip(ref.rotor_commands(a), 0.0, ref.omega2_max))
+            ref.cmd[:] = cmd
+            ne.advance_held(ref.y, ref.cmd, ref.wind, ref.prm, ref.dt, ref.rates.substeps, ref.rk4)
+            ref.steps += 1
+            assert np.array_equal(fused.y, ref.y)
+            assert np.array_equal(fused.steps, ref.steps)
+            want_p, _ = ref.task.reference(ref.task_state, ref.steps / ref.rates.action_hz)
+            assert np.array_equal(fused.obs[:, 0:3], (want_p - ref.y[:, 0:3]).astype(np.float32))
+            assert np.allclose(fused.position_error, np.linalg.norm(want_p - ref.y[:, 0:3], axis=1), rtol=1e-15,
+                               atol=0.0)
