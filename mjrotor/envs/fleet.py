@@ -2,9 +2,10 @@
 
 Physics: the analytic model's equations (:mod:`mjrotor.physics.newton_euler`) in the quaternion
 representation, classical RK4 at ``physics_hz`` (default 500 Hz; ``integrator="euler"``: MuJoCo's
-semi-implicit Euler, one evaluation a step), compiled by numba with the
-worlds on threads (:func:`~mjrotor.physics.newton_euler.advance_held`; plain Python without
-numba, slower). Each world has its own parameter row, so domain randomisation changes mass,
+semi-implicit Euler, one evaluation a step), compiled by numba: a step is one call of the fused
+kernel :func:`mjrotor.envs.kernel.step_worlds` (the worlds in chunks on numba's threads; plain
+Python without numba, slower), which also runs the ``ctbr`` inner loops and writes the
+observations and rewards. Each world has its own parameter row, so domain randomisation changes mass,
 inertia, b, d (and with them Gamma_B) and the motors' time constants per world.
 
 Actions (``action``), each component in [-1, 1] (values outside are clipped; NaN is an error):
@@ -12,8 +13,9 @@ Actions (``action``), each component in [-1, 1] (values outside are clipped; NaN
 * ``"rotors"``: normalised rotor speeds, w_i = (a_i + 1) / 2 w_max,i, commanded to the motors;
 * ``"ctbr"``: collective thrust and body rates, [T, p, q, r]: T = (a_0 + 1) / 2 T_max (T_max the
   largest Fz of Gamma_B), rates a_1..3 times the controller's rate limits; flown through mjrotor's
-  rate loop, allocator, lag compensation and yaw-reaction feedforward
-  (:meth:`~mjrotor.control.position_cascade.CascadeController.rate_commands`);
+  rate loop, allocator, lag compensation and yaw-reaction feedforward, compiled into the kernel
+  (:mod:`mjrotor.control.inner`, what
+  :meth:`~mjrotor.control.position_cascade.CascadeController.rate_commands` runs);
 * ``"cta"``: collective thrust and attitude, [T, roll, pitch, yaw]: roll and pitch a_1,2 times the
   controller's tilt limit, yaw a_3 times pi; through the attitude loop and the same inner loops.
 
