@@ -7,7 +7,9 @@ For B = 1, 64, 1024 worlds (x4 hover, actions at 100 Hz, physics 500 Hz, classic
 default -- and MuJoCo's semi-implicit Euler, crazyflow's order): env-steps/s of the vector
 environment (``gymnasium.make_vec``; observations, rewards, autoreset and info included) for each
 action mode, the same in world-steps/s (physics steps x worlds: crazyflow's unit), and the engine's
-own rate without the Gymnasium layer (the compiled integrator alone, 5 steps a call). With a Python
+own rate without the Gymnasium layer: ``kernel``, the fused step (ctbr inner loops, physics,
+rewards, observations: ``Fleet.step``) without Gymnasium and autoreset, and ``engine``, the
+compiled integrator alone (5 steps a call). With a Python
 that has crazyflow (``python3 -m venv /tmp/cf && /tmp/cf/bin/pip install crazyflow``), crazyflow's
 state-controlled hover at the same B with its documented loop (scripts/crazyflow_hover.py), and
 the ratios. Both sides timed alike: the best of ``--windows`` windows of ``--periods`` env steps
@@ -64,6 +66,23 @@ def env_rate(B: int, action: str, periods: int, windows: int, integrator: str) -
     return periods * B / best_window(lambda: envs.step(a), periods, windows)
 
 
+def kernel_rate(B: int, periods: int, windows: int, integrator: str) -> float:
+    """world-steps/s of the fused step alone (``Fleet.step``, ctbr: the inner loops, the physics,
+    rewards and observations in one compiled call) without the Gymnasium layer and autoreset; every
+    world restarts before each window."""
+    envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="ctbr", integrator=integrator)
+    envs.reset(seed=0)
+    f = envs.unwrapped.fleet
+    a = np.zeros((B, 4))
+    a[:, 0] = 2.0 * f.airframe.weight / f.thrust_max - 1.0
+    f.step(a)
+    best = float("inf")
+    for _ in range(windows):
+        f.reset_worlds(np.arange(B))
+        best = min(best, best_window(lambda: f.step(a), periods, 1))
+    return 5 * periods * B / best
+
+
 def engine_rate(B: int, periods: int, windows: int, integrator: str) -> float:
     """world-steps/s of the compiled integrator alone (5 physics steps per call, as one action)."""
     envs = gymnasium.make_vec("mjrotor/Hover-v0", num_envs=B, airframe="x4", action="rotors", integrator=integrator)
@@ -105,6 +124,8 @@ def main() -> int:
                 for action in args.actions:
                     key = (integrator, B, action)
                     best[key] = max(best.get(key, 0.0), env_rate(B, action, args.periods, args.windows, integrator))
+                key = (integrator, B, "kernel")
+                best[key] = max(best.get(key, 0.0), kernel_rate(B, args.periods, args.windows, integrator))
                 key = (integrator, B, "engine")
                 best[key] = max(best.get(key, 0.0), engine_rate(B, args.periods, args.windows, integrator))
         if args.crazyflow_python:
@@ -116,10 +137,11 @@ def main() -> int:
     print(head + ("  vs crazyflow" if cf else ""))
     for integrator in args.integrators:
         for B in args.worlds:
-            for action in [*args.actions, "engine"]:
+            for action in [*args.actions, "kernel", "engine"]:
                 rate = best[(integrator, B, action)]
-                world = rate if action == "engine" else hz * rate
-                env = "" if action == "engine" else f"{rate:>12,.0f}"
+                alone = action in ("kernel", "engine")  # world-steps/s already, no Gymnasium layer
+                world = rate if alone else hz * rate
+                env = "" if alone else f"{rate:>12,.0f}"
                 ratio = f"  {world / cf[B]:.2f}x" if B in cf else ""
                 print(f"{integrator:>5} {B:>5} {action:>7} {env:>12} {world:>14,.0f}{ratio}")
     for B in args.worlds:
