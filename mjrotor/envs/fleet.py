@@ -242,11 +242,12 @@ class Fleet:
             return
         self.episodes[idx] += 1
         u = uniforms(self.keys[idx], self.episodes[idx], self._slots)
-        rows, report = self._draw_parameters(u)
-        self.prm[idx] = rows
-        for k, v in report.items():
-            self.params[k][idx] = v
-        self.wind[idx] = report["wind"]
+        if self.randomization.ranges:  # else every world keeps the nominal rows, report and no wind
+            rows, report = self._draw_parameters(u)
+            self.prm[idx] = rows
+            for k, v in report.items():
+                self.params[k][idx] = v
+            self.wind[idx] = report["wind"]
         self.task.reset(self.task_state, idx, u[:, START_SLOTS : START_SLOTS + TASK_SLOTS])
         start = self.task.start_position(self.task_state, idx)
         s = self.start_spread

@@ -68,22 +68,26 @@ class Randomization:
         return {k: list(v) for k, v in self.ranges.items()}
 
 
+_GOLDEN, _MIX1, _MIX2 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+
+
 def _splitmix(x: np.ndarray) -> np.ndarray:
-    """splitmix64 (Steele, Lea, Flood 2014) on uint64 arrays: a well-mixed 64-bit hash."""
-    with np.errstate(over="ignore"):
-        z = x + np.uint64(0x9E3779B97F4A7C15)
-        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        return z ^ (z >> np.uint64(31))
+    """splitmix64 (Steele, Lea, Flood 2014) on uint64 arrays: a well-mixed 64-bit hash (wrapping;
+    the caller holds ``np.errstate(over="ignore")``)."""
+    z = x + _GOLDEN
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
 
 
 def uniforms(keys: np.ndarray, episodes: np.ndarray, n: int) -> np.ndarray:
     """(M, n) numbers uniform in [0, 1): draw j of the episode ``episodes[m]`` of world key ``keys[m]``."""
-    k = _splitmix(np.asarray(keys, dtype=np.uint64))
     with np.errstate(over="ignore"):
+        k = _splitmix(np.asarray(keys, dtype=np.uint64))
         h = _splitmix(k ^ _splitmix(np.asarray(episodes, dtype=np.uint64)))
         z = _splitmix(h[:, None] + np.arange(n, dtype=np.uint64)[None, :])
-    return (z >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
+    return (z >> _S11).astype(np.float64) * (1.0 / 9007199254740992.0)
 
 
 def between(u: np.ndarray, low, high) -> np.ndarray:
