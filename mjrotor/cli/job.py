@@ -15,8 +15,8 @@ import json
 import os
 import random
 import shlex
+import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -26,16 +26,21 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
+from ..control.metrics import null_reason
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.forcemodel import feels_the_air
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
-from ..scenarios.flight import FlightResult, fly
+from ..scenarios.flight import FlightPlan, FlightResult, fly, plan, recording_bytes
 from ..scenarios.registry import get_scenario
+from ..util.atomic import clean_stale_temporaries
 from ..util.errors import InputError
+from ..util.jsonable import jsonable, nonfinite
+from ..util.outdir import writable_folder
 from ..util.progress import progress_bar as _bar
+from ..util.yamlio import excerpt
 
 DEFAULT_OUT = "runs"
 
@@ -56,7 +61,15 @@ class RunOptions:
     seed: int = 0
     wind: tuple[str, ...] = ()  # --wind arguments (see mjrotor.physics.wind.parse_wind_argument)
     params: dict[str, Any] = field(default_factory=dict)
+    estimator: str = "truth"  # truth | ekf | complementary (mjrotor.estimation)
+    sensors: str | None = None  # a sensor set (mjrotor.sensors.presets); None: the airframe's own
+    camera: bool = False  # fit the default onboard camera (an airframe without a 'camera:' section)
+    scene: str | None = None  # --scene: a shipped scene name or an MJCF path (None: free flight)
+    spawn: str | None = None  # --spawn: x,y,z[,yaw_deg] or a site (None: the scene's site 'spawn', else the origin)
+    vehicles: int | str = 1  # --vehicles: a formation of N in one world, or a vehicles file (mjrotor.world.vehicles)
     command: str = ""  # the command line, for the run document
+    record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
+    crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
 
 
 def _stderr(message: str) -> None:
@@ -65,16 +78,21 @@ def _stderr(message: str) -> None:
 
 def check_writable_dir(out: Path) -> Path:
     """Create ``out`` if needed and prove a file can be written there; InputError if not."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".mjrotor-probe-", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
-    return out
+    return writable_folder(out)
+
+
+def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
+    """InputError, with the numbers, when the recording would not fit on the disk of ``folder``."""
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise InputError(
+            f"--out {folder}: the recording of {fp.kept_samples:,} samples needs about {need / 1024**2:,.0f} MiB, "
+            f"the disk has {free / 1024**2:,.0f} MiB free; free some space, keep fewer samples (--record-every) "
+            "or give --no-record"
+        )
+
+
+MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
 
 
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
@@ -83,7 +101,14 @@ def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> st
     if name.endswith(".rrd"):
         name = name[:-4]
     if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
-        raise InputError(f"--name {options.name!r}: give a file name without a folder (use --out for the folder)")
+        raise InputError(f"--name {excerpt(repr(options.name))}: give a file name without a folder (use --out for "
+                         "the folder)")
+    size = len(os.fsencode(name))
+    if size > MAX_NAME_BYTES:
+        raise InputError(
+            f"--name {excerpt(repr(options.name))}: {size} bytes, at most {MAX_NAME_BYTES} (a file name: the file "
+            "system allows 255 bytes, with room for the .rrd suffix and the temporary file's)"
+        )
     return name
 
 
@@ -178,6 +203,7 @@ def _versions() -> dict[str, str]:
     return out
 
 
+CROSSCHECK_SECONDS = 120.0  # a longer flight is cross-checked over its first 120 s (unless asked otherwise)
 LONG_RUN_STEPS = 50_000  # flights of more steps than this show a progress bar on stderr
 
 
@@ -202,11 +228,39 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     """
     start = time.perf_counter()
     airframe = load_airframe(options.airframe)
+    if options.sensors is not None or options.estimator != "truth":
+        from ..sensors.presets import with_sensors
+
+        airframe = with_sensors(airframe, options.sensors)
+    if options.camera:
+        from ..sensors.presets import with_camera
+
+        airframe = with_camera(airframe)
+    listed = None  # a vehicles file: every vehicle's airframe and spawn
+    if isinstance(options.vehicles, str):
+        from ..world.vehicles import load_vehicles
+
+        if options.spawn is not None:
+            raise InputError("--spawn and a vehicles file: give each vehicle's spawn in the file")
+        if options.sensors is not None or options.estimator != "truth" or options.camera:
+            raise InputError("--vehicles FILE.yaml with --sensors, --estimator or --camera: give each airframe "
+                             "its sensors in its own file (a vehicle without an airframe flies the command's)")
+        listed = load_vehicles(options.vehicles, airframe, options.scene)
+        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
     params = scenario_params(options)
     out_path = None
     if options.record:
         name = recording_name(options, airframe, options.scenario)
         out_path = check_writable_dir(options.out) / f"{name}.rrd"
+        stale = clean_stale_temporaries(out_path.parent)
+        if stale:
+            log(f"mjrotor: removed {len(stale)} temporary file(s) that killed runs left in {out_path.parent}")
+    flight_s = options.duration or get_scenario(options.scenario).duration
+    dt = options.timestep or airframe.simulation.timestep
+    fp = plan(get_scenario(options.scenario), airframe.n_rotors, flight_s, dt, options.record_every,
+              analytic=options.crosscheck and options.record)
+    if out_path is not None:
+        check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
     if wind is not None and not feels_the_air(airframe):
@@ -215,11 +269,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             " the wind does not act on it (h6_aero has them)"
         )
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
+    cc_seconds = options.crosscheck_seconds
+    if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
+        cc_seconds = CROSSCHECK_SECONDS
 
+    in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
     with progress_bar("flying", airframe, options) as bar:
-        result = fly(
-            airframe,
-            options.scenario,
+        common = dict(
             duration=options.duration,
             params=params,
             integrator=options.integrator,
@@ -228,8 +284,39 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             keep_analytic=options.crosscheck and options.record,
             progress=bar,
             wind=wind,
-            on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+            record_every=options.record_every,
+            crosscheck_seconds=cc_seconds,
+            estimator=options.estimator,
+            seed=options.seed,
         )
+        if in_world:
+            from ..scenarios.in_world import fly_in_world, formation
+            from ..world.scene import default_spawn, parse_spawn
+
+            spawns: list[Any]
+            if listed is not None:
+                scene, airframes, spawns = listed.scene, listed.airframes, list(listed.spawns)
+                names = ", ".join(dict.fromkeys(a.name for a in airframes))
+                who = f"{len(airframes)} vehicles ({names}) from {listed.source}"
+            else:
+                assert isinstance(options.vehicles, int)
+                n = options.vehicles
+                spawn = parse_spawn(options.spawn) if options.spawn is not None else default_spawn(options.scene)
+                scene, airframes, spawns = options.scene, [airframe] * n, formation(n, spawn, airframe)
+                who = f"{n} x {airframe.name}" if n > 1 else airframe.name
+            where = f" in scene {scene}" if scene else ""
+            result = fly_in_world(
+                scene, airframes, spawns, options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {who}{where}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
+        else:
+            result = fly(
+                airframe,
+                options.scenario,
+                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                **common,  # type: ignore[arg-type]
+            )
     traj = result.trajectory
     timings["simulation"] = result.sim_wall_time_s
     analytic = result.analytic
@@ -239,10 +326,22 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         timings["crosscheck"] = result.crosscheck_wall_time_s
 
     figures = airframe_figures(airframe)
+    notes: list[str] = []
+    every = int(traj.meta.get("record_every", 1))
+    if every > 1:
+        notes.append(f"kept every {every}th of {traj.meta['n_steps']:,} steps ({traj.n_samples:,} samples; "
+                     "the metrics are over every step)")
+    if crosscheck is not None and cc_seconds is not None and crosscheck["seconds"] < flown_duration(traj):
+        notes.append(f"cross-checked over the first {crosscheck['seconds']:g} s (--crosscheck-seconds)")
+    if options.crosscheck and crosscheck is None and result.world is not None:
+        notes.append("no cross-check: the vehicles of this world are of different airframes (the analytic "
+                     "model flies one airframe's batch)")
+
+    run_battery = battery_report(result)
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
-        return report(
+        data = report(
             airframe=airframe,
             figures=figures,
             scenario=result.scenario.name,
@@ -252,8 +351,22 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             metrics=result.metrics,
             recording=recording,
             timings=dict(timings),
-            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": battery_report(result)},
+            run={"seed": options.seed, "wind": describe_wind(result.wind), "battery": run_battery,
+                 "estimator": options.estimator},
         )
+        data["notes"] = [*data["notes"], *notes]
+        reasons = {path: null_reason(path, value) for path, value in nonfinite(
+            {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
+        if reasons:  # strict JSON: a non-finite figure is null, and says why here
+            data["null_reasons"] = reasons
+        if result.world is not None:
+            w = result.world
+            data["events"] = jsonable([{**e.as_dict(), "contact_point_m": [float(x) for x in p]}
+                                       for e, p in zip(w.events, w.collision_points, strict=True)])
+            data["world"] = jsonable(result.world.describe())
+        elif result.events or result.scenario.on_ground:  # a flight on the ground: touch-down, lift-off, crash
+            data["events"] = jsonable([e.as_dict() for e in result.events])
+        return data
 
     if out_path is not None:
         from ..recording import record_flight, recording_id_for  # rerun is imported only when recording

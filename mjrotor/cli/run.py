@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..util.errors import InputError, MjrotorError
-from .args import positive_seconds
+from ..util.outdir import describe_os_error
+from .args import positive_int, positive_seconds
 from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
 
 if TYPE_CHECKING:
@@ -40,6 +41,20 @@ def _param(text: str) -> tuple[str, str]:
         raise argparse.ArgumentTypeError(f"--param takes KEY=VALUE, got {text!r}")
     return key.strip(), raw
 
+
+
+def _vehicle_count(text: str) -> int | str:
+    """A whole number N >= 1, or a vehicles file (``.yaml``/``.yml``: mjrotor.world.vehicles)."""
+    if text.lower().endswith((".yaml", ".yml")):
+        return text
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--vehicles takes a whole number >= 1 or a vehicles file (.yaml), got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--vehicles takes a whole number >= 1, got {text!r}")
+    return n
 
 
 def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser:
@@ -60,6 +75,11 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
     p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")
     p.add_argument("--no-crosscheck", action="store_true", help="skip the analytic-model cross-check")
+    p.add_argument("--crosscheck-seconds", type=positive_seconds("--crosscheck-seconds"), metavar="S",
+                   help="cross-check the first S s of flight (default: all of it, up to 120 s)")
+    p.add_argument("--record-every", type=positive_int("--record-every"), metavar="K",
+                   help="keep every K-th physics step (default: every step up to 100,000 steps, then the "
+                   "fewest that keep 100,000 samples; the metrics are over every step either way)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--seed", type=int, default=0, help="seed of every random generator (default: 0)")
     p.add_argument(
@@ -78,9 +98,27 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
         metavar="KEY=VALUE",
         help="scenario parameter (repeatable); --list shows each scenario's parameters",
     )
+    p.add_argument("--scene", metavar="NAME|FILE.xml",
+                   help="fly inside a scene: a shipped one (room, field) or any MJCF world; contacts on, collisions "
+                   "reported as events (docs/scenes.md)")
+    p.add_argument("--spawn", metavar="X,Y,Z[,YAW_DEG]|SITE",
+                   help="where the scenario's origin goes in the scene: a pose in m and degrees, or a site of the "
+                   "scene (default: the scene's site 'spawn', else the origin); a negative x needs --spawn=-2,0,0")
+    p.add_argument("--vehicles", type=_vehicle_count, default=1, metavar="N|FILE.yaml",
+                   help="N vehicles in one world, a formation on a grid around the spawn, each with its own controller "
+                   "(default: 1); or a vehicles file: an airframe and a spawn pose each (docs/scenes.md)")
     p.add_argument("--policy", type=Path, metavar="FILE",
                    help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
                    "environment from a random start (--seed) and record the episode")
+    p.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
+                   help="what the controller flies on: the true state (default), the error-state EKF or the "
+                   "complementary filter on the sensors' samples (docs/sensors.md)")
+    p.add_argument("--sensors", metavar="SET",
+                   help="sensor set for an airframe without a 'sensors:' section: mocap (IMU + motion capture, the "
+                   "default with --estimator) or gps (IMU, GPS, barometer, magnetometer); replaces the airframe's own")
+    p.add_argument("--camera", action="store_true",
+                   help="fit the default onboard camera (160 x 120 colour and depth at 10 Hz, looking forward) to an "
+                   "airframe without a 'camera:' section; its frames go into the recording")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -91,7 +129,7 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
 
 
 def listing() -> dict[str, list[dict[str, Any]]]:
-    """Shipped airframes and registered scenarios, with one line of description each."""
+    """Shipped airframes, registered scenarios and shipped scenes, with one line of description each."""
     from ..model.airframe import load_airframe, shipped_airframes
     from ..scenarios.registry import default_scenario_name, get_scenario, scenario_names
 
@@ -116,11 +154,21 @@ def listing() -> dict[str, list[dict[str, Any]]]:
                 "params": sc.defaults,
             }
         )
-    return {"airframes": airframes, "scenarios": scenarios}
+    from ..world.scene import load_scene, shipped_scenes, site_names
+
+    scenes = []
+    for name, path in shipped_scenes().items():
+        try:
+            spec, _ = load_scene(path)
+            bodies = [b.name for b in spec.bodies if b.name and b.name != "world"]
+            scenes.append({"name": name, "sites": site_names(spec), "bodies": bodies, "path": str(path)})
+        except MjrotorError as exc:
+            scenes.append({"name": name, "error": str(exc)})
+    return {"airframes": airframes, "scenarios": scenarios, "scenes": scenes}
 
 
 def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
-    """One line per airframe and per scenario, in columns as wide as their longest entry."""
+    """One line per airframe, scenario and scene, in columns as wide as their longest entry."""
     lines = ["airframes:"]
     airframes = data["airframes"]
     name_w = max((len(a["name"]) for a in airframes), default=0)
@@ -142,6 +190,16 @@ def format_listing(data: dict[str, list[dict[str, Any]]]) -> str:
         lines.append(
             f"  {s['name']:<{name_w}}  {dur:>{dur_w}}  {s['description']}{mark}" + (f"  [{params}]" if params else "")
         )
+    scenes = data.get("scenes", [])
+    if scenes:
+        lines.append("scenes (--scene NAME, --spawn SITE; docs/scenes.md):")
+        name_w = max(len(s["name"]) for s in scenes)
+        for sc in scenes:
+            if "error" in sc:
+                lines.append(f"  {sc['name']:<{name_w}}  (invalid: {sc['error']})")
+            else:
+                lines.append(f"  {sc['name']:<{name_w}}  sites: {', '.join(sc['sites'])}; "
+                             f"bodies: {', '.join(sc['bodies'])}")
     return "\n".join(lines)
 
 
@@ -189,8 +247,16 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         record=not args.no_record,
         seed=args.seed,
         wind=tuple(args.wind),
+        estimator=args.estimator,
+        sensors=args.sensors,
+        camera=args.camera,
         params=params,
+        scene=args.scene,
+        spawn=args.spawn,
+        vehicles=args.vehicles,
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
+        record_every=args.record_every,
+        crosscheck_seconds=args.crosscheck_seconds,
     )
 
 
@@ -227,13 +293,25 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
                     text = format_summary(data, cmd)
     except OSError as exc:  # e.g. the disk filled while writing the recording
-        print_error(f"cannot write: {exc}")
+        print_error(f"cannot write: {describe_os_error(exc)}; no recording was kept")
+        exit_now_if_the_writer_is_stuck(EXIT_FAILED)
         return EXIT_FAILED
     if args.json:
         print(json.dumps(data, allow_nan=False))
     else:
         print(text)
     return EXIT_OK
+
+
+def exit_now_if_the_writer_is_stuck(code: int) -> None:
+    """End the process at once when a failed recording left Rerun's writer thread blocked (it
+    would otherwise keep the interpreter from exiting: a full disk must never hang a run)."""
+    from ..recording.writer import writer_stuck
+
+    if writer_stuck():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _fly_policy(args: argparse.Namespace) -> int:

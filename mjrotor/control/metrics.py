@@ -9,10 +9,35 @@ from .reference import Reference
 
 SETTLING_BAND = 0.02  # of the step size
 
+# why a metric can be NaN (null in JSON): by metric name, without an axis suffix (_x, _y, _z)
+NULL_REASONS = {
+    "rise_time_s": "the response never rose from 10 % to 90 % of the step before the end of the flight",
+    "settling_time_s": "the response never settled within +-2 % of the step before the end of the flight",
+    # take-off and landing (scenarios takeoff_land, mission_land)
+    "liftoff_time_s": "the vehicle did not lift off before the end of the flight",
+    "touchdown_time_s": "the vehicle did not touch down after its lift-off before the end of the flight",
+    "touchdown_vertical_speed_m_s": "the vehicle did not touch down after its lift-off before the end of the flight",
+    "landing_position_error_m": "the vehicle did not land before the end of the flight",
+    "landed_detected_s": "the land detection had not fired by the end of the flight (a longer --duration lands it)",
+}
+
+
+def null_reason(key: str, value: float) -> str:
+    """Why metric ``key`` is ``value`` (NaN or inf), in words."""
+    base = key.rsplit(".", 1)[-1]
+    for suffix in ("_x", "_y", "_z"):
+        if base.endswith(suffix):
+            base = base[: -len(suffix)]
+    return NULL_REASONS.get(base, f"the value is {value!r}, not a finite number")
+
 
 def tilt_deg(traj: Trajectory) -> np.ndarray:
     """Angle between the body z axis and the vertical, degrees, per sample."""
-    q = traj.quaternion
+    return tilt_of(traj.quaternion)
+
+
+def tilt_of(q: np.ndarray) -> np.ndarray:
+    """Angle between the body z axis and the vertical, degrees, of quaternions (..., 4) w x y z."""
     r22 = 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
     return np.degrees(np.arccos(np.clip(r22, -1.0, 1.0)))
 

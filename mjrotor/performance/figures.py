@@ -128,9 +128,13 @@ def report(
             "steps": int(meta.get("n_steps", traj.n_samples - 1)),
             "timestep_s": meta.get("timestep"),
             "integrator": meta.get("integrator"),
+            "ground_z_m": meta.get("ground"),  # the world's ground plane (None: free flight)
+            "contacts": bool(meta.get("contacts", False)),
             "seed": run.get("seed"),
             "wind": run.get("wind", "still air"),
             "battery": run.get("battery"),
+            "estimator": run.get("estimator", "truth"),
+            "sensors": list(airframe.sensors.kinds()) if airframe.sensors is not None else [],
             "cas_rank": cas.rank,
             "cas_controls": list(cas.controls),
             "cas_missing": list(cas.missing),
@@ -184,13 +188,79 @@ def format_metrics(metrics: dict) -> str:
     return ", ".join(parts) or "none"
 
 
+MAX_EVENT_LINES = 5  # collision events listed in a summary (the rest are counted; --json has them all)
+
+
+def world_lines(world: dict[str, Any], events: list[dict[str, Any]]) -> list[str]:
+    """The summary's lines of a flight in a world: the scene, the vehicles, the crashes, the collisions."""
+    vehicles = world["vehicles"]
+    names = ", ".join(v["name"] for v in vehicles[:8]) + (" ..." if len(vehicles) > 8 else "")
+    lines = [f"world: scene {world['scene']} ({world['scene_source']}), {len(vehicles)} vehicle"
+             f"{'s' if len(vehicles) != 1 else ''} ({names})"]
+    if len(vehicles) > 1:
+        errs = [v["metrics"].get("final_position_error_m") for v in vehicles]
+        errs = [e for e in errs if isinstance(e, (int, float)) and math.isfinite(e)]
+        if errs:
+            lines.append(f"vehicles: final position error max {max(errs):.3g} m over the {len(vehicles)} vehicles")
+    crashes = [e for e in events if e["kind"] == "crash"]
+    for e in crashes[:MAX_EVENT_LINES]:
+        who = vehicles[e["vehicle"]]["name"] if 0 <= e.get("vehicle", -1) < len(vehicles) else e["bodies"][0]
+        lines.append(f"crash: {who} at t = {e['time_s']:.3f} s ({e['cause']}): {' hit '.join(e['bodies'])} "
+                     f"at {e['speed_m_s']:.3g} m/s")
+    if world.get("ended_at_s") is not None:
+        lines.append(f"the flight ended at t = {world['ended_at_s']:.3f} s: every vehicle had crashed")
+    hits = [e for e in events if e["kind"] != "crash"]
+    if not hits:
+        lines.append("collisions: none")
+        return lines
+    lines.append(f"collisions: {len(hits)}")
+    for e in hits[:MAX_EVENT_LINES]:
+        lines.append(f"  t = {e['time_s']:.3f} s: {' hit '.join(e['bodies'])} at {e['speed_m_s']:.3g} m/s"
+                     + (f" ({', '.join(e['parts'])})" if e.get("parts") else ""))
+    if len(hits) > MAX_EVENT_LINES:
+        lines.append(f"  ... and {len(hits) - MAX_EVENT_LINES} more (--json lists them all)")
+    return lines
+
+
+def contact_note(cc: dict[str, Any]) -> str:
+    """The cross-check's note on the contacts: where they made it inapplicable (the analytic model
+    flies in free air), and over how many seconds in the air it compared."""
+    spans = cc.get("contact_intervals") or []
+    if not spans:
+        return ""
+    shown = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans[:MAX_EVENT_LINES])
+    more = f" and {len(spans) - MAX_EVENT_LINES} more" if len(spans) > MAX_EVENT_LINES else ""
+    return (f" (over the {cc['seconds']:.3f} s in the air; not applicable in contact: {shown}{more}:"
+            " the analytic model has no contacts)")
+
+
+def event_lines(events: list[dict[str, Any]]) -> list[str]:
+    """The summary's lines of the contact events of a flight on the ground (touch-down, lift-off, crash)."""
+    if not events:
+        return []
+    parts = []
+    for e in events[:MAX_EVENT_LINES]:
+        text = f"{e['kind']} at {e['time_s']:.3f} s"
+        if e["kind"] == "touchdown":
+            text += f" ({-e.get('vertical_speed_m_s', 0.0):.3g} m/s down)"
+        elif e["kind"] in ("crash", "collision"):
+            cause = f", {e['cause']}" if e.get("cause") else ""
+            text += f" ({' hit '.join(e['bodies'])}, {e['speed_m_s']:.3g} m/s{cause})"
+        parts.append(text)
+    extra = len(events) - MAX_EVENT_LINES
+    more = f", ... and {extra} more (--json lists them all)" if extra > 0 else ""
+    return [f"events: {', '.join(parts)}{more}"]
+
+
 def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
     """The short text summary of a run's report (``timings=False``: without the wall-time line,
     as stored in a recording, which must not depend on the machine's speed)."""
     lines = [
         f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
         f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
-        f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}",
+        f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}"
+        + (f", ground at z = {rep['ground_z_m']:g} m (contacts on)"
+           if rep.get("ground_z_m") is not None and rep.get("contacts") and not rep.get("world") else ""),
     ]
     if rep.get("battery"):
         b = rep["battery"]
@@ -199,6 +269,9 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
             f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
             f"{b['voltage_v']:.2f} V at the end, w_max x {b['speed_scale']:.3f}{ended}"
         )
+    if rep.get("sensors"):
+        on = "the true state" if rep.get("estimator", "truth") == "truth" else f"the {rep['estimator']} estimate"
+        lines.append(f"sensors: {', '.join(rep['sensors'])}; the controller flew on {on}")
     controls = ", ".join(rep["cas_controls"]) or "none"
     cas = f"CAS: Gamma_B 6 x {rep['n_rotors']}, rank {rep['cas_rank']}; independent controls {controls}"
     if rep["cas_missing"]:
@@ -231,6 +304,14 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
     )
     lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    reasons: dict[str, list[str]] = {}
+    for path, why in rep.get("null_reasons", {}).items():
+        reasons.setdefault(why, []).append(path.rsplit(".", 1)[-1])
+    lines.extend(f"  None: {', '.join(keys)}: {why}" for why, keys in reasons.items())
+    if rep.get("world"):
+        lines.extend(world_lines(rep["world"], rep.get("events", [])))
+    else:
+        lines.extend(event_lines(rep.get("events", [])))
     cc = rep["crosscheck"]
     if cc is None:
         lines.append("cross-check: off")
@@ -238,6 +319,7 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         note = ""
         if rep.get("integrator") not in (None, "rk4"):
             note = f" (MuJoCo {rep['integrator']} is first order; the analytic model is RK4, so expect O(dt) here)"
+        note += contact_note(cc)
         lines.append(
             f"cross-check vs the analytic model: max position error {cc['max_position_error_m']:.2e} m, "
             f"max attitude error {cc['max_attitude_error_rad']:.2e} rad{note}"

@@ -8,17 +8,29 @@ This is the one function the command line, the recorder and the sweeps call::
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..control.battery import BatteryInLoop, BatteryState
+from ..estimation import ESTIMATORS, fly_on_estimate
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
+from ..physics.checks import steps_for
 from ..physics.commands import HeldCommands
+from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..sensors import SensorSuite
+from ..sensors.camera import OnboardCamera, check_frame_memory, frame_bytes, frame_rate
+from ..sensors.suite import stream_bytes
+from ..util.errors import InputError
+from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
+
+GROUND_Z = 0.0  # m: the world's ground plane, for the scenarios that fly on the ground
 
 
 @dataclass
@@ -36,9 +48,148 @@ class FlightResult:
     crosscheck_wall_time_s: float = 0.0
     wind: Wind | None = None
     battery: BatteryState | None = None  # the pack at the end, when the battery was in the loop
+    events: list[ContactEvent] = field(default_factory=list)  # touch-down, lift-off, collisions, crash
+    ended_at: float | None = None  # s: the time a crash ended the flight (None: it flew its duration)
+    world: Any = None  # a flight in a world (a scene, many vehicles): scenarios.in_world.WorldInfo
+    estimator: str = "truth"  # what the controller flew on (mjrotor.estimation)
+
+    @property
+    def crash(self) -> ContactEvent | None:
+        return next((e for e in self.events if e.kind == "crash"), None)
 
 
-class _Timed:
+def world_of(airframe: Airframe, scenario: Scenario) -> float | None:
+    """The ground height of the world ``scenario`` flies in: the ground (z = 0, contacts) for a
+    scenario on the ground when the airframe's ``simulation.ground`` is true, else None (free
+    flight: the scenarios that start and stay in the air, the paper's analyses)."""
+    return GROUND_Z if scenario.on_ground and airframe.simulation.ground else None
+
+
+FULL_RATE_STEPS = 100_000  # a flight up to this many steps keeps every step; a longer one every k-th (see plan)
+RUN_MEMORY_LIMIT = 2 * 1024**3  # bytes the kept samples of one run may take (MJROTOR_MAX_RUN_MEMORY overrides)
+
+
+def sample_bytes(n_rotors: int, analytic: bool = False) -> int:
+    """Memory one kept sample of a run takes, an upper estimate: the trajectory's arrays
+    (35 + 2N columns), the engine's state rows and commands while flying (about 20 + 2N) and
+    the copies made when they are joined; with the analytic model's samples (the recording's
+    cross-check) about twice that."""
+    return 3 * 8 * (55 + 4 * n_rotors) * (2 if analytic else 1)
+
+
+def recording_bytes(n_rotors: int) -> int:
+    """Disk one kept sample takes in a ``.rrd`` recording, an upper estimate (measured: 519 B for six
+    rotors without the cross-check, ``mjrotor run h6 --duration 8`` less ``--duration 2``)."""
+    return 8 * (60 + 6 * n_rotors)
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    """What a flight will take, worked out before anything is flown."""
+
+    n_steps: int
+    record_every: int
+    kept_samples: int
+    memory_bytes: int  # the kept samples' estimate (sample_bytes)
+
+    @property
+    def thinned(self) -> bool:
+        return self.record_every > 1
+
+
+def _memory_limit() -> int:
+    import os
+
+    text = os.environ.get("MJROTOR_MAX_RUN_MEMORY")
+    limit = RUN_MEMORY_LIMIT
+    if text:
+        try:
+            limit = int(float(text))
+        except ValueError:
+            raise InputError(f"MJROTOR_MAX_RUN_MEMORY={text!r}: expected a number of bytes") from None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    limit = min(limit, int(line.split()[1]) * 1024 * 8 // 10)
+    except (OSError, ValueError, IndexError):
+        pass
+    return limit
+
+
+def _gib(n: float) -> str:
+    return f"{n / 1024**3:.3g} GiB" if n >= 1024**3 else f"{n / 1024**2:.3g} MiB"
+
+
+def plan(sc: Scenario, n_rotors: int, duration: float, dt: float, record_every: int | None = None,
+         analytic: bool = False) -> FlightPlan:
+    """The steps of a flight, the samples it keeps and their memory; InputError (with the numbers)
+    for a flight beyond the limits, before anything is built or flown.
+
+    ``record_every`` None picks it: every step up to :data:`FULL_RATE_STEPS` steps, beyond that the
+    fewest samples that keep at most that many (``ceil(n_steps / FULL_RATE_STEPS)``), for a scenario
+    whose metrics are exact from a thinned flight (``Scenario.every_step``); one that needs every
+    step keeps every step."""
+    n_steps = steps_for(duration, dt)
+    if record_every is None:
+        thin = sc.every_step is not None and n_steps > FULL_RATE_STEPS
+        every = -(-n_steps // FULL_RATE_STEPS) if thin else 1
+    else:
+        every = record_every
+        if not (isinstance(every, int) and not isinstance(every, bool) and every >= 1):
+            raise InputError(f"record_every must be a whole number >= 1, got {record_every!r}")
+        if every > 1 and sc.every_step is None:
+            raise InputError(f"scenario {sc.name!r} computes its metrics from every step: record_every must be 1, "
+                             f"got {every}")
+    kept = n_steps // every + 2
+    memory = kept * sample_bytes(n_rotors, analytic)
+    limit = _memory_limit()
+    if memory > limit:
+        raise InputError(
+            f"a flight of {duration:g} s at a timestep of {dt:g} s is {n_steps:,} steps; keeping {kept:,} samples "
+            f"(every {every} step{'s' if every > 1 else ''}) takes about {_gib(memory)}, more than the "
+            f"{_gib(limit)} a run may use (MJROTOR_MAX_RUN_MEMORY); "
+            + ("shorten the duration" if sc.every_step is None else "keep fewer samples (--record-every)")
+        )
+    return FlightPlan(n_steps, every, kept, memory)
+
+
+ESTIMATE_ROW_BYTES = 14 * 8  # time, position, velocity, quaternion, body rates per control tick
+
+
+def check_onboard_memory(airframes: Sequence[Airframe], fp: FlightPlan, duration: float, estimator: str,
+                         control_rate: float) -> None:
+    """InputError, with the numbers, when the flight's kept samples and its vehicles' sensor
+    records, estimates and camera frames would not fit in the memory a run may use."""
+    onboard = 0
+    for a in airframes:
+        onboard += stream_bytes(a, duration) + int(duration * frame_rate(a) + 1) * frame_bytes(a)
+        if estimator != "truth":
+            onboard += int(duration * control_rate + 1) * ESTIMATE_ROW_BYTES
+    limit = _memory_limit()
+    if onboard and fp.memory_bytes + onboard > limit:
+        raise InputError(
+            f"a flight of {duration:g} s keeps {_gib(fp.memory_bytes)} of samples and {_gib(onboard)} of sensor "
+            f"records, estimates and camera frames, more than the {_gib(limit)} a run may use "
+            "(MJROTOR_MAX_RUN_MEMORY); shorten the duration or lower the sensors' and the camera's rates"
+        )
+
+
+def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframes: Sequence[Airframe]) -> None:
+    """InputError when ``estimator`` cannot fly this scenario with these airframes."""
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}")
+    if estimator == "truth":
+        return
+    if isinstance(setup.commands, HeldCommands):
+        raise InputError(f"--estimator {estimator}: {sc.name} is open loop; an estimator needs a closed-loop scenario")
+    for a in airframes:
+        if a.sensors is None or not a.sensors.kinds():
+            raise InputError(f"{a.source}: --estimator {estimator} needs sensors: add a 'sensors:' section "
+                             "or choose a sensor set (--sensors mocap|gps)")
+
+
+class Timed:
     """An engine observer that times another (the cross-check's share of a run's wall time)."""
 
     def __init__(self, observer: StreamingCrossCheck) -> None:
@@ -62,11 +213,13 @@ def fly(
     simulator: Simulator | None = None,
     progress=None,
     wind: Wind | None = None,
-    record_every: int = 1,
+    record_every: int | None = None,
     crosscheck_seconds: float | None = None,
     keep_analytic: bool = False,
     battery: bool = True,
     on_start: Callable[[], None] | None = None,
+    estimator: str = "truth",
+    seed: int = 0,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
 
@@ -77,39 +230,91 @@ def fly(
     flies with the battery in the loop (its voltage sag caps w_max; ``battery=False`` turns it off);
     open-loop commands are flown as given. ``on_start()`` is called once the scenario is built and
     its parameters have been checked, just before MuJoCo steps (the command line says "flying"
-    there, so that a bad parameter is reported before anything is announced)."""
+    there, so that a bad parameter is reported before anything is announced).
+
+    An airframe with a ``sensors:`` section flies with its sensors sampled (``seed`` seeds their
+    noise); ``estimator`` (``ekf``, ``complementary``; default ``truth``) flies a closed-loop
+    controller on that estimator's estimate. The samples and the estimate land in
+    ``trajectory.streams``, the estimation errors in the metrics."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
-    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep)
+    sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
+    fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
+    every = fp.record_every
     setup = sc.build(airframe, p, dur)
-    if on_start is not None:
+    if setup.info.get("needs_ground") and not sim.contacts:
+        why = (f"the airframe {airframe.name!r} sets simulation.ground: false" if not airframe.simulation.ground
+               else "the simulator given has no ground with contacts: Simulator(airframe, ground=0.0)")
+        raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground ({why})")
+    check_estimator(estimator, sc, setup, [airframe])
+    check_frame_memory(airframe, dur)
+    check_onboard_memory([airframe], fp, dur, estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
+    commands = setup.commands
+    observers: list = []
+    suite = onboard = None
+    if airframe.sensors is not None and airframe.sensors.kinds():
+        suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
+        observers.append(suite)
+        if estimator != "truth" and not isinstance(commands, HeldCommands):
+            onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
+            commands = onboard
+    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
+    if camera is not None:
+        observers.insert(0, camera)
+    if on_start is not None:  # everything checked and built: the flight starts now
         on_start()
     air = wind if wind is not None else setup.wind
-    commands = setup.commands
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)
         pack = commands.state
     check = None
-    observers = []
+    contacts = None
+    if sim.contacts:  # a crash ends a closed-loop flight: an outcome, not a divergence
+        contacts = ContactEvents(sim, setup.initial, stop_on_crash=sc.closed_loop)
+        observers.append(contacts)
     if with_crosscheck:
         check = StreamingCrossCheck(
-            sim, setup.initial, record_every=record_every if keep_analytic else None, max_seconds=crosscheck_seconds
+            sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
         )
-        observers.append(_Timed(check))
+        observers.append(Timed(check))
+    exact = None
+    if fp.thinned and sc.metrics is not None:
+        assert sc.every_step is not None
+        metric_fn = sc.metrics
+        exact = EveryStepMetrics(sc.every_step(airframe, setup, p), lambda t: metric_fn(airframe, t, setup, p))
     t0 = time.perf_counter()
-    traj = sim.run(
-        commands, dur, setup.initial, setup.disturbance, record_every=record_every,
-        meta={"scenario": sc.name, "params": p}, progress=progress, wind=air, observers=observers,
-    )
+    try:
+        traj = sim.run(
+            commands, dur, setup.initial, setup.disturbance, record_every=every,
+            meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
+            observers=observers if exact is None else [*observers, exact],
+        )
+    finally:
+        if camera is not None:
+            camera.close()
     sim_time = time.perf_counter() - t0
-    cc_time = observers[0].seconds if observers else 0.0
+    cc_time = sum(o.seconds for o in observers if isinstance(o, Timed))
     cc = check.result() if check is not None else None
     analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
-    metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
+    events = contacts.events if contacts is not None else []
+    setup.info["contact_events"] = events
+    if suite is not None:
+        traj.streams.update(suite.streams())
+    if onboard is not None:
+        traj.streams.update(onboard.streams())
+    if camera is not None:
+        traj.streams.update(camera.streams())
+        traj.meta["camera_render_s"] = camera.render_seconds
+    if exact is not None:
+        metrics = exact.result(traj)
+    else:
+        metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
+    if onboard is not None:
+        metrics.update(estimation_errors(traj))
     return FlightResult(
         airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack,
+        air, pack, events, sim.stopped_at, estimator=estimator,
     )

@@ -8,7 +8,9 @@ parameters, duration and seed. Workers rebuild the airframe from the spec themse
 spaces, integers written as floats so ``mass: 1`` and ``mass: 1.0`` agree) of everything that
 determines the run: the resolved airframe spec, the per-rotor b, d, omega_max it resolves to (so
 a changed propeller database gives new ids), integrator and timestep, scenario, parameters,
-duration, seed, perturbation and whether the cross-check runs.
+duration, seed, perturbation and whether the cross-check runs. A batchable point flown with
+``--no-batch`` gets an id derived from this one and the engine
+(:func:`mjrotor.sweep.driver.with_engine`): its numbers can differ in the last digits.
 """
 
 from __future__ import annotations
@@ -38,6 +40,9 @@ class RunPoint:
     backend: str = "single"  # "single" | "batch": how the flight is simulated
     batch_key: tuple | None = None  # points with equal keys may be simulated together
     wind: str | None = None  # as mjrotor run --wind takes it (seeded by ``seed``); None: still air
+    scene: str | None = None  # a shipped scene or an MJCF file's absolute path; None: free air
+    spawn: str | None = None  # as mjrotor run --spawn takes it; None: the scene's site "spawn" or the origin
+    estimator: str | None = None  # as mjrotor run --estimator takes it (sensors seeded by ``seed``); None: truth
 
 
 def run_id_for(resolved: dict) -> str:

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ..estimation import fly_on_estimate
+from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
@@ -27,6 +29,8 @@ from ..physics.engine import Simulator
 from ..physics.trajectory import Trajectory
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
+from ..sensors import SensorSuite
+from ..sensors.presets import with_sensors
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
@@ -151,6 +155,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         errors: list[str] = []
         cache[key] = (af, {"columns": analysis_columns(af, errors), "errors": errors})
     prep.airframe, analysis = cache[key]
+    if point.estimator not in (None, "truth"):
+        prep.airframe = with_sensors(prep.airframe, None)  # its own sensors, else the mocap set
     prep.row.update(analysis["columns"])
     prep.errors.extend(analysis["errors"])
     try:
@@ -166,17 +172,63 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
 
 
 def _fly_single(p: _Prepared) -> Flown:
-    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does."""
+    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does (in a scene:
+    :func:`mjrotor.scenarios.in_world.fly_setup_in_world`)."""
     t0 = time.perf_counter()
+    if p.point.scene is not None:
+        return _fly_in_scene(p, t0)
     try:
         sim = Simulator(p.airframe)  # type: ignore[arg-type]
         setup = p.setup
-        assert setup is not None
-        traj = sim.run(setup.commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
-                       wind=setup.wind)
+        assert setup is not None and p.airframe is not None
+        commands, observers, onboard = setup.commands, [], None
+        if p.point.estimator not in (None, "truth"):  # as mjrotor run --estimator: the controller on the estimate
+            suite = SensorSuite(p.airframe, sim.model, sim.dt, seed=p.point.seed)
+            onboard = fly_on_estimate(commands, suite, str(p.point.estimator), p.airframe, setup.initial)  # type: ignore[arg-type]
+            commands = onboard
+            observers.append(suite)
+        traj = sim.run(commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
+                       wind=setup.wind, observers=observers)
+        if onboard is not None:
+            traj.streams.update(onboard.suite.streams())
+            traj.streams.update(onboard.streams())
         return Flown(traj, None, time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001
         return Flown(None, exc, time.perf_counter() - t0)
+
+
+def _fly_in_scene(p: _Prepared, t0: float) -> Flown:
+    """The point flown in its scene; the trajectory is the scenario's frame's (its metrics and
+    the cross-check read it), the events and the world's figures go to ``world``."""
+    from ..scenarios.in_world import fly_setup_in_world
+
+    try:
+        assert p.airframe is not None and p.setup is not None
+        flight = fly_setup_in_world(p.airframe, p.setup, p.point.scene, p.point.spawn, p.point.duration,
+                                    wind=p.setup.wind, meta=_meta(p), crosscheck=p.point.crosscheck,
+                                    estimator=p.point.estimator or "truth", seed=p.point.seed)
+        return Flown(flight.local, None, time.perf_counter() - t0, "scene", world=flight)
+    except Exception as exc:  # noqa: BLE001
+        return Flown(None, exc, time.perf_counter() - t0, "scene")
+
+
+def world_columns(flight: Any) -> dict:
+    """A flight in a scene as ``world.*`` columns: its collisions, its crash, when it ended."""
+    crash = next((e for e in flight.events if e.kind == "crash"), None)
+    hits = [e for e in flight.events if e.kind == "collision"]
+    first = hits[0] if hits else None
+    return {
+        "world.scene": flight.scene,
+        "world.collisions": len(hits),
+        "world.first_collision_s": first.time_s if first else None,
+        "world.first_collision_with": first.bodies[1] if first else None,
+        "world.first_collision_speed_m_s": first.speed_m_s if first else None,
+        "world.crashed": crash is not None,
+        "world.crash_time_s": crash.time_s if crash else None,
+        "world.crash_cause": crash.cause if crash else None,
+        "world.ended_at_s": flight.ended_at,
+        "world.first_contact_s": flight.first_contact_s,
+    }
 
 
 def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes | None]:
@@ -194,9 +246,19 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
             assert sc is not None and p.setup is not None and p.airframe is not None
             if sc.metrics:
                 row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
+            flown_world = flown.world.trajectory if flown is not None and flown.world is not None else traj
+            if "estimate.time" in flown_world.streams:  # the estimate against the truth in its own (world) frame
+                row.update(flatten(estimation_errors(flown_world), "metric."))
         except Exception as exc:  # noqa: BLE001
             p.errors.append(f"metrics: {_message(exc)}")
-        if p.point.crosscheck:
+        world = flown.world if flown is not None else None
+        if world is not None:
+            row.update(world_columns(world))
+        if world is not None and world.crosscheck is not None:
+            # in a scene: flown beside the world over the airborne intervals (world frame: the air is the world's)
+            row.update(flatten(world.crosscheck.as_dict(), "crosscheck."))
+            reference, time_cc = world.analytic, world.crosscheck_s
+        elif p.point.crosscheck and world is None:
             t0 = time.perf_counter()
             try:
                 reference = analytic_replay(p.airframe, traj, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
@@ -211,7 +273,8 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
     t_rec = 0.0
     if record == "all" or (record == "failed" and failed):
         t0 = time.perf_counter()
-        rrd, note = _record(p, traj, reference, flown)
+        shown = traj if flown is None or flown.world is None else flown.world.trajectory  # a scene's: world frame
+        rrd, note = _record(p, shown, reference, flown)
         t_rec = time.perf_counter() - t0
         row["recording"] = f"recordings/{p.point.run_id}.rrd" if rrd is not None else None
         if note:
@@ -371,10 +434,18 @@ def _record(
             return None, "diverged in its first step: nothing to record"
         events.append(Event(float(traj.time[-1]), f"run failed: {err}", "ERROR"))
     info = {"run_id": p.point.run_id, **p.point.inputs, "params": p.point.params}
+    world = None
+    if flown is not None and flown.world is not None:  # a flight in a scene: its geoms and collisions
+        from ..recording.world import WorldRecording
+
+        w = flown.world
+        world = WorldRecording(w.geometry, (), list(w.events), list(w.points))  # its collisions: log lines too
+        if reference is not None and reference.n_samples != traj.n_samples:
+            reference = None  # compared up to the first contact only: not drawn beside the whole flight
     with tempfile.TemporaryDirectory(prefix="mjrotor-rrd-") as tmp:
         path = Path(tmp) / f"{p.point.run_id}.rrd"
         try:
-            write_recording(path, p.airframe, traj, analytic=reference, run_info=info, events=events)
+            write_recording(path, p.airframe, traj, analytic=reference, run_info=info, events=events, world=world)
         except Exception as exc:  # noqa: BLE001
             return None, f"recording failed: {_message(exc)}"
         return path.read_bytes(), None
