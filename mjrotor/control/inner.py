@@ -327,11 +327,14 @@ def rotor_commands(ctl, u, oa, out, work):
         out[i] = min(max(a + ctl[k_up + j] * (work[DES + j] - a), 0.0), ctl[top + j])
 
 
-@njit_inline
+@njit
 def rate_command(ctl, w0, w1, w2, thrust, s0, s1, s2, oa, u, out, work):
     """Steps 5-8 for one vehicle: body rates w (rad/s), a collective thrust (N) and body-rate
     setpoints s (rad/s), the measured Omega ``oa`` (N) -> rotor commands ``out`` (N). ``u`` (6)
-    receives the demand [0 0 Fz Tphi Ttheta Tpsi], ``work`` (:func:`work_size`) Omega_des first."""
+    receives the demand [0 0 Fz Tphi Ttheta Tpsi], ``work`` (:func:`work_size`) Omega_des first.
+    Compiled once and called (not inlined) by the batch paths below and the environments' fused
+    step: the steps inside it are inlined into it, and one call per vehicle and tick costs little
+    beside them, where an inlined copy in every caller multiplied numba's compile time."""
     n = int(ctl[C_N])
     g = int(ctl[O_GYRO])
     hx = hy = hz = 0.0

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ..control.inner import WORK, rate_command
-from ..physics.newton_euler import QUAT_STATE, advance_world_into
+from ..physics.newton_euler import QUAT_STATE, WORLD_WORK, advance_world_into
 from ..util.jit import njit, njit_inline, njit_parallel, prange
 from .tasks import outcome_world, reference_world
 
@@ -41,7 +41,7 @@ def rotor_omega2(y, rotor_state, cmd, omega2_max, i):
     return min(max(cmd[i], 0.0), omega2_max[i])
 
 
-@njit_inline
+@njit
 def observe_world(b, t, y, rotor_state, cmd, omega_max, omega2_max, task, points, index, phase, heading, obs):
     """World b's observation into ``obs[b]`` (float32): reference - position (3), reference
     velocity - velocity (3), R row-major (9), body rates (3), rotor speeds / w_max (N)."""
@@ -63,14 +63,14 @@ def observe_world(b, t, y, rotor_state, cmd, omega_max, omega2_max, task, points
         obs[b, 18 + i] = math.sqrt(rotor_omega2(y, rotor_state, cmd, omega2_max, i)) / omega_max[i]
 
 
-SCRATCH_ROWS = 6  # the physics' rows of len(y) per chunk: k1, k2, k3, k4, the stage state, the next state
+SCRATCH_ROWS = WORLD_WORK  # the physics' rows of len(y) per chunk: k1 .. k4, the stage state, the next state
 
 
 def scratch(chunks: int, state_size: int, n_rotors: int) -> tuple[np.ndarray, np.ndarray]:
     """The fused step's scratch for ``chunks`` chunks of worlds, allocated once by the caller:
-    (physics (chunks, SCRATCH_ROWS + 1, S): the integrator's rows and the world's state; flat
+    (physics (chunks, (SCRATCH_ROWS + 1) S): the integrator's rows and the world's state; flat
     (chunks, :func:`flat_size`): commands, measured Omega, demand, wind and the inner loops' work)."""
-    return np.zeros((chunks, SCRATCH_ROWS + 1, state_size)), np.zeros((chunks, flat_size(n_rotors)))
+    return np.zeros((chunks, (SCRATCH_ROWS + 1) * state_size)), np.zeros((chunks, flat_size(n_rotors)))
 
 
 def flat_size(n_rotors: int) -> int:
@@ -78,12 +78,12 @@ def flat_size(n_rotors: int) -> int:
 
 
 @njit_inline
-def chunk_scratch(physics, flat, c, N):
-    """Chunk c's scratch rows: the world's state yl, commands cl, measured Omega oa, demand u, wind
-    wl, the inner loops' work, and the integrator's k1, k2, k3, k4, ys, yn."""
+def chunk_scratch(physics, flat, c, S, N):
+    """Chunk c's scratch: the world's state yl, commands cl, measured Omega oa, demand u, wind wl,
+    the inner loops' work, and the integrator's k (k1 .. k4), ys, yn."""
     rows, fl = physics[c], flat[c]
-    return (rows[6], fl[0:N], fl[N : 2 * N], fl[2 * N : 2 * N + 6], fl[2 * N + 6 : 2 * N + 9], fl[2 * N + 9 :],
-            rows[0], rows[1], rows[2], rows[3], rows[4], rows[5])
+    return (rows[6 * S : 7 * S], fl[0:N], fl[N : 2 * N], fl[2 * N : 2 * N + 6], fl[2 * N + 6 : 2 * N + 9],
+            fl[2 * N + 9 :], rows[0 : 4 * S], rows[4 * S : 5 * S], rows[5 * S : 6 * S])
 
 
 @njit
@@ -93,7 +93,7 @@ def step_chunk(lo, hi, c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, 
     """The action period and score of the worlds lo .. hi - 1 (see :func:`step_worlds`) on chunk
     c's scratch (:func:`chunk_scratch`): one compiled call per chunk, no call or view per world."""
     S, N = y.shape[1], cmd.shape[1]
-    yl, cl, oa, u, wl, work, k1, k2, k3, k4, ys, yn = chunk_scratch(physics, flat, c, N)
+    yl, cl, oa, u, wl, work, k, ys, yn = chunk_scratch(physics, flat, c, S, N)
     for b in range(lo, hi):
         for j in range(S):
             yl[j] = y[b, j]
@@ -115,7 +115,7 @@ def step_chunk(lo, hi, c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, 
                                  actions[b, 2] * rate_limit[1], actions[b, 3] * rate_limit[2], oa, u, cl, work)
                 for i in range(N):
                     cl[i] = min(max(cl[i], 0.0), omega2_max[i])
-                advance_world_into(yl, cl, wl, row, h, substeps, rk4, k1, k2, k3, k4, ys, yn)
+                advance_world_into(yl, cl, wl, row, h, substeps, rk4, k, ys, yn)
             for j in range(S):
                 y[b, j] = yl[j]
             for i in range(N):
@@ -145,7 +145,9 @@ def step_worlds(actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, 
     B, chunks = y.shape[0], physics.shape[0]
     size = (B + chunks - 1) // chunks
     for c in prange(chunks):
-        step_chunk(c * size, min(B, (c + 1) * size), c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm,
+        cc = np.int64(c)  # prange's index is unsigned: typed as step_worlds_serial's, one compilation
+        lo = cc * size
+        step_chunk(lo, min(B, lo + size), cc, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm,
                    ctl, thrust_max, rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase,
                    heading, steps, action_hz, max_steps, returns, obs, reward, terminated, truncated,
                    position_error, physics, flat)
@@ -167,6 +169,6 @@ def step_worlds_serial(actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm
                        max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat):
     """:func:`step_worlds` on one thread, on the first chunk's scratch (no thread start: the
     single environment's)."""
-    step_chunk(0, y.shape[0], 0, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max,
+    step_chunk(np.int64(0), np.int64(y.shape[0]), np.int64(0), actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max,
                rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
                max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat)

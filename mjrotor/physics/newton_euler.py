@@ -351,62 +351,67 @@ def rotation(y):
 
 
 @njit_inline
-def derivative_quaternion(y, cmd, fw, tb, wind, prm, out):
-    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out``: xi_dot, q_dot = q (0, omega^B) / 2,
-    xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
+def derivative_quaternion(y, cmd, fw, tb, wind, prm, out, o):
+    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out[o:o + len(y)]``: xi_dot, q_dot = q (0,
+    omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
     R = rotation(y)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     qw, qx, qy, qz = y[3], y[4], y[5], y[6]
     vx, vy, vz = y[7], y[8], y[9]
     p, q, r = y[10], y[11], y[12]
     vb = (r00 * vx + r10 * vy + r20 * vz, r01 * vx + r11 * vy + r21 * vz, r02 * vx + r12 * vy + r22 * vz)
-    fx, fy, fz, tx, ty, tz = wrench(y, QUAT_STATE, y[2], R, vb, (p, q, r), cmd, wind, prm, out, QUAT_STATE)
+    fx, fy, fz, tx, ty, tz = wrench(y, QUAT_STATE, y[2], R, vb, (p, q, r), cmd, wind, prm, out, o + QUAT_STATE)
     inv_m = 1.0 / prm[P_MASS]
-    out[0], out[1], out[2] = vx, vy, vz
-    out[3] = 0.5 * (-qx * p - qy * q - qz * r)
-    out[4] = 0.5 * (qw * p + qy * r - qz * q)
-    out[5] = 0.5 * (qw * q + qz * p - qx * r)
-    out[6] = 0.5 * (qw * r + qx * q - qy * p)
+    out[o], out[o + 1], out[o + 2] = vx, vy, vz
+    out[o + 3] = 0.5 * (-qx * p - qy * q - qz * r)
+    out[o + 4] = 0.5 * (qw * p + qy * r - qz * q)
+    out[o + 5] = 0.5 * (qw * q + qz * p - qx * r)
+    out[o + 6] = 0.5 * (qw * r + qx * q - qy * p)
     # Newton in the E-frame: m xi_ddot = R F + d + m g
-    out[7] = (r00 * fx + r01 * fy + r02 * fz + fw[0]) * inv_m
-    out[8] = (r10 * fx + r11 * fy + r12 * fz + fw[1]) * inv_m
-    out[9] = (r20 * fx + r21 * fy + r22 * fz + fw[2]) * inv_m - prm[P_GRAVITY]
-    out[10], out[11], out[12] = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]), prm)
+    out[o + 7] = (r00 * fx + r01 * fy + r02 * fz + fw[0]) * inv_m
+    out[o + 8] = (r10 * fx + r11 * fy + r12 * fz + fw[1]) * inv_m
+    out[o + 9] = (r20 * fx + r21 * fy + r22 * fz + fw[2]) * inv_m - prm[P_GRAVITY]
+    out[o + 10], out[o + 11], out[o + 12] = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]),
+                                                                 prm)
     return OK
 
 
 @njit_inline
-def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
+def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k, ys):
     """One classical RK4 step of the quaternion representation into ``out``, the quaternion
-    normalised at the end of the step."""
+    normalised at the end of the step; ``k`` (4 len(y)) holds k1 .. k4, ``ys`` the stage state.
+    The four stages are one loop around one text of the derivative (compiled code inlines it
+    once, not four times: numba's compile time grows with every inlined copy), each stage the
+    arithmetic of the written-out form: stage 0 starts from a copy of y."""
     S = len(y)
-    w0 = (winds[0], winds[1], winds[2])
-    w1 = (winds[3], winds[4], winds[5])
-    w2 = (winds[6], winds[7], winds[8])
-    derivative_quaternion(y, cmd, fw, tb, w0, prm, k1)
-    _axpy(y, k1, 0.5 * h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w1, prm, k2)
-    _axpy(y, k2, 0.5 * h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w1, prm, k3)
-    _axpy(y, k3, h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w2, prm, k4)
+    for j in range(S):
+        ys[j] = y[j]
+    for m in range(4):
+        a = 3 * ((m + 1) // 2)  # the wind at the step's start (k1), middle (k2, k3) and end (k4)
+        derivative_quaternion(ys, cmd, fw, tb, (winds[a], winds[a + 1], winds[a + 2]), prm, k, m * S)
+        if m < 3:
+            scale = h if m == 2 else 0.5 * h
+            o = m * S
+            for j in range(S):
+                ys[j] = y[j] + scale * k[o + j]
     s = h / 6.0
     for j in range(S):
-        out[j] = y[j] + s * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        out[j] = y[j] + s * (k[j] + 2.0 * k[S + j] + 2.0 * k[2 * S + j] + k[3 * S + j])
     n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
     out[3], out[4], out[5], out[6] = out[3] / n, out[4] / n, out[5] / n, out[6] / n
     return OK
 
 
 @njit_inline
-def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
+def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k):
     """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
     velocities, rates and rotor states first, then the position with the new velocity and the
-    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation."""
+    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation
+    (into ``k``'s first len(y))."""
     S = len(y)
-    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k1)
+    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k, 0)
     for j in range(7, S):
-        out[j] = y[j] + h * k1[j]
+        out[j] = y[j] + h * k[j]
     for j in range(3):
         out[j] = y[j] + h * out[7 + j]
     wx, wy, wz = out[10], out[11], out[12]
@@ -427,28 +432,35 @@ def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k
     return OK
 
 
+WORLD_WORK = 6  # advance_world_into's scratch, in rows of len(y): k1 .. k4, the stage state, the next state
+
+
 @njit
 def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
     """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
     steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
     (N,) and a held wind (3,), with its parameter row ``prm``."""
-    work = np.empty((6, len(y)))
-    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work[0], work[1], work[2], work[3], work[4], work[5])
+    S = len(y)
+    work = np.empty(WORLD_WORK * S)
+    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work[: 4 * S], work[4 * S : 5 * S], work[5 * S :])
 
 
-@njit_inline
-def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k1, k2, k3, k4, ys, yn):
-    """:func:`advance_world` with the caller's scratch k1 .. yn (each len(y)): no allocation and
-    no array view made (the learning environments' fused step calls this once per world and tick)."""
+@njit
+def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k, ys, yn):
+    """:func:`advance_world` on the caller's scratch: ``k`` (4 len(y)), ``ys`` and ``yn`` (len(y)
+    each); nothing allocated. One compiled function (not inlined into its callers): the fused
+    step of the learning environments, :func:`advance_world` and through it :func:`advance_held`
+    share its one compilation, and a call per world and control tick costs nothing beside the
+    ``n_steps`` steps it runs."""
     S = len(y)
     wx, wy, wz = wind[0], wind[1], wind[2]
     stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
     zero = (0.0, 0.0, 0.0)
     for _ in range(n_steps):
         if rk4:
-            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k, ys)
         else:
-            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k)
         for j in range(S):
             y[j] = yn[j]
 
