@@ -154,7 +154,7 @@ def _slide_gain(ctl, om, o, j, na):
     return kmin + kmax
 
 
-@njit_inline
+@njit
 def _slide(ctl, om, o, j, na):
     """Desaturate along row j's direction: once, then by half the gain again (Allocator._slide)."""
     col = int(ctl[O_DIRS]) + j * na

@@ -169,6 +169,7 @@ def step_worlds_serial(actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm
                        max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat):
     """:func:`step_worlds` on one thread, on the first chunk's scratch (no thread start: the
     single environment's)."""
-    step_chunk(np.int64(0), np.int64(y.shape[0]), np.int64(0), actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl, thrust_max,
-               rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz,
-               max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat)
+    zero = np.int64(0)  # typed as step_worlds' chunk bounds (not literals): one compilation of step_chunk
+    step_chunk(zero, np.int64(y.shape[0]), zero, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, prm, ctl,
+               thrust_max, rate_limit, omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps,
+               action_hz, max_steps, returns, obs, reward, terminated, truncated, position_error, physics, flat)
