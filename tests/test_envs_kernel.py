@@ -94,3 +94,24 @@ def test_fused_step_flies_as_the_batch_integrator(name, integrator):
             assert np.array_equal(fused.obs[:, 0:3], (want_p - ref.y[:, 0:3]).astype(np.float32))
             assert np.allclose(fused.position_error, np.linalg.norm(want_p - ref.y[:, 0:3], axis=1), rtol=1e-15,
                                atol=0.0)
+
+
+def test_each_big_compiled_body_is_compiled_once():
+    """The serial (one world) and parallel steps, the fused and the batch paths call one
+    compilation of each big body: a second signature (a literal or an unsigned chunk index, an
+    array of another layout) would compile it again, and on a cold cache (CI) each costs tens of
+    seconds. Vacuous where the callers came from numba's cache (no signatures recorded then)."""
+    from mjrotor.envs import kernel
+    from mjrotor.util import jit
+
+    if not jit.ENABLED:
+        pytest.skip("numba absent: nothing is compiled")
+    for B in (1, 3):
+        for action in ("rotors", "ctbr", "cta"):
+            f = Fleet(B, "x4", action=action)
+            f.seed(0)
+            f.reset_worlds(np.arange(B))
+            f.step(f.check_action(np.zeros((B, f.action_size))))
+            f.observe()
+    for fn in (kernel.step_chunk, kernel.observe_world, ne.advance_world_into, inner.rate_command):
+        assert len(fn.signatures) <= 1, (fn.__name__, fn.signatures)

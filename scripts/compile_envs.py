@@ -1,0 +1,61 @@
+"""Cold numba compile time of the learning environments' kernels: the first step (compiles) and
+the second (compiled) of each path, on an empty numba cache.
+
+    python scripts/compile_envs.py                 # a fresh cache directory, removed afterwards
+    python scripts/compile_envs.py --cache DIR     # that cache (run twice: the second run loads it)
+
+Paths, in order (x4 hover): B = 1 and B = 2 worlds (serial and parallel fused step; rotors, then
+ctbr and Euler, which add nothing: one compilation serves every mode and integrator), then the
+``cta`` mode (the attitude loop in numpy: the controller's batch inner loops and the batch
+integrator). A clean clone (CI) pays this once per test run; numba then caches the machine code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+PATHS = [(1, "rotors", "rk4"), (2, "rotors", "rk4"), (2, "ctbr", "rk4"), (1, "ctbr", "euler"), (2, "cta", "rk4"),
+         (1, "cta", "rk4")]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cache", help="numba cache directory (default: a fresh temporary one)")
+    args = ap.parse_args()
+    if "numba" in sys.modules:
+        raise SystemExit("compile_envs: numba was imported before the cache directory was set")
+    cache = args.cache or tempfile.mkdtemp(prefix="mjrotor-numba-")
+    os.environ["NUMBA_CACHE_DIR"] = cache  # read when numba is imported, below
+    import numpy as np
+
+    from mjrotor.envs.fleet import Fleet
+
+    cpu0, total = time.process_time(), 0.0
+    print(f"numba cache {cache}{' (fresh)' if not args.cache else ''}")
+    for B, action, integrator in PATHS:
+        f = Fleet(B, "x4", action=action, integrator=integrator)
+        f.seed(0)
+        f.reset_worlds(np.arange(B))
+        a = f.check_action(np.zeros((B, f.action_size)))
+        t = time.perf_counter()
+        f.step(a)
+        f.observe()
+        first = time.perf_counter() - t
+        t = time.perf_counter()
+        f.step(a)
+        second = time.perf_counter() - t
+        total += first
+        print(f"B={B} {action:>6} {integrator:>5}: first step {first:7.2f} s, second {second * 1e3:7.3f} ms")
+    print(f"first steps {total:.1f} s wall, {time.process_time() - cpu0:.1f} s CPU")
+    if not args.cache:
+        shutil.rmtree(cache, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
