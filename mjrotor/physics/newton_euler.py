@@ -16,9 +16,9 @@ Two state representations share the forces (:func:`wrench`: rotors, air, drag):
   (:func:`rk4_euler_angles`, :func:`euler_euler_angles`). It is singular at |theta| = 90 deg.
 * quaternion (the environments'): y = [xi(3) q(4, w x y z) xi_dot(3, E-frame) omega^B(3) rotor(N)],
   Newton's law in the E-frame and Euler's in the body frame, q_dot = q (0, omega^B) / 2; classical
-  RK4 on all components, the quaternion normalised after each step (:func:`step_quaternion`: agrees
+  RK4 on all components, the quaternion normalised after each step (:func:`rk4_quaternion`: agrees
   with MuJoCo's RK4 to ~2e-11 m over 2 s at 2 ms, where the Euler-angle form is ~1e-9 m away), or
-  MuJoCo's own semi-implicit Euler (the same function). No singularity at any
+  MuJoCo's own semi-implicit Euler (:func:`semi_implicit_euler_quaternion`). No singularity at any
   attitude. (RK4 on the tangent space, q0 * exp(h sum_j b_j omega_j / 2), was tried: second order
   in the orientation, 7e-6 m from MuJoCo at 2 ms.)
 
@@ -377,35 +377,41 @@ def derivative_quaternion(y, cmd, fw, tb, wind, prm, out, o):
 
 
 @njit_inline
-def step_quaternion(y, cmd, fw, tb, winds, prm, h, rk4, out, k, ys):
-    """One step of h of the quaternion representation into ``out``: classical RK4 (``rk4``; the
-    quaternion normalised at the end of the step; ``winds`` the wind at the step's start, middle
-    and end, 9 values), or MuJoCo's semi-implicit Euler (velocities, rates and rotor states
-    first, then the position with the new velocity and the orientation turned by
-    exp(h omega_new / 2), q * exp in the body frame; first order, one evaluation at the start's
-    wind). ``k`` (4 len(y)) receives k1 .. k4, ``ys`` the stage state.
-
-    Both integrators' stages are one loop around one text of the derivative, so that compiled
-    code holds one inlined copy of it and not five (numba's compile time grows with every
-    inlined copy); each stage is the arithmetic of the written-out form."""
+def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k, ys):
+    """One classical RK4 step of the quaternion representation into ``out``, the quaternion
+    normalised at the end of the step; ``winds`` the wind at the step's start, middle and end (9
+    values), ``k`` (4 len(y)) receives k1 .. k4, ``ys`` the stage state. The four stages are one
+    loop around one text of the derivative, so that compiled code holds one inlined copy of it
+    and not four (numba's compile time grows with every inlined copy); each stage is the
+    arithmetic of the written-out form (stage 0 evaluates a copy of y)."""
     S = len(y)
-    stages = 4 if rk4 else 1
-    for m in range(stages):
+    for j in range(S):
+        ys[j] = y[j]
+    for m in range(4):
         a = 3 * ((m + 1) // 2)  # the wind at the step's start (k1), middle (k2, k3) and end (k4)
-        src = y if m == 0 else ys
-        derivative_quaternion(src, cmd, fw, tb, (winds[a], winds[a + 1], winds[a + 2]), prm, k, m * S)
-        if m < stages - 1:
+        derivative_quaternion(ys, cmd, fw, tb, (winds[a], winds[a + 1], winds[a + 2]), prm, k, m * S)
+        if m < 3:
             scale = h if m == 2 else 0.5 * h
             o = m * S
             for j in range(S):
                 ys[j] = y[j] + scale * k[o + j]
-    if rk4:
-        s = h / 6.0
-        for j in range(S):
-            out[j] = y[j] + s * (k[j] + 2.0 * k[S + j] + 2.0 * k[2 * S + j] + k[3 * S + j])
-        n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
-        out[3], out[4], out[5], out[6] = out[3] / n, out[4] / n, out[5] / n, out[6] / n
-        return OK
+    s = h / 6.0
+    for j in range(S):
+        out[j] = y[j] + s * (k[j] + 2.0 * k[S + j] + 2.0 * k[2 * S + j] + k[3 * S + j])
+    n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
+    out[3], out[4], out[5], out[6] = out[3] / n, out[4] / n, out[5] / n, out[6] / n
+    return OK
+
+
+@njit_inline
+def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k):
+    """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
+    velocities, rates and rotor states first, then the position with the new velocity and the
+    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation
+    (into ``k``'s first len(y)). Its own inlined derivative, apart from RK4's: one shared stage
+    loop compiled ~4 s faster but ran this step ~8 % slower."""
+    S = len(y)
+    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k, 0)
     for j in range(7, S):
         out[j] = y[j] + h * k[j]
     for j in range(3):
@@ -453,7 +459,10 @@ def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k, ys, yn):
     stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
     zero = (0.0, 0.0, 0.0)
     for _ in range(n_steps):
-        step_quaternion(y, cmd, zero, zero, stage, prm, h, rk4, yn, k, ys)
+        if rk4:
+            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k, ys)
+        else:
+            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k)
         for j in range(S):
             y[j] = yn[j]
 

@@ -43,10 +43,12 @@ def njit(fn: F) -> F:
 
 def njit_inline(fn: F) -> F:
     """``fn`` compiled and inlined into its compiled callers (numba's ``inline="always"``): no call
-    boundary, so no reference counting of its array arguments at each call (numba increments and
-    decrements an array's count, atomically, around a call it does not inline; in a function
-    called a few times per physics step that costs more than the arithmetic). Plain Python as
-    :func:`njit` without numba."""
+    boundary, for small functions called many times per physics step, where a call's cost is
+    like the arithmetic's. numba inlines by copying the function's IR into each call site and
+    compiling it again there, so compile time grows with every copy: a large body called once
+    per world and tick (the integrator, the inner loops) stays a plain :func:`njit` call, compiled
+    once for all its callers (a fused step with everything inlined took ~300 s to compile cold;
+    ``scripts/compile_envs.py``). Plain Python as :func:`njit` without numba."""
     if _numba is None:
         return fn
     return _numba.njit(cache=True, error_model="numpy", inline="always")(fn)
