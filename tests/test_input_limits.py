@@ -106,6 +106,32 @@ def test_file_size_limit(tmp_path, monkeypatch):
         load_yaml("x" * 1001)
 
 
+@pytest.mark.parametrize("name, default", [("MJROTOR_YAML_MAX_BYTES", "8,388,608"),
+                                           ("MJROTOR_YAML_MAX_NODES", "1,000,000")])
+@pytest.mark.parametrize("value", ["abc", "0", "-3", "1.5", "1e999", "nan"])
+def test_a_bad_yaml_limit_in_the_environment_is_named(monkeypatch, name, default, value):
+    monkeypatch.setenv(name, value)
+    with pytest.raises(InputError) as info:
+        load_yaml("a: 1\n")
+    assert str(info.value) == f"{name}={value!r}: expected a whole number >= 1 (unset: {default})"
+
+
+def test_a_bad_rotor_or_sweep_limit_in_the_environment_is_named(monkeypatch, tmp_path):
+    monkeypatch.setenv("MJROTOR_MAX_ROTORS", "many")
+    with pytest.raises(AirframeError) as info:
+        parse_airframe_text(_many_rotors(4), source="big.yaml")
+    assert str(info.value) == ("big.yaml:5: rotors: MJROTOR_MAX_ROTORS='many': expected a whole number >= 1 "
+                               "(unset: 256)")
+    monkeypatch.setenv("MJROTOR_MAX_SWEEP_RUNS", "0")
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text("airframes: [x4]\nscenarios: [hover]\n")
+    with pytest.raises(InputError) as sweep_info:
+        expand(load_sweep(spec))
+    assert str(sweep_info.value) == "MJROTOR_MAX_SWEEP_RUNS='0': expected a whole number >= 1 (unset: 100,000)"
+    monkeypatch.setenv("MJROTOR_MAX_SWEEP_RUNS", "1e1")  # a whole number in any notation float() reads
+    assert len(expand(load_sweep(spec))) == 1
+
+
 def test_huge_integers(tmp_path):
     assert message(tmp_path, QUAD.replace("mass: 0.5", "mass: " + "9" * 330)) == (
         ":2: mass: expected a positive number (kg), got an integer of 330 digits, too large for a number"
@@ -279,14 +305,17 @@ def _best_load_and_mjcf(text: str, repeat: int) -> tuple[float, int, int]:
 
 
 def test_ten_thousand_rotors_load_and_write_mjcf_in_linear_time(monkeypatch):
-    """Linear, not a wall-clock figure: 10x the rotors costs well under 100x the time (what a quadratic
-    step gave: 128 s to load 10,000 rotors), both measured here in CPU time, best of a few, so a loaded
-    machine slows neither. The absolute figure (10,000 rotors in under 5 s) is scripts/bench_rotors.py's."""
+    """Linear, not a wall-clock figure: 10x the rotors costs under 15x the time, both measured here in
+    CPU time, best of a few, so a loaded machine slows neither. Linear work measured 7.5x-11.9x (nine
+    runs at load averages 1.9-3.6 on 2 cores); what this fails: the MJCF writer walking MuJoCo's lists of the
+    body's children (quadratic) and the garbage collector's full collections during the load gave
+    16.8x-19.8x, a quadratic step 100x (128 s to load 10,000 rotors). The absolute figure (10,000
+    rotors in under 5 s) is scripts/bench_rotors.py's (docs/running.md)."""
     monkeypatch.setenv("MJROTOR_MAX_ROTORS", "10000")
     small, n_small, g_small = _best_load_and_mjcf(_many_rotors(1_000), repeat=3)
     large, n_large, g_large = _best_load_and_mjcf(_many_rotors(10_000), repeat=2)
     assert (n_small, g_small, n_large, g_large) == (1_000, 1_000, 10_000, 10_000)
-    assert large / small < 30.0, (small, large)  # linear: ~10x; quadratic: ~100x
+    assert large / small < 15.0, (small, large)  # linear: ~10x; quadratic: ~100x
 
 
 def test_rotors_at_the_same_place_found_among_many(monkeypatch):
@@ -496,3 +525,23 @@ def test_a_million_point_grid_is_refused_at_once(tmp_path, capsys):
     assert msg == (f"error: {spec}: refused: the sweep has 1,000,000 runs ('main': 1,000 mass x 1,000 arm_length), "
                    "more than the 100,000 one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit); split it into "
                    "several sweeps")
+
+
+def test_the_garbage_collector_is_back_on_after_a_load_good_or_bad():
+    """Reading a spec pauses the collector (linear time for many rotors, mjrotor.util.gcpause); it is
+    on again after the load, after a refused one, and stays off where the caller had it off."""
+    import gc
+
+    assert gc.isenabled()
+    parse_airframe_text(_many_rotors(4), source="big.yaml")
+    assert gc.isenabled()
+    for bad_text in ("a: [1\n", _many_rotors(4).replace("mass: 50.0", "mass: -1")):
+        with pytest.raises(AirframeError):
+            parse_airframe_text(bad_text, source="bad.yaml")
+        assert gc.isenabled()
+    gc.disable()
+    try:
+        parse_airframe_text(_many_rotors(4), source="big.yaml")
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
