@@ -91,7 +91,9 @@ def step_chunk(lo, hi, c, actions, mode, ticks, substeps, h, rk4, y, cmd, wind, 
                omega_max, omega2_max, rotor_state, task, points, index, phase, heading, steps, action_hz, max_steps,
                returns, obs, reward, terminated, truncated, position_error, physics, flat):
     """The action period and score of the worlds lo .. hi - 1 (see :func:`step_worlds`) on chunk
-    c's scratch (:func:`chunk_scratch`): one compiled call per chunk, no call or view per world."""
+    c's scratch (:func:`chunk_scratch`): one compiled call per chunk, no view or allocation per world.
+    The inner loops, the integrator and the observation are compiled calls (one per world and
+    control tick), each compiled once for every caller rather than inlined here."""
     S, N = y.shape[1], cmd.shape[1]
     yl, cl, oa, u, wl, work, k, ys, yn = chunk_scratch(physics, flat, c, S, N)
     for b in range(lo, hi):
