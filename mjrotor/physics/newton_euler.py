@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ..util.jit import njit, njit_parallel, prange
+from ..util.jit import njit, njit_inline, njit_parallel, prange
 
 # --- a vehicle's parameter row: the header -----------------------------------------------------
 P_MASS = 0  # kg
@@ -82,7 +82,7 @@ TANGENT = 12  # the quaternion representation's derivative: xi_dot, omega^B, acc
 OK, SINGULAR = 0, 1  # what a derivative returns
 
 
-@njit
+@njit_inline
 def motor_rate(w, cmd, prm, k):
     """d w/dt of rotor k's motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop): first order
     toward the command with the spin-up or spin-down constant, idle speed, w_max, slew limit; below
@@ -106,7 +106,7 @@ def motor_rate(w, cmd, prm, k):
     return rate
 
 
-@njit
+@njit_inline
 def wrench(y, rot0, pz, R, vb, wb, cmd, wind, prm, out, out0):
     """Body-frame force and torque (fx, fy, fz, tx, ty, tz) of eq. (9) less gravity and the
     disturbance: u_B = Gamma_B Omega (11), rotor aerodynamics and ground effect in each rotor's
@@ -215,7 +215,7 @@ def wrench(y, rot0, pz, R, vb, wb, cmd, wind, prm, out, out0):
     return fx, fy, fz, tx, ty, tz
 
 
-@njit
+@njit_inline
 def angular_acceleration(wb, T, prm):
     """eq. (8): omega_dot^B = I^-1 (T - omega^B x I omega^B)."""
     p, q, r = wb
@@ -272,7 +272,7 @@ def derivative_euler_angles(y, cmd, fw, tb, wind, prm, out):
     return OK
 
 
-@njit
+@njit_inline
 def _axpy(y, k, scale, out, size):
     for j in range(size):
         out[j] = y[j] + scale * k[j]
@@ -338,7 +338,7 @@ def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, work):
 # --- the quaternion representation (the environments') ---------------------------------------
 
 
-@njit
+@njit_inline
 def rotation(y):
     """R (body -> E-frame, 9 entries row-major) of the quaternion y[3:7] (w x y z, normalised here)."""
     qw, qx, qy, qz = y[3], y[4], y[5], y[6]
@@ -350,63 +350,70 @@ def rotation(y):
     )  # fmt: skip
 
 
-@njit
-def derivative_quaternion(y, cmd, fw, tb, wind, prm, out):
-    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out``: xi_dot, q_dot = q (0, omega^B) / 2,
-    xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
+@njit_inline
+def derivative_quaternion(y, cmd, fw, tb, wind, prm, out, o):
+    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out[o:o + len(y)]``: xi_dot, q_dot = q (0,
+    omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
     R = rotation(y)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     qw, qx, qy, qz = y[3], y[4], y[5], y[6]
     vx, vy, vz = y[7], y[8], y[9]
     p, q, r = y[10], y[11], y[12]
     vb = (r00 * vx + r10 * vy + r20 * vz, r01 * vx + r11 * vy + r21 * vz, r02 * vx + r12 * vy + r22 * vz)
-    fx, fy, fz, tx, ty, tz = wrench(y, QUAT_STATE, y[2], R, vb, (p, q, r), cmd, wind, prm, out, QUAT_STATE)
+    fx, fy, fz, tx, ty, tz = wrench(y, QUAT_STATE, y[2], R, vb, (p, q, r), cmd, wind, prm, out, o + QUAT_STATE)
     inv_m = 1.0 / prm[P_MASS]
-    out[0], out[1], out[2] = vx, vy, vz
-    out[3] = 0.5 * (-qx * p - qy * q - qz * r)
-    out[4] = 0.5 * (qw * p + qy * r - qz * q)
-    out[5] = 0.5 * (qw * q + qz * p - qx * r)
-    out[6] = 0.5 * (qw * r + qx * q - qy * p)
+    out[o], out[o + 1], out[o + 2] = vx, vy, vz
+    out[o + 3] = 0.5 * (-qx * p - qy * q - qz * r)
+    out[o + 4] = 0.5 * (qw * p + qy * r - qz * q)
+    out[o + 5] = 0.5 * (qw * q + qz * p - qx * r)
+    out[o + 6] = 0.5 * (qw * r + qx * q - qy * p)
     # Newton in the E-frame: m xi_ddot = R F + d + m g
-    out[7] = (r00 * fx + r01 * fy + r02 * fz + fw[0]) * inv_m
-    out[8] = (r10 * fx + r11 * fy + r12 * fz + fw[1]) * inv_m
-    out[9] = (r20 * fx + r21 * fy + r22 * fz + fw[2]) * inv_m - prm[P_GRAVITY]
-    out[10], out[11], out[12] = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]), prm)
+    out[o + 7] = (r00 * fx + r01 * fy + r02 * fz + fw[0]) * inv_m
+    out[o + 8] = (r10 * fx + r11 * fy + r12 * fz + fw[1]) * inv_m
+    out[o + 9] = (r20 * fx + r21 * fy + r22 * fz + fw[2]) * inv_m - prm[P_GRAVITY]
+    out[o + 10], out[o + 11], out[o + 12] = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]),
+                                                                 prm)
     return OK
 
 
-@njit
-def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
+@njit_inline
+def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k, ys):
     """One classical RK4 step of the quaternion representation into ``out``, the quaternion
-    normalised at the end of the step."""
+    normalised at the end of the step; ``winds`` the wind at the step's start, middle and end (9
+    values), ``k`` (4 len(y)) receives k1 .. k4, ``ys`` the stage state. The four stages are one
+    loop around one text of the derivative, so that compiled code holds one inlined copy of it
+    and not four (numba's compile time grows with every inlined copy); each stage is the
+    arithmetic of the written-out form (stage 0 evaluates a copy of y)."""
     S = len(y)
-    w0 = (winds[0], winds[1], winds[2])
-    w1 = (winds[3], winds[4], winds[5])
-    w2 = (winds[6], winds[7], winds[8])
-    derivative_quaternion(y, cmd, fw, tb, w0, prm, k1)
-    _axpy(y, k1, 0.5 * h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w1, prm, k2)
-    _axpy(y, k2, 0.5 * h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w1, prm, k3)
-    _axpy(y, k3, h, ys, S)
-    derivative_quaternion(ys, cmd, fw, tb, w2, prm, k4)
+    for j in range(S):
+        ys[j] = y[j]
+    for m in range(4):
+        a = 3 * ((m + 1) // 2)  # the wind at the step's start (k1), middle (k2, k3) and end (k4)
+        derivative_quaternion(ys, cmd, fw, tb, (winds[a], winds[a + 1], winds[a + 2]), prm, k, m * S)
+        if m < 3:
+            scale = h if m == 2 else 0.5 * h
+            o = m * S
+            for j in range(S):
+                ys[j] = y[j] + scale * k[o + j]
     s = h / 6.0
     for j in range(S):
-        out[j] = y[j] + s * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        out[j] = y[j] + s * (k[j] + 2.0 * k[S + j] + 2.0 * k[2 * S + j] + k[3 * S + j])
     n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
     out[3], out[4], out[5], out[6] = out[3] / n, out[4] / n, out[5] / n, out[6] / n
     return OK
 
 
-@njit
-def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
+@njit_inline
+def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k):
     """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
     velocities, rates and rotor states first, then the position with the new velocity and the
-    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation."""
+    orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation
+    (into ``k``'s first len(y)). Its own inlined derivative, apart from RK4's: one shared stage
+    loop compiled ~4 s faster but ran this step ~8 % slower."""
     S = len(y)
-    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k1)
+    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k, 0)
     for j in range(7, S):
-        out[j] = y[j] + h * k1[j]
+        out[j] = y[j] + h * k[j]
     for j in range(3):
         out[j] = y[j] + h * out[7 + j]
     wx, wy, wz = out[10], out[11], out[12]
@@ -427,22 +434,35 @@ def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k
     return OK
 
 
+WORLD_WORK = 6  # advance_world_into's scratch, in rows of len(y): k1 .. k4, the stage state, the next state
+
+
 @njit
 def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
     """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
     steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
     (N,) and a held wind (3,), with its parameter row ``prm``."""
     S = len(y)
-    work = np.empty((6, S))
-    k1, k2, k3, k4, ys, yn = work[0], work[1], work[2], work[3], work[4], work[5]
+    work = np.empty(WORLD_WORK * S)
+    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work[: 4 * S], work[4 * S : 5 * S], work[5 * S :])
+
+
+@njit
+def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k, ys, yn):
+    """:func:`advance_world` on the caller's scratch: ``k`` (4 len(y)), ``ys`` and ``yn`` (len(y)
+    each); nothing allocated. One compiled function (not inlined into its callers): the fused
+    step of the learning environments, :func:`advance_world` and through it :func:`advance_held`
+    share its one compilation, and a call per world and control tick costs nothing beside the
+    ``n_steps`` steps it runs."""
+    S = len(y)
     wx, wy, wz = wind[0], wind[1], wind[2]
     stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
     zero = (0.0, 0.0, 0.0)
     for _ in range(n_steps):
         if rk4:
-            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k, ys)
         else:
-            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k1, k2, k3, k4, ys)
+            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k)
         for j in range(S):
             y[j] = yn[j]
 

@@ -41,6 +41,19 @@ def njit(fn: F) -> F:
     return _numba.njit(cache=True, error_model="numpy")(fn)
 
 
+def njit_inline(fn: F) -> F:
+    """``fn`` compiled and inlined into its compiled callers (numba's ``inline="always"``): no call
+    boundary, for small functions called many times per physics step, where a call's cost is
+    like the arithmetic's. numba inlines by copying the function's IR into each call site and
+    compiling it again there, so compile time grows with every copy: a large body called once
+    per world and tick (the integrator, the inner loops) stays a plain :func:`njit` call, compiled
+    once for all its callers (a fused step with everything inlined took ~300 s to compile cold;
+    ``scripts/compile_envs.py``). Plain Python as :func:`njit` without numba."""
+    if _numba is None:
+        return fn
+    return _numba.njit(cache=True, error_model="numpy", inline="always")(fn)
+
+
 def njit_parallel(fn: F) -> F:
     """``fn`` compiled with ``parallel=True`` (its ``prange`` loops on threads), else ``fn``."""
     if _numba is None:
