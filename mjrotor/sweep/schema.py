@@ -15,7 +15,7 @@ from pydantic import Field, create_model, field_validator
 from pydantic_core import core_schema
 
 from ..model.schema import BatterySection
-from ..model.schema.common import Name
+from ..model.schema.common import Name, spawn_text
 from ..util.validation import Flag, Num, SpecModel, _Marker, bad, kind, validate
 from ..util.yamlio import excerpt
 
@@ -121,13 +121,7 @@ class ScenarioSpec(SpecModel):
     @field_validator("spawn", mode="before")
     @classmethod
     def _spawn(cls, value: Any) -> Any:
-        if value is None or isinstance(value, str):
-            return value
-        if isinstance(value, list) and len(value) in (3, 4) and all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in value
-        ):
-            return ",".join(repr(float(v)) for v in value)
-        raise bad(f"expected a spawn pose 'x,y,z[,yaw_deg]', [x, y, z(, yaw_deg)] or a site name, got {kind(value)}")
+        return spawn_text(value)
 
     @field_validator("wind", mode="before")
     @classmethod

@@ -23,6 +23,7 @@ from typing import Any, ClassVar
 from pydantic import Field, field_validator
 
 from ..model.airframe import Airframe, find_airframe_file, load_airframe
+from ..model.schema.common import spawn_text
 from ..util.errors import InputError, MjrotorError
 from ..util.validation import SpecModel, bad, kind, suggest, validate
 from ..util.yamlio import LineMap, SpecError, read_yaml_file
@@ -41,13 +42,7 @@ class VehicleEntry(SpecModel):
     @field_validator("spawn", mode="before")
     @classmethod
     def _spawn(cls, value: Any) -> Any:
-        if value is None or isinstance(value, str):
-            return value
-        if isinstance(value, list) and len(value) in (3, 4) and all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in value
-        ):
-            return ",".join(repr(float(v)) for v in value)
-        raise bad(f"expected 'x,y,z[,yaw_deg]', [x, y, z(, yaw_deg)] or a site name, got {kind(value)}")
+        return spawn_text(value)
 
 
 class VehiclesFile(SpecModel):

@@ -14,6 +14,19 @@ from .limits import MAX_INERTIA, MJ_MINVAL, NAME_PATTERN, NAME_RULE
 Name = Annotated[str, Text(pattern=NAME_PATTERN, rule=NAME_RULE)]
 
 
+def spawn_text(value: Any) -> Any:
+    """A spawn field as the scene code reads it: None, a text ('x,y,z[,yaw_deg]' or a site name),
+    or a list of 3 or 4 numbers turned into that text; anything else a field error. Shared by the
+    sweep's ``spawn:`` and a vehicles file's."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, list) and len(value) in (3, 4) and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in value
+    ):
+        return ",".join(repr(float(v)) for v in value)
+    raise bad(f"expected a spawn pose 'x,y,z[,yaw_deg]', [x, y, z(, yaw_deg)] or a site name, got {kind(value)}")
+
+
 TRIANGLE_TOLERANCE = 1e-9  # relative: principal moments this close to I1 + I2 = I3 are a flat body
 
 
