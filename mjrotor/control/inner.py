@@ -244,6 +244,10 @@ def _cholesky4_first_column(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33):
     return ok, y0, y1, y2, y3
 
 
+
+# the same text uncompiled, for the controller's scalar path (position_cascade): one Cholesky, not two
+cholesky4_first_column_python = getattr(_cholesky4_first_column, "py_func", _cholesky4_first_column)
+
 @njit_inline
 def _reaction_feedforward(ctl, work, na):
     """Step 8 (CascadeController._reaction_feedforward, one vehicle): w_cmd moved by the least

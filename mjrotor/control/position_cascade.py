@@ -66,39 +66,6 @@ REGULARISATION = 1e-12  # relative to the trace: the least-norm solve of step 8 
 CONTROL_PERIOD = 0.002  # s: 500 Hz
 
 
-def _cholesky4_first_column(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33) -> tuple | None:
-    """The first column of the inverse of a symmetric positive-definite 4 x 4 matrix (upper triangle
-    given), by Cholesky: M^-1 e_1 (None when M is not positive definite)."""
-    if a00 <= 0.0:
-        return None
-    l00 = math.sqrt(a00)
-    l10, l20, l30 = a01 / l00, a02 / l00, a03 / l00
-    d1 = a11 - l10 * l10
-    if d1 <= 0.0:
-        return None
-    l11 = math.sqrt(d1)
-    l21, l31 = (a12 - l20 * l10) / l11, (a13 - l30 * l10) / l11
-    d2 = a22 - l20 * l20 - l21 * l21
-    if d2 <= 0.0:
-        return None
-    l22 = math.sqrt(d2)
-    l32 = (a23 - l30 * l20 - l31 * l21) / l22
-    d3 = a33 - l30 * l30 - l31 * l31 - l32 * l32
-    if d3 <= 0.0:
-        return None
-    l33 = math.sqrt(d3)
-    # L z = e_1, then L^T y = z
-    z0 = 1.0 / l00
-    z1 = -l10 * z0 / l11
-    z2 = -(l20 * z0 + l21 * z1) / l22
-    z3 = -(l30 * z0 + l31 * z1 + l32 * z2) / l33
-    y3 = z3 / l33
-    y2 = (z2 - l32 * y3) / l22
-    y1 = (z1 - l21 * y2 - l31 * y3) / l11
-    y0 = (z0 - l10 * y1 - l20 * y2 - l30 * y3) / l00
-    return y0, y1, y2, y3
-
-
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """sum_i a[i] b[i] over the leading (rotor) axis, in rotor order: elementwise over the batch,
     so that every vehicle gets the same rounding whatever the batch size (BLAS's and numpy's
@@ -115,7 +82,7 @@ def _products(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
 
 
 def _cholesky4_first_column_batch(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33) -> tuple:
-    """:func:`_cholesky4_first_column` on (B,) arrays: (positive definite (B,), (y0, y1, y2, y3));
+    """:func:`mjrotor.control.inner._cholesky4_first_column` on (B,) arrays: (positive definite (B,), (y0, y1, y2, y3));
     where a matrix is not positive definite, its column is 0."""
     sqrt, where = np.sqrt, np.where
     ok = a00 > 0.0
@@ -453,8 +420,9 @@ class CascadeController:
             m23 += r2 * r3
             m33 += r3 * r3
         lam = REGULARISATION * (m00 + m11 + m22 + m33)
-        y = _cholesky4_first_column(m00 + lam, m01, m02, m03, m11 + lam, m12, m13, m22 + lam, m23, m33 + lam)
-        if y is None:
+        ok, *y = inner.cholesky4_first_column_python(m00 + lam, m01, m02, m03, m11 + lam, m12, m13, m22 + lam,
+                                                     m23, m33 + lam)
+        if not ok:  # not positive definite: no feedforward
             return wc
         y0, y1, y2, y3 = (error * v for v in y)
         scale = 1.0
