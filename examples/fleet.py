@@ -15,8 +15,8 @@ import numpy as np
 
 import mjrotor
 from mjrotor.control import CascadeController, Hold
-from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios import hover_start
+from mjrotor.types.state import VehicleState
 from mjrotor.util.progress import progress_bar
 
 QUICK = "--quick" in sys.argv or bool(os.environ.get("MJROTOR_QUICK"))

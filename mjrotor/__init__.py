@@ -31,7 +31,7 @@ _EXPORTS = {
     "AirframeError": "util.errors", "InputError": "util.errors", "MjrotorError": "util.errors",
     "SimulationError": "util.errors",
     "build_model": "model.mjcf", "to_mjcf": "model.mjcf",
-    "Simulator": "physics.engine", "VehicleState": "physics.state", "Trajectory": "physics.trajectory",
+    "Simulator": "physics.engine", "VehicleState": "types.state", "Trajectory": "types.trajectory",
     "AnalyticModel": "physics.analytic", "crosscheck": "physics.crosscheck", "BatchSimulator": "physics.engine",
     "Wind": "physics.wind", "Dryden": "physics.wind", "Effects": "physics.forcemodel",
     "from_rotorpy": "interop.rotorpy",

@@ -24,12 +24,12 @@ import numpy as np
 import mjrotor
 from mjrotor.control.position_cascade import CascadeController
 from mjrotor.control.reference import FigureEight
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.crosscheck import StreamingCrossCheck
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
 from mjrotor.physics.wind import Dryden, Gust, Ramp, Step, Wind
 from mjrotor.scenarios.registry import hover_start
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.rotations import rotation_angle_between
 
 

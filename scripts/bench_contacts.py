@@ -29,10 +29,10 @@ from benchutil import best_of, load_average, verdict  # noqa: E402
 
 import mjrotor  # noqa: E402
 from mjrotor.model.cas import hover_allocation  # noqa: E402
-from mjrotor.physics.commands import HeldCommands  # noqa: E402
 from mjrotor.physics.contacts import ContactEvents  # noqa: E402
 from mjrotor.physics.engine import Simulator  # noqa: E402
-from mjrotor.physics.state import VehicleState  # noqa: E402
+from mjrotor.types.commands import HeldCommands  # noqa: E402
+from mjrotor.types.state import VehicleState  # noqa: E402
 
 TARGET = 0.8
 HEIGHT_M = 2.0

@@ -22,9 +22,9 @@ import numpy as np
 
 import mjrotor
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios import hover_start
 from mjrotor.scenarios.flight import fly
+from mjrotor.types.state import VehicleState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import best_of, load_average, verdict  # noqa: E402

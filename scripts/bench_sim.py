@@ -29,10 +29,10 @@ from mujoco import rollout
 import mjrotor
 from mjrotor.physics import native
 from mjrotor.physics.analytic import AnalyticModel
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import BatchSimulator, Simulator
-from mjrotor.physics.state import VehicleState
 from mjrotor.physics.wind import Dryden, Wind
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import best_of, load_average, verdict  # noqa: E402

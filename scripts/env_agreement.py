@@ -23,7 +23,7 @@ from mjrotor.physics import newton_euler as ne
 from mjrotor.physics.analytic import AnalyticModel, parameter_row
 from mjrotor.physics.crosscheck import compare
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.state import VehicleState
 from mjrotor.util.rotations import rotation_angle_between
 
 SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import mjrotor
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.disturbance import Disturbance
 from mjrotor.physics.engine import BatchSimulator, Simulator
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import InputError
 
 
@@ -73,7 +73,7 @@ def test_mixed_rotor_counts_rejected():
 
 def test_closed_loop_batch_equals_single_runs():
     from mjrotor.control import CascadeController, Hold
-    from mjrotor.physics.commands import GroupedPolicy
+    from mjrotor.types.commands import GroupedPolicy
 
     afs = varied("h6", 3)
     B = len(afs)
@@ -108,7 +108,7 @@ def test_analytic_fleet_batch_equals_single():
     target = Hold((0.0, 0.0, 1.2))
     # each vehicle its own (one-vehicle) controller: the batch and the single runs get the same
     # commands, so this compares the analytic model's batched arithmetic with its one-vehicle one
-    from mjrotor.physics.commands import GroupedPolicy
+    from mjrotor.types.commands import GroupedPolicy
 
     policy = GroupedPolicy([CascadeController(af, target) for _ in range(B)], [[i] for i in range(B)], B, 8)
     yb = model.run(policy, 1.0, init)
@@ -148,7 +148,7 @@ def test_batch_is_bit_identical_across_thread_counts():
     not depend on the thread count, so grouping and chunking are free): 4 different vehicles, open
     loop under a gust and closed loop, flown on 1 and on 2 threads, give equal arrays, bit for bit."""
     from mjrotor.control import CascadeController, Hold
-    from mjrotor.physics.commands import GroupedPolicy
+    from mjrotor.types.commands import GroupedPolicy
 
     afs = varied("hex_tilted", 4)
     B, N = len(afs), afs[0].n_rotors

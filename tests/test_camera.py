@@ -111,7 +111,7 @@ def test_frames_beyond_the_run_memory_are_refused_before_flying(tmp_path, capsys
 
 
 def test_streams_and_frames_survive_a_trajectory_file(room_flight, tmp_path):
-    from mjrotor.physics.trajectory import Trajectory
+    from mjrotor.types.trajectory import Trajectory
 
     traj = room_flight.trajectory
     traj.save(tmp_path / "t.npz")

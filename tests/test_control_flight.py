@@ -136,7 +136,7 @@ def test_batched_controller_equals_single_vehicle_calls():
     B = 16
     base = hover_start(af)
     states = [
-        mjrotor.physics.state.VehicleState(
+        mjrotor.types.state.VehicleState(
             base.position + rng.normal(scale=0.3, size=3),
             (lambda q: q / np.linalg.norm(q))(base.quaternion + rng.normal(scale=0.2, size=4)),
             rng.normal(scale=0.5, size=3), rng.normal(scale=1.0, size=3),
@@ -144,7 +144,7 @@ def test_batched_controller_equals_single_vehicle_calls():
         )
         for _ in range(B)
     ]
-    batch = mjrotor.physics.state.VehicleState(*(np.stack([getattr(s, f) for s in states]) for f in
+    batch = mjrotor.types.state.VehicleState(*(np.stack([getattr(s, f) for s in states]) for f in
                                          ("position", "quaternion", "velocity", "omega_body", "rotor_omega2")))
     ref = ctrl.reference.evaluate(0.0)
     out = ctrl.command(batch, ref)
@@ -189,7 +189,7 @@ def test_tilt_metric_matches_euler_for_a_pure_roll():
 
 
 def test_batched_closed_loop_equals_single_runs():
-    from mjrotor.physics.state import VehicleState
+    from mjrotor.types.state import VehicleState
 
     af = mjrotor.load_airframe("h6")
     B = 4

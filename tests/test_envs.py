@@ -20,7 +20,7 @@ from mjrotor.envs import ACTIONS, IDS, RotorVectorEnv
 from mjrotor.physics import newton_euler as ne
 from mjrotor.physics.analytic import AnalyticModel, parameter_row
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import AirframeError, InputError
 from mjrotor.util.rotations import rotation_angle_between
 

@@ -14,7 +14,7 @@ from mjrotor.control.ops import VECTOR
 from mjrotor.envs.fleet import Fleet
 from mjrotor.model.cas import cas_matrix, hover_allocation
 from mjrotor.physics import newton_euler as ne
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.state import VehicleState
 
 SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]
 

@@ -16,12 +16,12 @@ from mjrotor.control.position_cascade import CascadeController
 from mjrotor.control.reference import FigureEight
 from mjrotor.model.airframe import load_airframe, parse_airframe
 from mjrotor.physics import native
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.crosscheck import StreamingCrossCheck
 from mjrotor.physics.engine import BatchSimulator, Simulator
-from mjrotor.physics.state import VehicleState
 from mjrotor.physics.wind import Dryden, Gust, Ramp, Step, Wind
 from mjrotor.scenarios.registry import hover_start
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.constants import GRAVITY
 from mjrotor.util.rotations import quat_to_matrix, rotation_angle_between
 

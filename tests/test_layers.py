@@ -6,8 +6,9 @@ own layer or lower ones; docs/architecture.md):
 
     1  util (and _version)   errors, constants, YAML reading, atomic files, rotations, JSON
     2  propulsion            propeller database, thrust-stand fitting, battery, coax, power train
+       types                 the data that flows between the layers: vehicle state, commands and policies, trajectories
     3  model                 airframe, layouts, CAS matrix, geometry, MJCF
-    4  physics, interop,     state, commands, engines, analytic model, cross-check; PX4/ArduPilot/RotorPy;
+    4  physics, interop,     engines, analytic model, cross-check; PX4/ArduPilot/RotorPy;
        world                 scenes, vehicles attached into one world, its engine, collision events
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
@@ -36,6 +37,7 @@ LAYERS = {
     "util": 1,
     "_version": 1,
     "propulsion": 2,
+    "types": 2,
     "model": 3,
     "physics": 4,
     "sensors": 4,

@@ -9,11 +9,11 @@ import pytest
 
 from mjrotor.cli import job, run
 from mjrotor.model.airframe import load_airframe
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios import flight
 from mjrotor.scenarios.flight import fly, plan
 from mjrotor.scenarios.registry import get_scenario
+from mjrotor.types.commands import HeldCommands
 from mjrotor.util.errors import InputError
 
 

@@ -12,7 +12,7 @@ import pytest
 from mjrotor.cli import props, run
 from mjrotor.model.airframe import parse_airframe_text, shipped_airframes
 from mjrotor.performance.endurance import simulate_hover_endurance
-from mjrotor.physics.trajectory import Trajectory
+from mjrotor.types.trajectory import Trajectory
 from mjrotor.util.errors import InputError
 from mjrotor.util.jsonable import nonfinite
 

@@ -9,15 +9,15 @@ from conftest import FLAT, SHIPPED
 import mjrotor
 from mjrotor.physics.analytic import AnalyticModel
 from mjrotor.physics.checks import Bounds
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.crosscheck import CrossCheck, analytic_replay, crosscheck
 from mjrotor.physics.engine import BatchSimulator, Simulator
 from mjrotor.physics.forcemodel import Effects
-from mjrotor.physics.state import VehicleState
-from mjrotor.physics.trajectory import Trajectory
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.open_loop import climb_prediction, torque_command
 from mjrotor.scenarios.registry import hover_start
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
+from mjrotor.types.trajectory import Trajectory
 from mjrotor.util.constants import GRAVITY
 from mjrotor.util.errors import SimulationError
 

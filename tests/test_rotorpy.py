@@ -9,9 +9,9 @@ import pytest
 
 from mjrotor.interop.rotorpy import from_rotorpy
 from mjrotor.model.cas import cas_matrix
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import AirframeError
 
 ARM = 0.043

@@ -21,11 +21,11 @@ from mjrotor.model.schema.sensors import (
     MocapSection,
 )
 from mjrotor.physics import forcemodel as fm
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios.registry import hover_start
 from mjrotor.sensors import InertialErrors, SensorProbe, SensorSuite, allan_deviation
 from mjrotor.sensors.measurement import BarometerModel, GpsModel, MagnetometerModel, MocapModel
+from mjrotor.types.commands import HeldCommands
 from mjrotor.util.constants import GRAVITY
 from mjrotor.util.errors import AirframeError
 from mjrotor.util.rotations import euler_to_matrix, quat_to_matrix

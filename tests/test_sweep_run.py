@@ -247,8 +247,8 @@ def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 
 def test_seeded_perturbation_is_reproducible():
-    from mjrotor.physics.state import VehicleState
     from mjrotor.sweep.worker import perturb_state
+    from mjrotor.types.state import VehicleState
 
     s0 = VehicleState.at_rest(4)
     sigma = {"position_m": 0.01, "euler_deg": 2.0, "velocity_m_s": 0.1, "omega_body_rad_s": 0.1}

@@ -19,9 +19,9 @@ from mjrotor.model.collision import standing_height
 from mjrotor.physics.contacts import LIFTOFF, TOUCHDOWN, ContactEvents
 from mjrotor.physics.engine import Simulator
 from mjrotor.physics.forcemodel import Effects, rotor_radii
-from mjrotor.physics.state import VehicleState
 from mjrotor.recording.flight import scenario_events
 from mjrotor.scenarios.flight import fly
+from mjrotor.types.state import VehicleState
 from mjrotor.util.constants import GRAVITY
 
 # a short take-off and landing (coarse 2 ms physics step, 500 Hz control): 0.5 s on the ground

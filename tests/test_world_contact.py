@@ -13,10 +13,10 @@ from conftest import ROOT, SHIPPED
 
 import mjrotor
 from mjrotor.model.collision import gear_dimensions, standing_height
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.contacts import CRASH, IMPACT, LIFTOFF, ROTOR_STRIKE, TOUCHDOWN, ContactEvents, tilt_deg
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.constants import GRAVITY
 
 

@@ -15,11 +15,11 @@ from mjrotor.cli.run import main
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import gear_dimensions
 from mjrotor.performance.figures import format_summary
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.contacts import CrashLimits
-from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import fly_in_world
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.constants import GRAVITY
 from mjrotor.world.compose import compose
 from mjrotor.world.engine import WorldEngine

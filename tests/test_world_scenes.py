@@ -11,9 +11,7 @@ import pytest
 
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import collision_parts, gear_dimensions, lowest_collision_point
-from mjrotor.physics.commands import HeldCommands
 from mjrotor.physics.engine import Simulator
-from mjrotor.physics.state import VehicleState
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import (
     START_CLEARANCE_M,
@@ -25,6 +23,8 @@ from mjrotor.scenarios.in_world import (
     to_world,
 )
 from mjrotor.scenarios.registry import get_scenario, hover_omega2
+from mjrotor.types.commands import HeldCommands
+from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import InputError
 from mjrotor.world.compose import compose
 from mjrotor.world.engine import WorldEngine

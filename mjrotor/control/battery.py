@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..physics.commands import Policy
-from ..physics.state import VehicleState
 from ..propulsion.battery import END_CUTOFF, END_POWER, END_THRUST, END_USABLE, Battery
 from ..propulsion.powertrain import PowerTrain, shaft_power
+from ..types.commands import Policy
+from ..types.state import VehicleState
 from ..util.errors import InputError
 
 TICK_TOLERANCE = 1e-9  # s

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.mjcf import MOTOR_OFF
-from ..physics.state import VehicleState
+from ..types.state import VehicleState
 from .position_cascade import CascadeController
 
 TICK_TOLERANCE = 1e-9  # s

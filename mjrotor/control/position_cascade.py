@@ -34,7 +34,7 @@ call, no loop over vehicles); see :mod:`mjrotor.control.ops`. Each control perio
    tilted thrust, whose lag step 7 handles; there the reaction stays a disturbance the rate loop
    rejects (moving the command to cancel it in all three axes was tried: it upset the thrust).
 
-The controller sees only :class:`~mjrotor.physics.state.VehicleState`. It is a closed-loop policy for
+The controller sees only :class:`~mjrotor.types.state.VehicleState`. It is a closed-loop policy for
 :meth:`mjrotor.physics.simulator.Simulator.run`: ``period`` and ``__call__(t, state) -> Omega``.
 """
 
@@ -49,7 +49,7 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import cas_columns, cas_matrix
-from ..physics.state import VehicleState
+from ..types.state import VehicleState
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from . import inner

@@ -34,7 +34,7 @@ from typing import Any
 
 from ..util.errors import InputError
 from ..util.validation import FieldProblem, kind, suggest, validate
-from ..util.yamlio import LineMap, SpecError, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from .reference import FigureEight, Hold, Reference, Waypoint, Waypoints
 from .refschema import KINDS as REFERENCE_KINDS
 from .refschema import Figure8Spec, HoldSpec, WaypointsSpec
@@ -43,19 +43,12 @@ KINDS = tuple(REFERENCE_KINDS)
 
 
 def _error(source: str, exc: SpecError | FieldProblem, lines: LineMap | None = None) -> InputError:
-    line = exc.line if exc.line is not None else _line(lines or {}, exc.path)
+    line = exc.line if exc.line is not None else line_of(lines or {}, exc.path)
     where = source + (f":{line}" if line is not None else "")
     field = f" {exc.path}:" if exc.path else ""
     return InputError(f"{where}:{field} {exc.message}")
 
 
-def _line(lines: LineMap, path: str | None) -> int | None:
-    while path:
-        if path in lines:
-            return lines[path]
-        cut = max(path.rfind("."), path.rfind("["))
-        path = path[:cut] if cut > 0 else ""
-    return None
 
 
 def load_reference(path: str | Path, start: tuple[float, float, float], start_yaw: float = 0.0) -> Reference:

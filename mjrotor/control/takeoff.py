@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.cas import hover_allocation
-from ..physics.state import VehicleState
+from ..types.state import VehicleState
 from .position_cascade import CascadeController
 from .reference import Reference, ReferenceSample, at_rest
 

@@ -38,7 +38,7 @@ from ..model.airframe import Airframe, load_airframe
 from ..model.cas import cas_matrix, hover_allocation
 from ..physics import newton_euler as ne
 from ..physics.analytic import parameter_row, parameter_rows, rotor_state_of
-from ..physics.state import VehicleState
+from ..types.state import VehicleState
 from ..util import jit
 from ..util.errors import InputError, MjrotorError
 from ..util.suggest import suggest

@@ -13,7 +13,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from .fleet import Fleet
 from .renderer import Renderer
 from .vector import env_metadata, spaces_of

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..util.rotations import rotation_angle_between
 
 

@@ -3,7 +3,7 @@ controller never sees.
 
 At each control tick, :class:`EstimatedPolicy` hands the estimator the sensor samples stamped
 since the last tick (:meth:`mjrotor.sensors.SensorSuite.take`), builds a
-:class:`~mjrotor.physics.state.VehicleState` of the estimate (the rotor speeds are the truth: the
+:class:`~mjrotor.types.state.VehicleState` of the estimate (the rotor speeds are the truth: the
 ESCs report them) and calls the controller with it. It logs the estimate at every tick for the
 trajectory and the recording; ``truth`` passes the true state through (the same loop, no sensors).
 :func:`fly_on_estimate` sets one up aligned at the start (the estimator's position where the
@@ -17,9 +17,9 @@ from typing import Protocol
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..physics.commands import Policy
-from ..physics.state import VehicleState
 from ..sensors.suite import Sample, SensorSuite
+from ..types.commands import Policy
+from ..types.state import VehicleState
 from ..util.errors import InputError
 from .complementary import ComplementaryFilter
 from .ekf import ErrorStateEkf, Estimate

@@ -31,7 +31,7 @@ from ..util.errors import AirframeError, UnknownAirframeError
 from ..util.gcpause import gc_paused
 from ..util.suggest import suggest
 from ..util.validation import FieldProblem, field_names, fmt, validate
-from ..util.yamlio import LineMap, SpecError, load_yaml, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, line_of, load_yaml, read_yaml_file
 from .layouts import LAYOUTS, cos_sin_deg
 from .schema import (
     INTEGRATORS,
@@ -338,15 +338,6 @@ def parse_airframe(
         raise AirframeError(exc.message, source=source, line=line_of(lines, exc.path), path=exc.path) from None
 
 
-def line_of(lines: LineMap, path: str | None) -> int | None:
-    """The line of a field path, else of the nearest mapping or list above it (not the file's
-    first line)."""
-    while path:
-        if path in lines:
-            return lines[path]
-        cut = max(path.rfind("."), path.rfind("["))
-        path = path[:cut] if cut > 0 else ""
-    return None
 
 
 # ---------------------------------------------------------------------------------------------

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from ..util.callbacks import python_callbacks_suspended
-from ..util.constants import GRAVITY
+from ..util.constants import GRAVITY, MOTOR_OFF
 from ..util.errors import AirframeError
 from .airframe import Airframe
 from .collision import gear_parts, is_colliding
@@ -44,8 +44,6 @@ MJ_INTEGRATORS = {
 # act) and gaintype="user" (force = w * w), with the motor's constants in dynprm, marked by MAGIC
 MAGIC = 20261215.0
 MOTOR_DYNPRM = ("tau_up", "tau_down", "slew_rate", "omega_min", "omega_max", "magic", "drag_per_inertia")
-# a command below 0 switches an mjrotor motor off (no torque; the rotor free-wheels): its ctrlrange
-MOTOR_OFF = -1.0
 VEHICLE_BODY = "vehicle"
 ROOT_JOINT = "root"
 GROUND_GEOM = "ground"

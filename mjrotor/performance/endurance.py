@@ -22,15 +22,15 @@ from ..model.airframe import Airframe
 from ..model.cas import hover_allocation
 from ..physics.checks import MAX_STEPS
 from ..physics.engine import Simulator
-from ..physics.state import VehicleState
 from ..propulsion.battery import Discharge, constant_power_discharge
+from ..types.state import VehicleState
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from .design import hover_point
 
 
 class AltitudeHold:
-    """Closed-loop policy (:class:`mjrotor.physics.commands.Policy`): a PD altitude hold allocated
+    """Closed-loop policy (:class:`mjrotor.types.commands.Policy`): a PD altitude hold allocated
     along the hover command, which keeps the height error while the battery's flight lasts."""
 
     def __init__(

@@ -15,8 +15,8 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import CasSummary, summarize
-from ..physics.trajectory import Trajectory
 from ..propulsion.powertrain import shaft_power
+from ..types.trajectory import Trajectory
 from ..util.constants import RPM_PER_RAD_S
 from ..util.jsonable import jsonable
 from .design import analyze, hover_solution, max_vertical_acceleration, thrust_to_weight

@@ -41,17 +41,17 @@ import numpy as np
 from ..model.airframe import Airframe
 from ..model.cas import cas_columns, cas_matrix
 from ..model.mjcf import MOTOR_OFF
+from ..types.commands import HeldCommands, Policy
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util import jit
 from ..util.constants import GRAVITY
 from ..util.errors import InputError, SimulationError
 from ..util.rotations import euler_to_matrix, euler_to_quat, quat_to_euler
 from . import newton_euler as ne
 from .checks import steps_for, steps_per_tick
-from .commands import HeldCommands, Policy
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects, rotor_radii
-from .state import VehicleState
-from .trajectory import Trajectory
 from .wind import Wind, as_wind
 
 SINGULARITY_MARGIN_DEG = 0.05  # refuse |theta| closer than this to 90 deg

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..model.collision import ROLE_ROTOR, part_role
 from ..model.spec import GROUND_GEOM, VEHICLE_BODY
-from .state import VehicleState
+from ..types.state import VehicleState
 
 TOUCHDOWN, LIFTOFF, CRASH, COLLISION = "touchdown", "liftoff", "crash", "collision"
 IMPACT, ROTOR_STRIKE, TIP_OVER = "impact", "rotor strike", "tip-over"

@@ -22,13 +22,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..model.airframe import Airframe
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from ..util.rotations import euler_to_matrix, euler_to_quat, rotation_angle_between
 from .analytic import AnalyticModel
 from .engine import Chunk, MujocoEngine
 from .forcemodel import ALL_EFFECTS, Effects
-from .state import VehicleState
-from .trajectory import Trajectory
 from .wind import Wind, as_wind
 
 

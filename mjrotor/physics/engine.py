@@ -28,14 +28,14 @@ from mujoco import batch as mjbatch
 from ..model.airframe import Airframe, check_timestep_for_motors
 from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF, ROOT_JOINT, build_model
+from ..types.commands import HeldCommands, Policy
+from ..types.state import VehicleState
 from ..util.errors import InputError, SimulationError
 from . import forcemodel as fm
 from .checks import Bounds, describe_state, diverged, first_bad, steps_for, steps_per_tick
-from .commands import HeldCommands, Policy
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
 from .native import Backend, install
-from .state import VehicleState
 from .wind import Wind, as_wind
 
 STATE_SPEC = (
@@ -202,6 +202,7 @@ class MujocoEngine:
             self._datas = [mujoco.MjData(m) for m in per_vehicle]
         self._vehicle_models = per_vehicle
         self._state = np.zeros((self.B, self.layout.size))
+        self._t_origin: float | None = None  # the time set_state started from (None: not yet set)
         self._warned: np.ndarray = np.zeros(self.B, dtype=int)  # MuJoCo's bad-state warnings so far
         self._warning_vehicle: int | None = None
         self._pending: list[np.ndarray] = []  # states flown since the last divergence check
@@ -256,6 +257,7 @@ class MujocoEngine:
             raise InputError("the initial state must be finite")
         self._load(rows)
         self._state = rows
+        self._t_origin = float(rows[0, L.time])  # step 0 of what follows (Chunk.start of step())
         self._omega2_now = np.clip(np.asarray(s.rotor_omega2, dtype=float), 0.0, self.omega2_max)
 
     def _load(self, rows: np.ndarray) -> None:
@@ -469,16 +471,7 @@ class MujocoEngine:
                 ctrl = np.broadcast_to(per_step[:, step : step + k], (B, k, N))
                 ctrl = self.clamp(ctrl, self.omega2_max[:, None, :])
             ctrl = np.ascontiguousarray(ctrl, dtype=float)
-            ud = None
-            stage_wind = None
-            if winds is not None:
-                stage_wind = np.stack([w.stage_samples(t0 + step * self.dt, self.dt, k) for w in winds])
-                stage_wind = np.broadcast_to(stage_wind, (B, k, 3, 3))
-                ud = np.empty((B, k, fm.userdata_size(1)))
-                ud[:, :, fm.USERDATA_T0] = t0 + (step + np.arange(k)) * self.dt
-                ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
-            dist = None if dist_of is None else dist_of.sample(t0 + np.arange(step, step + k) * self.dt)
-            qf = None if dist is None else np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
+            stage_wind, ud, dist, qf = self._step_inputs(t0 + step * self.dt, k, winds, dist_of)
             states = self._advance(ctrl, ud, qf)
             self._pending.append(states)
             self._pending_steps += k
@@ -525,6 +518,78 @@ class MujocoEngine:
         info.update(meta or {})
         traj = keep.trajectory(self, info)
         return traj if self.batched else traj.vehicle(0)
+
+    def _step_inputs(self, t_start: float, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
+        """The per-step inputs of k steps from ``t_start`` besides the commands: the wind at each
+        step's RK4 stage times (B, k, 3, 3) and the userdata rows that carry it (B, k, size), the
+        disturbance held over each step (k, 6) and its qfrc_applied rows (B, k, 6); None where absent."""
+        B = self.B
+        stage_wind = ud = dist = qf = None
+        if winds is not None:
+            stage_wind = np.stack([w.stage_samples(t_start, self.dt, k) for w in winds])
+            stage_wind = np.broadcast_to(stage_wind, (B, k, 3, 3))
+            ud = np.empty((B, k, fm.userdata_size(1)))
+            ud[:, :, fm.USERDATA_T0] = t_start + np.arange(k) * self.dt
+            ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
+        if disturbance is not None:
+            dist = disturbance.sample(t_start + np.arange(k) * self.dt)
+            qf = np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
+        return stage_wind, ud, dist, qf
+
+    def step(
+        self,
+        commands: np.ndarray,
+        n_steps: int = 1,
+        *,
+        disturbance: Disturbance | None = None,
+        wind: Wind | Sequence[float] | Sequence[Wind] | None = None,
+        observers: Sequence[Observer] = (),
+    ) -> np.ndarray:
+        """Advance every vehicle ``n_steps`` physics steps from its current state (:meth:`set_state`,
+        or where the last :meth:`step` left it) and return the states after each step, (B, n_steps,
+        ``layout.size``) rows of ``STATE_SPEC`` (a :class:`Simulator`: (n_steps, size)).
+
+        This is the engine driven tick by tick from outside, for a firmware in the loop or a logged
+        flight replayed: ``commands`` are Omega = w^2 (clamped as :meth:`run` clamps them; below 0
+        switches a motor on w off), held over the steps ((N,) or (B, N)) or one row per step
+        ((n_steps, N) or (B, n_steps, N)). ``wind`` and ``disturbance`` are sampled at the engine's
+        own time, as in :meth:`run`; ``observers`` (a :class:`~mjrotor.sensors.SensorSuite`, the
+        streaming cross-check) see the steps as one :class:`Chunk`. A state that leaves the
+        bounds is a SimulationError, as in :meth:`run`."""
+        if not (isinstance(n_steps, int) and not isinstance(n_steps, bool) and n_steps >= 1):
+            raise InputError(f"n_steps must be a whole number >= 1, got {n_steps!r}")
+        if self._t_origin is None:
+            raise InputError("set the engine's state first (set_state) before stepping it")
+        B, N, k = self.B, self.n_rotors, n_steps
+        cmd = np.asarray(commands, dtype=float)
+        if cmd.shape == (N,) or cmd.shape == (B, N):
+            cmd = np.broadcast_to(cmd.reshape(-1, 1, N), (B, k, N))
+        elif cmd.shape == (k, N) or cmd.shape == (B, k, N):
+            cmd = np.broadcast_to(cmd.reshape(-1, k, N), (B, k, N))
+        else:
+            raise InputError(f"commands must be (N,), (B, N), (n_steps, N) or (B, n_steps, N) with N = {N}, "
+                             f"B = {B}, n_steps = {k}; got shape {np.shape(commands)}")
+        if not np.isfinite(cmd).all():
+            raise InputError("commands must be finite numbers (rad^2/s^2)")
+        ctrl = np.ascontiguousarray(self.clamp(cmd, self.omega2_max[:, None, :]))
+        t_start = float(self._state[0, self.layout.time])
+        dist_of = None if disturbance is None or disturbance.is_zero else disturbance
+        stage_wind, ud, dist, qf = self._step_inputs(t_start, k, self._winds(wind), dist_of)
+        self._checked = self._state.copy()
+        self._pending, self._pending_steps = [], 0
+        states = self._advance(ctrl, ud, qf)
+        self._check(states, self._checked)
+        self._checked = states[:, -1].copy()
+        omega2 = self.rotor_omega2(states, ctrl)
+        if observers:
+            ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
+            chunk = Chunk(int(round((t_start - self._t_origin) / self.dt)), states, ctrl, dist, stage_wind,
+                          self.layout, ncon, force)
+            for obs in observers:
+                obs.on_chunk(chunk)
+        self._state = states[:, -1].copy()
+        self._omega2_now = omega2[:, -1].copy()
+        return states if self.batched else states[0]
 
     def _winds(self, wind) -> list[Wind] | None:
         if wind is None:
@@ -670,7 +735,7 @@ class _Recorder:
         self._last_wind = None if wind is None else wind[:, -1:, 2].copy()
 
     def trajectory(self, engine: MujocoEngine, meta: dict):
-        from .trajectory import Trajectory
+        from ..types.trajectory import Trajectory
 
         L = engine.layout
         rows = np.concatenate(self.rows, axis=1)  # (B, T, size)

@@ -22,11 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.airframe import line_of
 from ..model.schema.wind import WindSpec
 from ..util.errors import InputError
 from ..util.validation import FieldProblem, validate
-from ..util.yamlio import SpecError, read_yaml_file
+from ..util.yamlio import SpecError, line_of, read_yaml_file
 
 KNOT = 0.514444  # m/s
 FOOT = 0.3048  # m

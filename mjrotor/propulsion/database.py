@@ -23,7 +23,7 @@ import numpy as np
 
 from ..util.errors import InputError
 from ..util.validation import FieldProblem, suggest, validate
-from ..util.yamlio import LineMap, SpecError, excerpt, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, excerpt, line_of, read_yaml_file
 from .dbschema import PropellerDatabaseSpec, PropellerEntrySpec
 
 INCH = 0.0254  # m
@@ -173,18 +173,12 @@ class PropellerDatabase:
 
 
 def _fail(path: Path, exc: SpecError | FieldProblem, lines: LineMap | None = None) -> InputError:
-    line = exc.line if exc.line is not None else _line(lines or {}, exc.path)
+    line = exc.line if exc.line is not None else line_of(lines or {}, exc.path)
     where = str(path) + (f":{line}" if line else "")
     field = f" {exc.path}:" if exc.path else ""
     return InputError(f"{where}:{field} {exc.message}")
 
 
-def _line(lines: LineMap, path: str | None) -> int | None:
-    while path:
-        if path in lines:
-            return lines[path]
-        path = path.rsplit(".", 1)[0] if "." in path else ""
-    return None
 
 
 @lru_cache(maxsize=8)

@@ -21,7 +21,7 @@ from ..control.failure import RotorFailure
 from ..control.metrics import tilt_deg
 from ..control.reference import Reference
 from ..model.airframe import Airframe
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 
 MAX_COMMAND_EVENTS = 40  # more command changes than this is a closed loop or a profile: not listed
 SATURATION_RTOL = 1e-9

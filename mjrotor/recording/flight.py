@@ -17,8 +17,8 @@ import numpy as np
 
 from ..control.reference import Reference
 from ..performance.figures import electrical_power_series
-from ..physics.trajectory import Trajectory
 from ..scenarios.flight import FlightResult
+from ..types.trajectory import Trajectory
 from .events import Event, failure_events, reference_events
 from .world import WorldRecording
 from .writer import write_recording

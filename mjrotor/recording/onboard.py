@@ -14,7 +14,7 @@ import numpy as np
 import rerun as rr
 
 from ..estimation.errors import truth_at
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..util.rotations import quat_to_euler, rotation_angle_between
 from .framing import plot_layout
 from .series import FLOWN_WIDTH, TARGET_ALPHA, TARGET_WIDTH, XYZ_COLORS, XYZ_KEY, Plot, Series

@@ -20,7 +20,7 @@ import rerun as rr
 
 from ..model.airframe import Airframe
 from ..model.geometry import CCW_RGBA, CW_RGBA, vehicle_meshes
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from .blocks import row_blocks
 from .convert import quat_wxyz_to_xyzw
 from .entities import (

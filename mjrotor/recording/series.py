@@ -21,7 +21,7 @@ import numpy as np
 import rerun as rr
 
 from ..model.airframe import Airframe
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..util.rotations import rotation_angle_between
 from . import entities as E
 from .blocks import send_scalars

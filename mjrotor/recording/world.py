@@ -22,7 +22,7 @@ import rerun as rr
 
 from ..model.airframe import Airframe
 from ..physics.contacts import ContactEvent
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..world.geometry import SceneGeom, SceneGeometry
 from .blocks import row_blocks
 from .convert import quat_wxyz_to_xyzw

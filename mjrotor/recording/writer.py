@@ -1,6 +1,6 @@
 """Write one flight to an ``.rrd`` file, atomically.
 
-The recording reads a :class:`~mjrotor.physics.trajectory.Trajectory` and the
+The recording reads a :class:`~mjrotor.types.trajectory.Trajectory` and the
 :class:`~mjrotor.model.airframe.Airframe`; it never touches MuJoCo. The file is written to a temporary
 file beside the target and renamed into place once Rerun has closed it, so an interrupt or a
 failure leaves no partial ``.rrd`` under the final name. Wall-clock time is not logged and the
@@ -23,7 +23,7 @@ import numpy as np
 import rerun as rr
 
 from ..model.airframe import Airframe
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..util.atomic import atomic_path
 from ..util.jsonable import jsonable
 from .blueprint import make_blueprint

@@ -35,8 +35,8 @@ from ..control.takeoff import GroundPhases, rotors_stopped
 from ..model.airframe import Airframe
 from ..model.collision import standing_height
 from ..physics.disturbance import Disturbance
-from ..physics.state import VehicleState
-from ..physics.trajectory import Trajectory
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from .everystep import Reduction, Samples
 from .registry import Scenario, ScenarioSetup, hover_start, register

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.engine import Chunk
-from ..physics.trajectory import Trajectory
+from ..types.trajectory import Trajectory
 from ..util.rotations import quat_to_euler
 
 

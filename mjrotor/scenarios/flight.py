@@ -17,15 +17,15 @@ from ..estimation import ESTIMATORS, fly_on_estimate
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
-from ..physics.commands import HeldCommands
 from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import Simulator
-from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
 from ..sensors import SensorSuite
 from ..sensors.camera import OnboardCamera, check_frame_memory, frame_bytes, frame_rate
 from ..sensors.suite import stream_bytes
+from ..types.commands import HeldCommands
+from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario

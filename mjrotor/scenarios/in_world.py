@@ -46,12 +46,12 @@ from ..control.reference import Reference, ReferenceSample
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
-from ..physics.commands import GroupedPolicy, HeldCommands, Policy
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
-from ..physics.state import VehicleState
-from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..types.commands import GroupedPolicy, HeldCommands, Policy
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from ..world.compose import World, compose
 from ..world.engine import WorldEngine

@@ -24,10 +24,10 @@ from ..model.airframe import Airframe
 from ..model.mounts import CAMERA_NAME
 from ..physics import forcemodel as fm
 from ..physics.engine import STATE_SPEC, Chunk
-from ..physics.state import VehicleState
 from ..sensors import SensorSuite
 from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..sensors.suite import SensorProbe
+from ..types.state import VehicleState
 from ..world.engine import WorldEngine
 
 

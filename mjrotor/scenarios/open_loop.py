@@ -19,10 +19,10 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import allocate, cas_matrix, control_authority
-from ..physics.commands import HeldCommands
 from ..physics.disturbance import Disturbance
-from ..physics.state import VehicleState
-from ..physics.trajectory import Trajectory
+from ..types.commands import HeldCommands
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from .everystep import Reduction

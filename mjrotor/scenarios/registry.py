@@ -17,11 +17,11 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.cas import hover_allocation
-from ..physics.commands import HeldCommands, Policy
 from ..physics.disturbance import Disturbance
-from ..physics.state import VehicleState
-from ..physics.trajectory import Trajectory
 from ..physics.wind import Wind
+from ..types.commands import HeldCommands, Policy
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from ..util.suggest import suggest
 from .everystep import Reduction

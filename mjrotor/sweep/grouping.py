@@ -6,7 +6,7 @@ resumed or distributed sweep simulates each run exactly as an uninterrupted loca
 * ``batch``: the points of a group share rotor count, motor model, timestep, integrator,
   scenario, parameters and length, and fly as one :class:`mjrotor.physics.engine.BatchSimulator`
   (``mujoco.batch``, each vehicle on its own compiled model); closed-loop points each keep their
-  own controller (:class:`mjrotor.physics.commands.GroupedPolicy`). A batch gives every vehicle
+  own controller (:class:`mjrotor.types.commands.GroupedPolicy`). A batch gives every vehicle
   exactly the trajectory a batch of one (a single run) gives it, bit for bit, whatever its
   companions and the thread count (tests/test_batch.py: batch against single runs, and 1 against
   2 threads, array for array), so grouping and chunking are free;
@@ -25,13 +25,13 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
-from ..physics.commands import GroupedPolicy, HeldCommands
 from ..physics.disturbance import NO_DISTURBANCE
 from ..physics.engine import BatchSimulator, Simulator
 from ..physics.forcemodel import motor_mode
-from ..physics.state import VehicleState
-from ..physics.trajectory import Trajectory
 from ..scenarios.registry import ScenarioSetup
+from ..types.commands import GroupedPolicy, HeldCommands
+from ..types.state import VehicleState
+from ..types.trajectory import Trajectory
 from ..util.errors import MjrotorError
 from ..util.jsonable import canonical_json
 

@@ -48,7 +48,7 @@ from ..util.envlimit import env_limit
 from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
 from ..util.validation import FieldProblem, excerpt, field_names, suggest, validate
-from ..util.yamlio import LineMap, SpecError, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from ..world.scene import load_scene, parse_spawn, shipped_scenes, site_names
 from .grouping import backend_for
 from .paths import FieldPath, PathError, parse_path, set_path, touches
@@ -157,15 +157,9 @@ class SweepSpec:
         return sum(g.size for g in self.grids)
 
     def error(self, where: str | None, message: str) -> SweepError:
-        return SweepError(message, source=self.source, line=_line(self.lines, where), path=where or None)
+        return SweepError(message, source=self.source, line=line_of(self.lines, where), path=where or None)
 
 
-def _line(lines: LineMap, where: str | None) -> int | None:
-    while where:
-        if where in lines:
-            return lines[where]
-        where = where.rsplit(".", 1)[0] if "." in where else where.rsplit("[", 1)[0] if "[" in where else ""
-    return None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -202,7 +196,7 @@ def parse_sweep(
         model = validate(SweepSpecModel, data)
         return _parse(model, source, lines, base_dir or Path.cwd(), default_name)
     except SpecError as exc:
-        raise SweepError(exc.message, source=source, line=exc.line or _line(lines, exc.path), path=exc.path) from None
+        raise SweepError(exc.message, source=source, line=exc.line or line_of(lines, exc.path), path=exc.path) from None
 
 
 def _parse(model: SweepSpecModel, source: str, lines: LineMap, base_dir: Path, default_name: str) -> SweepSpec:

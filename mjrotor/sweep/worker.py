@@ -26,11 +26,11 @@ from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..physics.engine import Simulator
-from ..physics.trajectory import Trajectory
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
 from ..sensors import SensorSuite
 from ..sensors.presets import with_sensors
+from ..types.trajectory import Trajectory
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler

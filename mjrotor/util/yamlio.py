@@ -65,6 +65,18 @@ def _yaml_error(exc: yaml.YAMLError, prefix: str = "", text: str | None = None) 
     return SpecError(excerpt(" ".join(str(problem).split()), 200), line=line)  # one line, whatever YAML said
 
 
+def line_of(lines: LineMap, path: str | None) -> int | None:
+    """The line of a field path (``rotors[2].spin``) in a file read by :func:`load_yaml`, else of
+    the nearest mapping or list above it; None when not even the top level is known (an error
+    then names the field without a line, never the file's first line)."""
+    while path:
+        if path in lines:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return None
+
+
 def load_yaml(text: str) -> tuple[Any, LineMap]:
     """Parse YAML text safely, within the limits of :mod:`mjrotor.util.yamlsafe` (size, nesting,
     alias expansion; YAML 1.2 numbers); return (data, line map). Raises SpecError with the line.

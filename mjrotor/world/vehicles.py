@@ -26,7 +26,7 @@ from ..model.airframe import Airframe, find_airframe_file, load_airframe
 from ..model.schema.common import spawn_text
 from ..util.errors import InputError, MjrotorError
 from ..util.validation import SpecModel, bad, kind, suggest, validate
-from ..util.yamlio import LineMap, SpecError, read_yaml_file
+from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from .scene import Spawn, as_spawn, default_spawn, find_scene_file, load_scene, site_names
 
 MAX_VEHICLES = 1024  # one world; a batch of independent worlds is the fleet's (docs/fleets.md)
@@ -71,16 +71,10 @@ class VehicleList:
     spawns: list[Spawn]
 
 
-def _line(lines: LineMap, where: str | None) -> int | None:
-    while where:
-        if where in lines:
-            return lines[where]
-        where = where.rsplit(".", 1)[0] if "." in where else where.rsplit("[", 1)[0] if "[" in where else ""
-    return None
 
 
 def _error(source: str, lines: LineMap, where: str | None, message: str) -> InputError:
-    line = _line(lines, where)
+    line = line_of(lines, where)
     return InputError(f"{source}{f':{line}' if line else ''}:{f' {where}:' if where else ''} {message}")
 
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.mjcf import MOTOR_OFF
 from ..util.atomic import atomic_path
+from ..util.constants import MOTOR_OFF
 from ..util.jsonable import jsonable
 from ..util.rotations import quat_to_euler, quat_to_matrix
 
