@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..util.errors import InputError
+from .ulogfile import open_ulog
 
 ULOG_MAGIC = b"ULog\x01\x12\x35"
 MAX_PARAMETER_FILE_BYTES = 16 * 1024 * 1024  # a full PX4 dump is ~50 kB; refuse to slurp something huge
@@ -163,14 +164,7 @@ def _parse_value(text: str, mav_type: int, where: str) -> float | int:
 def read_ulog_parameters(path: str | os.PathLike) -> ParameterSet:
     """The initial parameters of a ULog (its definitions section only: the data is not read)."""
     source = str(path)
-    try:
-        from pyulog import ULog
-    except ImportError:
-        raise InputError(f"{source}: reading a ULog needs pyulog: pip install 'mjrotor[px4]'") from None
-    try:
-        ulog = ULog(str(path), parse_header_only=True)
-    except Exception as exc:  # pyulog raises bare Exceptions and its own ULogException on bad files
-        raise InputError(f"{source}: not a readable ULog file: {exc}") from None
+    ulog = open_ulog(path, header_only=True)
     values = {}
     for name, value in ulog.initial_parameters.items():
         if isinstance(value, (int, float)) and math.isfinite(value):
