@@ -203,6 +203,7 @@ class MujocoEngine:
         self._vehicle_models = per_vehicle
         self._state = np.zeros((self.B, self.layout.size))
         self._t_origin: float | None = None  # the time set_state started from (None: not yet set)
+        self._steps_done = 0
         self._warned: np.ndarray = np.zeros(self.B, dtype=int)  # MuJoCo's bad-state warnings so far
         self._warning_vehicle: int | None = None
         self._pending: list[np.ndarray] = []  # states flown since the last divergence check
@@ -257,7 +258,8 @@ class MujocoEngine:
             raise InputError("the initial state must be finite")
         self._load(rows)
         self._state = rows
-        self._t_origin = float(rows[0, L.time])  # step 0 of what follows (Chunk.start of step())
+        self._t_origin = float(rows[0, L.time])  # step 0 of what step() flies next starts here
+        self._steps_done = 0  # steps step() has flown since
         self._omega2_now = np.clip(np.asarray(s.rotor_omega2, dtype=float), 0.0, self.omega2_max)
 
     def _load(self, rows: np.ndarray) -> None:
@@ -471,7 +473,7 @@ class MujocoEngine:
                 ctrl = np.broadcast_to(per_step[:, step : step + k], (B, k, N))
                 ctrl = self.clamp(ctrl, self.omega2_max[:, None, :])
             ctrl = np.ascontiguousarray(ctrl, dtype=float)
-            stage_wind, ud, dist, qf = self._step_inputs(t0 + step * self.dt, k, winds, dist_of)
+            stage_wind, ud, dist, qf = self._step_inputs(t0, step, k, winds, dist_of)
             states = self._advance(ctrl, ud, qf)
             self._pending.append(states)
             self._pending_steps += k
@@ -519,20 +521,21 @@ class MujocoEngine:
         traj = keep.trajectory(self, info)
         return traj if self.batched else traj.vehicle(0)
 
-    def _step_inputs(self, t_start: float, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
-        """The per-step inputs of k steps from ``t_start`` besides the commands: the wind at each
+    def _step_inputs(self, t0: float, step: int, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
+        """The per-step inputs of steps ``step`` .. ``step + k`` of a run that started at ``t0``
+        besides the commands (step j starts at t0 + j dt, computed so): the wind at each
         step's RK4 stage times (B, k, 3, 3) and the userdata rows that carry it (B, k, size), the
         disturbance held over each step (k, 6) and its qfrc_applied rows (B, k, 6); None where absent."""
         B = self.B
         stage_wind = ud = dist = qf = None
         if winds is not None:
-            stage_wind = np.stack([w.stage_samples(t_start, self.dt, k) for w in winds])
+            stage_wind = np.stack([w.stage_samples(t0 + step * self.dt, self.dt, k) for w in winds])
             stage_wind = np.broadcast_to(stage_wind, (B, k, 3, 3))
             ud = np.empty((B, k, fm.userdata_size(1)))
-            ud[:, :, fm.USERDATA_T0] = t_start + np.arange(k) * self.dt
+            ud[:, :, fm.USERDATA_T0] = t0 + (step + np.arange(k)) * self.dt
             ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
         if disturbance is not None:
-            dist = disturbance.sample(t_start + np.arange(k) * self.dt)
+            dist = disturbance.sample(t0 + np.arange(step, step + k) * self.dt)
             qf = np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
         return stage_wind, ud, dist, qf
 
@@ -572,9 +575,9 @@ class MujocoEngine:
         if not np.isfinite(cmd).all():
             raise InputError("commands must be finite numbers (rad^2/s^2)")
         ctrl = np.ascontiguousarray(self.clamp(cmd, self.omega2_max[:, None, :]))
-        t_start = float(self._state[0, self.layout.time])
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        stage_wind, ud, dist, qf = self._step_inputs(t_start, k, self._winds(wind), dist_of)
+        first = self._steps_done
+        stage_wind, ud, dist, qf = self._step_inputs(self._t_origin, first, k, self._winds(wind), dist_of)
         self._checked = self._state.copy()
         self._pending, self._pending_steps = [], 0
         states = self._advance(ctrl, ud, qf)
@@ -583,12 +586,12 @@ class MujocoEngine:
         omega2 = self.rotor_omega2(states, ctrl)
         if observers:
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
-            chunk = Chunk(int(round((t_start - self._t_origin) / self.dt)), states, ctrl, dist, stage_wind,
-                          self.layout, ncon, force)
+            chunk = Chunk(first, states, ctrl, dist, stage_wind, self.layout, ncon, force)
             for obs in observers:
                 obs.on_chunk(chunk)
         self._state = states[:, -1].copy()
         self._omega2_now = omega2[:, -1].copy()
+        self._steps_done += k
         return states if self.batched else states[0]
 
     def _winds(self, wind) -> list[Wind] | None:
