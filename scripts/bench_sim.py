@@ -1,16 +1,18 @@
-"""Stepping speed with every term of the force model on, against bare MuJoCo on the same model.
+"""Stepping speed of the force model (every term on) against bare MuJoCo on the same model.
 
-1. One vehicle, open loop: mjrotor's Simulator (the C force model at every RK4 stage, the
-   trajectory kept at every step, divergence checks) against a bare Python loop of ``mj_step`` on
-   the same compiled model with no callbacks installed (issue target: >= 0.5x).
-2. A batch of B vehicles, open loop: mjrotor's BatchSimulator against a bare ``mujoco.rollout`` of
-   the same model, B rollouts on the same threads, no callbacks (target: >= 0.5x).
-3. The same one-vehicle flight with the force model as Python callbacks (the fallback without a C
-   compiler), and the analytic model's steps/s, for information.
+The physics callbacks are timed where the engine runs them, inside ``mujoco.batch``'s rollout
+(the per-step commands and the wind in userdata as the engine sends them), against the same
+rollout of the same compiled model with no callbacks installed (the bare baseline):
 
-Both sides of each ratio run in this process, one after the other, best of ``--repeat``.
+1. one vehicle, RK4 at 1 ms, one thread;
+2. a batch of ``--batch`` vehicles (default 256) on ``--threads`` threads (default 2).
 
-    python scripts/bench_sim.py [--airframe h6] [--seconds 5] [--batch 1024] [--repeat 3] [--json]
+The programs compared run in this process, interleaved (A, B, A, B, ...), best of ``--repeat``
+each. Then, for information, mjrotor's Simulator (the engine: divergence checks, the trajectory
+kept at every step) against the bare rollout, and whether 1 and 2 threads give identical arrays
+through ``mujoco.batch`` and ``mujoco.rollout``.
+
+    python scripts/bench_sim.py [--airframe h6] [--seconds 5] [--batch 256] [--threads 2] [--repeat 5] [--json]
 """
 
 from __future__ import annotations
@@ -20,24 +22,25 @@ import copy
 import json
 import os
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from mujoco import batch as mjbatch
 from mujoco import rollout
 
 import mjrotor
-from mjrotor.physics import native
-from mjrotor.physics.analytic import AnalyticModel
-from mjrotor.physics.engine import BatchSimulator, Simulator
+from mjrotor.physics import forcemodel as fm
+from mjrotor.physics import forces
+from mjrotor.physics.engine import STATE_SPEC, Simulator
 from mjrotor.physics.wind import Dryden, Wind
 from mjrotor.types.commands import HeldCommands
 from mjrotor.types.state import VehicleState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchutil import best_of, load_average, verdict  # noqa: E402
-
-TARGET = 0.5  # mjrotor's steps/s against a bare mj_step loop on the same model
+from benchutil import load_average  # noqa: E402
 
 
 def everything_on(name: str) -> mjrotor.Airframe:
@@ -56,110 +59,149 @@ def inputs(af: mjrotor.Airframe, seconds: float) -> tuple[HeldCommands, VehicleS
     rng = np.random.default_rng(0)
     hover = mjrotor.hover_allocation(af).omega2
     commands = HeldCommands(hover * rng.uniform(0.98, 1.02, size=(int(seconds / 0.002), af.n_rotors)), 0.002)
-    init = VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, 0.3), rotor_omega2=hover)
+    init = VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, 100.0), rotor_omega2=hover)  # high: open loop drifts
     wind = Wind(mean=[2.0, 1.0, 0.0], turbulence=Dryden("light", altitude=5.0, seed=1))
     return commands, init, wind
 
 
-def bare_loop(sim: Simulator, commands: HeldCommands, n: int) -> float:
-    """Seconds of a Python loop of mj_step on the engine's own model, callbacks removed."""
-    m = sim.model
-    d = mujoco.MjData(m)
-    ctrl = commands.per_step(n, sim.dt)
-    native.uninstall()
-    try:
-        def loop() -> None:
-            mujoco.mj_resetData(m, d)
-            d.qpos[2] = 0.3
-            for i in range(n):
-                d.ctrl[:] = ctrl[i]
-                mujoco.mj_step(m, d)
+class Rollouts:
+    """B copies of the engine's model stepped n steps by ``mujoco.batch`` (or ``mujoco.rollout``)
+    with the engine's per-step inputs: the commands and the wind at the RK4 stage times."""
 
-        return best_of(REPEAT, loop)
-    finally:
-        native.install()
+    def __init__(self, sim: Simulator, commands: HeldCommands, init: VehicleState, wind: Wind, n: int, B: int) -> None:
+        self.model, self.n, self.B = sim.model, n, B
+        sim.set_state(init)
+        self.start = sim._state[0]  # the engine's start row (STATE_SPEC)
+        ctrl = commands.per_step(n, sim.dt)
+        ud = np.empty((n, fm.userdata_size(1)))
+        ud[:, fm.USERDATA_T0] = np.arange(n) * sim.dt
+        ud[:, 1:] = wind.stage_samples(0.0, sim.dt, n).reshape(n, 9)
+        rows = np.concatenate([ctrl, ud], axis=1)
+        self.control = np.ascontiguousarray(np.broadcast_to(rows, (B, *rows.shape)))
+        self.spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_USERDATA)
+        self._batches: dict[int, mjbatch.Batch] = {}
+
+    def batch(self, nthread: int) -> np.ndarray:
+        b = self._batches.get(nthread)
+        if b is None:
+            b = self._batches[nthread] = mjbatch.Batch(self.model, self.B, nthread=nthread)
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        nq, nv = self.model.nq, self.model.nv
+        b.bind("time")[:] = self.start[0]
+        b.bind("qpos")[:] = self.start[1 : 1 + nq]
+        b.bind("qvel")[:] = self.start[1 + nq : 1 + nq + nv]
+        b.bind("act")[:] = self.start[1 + nq + nv :]
+        return b.rollout(self.n, self.control, control_spec=self.spec, record=(STATE_SPEC,))[STATE_SPEC]
+
+    def rollout(self, nthread: int) -> np.ndarray:
+        m = self.model
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, self.start, STATE_SPEC)
+        init = np.empty(mujoco.mj_stateSize(m, full))
+        mujoco.mj_getState(m, d, init, full)
+        datas = [mujoco.MjData(m) for _ in range(nthread)]
+        state, _ = rollout.rollout([m] * self.B, datas, np.tile(init, (self.B, 1)), self.control,
+                                   control_spec=self.spec, nstep=self.n, persistent_pool=False)
+        return state
 
 
-def bare_rollout(sim: BatchSimulator, commands: HeldCommands, n: int, nthread: int) -> float:
-    m = sim.model
-    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    d = mujoco.MjData(m)
-    d.qpos[2] = 0.3
-    init = np.empty(mujoco.mj_stateSize(m, full))
-    mujoco.mj_getState(m, d, init, full)
-    inits = np.tile(init, (sim.B, 1))
-    ctrl = np.ascontiguousarray(np.broadcast_to(commands.per_step(n, sim.dt)[None], (sim.B, n, m.nu)))
-    datas = [mujoco.MjData(m) for _ in range(max(1, nthread))]
-    native.uninstall()
-    try:
-        with rollout.Rollout(nthread=nthread) as ro:
-            return best_of(REPEAT, lambda: ro.rollout([m] * sim.B, datas, inits, ctrl))
-    finally:
-        native.install()
+def set_callbacks(pointers: tuple | None) -> None:
+    p = pointers or (None, None, None)
+    mujoco.set_mjcb_passive(p[0])
+    mujoco.set_mjcb_act_dyn(p[1])
+    mujoco.set_mjcb_act_gain(p[2])
 
 
-REPEAT = 3
+def interleaved(repeat: int, programs: dict[str, tuple[tuple | None, Callable[[], object]]]) -> dict[str, float]:
+    """Best wall time of each program, run in turn (A, B, C, A, B, C, ...), each with its callbacks."""
+    best = dict.fromkeys(programs, float("inf"))
+    for _ in range(repeat):
+        for name, (callbacks, fn) in programs.items():
+            set_callbacks(callbacks)
+            t = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t)
+    return best
+
+
+def c_callbacks() -> tuple:
+    """The C force model (physics/forces.c, compiled with the system compiler), as ctypes pointers."""
+    from mjrotor.physics import native
+
+    lib, _ = native._load_c()
+    keep = (lib.mjrotor_passive, lib.mjrotor_act_dyn, lib.mjrotor_act_gain)
+    return keep
 
 
 def main() -> int:
-    global REPEAT
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--airframe", default="h6")
     ap.add_argument("--seconds", type=float, default=5.0, help="flight length, one vehicle (default 5 s)")
-    ap.add_argument("--batch", type=int, default=1024, help="vehicles of the batch (default 1024)")
+    ap.add_argument("--batch", type=int, default=256, help="vehicles of the batch (default 256)")
     ap.add_argument("--batch-seconds", type=float, default=0.5, help="flight length of the batch (default 0.5 s)")
-    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    REPEAT = args.repeat
     af = everything_on(args.airframe)
     commands, init, wind = inputs(af, max(args.seconds, args.batch_seconds))
+    sim = Simulator(af, ground=0.0, contacts=False)  # installs the compiled force model; no contacts: the bare
+    # rollout (no thrust without the callbacks) falls, and contacts would make its steps dearer
+    cfunc = tuple(f.ctypes for f in forces.compiled())
+    c = c_callbacks()
+    n, nb = int(round(args.seconds / sim.dt)), int(round(args.batch_seconds / sim.dt))
+    one = Rollouts(sim, commands, init, wind, n, 1)
+    many = Rollouts(sim, commands, init, wind, nb, args.batch)
 
-    sim = Simulator(af, ground=0.0)
-    n = int(round(args.seconds / sim.dt))
-    t_bare = bare_loop(sim, commands, n)
-    t_ours = best_of(REPEAT, lambda: sim.run(commands, args.seconds, init, wind=wind))
-    single = {"steps": n, "bare_mj_step_steps_s": n / t_bare, "mjrotor_steps_s": n / t_ours, "ratio": t_bare / t_ours}
-
-    batch = BatchSimulator(af, args.batch, ground=0.0, nthread=args.threads)
-    nb = int(round(args.batch_seconds / batch.dt))
-    t_bare_b = bare_rollout(batch, commands, nb, args.threads)
-    t_ours_b = best_of(REPEAT, lambda: batch.run(commands, args.batch_seconds, init, wind=wind, record_every=None))
-    world = args.batch * nb
-    batched = {"vehicles": args.batch, "steps": nb, "bare_rollout_world_steps_s": world / t_bare_b,
-               "mjrotor_world_steps_s": world / t_ours_b, "ratio": t_bare_b / t_ours_b}
-
-    # the Python form of the force model (what a machine without a C compiler runs), and the analytic model
-    short = min(args.seconds, 0.5)
-    with native.python_callbacks():
-        py_sim = Simulator(af, ground=0.0, per_data=True)  # a batch refuses Python callbacks
-        m_short = int(round(short / sim.dt))
-        t_py = best_of(1, lambda: py_sim.run(commands, short, init, wind=wind))
-    model = AnalyticModel(af, sim.dt, ground=0.0)
-    steps = min(n, 2000)
-    cmds = np.broadcast_to(commands.per_step(steps, sim.dt), (steps, af.n_rotors))
-    t_an = best_of(REPEAT, lambda: model.simulate(init, cmds, None, wind.stage_samples(0.0, sim.dt, steps)[None]))
+    load = os.getloadavg()
+    single = interleaved(args.repeat, {"bare": (None, lambda: one.batch(1)), "c": (c, lambda: one.batch(1)),
+                                       "cfunc": (cfunc, lambda: one.batch(1))})
+    batched = interleaved(args.repeat, {"bare": (None, lambda: many.batch(args.threads)),
+                                        "c": (c, lambda: many.batch(args.threads)),
+                                        "cfunc": (cfunc, lambda: many.batch(args.threads))})
+    set_callbacks(cfunc)
+    engine = interleaved(args.repeat, {"bare": (None, lambda: one.batch(1)),
+                                       "engine": (cfunc, lambda: sim.run(commands, args.seconds, init, wind=wind))})
+    set_callbacks(cfunc)
+    one_thread = many.batch(1)
+    size = one_thread.shape[-1]  # mujoco.rollout's full physics state starts with STATE_SPEC's fields
+    same = {
+        "batch": np.array_equal(one_thread, many.batch(args.threads)),
+        "rollout": np.array_equal(many.rollout(1), many.rollout(args.threads)),
+        "batch_equals_rollout": np.array_equal(one_thread, many.rollout(1)[..., :size]),
+    }
+    set_callbacks(c)
+    c_states = many.batch(1)
+    set_callbacks(cfunc)
+    same["cfunc_equals_c"] = np.array_equal(c_states, many.batch(1))
+    load_after = os.getloadavg()
     result = {
-        "airframe": af.name, "integrator": af.simulation.integrator, "timestep": af.simulation.timestep,
-        "force_model": sim.backend.kind, "single": single, "batch": batched,
-        "python_callbacks_steps_s": m_short / t_py, "analytic_steps_s": steps / t_an,
-        "load_average": os.getloadavg(), "targets": {"single": 0.5, "batch": 0.5},
+        "airframe": af.name, "timestep": sim.dt, "integrator": sim.integrator,
+        "single": {"steps": n, **{k: n / t for k, t in single.items()}},
+        "batch": {"vehicles": args.batch, "steps": nb, "threads": args.threads,
+                  **{k: args.batch * nb / t for k, t in batched.items()}},
+        "engine_steps_s": n / engine["engine"], "bare_steps_s": n / engine["bare"],
+        "identical": same, "load_average": [load, load_after],
     }
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
+    s, b = result["single"], result["batch"]
     print(f"{af.name} with every term on (motor on w, gyroscopic + reaction torque, rotor aerodynamics, body drag, "
-          f"ground effect, Dryden wind), {af.simulation.integrator} at {sim.dt * 1e3:g} ms, best of {REPEAT}; "
-          f"force model: {sim.backend.kind}; {load_average()}")
-    print(f"  one vehicle, {args.seconds:g} s: mjrotor {single['mjrotor_steps_s']:9.0f} steps/s, bare mj_step loop "
-          f"{single['bare_mj_step_steps_s']:9.0f} steps/s: {verdict(single['ratio'], TARGET)}")
-    print(f"  batch of {args.batch}, {args.batch_seconds:g} s, {args.threads} threads: mjrotor "
-          f"{batched['mjrotor_world_steps_s'] / 1e3:7.0f}k world-steps/s, bare mujoco.rollout "
-          f"{batched['bare_rollout_world_steps_s'] / 1e3:7.0f}k: {verdict(batched['ratio'], TARGET)}")
-    print(f"  the force model as Python callbacks (no C compiler): {result['python_callbacks_steps_s']:.0f} steps/s "
-          f"({result['python_callbacks_steps_s'] / single['mjrotor_steps_s']:.3f}x the C callbacks)")
-    print(f"  analytic model (Python floats, one vehicle, every term): {result['analytic_steps_s']:.0f} steps/s")
+          f"ground effect, Dryden wind), {sim.integrator} at {sim.dt * 1e3:g} ms, interleaved, best of {args.repeat}; "
+          f"{load_average()}")
+    print(f"  one vehicle, {args.seconds:g} s (mujoco.batch, 1 thread): bare {s['bare']:8.0f} steps/s, "
+          f"C {s['c']:8.0f} ({s['c'] / s['bare']:.2f}x bare), cfunc {s['cfunc']:8.0f} ({s['cfunc'] / s['bare']:.2f}x "
+          f"bare); cfunc/C {s['cfunc'] / s['c']:.3f}")
+    print(f"  batch of {args.batch}, {args.batch_seconds:g} s, {args.threads} threads: bare {b['bare'] / 1e3:7.0f}k "
+          f"world-steps/s, C {b['c'] / 1e3:7.0f}k ({b['c'] / b['bare']:.2f}x), cfunc {b['cfunc'] / 1e3:7.0f}k "
+          f"({b['cfunc'] / b['bare']:.2f}x); cfunc/C {b['cfunc'] / b['c']:.3f}")
+    print(f"  the engine (Simulator.run, every step kept): {result['engine_steps_s']:8.0f} steps/s, "
+          f"{result['engine_steps_s'] / result['bare_steps_s']:.2f}x the bare rollout")
+    print("  identical arrays: " + ", ".join(f"{k} {'yes' if v else 'NO'}" for k, v in same.items())
+          + f" (1 and {args.threads} threads)")
+    print(f"  load average before {load[0]:.2f}, after {load_after[0]:.2f}")
     return 0
 
 

@@ -1,8 +1,8 @@
 """The MuJoCo engine: B vehicles, each in its own world, stepped together; one vehicle is B = 1.
 
 Every vehicle's model is the airframe's MJCF (actuator gear = CAS column, ctrl = w^2) with the
-force model's parameters in it (:mod:`mjrotor.physics.forcemodel`); mjrotor's physics callbacks
-(:mod:`mjrotor.physics.native`) evaluate every state-dependent force at every integrator stage.
+force model's parameters in it (:mod:`mjrotor.physics.forcemodel`); mjrotor's compiled physics
+callbacks (:mod:`mjrotor.physics.forces`) evaluate every state-dependent force at every integrator stage.
 Steps run in C through ``mujoco.batch`` (``Batch.rollout``: the commands, the disturbance and the
 wind of each step go in as per-step controls), in chunks: a control tick of a closed-loop policy,
 or up to ``CHUNK_STEPS`` steps open loop. After each chunk the engine checks for divergence,
@@ -35,7 +35,7 @@ from . import forcemodel as fm
 from .checks import Bounds, describe_state, diverged, first_bad, steps_for, steps_per_tick
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
-from .native import Backend, install
+from .forces import install
 from .wind import Wind, as_wind
 
 STATE_SPEC = (
@@ -115,9 +115,7 @@ class MujocoEngine:
     ``contacts`` (the default when there is a ground), MuJoCo's contacts with the vehicle's
     collision geometry), None for free air; with a ground and ``contacts=False`` the plane is
     drawn only, and a vehicle whose COG passes below it is a SimulationError;
-    ``nthread`` the batch's threads (default: 1 for one vehicle, every core for more);
-    ``per_data`` steps each vehicle's MjData from Python instead of in ``mujoco.batch`` (what the
-    engine does when the force model runs as Python callbacks)."""
+    ``nthread`` the batch's threads (default: 1 for one vehicle, every core for more)."""
 
     def __init__(
         self,
@@ -134,7 +132,6 @@ class MujocoEngine:
         batched: bool = True,
         gyroscopic: bool | None = None,
         drag: bool | None = None,
-        per_data: bool = False,
     ) -> None:
         if gyroscopic is not None or drag is not None:  # the older keyword form of `effects`
             effects = Effects(
@@ -167,7 +164,7 @@ class MujocoEngine:
         self.ground = None if ground is None else float(ground)
         self.contacts = self.ground is not None and (contacts is None or bool(contacts))
         self.bounds = bounds or Bounds()
-        self.backend: Backend = install()
+        install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
@@ -191,15 +188,10 @@ class MujocoEngine:
         self.omega2_max = self.omega_max**2
         self.gammas = np.stack([cas_matrix(a) for a in self.airframes])  # (B, 6, N)
         per_vehicle = [self.models[id(a)] for a in self.airframes]
-        if self.backend.batch_capable and not per_data:
-            threads = (1 if self.B == 1 else 0) if nthread is None else nthread
-            self._batch = mjbatch.Batch(self.model, self.B, nthread=threads)
-            if len(self.models) > 1:
-                self._batch.set_models(per_vehicle)
-            self._datas: list[mujoco.MjData] | None = None
-        else:
-            self._batch = None
-            self._datas = [mujoco.MjData(m) for m in per_vehicle]
+        threads = (1 if self.B == 1 else 0) if nthread is None else nthread
+        self._batch = mjbatch.Batch(self.model, self.B, nthread=threads)
+        if len(self.models) > 1:
+            self._batch.set_models(per_vehicle)
         self._vehicle_models = per_vehicle
         self._state = np.zeros((self.B, self.layout.size))
         self._t_origin: float | None = None  # the time set_state started from (None: not yet set)
@@ -261,22 +253,16 @@ class MujocoEngine:
         self._omega2_now = np.clip(np.asarray(s.rotor_omega2, dtype=float), 0.0, self.omega2_max)
 
     def _load(self, rows: np.ndarray) -> None:
-        if self._batch is not None:
-            b = self._batch
-            b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-            nq, nv = self.model.nq, self.model.nv
-            b.bind("time")[:] = rows[:, self.layout.time]
-            b.bind("qpos")[:] = rows[:, 1 : 1 + nq]
-            b.bind("qvel")[:] = rows[:, 1 + nq : 1 + nq + nv]
-            if self.model.na:
-                b.bind("act")[:] = rows[:, self.layout.act]
-            for name in ("ctrl", "qfrc_applied", "userdata"):
-                b.bind(name)[:] = 0.0
-        else:
-            assert self._datas is not None
-            for m, d, row in zip(self._vehicle_models, self._datas, rows, strict=True):
-                mujoco.mj_resetData(m, d)
-                mujoco.mj_setState(m, d, row, STATE_SPEC)
+        b = self._batch
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        nq, nv = self.model.nq, self.model.nv
+        b.bind("time")[:] = rows[:, self.layout.time]
+        b.bind("qpos")[:] = rows[:, 1 : 1 + nq]
+        b.bind("qvel")[:] = rows[:, 1 + nq : 1 + nq + nv]
+        if self.model.na:
+            b.bind("act")[:] = rows[:, self.layout.act]
+        for name in ("ctrl", "qfrc_applied", "userdata"):
+            b.bind(name)[:] = 0.0
 
     def state_of_rows(self, rows: np.ndarray, omega2: np.ndarray) -> VehicleState:
         """The (batched) VehicleState of state rows (B, size) with rotor speeds^2 ``omega2``."""
@@ -354,52 +340,29 @@ class MujocoEngine:
     # --- stepping ------------------------------------------------------------------------------
     def _advance(self, ctrl: np.ndarray, userdata: np.ndarray | None, qfrc: np.ndarray | None) -> np.ndarray:
         """Step every vehicle k times with per-step inputs (B, k, ...); the states after each step."""
-        B, k, _ = ctrl.shape
+        k = ctrl.shape[1]
         S = mujoco.mjtState
-        if self._batch is not None:
-            spec = S.mjSTATE_CTRL
-            parts = [ctrl]
-            if qfrc is not None:
-                spec |= S.mjSTATE_QFRC_APPLIED
-                parts.append(qfrc)
-            if userdata is not None:
-                spec |= S.mjSTATE_USERDATA
-                parts.append(userdata)
-            control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
-            try:
-                out = self._batch.rollout(k, control, control_spec=int(spec), record=self._record)
-            except mjbatch.SimulationError as exc:
-                raise SimulationError(f"MuJoCo failed: {exc}") from None
-            states = out[STATE_SPEC]
-            if self.contacts:
-                dof = self.layout.dof
-                self._contacts = (out["ncon"], out["qfrc_constraint"][:, :, dof : dof + 6])
-            warned = self._batch.warning[:, [int(w) for w in BAD_WARNINGS], 1].sum(axis=1)
-            if np.any(warned > self._warned):
-                self._warning_vehicle = int(np.argmax(warned > self._warned))
-            self._warned = warned.copy()
-            return states
-        assert self._datas is not None
-        states = np.empty((B, k, self.layout.size))
-        ncon = np.zeros((B, k), dtype=np.int32)
-        force = np.zeros((B, k, 6))
-        dof = self.layout.dof
-        for b, (m, d) in enumerate(zip(self._vehicle_models, self._datas, strict=True)):
-            for j in range(k):
-                d.ctrl[:] = ctrl[b, j]
-                if qfrc is not None:
-                    d.qfrc_applied[:] = qfrc[b, j]
-                if userdata is not None:
-                    d.userdata[:] = userdata[b, j]
-                mujoco.mj_step(m, d)
-                mujoco.mj_getState(m, d, states[b, j], STATE_SPEC)
-                if self.contacts:
-                    ncon[b, j] = d.ncon
-                    force[b, j] = d.qfrc_constraint[dof : dof + 6]
-            if any(d.warning[w].number for w in BAD_WARNINGS) and self._warning_vehicle is None:
-                self._warning_vehicle = b
+        spec = S.mjSTATE_CTRL
+        parts = [ctrl]
+        if qfrc is not None:
+            spec |= S.mjSTATE_QFRC_APPLIED
+            parts.append(qfrc)
+        if userdata is not None:
+            spec |= S.mjSTATE_USERDATA
+            parts.append(userdata)
+        control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
+        try:
+            out = self._batch.rollout(k, control, control_spec=int(spec), record=self._record)
+        except mjbatch.SimulationError as exc:
+            raise SimulationError(f"MuJoCo failed: {exc}") from None
+        states = out[STATE_SPEC]
         if self.contacts:
-            self._contacts = (ncon, force)
+            dof = self.layout.dof
+            self._contacts = (out["ncon"], out["qfrc_constraint"][:, :, dof : dof + 6])
+        warned = self._batch.warning[:, [int(w) for w in BAD_WARNINGS], 1].sum(axis=1)
+        if np.any(warned > self._warned):
+            self._warning_vehicle = int(np.argmax(warned > self._warned))
+        self._warned = warned.copy()
         return states
 
     def run(
@@ -510,7 +473,6 @@ class MujocoEngine:
             "n_steps": step,
             "record_every": every,
             "gyroscopic": bool(self.forces[id(self.airframes[0])].flags & fm.F_GYRO),
-            "force_model": self.backend.kind,
             "n_vehicles": B,
             "ground": self.ground,
             "contacts": self.contacts,

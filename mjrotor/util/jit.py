@@ -1,44 +1,95 @@
-"""Optional compilation with numba: one text of a numeric function, jitted when numba is installed.
+"""Compilation with numba: every compiled function of mjrotor, cached on disk, its first compile announced.
 
-``@njit`` compiles a module-level function with ``numba.njit(cache=True)`` (machine code cached
-beside the module, so a later process does not compile it again) when numba can be imported and
-``MJROTOR_NUMBA`` is not ``0``; otherwise the function stays plain Python, with the same
-semantics on Python floats and lists (except that compiled code divides as numpy does: a division
-by zero gives inf or nan, where Python raises; callers check the results for finiteness).
-``@njit_parallel`` adds ``parallel=True`` (``prange`` runs over threads). Functions written for
-this use scalar arithmetic, ``math``, loops and indexing only: numba's nopython subset, which is
-also plain Python.
+Every compiled function is declared with a decorator of this module: :func:`njit`,
+:func:`njit_inline`, :func:`njit_parallel` (``numba.njit``) and :func:`cfunc` (``numba.cfunc``: a C
+function pointer, for MuJoCo's physics callbacks), all with ``cache=True`` and numpy's error model
+(a division by zero gives inf or nan, as in C; callers check results for finiteness). Functions
+written for this use scalar arithmetic, ``math``, loops and indexing: numba's nopython subset.
+
+The disk cache: numba keeps each function's machine code keyed on its module's source (a content
+hash), its bytecode, the values of its closure, the argument types and the CPU, in the module's
+``__pycache__`` folder, or, where that folder is not writable (a wheel in a read-only
+site-packages), under the user's cache folder (``$XDG_CACHE_HOME/numba``, else ``~/.cache/numba``);
+``NUMBA_CACHE_DIR`` overrides both. A later process loads the machine code instead of compiling.
+
+First use: numba runs its compiler only for what it cannot load from the cache. The first time
+that happens in a process, one line goes to stderr, ``mjrotor: compiling the force model and
+controller (first run only, ~N s)``, or the learning environment's line when an environment asked
+for it (:data:`FIRST_USE`: the entry points and their cold compile times, measured on a 2-core
+machine with ``scripts/compile_times.py``). A process that finds everything in the cache prints
+nothing.
 """
 
 from __future__ import annotations
 
 import os
+import sys
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+import numba
+from numba.core import event
+
 F = TypeVar("F", bound=Callable[..., Any])
 
-_numba: Any = None
-if os.environ.get("MJROTOR_NUMBA", "1") != "0":
-    try:
-        import numba as _numba
-    except ImportError:  # numba is optional (the [rl] and [test] extras): plain Python then
-        _numba = None
-
-ENABLED = _numba is not None
-if _numba is not None and "NUMBA_THREADING_LAYER" not in os.environ:
+if "NUMBA_THREADING_LAYER" not in os.environ:
     # numba's OpenMP layer spins its idle threads and waits at a barrier that a busy machine's
     # scheduler makes long: measured on 2 loaded cores, 64 worlds ran at 31k world-steps/s on two
     # OpenMP threads against 1.0M with the workqueue layer (and 1.05M on one thread); torch's
     # updates beside it slowed ~10x. The workqueue layer (always there) does not spin.
-    _numba.config.THREADING_LAYER = "workqueue"
+    numba.config.THREADING_LAYER = "workqueue"
+
+# (module prefix of the entry point that asks for the compile, what is compiled, its cold compile s)
+FIRST_USE = (
+    ("mjrotor.envs", "the learning environment", 40),
+)
+DEFAULT_FIRST_USE = ("the force model and controller", 20)
+
+
+def first_use_line(what: str, seconds: float) -> str:
+    return f"mjrotor: compiling {what} (first run only, ~{seconds:g} s)"
+
+
+class _FirstCompile(event.Listener):
+    """Prints the first-use line at the first compiler pass of the process (a function loaded
+    from numba's cache runs none)."""
+
+    def __init__(self) -> None:
+        self.announced = False
+        self._lock = threading.Lock()
+
+    def on_start(self, ev: event.Event) -> None:
+        with self._lock:
+            if self.announced:
+                return
+            self.announced = True
+        print(first_use_line(*_entry_point()), file=sys.stderr, flush=True)
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+def _entry_point() -> tuple[str, float]:
+    """What the code asking for the compile is: the outermost frame of a module in FIRST_USE."""
+    found = DEFAULT_FIRST_USE
+    frame = sys._getframe(1)
+    while frame is not None:
+        module = frame.f_globals.get("__name__", "")
+        for prefix, what, seconds in FIRST_USE:
+            if module == prefix or module.startswith(prefix + "."):
+                found = (what, seconds)
+        frame = frame.f_back
+    return found
+
+
+_first_compile = _FirstCompile()
+event.register("numba:run_pass", _first_compile)
 
 
 def njit(fn: F) -> F:
-    """``fn`` compiled (numba, cached) when numba is present, else ``fn`` itself."""
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, error_model="numpy")(fn)
+    """``fn`` compiled by numba (cached)."""
+    return numba.njit(cache=True, error_model="numpy")(fn)
 
 
 def njit_inline(fn: F) -> F:
@@ -48,28 +99,24 @@ def njit_inline(fn: F) -> F:
     compiling it again there, so compile time grows with every copy: a large body called once
     per world and tick (the integrator, the inner loops) stays a plain :func:`njit` call, compiled
     once for all its callers (a fused step with everything inlined took ~300 s to compile cold;
-    ``scripts/compile_envs.py``). Plain Python as :func:`njit` without numba."""
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, error_model="numpy", inline="always")(fn)
+    ``scripts/compile_envs.py``)."""
+    return numba.njit(cache=True, error_model="numpy", inline="always")(fn)
 
 
 def njit_parallel(fn: F) -> F:
-    """``fn`` compiled with ``parallel=True`` (its ``prange`` loops on threads), else ``fn``."""
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, parallel=True, error_model="numpy")(fn)
+    """``fn`` compiled with ``parallel=True`` (its ``prange`` loops on threads)."""
+    return numba.njit(cache=True, parallel=True, error_model="numpy")(fn)
 
 
-def prange(*args: int) -> range:
-    """numba's ``prange`` inside compiled code; ``range`` in plain Python."""
-    return range(*args)
+def cfunc(signature: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``fn`` compiled into a C function of ``signature`` (numba's ``cfunc``; ``.ctypes`` is its
+    pointer). Compiled, or loaded from the cache, when decorated."""
+    return lambda fn: numba.cfunc(signature, cache=True, error_model="numpy")(fn)
 
 
-if _numba is not None:
-    prange = _numba.prange  # noqa: F811  (compiled code must see numba's own prange)
+prange = numba.prange
 
 
 def threads() -> int:
-    """The threads a parallel kernel uses (1 without numba)."""
-    return int(_numba.get_num_threads()) if _numba is not None else 1
+    """The threads a parallel kernel uses."""
+    return int(numba.get_num_threads())

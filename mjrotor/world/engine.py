@@ -26,7 +26,7 @@ from ..physics.checks import Bounds
 from ..physics.contacts import ContactEvent
 from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout, contact_probe, near_contact
 from ..physics.forcemodel import ALL_EFFECTS, Effects
-from ..physics.native import install
+from ..physics.forces import install
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError, SimulationError
 from .compose import World, fill_parameters, overlaps
@@ -55,7 +55,6 @@ class WorldEngine(MujocoEngine):
         effects: Effects = ALL_EFFECTS,
         ground: float | None = None,
         bounds: Bounds | None = None,
-        per_data: bool = False,
         check_start: bool = True,
     ) -> None:
         self.world = world
@@ -77,7 +76,7 @@ class WorldEngine(MujocoEngine):
         self.stopped_at: float | None = None
         self.bounds = bounds or Bounds()
         self.check_start = check_start
-        self.backend = install()
+        install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
@@ -111,13 +110,7 @@ class WorldEngine(MujocoEngine):
         self._rest = np.empty(self._full_size)
         mujoco.mj_getState(m, rest, self._rest, STATE_SPEC)
         self.watch = CollisionWatch(world)
-        if self.backend.batch_capable and not per_data:
-            self._batch: mjbatch.Batch | None = mjbatch.Batch(m, 1, nthread=1)
-            self._data: mujoco.MjData | None = None
-        else:
-            self._batch = None
-            self._data = mujoco.MjData(m)
-        self._datas = None
+        self._batch = mjbatch.Batch(m, 1, nthread=1)
         self._vehicle_models = [m] * self.B
         self._state = np.zeros((self.B, self.layout.size))
         self._full = self._rest.copy()
@@ -160,21 +153,16 @@ class WorldEngine(MujocoEngine):
         self._world_warned = 0
         self.watch.reset(full)
         m = self.model
-        if self._batch is not None:
-            b = self._batch
-            b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-            nq, nv = m.nq, m.nv
-            b.bind("time")[:] = full[0]
-            b.bind("qpos")[:] = full[1 : 1 + nq]
-            b.bind("qvel")[:] = full[1 + nq : 1 + nq + nv]
-            if m.na:
-                b.bind("act")[:] = full[1 + nq + nv :]
-            for name in ("ctrl", "qfrc_applied", "userdata"):
-                b.bind(name)[:] = 0.0
-        else:
-            assert self._data is not None
-            mujoco.mj_resetData(m, self._data)
-            mujoco.mj_setState(m, self._data, full, STATE_SPEC)
+        b = self._batch
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        nq, nv = m.nq, m.nv
+        b.bind("time")[:] = full[0]
+        b.bind("qpos")[:] = full[1 : 1 + nq]
+        b.bind("qvel")[:] = full[1 + nq : 1 + nq + nv]
+        if m.na:
+            b.bind("act")[:] = full[1 + nq + nv :]
+        for name in ("ctrl", "qfrc_applied", "userdata"):
+            b.bind(name)[:] = 0.0
 
     def _refuse_overlaps(self, full: np.ndarray) -> None:
         m = self.model
@@ -215,29 +203,15 @@ class WorldEngine(MujocoEngine):
             parts.append(u)
             spec |= int(S.mjSTATE_USERDATA)
         control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
-        if self._batch is not None:
-            try:
-                out = self._batch.rollout(k, control[None], control_spec=spec,
-                                          record=(STATE_SPEC, "ncon", "qfrc_constraint"))
-            except mjbatch.SimulationError as exc:
-                raise SimulationError(f"MuJoCo failed: {exc}") from None
-            full = out[STATE_SPEC][0]
-            ncon = np.asarray(out["ncon"][0]).reshape(k)
-            constraint = out["qfrc_constraint"][0]
-            warned = int(self._batch.warning[0, [int(w) for w in BAD_WARNINGS], 1].sum())
-        else:
-            assert self._data is not None
-            d = self._data
-            full = np.empty((k, self._full_size))
-            ncon = np.empty(k, dtype=int)
-            constraint = np.empty((k, m.nv))
-            for j in range(k):
-                mujoco.mj_setState(m, d, control[j], spec)
-                mujoco.mj_step(m, d)
-                mujoco.mj_getState(m, d, full[j], STATE_SPEC)
-                ncon[j] = d.ncon
-                constraint[j] = d.qfrc_constraint
-            warned = int(sum(d.warning[w].number for w in BAD_WARNINGS))
+        try:
+            out = self._batch.rollout(k, control[None], control_spec=spec,
+                                      record=(STATE_SPEC, "ncon", "qfrc_constraint"))
+        except mjbatch.SimulationError as exc:
+            raise SimulationError(f"MuJoCo failed: {exc}") from None
+        full = out[STATE_SPEC][0]
+        ncon = np.asarray(out["ncon"][0]).reshape(k)
+        constraint = out["qfrc_constraint"][0]
+        warned = int(self._batch.warning[0, [int(w) for w in BAD_WARNINGS], 1].sum())
         if warned > self._world_warned and self._warning_vehicle is None:
             self._warning_vehicle = self._worst_vehicle(full)
         self._world_warned = warned
