@@ -52,7 +52,8 @@ DATA_FIELDS = ("time", "qpos", "qvel", "act", "ctrl", "userdata", "qfrc_passive"
 MODEL_FIELDS = ("nnumeric", "nuserdata", "opt.timestep", "names", "name_numericadr", "numeric_adr", "numeric_size",
                 "numeric_data", "actuator_dynprm", "actuator_actadr")
 PASSIVE = types.void(types.voidptr, types.voidptr)  # mjfGeneric: void (const mjModel*, mjData*)
-ACTUATOR = types.float64(types.voidptr, types.voidptr, types.int32)  # mjfAct: mjtNum (const mjModel*, const mjData*, int)
+# mjfAct: mjtNum (const mjModel*, const mjData*, int id)
+ACTUATOR = types.float64(types.voidptr, types.voidptr, types.int32)
 
 
 # --- memory access: a pointer argument as an address, an address as a typed C pointer ----------------

@@ -191,7 +191,8 @@ def _locate(kind: str, names: tuple[str, ...]) -> tuple[int, ...]:
     offsets = []
     for name in names:
         common = set(per_instance[0][name].tolist()).intersection(*(set(p[name].tolist()) for p in per_instance[1:]))
-        pointer = isinstance(_attribute(scratch[0][0] if kind == "mjModel" else scratch[0][1], name), (np.ndarray, bytes))
+        value = _attribute(scratch[0][0] if kind == "mjModel" else scratch[0][1], name)
+        pointer = isinstance(value, (np.ndarray, bytes))
         if not common:
             raise _refusal(f"{kind}.{name}", "the scratch instances disagree")
         if not pointer and len(common) > 1:
