@@ -114,7 +114,7 @@ def main() -> int:
     ap.add_argument("--crazyflow-python", default=os.environ.get("MJROTOR_CRAZYFLOW_PYTHON"))
     args = ap.parse_args()
     print(f"integrators {' '.join(args.integrators)}, actions 100 Hz, physics 500 Hz; numba: "
-          f"{'on, ' + str(jit.threads()) + ' threads' if jit.ENABLED else 'absent (plain Python)'}; "
+          f"{jit.threads()} threads; "
           f"{load_average()} before")
     best: dict[tuple, float] = {}
     cf: dict[int, float] = {}

@@ -7,10 +7,10 @@ rollout of the same compiled model with no callbacks installed (the bare baselin
 1. one vehicle, RK4 at 1 ms, one thread;
 2. a batch of ``--batch`` vehicles (default 256) on ``--threads`` threads (default 2).
 
-The programs compared run in this process, interleaved (A, B, A, B, ...), best of ``--repeat``
-each. Then, for information, mjrotor's Simulator (the engine: divergence checks, the trajectory
-kept at every step) against the bare rollout, and whether 1 and 2 threads give identical arrays
-through ``mujoco.batch`` and ``mujoco.rollout``.
+The two run in this process, interleaved (A, B, A, B, ...), best of ``--repeat`` each. Then, for
+information, mjrotor's Simulator (the engine: divergence checks, the trajectory kept at every step)
+against the bare rollout, and whether 1 and 2 threads give identical arrays through
+``mujoco.batch`` and ``mujoco.rollout``.
 
     python scripts/bench_sim.py [--airframe h6] [--seconds 5] [--batch 256] [--threads 2] [--repeat 5] [--json]
 """
@@ -113,25 +113,23 @@ def set_callbacks(pointers: tuple | None) -> None:
     mujoco.set_mjcb_act_gain(p[2])
 
 
+CPU: dict[str, float] = {}  # the best CPU seconds (every thread of the process) of each program timed last
+
+
 def interleaved(repeat: int, programs: dict[str, tuple[tuple | None, Callable[[], object]]]) -> dict[str, float]:
-    """Best wall time of each program, run in turn (A, B, C, A, B, C, ...), each with its callbacks."""
+    """Best wall time of each program, run in turn (A, B, C, A, B, C, ...), each with its callbacks;
+    the best CPU time of each in CPU (less disturbed by other work on a loaded machine)."""
     best = dict.fromkeys(programs, float("inf"))
+    CPU.clear()
+    CPU.update(best)
     for _ in range(repeat):
         for name, (callbacks, fn) in programs.items():
             set_callbacks(callbacks)
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             fn()
             best[name] = min(best[name], time.perf_counter() - t)
+            CPU[name] = min(CPU[name], time.process_time() - c)
     return best
-
-
-def c_callbacks() -> tuple:
-    """The C force model (physics/forces.c, compiled with the system compiler), as ctypes pointers."""
-    from mjrotor.physics import native
-
-    lib, _ = native._load_c()
-    keep = (lib.mjrotor_passive, lib.mjrotor_act_dyn, lib.mjrotor_act_gain)
-    return keep
 
 
 def main() -> int:
@@ -149,17 +147,16 @@ def main() -> int:
     sim = Simulator(af, ground=0.0, contacts=False)  # installs the compiled force model; no contacts: the bare
     # rollout (no thrust without the callbacks) falls, and contacts would make its steps dearer
     cfunc = tuple(f.ctypes for f in forces.compiled())
-    c = c_callbacks()
     n, nb = int(round(args.seconds / sim.dt)), int(round(args.batch_seconds / sim.dt))
     one = Rollouts(sim, commands, init, wind, n, 1)
     many = Rollouts(sim, commands, init, wind, nb, args.batch)
 
     load = os.getloadavg()
-    single = interleaved(args.repeat, {"bare": (None, lambda: one.batch(1)), "c": (c, lambda: one.batch(1)),
-                                       "cfunc": (cfunc, lambda: one.batch(1))})
+    single = interleaved(args.repeat, {"bare": (None, lambda: one.batch(1)), "cfunc": (cfunc, lambda: one.batch(1))})
+    single_cpu = dict(CPU)
     batched = interleaved(args.repeat, {"bare": (None, lambda: many.batch(args.threads)),
-                                        "c": (c, lambda: many.batch(args.threads)),
                                         "cfunc": (cfunc, lambda: many.batch(args.threads))})
+    batched_cpu = dict(CPU)
     set_callbacks(cfunc)
     engine = interleaved(args.repeat, {"bare": (None, lambda: one.batch(1)),
                                        "engine": (cfunc, lambda: sim.run(commands, args.seconds, init, wind=wind))})
@@ -171,10 +168,6 @@ def main() -> int:
         "rollout": np.array_equal(many.rollout(1), many.rollout(args.threads)),
         "batch_equals_rollout": np.array_equal(one_thread, many.rollout(1)[..., :size]),
     }
-    set_callbacks(c)
-    c_states = many.batch(1)
-    set_callbacks(cfunc)
-    same["cfunc_equals_c"] = np.array_equal(c_states, many.batch(1))
     load_after = os.getloadavg()
     result = {
         "airframe": af.name, "timestep": sim.dt, "integrator": sim.integrator,
@@ -192,11 +185,12 @@ def main() -> int:
           f"ground effect, Dryden wind), {sim.integrator} at {sim.dt * 1e3:g} ms, interleaved, best of {args.repeat}; "
           f"{load_average()}")
     print(f"  one vehicle, {args.seconds:g} s (mujoco.batch, 1 thread): bare {s['bare']:8.0f} steps/s, "
-          f"C {s['c']:8.0f} ({s['c'] / s['bare']:.2f}x bare), cfunc {s['cfunc']:8.0f} ({s['cfunc'] / s['bare']:.2f}x "
-          f"bare); cfunc/C {s['cfunc'] / s['c']:.3f}")
+          f"with the force model {s['cfunc']:8.0f} ({s['cfunc'] / s['bare']:.2f}x bare)")
     print(f"  batch of {args.batch}, {args.batch_seconds:g} s, {args.threads} threads: bare {b['bare'] / 1e3:7.0f}k "
-          f"world-steps/s, C {b['c'] / 1e3:7.0f}k ({b['c'] / b['bare']:.2f}x), cfunc {b['cfunc'] / 1e3:7.0f}k "
-          f"({b['cfunc'] / b['bare']:.2f}x); cfunc/C {b['cfunc'] / b['c']:.3f}")
+          f"world-steps/s, with the force model {b['cfunc'] / 1e3:7.0f}k ({b['cfunc'] / b['bare']:.2f}x)")
+    for label, cpu in (("one vehicle", single_cpu), ("batch", batched_cpu)):
+        print(f"  CPU time, {label}: bare {cpu['bare']:.3f} s, with the force model {cpu['cfunc']:.3f} s "
+              f"({cpu['bare'] / cpu['cfunc']:.2f}x)")
     print(f"  the engine (Simulator.run, every step kept): {result['engine_steps_s']:8.0f} steps/s, "
           f"{result['engine_steps_s'] / result['bare_steps_s']:.2f}x the bare rollout")
     print("  identical arrays: " + ", ".join(f"{k} {'yes' if v else 'NO'}" for k, v in same.items())

@@ -28,7 +28,7 @@ import yaml
 from mujoco import rollout
 
 from mjrotor.model.airframe import load_airframe, parse_airframe
-from mjrotor.physics import native
+from mjrotor.physics import forces
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios import get_scenario
 from mjrotor.sweep import run_sweep
@@ -163,11 +163,11 @@ def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> di
     spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
 
     def bare():
-        native.uninstall()
+        forces.uninstall()
         try:
             rollout.rollout(models, datas, inits, controls, control_spec=spec)
         finally:
-            native.install()
+            forces.install()
 
     bare_s, batch = best_of(
         repeat, bare, lambda: fly_batch_group(afs, setups, durs, [{}] * vehicles, nthread),

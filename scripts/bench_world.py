@@ -57,7 +57,7 @@ def main() -> int:
         for _ in range(n):
             fly_in_world(None, [af], [Pose()], sc, duration=dur, with_crosscheck=False)
 
-    world()  # warm-up: imports, the native force model, first compiles
+    world()  # warm-up: imports, the compiled force model, first compiles
     t_world = best_of(args.repeat, world)
     t_free = best_of(args.repeat, separate_free)
     t_alone = best_of(args.repeat, separate_worlds)

@@ -179,7 +179,6 @@ def test_batch_is_bit_identical_across_thread_counts():
         assert np.abs(a.vehicle(0).position - a.vehicle(1).position).max() > 1e-3  # the vehicles differ
 
 
-@pytest.mark.skipif(not __import__("mjrotor.util.jit", fromlist=["ENABLED"]).ENABLED, reason="numba not installed")
 def test_analytic_batch_is_bit_identical_across_numba_thread_counts():
     """The analytic model flies a batch on numba's threads (``prange`` over the vehicles): 4 vehicles
     under random commands give equal arrays on 1 and on 2 threads."""

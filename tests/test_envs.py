@@ -3,7 +3,6 @@ input, and the fast engine's physics against the MuJoCo engine in free flight.""
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -182,29 +181,6 @@ def test_environment_euler_is_mujocos_euler(name):
         ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
         worst = max(worst, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
     assert worst < 1e-9, worst
-
-
-ROLL_OUT = """
-import json, numpy as np, mjrotor.envs
-from mjrotor.util import jit
-envs = mjrotor.envs.RotorVectorEnv(num_envs=2, airframe="h6", action="rotors", randomize={"mass": (0.9, 1.1)})
-obs, _ = envs.reset(seed=4)
-rng = np.random.default_rng(1)
-for _ in range(15):
-    obs, *_ = envs.step(rng.uniform(-0.2, 0.6, size=(2, 6)))
-print(json.dumps({"jit": jit.ENABLED, "y": envs.fleet.y.tolist()}))
-"""
-
-
-def test_plain_python_engine_equals_the_compiled_one():
-    """Without numba (MJROTOR_NUMBA=0) the same text runs as Python: the same flight."""
-    runs = {}
-    for flag in ("0", "1"):
-        out = subprocess.run([sys.executable, "-c", ROLL_OUT], capture_output=True, text=True, timeout=300,
-                             env={**os.environ, "MJROTOR_NUMBA": flag}, check=True)
-        runs[flag] = json.loads(out.stdout)
-    assert runs["0"]["jit"] is False
-    np.testing.assert_allclose(runs["0"]["y"], runs["1"]["y"], rtol=1e-12, atol=1e-12)
 
 
 def test_an_episode_is_written_as_a_rerun_recording(tmp_path):

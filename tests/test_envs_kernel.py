@@ -102,10 +102,6 @@ def test_each_big_compiled_body_is_compiled_once():
     array of another layout) would compile it again, and on a cold cache (CI) each costs tens of
     seconds. Vacuous where the callers came from numba's cache (no signatures recorded then)."""
     from mjrotor.envs import kernel
-    from mjrotor.util import jit
-
-    if not jit.ENABLED:
-        pytest.skip("numba absent: nothing is compiled")
     for B in (1, 3):
         for action in ("rotors", "ctbr", "cta"):
             f = Fleet(B, "x4", action=action)

@@ -1,11 +1,10 @@
-"""The force model of the MuJoCo engines: C against Python, closed forms, integration order,
-and the independent analytic model with every term on."""
+"""The force model of the MuJoCo engines: closed forms, integration order, and the independent
+analytic model with every term on."""
 
 from __future__ import annotations
 
 import copy
 import math
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -15,7 +14,6 @@ from conftest import SHIPPED
 from mjrotor.control.position_cascade import CascadeController
 from mjrotor.control.reference import FigureEight
 from mjrotor.model.airframe import load_airframe, parse_airframe
-from mjrotor.physics import native
 from mjrotor.physics.crosscheck import StreamingCrossCheck
 from mjrotor.physics.engine import BatchSimulator, Simulator
 from mjrotor.physics.wind import Dryden, Gust, Ramp, Step, Wind
@@ -53,37 +51,6 @@ def uneven_start(af, rates=(3.0, -2.0, 1.0), velocity=(2.0, -1.0, 0.5), height=1
 def uneven_commands(af, w):
     factors = 1.0 + 0.05 * np.sin(np.arange(af.n_rotors) * 1.7)
     return (w * factors) ** 2
-
-
-def test_c_backend_is_installed_here():
-    # this machine has a C compiler: the fast path must be the one in use
-    assert native.install().kind == "c"
-
-
-def test_python_force_model_equals_c():
-    af = parse_airframe(with_everything("h6"), source="<test>")
-    sim = Simulator(af, ground=0.0)
-    m = sim.model
-    rng = np.random.default_rng(1)
-    for trial in range(5):
-        d = mujoco.MjData(m)
-        d.qpos[:3] = [0.3, -0.2, 0.2 + 0.3 * trial]
-        q = rng.normal(size=4)
-        d.qpos[3:7] = q / np.linalg.norm(q)
-        d.qvel[:] = rng.normal(scale=[3, 3, 3, 4, 4, 4])
-        d.act[:] = rng.uniform(200, 1800, size=af.n_rotors)
-        d.ctrl[:] = rng.uniform(0, 2000, size=af.n_rotors) ** 2
-        d.time = 0.37
-        d.userdata[0] = 0.37 - 0.5 * m.opt.timestep  # the middle stage of a step
-        d.userdata[1:] = rng.normal(scale=4, size=9)
-        mujoco.mj_forward(m, d)
-        c = (d.qfrc_passive.copy(), d.act_dot.copy(), d.actuator_force.copy(), d.qacc.copy())
-        with native.python_callbacks():
-            mujoco.mj_forward(m, d)
-            py = (d.qfrc_passive.copy(), d.act_dot.copy(), d.actuator_force.copy(), d.qacc.copy())
-        for a, b in zip(c, py, strict=True):
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
-        assert np.abs(c[0]).max() > 1e-3  # the terms are really there
 
 
 def test_motor_spin_up_reaches_one_minus_1_over_e_at_tau_up():
@@ -268,44 +235,6 @@ def test_a_batch_equals_single_runs_with_every_term_on():
         one = Simulator(a, ground=0.0).run(commands[i], 0.5, inits[i][0], wind=wind)
         np.testing.assert_array_equal(batch.vehicle(i).position, one.position)
         np.testing.assert_array_equal(batch.vehicle(i).omega, one.omega)
-
-
-FALLBACK = """
-import sys, numpy as np
-sys.path.insert(0, sys.argv[1])
-from test_forces import *
-from mjrotor.physics import native
-af = parse_airframe(with_everything("x4"), source="<test>")
-init, w = uneven_start(af)
-cmds = HeldCommands((w * np.array([[1.02, 0.97, 1.01, 0.99], [0.98, 1.03, 0.99, 1.0]])) ** 2, 0.05)
-wind = Wind(mean=[1.0, -2.0, 0.3], gusts=[Gust(0.02, 0.05, np.array([0.0, 1.0, 0.0]))])
-one = Simulator(af, ground=0.0).run(cmds, 0.1, init, wind=wind)
-two = BatchSimulator(af, 2, ground=0.0).run(cmds, 0.1, init, wind=wind)
-np.savez(sys.argv[2], backend=native.install().kind, one=one.position, q=one.quaternion, w=one.omega,
-         two=two.position)
-"""
-
-
-def test_without_a_compiler_the_python_force_model_flies_the_same(tmp_path):
-    """MJROTOR_NATIVE=0 (what a machine without a C compiler gets): the same flight, one vehicle and a
-    batch (stepped per MjData: mujoco.batch refuses Python callbacks), to rounding."""
-    import os
-    import subprocess
-    import sys
-
-    outputs = {}
-    for flag in ("0", "1"):
-        out = tmp_path / f"native{flag}.npz"
-        env = {**os.environ, "MJROTOR_NATIVE": flag}
-        res = subprocess.run([sys.executable, "-c", FALLBACK, str(Path(__file__).parent), str(out)], env=env,
-                             capture_output=True, text=True, timeout=300)
-        assert res.returncode == 0, res.stderr
-        outputs[flag] = np.load(out)
-    py, c = outputs["0"], outputs["1"]
-    assert str(py["backend"]) == "python" and str(c["backend"]) == "c"
-    for key in ("one", "q", "w", "two"):
-        np.testing.assert_allclose(py[key], c[key], rtol=1e-12, atol=1e-12)
-    assert np.abs(c["one"][-1] - c["one"][0]).max() > 1e-3  # it moved
 
 
 def test_closed_loop_hover_in_steady_wind_trims_against_the_rotor_drag():

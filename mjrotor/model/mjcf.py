@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import mujoco
 
-from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import AirframeError
 from .airframe import Airframe
 from .spec import (
@@ -23,6 +22,7 @@ from .spec import (
     MJ_INTEGRATORS,
     MOTOR_DYNPRM,
     MOTOR_OFF,
+    NUMERIC_NAME,
     ROOT_JOINT,
     VEHICLE_BODY,
     compile_spec,
@@ -38,6 +38,7 @@ __all__ = [
     "MJ_INTEGRATORS",
     "MOTOR_DYNPRM",
     "MOTOR_OFF",
+    "NUMERIC_NAME",
     "ROOT_JOINT",
     "VEHICLE_BODY",
     "build_model",
@@ -99,8 +100,7 @@ def build_model(
 
 def compile_mjcf(text: str, airframe: Airframe) -> mujoco.MjModel:
     try:
-        with python_callbacks_suspended():
-            return mujoco.MjModel.from_xml_string(text)
+        return mujoco.MjModel.from_xml_string(text)
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise AirframeError(f"MuJoCo's compiler refuses the model: {first[:300]}", source=airframe.source) from None

@@ -26,7 +26,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY, MOTOR_OFF
 from ..util.errors import AirframeError
 from .airframe import Airframe
@@ -44,6 +43,7 @@ MJ_INTEGRATORS = {
 # act) and gaintype="user" (force = w * w), with the motor's constants in dynprm, marked by MAGIC
 MAGIC = 20261215.0
 MOTOR_DYNPRM = ("tau_up", "tau_down", "slew_rate", "omega_min", "omega_max", "magic", "drag_per_inertia")
+NUMERIC_NAME = "mjrotor"  # the custom numeric that holds the force model's parameters (physics.forcemodel)
 VEHICLE_BODY = "vehicle"
 ROOT_JOINT = "root"
 GROUND_GEOM = "ground"
@@ -179,7 +179,7 @@ def vehicle_spec_and_children(
     onboard_sites, kids.cameras = add_onboard(spec, body, airframe)
     kids.sites += onboard_sites
     if engine is not None and engine[0] > 0:
-        spec.add_numeric(name="mjrotor", size=int(engine[0]))
+        spec.add_numeric(name=NUMERIC_NAME, size=int(engine[0]))
     if engine is not None and engine[1] > 0:
         spec.nuserdata = int(engine[1])
     if engine is None and airframe.motor_model == "omega" and any(r.propulsion.tau_up > 0 for r in airframe.rotors):
@@ -265,8 +265,7 @@ def world_spec_and_children(
 def compile_spec(spec: mujoco.MjSpec, airframe: Airframe) -> mujoco.MjModel:
     """The compiled model; should MuJoCo's compiler refuse it, an AirframeError naming the file."""
     try:
-        with python_callbacks_suspended():
-            return spec.compile()
+        return spec.compile()
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise AirframeError(f"MuJoCo's compiler refuses the model: {first[:300]}", source=airframe.source) from None

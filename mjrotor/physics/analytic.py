@@ -44,7 +44,6 @@ from ..model.mjcf import MOTOR_OFF
 from ..types.commands import HeldCommands, Policy
 from ..types.state import VehicleState
 from ..types.trajectory import Trajectory
-from ..util import jit
 from ..util.constants import GRAVITY
 from ..util.errors import InputError, SimulationError
 from ..util.rotations import euler_to_matrix, euler_to_quat, quat_to_euler
@@ -197,7 +196,6 @@ class AnalyticModel:
         self.omega2_max = self.omega_max**2
         self.rotor_state = rotor_state_of(airframe)
         self.parameters = parameter_row(airframe, effects, ground)
-        self._parameter_list = self.parameters.tolist()
 
     # --- state layout: [xi(3) eta(3) v_B(3) omega_B(3) rotor(N)] -------------------------------
     @property
@@ -285,19 +283,16 @@ class AnalyticModel:
             np.asarray(wind, float), (B, n_steps, 3, 3)).reshape(B, n_steps, 9)
         rk4 = self.integrator == "rk4"
         y0 = np.asarray(y0, dtype=float).reshape(B, S)
-        if jit.ENABLED:
-            out = np.empty((B, n_steps + 1, S))
-            c = np.ascontiguousarray
-            if B == 1:
-                st, at = ne.simulate_euler_angles(c(y0[0]), c(cmd[0]), c(dist[0]), c(winds[0]), self.parameters,
-                                                  self.dt, rk4, out[0], np.empty((5, S)))
-                status = np.array([[st, at]])
-            else:
-                status = np.zeros((B, 2), dtype=np.int64)
-                ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self.parameters, self.dt, rk4, out,
-                                               status)
+        out = np.empty((B, n_steps + 1, S))
+        c = np.ascontiguousarray
+        if B == 1:
+            st, at = ne.simulate_euler_angles(c(y0[0]), c(cmd[0]), c(dist[0]), c(winds[0]), self.parameters,
+                                              self.dt, rk4, out[0], np.empty((5, S)))
+            status = np.array([[st, at]])
         else:
-            out, status = self._simulate_python(y0, cmd, dist, winds, rk4, t0)
+            status = np.zeros((B, 2), dtype=np.int64)
+            ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self.parameters, self.dt, rk4, out,
+                                           status)
         singular = status[:, 0] != ne.OK
         if singular.any():
             b = int(np.argmax(singular))
@@ -317,27 +312,6 @@ class AnalyticModel:
         if progress is not None:
             progress(n_steps, n_steps)
         return out
-
-    def _simulate_python(self, y0, cmd, dist, winds, rk4, t0) -> tuple[np.ndarray, np.ndarray]:
-        """The same text in plain Python, vehicle by vehicle, on floats and lists."""
-        B, n_steps, _ = cmd.shape
-        S = self.state_size
-        out = np.empty((B, n_steps + 1, S))
-        status = np.zeros((B, 2), dtype=np.int64)
-        nan = [math.nan] * S
-        for b in range(B):
-            rows = [list(nan) for _ in range(n_steps + 1)]
-            work = [[0.0] * S for _ in range(5)]
-            try:
-                status[b] = ne.simulate_euler_angles(y0[b].tolist(), cmd[b].tolist(), dist[b].tolist(),
-                                                     winds[b].tolist(), self._parameter_list, self.dt, rk4, rows, work)
-            except (OverflowError, ValueError, ZeroDivisionError):
-                step = next(i for i, row in enumerate(rows) if math.isnan(row[0])) - 1
-                t = t0 + step * self.dt
-                raise SimulationError(f"analytic model: the state left the domain of the model at t = {t:.6g} s",
-                                      time=t) from None
-            out[b] = rows
-        return out, status
 
     # --- the engine interface ------------------------------------------------------------------
     def run(

@@ -131,9 +131,10 @@ def _refusal(field: str, why: str) -> SimulationError:
 
 
 def _attribute(obj, name: str):
+    kind = "mjModel" if isinstance(obj, mujoco.MjModel) else "mjData"
     for part in name.split("."):
         if not hasattr(obj, part):
-            raise _refusal(name, "the Python bindings have no such field")
+            raise _refusal(f"{kind}.{name}", "the Python bindings have no such field")
         obj = getattr(obj, part)
     return obj
 

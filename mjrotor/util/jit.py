@@ -26,6 +26,7 @@ import os
 import sys
 import threading
 from collections.abc import Callable
+from types import FrameType
 from typing import Any, TypeVar
 
 import numba
@@ -42,9 +43,9 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
 
 # (module prefix of the entry point that asks for the compile, what is compiled, its cold compile s)
 FIRST_USE = (
-    ("mjrotor.envs", "the learning environment", 40),
+    ("mjrotor.envs", "the learning environment", 26),
 )
-DEFAULT_FIRST_USE = ("the force model and controller", 20)
+DEFAULT_FIRST_USE = ("the force model and controller", 6)
 
 
 def first_use_line(what: str, seconds: float) -> str:
@@ -73,7 +74,7 @@ class _FirstCompile(event.Listener):
 def _entry_point() -> tuple[str, float]:
     """What the code asking for the compile is: the outermost frame of a module in FIRST_USE."""
     found = DEFAULT_FIRST_USE
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     while frame is not None:
         module = frame.f_globals.get("__name__", "")
         for prefix, what, seconds in FIRST_USE:

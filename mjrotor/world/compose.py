@@ -28,7 +28,6 @@ from ..model.mounts import offscreen_size
 from ..model.spec import MJ_INTEGRATORS, ROOT_JOINT, VEHICLE_BODY
 from ..model.spec import vehicle_spec as model_vehicle_spec
 from ..physics import forcemodel as fm
-from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from .scene import Pose, Spawn, load_scene, resolve_spawn
@@ -120,8 +119,7 @@ def compose(
     else:
         spec, path = load_scene(scene)
         source, scene_name = str(path), path.stem
-    with python_callbacks_suspended():
-        bare = spec.compile()
+    bare = spec.compile()
     poses = [s if isinstance(s, Pose) else resolve_spawn(s, bare, source) for s in spawns]
     first = airframes[0]
     sim = first.simulation
@@ -147,8 +145,7 @@ def compose(
     spec.add_numeric(name=fm.NUMERIC_NAME, size=fm.block_size(forces))
     spec.nuserdata = fm.userdata_size(len(airframes))
     try:
-        with python_callbacks_suspended():
-            model = spec.compile()
+        model = spec.compile()
     except ValueError as exc:
         text = " ".join(str(exc).split())[:300]
         raise InputError(f"scene {source}: MuJoCo cannot compile it with the vehicles attached: {text}") from None

@@ -29,7 +29,6 @@ import numpy as np
 from ..model.collision import ROLE_ROTOR, part_role
 from ..physics.contacts import COLLISION, CRASH, IMPACT, ROTOR_STRIKE, TIP_OVER, ContactEvent, CrashLimits, tilt_deg
 from ..physics.engine import STATE_SPEC
-from ..util.callbacks import python_callbacks_suspended
 from .compose import World, geom_owner_name, vehicle_side
 
 REARM_S = 0.05
@@ -128,9 +127,8 @@ class CollisionWatch:
     def _look(self, row: np.ndarray, step: int, before: np.ndarray | None) -> int:
         m = self.model
         d = self._set(row)
-        with python_callbacks_suspended():
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_collision(m, d)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
         fresh: dict[tuple[int, str], tuple[int, int, np.ndarray, np.ndarray]] = {}
         parts: dict[tuple[int, str], set[str]] = {}  # the vehicle's geoms in each pair's contacts
         theirs: dict[tuple[int, str], set[str]] = {}  # the other body's
@@ -217,8 +215,7 @@ class CollisionWatch:
     def _event(self, row, before, mine: int, other: int, pos, normal, parts: tuple[str, ...]) -> ContactEvent:
         m = self.model
         d = self._set(before)
-        with python_callbacks_suspended():
-            mujoco.mj_forward(m, d)
+        mujoco.mj_forward(m, d)
         rel = self._point_velocity(d, int(m.geom_bodyid[mine]), pos) - self._point_velocity(
             d, int(m.geom_bodyid[other]), pos
         )

@@ -27,7 +27,6 @@ from ..physics.contacts import ContactEvent
 from ..physics.engine import BAD_WARNINGS, STATE_SPEC, MujocoEngine, StateLayout, contact_probe, near_contact
 from ..physics.forcemodel import ALL_EFFECTS, Effects
 from ..physics.forces import install
-from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError, SimulationError
 from .compose import World, fill_parameters, overlaps
 from .contacts import CollisionWatch
@@ -168,8 +167,7 @@ class WorldEngine(MujocoEngine):
         m = self.model
         d = mujoco.MjData(m)
         mujoco.mj_setState(m, d, full, STATE_SPEC)
-        with python_callbacks_suspended():
-            mujoco.mj_forward(m, d)
+        mujoco.mj_forward(m, d)
         found = overlaps(self.world, d)
         if found:
             worst = max(found, key=lambda o: o.depth_m)

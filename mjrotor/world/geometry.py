@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..util.callbacks import python_callbacks_suspended
 from .compose import World
 
 INFINITE_PLANE_HALF_M = 25.0
@@ -69,8 +68,7 @@ def scene_geometry(world: World) -> SceneGeometry:
     """The visible geoms of ``world`` that belong to no vehicle, where they are at the start."""
     m = world.model
     d = mujoco.MjData(m)
-    with python_callbacks_suspended():
-        mujoco.mj_kinematics(m, d)
+    mujoco.mj_kinematics(m, d)
     owner = world.vehicle_of_body()
     geoms = []
     for g in range(m.ngeom):

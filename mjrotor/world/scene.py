@@ -20,7 +20,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError
 from ..util.suggest import suggest
 
@@ -76,10 +75,9 @@ def load_scene(name_or_path: str | os.PathLike) -> tuple[mujoco.MjSpec, Path]:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"scene {path}: cannot read it ({exc})") from None
     try:
-        with python_callbacks_suspended():
-            # from_file resolves meshes and textures relative to the scene's folder
-            spec = mujoco.MjSpec.from_file(str(path))
-            spec.compile()
+        # from_file resolves meshes and textures relative to the scene's folder
+        spec = mujoco.MjSpec.from_file(str(path))
+        spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
         raise InputError(f"scene {path}: MuJoCo cannot load it: {_first_line(exc)}") from None
     if not text.strip():
@@ -164,8 +162,7 @@ def resolve_spawn(spawn: Spawn, model: mujoco.MjModel, source: Path | str, what:
         raise InputError(f"{what}: scene {source} has no site {spawn.site!r}{suggest(spawn.site, names)}; "
                          f"its sites: {known}")
     data = mujoco.MjData(model)
-    with python_callbacks_suspended():
-        mujoco.mj_kinematics(model, data)
+    mujoco.mj_kinematics(model, data)
     sid = model.site(spawn.site).id
     R = data.site_xmat[sid].reshape(3, 3)
     yaw = math.atan2(R[1, 0], R[0, 0])

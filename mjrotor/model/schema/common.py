@@ -118,8 +118,6 @@ def mujoco_accepts_inertia(matrix: np.ndarray) -> bool:
     """Whether MuJoCo's compiler takes this full inertia tensor (a one-body model, ~1 ms)."""
     import mujoco
 
-    from ...util.callbacks import python_callbacks_suspended
-
     m = matrix
     values = " ".join(repr(float(v)) for v in (m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2]))
     xml = (
@@ -127,8 +125,7 @@ def mujoco_accepts_inertia(matrix: np.ndarray) -> bool:
         f'fullinertia="{values}"/></body></worldbody></mujoco>'
     )
     try:
-        with python_callbacks_suspended():
-            mujoco.MjModel.from_xml_string(xml)
+        mujoco.MjModel.from_xml_string(xml)
     except ValueError:
         return False
     return True
