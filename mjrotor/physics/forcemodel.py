@@ -18,7 +18,8 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.geometry import rotor_disc_radius
-from ..model.mjcf import MAGIC, MOTOR_DYNPRM, NUMERIC_NAME
+from ..model.mjcf import MAGIC, MOTOR_DYNPRM
+from ..model.mjcf import NUMERIC_NAME as NUMERIC_NAME  # the block's numeric, named in the model layer
 from ..propulsion.database import get_propeller
 
 # --- the layout of the parameter block and the userdata (physics/forces.py reads them) -------------------
