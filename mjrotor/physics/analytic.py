@@ -25,8 +25,7 @@ the disturbance; the wind is evaluated at the stage times. Works on a leading ba
 (B vehicles of one airframe).
 
 The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (scalar
-functions that numba compiles when it is installed, and that run as plain Python on floats and
-lists when it is not); this module holds the model's parameter row (:func:`parameter_row`,
+functions that numba compiles); this module holds the model's parameter row (:func:`parameter_row`,
 :func:`parameter_rows` for variants of an airframe), packs states and flies the engine interface.
 The learning environments' fast engine (:mod:`mjrotor.envs`) runs the same text.
 """
@@ -170,7 +169,7 @@ class AnalyticModel:
 
     ``integrator="rk4"`` (classical, 4th order: the cross-check) or ``"euler"`` (explicit, first
     order). ``ground`` is the height of the ground plane (ground effect), None for free air. The
-    equations are :mod:`mjrotor.physics.newton_euler` (compiled when numba is present); this class
+    equations are :mod:`mjrotor.physics.newton_euler` (compiled by numba); this class
     packs states, holds the parameter row and flies the engine interface."""
 
     def __init__(
