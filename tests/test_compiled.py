@@ -135,15 +135,22 @@ def test_a_cold_compile_is_announced_once_and_cached(tmp_path):
     assert second.returncode == 0 and second.stderr == "", second.stderr
 
 
-def test_a_bad_airframe_file_is_one_line_and_compiles_nothing(tmp_path):
+@pytest.mark.parametrize("case", ["airframe", "world"])
+def test_bad_input_is_one_line_and_compiles_nothing(tmp_path, case):
+    """A bad airframe file; a bad scenario parameter of a flight in a world (whose engine is built
+    before the scenario is checked): one line, exit 2, and an empty numba cache."""
     bad = tmp_path / "bad.yaml"
     bad.write_text((TESTS.parent / "airframes" / "x4.yaml").read_text().replace("\nmass: 0.5", "\nmass: -0.5", 1))
+    args, expected = {
+        "airframe": ([str(bad)], "bad.yaml:8: mass:"),
+        "world": (["h6", "--scene", "room", "--scenario", "track", "--param", "waypoints=1,2"], "waypoint 1:"),
+    }[case]
     cache = tmp_path / "cache"
-    done = subprocess.run([sys.executable, "-m", "mjrotor", "run", str(bad), "--no-record"], capture_output=True,
+    done = subprocess.run([sys.executable, "-m", "mjrotor", "run", *args, "--no-record"], capture_output=True,
                           text=True, timeout=300, env={**os.environ, "NUMBA_CACHE_DIR": str(cache)})
     assert done.returncode == 2
     lines = done.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and "bad.yaml:8: mass:" in lines[0], done.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], done.stderr
     assert not list(cache.rglob("*.nbi"))  # nothing was compiled
 
 

@@ -164,7 +164,6 @@ class MujocoEngine:
         self.ground = None if ground is None else float(ground)
         self.contacts = self.ground is not None and (contacts is None or bool(contacts))
         self.bounds = bounds or Bounds()
-        install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
@@ -188,6 +187,7 @@ class MujocoEngine:
         self.omega2_max = self.omega_max**2
         self.gammas = np.stack([cas_matrix(a) for a in self.airframes])  # (B, 6, N)
         per_vehicle = [self.models[id(a)] for a in self.airframes]
+        install()  # the force model (compiled on first use), once every argument has been checked
         threads = (1 if self.B == 1 else 0) if nthread is None else nthread
         self._batch = mjbatch.Batch(self.model, self.B, nthread=threads)
         if len(self.models) > 1:
@@ -331,6 +331,7 @@ class MujocoEngine:
         d.ctrl[:] = state.rotor_omega2 if omega2 is None else omega2
         if disturbance is not None:
             d.qfrc_applied[:] = disturbance
+        install()  # (a world engine installs the force model at its first step)
         mujoco.mj_forward(m, d)
         return d.qacc.copy()
 

@@ -333,8 +333,10 @@ def _check_free(getter, ours) -> None:
 
 
 def install() -> None:
-    """Install the force model's callbacks (once per process)."""
+    """Install the force model's callbacks (once per process; compiled, or loaded from the cache, then)."""
     global _installed
+    if _installed is not None:
+        return
     with _lock:
         if _installed is not None:
             return

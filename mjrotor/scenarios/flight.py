@@ -240,10 +240,10 @@ def fly(
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
+    setup = sc.build(airframe, p, dur)  # the scenario's inputs checked before the engine compiles anything
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
     fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
     every = fp.record_every
-    setup = sc.build(airframe, p, dur)
     if setup.info.get("needs_ground") and not sim.contacts:
         why = (f"the airframe {airframe.name!r} sets simulation.ground: false" if not airframe.simulation.ground
                else "the simulator given has no ground with contacts: Simulator(airframe, ground=0.0)")

@@ -75,7 +75,6 @@ class WorldEngine(MujocoEngine):
         self.stopped_at: float | None = None
         self.bounds = bounds or Bounds()
         self.check_start = check_start
-        install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
@@ -183,6 +182,7 @@ class WorldEngine(MujocoEngine):
 
     # --- stepping -------------------------------------------------------------------------------
     def _advance(self, ctrl: np.ndarray, userdata: np.ndarray | None, qfrc: np.ndarray | None) -> np.ndarray:
+        install()  # at the first step: a world flight's inputs are checked around its engine, up to set_state
         B, k, N = ctrl.shape
         m = self.model
         S = mujoco.mjtState
