@@ -156,15 +156,22 @@ def test_bad_input_is_one_line_and_compiles_nothing(tmp_path, case):
 
 def test_an_environment_is_announced_as_the_learning_environment(capsys):
     """The first-use line names what the code asking for the compile is: a compile called from
-    mjrotor.envs is the learning environment's (a fresh function stands for its kernels)."""
-    caller = types.FunctionType(
-        compile("def step(f):\n    return f(1.0)\n", "<envs>", "exec").co_consts[0],
-        {"__name__": "mjrotor.envs.fake"},
-    )
+    mjrotor.envs is the learning environment's (a fresh function stands for its kernels); another
+    library's compile is not announced."""
+    def in_module(source: str, module: str) -> types.FunctionType:
+        return types.FunctionType(compile(source, f"<{module}>", "exec").co_consts[0], {"__name__": module})
+
+    import mjrotor.envs.fleet  # noqa: F401  (numba names a function's module from sys.modules)
+
+    caller = in_module("def step(f):\n    return f(1.0)\n", "mjrotor.envs.fleet")
+    kernel = in_module("def kernel(x):\n    return x + 1.0\n", "mjrotor.envs.fleet")
+    others = in_module("def theirs(x):\n    return x + 2.0\n", "someone_else")
     before = jit._first_compile.announced
     jit._first_compile.announced = False
     try:
-        assert caller(numba.njit(lambda x: x + 1.0)) == 2.0
+        assert numba.njit(others)(1.0) == 3.0  # another library's numba code: not mjrotor's to announce
+        assert capsys.readouterr().err == ""
+        assert caller(numba.njit(kernel)) == 2.0
     finally:
         jit._first_compile.announced = before
     what, seconds = next((w, s) for prefix, w, s in jit.FIRST_USE if prefix == "mjrotor.envs")

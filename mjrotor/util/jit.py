@@ -53,14 +53,17 @@ def first_use_line(what: str, seconds: float) -> str:
 
 
 class _FirstCompile(event.Listener):
-    """Prints the first-use line at the first compiler pass of the process (a function loaded
-    from numba's cache runs none)."""
+    """Prints the first-use line at the first compiler pass over one of mjrotor's functions in
+    the process (a function loaded from numba's cache runs none)."""
 
     def __init__(self) -> None:
         self.announced = False
         self._lock = threading.Lock()
 
     def on_start(self, ev: event.Event) -> None:
+        module = (ev.data or {}).get("module") or ""
+        if not (module == "mjrotor" or module.startswith("mjrotor.")):
+            return  # another library's (or a user's own) numba code
         with self._lock:
             if self.announced:
                 return
