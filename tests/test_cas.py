@@ -79,7 +79,7 @@ def test_layouts_match_px4(layout):
     }
     if layout.endswith("cox"):
         spec["coax_spacing"] = 0.2
-    af = mjrotor.parse_airframe(spec)
+    af = mjrotor.parse_airframe(spec, allow_infeasible=True)  # geometry only: never flown
     assert af.n_rotors == len(rows) == len(LAYOUTS[layout])
     for rotor, (_num, name, x_frd, y_frd, spin, p) in zip(af.rotors, rows, strict=True):
         assert rotor.name == name
@@ -117,7 +117,10 @@ def test_single_spin_direction_lacks_yaw():
         "rotors": [{"angle_deg": a, "arm": 0.1, "spin": "cw"} for a in (45, 135, 225, 315)],
         "propulsion": {"b": 1e-6, "d": 1e-8, "omega_max": 2000},
     }
-    af = mjrotor.parse_airframe(spec)
+    with pytest.raises(mjrotor.AirframeError, match="cannot set the yaw torque Tpsi independently"):
+        mjrotor.parse_airframe(spec)  # refused on load: the controller could not hold its yaw
+    af = mjrotor.parse_airframe(spec, allow_infeasible=True)
+    assert af.infeasible and "yaw torque Tpsi" in af.infeasible[0]
     s = summarize(af)
     assert s.rank == 3
     assert s.missing == ("Tpsi",)

@@ -93,7 +93,7 @@ def layout_airframe(layout: str, arm: float = 0.37):
             "propulsion": {"b": 2.0e-6, "d": 3.0e-8, "omega_max": 900.0}}  # fmt: skip
     if layout in ("hex_cox", "octa_cox"):
         spec["coax_spacing"] = 0.06
-    return parse_airframe(spec)
+    return parse_airframe(spec, allow_infeasible=True)  # geometry only: never flown
 
 
 @pytest.mark.parametrize("layout", list(TABLES))

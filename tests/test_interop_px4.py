@@ -126,7 +126,7 @@ TILTED_BY_HAND = np.array(
 def test_gamma_equals_px4_effectiveness_derived_by_hand(rotors, by_hand):
     params = params_of(rotors)
     np.testing.assert_allclose(px4_effectiveness(params), by_hand, rtol=0, atol=1e-12)  # the transliteration agrees
-    af = from_px4(params, omega_max=OMEGA, **BODY)
+    af = from_px4(params, omega_max=OMEGA, **BODY, allow_infeasible=True)  # geometry only: never flown
     assert_matches_px4(af, by_hand)
     assert np.max(np.abs(cas_matrix(af) * OMEGA**2 - PX4_ROWS_TO_FLU @ by_hand)) < 1e-6
 
@@ -145,14 +145,14 @@ def test_gamma_equals_px4_effectiveness_on_random_geometries():
             km = rng.choice([-1, 1]) * rng.uniform(0.005, 0.1)
             rotors.append((*p, *axis, rng.uniform(1.0, 30.0), km))
         params = params_of(rotors)
-        af = from_px4(params, omega_max=rng.uniform(300, 3000), **BODY)
+        af = from_px4(params, omega_max=rng.uniform(300, 3000), **BODY, allow_infeasible=True)  # geometry only
         assert_matches_px4(af, px4_effectiveness(params))
 
 
 def test_spin_b_d_and_frame_of_an_imported_rotor():
     # PX4: KM > 0 is a CCW rotor; its drag turns the body clockwise seen from above: +Mz in FRD
     params = params_of([(0.3, 0.2, -0.1, 0, 0, -1, 8.0, 0.03), (-0.3, -0.2, 0.1, 0, 0, -1, 8.0, -0.03)])
-    af = from_px4(params, omega_max=800.0, **BODY)
+    af = from_px4(params, omega_max=800.0, **BODY, allow_infeasible=True)  # geometry only: never flown
     assert [r.spin for r in af.rotors] == [-1, 1]  # CCW, CW (P = +1 for CW)
     np.testing.assert_array_equal(af.rotors[0].position, [0.3, -0.2, 0.1])  # FLU = (PX, -PY, -PZ)
     assert af.b[0] == 8.0 / 800.0**2 and af.d[0] == 0.03 * af.b[0]

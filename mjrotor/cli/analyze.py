@@ -4,6 +4,7 @@
     mjrotor analyze x4 --prop 5040_2 --json
     mjrotor analyze y6 --prop 5030_2 --prop-bottom 5040_2 --coax momentum
     mjrotor analyze x4 --simulate       # also fly the hover until the battery ends it
+    mjrotor analyze my.yaml --aero      # rotor drag, induced inflow, body drag estimated, as YAML to paste
 
 ``--prop`` puts that propeller on every rotor (``--prop-bottom`` on the bottom rotors of coaxial
 pairs); ``--coax`` picks the wake model of coaxial pairs. Bad input prints one line, exit status 2.
@@ -38,6 +39,11 @@ def build_parser(prog: str = "python -m mjrotor.analyze") -> argparse.ArgumentPa
         default=DEFAULT_MIN_THRUST_TO_WEIGHT,
         help=f"minimum thrust-to-weight for the payload figure (default {DEFAULT_MIN_THRUST_TO_WEIGHT:g})",
     )
+    parser.add_argument("--aero", action="store_true",
+                        help="print the aerodynamic coefficients (k_d, k_z, c_D) estimated from the airframe's "
+                        "propeller and frame, as lines to paste into it (docs/physics.md)")
+    parser.add_argument("--allow-infeasible", action="store_true",
+                        help="analyse an airframe that cannot hover or hold its yaw (refused otherwise)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument(
         "--simulate",
@@ -53,7 +59,17 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.analy
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    af = load_airframe(args.airframe)
+    af = load_airframe(args.airframe, allow_infeasible=args.allow_infeasible)
+    if args.aero:
+        from ..model.aero_estimate import estimate_aero
+
+        est = estimate_aero(af)
+        if args.json:
+            print(json.dumps(jsonable({"k_d": [r.k_d for r in est.rotors], "k_z": [r.k_z for r in est.rotors],
+                                       "c_D": est.c_d, "areas_m2": est.areas}), allow_nan=False))
+        else:
+            print("\n".join(est.yaml_lines()))
+        return EXIT_OK
     if args.prop or args.prop_bottom:
         top = args.prop or next(
             (r.propulsion.propeller for r in af.rotors if r.level != "bottom" and r.propulsion.propeller), None

@@ -27,9 +27,9 @@ import numpy as np
 
 from .._version import __version__
 from ..control.metrics import null_reason
+from ..model.aero import DEFAULT_MODEL, check_wind, with_model
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
-from ..physics.forcemodel import feels_the_air
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
@@ -70,6 +70,9 @@ class RunOptions:
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
+    model: str = DEFAULT_MODEL  # full (aerodynamics on) | paper (the paper's idealised model): mjrotor.model.aero
+    allow_infeasible: bool = False  # fly an airframe that cannot hover (mjrotor.model.feasibility), saying so
+    force: bool = False  # overwrite an existing recording of the same name
 
 
 def ordinal(n: int) -> str:
@@ -233,7 +236,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
-    airframe = load_airframe(options.airframe)
+    airframe = with_model(load_airframe(options.airframe, allow_infeasible=options.allow_infeasible), options.model)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
 
@@ -252,7 +255,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             raise InputError("--vehicles FILE.yaml with --sensors, --estimator or --camera: give each airframe "
                              "its sensors in its own file (a vehicle without an airframe flies the command's)")
         listed = load_vehicles(options.vehicles, airframe, options.scene)
-        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
+        airframe = with_model(listed.airframes[0], options.model)  # the summary's flight lines describe the first
     params = scenario_params(options)
     out_path = None
     if options.record:
@@ -269,11 +272,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
-    if wind is not None and not feels_the_air(airframe):
-        log(
-            f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; drag):"
-            " the wind does not act on it (h6_aero has them)"
-        )
+    try:
+        check_wind([airframe, *(listed.airframes if listed is not None else [])], wind)
+    except InputError as exc:
+        raise InputError(f"--wind: {str(exc).removeprefix('a wind is given, but ')}") from None
+    if airframe.infeasible:
+        log(f"mjrotor: warning: {airframe.name} cannot hold a hover ({'; '.join(airframe.infeasible)}); flown anyway "
+            "(--allow-infeasible)")
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
     cc_seconds = options.crosscheck_seconds
     if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
@@ -294,6 +299,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             crosscheck_seconds=cc_seconds,
             estimator=options.estimator,
             seed=options.seed,
+            model=options.model,
         )
         if in_world:
             from ..scenarios.in_world import fly_in_world, formation

@@ -119,6 +119,12 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--camera", action="store_true",
                    help="fit the default onboard camera (160 x 120 colour and depth at 10 Hz, looking forward) to an "
                    "airframe without a 'camera:' section; its frames go into the recording")
+    p.add_argument("--model", choices=("full", "paper"), default="full",
+                   help="the force model: full (default: rotor drag, induced inflow, body drag, ground effect as the "
+                   "airframe gives them) or paper (the paper's idealised model: the air does not act)")
+    p.add_argument("--allow-infeasible", action="store_true",
+                   help="fly an airframe that cannot hover or hold its yaw (refused otherwise); every output says so")
+    p.add_argument("--force", action="store_true", help="overwrite an existing recording of the same name")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -257,6 +263,9 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
         record_every=args.record_every,
         crosscheck_seconds=args.crosscheck_seconds,
+        model=args.model,
+        allow_infeasible=args.allow_infeasible,
+        force=args.force,
     )
 
 

@@ -456,7 +456,7 @@ def _rotor_entries(
 def _validate(imp: Px4Import) -> None:
     """Build the airframe once; a bad value is reported against the file or option it came from."""
     try:
-        parse_airframe(imp.data, source=imp.params.source)
+        parse_airframe(imp.data, source=imp.params.source, allow_infeasible=True)  # the fields; flying checks the hover
     except AirframeError as exc:
         path = exc.path or ""
         top = path.split(".")[0].split("[")[0]
@@ -566,8 +566,10 @@ def from_px4(
     inertia: Sequence[float] | Sequence[Sequence[float]] | None = None,
     base: str | os.PathLike | Airframe | None = None,
     name: str | None = None,
+    allow_infeasible: bool = False,
 ) -> Airframe:
-    """An mjrotor Airframe from PX4's control-allocation parameters.
+    """An mjrotor Airframe from PX4's control-allocation parameters (``allow_infeasible``: see
+    :func:`mjrotor.model.airframe.load_airframe`).
 
     ``source`` is a QGroundControl ``.params`` file, a ULog (its initial parameters; needs the
     ``[px4]`` extra, pyulog) or a mapping ``{"CA_ROTOR0_PX": 0.15, ...}``. Only multicopters
@@ -579,7 +581,8 @@ def from_px4(
     YAML of :func:`px4_airframe_yaml` describes.
     """
     imp = prepare_import(source, omega_max=omega_max, mass=mass, inertia=inertia, base=base, name=name)
-    return parse_airframe_text(airframe_yaml(imp), source=imp.params.source, default_name=imp.data["name"])
+    return parse_airframe_text(airframe_yaml(imp), source=imp.params.source, default_name=imp.data["name"],
+                               allow_infeasible=allow_infeasible)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -32,6 +32,7 @@ from ..util.gcpause import gc_paused
 from ..util.suggest import suggest
 from ..util.validation import FieldProblem, field_names, fmt, validate
 from ..util.yamlio import LineMap, SpecError, line_of, load_yaml, read_yaml_file
+from .feasibility import check_hover, refusal
 from .layouts import LAYOUTS, cos_sin_deg
 from .schema import (
     INTEGRATORS,
@@ -181,6 +182,9 @@ class Airframe:
     landing_gear: LandingGearSection = field(default_factory=LandingGearSection)  # collision geometry
     sensors: SensorsSection | None = None  # the validated ``sensors`` section (mjrotor.sensors builds from it)
     camera: CameraSection | None = None  # the validated ``camera`` section
+    # why it cannot hover (mjrotor.model.feasibility), when loaded with allow_infeasible=True; () if it can
+    infeasible: tuple[str, ...] = ()
+    model: str = "full"  # the force model in force: "full" (aerodynamics) or "paper" (mjrotor.model.aero.paper_model)
 
     @property
     def n_rotors(self) -> int:
@@ -255,7 +259,7 @@ class Airframe:
         return matrix
 
     def with_rotors(self, rotors: tuple[Rotor, ...], name: str | None = None) -> Airframe:
-        """A copy with another rotor set (e.g. a failed rotor removed)."""
+        """A copy with another rotor set (e.g. a failed rotor removed; not checked for a hover)."""
         return replace(self, rotors=tuple(rotors), name=name or self.name)
 
 
@@ -303,8 +307,12 @@ def find_airframe_file(name_or_path: str | os.PathLike) -> Path:
     )
 
 
-def load_airframe(name_or_path: str | os.PathLike) -> Airframe:
-    """Load a shipped airframe by name (``"h6"``) or a YAML file by path, validated."""
+def load_airframe(name_or_path: str | os.PathLike, *, allow_infeasible: bool = False) -> Airframe:
+    """Load a shipped airframe by name (``"h6"``) or a YAML file by path, validated.
+
+    An airframe that cannot hover or hold its yaw (:mod:`mjrotor.model.feasibility`) is refused
+    (AirframeError naming the rotors) unless ``allow_infeasible``: then it loads with the reasons
+    in ``Airframe.infeasible``."""
     path = find_airframe_file(name_or_path)
     source = str(path)
     try:
@@ -313,29 +321,49 @@ def load_airframe(name_or_path: str | os.PathLike) -> Airframe:
         raise AirframeError(exc.message, source=source, line=exc.line, path=exc.path) from None
     except OSError as exc:
         raise AirframeError(f"cannot read: {exc.strerror}", source=source) from None
-    return parse_airframe(data, source=source, lines=lines, default_name=path.stem)
+    return parse_airframe(data, source=source, lines=lines, default_name=path.stem, allow_infeasible=allow_infeasible)
 
 
-def parse_airframe_text(text: str, source: str = "<string>", default_name: str | None = None) -> Airframe:
+def parse_airframe_text(
+    text: str, source: str = "<string>", default_name: str | None = None, *, allow_infeasible: bool = False
+) -> Airframe:
     try:
         data, lines = load_yaml(text)
     except SpecError as exc:
         raise AirframeError(exc.message, source=source, line=exc.line, path=exc.path) from None
-    return parse_airframe(data, source=source, lines=lines, default_name=default_name)
+    return parse_airframe(data, source=source, lines=lines, default_name=default_name,
+                          allow_infeasible=allow_infeasible)
 
 
 def parse_airframe(
-    data: Any, source: str = "<dict>", lines: LineMap | None = None, default_name: str | None = None
+    data: Any, source: str = "<dict>", lines: LineMap | None = None, default_name: str | None = None, *,
+    allow_infeasible: bool = False,
 ) -> Airframe:
     """Validate a spec mapping (as read from YAML) against the schema and build the Airframe (the
-    garbage collector paused meanwhile: linear time for many rotors, :mod:`mjrotor.util.gcpause`)."""
+    garbage collector paused meanwhile: linear time for many rotors, :mod:`mjrotor.util.gcpause`);
+    then check that it can hover (:func:`check_feasible`)."""
     lines = lines or {}
     try:
         with gc_paused():
             spec = validate(AirframeSpec, data)
-            return build_airframe(spec, data, source=source, default_name=default_name)
+            airframe = build_airframe(spec, data, source=source, default_name=default_name)
     except FieldProblem as exc:
         raise AirframeError(exc.message, source=source, line=line_of(lines, exc.path), path=exc.path) from None
+    return check_feasible(airframe, allow_infeasible=allow_infeasible)
+
+
+def check_feasible(airframe: Airframe, *, allow_infeasible: bool = False) -> Airframe:
+    """The airframe, refused (AirframeError, one line naming the rotors) when it cannot hover or
+    hold its yaw (:mod:`mjrotor.model.feasibility`); with ``allow_infeasible`` the airframe with
+    the reasons in ``infeasible``."""
+    names = [r.name for r in airframe.rotors]
+    omega_min = np.array([r.propulsion.omega_min for r in airframe.rotors], dtype=float)
+    problems = check_hover(airframe, names, omega_min).problems
+    if not problems:
+        return replace(airframe, infeasible=()) if airframe.infeasible else airframe
+    if not allow_infeasible:
+        raise AirframeError(refusal(problems), source=airframe.source)
+    return replace(airframe, infeasible=problems)
 
 
 

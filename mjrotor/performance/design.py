@@ -286,11 +286,11 @@ def with_propeller(airframe: Airframe, propeller: str, bottom: str | None = None
         if isinstance(rotor, dict) and isinstance(rotor.get("propulsion"), dict):
             rotor["propulsion"] = _strip(rotor["propulsion"]) or None
     label = propeller if bottom is None else f"{propeller}/{bottom}"
-    return parse_airframe(spec, source=f"{airframe.source} [propeller {label}]")
+    return parse_airframe(spec, source=f"{airframe.source} [propeller {label}]", allow_infeasible=True)
 
 
 def with_coax(airframe: Airframe, model: str) -> Airframe:
     """The airframe with another coaxial wake model (a name of mjrotor.propulsion.coax.COAX_MODELS)."""
     spec = copy.deepcopy(airframe.spec)
     spec["coax"] = {"model": model}
-    return parse_airframe(spec, source=f"{airframe.source} [coax {model}]")
+    return parse_airframe(spec, source=f"{airframe.source} [coax {model}]", allow_infeasible=True)

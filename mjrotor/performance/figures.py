@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from .._version import __version__
+from ..model.aero import model_summary
 from ..model.airframe import Airframe
 from ..model.cas import CasSummary, summarize
 from ..propulsion.powertrain import shaft_power
@@ -118,6 +120,9 @@ def report(
     a = cas.authority
     return jsonable(
         {
+            "mjrotor_version": __version__,
+            "model": model_summary(airframe),
+            "infeasible": list(airframe.infeasible),  # why it cannot hover, when flown with allow_infeasible
             "airframe": airframe.name,
             "airframe_source": airframe.source,
             "n_rotors": airframe.n_rotors,
@@ -259,11 +264,26 @@ def event_lines(events: list[dict[str, Any]]) -> list[str]:
     return [f"events: {', '.join(parts)}{more}"]
 
 
+def model_lines(rep: dict[str, Any]) -> list[str]:
+    """The summary's line on the model that made the figures (and, for an airframe flown with
+    allow_infeasible, the warning that it cannot hover)."""
+    model = rep.get("model") or {}
+    text = f"{model.get('description', '?')} [--model {model.get('name', '?')}]"
+    if model.get("name") == "full" and not model.get("air_acts", True):
+        text = "full, but this airframe has no aerodynamic coefficients: the air does not act on it"
+    lines = [f"model: {text}; mjrotor {rep.get('mjrotor_version', '?')}"]
+    if rep.get("infeasible"):
+        lines.append(f"WARNING: this airframe cannot hold a hover, flown anyway (allow_infeasible): "
+                     f"{'; '.join(rep['infeasible'])}")
+    return lines
+
+
 def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
     """The short text summary of a run's report (``timings=False``: without the wall-time line,
     as stored in a recording, which must not depend on the machine's speed)."""
     lines = [
         f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
+        *model_lines(rep),
         f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
         f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}"
         + (f", ground at z = {rep['ground_z_m']:g} m (contacts on)"

@@ -101,7 +101,7 @@ def parameter_row(
         flags |= ne.F_REACTION
     if effects.rotor_aero and any(np.any(v) for v in k.values()):
         flags |= ne.F_AERO
-    if effects.ground_effect and ground is not None:
+    if effects.ground_effect and ground is not None and airframe.model != "paper":  # the paper's: no ground effect
         flags |= ne.F_GROUND
     drag = airframe.drag
     if effects.body_drag and drag.active:

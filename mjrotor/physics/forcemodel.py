@@ -143,12 +143,6 @@ def rotor_radii(airframe: Airframe) -> np.ndarray:
     return np.asarray(out, dtype=float)
 
 
-def feels_the_air(airframe: Airframe) -> bool:
-    """Whether any term of the airframe depends on its airspeed (so that wind acts on it)."""
-    rotor = any(getattr(r.propulsion, k) for r in airframe.rotors for k in ("k_d", "k_z", "k_h", "k_flap"))
-    return rotor or airframe.drag.active
-
-
 def motor_mode(airframe: Airframe) -> int:
     """How the compiled model holds the rotor speed (see mjrotor.mjcf)."""
     lagged = any(r.propulsion.tau_up > 0 or r.propulsion.tau_down > 0 for r in airframe.rotors)
@@ -182,7 +176,7 @@ def vehicle_forces(airframe: Airframe, effects: Effects = ALL_EFFECTS) -> Vehicl
         flags |= F_REACTION
     if effects.rotor_aero and any(np.any(getattr(rotors, k)) for k in ("k_d", "k_z", "k_h", "k_flap")):
         flags |= F_AERO
-    if effects.ground_effect:
+    if effects.ground_effect and airframe.model != "paper":  # the paper's model has no ground effect
         flags |= F_GROUND
     drag = airframe.drag
     if effects.body_drag and drag.active:

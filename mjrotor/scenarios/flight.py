@@ -15,6 +15,7 @@ from typing import Any
 from ..control.battery import BatteryInLoop, BatteryState
 from ..estimation import ESTIMATORS, fly_on_estimate
 from ..estimation.errors import estimation_errors
+from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
 from ..physics.contacts import ContactEvent, ContactEvents
@@ -220,8 +221,13 @@ def fly(
     on_start: Callable[[], None] | None = None,
     estimator: str = "truth",
     seed: int = 0,
+    model: str | None = None,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
+
+    ``model`` ``"paper"`` flies the paper's idealised model (no rotor aerodynamics, body drag or
+    ground effect), ``"full"`` (or None, the default) the airframe's own aerodynamics
+    (:mod:`mjrotor.model.aero`); a ``wind`` that would not act on the airframe is refused.
 
     With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
     observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
@@ -237,6 +243,8 @@ def fly(
     controller on that estimator's estimate. The samples and the estimate land in
     ``trajectory.streams``, the estimation errors in the metrics."""
     start = time.perf_counter()
+    if model is not None:
+        airframe = with_model(airframe, model)
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
@@ -263,9 +271,10 @@ def fly(
     camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
     if camera is not None:
         observers.insert(0, camera)
+    air = wind if wind is not None else setup.wind
+    check_wind([airframe], air)
     if on_start is not None:  # everything checked and built: the flight starts now
         on_start()
-    air = wind if wind is not None else setup.wind
     pack = None
     if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
         commands = BatteryInLoop(commands, airframe)

@@ -44,6 +44,7 @@ import numpy as np
 from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
 from ..estimation.errors import estimation_errors
+from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
 from ..physics.contacts import ContactEvent
@@ -299,12 +300,17 @@ def fly_in_world(
     on_start=None,
     estimator: str = "truth",
     seed: int = 0,
+    model: str | None = None,
 ) -> FlightResult:
     """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
-    an MJCF path, or None for an empty world with contacts on); see the module docstring."""
+    an MJCF path, or None for an empty world with contacts on); see the module docstring.
+    ``model``: as :func:`mjrotor.scenarios.flight.fly`'s."""
     start = time.perf_counter()
     if len(airframes) < 1:
         raise InputError("a world needs at least one vehicle (N >= 1)")
+    if model is not None:
+        airframes = [with_model(a, model) for a in airframes]
+    check_wind(list(airframes), wind)
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     if sc.on_ground and scene is None:
         raise InputError(f"scenario {sc.name!r} starts on the ground, and an empty world has none: give a scene "

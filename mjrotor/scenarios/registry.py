@@ -109,7 +109,9 @@ def scenario_names() -> list[str]:
 
 
 def hover_omega2(airframe: Airframe) -> np.ndarray:
-    return hover_allocation(airframe).omega2
+    """The hover command Gamma^+ [0 0 m g 0 0 0] (eq. 20) within what the rotors can do, [0, w_max^2]
+    (an airframe that cannot hover, flown with allow_infeasible, gets the nearest command it can give)."""
+    return np.clip(hover_allocation(airframe).omega2, 0.0, airframe.omega_max**2)
 
 
 def hover_start(airframe: Airframe, height: float = 1.0, **kw: Any) -> VehicleState:

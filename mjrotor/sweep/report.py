@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pyarrow as pa
 
+from .._version import __version__
+from ..model.aero import MODELS
 from .points import RunPoint
 from .spec import SweepSpec
 from .tables import format_pivot, pivot, rows_of
@@ -62,6 +64,8 @@ def summary_text(report: SweepReport) -> str:
     lines = [
         f"sweep {report.spec.name}: {n} runs in the grid, {len(rows)} in the table "
         f"({len(rows) - len(failed)} ok, {len(failed)} failed)",
+        f"model: {MODELS[report.spec.model]} [model: {report.spec.model}]; mjrotor {__version__}"
+        + ("; airframes that cannot hover flown anyway (allow_infeasible)" if report.spec.allow_infeasible else ""),
     ]
     rate = report.ran / report.wall_s if report.wall_s > 0 and report.ran else 0.0
     lines.append(

@@ -16,7 +16,7 @@ from pydantic_core import core_schema
 
 from ..model.schema import BatterySection
 from ..model.schema.common import Name, spawn_text
-from ..util.validation import Flag, Num, SpecModel, _Marker, bad, kind, validate
+from ..util.validation import Choice, Flag, Num, SpecModel, _Marker, bad, kind, validate
 from ..util.yamlio import excerpt
 
 MAX_SEEDS = 100_000
@@ -331,6 +331,12 @@ class SweepSpecModel(Axes):
     description: str = Field("", description="One line.")
     crosscheck: Annotated[bool, Flag()] = Field(
         True, description="Cross-check every flight against the analytic model."
+    )
+    model: Annotated[str, Choice(("full", "paper"), noun="model")] = Field(
+        "full", description="The force model: full (aerodynamics on) or paper (the paper's idealised model)."
+    )
+    allow_infeasible: Annotated[bool, Flag()] = Field(
+        False, description="Fly airframes that cannot hover or hold their yaw (otherwise such a run fails, saying why)."
     )
     grids: list[GridSpec] | None = Field(None, description="Sub-grids, each overriding the axes above.")
 

@@ -151,6 +151,8 @@ class SweepSpec:
     crosscheck: bool
     grids: tuple[Grid, ...]
     lines: LineMap = field(default_factory=dict, repr=False)
+    model: str = "full"  # the force model of every run (mjrotor.model.aero)
+    allow_infeasible: bool = False  # fly airframes that cannot hover (mjrotor.model.feasibility)
 
     @property
     def size(self) -> int:
@@ -211,7 +213,8 @@ def _parse(model: SweepSpecModel, source: str, lines: LineMap, base_dir: Path, d
             raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(dupes)}", "grids")
     else:
         grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
-    return SweepSpec(source, name, model.description, model.crosscheck, tuple(grids), lines)
+    return SweepSpec(source, name, model.description, model.crosscheck, tuple(grids), lines, model.model,
+                     model.allow_infeasible)
 
 
 def _pick(top: Axes, grid: Axes | None, grid_path: str, key: str) -> tuple[str | None, Any]:
@@ -474,7 +477,8 @@ class Expander:
                 data, lines = read_yaml_file(choice.path)
                 if isinstance(data, dict) and "name" not in data:
                     data = {"name": choice.path.stem, **data}
-                af = parse_airframe(data, source=str(choice.path), lines=lines, default_name=choice.path.stem)
+                af = parse_airframe(data, source=str(choice.path), lines=lines, default_name=choice.path.stem,
+                                    allow_infeasible=True)  # a run that cannot hover fails on its own
             except SpecError as exc:
                 raise self.spec.error(choice.where, f"{choice.path}:{exc.line or ''} {exc.message}") from None
             except AirframeError as exc:
@@ -536,7 +540,8 @@ class Expander:
         if key in self._parsed:
             return self._parsed[key]
         try:
-            af = parse_airframe(spec, source=_describe_source(choice, prop, bat, axes, combo), lines=base.lines)
+            af = parse_airframe(spec, source=_describe_source(choice, prop, bat, axes, combo), lines=base.lines,
+                                allow_infeasible=True)  # a run that cannot hover fails on its own (the worker says why)
         except AirframeError as exc:
             for axis, value in zip(axes, combo, strict=True):
                 if touches(axis.path, exc.path):
@@ -578,7 +583,7 @@ class Expander:
         }
         for axis, value in zip(grid.fields, combo, strict=True):
             inputs[f"field.{axis.path}"] = _column_value(value, axis.numeric)
-        inputs.update({"scenario": sc.name, "duration_s": sc.duration})
+        inputs.update({"scenario": sc.name, "duration_s": sc.duration, "model": self.spec.model})
         if sc.wind is not None:
             inputs["wind"] = sc.wind
         if sc.scene is not None:
@@ -611,6 +616,10 @@ class Expander:
         }
         if sc.wind is not None:  # only then: the run ids of sweeps without wind stay as they were
             resolved["wind"] = sc.wind
+        if self.spec.model != "full":  # likewise
+            resolved["model"] = self.spec.model
+        if self.spec.allow_infeasible:
+            resolved["allow_infeasible"] = True
         if sc.scene is not None:  # only then, as for the wind
             resolved["scene"] = {"scene": sc.scene, "spawn": sc.spawn}
         if sc.estimator is not None:  # likewise
@@ -639,6 +648,8 @@ class Expander:
             scene=sc.scene,
             spawn=sc.spawn,
             estimator=sc.estimator,
+            model=self.spec.model,
+            allow_infeasible=self.spec.allow_infeasible,
         )
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..estimation import fly_on_estimate
 from ..estimation.errors import estimation_errors
+from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
@@ -147,7 +148,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
     key = canonical_json(point.airframe_spec)
     if key not in cache:
         try:
-            af = parse_airframe(point.airframe_spec, source=point.airframe_source)
+            af = with_model(parse_airframe(point.airframe_spec, source=point.airframe_source,
+                                           allow_infeasible=point.allow_infeasible), point.model)
         except MjrotorError as exc:
             prep.errors.append(str(exc))
             prep.prepare_s = time.perf_counter() - prep.started
@@ -165,6 +167,7 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         prep.setup = sc.build(prep.airframe, sc.params(point.params), point.duration)
         if point.wind is not None:
             prep.setup.wind = parse_wind_argument(point.wind, seed=point.seed)
+            check_wind([prep.airframe], prep.setup.wind)
     except Exception as exc:  # noqa: BLE001 - recorded as the run's error
         prep.errors.append(_message(exc))
     prep.prepare_s = time.perf_counter() - prep.started
