@@ -27,7 +27,7 @@ import numpy as np
 
 from .._version import __version__
 from ..control.metrics import null_reason
-from ..model.aero import DEFAULT_MODEL, check_wind, with_model
+from ..model.aero import DEFAULT_MODEL, check_wind, has_aerodynamics, with_model
 from ..model.airframe import Airframe, load_airframe
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.wind import combine as combine_winds
@@ -350,6 +350,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                      "model flies one airframe's batch)")
 
     run_battery = battery_report(result)
+    gust = tracking = None
+    if result.scenario.closed_loop and result.world is None:
+        from ..scenarios.closed_loop import gust_response, tracking_note
+
+        gust = gust_response(airframe, model=options.model)
+        tracking = tracking_note(result.metrics, airframe.model, has_aerodynamics(airframe))
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
@@ -367,6 +373,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                  "estimator": options.estimator},
         )
         data["notes"] = [*data["notes"], *notes]
+        data["gust_response"] = gust
+        data["tracking_note"] = tracking
         reasons = {path: null_reason(path, value) for path, value in nonfinite(
             {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
         if reasons:  # strict JSON: a non-finite figure is null, and says why here

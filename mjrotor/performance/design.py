@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe, parse_airframe
-from ..model.cas import control_authority, hover_allocation
+from ..model.cas import cas_matrix, control_authority, hover_allocation, independent_rows
 from ..propulsion.battery import Discharge, constant_power_discharge
 from ..propulsion.powertrain import GRAM_FORCE, grams_per_watt, shaft_power
 from ..util.constants import GRAVITY, RPM_PER_RAD_S
@@ -104,6 +104,42 @@ def max_angular_acceleration(airframe: Airframe) -> np.ndarray:
     auth = control_authority(airframe)
     torque = np.array([auth.max_roll_torque_nm, auth.max_pitch_torque_nm, auth.max_yaw_torque_nm])
     return np.diag(np.linalg.inv(airframe.inertia)) * torque
+
+
+@dataclass(frozen=True)
+class HoverMargins:
+    """Attitude and yaw authority left at hover: the torque about each body axis the allocator
+    reaches from the hover command, each way, before some rotor hits 0 or w_max (N m), moving
+    along that axis's column of the pseudo-inverse (the direction the allocator moves in)."""
+
+    torque_nm: np.ndarray  # (3, 2) roll, pitch, yaw x (positive, negative) reach, N m
+    angular_acceleration: np.ndarray  # (3,) rad/s^2 of the weaker way: min reach x (I^-1)_kk
+
+    @property
+    def weakest(self) -> float:
+        """The smallest of the three weaker-way torques, N m."""
+        return float(self.torque_nm.min())
+
+
+def hover_margins(airframe: Airframe) -> HoverMargins:
+    """The :class:`HoverMargins` of ``airframe`` (0 on an axis it cannot set, or at a hover at a bound)."""
+    gamma = cas_matrix(airframe)
+    rows = independent_rows(gamma)
+    mix = np.zeros((airframe.n_rotors, 6))
+    mix[:, list(rows)] = np.linalg.pinv(gamma[list(rows)])
+    hover = np.clip(hover_allocation(airframe, gamma).omega2, 0.0, None)
+    top = airframe.omega_max**2
+    reach = np.zeros((3, 2))
+    for k, row in enumerate((3, 4, 5)):
+        if row not in rows:
+            continue
+        for j, sign in enumerate((1.0, -1.0)):
+            step = sign * mix[:, row]
+            up, down = step > 1e-300, step < -1e-300
+            limits = np.concatenate([(top[up] - hover[up]) / step[up], (0.0 - hover[down]) / step[down]])
+            reach[k, j] = max(float(limits.min()), 0.0) if limits.size else 0.0
+    inv = np.diag(np.linalg.inv(airframe.inertia))
+    return HoverMargins(reach, reach.min(axis=1) * inv)
 
 
 @dataclass(frozen=True)

@@ -17,11 +17,11 @@ from .._version import __version__
 from ..model.aero import model_summary
 from ..model.airframe import Airframe
 from ..model.cas import CasSummary, summarize
-from ..propulsion.powertrain import shaft_power
 from ..types.trajectory import Trajectory
 from ..util.constants import RPM_PER_RAD_S
 from ..util.jsonable import jsonable
-from .design import analyze, hover_solution, max_vertical_acceleration, thrust_to_weight
+from .design import HoverMargins, analyze, hover_margins, hover_solution, max_vertical_acceleration, thrust_to_weight
+from .flight_metrics import electrical_power_series as electrical_power_series
 
 
 @dataclass(frozen=True)
@@ -37,15 +37,7 @@ class AirframeFigures:
     hover_electrical_power_w: float | None  # None without a power train
     hover_autonomy_min: float | None  # None without power train and battery
     notes: tuple[str, ...] = field(default_factory=tuple)
-
-
-def electrical_power_series(airframe: Airframe, omega: np.ndarray) -> np.ndarray | None:
-    """(T,) electrical power (W) for rotor speeds (T, N): sum d_i w_i^3 / (eta_motor eta_ESC) +
-    P_avionics; None when the airframe has no power train."""
-    if airframe.power is None:
-        return None
-    shaft = shaft_power(airframe.d[None, :], np.asarray(omega)).sum(axis=1)
-    return np.asarray(airframe.power.electrical_power(shaft), dtype=float)
+    margins: HoverMargins | None = None  # attitude and yaw authority left at hover
 
 
 def airframe_figures(airframe: Airframe) -> AirframeFigures:
@@ -55,6 +47,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
     hover (CAS, authority, thrust-to-weight) and that note; no power or autonomy."""
     cas = summarize(airframe)
     hover = hover_solution(airframe)
+    margins = hover_margins(airframe)
     if hover.needs_negative:
         return AirframeFigures(
             cas=cas,
@@ -68,6 +61,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
             ),
             hover_autonomy_min=None,
             notes=("hover needs a negative w^2 on some rotor",),
+            margins=margins,
         )
     a = analyze(airframe)
     return AirframeFigures(
@@ -80,6 +74,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
         hover_electrical_power_w=None if a.electrical_power is None else float(a.electrical_power),
         hover_autonomy_min=None if a.autonomy_min is None else float(a.autonomy_min),
         notes=tuple(a.notes),
+        margins=margins,
     )
 
 
@@ -156,6 +151,12 @@ def report(
             "hover_shaft_power_w": figures.hover_shaft_power_w,
             "hover_electrical_power_w": figures.hover_electrical_power_w,
             "hover_autonomy_min": figures.hover_autonomy_min,
+            "hover_margins": None if figures.margins is None else {
+                "roll_torque_nm": figures.margins.torque_nm[0].tolist(),  # [positive, negative] reach from hover
+                "pitch_torque_nm": figures.margins.torque_nm[1].tolist(),
+                "yaw_torque_nm": figures.margins.torque_nm[2].tolist(),
+                "angular_acceleration_rad_s2": figures.margins.angular_acceleration.tolist(),  # the weaker way
+            },
             "max_vertical_accel_m_s2": figures.max_vertical_accel,
             "thrust_to_weight": figures.thrust_to_weight,
             "final_state": final_state(traj),
@@ -294,7 +295,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         ended = f"; it ended the flight: {b['ended']}" if b["ended"] else ""
         lines.append(
             f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
-            f"{b['voltage_v']:.2f} V at the end, w_max x {b['speed_scale']:.3f}{ended}"
+            f"{b['voltage_v']:.2f} V at the end, so w_max was x {b['speed_scale']:.3f} of the airframe's (which holds at"
+            f" the nominal voltage; w_max scales with the loaded voltage){ended}"
         )
     if rep.get("sensors"):
         on = "the true state" if rep.get("estimator", "truth") == "truth" else f"the {rep['estimator']} estimate"
@@ -325,12 +327,26 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         f"max vertical acceleration: {rep['max_vertical_accel_m_s2']:.2f} m/s^2 "
         f"(sum b w_max^2 / m - g; thrust-to-weight {rep['thrust_to_weight']:.2f})"
     )
+    m = rep.get("hover_margins")
+    if m is not None:
+        acc = m["angular_acceleration_rad_s2"]
+        lines.append(
+            f"margins at hover (the allocator's reach before a rotor saturates, the weaker way): roll "
+            f"{min(m['roll_torque_nm']):.3f}, pitch {min(m['pitch_torque_nm']):.3f}, yaw {min(m['yaw_torque_nm']):.4f} N m"
+            f" ({acc[0]:.0f}, {acc[1]:.0f}, {acc[2]:.1f} rad/s^2)"
+        )
     fs = rep["final_state"]
     lines.append(
         f"final state: position {_vec(fs['position'])} m, velocity {_vec(fs['velocity'])} m/s, "
         f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
     )
     lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    if rep.get("gust_response"):
+        g = rep["gust_response"]
+        lines.append(f"gust response: max position error {g['max_position_error_m']:.4g} m, max tilt "
+                     f"{g['max_tilt_deg']:.3g} deg under {g['gust']}")
+    if rep.get("tracking_note"):
+        lines.append(rep["tracking_note"])
     reasons: dict[str, list[str]] = {}
     for path, why in rep.get("null_reasons", {}).items():
         reasons.setdefault(why, []).append(path.rsplit(".", 1)[-1])

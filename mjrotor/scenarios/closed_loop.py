@@ -34,6 +34,7 @@ from ..control.refspec import load_reference, setpoint_from_text, waypoints_from
 from ..control.takeoff import GroundPhases, rotors_stopped
 from ..model.airframe import Airframe
 from ..model.collision import standing_height
+from ..performance.flight_metrics import rotor_metrics
 from ..physics.disturbance import Disturbance
 from ..types.state import VehicleState
 from ..types.trajectory import Trajectory
@@ -66,8 +67,12 @@ def _setup(af: Airframe, ref: Reference, p: dict, start=None, policy=None, **inf
     return ScenarioSetup(initial, policy(ctrl) if policy else ctrl, info.pop("disturbance", None), info)
 
 
-def _common(traj: Trajectory) -> dict:
-    return {"max_tilt_deg": float(tilt_deg(traj).max())}
+def _common(traj: Trajectory, af: Airframe | None = None) -> dict:
+    """The tilt, and what the flight asked of the airframe's rotors (mjrotor.performance.flight_metrics)."""
+    out: dict = {"max_tilt_deg": float(tilt_deg(traj).max())}
+    if af is not None:
+        out.update(rotor_metrics(af, traj))
+    return out
 
 
 # -- hover_hold ----------------------------------------------------------------------------------
@@ -83,7 +88,7 @@ def _hover_hold(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
 
 
 def _tracking_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
-    return {**tracking(traj, setup.info["reference"]), **_common(traj)}
+    return {**tracking(traj, setup.info["reference"]), **_common(traj, af)}
 
 
 def _tracking_every_step(af: Airframe, setup: ScenarioSetup, p: dict) -> dict[str, Reduction]:
@@ -128,7 +133,7 @@ def _step_xyz_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
     for key in ("overshoot_pct", "rise_time_s", "settling_time_s"):
         out[key] = max(out[f"{key}_{'xyz'[i]}"] for i in axes)  # the worst axis (nan if one never settled)
     out["final_position_error_m"] = float(np.linalg.norm(traj.position[-1] - np.array(target)))
-    return {**out, **_common(traj)}
+    return {**out, **_common(traj, af)}
 
 
 def _step_yaw(af: Airframe, p: dict, duration: float) -> ScenarioSetup:
@@ -145,7 +150,7 @@ def _step_yaw_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: d
     yaw = np.unwrap(traj.euler[:, 2])
     out = step_response(traj.time, yaw, p["step_time"], 0.0, setup.info["target_yaw"])
     out["max_position_error_m"] = tracking(traj, setup.info["reference"])["max_position_error_m"]
-    return {**out, **_common(traj)}
+    return {**out, **_common(traj, af)}
 
 
 # -- figure8 -------------------------------------------------------------------------------------
@@ -188,7 +193,7 @@ def _motor_failure_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup,
         **after,
         "yaw_drift_deg": float(np.degrees(np.max(np.abs(yaw[i0:] - yaw[i0])))),
         "final_speed_m_s": float(np.linalg.norm(traj.velocity[-1])),
-        **_common(traj),
+        **_common(traj, af),
     }
 
 
@@ -293,7 +298,7 @@ def _landing_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup) -> di
 
 
 def _takeoff_land_metrics(af: Airframe, traj: Trajectory, setup: ScenarioSetup, p: dict) -> dict:
-    return {**_landing_metrics(af, traj, setup), **_common(traj)}
+    return {**_landing_metrics(af, traj, setup), **_common(traj, af)}
 
 
 # -- track: any reference ------------------------------------------------------------------------
@@ -359,3 +364,33 @@ register(Scenario(
     _track, {**BASE, "reference": "", "waypoints": "", "setpoint": "", "speed": 1.0, "hold": 0.0},
     _tracking_metrics, closed_loop=True, every_step=_tracking_every_step,
 ))
+
+
+GUST_RESPONSE = {"gust_force": 1.0, "gust_duration": 0.5}  # hover_hold's defaults: 1 N, 0.5 s, 1 - cos
+
+
+def gust_response(af: Airframe, **fly_options) -> dict:
+    """The worst tracking error of ``af`` in hover under hover_hold's standard gust (1 N for 0.5 s,
+    1 - cos): the figure that tells airframes apart where the controller's exact inversion of each
+    airframe's model makes unsaturated tracking alike (the same force moves a lighter vehicle more)."""
+    from .flight import fly
+
+    r = fly(af, "hover_hold", with_crosscheck=False, battery=False, **fly_options)
+    return {"max_position_error_m": r.metrics["max_position_error_m"], "max_tilt_deg": r.metrics["max_tilt_deg"],
+            "gust": f"{GUST_RESPONSE['gust_force']:g} N for {GUST_RESPONSE['gust_duration']:g} s (1 - cos) along x, "
+                    "in hover (scenario hover_hold)"}
+
+
+def tracking_note(metrics: dict, model_name: str, air_acts: bool) -> str | None:
+    """One line on why the tracking error is what it is (None for a flight without rotor metrics)."""
+    if "time_saturated_s" not in metrics:
+        return None
+    sat = metrics["time_saturated_s"]
+    if sat > 0:
+        return (f"tracking: rotors saturated for {sat:.3g} s, so the allocator could not give the controller its "
+                "demand there: this airframe's limits shaped the tracking error")
+    why = ("the position error is the same on every airframe that does not saturate" if not air_acts else
+           "the position error differs between airframes only through the drag the controller does not model")
+    return ("tracking: no rotor saturated, and the controller inverts this airframe's own model (its gains come from "
+            f"its mass, inertia and Gamma_B), so {why}; the rotor speed, power, margins and gust figures tell "
+            "airframes apart")
