@@ -295,8 +295,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         ended = f"; it ended the flight: {b['ended']}" if b["ended"] else ""
         lines.append(
             f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
-            f"{b['voltage_v']:.2f} V at the end, so w_max was x {b['speed_scale']:.3f} of the airframe's (which holds at"
-            f" the nominal voltage; w_max scales with the loaded voltage){ended}"
+            f"{b['voltage_v']:.2f} V at the end, so w_max was x {b['speed_scale']:.3f} of the airframe's (which holds "
+            f"at the nominal voltage; w_max scales with the loaded voltage){ended}"
         )
     if rep.get("sensors"):
         on = "the true state" if rep.get("estimator", "truth") == "truth" else f"the {rep['estimator']} estimate"
@@ -332,8 +332,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         acc = m["angular_acceleration_rad_s2"]
         lines.append(
             f"margins at hover (the allocator's reach before a rotor saturates, the weaker way): roll "
-            f"{min(m['roll_torque_nm']):.3f}, pitch {min(m['pitch_torque_nm']):.3f}, yaw {min(m['yaw_torque_nm']):.4f} N m"
-            f" ({acc[0]:.0f}, {acc[1]:.0f}, {acc[2]:.1f} rad/s^2)"
+            f"{min(m['roll_torque_nm']):.3f}, pitch {min(m['pitch_torque_nm']):.3f}, yaw "
+            f"{min(m['yaw_torque_nm']):.4f} N m ({acc[0]:.0f}, {acc[1]:.0f}, {acc[2]:.1f} rad/s^2)"
         )
     fs = rep["final_state"]
     lines.append(
