@@ -41,6 +41,11 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
+# the Gymnasium ids (mjrotor/Hover-v0, ...): registered when Gymnasium is imported, not before
+from .envs.registration import register_when_gymnasium_loads  # noqa: E402
+
+register_when_gymnasium_loads()
+
 
 def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)

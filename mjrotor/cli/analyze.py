@@ -61,7 +61,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.analy
 def _analyze(args: argparse.Namespace) -> int:
     af = load_airframe(args.airframe, allow_infeasible=args.allow_infeasible)
     if args.aero:
-        from ..model.aero_estimate import estimate_aero
+        from ..model.aerodynamics import estimate_aero
 
         est = estimate_aero(af)
         if args.json:

@@ -27,8 +27,8 @@ import numpy as np
 
 from .._version import __version__
 from ..control.metrics import null_reason
-from ..model.aero import DEFAULT_MODEL, check_wind, has_aerodynamics, with_model
 from ..model.airframe import Airframe, load_airframe
+from ..model.paper import DEFAULT_MODEL, check_wind, has_aerodynamics, with_model
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
@@ -70,7 +70,7 @@ class RunOptions:
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
-    model: str = DEFAULT_MODEL  # full (aerodynamics on) | paper (the paper's idealised model): mjrotor.model.aero
+    model: str = DEFAULT_MODEL  # full (aerodynamics on) | paper (the paper's idealised model): mjrotor.model.paper
     allow_infeasible: bool = False  # fly an airframe that cannot hover (mjrotor.model.feasibility), saying so
     force: bool = False  # overwrite an existing recording of the same name
 

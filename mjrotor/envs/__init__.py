@@ -9,31 +9,31 @@ Keyword arguments (both): ``airframe`` (a shipped name, a YAML path or an Airfra
 (``rotors`` | ``ctbr`` | ``cta``), ``action_hz`` (100), ``physics_hz`` (500), ``control_hz``
 (= action_hz), ``episode_s`` (5), ``randomize`` (:mod:`mjrotor.envs.randomization`),
 ``start_spread`` (1: the random start's scale), ``render_mode`` (``"rgb_array"``). Importing this
-package registers the ids (``gymnasium.make("mjrotor.envs:mjrotor/Hover-v0")`` imports it).
+package, or ``mjrotor``, registers the ids (:mod:`.registration`: without importing Gymnasium
+until it is imported); ``gymnasium.make("mjrotor.envs:mjrotor/Hover-v0")`` needs no import.
+The names below load when used.
 """
 
 from __future__ import annotations
 
-import gymnasium
+import importlib
+from typing import Any
 
-from .fleet import ACTIONS, Fleet
-from .randomization import Randomization
-from .single import RotorEnv
-from .tasks import TASKS
-from .vector import RotorVectorEnv
+from .registration import IDS, register, register_when_gymnasium_loads
 
-IDS = {"hover": "mjrotor/Hover-v0", "waypoints": "mjrotor/Waypoints-v0", "track": "mjrotor/Track-v0"}
+_EXPORTS = {"ACTIONS": "fleet", "Fleet": "fleet", "Randomization": "randomization", "RotorEnv": "single",
+            "TASKS": "tasks", "RotorVectorEnv": "vector"}
 
 __all__ = ["ACTIONS", "IDS", "TASKS", "Fleet", "Randomization", "RotorEnv", "RotorVectorEnv", "register"]
 
 
-def register() -> None:
-    """Register the ids with Gymnasium (done on import; again is harmless)."""
-    for task, env_id in IDS.items():
-        if env_id in gymnasium.registry:
-            continue
-        gymnasium.register(env_id, entry_point="mjrotor.envs.single:RotorEnv",
-                           vector_entry_point="mjrotor.envs.vector:RotorVectorEnv", kwargs={"task": task})
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mjrotor.envs' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
 
 
-register()
+register_when_gymnasium_loads()

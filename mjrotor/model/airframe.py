@@ -184,7 +184,7 @@ class Airframe:
     camera: CameraSection | None = None  # the validated ``camera`` section
     # why it cannot hover (mjrotor.model.feasibility), when loaded with allow_infeasible=True; () if it can
     infeasible: tuple[str, ...] = ()
-    model: str = "full"  # the force model in force: "full" (aerodynamics) or "paper" (mjrotor.model.aero.paper_model)
+    model: str = "full"  # the force model in force: "full" (aerodynamics) or "paper" (mjrotor.model.paper.paper_model)
 
     @property
     def n_rotors(self) -> int:

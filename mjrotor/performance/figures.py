@@ -14,14 +14,14 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..model.aero import model_summary
 from ..model.airframe import Airframe
 from ..model.cas import CasSummary, summarize
+from ..model.paper import model_summary
 from ..types.trajectory import Trajectory
 from ..util.constants import RPM_PER_RAD_S
 from ..util.jsonable import jsonable
+from .demand import electrical_power_series as electrical_power_series
 from .design import HoverMargins, analyze, hover_margins, hover_solution, max_vertical_acceleration, thrust_to_weight
-from .flight_metrics import electrical_power_series as electrical_power_series
 
 
 @dataclass(frozen=True)

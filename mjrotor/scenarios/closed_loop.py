@@ -34,7 +34,7 @@ from ..control.refspec import load_reference, setpoint_from_text, waypoints_from
 from ..control.takeoff import GroundPhases, rotors_stopped
 from ..model.airframe import Airframe
 from ..model.collision import standing_height
-from ..performance.flight_metrics import rotor_metrics
+from ..performance.demand import rotor_metrics
 from ..physics.disturbance import Disturbance
 from ..types.state import VehicleState
 from ..types.trajectory import Trajectory
@@ -68,7 +68,7 @@ def _setup(af: Airframe, ref: Reference, p: dict, start=None, policy=None, **inf
 
 
 def _common(traj: Trajectory, af: Airframe | None = None) -> dict:
-    """The tilt, and what the flight asked of the airframe's rotors (mjrotor.performance.flight_metrics)."""
+    """The tilt, and what the flight asked of the airframe's rotors (mjrotor.performance.demand)."""
     out: dict = {"max_tilt_deg": float(tilt_deg(traj).max())}
     if af is not None:
         out.update(rotor_metrics(af, traj))

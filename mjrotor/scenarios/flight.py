@@ -15,8 +15,8 @@ from typing import Any
 from ..control.battery import BatteryInLoop, BatteryState
 from ..estimation import ESTIMATORS, fly_on_estimate
 from ..estimation.errors import estimation_errors
-from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe
+from ..model.paper import check_wind, with_model
 from ..physics.checks import steps_for
 from ..physics.contacts import ContactEvent, ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
@@ -227,7 +227,7 @@ def fly(
 
     ``model`` ``"paper"`` flies the paper's idealised model (no rotor aerodynamics, body drag or
     ground effect), ``"full"`` (or None, the default) the airframe's own aerodynamics
-    (:mod:`mjrotor.model.aero`); a ``wind`` that would not act on the airframe is refused.
+    (:mod:`mjrotor.model.paper`); a ``wind`` that would not act on the airframe is refused.
 
     With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
     observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);

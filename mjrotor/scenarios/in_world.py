@@ -44,9 +44,9 @@ import numpy as np
 from ..control.battery import BatteryInLoop
 from ..control.reference import Reference, ReferenceSample
 from ..estimation.errors import estimation_errors
-from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
+from ..model.paper import check_wind, with_model
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.wind import Wind

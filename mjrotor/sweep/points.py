@@ -43,7 +43,7 @@ class RunPoint:
     scene: str | None = None  # a shipped scene or an MJCF file's absolute path; None: free air
     spawn: str | None = None  # as mjrotor run --spawn takes it; None: the scene's site "spawn" or the origin
     estimator: str | None = None  # as mjrotor run --estimator takes it (sensors seeded by ``seed``); None: truth
-    model: str = "full"  # the force model (mjrotor.model.aero): full or paper
+    model: str = "full"  # the force model (mjrotor.model.paper): full or paper
     allow_infeasible: bool = False  # fly an airframe that cannot hover (mjrotor.model.feasibility)
 
 

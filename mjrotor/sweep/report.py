@@ -9,7 +9,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from .._version import __version__
-from ..model.aero import MODELS
+from ..model.paper import MODELS
 from .points import RunPoint
 from .spec import SweepSpec
 from .tables import format_pivot, pivot, rows_of

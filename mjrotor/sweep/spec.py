@@ -151,7 +151,7 @@ class SweepSpec:
     crosscheck: bool
     grids: tuple[Grid, ...]
     lines: LineMap = field(default_factory=dict, repr=False)
-    model: str = "full"  # the force model of every run (mjrotor.model.aero)
+    model: str = "full"  # the force model of every run (mjrotor.model.paper)
     allow_infeasible: bool = False  # fly airframes that cannot hover (mjrotor.model.feasibility)
 
     @property

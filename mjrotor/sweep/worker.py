@@ -22,8 +22,8 @@ import numpy as np
 
 from ..estimation import fly_on_estimate
 from ..estimation.errors import estimation_errors
-from ..model.aero import check_wind, with_model
 from ..model.airframe import Airframe, parse_airframe
+from ..model.paper import check_wind, with_model
 from ..performance.design import analyze
 from ..physics.crosscheck import CrossCheck, analytic_replay
 from ..physics.engine import Simulator

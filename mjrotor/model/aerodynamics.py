@@ -46,7 +46,7 @@ LIFT_SLOPE = 5.73  # 1/rad: only sigma a matters, taken from C_T (kept for the d
 INDUCED_POWER_FACTOR = 1.15  # kappa: induced power over the ideal momentum theory's
 BLUFF_BODY_CD = 1.1  # Hoerner: 1.05 for a cube face-on, 1.2 for a cylinder in cross-flow
 METHOD = ("blade-element momentum theory from the propeller's C_T, C_P, pitch and diameter (rotor drag, induced "
-          "inflow); projected frame areas x C_D 1.1 (body drag): mjrotor.model.aero_estimate")
+          "inflow); projected frame areas x C_D 1.1 (body drag): mjrotor.model.aerodynamics")
 
 
 @dataclass(frozen=True)
