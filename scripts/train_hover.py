@@ -105,10 +105,19 @@ def evaluate(model, settings: dict, episodes: int, seed: int) -> dict:
         alive &= ~done
         if not alive.any():
             break
-    ok = ~crashed
+    ok = ~crashed & np.isfinite(final)
+    # None (JSON null) when no episode ended without crashing: there is no final error to average
     return {"episodes": episodes, "mean_return": float(returns.mean()), "crashes": int(crashed.sum()),
-            "final_error_mean_m": float(np.mean(final[ok])) if ok.any() else float("nan"),
-            "final_error_max_m": float(np.max(final[ok])) if ok.any() else float("nan")}
+            "final_error_mean_m": float(np.mean(final[ok])) if ok.any() else None,
+            "final_error_max_m": float(np.max(final[ok])) if ok.any() else None}
+
+
+def final_error_text(ev: dict) -> str:
+    """The evaluation's final position error in words (never "nan cm")."""
+    if ev["final_error_mean_m"] is None:
+        return f"no final position error: all {ev['episodes']} episodes crashed"
+    return (f"final position error mean {100 * ev['final_error_mean_m']:.1f} cm, max "
+            f"{100 * ev['final_error_max_m']:.1f} cm (the {ev['episodes'] - ev['crashes']} episodes that did not crash)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -147,8 +156,7 @@ def main(argv: list[str] | None = None) -> int:
                                                          indent=2))
     print(f"trained {args.steps} env steps in {wall:.0f} s ({args.steps / wall:,.0f} env-steps/s with PPO's updates)")
     print(f"evaluation ({ev['episodes']} deterministic 5 s episodes from random starts): mean return "
-          f"{ev['mean_return']:.1f} (at most 500), {ev['crashes']} crashes, final position error mean "
-          f"{100 * ev['final_error_mean_m']:.1f} cm, max {100 * ev['final_error_max_m']:.1f} cm")
+          f"{ev['mean_return']:.1f} (at most 500), {ev['crashes']} crashes, {final_error_text(ev)}")
     plot(env.curve, args.out / "curve.png", f"PPO, {args.airframe} hover ({args.action}), {args.envs} worlds")
     if args.curve is not None:
         args.curve.parent.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from ..util.errors import MjrotorError, OutputError, SimulationError
 
@@ -26,6 +27,21 @@ def print_error(message: str) -> None:
     print(f"error: {message}", file=sys.stderr, flush=True)
 
 
+def one_line_errors(parser: argparse.ArgumentParser) -> None:
+    """Make ``parser`` (and its sub-commands' parsers) report a bad argument in one line, naming the
+    command, instead of argparse's usage block followed by the message."""
+
+    def error(message: str, parser: argparse.ArgumentParser = parser) -> NoReturn:
+        print_error(f"{parser.prog}: {message} (--help lists the options)")
+        sys.exit(EXIT_BAD_INPUT)
+
+    parser.error = error  # type: ignore[method-assign]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                one_line_errors(sub)
+
+
 def run_command(
     parser: argparse.ArgumentParser,
     argv: Sequence[str] | None,
@@ -39,6 +55,7 @@ def run_command(
     their status instead of raising ``SystemExit``, so ``main([...])`` can be called from Python.
     ``interrupted`` is the message printed on Ctrl-C.
     """
+    one_line_errors(parser)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:

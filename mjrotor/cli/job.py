@@ -72,7 +72,6 @@ class RunOptions:
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
     model: str = DEFAULT_MODEL  # full (aerodynamics on) | paper (the paper's idealised model): mjrotor.model.paper
     allow_infeasible: bool = False  # fly an airframe that cannot hover (mjrotor.model.feasibility), saying so
-    force: bool = False  # overwrite an existing recording of the same name
 
 
 def ordinal(n: int) -> str:
@@ -104,9 +103,29 @@ def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
 MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
 
 
+def default_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
+    """``<airframe>_<scenario>``, then what makes this run's recording another flight's: the scene,
+    the vehicles (``x4`` or a vehicles file's name), the estimator, the camera, the paper's model
+    (``h6_mission_room_4vehicles_ekf_camera_paper``), so that those runs do not overwrite each other."""
+    parts = [airframe.name, scenario]
+    if options.scene is not None:
+        parts.append(Path(options.scene).stem if options.scene.lower().endswith(".xml") else options.scene)
+    if isinstance(options.vehicles, str):
+        parts.append(Path(options.vehicles).stem)
+    elif options.vehicles != 1:
+        parts.append(f"{options.vehicles}vehicles")
+    if options.estimator != "truth":
+        parts.append(options.estimator)
+    if options.camera:
+        parts.append("camera")
+    if options.model != DEFAULT_MODEL:
+        parts.append(options.model)
+    return "_".join(parts)
+
+
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
-    """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or ``<airframe>_<scenario>``."""
-    name = options.name if options.name is not None else f"{airframe.name}_{scenario}"
+    """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or :func:`default_name`."""
+    name = options.name if options.name is not None else default_name(options, airframe, scenario)
     if name.endswith(".rrd"):
         name = name[:-4]
     if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
@@ -196,6 +215,8 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
         "seed": options.seed,
         "wind": describe_wind(result.wind),
         "crosscheck": options.crosscheck,
+        "model": airframe.model,  # full (aerodynamics) or paper (mjrotor.model.paper)
+        "infeasible": list(airframe.infeasible),
         "versions": _versions(),
     }
 
@@ -236,6 +257,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
+    if options.camera and not options.record:
+        raise InputError("--camera renders its frames into the recording, and --no-record keeps none: drop one of them")
     airframe = with_model(load_airframe(options.airframe, allow_infeasible=options.allow_infeasible), options.model)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
@@ -375,6 +398,11 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         data["notes"] = [*data["notes"], *notes]
         data["gust_response"] = gust
         data["tracking_note"] = tracking
+        if "camera.time" in traj.streams and airframe.camera is not None:
+            cam = airframe.camera
+            data["camera"] = {"frames": int(len(traj.streams["camera.time"])), "width": cam.width,
+                              "height": cam.height, "rate_hz": cam.rate, "depth": bool(cam.depth),
+                              "in_recording": recording is not None}
         reasons = {path: null_reason(path, value) for path, value in nonfinite(
             {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
         if reasons:  # strict JSON: a non-finite figure is null, and says why here

@@ -73,7 +73,8 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--dt", type=positive_seconds("--dt"), help="physics timestep in s (default: the airframe's)")
     p.add_argument("--integrator", choices=INTEGRATORS, help="MuJoCo integrator (default: the airframe's)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
-    p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>)")
+    p.add_argument("--name", help="recording file name without .rrd (default: <airframe>_<scenario>, then the scene, "
+                   "the vehicles, the estimator, the camera and the model when they are not the default's)")
     p.add_argument("--no-crosscheck", action="store_true", help="skip the analytic-model cross-check")
     p.add_argument("--crosscheck-seconds", type=positive_seconds("--crosscheck-seconds"), metavar="S",
                    help="cross-check the first S s of flight (default: all of it, up to 120 s)")
@@ -124,7 +125,6 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
                    "airframe gives them) or paper (the paper's idealised model: the air does not act)")
     p.add_argument("--allow-infeasible", action="store_true",
                    help="fly an airframe that cannot hover or hold its yaw (refused otherwise); every output says so")
-    p.add_argument("--force", action="store_true", help="overwrite an existing recording of the same name")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -265,7 +265,6 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         crosscheck_seconds=args.crosscheck_seconds,
         model=args.model,
         allow_infeasible=args.allow_infeasible,
-        force=args.force,
     )
 
 
@@ -288,8 +287,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                 text = None if args.json else format_listing(data)
             else:
                 if not args.airframe:
-                    parser.print_usage(sys.stderr)
-                    raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
+                    raise InputError("give an airframe: a shipped name (mjrotor run h6) or a YAML path; mjrotor run "
+                                     "--list shows them, --help the options")
                 from .job import execute, open_command
 
                 if args.policy is not None:
@@ -327,7 +326,7 @@ def _fly_policy(args: argparse.Namespace) -> int:
     from ..envs.playback import fly_policy, format_result
     from ..model.airframe import load_airframe
 
-    name = args.name or f"{load_airframe(args.airframe).name}_policy"
+    name = args.name or f"{load_airframe(args.airframe).name}_policy_{Path(args.policy).stem}"
     record = None if args.no_record else Path(args.out) / f"{name}.rrd"
     if record is not None:
         record.parent.mkdir(parents=True, exist_ok=True)

@@ -351,6 +351,10 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
     for path, why in rep.get("null_reasons", {}).items():
         reasons.setdefault(why, []).append(path.rsplit(".", 1)[-1])
     lines.extend(f"  None: {', '.join(keys)}: {why}" for why, keys in reasons.items())
+    if rep.get("camera"):
+        c = rep["camera"]
+        lines.append(f"camera: {c['frames']} frames of {c['width']} x {c['height']} at {c['rate_hz']:g} Hz (colour"
+                     f"{' and depth' if c['depth'] else ''}){' in the recording' if c['in_recording'] else ''}")
     if rep.get("world"):
         lines.extend(world_lines(rep["world"], rep.get("events", [])))
     else:

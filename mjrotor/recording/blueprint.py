@@ -32,6 +32,17 @@ def world_eye(bounds, arm: float) -> dict:
     return {"eye_controls": rrb.archetypes.EyeControls3D(position=eye, look_target=tuple(centre))}
 
 
+def follow_view(entity: str, name: str, start: Sequence[float], arm: float) -> rrb.Spatial3DView:
+    """A 3D view of the world whose camera follows ``entity`` (a vehicle), from behind-left and
+    above at a few arm lengths (at least 0.6 m), wherever it flies."""
+    back = max(6.0 * arm, 0.6)
+    x, y, z = (float(c) for c in start)
+    eye = rrb.archetypes.EyeControls3D(position=(x - back, y - back, z + 0.7 * back), look_target=(x, y, z),
+                                       tracking_entity=entity)
+    return rrb.Spatial3DView(origin=E.WORLD, name=f"follow {name}", eye_controls=eye,
+                             overrides={E.PATH: up_to_cursor()})
+
+
 def up_to_cursor() -> rrb.VisibleTimeRanges:
     """Everything from the start of ``sim_time`` up to the time cursor (the growing flown path)."""
     return rrb.VisibleTimeRanges(
@@ -72,12 +83,16 @@ def make_blueprint(
     flight_bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
     growing_paths: Sequence[str] = (),
     camera_views: Sequence[tuple[str, str]] = (),
+    follow: Sequence[tuple[str, str, Sequence[float]]] = (),
 ) -> rrb.Blueprint:
     """The default blueprint: one view per plot of :func:`.series.flight_plots`. ``arm`` (m, the
     rotors' distance from the COG) places the body-frame camera; ``flight_bounds`` (the corners
     of the box the flown path fills, m) places the world camera so that the whole flight is in view;
     ``growing_paths`` are more flown paths (other vehicles') shown, like the first, up to the cursor;
-    ``camera_views`` (entity, name) the onboard camera's frames, first among the tabs under the 3D views."""
+    ``camera_views`` (entity, name) the onboard camera's frames, first among the tabs under the 3D views;
+    ``follow`` (entity, name, start position) the vehicles that a 3D view each follows, in those tabs
+    too (the first vehicle's view first: in a scene, where the whole world is in the main view, it
+    is the view a person wants)."""
     left = rrb.Vertical(
         rrb.Horizontal(
             rrb.Spatial3DView(
@@ -97,6 +112,7 @@ def make_blueprint(
             column_shares=[3, 2],
         ),
         rrb.Tabs(
+            *[follow_view(entity, name, start, arm) for entity, name, start in follow],
             *[rrb.Spatial2DView(origin=entity, name=name) for entity, name in camera_views],
             events_view(),
             rrb.TextDocumentView(origin=E.DOC_SUMMARY, name="summary"),

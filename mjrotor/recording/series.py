@@ -38,6 +38,21 @@ ROTOR_PALETTE: tuple[Color, ...] = (
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
 )  # fmt: skip
+ROTOR_COLOR_NAMES = ("blue", "orange", "green", "red", "purple", "brown", "pink", "grey", "olive", "cyan")
+
+
+def rotor_label(airframe: Airframe, i: int) -> str:
+    """``ω3 rear_left CW``: the rotor's number, name (when it has one of its own) and spin."""
+    rotor = airframe.rotors[i]
+    name = "" if rotor.name == f"rotor{i + 1}" else f" {rotor.name}"
+    return f"ω{i + 1}{name} {'CW' if rotor.spin > 0 else 'CCW'}"
+
+
+def rotor_key(n: int) -> str:
+    """The colour of each rotor's line, in words (the plot's legend would cover its data)."""
+    if n > len(ROTOR_COLOR_NAMES):
+        return f"rotors 1-{n} in hues around the colour wheel"
+    return ", ".join(f"{i + 1} {ROTOR_COLOR_NAMES[i]}" for i in range(n))
 
 
 @dataclass
@@ -153,13 +168,14 @@ def rotor_plot(airframe: Airframe, traj: Trajectory) -> Plot:
     n = airframe.n_rotors
     limits = sorted({float(w) for w in airframe.omega_max})
     series = [
-        Series(E.ROTOR_CMD, traj.omega_cmd, [f"ω{i + 1} commanded [rad/s]" for i in range(n)],
+        Series(E.ROTOR_CMD, traj.omega_cmd, [f"{rotor_label(airframe, i)} commanded [rad/s]" for i in range(n)],
                rotor_colors(n, 150), [1.0] * n),
-        Series(E.ROTOR_ACTUAL, traj.omega, [f"ω{i + 1} [rad/s]" for i in range(n)], rotor_colors(n), [2.0] * n),
+        Series(E.ROTOR_ACTUAL, traj.omega, [f"{rotor_label(airframe, i)} [rad/s]" for i in range(n)], rotor_colors(n),
+               [2.0] * n),
         Series(E.ROTOR_LIMIT, np.tile(limits, (traj.n_samples, 1)), [f"ω_max {w:.0f} [rad/s]" for w in limits],
                [LIMIT_COLOR] * len(limits), [1.5] * len(limits)),
     ]  # fmt: skip
-    key = "thick actual, thin commanded, grey ω_max"
+    key = f"{rotor_key(n)}; thick actual, thin commanded, grey ω_max"
     return _laid_out(Plot(E.ROTOR_SPEED, f"rotor speeds ω1-ω{n} [rad/s]", series, key), traj.time, 1.0,
                      y_range=rotor_range(traj, limits))
 

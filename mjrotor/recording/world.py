@@ -145,6 +145,12 @@ def other_path_entities(world: WorldRecording) -> list[str]:
     return [f"{OTHER_PATHS}/{entity_name(name)}" for name, _, _ in world.others]
 
 
+def followed_vehicles(world: WorldRecording) -> list[tuple[str, str, tuple[float, float, float]]]:
+    """(entity, name, start position) of the other vehicles, for the 3D views that follow each."""
+    return [(f"{OTHER_VEHICLES}/{entity_name(name)}", name, tuple(float(x) for x in t.position[0]))
+            for name, _, t in world.others]
+
+
 def collision_log_events(collisions: Sequence[ContactEvent]) -> list[Event]:
     """The collisions (WARN) and crashes (ERROR) as lines of the recording's text log."""
     return [Event(e.time_s, e.describe(), "ERROR" if e.kind == "crash" else "WARN") for e in collisions]

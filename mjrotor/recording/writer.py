@@ -26,6 +26,7 @@ from ..model.airframe import Airframe
 from ..types.trajectory import Trajectory
 from ..util.atomic import atomic_path
 from ..util.jsonable import jsonable
+from . import entities as E
 from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
@@ -33,7 +34,7 @@ from .events import Event, flight_events, tracking_events, wind_events
 from .onboard import camera_views, estimate_plots, has_camera, send_camera, sensor_plots
 from .scene import arm_length, log_scene
 from .series import flight_plots, send_plots
-from .world import WorldRecording, collision_log_events, log_world_recording, other_path_entities
+from .world import WorldRecording, collision_log_events, followed_vehicles, log_world_recording, other_path_entities
 
 APP_ID = "mjrotor"
 FLUSH_TIMEOUT_S = 300.0  # a write that has not finished by then has failed (never a hang)
@@ -113,6 +114,8 @@ def write_recording(
         flight_bounds=(tuple(lo.tolist()), tuple(hi.tolist())),
         growing_paths=other_path_entities(world) if world is not None else (),
         camera_views=camera_views(traj) if camera else (),
+        follow=[(E.VEHICLE, airframe.name, tuple(float(x) for x in traj.position[0])),
+                *(followed_vehicles(world) if world is not None else [])],
     )
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APP_ID, recording_id=rid, send_properties=False)
