@@ -1,4 +1,4 @@
-"""Design a frame in YAML and compare it with h6: hover, power, autonomy, agility and a flight.
+"""Design a frame in YAML and compare it with h6: hover, power, autonomy, margins, and the same mission.
 
     python examples/design_a_frame.py            # examples/my_hex.yaml against h6
     python examples/design_a_frame.py --quick    # (or MJROTOR_QUICK=1) shorter flights
@@ -9,7 +9,9 @@ import sys
 from pathlib import Path
 
 import mjrotor
-from mjrotor.performance.design import analyze
+from mjrotor.model.paper import has_aerodynamics
+from mjrotor.performance.design import analyze, hover_margins
+from mjrotor.scenarios.closed_loop import gust_response, tracking_note
 
 QUICK = "--quick" in sys.argv or bool(os.environ.get("MJROTOR_QUICK"))
 HERE = Path(__file__).resolve().parent
@@ -21,26 +23,38 @@ h6 = mjrotor.load_airframe("h6")
 # A variant without a file: change the spec (a dict) and parse it again - validated the same way.
 spec = dict(mine.spec, name="my_hex_short_arms", arm_length=0.14)
 variant = mjrotor.parse_airframe(spec, source="<my_hex with 0.14 m arms>")
-
-# The paper's analyses for each: hover point, electrical power, autonomy, thrust-to-weight, agility.
-rows = [("airframe", lambda a, af: af.name),
-        ("mass [kg]", lambda a, af: f"{af.mass:.2f}"),
-        ("hover throttle [% of omega_max]", lambda a, af: f"{100 * max(a.hover.throttle):.0f}"),
-        ("hover electrical power [W]", lambda a, af: f"{a.electrical_power:.0f}"),
-        ("hover autonomy [min]", lambda a, af: f"{a.autonomy.time / 60:.1f}"),
-        ("thrust-to-weight", lambda a, af: f"{a.thrust_to_weight:.2f}"),
-        ("payload at T/W >= 2 [kg]", lambda a, af: f"{a.payload:.2f}"),
-        ("max roll acceleration [rad/s^2]", lambda a, af: f"{a.max_angular_acceleration[0]:.0f}")]
 frames = [h6, mine, variant]
-analyses = [analyze(af) for af in frames]
-for label, value in rows:
-    print(f"{label:34s}" + "".join(f"{value(a, af):>20s}" for a, af in zip(analyses, frames, strict=True)))
 
-# The same closed-loop flight for each: a 1 m step in x, y and z; the controller's gains are
-# derived from each airframe's mass, inertia and authority, so nothing is tuned by hand.
-duration = 1.5 if QUICK else 3.0
-print(f"\nstep_xyz, {duration:g} s:")
-for af in frames:
-    m = mjrotor.fly(af, "step_xyz", duration=duration, with_crosscheck=False).metrics
-    print(f"  {af.name:20s} overshoot {m['overshoot_pct']:4.1f} %, rise time {m['rise_time_s']:.2f} s, "
-          f"largest tilt {m['max_tilt_deg']:.0f} deg")
+
+def table(rows, columns):
+    for label, value in rows:
+        print(f"{label:38s}" + "".join(f"{value(*c):>20s}" for c in columns))
+
+
+# The paper's analyses for each: hover point, electrical power, autonomy, thrust-to-weight, and the
+# attitude and yaw authority left at hover (what the allocator reaches before a rotor saturates).
+table([("airframe", lambda a, m, af: af.name),
+       ("mass [kg]", lambda a, m, af: f"{af.mass:.2f}"),
+       ("hover throttle [% of omega_max]", lambda a, m, af: f"{100 * max(a.hover.throttle):.0f}"),
+       ("hover electrical power [W]", lambda a, m, af: f"{a.electrical_power:.0f}"),
+       ("hover autonomy [min]", lambda a, m, af: f"{a.autonomy.time / 60:.1f}"),
+       ("thrust-to-weight", lambda a, m, af: f"{a.thrust_to_weight:.2f}"),
+       ("roll margin at hover [rad/s^2]", lambda a, m, af: f"{m.angular_acceleration[0]:.0f}"),
+       ("yaw margin at hover [rad/s^2]", lambda a, m, af: f"{m.angular_acceleration[2]:.1f}")],
+      [(analyze(af), hover_margins(af), af) for af in frames])
+
+# The same closed-loop mission for each. The controller's gains come from each airframe's own mass,
+# inertia and Gamma_B, so while no rotor saturates the tracking is alike by design: what tells the
+# frames apart is what the flight asks of their rotors, and how far a gust pushes them.
+duration = 4.0 if QUICK else 14.0
+print(f"\nmission, {duration:g} s:")
+flights = [(mjrotor.fly(af, "mission", duration=duration, with_crosscheck=False), gust_response(af)) for af in frames]
+table([("airframe", lambda r, g: r.airframe.name),
+       ("max tracking error [mm]", lambda r, g: f"{1000 * r.metrics['max_position_error_m']:.2f}"),
+       ("peak rotor speed [% of omega_max]", lambda r, g: f"{100 * r.metrics['peak_rotor_speed_fraction']:.1f}"),
+       ("time saturated [s]", lambda r, g: f"{r.metrics['time_saturated_s']:.3f}"),
+       ("energy [J]", lambda r, g: f"{r.metrics['energy_j']:.0f}"),
+       ("peak electrical power [W]", lambda r, g: f"{r.metrics['peak_electrical_power_w']:.0f}"),
+       ("error under a 1 N gust [mm]", lambda r, g: f"{1000 * g['max_position_error_m']:.1f}")], flights)
+first = flights[0][0]
+print(tracking_note(first.metrics, first.airframe.model, has_aerodynamics(first.airframe)))

@@ -1,7 +1,11 @@
 """A sweep: layouts x propellers x arm lengths, every run headless and cross-checked, then its table.
 
-    python examples/sweep_and_table.py           # 3 layouts x 2 propellers x 2 arm lengths, 1 s climbs
-    python examples/sweep_and_table.py --quick   # (or MJROTOR_QUICK=1) 2 x 2 x 1, shorter climbs
+    python examples/sweep_and_table.py           # 3 layouts x 2 propellers x 2 arm lengths: a climb, a figure-eight
+    python examples/sweep_and_table.py --quick   # (or MJROTOR_QUICK=1) 2 x 2 x 2, shorter flights
+
+The arm length moves the rotors out: the same thrust buys more roll and pitch torque (the margins
+at hover grow), while the climb, the power and - the controller's gains being derived from each
+airframe - the unsaturated tracking stay as they were.
 
 The same file runs from the command line: ``mjrotor sweep SPEC.yaml`` (all cores, resumable;
 ``--executor ray`` for a cluster). The paper's whole analysis is ``scripts/sweeps/paper.yaml``.
@@ -23,9 +27,10 @@ name: example
 airframes: [x4, h6{", o8" if not QUICK else ""}]   # shipped names, or paths relative to this file
 propellers: ["5030_2", "5040_2"]                   # sets propulsion.propeller on each airframe
 fields:                                            # any airframe field, by its path
-  arm_length: {[0.14] if QUICK else [0.12, 0.16]}
+  arm_length: {[0.12, 0.16]}
 scenarios:
   - {{name: climb_max, duration: {0.3 if QUICK else 1.0}}}   # every rotor at omega_max (the paper's Fig. 7)
+  - {{name: figure8, duration: {1.0 if QUICK else 8.0}}}      # closed loop: what the flight asks of the rotors
 """
 
 
@@ -41,15 +46,22 @@ def main() -> None:
     # The summary pivots hover autonomy, thrust-to-weight and climb height by airframe x propeller...
     print(summary_text(report))
 
-    # ...and every run is a row of results.parquet / results.csv, inputs and outputs side by side.
-    print("\nairframe  propeller  arm [m]  climb after the run [m]  cross-check [m]")
-    for row in sorted(rows_of(report.table), key=lambda r: (r["airframe"], r["propeller"], r["field.arm_length"])):
-        if row.get("status") != "ok":  # a failed run has no metrics: its row says why
-            print(f"{row['airframe']:9s} {row['propeller']:10s} {row['field.arm_length']:7.2f}  "
-                  f"failed: {row.get('error', '')}")
+    # ...and every run is a row of results.parquet / results.csv, inputs and outputs side by side:
+    # the design analyses (analysis.*) and each flight's metrics (metric.*), here one line per design
+    rows = rows_of(report.table)
+    designs = sorted({(r["airframe"], r["propeller"], r["field.arm_length"]) for r in rows})
+    print("\nairframe  propeller  arm [m]  roll margin [N m]  climb [m]  figure-8: error [mm]  peak w/w_max  "
+          "energy [J]")
+    for design in designs:
+        runs = {r["scenario"]: r for r in rows if (r["airframe"], r["propeller"], r["field.arm_length"]) == design}
+        failed = [r for r in runs.values() if r.get("status") != "ok"]
+        if failed:  # a failed run has no metrics: its row says why
+            print(f"{design[0]:9s} {design[1]:10s} {design[2]:7.2f}  failed: {failed[0].get('error', '')}")
             continue
-        print(f"{row['airframe']:9s} {row['propeller']:10s} {row['field.arm_length']:7.2f}  "
-              f"{row['metric.climb_height_m']:23.3f}  {row['crosscheck.max_position_error_m']:.1e}")
+        climb, fig = runs["climb_max"], runs["figure8"]
+        print(f"{design[0]:9s} {design[1]:10s} {design[2]:7.2f}  {climb['analysis.hover_roll_margin_nm']:17.3f}  "
+              f"{climb['metric.climb_height_m']:9.3f}  {1000 * fig['metric.max_position_error_m']:20.2f}  "
+              f"{fig['metric.peak_rotor_speed_fraction']:12.3f}  {fig['metric.energy_j']:10.0f}")
 
 
 if __name__ == "__main__":

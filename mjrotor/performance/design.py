@@ -201,6 +201,8 @@ class Analysis:
             "payload_kg": self.payload,
             "max_vertical_acceleration_m_s2": self.max_vertical_acceleration,
             "max_angular_acceleration_rad_s2": self.max_angular_acceleration.tolist(),
+            # roll, pitch, yaw torque the allocator reaches from the hover command, the weaker way (N m)
+            "hover_margins_nm": hover_margins(af).torque_nm.min(axis=1).tolist(),
             "notes": list(self.notes),
         }
 

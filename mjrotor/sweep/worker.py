@@ -374,6 +374,9 @@ def analysis_columns(af: Airframe, errors: list[str]) -> dict:
         "max_roll_acceleration_rad_s2": acc[0],
         "max_pitch_acceleration_rad_s2": acc[1],
         "max_yaw_acceleration_rad_s2": acc[2],
+        **{f"hover_{axis}_margin_nm": m for axis, m in zip(("roll", "pitch", "yaw"),
+                                                            a.get("hover_margins_nm") or [None] * 3, strict=True)},
+        "infeasible": "; ".join(af.infeasible) or None,  # why it cannot hover (flown with allow_infeasible)
         "notes": "; ".join(a.get("notes") or []) or None,
     }
     return {f"analysis.{k}": _scalar(v) for k, v in cols.items()}
