@@ -10,7 +10,8 @@ inertia: [4.2e-3, 4.5e-3, 8.3e-3]   # kg m^2 [Ixx, Iyy, Izz] about the COG (a bo
 layout: hex_x               # PX4 motor numbering and spins
 arm_length: 0.18            # m, rotor centre to the COG
 propulsion:
-  propeller: "5040_2"       # from assets/propellers.yaml (quote names: YAML reads 5040_2 as 50402)
+  propeller: "5040_2"       # from assets/propellers.yaml (mjrotor reads 5040_2 unquoted as the name too;
+                            #   quoted, the file stays a name to any YAML 1.1 reader, which takes it for 50402)
   omega_max: 2400.0         # rad/s: a 2207-class motor on 4S
   motor_time_constant: 0.02 # s
   rotor_inertia: 6e-6       # kg m^2

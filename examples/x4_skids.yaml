@@ -1,0 +1,34 @@
+# yaml-language-server: $schema=../schemas/airframe.schema.json
+# x4_skids: x4 standing on skids (docs/world.md): the shipped x4 with a landing_gear line.
+# Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (tests/data/px4_layouts.md).
+# Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.
+# Inertia: component model of scripts/airframe_inertia.py (central box + arm rods + motor point masses).
+name: x4_skids
+description: "X4 (PX4 quad_x), 225 mm wheelbase, on skids"
+mass: 0.5                   # kg
+inertia: [1.1090e-03, 1.2290e-03, 2.2526e-03]   # kg m^2 about the COG, principal axes (FLU)
+layout: quad_x
+arm_length: 0.1125            # m: rotor centre to COG
+propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
+  propeller: "5030_2"       # assets/propellers.yaml: UIUC gwsdd 5.0x3.0, C_T 0.1157, C_P 0.0471
+                            #   -> b 9.3395e-07 N s^2 (eq. 13), d 7.6849e-09 N m s^2 (eq. 14)
+  omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
+  motor_time_constant: 0.02 # s: first-order motor lag (of w; motor_model omega2 lags w^2 as the paper does), typical of 5-inch ESC + motor
+  rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
+power:                      # motor x ESC 0.6-0.7, as measured on 5-inch thrust stands
+  motor_efficiency: 0.75    # shaft power / motor electrical power
+  esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)
+  avionics_power: 3.0       # W: flight controller, indoor sensors, radio (typically 1-5 W)
+battery:                    # 3S LiPo sized by a stated rule, not a measured pack: about 25 % of the
+                            #   all-up mass at 0.085 kg per Ah (0.5 kg -> 1500 mAh)
+  cells: 3
+  capacity_mah: 1500
+  usable_fraction: 0.8      # land with 20 % left (the usual margin)
+  cell_resistance: 0.0100   # ohm per cell: 0.015 ohm Ah / capacity, typical of new LiPo packs
+  cutoff_cell_voltage: 3.3  # V per cell under load
+  nominal_cell_voltage: 3.7 # V per cell: omega_max above holds at the nominal 11.1 V
+  peukert_exponent: 1.0     # 1.0-1.1 is usual and matters little at 3-5 C
+simulation:
+  timestep: 0.001           # s
+  integrator: rk4           # rk4 | euler | implicitfast
+landing_gear: {type: skids, height: 0.06, spread: 0.07, length: 0.09}   # two tubes along body x
