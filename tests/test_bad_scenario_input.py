@@ -38,11 +38,18 @@ def test_bad_parameters_exit_2(args, words):
 def test_too_heavy_airframe(tmp_path):
     path = tmp_path / "big.yaml"
     path.write_text(BIG)
-    r = run("mjrotor.run", str(path), "--scenario", "demo", "--no-record")
+    # refused on load, one line naming the rotors and the speed the hover would need
+    for command in (("mjrotor.run", str(path), "--scenario", "demo", "--no-record"), ("mjrotor.analyze", str(path))):
+        r = run(*command)
+        assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+        assert ("cannot hold a hover: the hover needs rotors 1 (front_right), 2 (rear_left), 3 (front_left) and 4 "
+                "(rear_right) beyond omega_max (1.146e+04 rad/s against 2200)") in r.stderr
+    # flown anyway only when asked, then refused where the flight itself cannot be
+    r = run("mjrotor.run", str(path), "--scenario", "demo", "--no-record", "--allow-infeasible")
     assert r.returncode == 2 and "cannot climb" in r.stderr and "Traceback" not in r.stderr
-    r = run("mjrotor.analyze", str(path), "--simulate")
+    r = run("mjrotor.analyze", str(path), "--simulate", "--allow-infeasible")
     assert r.returncode == 2 and "cannot hover" in r.stderr and "Traceback" not in r.stderr
-    r = run("mjrotor.analyze", str(path), "--json")
+    r = run("mjrotor.analyze", str(path), "--json", "--allow-infeasible")
     assert r.returncode == 0
     report = json.loads(r.stdout, parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
     assert report["hover"]["feasible"] is False

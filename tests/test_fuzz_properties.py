@@ -29,6 +29,7 @@ from mjrotor.cli.main import main as mjrotor_main  # noqa: E402
 from mjrotor.control.refspec import load_reference  # noqa: E402
 from mjrotor.model.airframe import parse_airframe  # noqa: E402
 from mjrotor.model.cas import cas_matrix  # noqa: E402
+from mjrotor.model.layouts import LAYOUTS as LAYOUT_ROTORS  # noqa: E402
 from mjrotor.model.mjcf import to_mjcf  # noqa: E402
 from mjrotor.scenarios.flight import fly  # noqa: E402
 from mjrotor.sweep import expand, load_sweep  # noqa: E402
@@ -89,17 +90,21 @@ AIRFRAME_KEYS = ["name", "mass", "inertia", "layout", "arm_length", "propulsion"
 
 @st.composite
 def valid_airframes(draw) -> dict:
-    """An airframe spec within every bound (it should load and fly)."""
+    """An airframe spec within every bound that can hover (it should load and fly): omega_max is
+    drawn as the hover speed over a hover throttle of 20-90 %."""
     i1, i2 = draw(st.floats(1e-4, 1.0)), draw(st.floats(1e-4, 1.0))
     i3 = abs(i1 - i2) + draw(st.floats(0.05, 0.95)) * (i1 + i2 - abs(i1 - i2))
     b = draw(st.floats(1e-7, 1e-4))
+    mass, layout = draw(st.floats(0.05, 20.0)), draw(st.sampled_from(LAYOUTS))
+    hover = math.sqrt(mass * 9.80665 / (len(LAYOUT_ROTORS[layout]) * b))
     spec: dict = {
         "name": draw(st.from_regex(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,20}", fullmatch=True)),
-        "mass": draw(st.floats(0.05, 20.0)),
+        "mass": mass,
         "inertia": [i1, i2, i3],
-        "layout": draw(st.sampled_from(LAYOUTS)),
+        "layout": layout,
         "arm_length": draw(st.floats(0.05, 1.0)),
-        "propulsion": {"b": b, "d": b * draw(st.floats(1e-3, 0.1)), "omega_max": draw(st.floats(300.0, 5000.0))},
+        "propulsion": {"b": b, "d": b * draw(st.floats(1e-3, 0.1)),
+                       "omega_max": min(hover / draw(st.floats(0.2, 0.9)), 5.0e4)},
     }
     if draw(st.booleans()):
         spec["battery"] = {"cells": draw(st.integers(1, 12)), "capacity_mah": draw(st.floats(100.0, 20000.0))}

@@ -248,10 +248,10 @@ def test_zero_length_arm_and_rotors_on_the_centre_line_compile(tmp_path):
     p = tmp_path / "af.yaml"
     p.write_text(rotors("{position: [0, 0, 0.05], spin: cw}", "{position: [0, 0, -0.05], spin: ccw}",
                         "{position: [2.0e-6, 0, 0], spin: cw}", "{angle_deg: 90, arm: 0.1, spin: ccw}"))
-    model = mjrotor.build_model(mjrotor.load_airframe(p))
+    model = mjrotor.build_model(mjrotor.load_airframe(p, allow_infeasible=True))  # compiled, not flown
     assert model.nu == 4 and np.all(model.geom_size[:, 0] > 0)
     p.write_text(rotors("{position: [0, 0, 0.05], spin: cw}", "{position: [0, 0, -0.05], spin: ccw}"))
-    assert mjrotor.build_model(mjrotor.load_airframe(p)).nu == 2
+    assert mjrotor.build_model(mjrotor.load_airframe(p, allow_infeasible=True)).nu == 2
 
 
 def test_compiler_refusal_is_an_airframe_error_naming_the_file():
@@ -533,7 +533,10 @@ def test_the_garbage_collector_is_back_on_after_a_load_good_or_bad():
     import gc
 
     assert gc.isenabled()
-    parse_airframe_text(_many_rotors(4), source="big.yaml")
+    parse_airframe_text(_many_rotors(4), source="big.yaml", allow_infeasible=True)
+    assert gc.isenabled()
+    with pytest.raises(AirframeError, match="cannot hold a hover"):  # refused after the load: the collector is on
+        parse_airframe_text(_many_rotors(4), source="big.yaml")
     assert gc.isenabled()
     for bad_text in ("a: [1\n", _many_rotors(4).replace("mass: 50.0", "mass: -1")):
         with pytest.raises(AirframeError):
@@ -541,7 +544,7 @@ def test_the_garbage_collector_is_back_on_after_a_load_good_or_bad():
         assert gc.isenabled()
     gc.disable()
     try:
-        parse_airframe_text(_many_rotors(4), source="big.yaml")
+        parse_airframe_text(_many_rotors(4), source="big.yaml", allow_infeasible=True)
         assert not gc.isenabled()
     finally:
         gc.enable()
