@@ -43,7 +43,8 @@ def test_too_heavy_airframe(tmp_path):
         r = run(*command)
         assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
         assert ("cannot hold a hover: the hover needs rotors 1 (front_right), 2 (rear_left), 3 (front_left) and 4 "
-                "(rear_right) beyond omega_max (1.146e+04 rad/s against 2200)") in r.stderr
+                "(rear_right) beyond omega_max (1.146e+04 rad/s against 2200) (--allow-infeasible flies it anyway)"
+                ) in r.stderr
     # flown anyway only when asked, then refused where the flight itself cannot be
     r = run("mjrotor.run", str(path), "--scenario", "demo", "--no-record", "--allow-infeasible")
     assert r.returncode == 2 and "cannot climb" in r.stderr and "Traceback" not in r.stderr

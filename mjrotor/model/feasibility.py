@@ -74,7 +74,8 @@ class HoverCheck:
 
 def rotor_list(indices: Sequence[int], names: Sequence[str]) -> str:
     """``rotor 3 (rear_left)`` or ``rotors 1 (a), 2 (b) and 4 (d)`` (1-based numbers)."""
-    items = [f"{i + 1} ({names[i]})" if names[i] != f"rotor{i + 1}" else f"{i + 1}" for i in indices]
+    named = len(indices) <= 4  # more than that: the numbers alone (a message stays one short line)
+    items = [f"{i + 1} ({names[i]})" if named and names[i] != f"rotor{i + 1}" else f"{i + 1}" for i in indices]
     if len(items) > 8:
         items = [*items[:8], f"... ({len(indices)} in all)"]
     text = items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
@@ -125,7 +126,7 @@ def check_hover(airframe: RotorArrays, names: Sequence[str], omega_min: np.ndarr
         problems.append(
             f"the yaw is unbalanced, spins {spin_text(airframe.spins, names)}: at equal speeds the drag torques "
             f"leave {100 * imbalance:.0f} % of their sum as yaw, so the hover holds yaw only with uneven speeds "
-            f"({w.min():.4g}-{w.max():.4g} rad/s)"
+            f"({_speed(float(w.min()))}-{_speed(float(w.max()))} rad/s)"
         )
     return HoverCheck(omega2, tuple(problems))
 
@@ -137,12 +138,16 @@ def yaw_imbalance(airframe: RotorArrays) -> float:
     return abs(float(np.sum(airframe.spins * d))) / total if total > 0 else 0.0
 
 
+def _speed(w: float) -> str:
+    """A rotor speed as a message shows it: whole rad/s from 100 on, else 4 significant digits."""
+    return f"{w:.0f}" if 100 <= abs(w) < 1e4 else f"{w:.4g}"
+
+
 def _speeds(values: np.ndarray, indices: Sequence[int]) -> str:
-    shown = sorted({f"{values[i]:.4g}" for i in indices}, key=float)
+    shown = sorted({_speed(float(values[i])) for i in indices}, key=float)
     return "/".join(shown) if len(shown) <= 3 else f"{shown[0]}-{shown[-1]}"
 
 
 def refusal(problems: Sequence[str]) -> str:
     """The one line of an airframe refused on load."""
-    return ("cannot hold a hover: " + "; ".join(problems)
-            + " (fix the layout, or fly it anyway with --allow-infeasible / allow_infeasible=True)")
+    return "cannot hold a hover: " + "; ".join(problems) + " (--allow-infeasible flies it anyway)"
