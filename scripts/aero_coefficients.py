@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mjrotor.model.aerodynamics import METHOD, estimate_aero  # noqa: E402
+from mjrotor.model.aerodynamics import estimate_aero  # noqa: E402
 from mjrotor.model.airframe import load_airframe  # noqa: E402
 
 DIGITS = 3
@@ -57,20 +57,26 @@ def write(path: Path) -> None:
     end = start + 1
     while end < len(lines) and (lines[end].startswith(" ") or not lines[end].strip()):
         end += 1
+    def line(text: str, comment: str) -> str:
+        return text.ljust(28) + "# " + comment
+
     rotor = [
-        f"  k_d: {want['k_d']:.{DIGITS}g}".ljust(28) + f"# N/(m/s)/(rad/s): rotor drag (H-force), rigid-blade BEMT of the {prop}",
-        f"  k_z: {want['k_z']:.{DIGITS}g}".ljust(28) + f"# N/(m/s)/(rad/s): induced inflow, the {prop}'s BEMT gust response",
+        line(f"  k_d: {want['k_d']:.{DIGITS}g}", f"N/(m/s)/(rad/s): rotor drag (H-force), rigid-blade BEMT of the "
+             f"{prop}"),
+        line(f"  k_z: {want['k_z']:.{DIGITS}g}", f"N/(m/s)/(rad/s): induced inflow, the {prop}'s BEMT gust response"),
     ]
     drag = [
-        "drag:".ljust(28) + "# parasitic drag of the frame as drawn: 1/2 rho C_D A, C_D 1.1 (Hoerner)",
-        f"  c_Dx: {want['c_Dx']:.{DIGITS}g}".ljust(28) + f"# N/(m/s)^2; A {est.areas[0] * 1e4:.3g} cm^2 seen from the front",
-        f"  c_Dy: {want['c_Dy']:.{DIGITS}g}".ljust(28) + f"# A {est.areas[1] * 1e4:.3g} cm^2 from the side",
-        f"  c_Dz: {want['c_Dz']:.{DIGITS}g}".ljust(28) + f"# A {est.areas[2] * 1e4:.3g} cm^2 from above",
+        line("drag:", "parasitic drag of the frame as drawn: 1/2 rho C_D A, C_D 1.1 (Hoerner)"),
+        line(f"  c_Dx: {want['c_Dx']:.{DIGITS}g}", f"N/(m/s)^2; A {est.areas[0] * 1e4:.3g} cm^2 seen from the front"),
+        line(f"  c_Dy: {want['c_Dy']:.{DIGITS}g}", f"A {est.areas[1] * 1e4:.3g} cm^2 from the side"),
+        line(f"  c_Dz: {want['c_Dz']:.{DIGITS}g}", f"A {est.areas[2] * 1e4:.3g} cm^2 from above"),
     ]
     out = [*lines[:end], *rotor, *drag, *lines[end:]]
     header = next(i for i, line in enumerate(out) if not line.startswith("#")) if out[0].startswith("#") else 0
-    note = [f"# Aerodynamics (k_d, k_z, drag): estimated, not measured, by {METHOD}",
-            f"#   (docs/physics.md); `mjrotor analyze {path.stem} --aero` prints them again."]
+    note = ["# Aerodynamics (k_d, k_z, drag): estimated, not measured (mjrotor.model.aerodynamics, docs/physics.md):",
+            "#   rotor drag and induced inflow by blade-element momentum theory from the propeller's C_T, C_P, pitch",
+            "#   and diameter; body drag from the drawn frame's projected areas x C_D 1.1. "
+            f"`mjrotor analyze {path.stem} --aero`."]
     out = [*out[:header], *note, *out[header:]]
     path.write_text("\n".join(out) + "\n", encoding="utf-8")
     left = differences(path)

@@ -117,7 +117,8 @@ def final_error_text(ev: dict) -> str:
     if ev["final_error_mean_m"] is None:
         return f"no final position error: all {ev['episodes']} episodes crashed"
     return (f"final position error mean {100 * ev['final_error_mean_m']:.1f} cm, max "
-            f"{100 * ev['final_error_max_m']:.1f} cm (the {ev['episodes'] - ev['crashes']} episodes that did not crash)")
+            f"{100 * ev['final_error_max_m']:.1f} cm (the {ev['episodes'] - ev['crashes']} episodes that did not "
+            "crash)")
 
 
 def main(argv: list[str] | None = None) -> int:

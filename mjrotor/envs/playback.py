@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .._version import __version__
+from ..model.paper import model_summary
 from ..util.errors import InputError
 from .single import RotorEnv
 
@@ -63,7 +65,8 @@ def fly_policy(path: str | Path, airframe: str, *, seed: int = 0, record: Path |
             break
     f = env.fleet
     y = f.y[0]
-    out = {"policy": str(path), "airframe": f.airframe.name, "task": f.task.name,
+    out = {"mjrotor_version": __version__, "model": model_summary(f.airframe),
+           "policy": str(path), "airframe": f.airframe.name, "task": f.task.name,
            "action": f.action_mode, "seed": seed, "episode_return": total,
            "episode_steps": int(f.steps[0]), "duration_s": float(f.steps[0] / f.rates.action_hz),
            "crashed": bool(terminated), "final_position_error_m": float(info.get("position_error", math.nan)),
@@ -78,7 +81,9 @@ def format_result(r: dict) -> str:
              f"episode: {r['episode_steps']} steps, {r['duration_s']:.2f} s, return {r['episode_return']:.1f}"
              + (", crashed" if r["crashed"] else ""),
              f"final position [{', '.join(f'{x:.3f}' for x in r['final_position'])}] m, error "
-             f"{100 * r['final_position_error_m']:.1f} cm"]
+             f"{100 * r['final_position_error_m']:.1f} cm",
+             f"model: {r['model']['description']} [--model {r['model']['name']}] (the environment's analytic "
+             f"model); mjrotor {r['mjrotor_version']}"]
     if r["recording"]:
         lines.append(f"recording: {r['recording']}")
     return "\n".join(lines)

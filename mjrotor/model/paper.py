@@ -40,7 +40,7 @@ def check_model(name: str) -> str:
 def paper_model(airframe: Airframe) -> Airframe:
     """The airframe as the paper models it: rotor aerodynamics and body drag zeroed, no ground effect."""
     rotors = tuple(
-        replace(r, propulsion=replace(r.propulsion, **dict.fromkeys(ROTOR_AERO, 0.0))) for r in airframe.rotors
+        replace(r, propulsion=replace(r.propulsion, k_d=0.0, k_z=0.0, k_h=0.0, k_flap=0.0)) for r in airframe.rotors
     )
     return replace(airframe, rotors=rotors, drag=BodyDrag(), model="paper")
 

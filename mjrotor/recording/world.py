@@ -145,7 +145,7 @@ def other_path_entities(world: WorldRecording) -> list[str]:
     return [f"{OTHER_PATHS}/{entity_name(name)}" for name, _, _ in world.others]
 
 
-def followed_vehicles(world: WorldRecording) -> list[tuple[str, str, tuple[float, float, float]]]:
+def followed_vehicles(world: WorldRecording) -> list[tuple[str, str, tuple[float, ...]]]:
     """(entity, name, start position) of the other vehicles, for the 3D views that follow each."""
     return [(f"{OTHER_VEHICLES}/{entity_name(name)}", name, tuple(float(x) for x in t.position[0]))
             for name, _, t in world.others]

@@ -389,7 +389,8 @@ def tracking_note(metrics: dict, model_name: str, air_acts: bool) -> str | None:
     if sat > 0:
         return (f"tracking: rotors saturated for {sat:.3g} s, so the allocator could not give the controller its "
                 "demand there: this airframe's limits shaped the tracking error")
-    why = ("the position error is the same on every airframe that does not saturate" if not air_acts else
+    why = ("the position error is the same on every airframe that does not saturate (to about 1e-4 of it: what "
+           "is left is the motors' lag and the rotors' inertia)" if not air_acts else
            "the position error differs between airframes only through the drag the controller does not model")
     return ("tracking: no rotor saturated, and the controller inverts this airframe's own model (its gains come from "
             f"its mass, inertia and Gamma_B), so {why}; the rotor speed, power, margins and gust figures tell "

@@ -18,6 +18,7 @@
 # numbers differ from its tables (see README, "Sweeps").
 name: paper
 description: "Tables 2-3 (hover autonomy, layouts x propellers), Fig. 7 (max-thrust climb), agility"
+model: paper              # the paper's idealised model: no rotor aerodynamics, body drag or ground effect
 grids:
   - name: single                      # Table 2: single propulsion
     airframes: [x4, h6, o8]
