@@ -257,8 +257,6 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
-    if options.camera and not options.record:
-        raise InputError("--camera renders its frames into the recording, and --no-record keeps none: drop one of them")
     airframe = with_model(load_airframe(options.airframe, allow_infeasible=options.allow_infeasible), options.model)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
@@ -279,6 +277,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                              "its sensors in its own file (a vehicle without an airframe flies the command's)")
         listed = load_vehicles(options.vehicles, airframe, options.scene)
         airframe = with_model(listed.airframes[0], options.model)  # the summary's flight lines describe the first
+    if options.camera and not options.record:
+        raise InputError("--camera renders its frames into the recording, and --no-record keeps none: drop one of them")
     params = scenario_params(options)
     out_path = None
     if options.record:

@@ -12,7 +12,9 @@ what tells them apart:
   integral over the flight; without a ``power`` section the shaft power sum d_i w_i^3 instead
   (``shaft_energy_j``, ``mean_shaft_power_w``, ``peak_shaft_power_w``).
 
-They are computed from the kept samples (every step up to 100,000 steps).
+They are computed from the kept samples: every step up to 100,000 steps; over a longer, thinned
+flight (``record_every`` > 1) from every k-th step, unlike the tracking metrics, which are exact
+over every step (:mod:`mjrotor.scenarios.everystep`). :data:`FROM_KEPT_SAMPLES` names them.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from ..model.airframe import Airframe
 from ..propulsion.powertrain import shaft_power
 from ..types.trajectory import Trajectory
 
+FROM_KEPT_SAMPLES = ("peak_rotor_speed_fraction", "time_saturated_s", "energy_j", "mean_electrical_power_w",
+                     "peak_electrical_power_w", "shaft_energy_j", "mean_shaft_power_w", "peak_shaft_power_w")
 AT_LIMIT = 1e-6  # a command within this fraction of w_max of a bound is at that bound
 
 
