@@ -289,7 +289,8 @@ def test_flown_path_grows_with_time(recorded, flight):
     assert "LineStrips3D:strips" not in rec.static.get("/" + E.PATH, {})  # nothing drawn from t = 0 on
     overrides = [c for p, c in blueprint_components(path) if p.endswith("/overrides/" + E.PATH + "/visualizers")]
     # in the 3D view and in the view that follows the vehicle
-    assert overrides == [{"VisibleTimeRanges:ranges": [{"timeline": E.TIMELINE, "range": {"start": None, "end": 0}}]}] * 2
+    growing = {"VisibleTimeRanges:ranges": [{"timeline": E.TIMELINE, "range": {"start": None, "end": 0}}]}
+    assert overrides == [growing] * 2
 
 
 def test_path_samples_thin_evenly_and_keep_the_ends():
