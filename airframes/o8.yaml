@@ -3,6 +3,9 @@
 # Micro indoor design with 5-inch propellers. Motor order and spins follow PX4 (tests/data/px4_layouts.md).
 # Mass: a plausible all-up mass for this class of frame (frame, 3S battery, avionics), not a measured vehicle.
 # Inertia: component model of scripts/airframe_inertia.py (central box + arm rods + motor point masses).
+# Aerodynamics (k_d, k_z, drag): estimated, not measured (mjrotor.model.aerodynamics, docs/physics.md):
+#   rotor drag and induced inflow by blade-element momentum theory from the propeller's C_T, C_P, pitch
+#   and diameter; body drag from the drawn frame's projected areas x C_D 1.1. `mjrotor analyze o8 --aero`.
 name: o8
 description: "O8 (PX4 octa_x), 360 mm wheelbase"
 mass: 0.9                   # kg
@@ -15,6 +18,12 @@ propulsion:                 # per rotor; 5-inch 2-blade propeller (5030_2)
   omega_max: 2200.0         # rad/s (21 000 rpm): a 2205-class 2600 kV motor on 3S under load
   motor_time_constant: 0.02 # s: first-order motor lag (of w; motor_model omega2 lags w^2 as the paper does), typical of 5-inch ESC + motor
   rotor_inertia: 5.0e-06    # kg m^2: J_TP of a 3 g 5-inch propeller (m D^2 / 12) plus the motor bell
+  k_d: 4.86e-06             # N/(m/s)/(rad/s): rotor drag (H-force), rigid-blade BEMT of the 5030_2
+  k_z: 5.98e-05             # N/(m/s)/(rad/s): induced inflow, the 5030_2's BEMT gust response
+drag:                       # parasitic drag of the frame as drawn: 1/2 rho C_D A, C_D 1.1 (Hoerner)
+  c_Dx: 0.00997             # N/(m/s)^2; A 148 cm^2 seen from the front
+  c_Dy: 0.0103              # A 152 cm^2 from the side
+  c_Dz: 0.0168              # A 249 cm^2 from above
 power:                      # motor x ESC 0.6-0.7, as measured on 5-inch thrust stands
   motor_efficiency: 0.75    # shaft power / motor electrical power
   esc_efficiency: 0.90      # motor power / ESC input power (product 0.675)

@@ -1,7 +1,7 @@
 """A sweep: layouts x propellers x arm lengths, every run headless and cross-checked, then its table.
 
     python examples/sweep_and_table.py           # 3 layouts x 2 propellers x 2 arm lengths: a climb, a figure-eight
-    python examples/sweep_and_table.py --quick   # (or MJROTOR_QUICK=1) 2 x 2 x 2, shorter flights
+    python examples/sweep_and_table.py --quick   # (or MJROTOR_QUICK=1) 2 x 1 x 2, shorter flights
 
 The arm length moves the rotors out: the same thrust buys more roll and pitch torque (the margins
 at hover grow), while the climb, the power and - the controller's gains being derived from each
@@ -25,7 +25,7 @@ QUICK = "--quick" in sys.argv or bool(os.environ.get("MJROTOR_QUICK"))
 SPEC = f"""
 name: example
 airframes: [x4, h6{", o8" if not QUICK else ""}]   # shipped names, or paths relative to this file
-propellers: ["5030_2", "5040_2"]                   # sets propulsion.propeller on each airframe
+propellers: {["5030_2"] if QUICK else ["5030_2", "5040_2"]}   # sets propulsion.propeller on each airframe
 fields:                                            # any airframe field, by its path
   arm_length: {[0.12, 0.16]}
 scenarios:

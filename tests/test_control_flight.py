@@ -76,7 +76,9 @@ def test_survives_any_single_rotor_failure_with_slow_detection(name):
     af = mjrotor.load_airframe(name)
     for rotor in range(1, af.n_rotors + 1):
         params = {"fail_time": 0.3, "rotor": rotor, "detect_delay": 0.15}  # 150 ms flying on a dead rotor
-        m = fly(af, "motor_failure", duration=2.0, params=params, with_crosscheck=False).metrics
+        # 2.2 s after the failure: with the drag on, h6 is back within 5 cm 0.5 s later than without it
+        # (at 2.0 s: 5.8 cm with the drag, under 5 cm without; at 2.5 s: 3.5 cm)
+        m = fly(af, "motor_failure", duration=2.5, params=params, with_crosscheck=False).metrics
         assert m["max_position_error_m"] < 0.5, (rotor, m)
         assert m["final_position_error_m"] < 0.05, (rotor, m)
 

@@ -1,4 +1,8 @@
-"""Physics: MuJoCo against closed forms and against the analytic Newton-Euler model."""
+"""Physics: MuJoCo against closed forms and against the analytic Newton-Euler model.
+
+The closed forms are the paper's idealised model's (no rotor aerodynamics, body drag or ground
+effect): those tests fly ``model="paper"``; the aerodynamic terms' own closed forms are in
+tests/test_forces.py and tests/test_aero_default.py."""
 
 import copy
 
@@ -7,6 +11,7 @@ import pytest
 from conftest import FLAT, SHIPPED
 
 import mjrotor
+from mjrotor.model.paper import with_model
 from mjrotor.physics.analytic import AnalyticModel
 from mjrotor.physics.checks import Bounds
 from mjrotor.physics.crosscheck import CrossCheck, analytic_replay, crosscheck
@@ -23,9 +28,15 @@ from mjrotor.util.errors import SimulationError
 
 
 def airframe_with(name: str, **propulsion) -> mjrotor.Airframe:
+    """A shipped airframe with propulsion fields changed, under the paper's idealised model."""
     spec = copy.deepcopy(mjrotor.load_airframe(name).spec)
     spec["propulsion"].update(propulsion)
-    return mjrotor.parse_airframe(spec, source=f"<{name} modified>")
+    return paper(mjrotor.parse_airframe(spec, source=f"<{name} modified>"))
+
+
+def paper(af: mjrotor.Airframe | str) -> mjrotor.Airframe:
+    """The airframe under the paper's idealised model (the closed forms below are that model's)."""
+    return with_model(mjrotor.load_airframe(af) if isinstance(af, str) else af, "paper")
 
 
 @pytest.mark.parametrize("name", FLAT)
@@ -71,7 +82,7 @@ def test_the_two_motor_models_climb_differently():
 
 @pytest.mark.parametrize("name", ["x4", "h6", "x8"])
 def test_spin_up_yaw_acceleration(name):
-    af = mjrotor.load_airframe(name)
+    af = paper(name)
     r = fly(af, "spin_up", duration=2.0, with_crosscheck=False)
     tr = r.trajectory
     tau = float((mjrotor.cas_matrix(af) @ r.setup.info["step_omega2"])[5])
@@ -83,7 +94,7 @@ def test_spin_up_yaw_acceleration(name):
 
 
 def test_gyroscopic_pitch_acceleration_eq10():
-    af = mjrotor.load_airframe("x4")
+    af = paper("x4")
     sim = Simulator(af)
     J = af.rotor_inertias[0]
     assert J > 0

@@ -64,11 +64,11 @@ def test_a_wind_file_flies_and_a_bad_one_names_the_line(tmp_path, capsys):
     good = tmp_path / "wind.yaml"
     good.write_text("mean: [2.0, 0.0, 0.0]\ngusts: [{start: 0.2, duration: 0.3, velocity: [0, 3, 0]}]\n"
                     "turbulence: {level: light}\n")
-    assert mjrotor_main(["run", "h6_aero", "--scenario", "hover_hold", "--no-record", "--duration", "0.6",
+    assert mjrotor_main(["run", "h6", "--scenario", "hover_hold", "--no-record", "--duration", "0.6",
                          "--wind", str(good), "--json"]) == 0
     assert "mean [2, 0, 0] m/s, 1 gust, Dryden light turbulence" in capsys.readouterr().out
     bad = tmp_path / "bad.yaml"
     bad.write_text("mean: [1, 0, 0]\ngusts:\n  - {start: 0.5, duration: -1, velocity: [0, 2, 0]}\n")
-    assert mjrotor_main(["run", "h6_aero", "--no-record", "--wind", str(bad)]) == 2
+    assert mjrotor_main(["run", "h6", "--no-record", "--wind", str(bad)]) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
     assert err == [f"error: {bad}:3: gusts[0].duration: expected a positive number (s), got -1"], err

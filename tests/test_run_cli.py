@@ -150,8 +150,9 @@ def test_more_bad_input(tmp_path, capsys, args, needle):
 
 
 def test_simulation_failure_exits_1(capsys):
+    # the paper's model: without drag the climb never reaches a terminal speed and leaves the bounding box
     code = run.main(["x4", "--scenario", "climb_max", "--duration", "40", "--dt", "0.01", "--integrator", "euler",
-                     "--no-record", "--no-crosscheck"])  # fmt: skip
+                     "--no-record", "--no-crosscheck", "--model", "paper"])  # fmt: skip
     err = capsys.readouterr().err
     assert code == 1 and "simulation failed" in err and "bounding box" in err and "Traceback" not in err
 

@@ -13,6 +13,7 @@ import pytest
 
 from mjrotor.model.airframe import parse_airframe_text
 from mjrotor.model.mjcf import to_mjcf
+from mjrotor.model.paper import with_model
 from mjrotor.model.schema.sensors import (
     BarometerSection,
     GpsSection,
@@ -139,7 +140,8 @@ def test_sensors_and_camera_are_in_the_spec_and_its_exact_export(h6_text):
 
 
 def test_accelerometer_in_hover_reads_thrust_over_mass_and_gyro_reads_body_rates(h6_text):
-    af = with_sensors(h6_text, "sensors: {noise: false, imu: {rate: 1000}}")
+    # the paper's model: the specific force is the thrust alone (no induced inflow or body drag)
+    af = with_model(with_sensors(h6_text, "sensors: {noise: false, imu: {rate: 1000}}"), "paper")
     start = hover_start(af, 1.0)
     omega2 = start.rotor_omega2 * np.linspace(0.97, 1.05, af.n_rotors)  # uneven: the vehicle turns and climbs
     sim, traj, st = fly_with_suite(af, start, omega2, 0.3)

@@ -230,6 +230,7 @@ def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     spec.write_text(
         "airframes: [x4]\nfields: {mass: [0.5, 0.01]}\n"  # 10 g: T/W 184 leaves the 10 km box
         "scenarios: [{name: climb_max, duration: 1.0}]\n"
+        "model: paper\n"  # without drag: no terminal speed holds it inside
     )
     out = tmp_path / "out"
     report = run_sweep(spec, out, jobs=1, record="failed", progress=False, plot=False)

@@ -88,7 +88,7 @@ def test_takeoff_land_in_a_wind_lands_near_the_take_off_point():
     take-off point, by less than 5 cm."""
     from mjrotor.physics.wind import as_wind
 
-    af = mjrotor.load_airframe("h6_aero")
+    af = mjrotor.load_airframe("h6")
     r = fly(af, "takeoff_land", duration=SHORT_S, params=SHORT, timestep=0.002, with_crosscheck=False,
             wind=as_wind((2.0, 0.0, 0.0)))
     m = r.metrics

@@ -20,7 +20,7 @@ def test_json_lists_the_collision_with_the_wall(capsys):
     """step_xyz spawned 0.5 m from the room's east wall steps 1 m toward it: the JSON names the
     vehicle and the wall, and the cross-check leaves out the intervals in contact."""
     data = run_json(capsys, "h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz",
-                    "--duration", "1.2", "--no-record")
+                    "--duration", "1.2", "--no-record", "--model", "paper")
     events = data["events"]
     assert events and {"time_s", "kind", "bodies", "speed_m_s"} <= set(events[0])
     first = events[0]

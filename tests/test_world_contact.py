@@ -13,6 +13,7 @@ from conftest import ROOT, SHIPPED
 
 import mjrotor
 from mjrotor.model.collision import gear_dimensions, standing_height
+from mjrotor.model.paper import with_model
 from mjrotor.physics.contacts import CRASH, IMPACT, LIFTOFF, ROTOR_STRIKE, TOUCHDOWN, ContactEvents, tilt_deg
 from mjrotor.physics.engine import Simulator
 from mjrotor.types.commands import HeldCommands
@@ -50,7 +51,7 @@ def test_at_rest_on_the_ground_for_ten_seconds(name):
 
 
 def drop(name: str, height: float, euler=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), duration=1.5, **kw):
-    af = mjrotor.load_airframe(name)
+    af = with_model(mjrotor.load_airframe(name), "paper")  # free fall without drag: the closed forms below
     h = gear_dimensions(af)["height"]
     sim = Simulator(af, ground=0.0)
     init = VehicleState.at_rest(af.n_rotors, position=(0.0, 0.0, h + height), euler=euler, velocity=velocity)

@@ -14,6 +14,7 @@ import pytest
 from mjrotor.cli.run import main
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import gear_dimensions
+from mjrotor.model.paper import with_model
 from mjrotor.performance.figures import format_summary
 from mjrotor.physics.contacts import CrashLimits
 from mjrotor.scenarios.flight import fly
@@ -25,7 +26,9 @@ from mjrotor.world.compose import compose
 from mjrotor.world.engine import WorldEngine
 from mjrotor.world.scene import Pose
 
-AF = load_airframe("h6")
+# the paper's idealised model: these tests time the world's events against straight paths and free fall
+# (no drag, no ground effect) and compare a world's flight with the free-flight engine's
+AF = with_model(load_airframe("h6"), "paper")
 WALL = ["h6", "--scene", "room", "--spawn", "3.5,0,0", "--scenario", "step_xyz", "--duration", "3",
         "--no-record", "--no-crosscheck"]
 

@@ -11,6 +11,7 @@ import pytest
 
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import collision_parts, gear_dimensions, lowest_collision_point
+from mjrotor.model.paper import with_model
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import (
@@ -30,7 +31,9 @@ from mjrotor.world.compose import compose
 from mjrotor.world.engine import WorldEngine
 from mjrotor.world.scene import Pose, Spawn, parse_spawn, shipped_scenes
 
-AF = load_airframe("h6")
+# the paper's idealised model: these tests time the world's events against straight paths and free fall
+# (no drag, no ground effect) and compare a world's flight with the free-flight engine's
+AF = with_model(load_airframe("h6"), "paper")
 HOVER = hover_omega2(AF)
 
 

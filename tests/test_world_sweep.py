@@ -12,6 +12,7 @@ from mjrotor.sweep.spec import SweepError
 from mjrotor.sweep.worker import Task, run_task
 
 SPEC = """airframes: [h6]
+model: paper
 scenarios:
   - {name: step_xyz, duration: 1.5, scene: [room, null], spawn: '3.5,0,0'}
   - {name: step_xyz, duration: 1.5, scene: room}
@@ -33,7 +34,7 @@ def test_a_scene_entry_is_an_axis_and_each_point_flies_alone_in_its_world(tmp_pa
     assert all(r["status"] == "ok" for r in rows)
     # into the wall: the crash the same flight has in fly_in_world (the sweep flies without the battery)
     alone = fly_in_world("room", [load_airframe("h6")], ["3.5,0,0"], "step_xyz", duration=1.5,
-                         with_crosscheck=False, battery=False).world
+                         with_crosscheck=False, battery=False, model="paper").world
     crash = alone.crashes[0]
     assert wall["world.crashed"] is True and wall["world.crash_cause"] == "rotor strike"
     assert wall["world.crash_time_s"] == crash.time_s == wall["world.ended_at_s"]

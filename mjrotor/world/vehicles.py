@@ -6,7 +6,7 @@
     scene: room                            # optional (mjrotor run --scene wins); a name or an MJCF file
     vehicles:
       - {airframe: h6, spawn: "-1,0,0"}    # a shipped name or a YAML file (relative to this file)
-      - {airframe: h6_aero, spawn: [1, 0, 0, 180]}
+      - {airframe: hex_plus, spawn: [1, 0, 0, 180]}
       - {spawn: corner}                    # a site of the scene; no airframe: the command's
 
 The vehicles of one world share a rotor count and a motor model (one engine steps them); each
