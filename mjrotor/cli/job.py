@@ -28,8 +28,8 @@ import numpy as np
 from .._version import __version__
 from ..control.metrics import null_reason
 from ..model.airframe import Airframe, load_airframe
+from ..model.paper import DEFAULT_MODEL, check_wind, has_aerodynamics, with_model
 from ..performance.figures import airframe_figures, flown_duration, format_summary, report
-from ..physics.forcemodel import feels_the_air
 from ..physics.wind import combine as combine_winds
 from ..physics.wind import describe as describe_wind
 from ..physics.wind import parse_wind_argument
@@ -70,6 +70,8 @@ class RunOptions:
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
+    model: str = DEFAULT_MODEL  # full (aerodynamics on) | paper (the paper's idealised model): mjrotor.model.paper
+    allow_infeasible: bool = False  # fly an airframe that cannot hover (mjrotor.model.feasibility), saying so
 
 
 def ordinal(n: int) -> str:
@@ -101,9 +103,29 @@ def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
 MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
 
 
+def default_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
+    """``<airframe>_<scenario>``, then what makes this run's recording another flight's: the scene,
+    the vehicles (``x4`` or a vehicles file's name), the estimator, the camera, the paper's model
+    (``h6_mission_room_4vehicles_ekf_camera_paper``), so that those runs do not overwrite each other."""
+    parts = [airframe.name, scenario]
+    if options.scene is not None:
+        parts.append(Path(options.scene).stem if options.scene.lower().endswith(".xml") else options.scene)
+    if isinstance(options.vehicles, str):
+        parts.append(Path(options.vehicles).stem)
+    elif options.vehicles != 1:
+        parts.append(f"{options.vehicles}vehicles")
+    if options.estimator != "truth":
+        parts.append(options.estimator)
+    if options.camera:
+        parts.append("camera")
+    if options.model != DEFAULT_MODEL:
+        parts.append(options.model)
+    return "_".join(parts)
+
+
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:
-    """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or ``<airframe>_<scenario>``."""
-    name = options.name if options.name is not None else f"{airframe.name}_{scenario}"
+    """File stem of the recording: ``--name`` (an ``.rrd`` suffix dropped) or :func:`default_name`."""
+    name = options.name if options.name is not None else default_name(options, airframe, scenario)
     if name.endswith(".rrd"):
         name = name[:-4]
     if not name or name in (".", "..") or "/" in name or os.sep in name or "\0" in name:
@@ -193,6 +215,8 @@ def run_info(options: RunOptions, airframe: Airframe, result: FlightResult) -> d
         "seed": options.seed,
         "wind": describe_wind(result.wind),
         "crosscheck": options.crosscheck,
+        "model": airframe.model,  # full (aerodynamics) or paper (mjrotor.model.paper)
+        "infeasible": list(airframe.infeasible),
         "versions": _versions(),
     }
 
@@ -233,7 +257,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
-    airframe = load_airframe(options.airframe)
+    airframe = with_model(load_airframe(options.airframe, allow_infeasible=options.allow_infeasible), options.model)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
 
@@ -252,7 +276,9 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             raise InputError("--vehicles FILE.yaml with --sensors, --estimator or --camera: give each airframe "
                              "its sensors in its own file (a vehicle without an airframe flies the command's)")
         listed = load_vehicles(options.vehicles, airframe, options.scene)
-        airframe = listed.airframes[0]  # the summary's flight lines describe the first vehicle
+        airframe = with_model(listed.airframes[0], options.model)  # the summary's flight lines describe the first
+    if options.camera and not options.record:
+        raise InputError("--camera renders its frames into the recording, and --no-record keeps none: drop one of them")
     params = scenario_params(options)
     out_path = None
     if options.record:
@@ -269,11 +295,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
-    if wind is not None and not feels_the_air(airframe):
-        log(
-            f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; drag):"
-            " the wind does not act on it (h6_aero has them)"
-        )
+    try:
+        check_wind([airframe, *(listed.airframes if listed is not None else [])], wind)
+    except InputError as exc:
+        raise InputError(f"--wind: {str(exc).removeprefix('a wind is given, but ')}") from None
+    if airframe.infeasible:
+        log(f"mjrotor: warning: {airframe.name} cannot hold a hover ({'; '.join(airframe.infeasible)}); flown anyway "
+            "(--allow-infeasible)")
     timings: dict[str, float] = {"setup": time.perf_counter() - start}
     cc_seconds = options.crosscheck_seconds
     if cc_seconds is None and flight_s > CROSSCHECK_SECONDS:
@@ -294,6 +322,7 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             crosscheck_seconds=cc_seconds,
             estimator=options.estimator,
             seed=options.seed,
+            model=options.model,
         )
         if in_world:
             from ..scenarios.in_world import fly_in_world, formation
@@ -344,6 +373,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                      "model flies one airframe's batch)")
 
     run_battery = battery_report(result)
+    gust = tracking = None
+    if result.scenario.closed_loop and result.world is None:
+        from ..scenarios.closed_loop import gust_response, tracking_note
+
+        gust = gust_response(airframe, model=options.model)
+        tracking = tracking_note(result.metrics, airframe.model, has_aerodynamics(airframe))
 
     def make_report(recording: str | None) -> dict[str, Any]:
         timings["total"] = time.perf_counter() - start
@@ -361,6 +396,13 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
                  "estimator": options.estimator},
         )
         data["notes"] = [*data["notes"], *notes]
+        data["gust_response"] = gust
+        data["tracking_note"] = tracking
+        if "camera.time" in traj.streams and airframe.camera is not None:
+            cam = airframe.camera
+            data["camera"] = {"frames": int(len(traj.streams["camera.time"])), "width": cam.width,
+                              "height": cam.height, "rate_hz": cam.rate, "depth": bool(cam.depth),
+                              "in_recording": recording is not None}
         reasons = {path: null_reason(path, value) for path, value in nonfinite(
             {"metrics": result.metrics, "crosscheck": crosscheck, "battery": run_battery})}
         if reasons:  # strict JSON: a non-finite figure is null, and says why here

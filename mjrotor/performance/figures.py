@@ -13,13 +13,15 @@ from typing import Any
 
 import numpy as np
 
+from .._version import __version__
 from ..model.airframe import Airframe
 from ..model.cas import CasSummary, summarize
-from ..propulsion.powertrain import shaft_power
+from ..model.paper import model_summary
 from ..types.trajectory import Trajectory
 from ..util.constants import RPM_PER_RAD_S
 from ..util.jsonable import jsonable
-from .design import analyze, hover_solution, max_vertical_acceleration, thrust_to_weight
+from .demand import electrical_power_series as electrical_power_series
+from .design import HoverMargins, analyze, hover_margins, hover_solution, max_vertical_acceleration, thrust_to_weight
 
 
 @dataclass(frozen=True)
@@ -35,15 +37,7 @@ class AirframeFigures:
     hover_electrical_power_w: float | None  # None without a power train
     hover_autonomy_min: float | None  # None without power train and battery
     notes: tuple[str, ...] = field(default_factory=tuple)
-
-
-def electrical_power_series(airframe: Airframe, omega: np.ndarray) -> np.ndarray | None:
-    """(T,) electrical power (W) for rotor speeds (T, N): sum d_i w_i^3 / (eta_motor eta_ESC) +
-    P_avionics; None when the airframe has no power train."""
-    if airframe.power is None:
-        return None
-    shaft = shaft_power(airframe.d[None, :], np.asarray(omega)).sum(axis=1)
-    return np.asarray(airframe.power.electrical_power(shaft), dtype=float)
+    margins: HoverMargins | None = None  # attitude and yaw authority left at hover
 
 
 def airframe_figures(airframe: Airframe) -> AirframeFigures:
@@ -53,6 +47,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
     hover (CAS, authority, thrust-to-weight) and that note; no power or autonomy."""
     cas = summarize(airframe)
     hover = hover_solution(airframe)
+    margins = hover_margins(airframe)
     if hover.needs_negative:
         return AirframeFigures(
             cas=cas,
@@ -66,6 +61,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
             ),
             hover_autonomy_min=None,
             notes=("hover needs a negative w^2 on some rotor",),
+            margins=margins,
         )
     a = analyze(airframe)
     return AirframeFigures(
@@ -78,6 +74,7 @@ def airframe_figures(airframe: Airframe) -> AirframeFigures:
         hover_electrical_power_w=None if a.electrical_power is None else float(a.electrical_power),
         hover_autonomy_min=None if a.autonomy_min is None else float(a.autonomy_min),
         notes=tuple(a.notes),
+        margins=margins,
     )
 
 
@@ -118,6 +115,9 @@ def report(
     a = cas.authority
     return jsonable(
         {
+            "mjrotor_version": __version__,
+            "model": model_summary(airframe),
+            "infeasible": list(airframe.infeasible),  # why it cannot hover, when flown with allow_infeasible
             "airframe": airframe.name,
             "airframe_source": airframe.source,
             "n_rotors": airframe.n_rotors,
@@ -151,6 +151,12 @@ def report(
             "hover_shaft_power_w": figures.hover_shaft_power_w,
             "hover_electrical_power_w": figures.hover_electrical_power_w,
             "hover_autonomy_min": figures.hover_autonomy_min,
+            "hover_margins": None if figures.margins is None else {
+                "roll_torque_nm": figures.margins.torque_nm[0].tolist(),  # [positive, negative] reach from hover
+                "pitch_torque_nm": figures.margins.torque_nm[1].tolist(),
+                "yaw_torque_nm": figures.margins.torque_nm[2].tolist(),
+                "angular_acceleration_rad_s2": figures.margins.angular_acceleration.tolist(),  # the weaker way
+            },
             "max_vertical_accel_m_s2": figures.max_vertical_accel,
             "thrust_to_weight": figures.thrust_to_weight,
             "final_state": final_state(traj),
@@ -259,11 +265,26 @@ def event_lines(events: list[dict[str, Any]]) -> list[str]:
     return [f"events: {', '.join(parts)}{more}"]
 
 
+def model_lines(rep: dict[str, Any]) -> list[str]:
+    """The summary's line on the model that made the figures (and, for an airframe flown with
+    allow_infeasible, the warning that it cannot hover)."""
+    model = rep.get("model") or {}
+    text = f"{model.get('description', '?')} [--model {model.get('name', '?')}]"
+    if model.get("name") == "full" and not model.get("air_acts", True):
+        text = "full, but this airframe has no aerodynamic coefficients: the air does not act on it"
+    lines = [f"model: {text}; mjrotor {rep.get('mjrotor_version', '?')}"]
+    if rep.get("infeasible"):
+        lines.append(f"WARNING: this airframe cannot hold a hover, flown anyway (allow_infeasible): "
+                     f"{'; '.join(rep['infeasible'])}")
+    return lines
+
+
 def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timings: bool = True) -> str:
     """The short text summary of a run's report (``timings=False``: without the wall-time line,
     as stored in a recording, which must not depend on the machine's speed)."""
     lines = [
         f"{rep['airframe']}: {rep['n_rotors']} rotors, {rep['mass_kg']:.3f} kg ({rep['airframe_source']})",
+        *model_lines(rep),
         f"flight: scenario {rep['scenario']}, {rep['duration_s']:.3f} s, {rep['steps']} steps of "
         f"{rep['timestep_s']} s ({rep['integrator']}), {rep.get('wind', 'still air')}"
         + (f", ground at z = {rep['ground_z_m']:g} m (contacts on)"
@@ -274,7 +295,8 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         ended = f"; it ended the flight: {b['ended']}" if b["ended"] else ""
         lines.append(
             f"battery in the loop: {b['used_fraction']:.1%} of the capacity drawn, loaded voltage "
-            f"{b['voltage_v']:.2f} V at the end, w_max x {b['speed_scale']:.3f}{ended}"
+            f"{b['voltage_v']:.2f} V at the end, so w_max was x {b['speed_scale']:.3f} of the airframe's (which holds "
+            f"at the nominal voltage; w_max scales with the loaded voltage){ended}"
         )
     if rep.get("sensors"):
         on = "the true state" if rep.get("estimator", "truth") == "truth" else f"the {rep['estimator']} estimate"
@@ -305,16 +327,34 @@ def format_summary(rep: dict[str, Any], open_command: str | None = None, *, timi
         f"max vertical acceleration: {rep['max_vertical_accel_m_s2']:.2f} m/s^2 "
         f"(sum b w_max^2 / m - g; thrust-to-weight {rep['thrust_to_weight']:.2f})"
     )
+    m = rep.get("hover_margins")
+    if m is not None:
+        acc = m["angular_acceleration_rad_s2"]
+        lines.append(
+            f"margins at hover (the allocator's reach before a rotor saturates, the weaker way): roll "
+            f"{min(m['roll_torque_nm']):.3f}, pitch {min(m['pitch_torque_nm']):.3f}, yaw "
+            f"{min(m['yaw_torque_nm']):.4f} N m ({acc[0]:.0f}, {acc[1]:.0f}, {acc[2]:.1f} rad/s^2)"
+        )
     fs = rep["final_state"]
     lines.append(
         f"final state: position {_vec(fs['position'])} m, velocity {_vec(fs['velocity'])} m/s, "
         f"euler {_vec([math.degrees(x) for x in fs['euler']], 2)} deg"
     )
     lines.append(f"metrics: {format_metrics(rep['metrics'])}")
+    if rep.get("gust_response"):
+        g = rep["gust_response"]
+        lines.append(f"gust response: max position error {g['max_position_error_m']:.4g} m, max tilt "
+                     f"{g['max_tilt_deg']:.3g} deg under {g['gust']}")
+    if rep.get("tracking_note"):
+        lines.append(rep["tracking_note"])
     reasons: dict[str, list[str]] = {}
     for path, why in rep.get("null_reasons", {}).items():
         reasons.setdefault(why, []).append(path.rsplit(".", 1)[-1])
     lines.extend(f"  None: {', '.join(keys)}: {why}" for why, keys in reasons.items())
+    if rep.get("camera"):
+        c = rep["camera"]
+        lines.append(f"camera: {c['frames']} frames of {c['width']} x {c['height']} at {c['rate_hz']:g} Hz (colour"
+                     f"{' and depth' if c['depth'] else ''}){' in the recording' if c['in_recording'] else ''}")
     if rep.get("world"):
         lines.extend(world_lines(rep["world"], rep.get("events", [])))
     else:
