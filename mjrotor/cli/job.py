@@ -70,6 +70,7 @@ class RunOptions:
     command: str = ""  # the command line, for the run document
     record_every: int | None = None  # keep every k-th step; None: every step up to FULL_RATE_STEPS (see plan)
     crosscheck_seconds: float | None = None  # None: the whole flight up to CROSSCHECK_SECONDS, that much beyond
+    log: Path | None = None  # --log: also write the flight as a flight log (mjrotor.logs.fromflight)
 
 
 def ordinal(n: int) -> str:
@@ -225,6 +226,19 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
         yield report
 
 
+def _for_the_log(options: RunOptions, airframe: Airframe, period: float) -> Airframe:
+    """The airframe flown for ``--log`` (an IMU added when it has none: mjrotor.logs.fromflight),
+    once the log's folder is known to be writable."""
+    from ..logs.fromflight import with_log_imu
+
+    if options.scene is not None or options.vehicles != 1 or options.spawn is not None:
+        raise InputError("--log writes one vehicle's free flight; it does not take --scene, --spawn or --vehicles")
+    if options.log.suffix.lower() != ".csv":  # type: ignore[union-attr]
+        raise InputError(f"--log {options.log}: expected a file name ending in .csv (the neutral flight-log CSV)")
+    writable_folder(options.log.parent)  # type: ignore[union-attr]
+    return with_log_imu(airframe, period)
+
+
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
     """Fly, cross-check and record one run; return its report (see :func:`mjrotor.performance.figures.report`).
 
@@ -267,6 +281,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
               analytic=options.crosscheck and options.record)
     if out_path is not None:
         check_disk(out_path.parent, fp.kept_samples * recording_bytes(airframe.n_rotors), fp)
+    if options.log is not None:
+        airframe = _for_the_log(options, airframe, dt * fp.record_every)
     seed_everything(options.seed)
     wind = combine_winds([parse_wind_argument(w, seed=options.seed) for w in options.wind])
     if wind is not None and not feels_the_air(airframe):
@@ -331,6 +347,11 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         crosscheck = result.crosscheck.as_dict()
         timings["crosscheck"] = result.crosscheck_wall_time_s
 
+    if options.log is not None:
+        from ..logs.fromflight import write_flight_log
+
+        pack = result.battery.log if result.battery is not None else None
+        write_flight_log(options.log, airframe, traj, pack, [f"command: {options.command}"])
     figures = airframe_figures(airframe)
     notes: list[str] = []
     every = int(traj.meta.get("record_every", 1))

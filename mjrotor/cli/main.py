@@ -40,7 +40,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("props", "props", "the propeller database, and fitting b and d to thrust-stand data"),
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
-    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind"),
+    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind, flightlog"),
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
 )

@@ -119,6 +119,9 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
     p.add_argument("--camera", action="store_true",
                    help="fit the default onboard camera (160 x 120 colour and depth at 10 Hz, looking forward) to an "
                    "airframe without a 'camera:' section; its frames go into the recording")
+    p.add_argument("--log", type=Path, metavar="FILE.csv",
+                   help="also write the flight as a flight log (the neutral CSV of mjrotor replay and identify: "
+                   "state, IMU with the airframe's sensor noise, rotor speeds and commands, thrust; docs/real-flights.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -257,6 +260,7 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         command=f"{prog} " + " ".join(shlex.quote(a) for a in argv),
         record_every=args.record_every,
         crosscheck_seconds=args.crosscheck_seconds,
+        log=args.log,
     )
 
 
@@ -284,6 +288,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                 from .job import execute, open_command
 
                 if args.policy is not None:
+                    if args.log is not None:
+                        raise InputError("--log with --policy: a flight log is written of a scenario's flight")
                     return _fly_policy(args)
                 data = execute(options_from(args, argv, prog))
                 text = None

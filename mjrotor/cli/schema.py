@@ -1,6 +1,6 @@
 """``mjrotor schema KIND``: print the JSON Schema of an input format, made from its spec models.
 
-    mjrotor schema airframe            # or: sweep, propellers, reference, wind
+    mjrotor schema airframe            # or: sweep, propellers, reference, wind, flightlog
     mjrotor schema --write schemas     # (re)write schemas/<kind>.schema.json
 
 The files under ``schemas/`` are these schemas, committed so that an editor with the YAML
@@ -61,12 +61,19 @@ def _reference() -> dict:
     }
 
 
+def _flightlog() -> dict:
+    from ..logs.columns import row_json_schema
+
+    return row_json_schema()
+
+
 KINDS: dict[str, Callable[[], dict]] = {
     "airframe": _airframe,
     "sweep": _sweep,
     "propellers": _propellers,
     "reference": _reference,
     "wind": _wind,
+    "flightlog": _flightlog,
 }
 
 

@@ -45,6 +45,7 @@ from .schema import (
     RotorSpec,
     SimulationSection,
 )
+from .schema.identified import IdentifiedSection
 from .schema.landing_gear import LandingGearSection
 from .schema.limits import MIN_ROTOR_SEPARATION_M
 from .schema.propulsion import INHERITED as INHERITED_PROPULSION
@@ -181,6 +182,7 @@ class Airframe:
     landing_gear: LandingGearSection = field(default_factory=LandingGearSection)  # collision geometry
     sensors: SensorsSection | None = None  # the validated ``sensors`` section (mjrotor.sensors builds from it)
     camera: CameraSection | None = None  # the validated ``camera`` section
+    identified: IdentifiedSection | None = None  # written by mjrotor identify (mjrotor.logs.identify)
 
     @property
     def n_rotors(self) -> int:
@@ -381,6 +383,7 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         battery=_battery(spec.battery),
         sensors=spec.sensors,
         camera=spec.camera,
+        identified=spec.identified,
     )
 
 

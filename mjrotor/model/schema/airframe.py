@@ -19,6 +19,7 @@ from ...util.validation import Choice, Num, SpecModel, bad
 from ..layouts import ALIASES, COAXIAL, LAYOUTS, resolve_layout
 from .common import InertiaTensor, Name
 from .energy import BatterySection, PowerSection
+from .identified import IdentifiedSection
 from .landing_gear import LandingGearSection
 from .limits import MAX_LENGTH, MAX_MASS, MJ_MINVAL, max_rotors
 from .propulsion import CoaxSection, PropulsionSpec
@@ -76,6 +77,9 @@ class AirframeSpec(SpecModel):
         None, description="Onboard sensors (IMU, magnetometer, barometer, GPS, motion capture, rangefinder)."
     )
     camera: CameraSection | None = Field(None, description="An onboard colour and depth camera.")
+    identified: IdentifiedSection | None = Field(
+        None, description="Written by mjrotor identify: the log the values were fitted to, the base airframe."
+    )
 
     @field_validator("rotors", mode="before")
     @classmethod

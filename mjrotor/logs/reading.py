@@ -1,0 +1,44 @@
+"""Open a flight log of any format mjrotor reads: a PX4 ULog (recognised by its first bytes) or
+the neutral CSV; its frames checked (:func:`.checks.check_frames`)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..interop.parameter_files import ULOG_MAGIC
+from ..types.flightlog import FlightLog
+from ..util.errors import InputError
+from .checks import check_frames
+from .csvread import read_csv_log
+
+
+def read_log(path: str | os.PathLike, *, every: int = 1, start: float | None = None,
+             end: float | None = None) -> FlightLog:
+    """The FlightLog of ``path``; ``every``, ``start`` and ``end`` keep a part of it (rows of a
+    ULog are those of its IMU)."""
+    source = str(path)
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{source}: a directory; expected a flight log (.csv or a PX4 .ulg)")
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(len(ULOG_MAGIC)) if p.is_file() else b""
+    except OSError as exc:
+        raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    if head == ULOG_MAGIC:
+        from .ulogread import read_ulog_log
+
+        log = read_ulog_log(p)
+        if start is not None or end is not None:
+            log = log.between(start, end)
+        if every > 1:
+            log = log.rows(slice(None, None, every))
+        if log.n_samples < 2:
+            raise InputError(f"{source}: fewer than two samples within the time asked for (--start/--end)")
+    elif p.suffix.lower() == ".ulg":
+        raise InputError(f"{source}: not a ULog file (it does not start with the ULog header bytes)")
+    else:
+        log = read_csv_log(p, every=every, start=start, end=end)
+    check_frames(log)
+    return log
