@@ -79,17 +79,18 @@ class Inputs:
 
 def reference_b(airframe: Airframe) -> float:
     """The thrust coefficient a thrust-only log's thrust was computed with: the identified
-    airframe's nominal b (``identified.nominal_b``), else the airframe's own (mean) b."""
+    airframe's ``identified.thrust_reference_b``, else the airframe's own (mean) b."""
     ident = airframe.identified
-    if ident is not None and ident.nominal_b is not None:
-        return float(ident.nominal_b)
+    if ident is not None and ident.thrust_reference_b is not None:
+        return float(ident.thrust_reference_b)
     return float(np.mean(airframe.b))
 
 
-def thrust_delay(airframe: Airframe) -> float:
-    """How late (s) a thrust-only log's thrust is against the IMU, as identified (0 otherwise)."""
+def actuation_delay(airframe: Airframe) -> float:
+    """How late (s) the log an airframe was identified from has its actuation against the IMU (0
+    for an airframe not identified): a replay of that log reads the actuation that much ahead."""
     ident = airframe.identified
-    return float(ident.thrust_delay) if ident is not None else 0.0
+    return float(ident.actuation_delay) if ident is not None else 0.0
 
 
 def rotor_speeds(log: FlightLog, airframe: Airframe, actuation: str, delay: float = 0.0) -> np.ndarray:
@@ -177,7 +178,7 @@ def predict(log: FlightLog, airframe: Airframe, actuation: str, *, nominal: bool
             delay: float | None = None) -> Prediction:
     """The model's specific force (and angular acceleration, with per-rotor actuation) at each
     sample of ``log``. ``nominal``: thrust b w^2 and drag torque d w^2 only, the thrust of a
-    thrust-only log as logged (no thrust scale, no delay). ``delay``: how late the thrust is
+    thrust-only log as logged (no thrust scale, no delay). ``delay``: how late the actuation is
     logged (default: the airframe's identified delay; 0 for the nominal model)."""
     if nominal and actuation == "thrust":
         assert log.thrust is not None
@@ -185,7 +186,7 @@ def predict(log: FlightLog, airframe: Airframe, actuation: str, *, nominal: bool
         f[:, 2] = log.thrust / airframe.mass
         return Prediction(f, None)
     if delay is None:
-        delay = 0.0 if nominal or actuation != "thrust" else thrust_delay(airframe)
+        delay = 0.0 if nominal else actuation_delay(airframe)
     inputs = inputs_of(log, airframe, actuation, delay)
     w = wrenches(probe_row(airframe, aerodynamics=not nominal), inputs)[0]
     alpha = None if actuation == "thrust" else angular_acceleration(airframe, inputs.omega_body, w[:, 3:])

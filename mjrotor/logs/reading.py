@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from ..interop.parameter_files import ULOG_MAGIC
+from ..model.airframe import Airframe
 from ..types.flightlog import FlightLog
 from ..util.errors import InputError
 from .checks import check_frames
@@ -42,3 +43,20 @@ def read_log(path: str | os.PathLike, *, every: int = 1, start: float | None = N
         log = read_csv_log(p, every=every, start=start, end=end)
     check_frames(log)
     return log
+
+
+def airframe_for_log(log: FlightLog, airframe: Airframe) -> tuple[Airframe, str | None]:
+    """``airframe`` with the rotor geometry of a PX4 log's CA_ROTOR* parameters (positions, axes,
+    spins, b = CT / omega_max^2, d = |KM| b; mass, inertia, omega_max and the rest from
+    ``airframe``: :func:`mjrotor.interop.px4.from_px4`), and a note saying so; unchanged (and
+    None) for a log without them."""
+    params = log.meta.get("px4_parameters")
+    if params is None or "CA_ROTOR_COUNT" not in params.values:
+        return airframe, None
+    from ..interop.px4 import from_px4
+
+    merged = from_px4(params, base=airframe, name=f"{airframe.name}_px4")
+    note = (f"the rotor geometry is the log's (CA_ROTOR* parameters: {merged.n_rotors} rotors, b = CT / omega_max^2 "
+            f"with omega_max {float(merged.omega_max[0]):g} rad/s from {airframe.name}); mass and inertia from "
+            f"{airframe.name}")
+    return merged, note

@@ -117,6 +117,8 @@ class ReplayResult:
             "samples": self.log.n_samples,
             "duration_s": self.log.duration,
             "restarts": int(len(self.model.rollouts.start)),
+            "rollouts_per_horizon": {horizon_key(h): int(self.model.rollouts.valid[:, self.model.rollouts.at(h)].sum())
+                                     for h in self.horizons},
             **self.model.figures,
             "nominal": dict(self.nominal.figures),
             "notes": list(self.notes),
@@ -174,10 +176,10 @@ def rollout_figures(log: FlightLog, rollouts: Rollouts, horizons: Sequence[float
     return out
 
 
-def _stats(err: np.ndarray) -> dict[str, float | int]:
+def _stats(err: np.ndarray) -> dict[str, float]:
     if err.size == 0:
-        return {"median": math.nan, "p90": math.nan, "n": 0}
-    return {"median": float(np.median(err)), "p90": float(np.percentile(err, 90)), "n": int(err.size)}
+        return {"median": math.nan, "p90": math.nan}
+    return {"median": float(np.median(err)), "p90": float(np.percentile(err, 90))}
 
 
 def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions = ReplayOptions(), *,
@@ -236,9 +238,9 @@ def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions = ReplayOp
         if m.prediction is not None:
             m.figures.update(residual_figures(log, m.prediction, measured_alpha))
         m.figures.update(rollout_figures(log, m.rollouts, horizons))
-    delay = airframe.identified.thrust_delay if (airframe.identified is not None and not per_rotor) else 0.0
+    delay = airframe.identified.actuation_delay if airframe.identified is not None else 0.0
     if delay:
-        notes.append(f"the thrust is read {delay * 1e3:.3g} ms ahead (the airframe's identified thrust delay)")
+        notes.append(f"the actuation is read {delay * 1e3:.3g} ms ahead (the airframe's identified actuation delay)")
     return ReplayResult(log, airframe, nominal_af, actuation, dynamics, model, nom, horizons, measured_alpha, notes,
                         time.perf_counter() - start)
 

@@ -30,7 +30,7 @@ from ..types.state import VehicleState
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from ..util.rotations import quat_to_matrix
-from .predict import Inputs, inputs_of, probe_row, reference_b, thrust_delay, wrenches
+from .predict import Inputs, actuation_delay, inputs_of, probe_row, reference_b, wrenches
 from .resample import hold, interpolate, interpolate_quaternions
 
 MOTOR_LAG_STEPS = 2  # the replayed motor's time constant, physics steps (the engine's minimum: tau >= 2 dt)
@@ -141,7 +141,8 @@ def six_dof(log: FlightLog, airframe: Airframe, actuation: str, starts: np.ndarr
     B, N = len(starts), airframe.n_rotors
     w_log = _rotor_log(log, airframe, actuation)
     s = starts[:, None] + dt * np.arange(n_steps + 1)[None, :]  # (B, n_steps + 1) step boundaries
-    w_at = interpolate(log.time, w_log, s.ravel()).reshape(B, n_steps + 1, N)
+    lead = actuation_delay(airframe)  # an actuation logged late is read that much ahead
+    w_at = interpolate(log.time, w_log, s.ravel() + lead).reshape(B, n_steps + 1, N)
     if actuation == "rotor_speed":
         fly = replay_airframe(airframe, dt, 1.2 * float(np.max(w_log)) + 1.0)
         tau = MOTOR_LAG_STEPS * dt
@@ -155,7 +156,7 @@ def six_dof(log: FlightLog, airframe: Airframe, actuation: str, starts: np.ndarr
     else:  # commands through the airframe's own motor model, held over each step
         fly = replace(airframe, simulation=replace(airframe.simulation, timestep=dt))
         assert log.rotor_command is not None
-        u = hold(log.time, log.rotor_command, s[:, :-1].ravel()).reshape(B, n_steps, N)
+        u = hold(log.time, log.rotor_command, s[:, :-1].ravel() + lead).reshape(B, n_steps, N)
         cmd = (u * airframe.omega_max) ** 2
         if log.rotor_speed is not None:
             initial_w = interpolate(log.time, log.rotor_speed, starts)
@@ -184,7 +185,7 @@ def translational(log: FlightLog, airframe: Airframe, starts: np.ndarray, horizo
     inputs = inputs_of(log, airframe, "thrust")
     row = probe_row(airframe)
     mass = airframe.mass
-    delay = 0.0 if nominal else thrust_delay(airframe)
+    delay = 0.0 if nominal else actuation_delay(airframe)
     t_log = log.time
     thrust = log.thrust
     assert thrust is not None

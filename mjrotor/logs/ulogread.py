@@ -72,6 +72,11 @@ def _series(data: dict[str, np.ndarray] | None, names: list[str], t0: int,
     return (t, values) if len(t) >= 2 else None
 
 
+def _rate(t: np.ndarray) -> float:
+    """A topic's own sample rate, Hz (its median step's inverse)."""
+    return float(1.0 / np.median(np.diff(t))) if len(t) > 1 else 0.0
+
+
 def _events(ulog: Any, t0: int, status: dict[str, np.ndarray] | None) -> list[LogEvent]:
     out = []
     for m in getattr(ulog, "logged_messages", [])[:10_000]:
@@ -134,14 +139,18 @@ def read_ulog_log(path: str | os.PathLike) -> FlightLog:
     n = int(params.values.get("CA_ROTOR_COUNT", 0) or 0)
     meta: dict[str, Any] = {"format": "ulog", "px4_parameters": params, "time_axis":
                             "sensor_combined" if imu is not None else "vehicle_attitude"}
+    rates: dict[str, float] = {"time_axis": _rate(t)}
     if 1 <= n <= MAX_ROTORS:
         motors = _series(topic["actuator_motors"], [f"control[{i}]" for i in range(n)], t0)
         if motors is not None:
             out["rotor_command"] = np.clip(hold(motors[0], motors[1], t), 0.0, 1.0)
+            rates["rotor_command"] = _rate(motors[0])
         esc = topic["esc_status"]
         rpm = _series(esc, [f"esc[{i}].esc_rpm" for i in range(n)], t0)
         if rpm is not None and esc is not None and np.any(rpm[1] != 0):
             out["rotor_speed"] = np.abs(hold(rpm[0], rpm[1], t)) * (2.0 * math.pi / 60.0)
+            rates["rotor_speed"] = _rate(rpm[0])
+    meta["rates_hz"] = rates
     battery = _series(topic["battery_status"], ["voltage_v"], t0)
     if battery is not None and np.any(battery[1] > 0):
         out["voltage"] = hold(battery[0], battery[1][:, 0], t)

@@ -68,8 +68,20 @@ class FlightLog:
 
     @property
     def actuation(self) -> str | None:
-        """The best actuation the log holds (:data:`ACTUATIONS`), None when it holds none."""
+        """The best actuation the log holds (:data:`ACTUATIONS`), None when it holds none: rotor
+        speeds, unless the commands were logged more than twice as often; else commands; else thrust."""
+        if self.rotor_speed is not None and self.rotor_command is not None:
+            if self.rate_of("rotor_command") > 2.0 * self.rate_of("rotor_speed"):
+                return "rotor_command"
         return next((a for a in ACTUATIONS if getattr(self, a) is not None), None)
+
+    def rate_of(self, series: str) -> float:
+        """The rate (Hz) ``series`` was logged at: a reader's note where the log carried it onto a faster
+        time axis (a ULog's ESC speeds, held), else the log's own rate."""
+        rates = self.meta.get("rates_hz", {})
+        if series in rates:
+            return float(rates[series])
+        return float(1.0 / np.median(np.diff(self.time))) if self.n_samples > 1 else 0.0
 
     @property
     def per_rotor(self) -> bool:
