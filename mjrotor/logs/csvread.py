@@ -157,7 +157,7 @@ def _check_values(values: np.ndarray, numbers: np.ndarray, layout: Layout, sourc
     bad = ~np.isfinite(values)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise InputError(f"{source}:{numbers[r]}: column {layout.names[c]!r} is {values[r, c]!r}; expected a finite "
+        raise InputError(f"{source}:{numbers[r]}: column {layout.names[c]!r} is {float(values[r, c])!r}; expected a finite "
                          "number (a log may have gaps in time, not rows without values)")
     for name, cols in layout.series.items():
         g = GROUP_OF[name]
@@ -181,6 +181,13 @@ def _check_values(values: np.ndarray, numbers: np.ndarray, layout: Layout, sourc
                 rng = f"{g.minimum:g} to {g.maximum:g}" if g.maximum is not None else f">= {g.minimum:g}"
                 raise InputError(f"{source}:{numbers[r]}: column {layout.names[cols[c]]!r} is {block[r, c]:g}; "
                                  f"expected {rng} ({g.unit}, {g.meaning})")
+
+
+def _no_comment(lines: list[bytes]) -> bool:
+    """No line of ``lines`` is blank or a comment (checked on the joined bytes, at C speed)."""
+    joined = b"\n".join(lines)
+    return b"#" not in joined and b"\n\n" not in joined and bool(lines[0].strip()) and bool(lines[-1].strip()) \
+        and b"\n\r\n" not in joined
 
 
 def _open(path: str | os.PathLike) -> tuple[BinaryIO, int]:
@@ -221,11 +228,10 @@ def read_csv_log(
 
 
 def _too_many(source: str, rows: float, max_rows: int, estimated: bool) -> InputError:
-    about = "about " if estimated else "more than "
-    return InputError(
-        f"{source}: {about}{rows:,.0f} rows to keep, more than the {max_rows:,} a log may hold in memory "
-        "(MJROTOR_MAX_LOG_ROWS); read a part (--start/--end) or every k-th row (--every K)"
-    )
+    what = f"about {rows:,.0f} rows to keep, more than the {max_rows:,}" if estimated else \
+        f"more rows to keep than the {max_rows:,}"
+    return InputError(f"{source}: {what} a log may hold in memory (MJROTOR_MAX_LOG_ROWS); read a part "
+                      "(--start/--end) or every k-th row (--every K)")
 
 
 def _read(stream: BinaryIO, size: int, source: str, every: int, start: float | None, end: float | None,
@@ -240,26 +246,36 @@ def _read(stream: BinaryIO, size: int, source: str, every: int, start: float | N
     for first, raw_lines in _lines(stream, source):
         texts: list[str] = []
         numbers: list[int] = []
-        for k, raw in enumerate(raw_lines):
-            line = first + k
-            if layout is None:
-                header_bytes += len(raw) + 1
-                text = _decode(raw, source, line)
-                if not text or text.startswith("#"):
-                    if text.startswith("#") and len(comments) < 100:
-                        comments.append(text[1:].strip())
+        k0 = 0
+        while layout is None and k0 < len(raw_lines):  # comments and the header
+            raw = raw_lines[k0]
+            header_bytes += len(raw) + 1
+            text = _decode(raw, source, first + k0)
+            k0 += 1
+            if not text or text.startswith("#"):
+                if text.startswith("#") and len(comments) < 100:
+                    comments.append(text[1:].strip())
+                continue
+            layout = parse_header(text, source, first + k0 - 1)
+        body = raw_lines[k0:] if k0 else raw_lines
+        if body and _no_comment(body):  # the common case, at C speed: a block of data rows only
+            offset = (-data_rows) % every
+            idx = range(offset, len(body), every)
+            texts = [_decode(body[i], source, first + k0 + i) for i in idx]
+            numbers = [first + k0 + i for i in idx]
+            data_rows += len(body)
+        else:
+            for k, raw in enumerate(body):
+                stripped = raw.strip()
+                if not stripped or stripped.startswith(b"#"):
                     continue
-                layout = parse_header(text, source, line)
-                continue
-            stripped = raw.strip()
-            if not stripped or stripped.startswith(b"#"):
-                continue
-            if data_rows % every == 0:
-                texts.append(_decode(raw, source, line))
-                numbers.append(line)
-            data_rows += 1
+                if data_rows % every == 0:
+                    texts.append(_decode(raw, source, first + k0 + k))
+                    numbers.append(first + k0 + k)
+                data_rows += 1
         if layout is not None and size > 0 and not blocks and texts and start is None and end is None:
-            per_row = max(1.0, (BLOCK_BYTES if size > BLOCK_BYTES else size - header_bytes) / max(1, len(raw_lines)))
+            block_bytes = sum(len(raw) + 1 for raw in raw_lines[-len(texts) * every:])
+            per_row = max(1.0, block_bytes / max(1, min(len(raw_lines), len(texts) * every)))
             estimate = (size - header_bytes) / per_row / every
             if estimate > 1.2 * max_rows:
                 raise _too_many(source, estimate, max_rows, True)
