@@ -37,6 +37,7 @@ import yaml
 from ..model.airframe import Airframe, parse_airframe_text
 from ..types.flightlog import FlightLog
 from ..util.errors import AirframeError, InputError
+from ..util.constants import GRAVITY
 from ..util.rotations import quat_to_matrix
 from . import grid
 from .checks import require
@@ -44,6 +45,7 @@ from .lsq import Fit, fit, select
 from .predict import Inputs, derivative, probe_row, rotor_speeds, wrenches
 from .regressors import (
     BIAS_TERMS,
+    CALIBRATION_TERMS,
     FORCE_TERMS,
     TERMS,
     TORQUE_TERMS,
@@ -196,14 +198,71 @@ def _stack(W: np.ndarray, cols: slice) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 # the stages
 
+CALIBRATION_CUTOFF_HZ = 1.0  # the z calibration compares the IMU with the motion capture below this
+
+
+def kinematic_specific_force(part: FlightLog) -> np.ndarray:
+    """(T, 3) the specific force the logged motion had, R^T (d v / d t + g e3), body frame."""
+    assert part.quaternion is not None and part.velocity is not None
+    a = derivative(part.time, part.velocity)
+    a[:, 2] += GRAVITY
+    return np.einsum("tji,tj->ti", quat_to_matrix(part.quaternion), a)
+
+
+def calibrate_z(train: FlightLog) -> Fit | None:
+    """The accelerometer's scale and offset along body z against the specific force of the
+    logged motion (``f_imu,z = scale f_kin,z + offset``), both low-passed at
+    CALIBRATION_CUTOFF_HZ (the velocity's derivative is noisy, the attitude may lag): along z a
+    bias of the accelerometer would otherwise pass for thrust. None for a log too short to tell."""
+    rows_k, rows_i, blocks = [], [], []
+    for part in _grid_log(train, grid.median_step(train.time)):
+        h = grid.taps(CALIBRATION_CUTOFF_HZ, grid.median_step(part.time))
+        if h is not None and part.n_samples < len(h) + 3:
+            continue
+        assert part.accel is not None
+        rows_k.append(grid.lowpass(kinematic_specific_force(part)[:, 2], h))
+        rows_i.append(grid.lowpass(part.accel[:, 2], h))
+        blocks.append(part.time[grid.trimmed(part.n_samples, h)])
+    if not rows_k or sum(len(r) for r in rows_k) < 20:
+        return None
+    fk, fi = np.concatenate(rows_k), np.concatenate(rows_i)
+    if np.std(fk) < 0.05:  # no vertical acceleration to tell a scale by
+        return None
+    from .lsq import BLOCKS
+
+    times = np.concatenate(blocks)
+    block = np.minimum(np.argsort(np.argsort(times)) * BLOCKS // len(times), BLOCKS - 1)
+    return fit(np.column_stack([fk, np.ones_like(fk)]), fi, ["imu_scale_z", "imu_offset_z"], block)
+
+
+def _z_corrected(part: FlightLog, calibration: Fit | None) -> FlightLog:
+    if calibration is None or part.accel is None:
+        return part
+    accel = part.accel.copy()
+    accel[:, 2] = (accel[:, 2] - calibration.get("imu_offset_z")) / calibration.get("imu_scale_z")
+    return replace(part, accel=accel)
+
+
+def _calibration_values(calibration: Fit | None) -> list[Value]:
+    out = []
+    for t in CALIBRATION_TERMS:
+        if calibration is None:
+            out.append(Value(t.name, t.label, t.unit, 1.0 if t.name == "imu_scale_z" else 0.0, math.nan, "base",
+                             f"not calibrated: the log has too little vertical acceleration (needs {t.needs})"))
+        else:
+            out.append(Value(t.name, t.label, t.unit, calibration.get(t.name), calibration.se_of(t.name), "fitted",
+                             "the IMU's, not the airframe's: the fit's specific force along z is the IMU's corrected "
+                             "by it"))
+    return out
+
 
 def _force_fit(data: Gridded, base: Airframe, names: list[str], select_terms: bool) -> Fit:
     """The force terms ``names`` and the accelerometer's bias (:data:`.regressors.BIAS_TERMS`) fitted
     to the specific force times the mass; a bias the log cannot tell from a force term (their
     estimates correlated beyond ALIKE) is dropped and the fit repeated without it."""
     n = data.accel.shape[0]
-    bias = np.zeros((3 * n, 3))
-    for j in range(3):
+    bias = np.zeros((3 * n, len(BIAS_TERMS)))
+    for j in range(len(BIAS_TERMS)):
         bias[j::3, j] = base.mass
     X = np.concatenate([_stack(data.W[: len(names)], slice(0, 3)), bias], axis=1)
     all_names = [*names, *(t.name for t in BIAS_TERMS)]
@@ -351,7 +410,8 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
     train, val, split = _split(log, options)
     step = grid.median_step(train.time)
     h = grid.taps(options.cutoff, step)
-    parts = _grid_log(train, step)
+    calibration = calibrate_z(train)
+    parts = [_z_corrected(p, calibration) for p in _grid_log(train, step)]
     per_rotor = actuation != "thrust"
     speeds_fast = log.rotor_speed is not None and log.rate_of("rotor_speed") >= MIN_ROTOR_RATE_HZ
     torque = per_rotor and speeds_fast and log.omega_body is not None
@@ -395,9 +455,13 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
         notes.append("the motor time constants and omega_max need per-rotor commands and measured speeds (u_i and "
                      "omega_i columns) with command steps; kept from the base")
     notes.append(f"the mass is the base's ({base.mass:g} kg): a specific force tells b / m, not m")
+    if actuation == "thrust":
+        notes.append(f"a thrust-only log's thrust is taken as computed with the base's b ({np.mean(base.b):.6g} N s^2): "
+                     f"the b fitted is that times the scale the logged thrust needs ({coef['b']:.4g})")
     if any(base.rotor_inertias):
         notes.append("the rotor inertia (gyroscopic and reaction torques) is the base's")
     values.extend(imu_bias)
+    values.extend(_calibration_values(calibration))
     notes.extend(_fit_notes(ffit, tfit, values))
     ident = {"log": log_name or Path(log.source).name, "base": base_ref or base.name}
     if actuation == "thrust":

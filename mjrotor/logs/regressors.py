@@ -58,11 +58,19 @@ TORQUE_TERMS = (
     *(Term(f"c_ang_{a}", f"angular body drag about {a}", "N m s/rad", "torque",
            f"body rates about {a} held for a while (sustained turns)") for a in "xyz"),
 )  # fmt: skip
-# nuisance terms of the force fit: the accelerometer's bias along each body axis (a constant in the
-# specific force; not part of the airframe), dropped where the log cannot tell it from a term above
+# nuisance terms of the force fit: the accelerometer's bias along body x and y (a constant in the
+# specific force; not part of the airframe), dropped where the log cannot tell it from a term above.
+# Along z the accelerometer is calibrated against the motion capture instead (scale and offset:
+# :func:`mjrotor.logs.identify.calibrate_z`), since there its bias would stand in for the thrust.
 BIAS_TERMS = tuple(Term(f"imu_bias_{a}", f"accelerometer bias along {a}", "m/s^2", "imu",
-                        f"a thrust or airspeed that changes along body {a}", True) for a in "xyz")
-TERMS = {t.name: t for t in (*FORCE_TERMS, *TORQUE_TERMS, *BIAS_TERMS)}
+                        f"an airspeed that changes along body {a}", True) for a in "xy")
+CALIBRATION_TERMS = (
+    Term("imu_scale_z", "accelerometer scale along z (against the motion capture)", "1", "imu",
+         "vertical accelerations (climbs, descents, turns)", True),
+    Term("imu_offset_z", "accelerometer offset along z (against the motion capture)", "m/s^2", "imu",
+         "vertical accelerations (climbs, descents, turns)", True),
+)
+TERMS = {t.name: t for t in (*FORCE_TERMS, *TORQUE_TERMS, *BIAS_TERMS, *CALIBRATION_TERMS)}
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
