@@ -21,6 +21,9 @@ the file). It prints the counts per family and outcome, the wall time,
 and the first defects with their files (kept under ``--keep``); exit 1 if any defect.
 
     python scripts/fuzz.py --examples 10000 [--seed 0] [--timeout 20] [--no-crosscheck] [--keep DIR] [--progress 30]
+
+``--target logs`` fuzzes the flight-log readers instead (the neutral CSV and PX4 ULog, through read,
+replay and identify; their families: scripts/fuzz_logs.py).
 """
 
 from __future__ import annotations
@@ -400,28 +403,41 @@ def _print(line: str) -> None:
     print(line, flush=True)
 
 
+def target(name: str, crosscheck: bool) -> tuple[tuple[str, ...], Callable, Callable, Callable]:
+    """(families, make_example, check, warm_up) of what is fuzzed: ``airframes`` or ``logs``."""
+    if name == "logs":
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import fuzz_logs
+
+        return (fuzz_logs.FAMILIES, fuzz_logs.make_example,
+                lambda path, crosscheck, timeout: fuzz_logs.check_log_file(path, timeout=timeout), fuzz_logs.warm_up)
+    return FAMILIES, make_example, check_airframe_file, lambda: warm_up(crosscheck)
+
+
 def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: float = 20.0,
-         keep: Path | None = None, log: Callable[[str], None] = _print, progress_every: float = 30.0) -> Counter:
+         keep: Path | None = None, log: Callable[[str], None] = _print, progress_every: float = 30.0,
+         what: str = "airframes") -> Counter:
     """Run ``examples`` examples (the families in turn); Counter of (family, outcome).
 
     Every ``progress_every`` seconds it logs how many are done, the counts so far and the rate."""
     rnd = random.Random(seed)
     counts: Counter = Counter()
     shown = 0
-    warm_up(crosscheck)
+    families, make, check, warm = target(what, crosscheck)
+    warm()
     t0 = last = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mjrotor-fuzz-") as tmpdir:
         tmp = Path(tmpdir)
         for i in range(examples):
-            family = FAMILIES[i % len(FAMILIES)]
-            path = make_example(family, rnd, tmp, i)
-            outcome, detail = check_airframe_file(path, crosscheck=crosscheck, timeout=timeout)
+            family = families[i % len(families)]
+            path = make(family, rnd, tmp, i)
+            outcome, detail = check(path, crosscheck=crosscheck, timeout=timeout)
             counts[family, outcome] += 1
             if outcome in DEFECTS:
                 kept = path
                 if keep is not None and path.is_file() and path.parent == tmp:
                     keep.mkdir(parents=True, exist_ok=True)
-                    kept = keep / f"{outcome}_{i}.yaml"
+                    kept = keep / f"{outcome}_{i}{path.suffix}"
                     shutil.copyfile(path, kept)
                 if shown < 30:
                     log(f"  {outcome} [{family} #{i}] {kept}: {detail}")
@@ -450,19 +466,22 @@ def main() -> int:
     ap.add_argument("--no-crosscheck", action="store_true", help="fly without the analytic cross-check")
     ap.add_argument("--keep", type=Path, default=None, help="copy the files of defects here")
     ap.add_argument("--progress", type=float, default=30.0, help="seconds between progress lines (0: none)")
+    ap.add_argument("--target", choices=("airframes", "logs"), default="airframes",
+                    help="what to fuzz: airframe files (default) or flight logs (scripts/fuzz_logs.py)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     counts = fuzz(args.examples, args.seed, crosscheck=not args.no_crosscheck, timeout=args.timeout, keep=args.keep,
-                  progress_every=args.progress)
+                  progress_every=args.progress, what=args.target)
+    families = target(args.target, not args.no_crosscheck)[0]
     wall = time.perf_counter() - t0
     outcomes = ["accepted", "refused", "diverged", *DEFECTS]
-    print(f"{'family':<10}" + "".join(f"{o:>12}" for o in outcomes) + f"{'total':>8}")
-    for family in FAMILIES:
+    print(f"{'family':<13}" + "".join(f"{o:>12}" for o in outcomes) + f"{'total':>8}")
+    for family in families:
         row = [counts[family, o] for o in outcomes]
-        print(f"{family:<10}" + "".join(f"{n:>12}" for n in row) + f"{sum(row):>8}")
-    totals = [sum(counts[f, o] for f in FAMILIES) for o in outcomes]
-    print(f"{'all':<10}" + "".join(f"{n:>12}" for n in totals) + f"{sum(totals):>8}")
-    defects = sum(counts[f, o] for f in FAMILIES for o in DEFECTS)
+        print(f"{family:<13}" + "".join(f"{n:>12}" for n in row) + f"{sum(row):>8}")
+    totals = [sum(counts[f, o] for f in families) for o in outcomes]
+    print(f"{'all':<13}" + "".join(f"{n:>12}" for n in totals) + f"{sum(totals):>8}")
+    defects = sum(counts[f, o] for f in families for o in DEFECTS)
     print(f"{args.examples} examples (seed {args.seed}) in {wall:.1f} s wall; defects: {defects}")
     return 1 if defects else 0
 

@@ -17,7 +17,7 @@ from mjrotor.cli.main import main as mjrotor_main
 from mjrotor.logs import read_log
 from mjrotor.logs.csvread import read_csv_log
 from mjrotor.logs.csvwrite import write_csv_log
-from mjrotor.types.flightlog import FlightLog
+from mjrotor.types.telemetry import FlightLog
 from mjrotor.util.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,7 +128,8 @@ def _velocity_sign(tmp_path):  # vz of the opposite sign to the climb
     "make, expected",
     [
         (_no_actuation, "replay needs the actuation: columns thrust (N), or omega_0 .. omega_{N-1} (rad/s), or "
-                        "u_0 .. u_{N-1} (0..1); the log has x, y, z, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, ax, ay, az"),
+                        "u_0 .. u_{N-1} (0..1); the log has x, y, z, qw, qx, qy, qz, vx, vy, vz, wx, wy, wz, "
+                        "ax, ay, az"),
         (_ned, "columns ax, ay, az: at rest or hovering (50 rows) the IMU reads az = -9.81 m/s^2; expected about +9.81 "
                "in body FLU (z up): this looks like an FRD (z down) log"),
         (_ned_attitude, "columns qw, qx, qy, qz: at rest or hovering the quaternion turns the IMU's specific force to "

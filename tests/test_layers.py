@@ -12,7 +12,7 @@ own layer or lower ones; docs/architecture.md):
        world                 scenes, vehicles attached into one world, its engine, collision events
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
-    7  recording             Rerun .rrd writer and reader
+    7  recording, logs       Rerun .rrd writer and reader; flight logs read, written, replayed, identified
     8  sweep, envs           sweeps (local / Ray); Gymnasium environments for learning
     9  cli                   the mjrotor command and its sub-commands
     10 entry points          mjrotor/__init__.py (lazy public names), mjrotor/__main__.py and the
@@ -48,6 +48,7 @@ LAYERS = {
     "performance": 5,
     "scenarios": 6,
     "recording": 7,
+    "logs": 7,
     "sweep": 8,
     "envs": 8,
     "cli": 9,

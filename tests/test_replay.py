@@ -17,7 +17,7 @@ from mjrotor.logs.predict import predict
 from mjrotor.logs.reading import airframe_for_log
 from mjrotor.logs.replay import replay
 from mjrotor.model.airframe import load_airframe
-from mjrotor.types.flightlog import FlightLog
+from mjrotor.types.telemetry import FlightLog
 from mjrotor.util.constants import GRAVITY
 
 DATA = Path(__file__).resolve().parent / "data"

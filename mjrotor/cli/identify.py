@@ -1,8 +1,8 @@
 """``mjrotor identify LOG --airframe BASE -o FITTED.yaml``: fit what a flight log can tell.
 
-    mjrotor identify flight.csv --airframe base.yaml -o fitted.yaml            # fit on the first 70 %, validate on the rest
+    mjrotor identify flight.csv --airframe base.yaml -o fitted.yaml     # fit on the first 70 %, validate on the rest
     mjrotor identify flight.csv --airframe base.yaml -o fitted.yaml --validate other.csv --json
-    mjrotor replay flight.csv --airframe fitted.yaml --start 63.7               # then: the rollouts on the validation part
+    mjrotor replay flight.csv --airframe fitted.yaml --start 63.7       # then the rollouts on the validation part
 
 BASE needs no more than the mass, the layout and a nominal thrust coefficient; the written
 airframe is BASE with the fitted values, its ``identified`` section naming the log and the base,

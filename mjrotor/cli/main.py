@@ -6,8 +6,8 @@
     mjrotor mjcf h6 -o h6.xml       # the MuJoCo model                    (python -m mjrotor.mjcf)
     mjrotor sweep SPEC.yaml         # grids of runs, resumable            (python -m mjrotor.sweep)
     mjrotor schema airframe         # the JSON Schema of an input format
-    mjrotor replay LOG --airframe h6  # a flight log against the model (docs/real-flights.md)
-    mjrotor identify LOG --airframe BASE -o FITTED.yaml  # an airframe fitted to a flight log
+    mjrotor replay LOG --airframe h6  # a flight log against the model      (docs/real-flights.md)
+    mjrotor identify LOG --airframe B -o FIT.yaml  # an airframe fitted to a flight log
     mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
     mjrotor --version
 
@@ -42,10 +42,10 @@ COMMANDS: tuple[Command, ...] = (
     Command("props", "props", "the propeller database, and fitting b and d to thrust-stand data"),
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
-    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind, flightlog"),
-    Command("replay", "replay", "replay a flight log (CSV or PX4 ULog) against an airframe's model and the nominal one"),
-    Command("identify", "identify", "fit an airframe to a flight log: thrust, drag, inertia, motors, with standard "
-            "errors"),
+    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind, "
+            "flightlog"),
+    Command("replay", "replay", "replay a flight log (CSV or PX4 ULog) against an airframe's model and the nominal"),
+    Command("identify", "identify", "fit an airframe to a flight log: thrust, drag, inertia, motors, standard errors"),
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
 )

@@ -121,7 +121,8 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
                    "airframe without a 'camera:' section; its frames go into the recording")
     p.add_argument("--log", type=Path, metavar="FILE.csv",
                    help="also write the flight as a flight log (the neutral CSV of mjrotor replay and identify: "
-                   "state, IMU with the airframe's sensor noise, rotor speeds and commands, thrust; docs/real-flights.md)")
+                   "state, IMU with the airframe's sensor noise, rotor speeds and commands, thrust; "
+                   "docs/real-flights.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from ..util.rotations import quat_to_matrix

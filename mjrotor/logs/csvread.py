@@ -1,4 +1,4 @@
-"""Read a neutral flight-log CSV (:mod:`.columns`) into a :class:`~mjrotor.types.flightlog.FlightLog`.
+"""Read a neutral flight-log CSV (:mod:`.columns`) into a :class:`~mjrotor.types.telemetry.FlightLog`.
 
 The file is read in blocks of :data:`BLOCK_BYTES` and only the rows kept (every ``every``-th data
 row, within ``start``..``end``) are parsed, so memory is bounded by the rows kept and one block,
@@ -22,7 +22,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..util.envlimit import env_limit
 from ..util.errors import InputError
 from ..util.suggest import suggest
@@ -157,8 +157,8 @@ def _check_values(values: np.ndarray, numbers: np.ndarray, layout: Layout, sourc
     bad = ~np.isfinite(values)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise InputError(f"{source}:{numbers[r]}: column {layout.names[c]!r} is {float(values[r, c])!r}; expected a finite "
-                         "number (a log may have gaps in time, not rows without values)")
+        raise InputError(f"{source}:{numbers[r]}: column {layout.names[c]!r} is {float(values[r, c])!r}; expected a "
+                         "finite number (a log may have gaps in time, not rows without values)")
     for name, cols in layout.series.items():
         g = GROUP_OF[name]
         block = values[:, cols]
@@ -172,10 +172,10 @@ def _check_values(values: np.ndarray, numbers: np.ndarray, layout: Layout, sourc
                                  "expected a unit quaternion (w first, body FLU -> world): mixed frames or a "
                                  "scaled column")
             continue
-        for lo_hi, test in ((g.minimum, lambda v, lim: v < lim - tol), (g.maximum, lambda v, lim: v > lim + tol)):
-            if lo_hi is None:
+        for limit, below in ((g.minimum, True), (g.maximum, False)):
+            if limit is None:
                 continue
-            off = test(block, lo_hi)
+            off = block < limit - tol if below else block > limit + tol
             if off.any():
                 r, c = np.argwhere(off)[0]
                 rng = f"{g.minimum:g} to {g.maximum:g}" if g.maximum is not None else f">= {g.minimum:g}"

@@ -1,4 +1,4 @@
-"""Write a :class:`~mjrotor.types.flightlog.FlightLog` as a neutral flight-log CSV (:mod:`.columns`).
+"""Write a :class:`~mjrotor.types.telemetry.FlightLog` as a neutral flight-log CSV (:mod:`.columns`).
 
 The file is written atomically (a temporary file renamed into place) in blocks of
 :data:`BLOCK_ROWS` rows, with ``#`` comment lines first that state the frames and where the log
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..util.atomic import atomic_path
 from .columns import GROUPS, header_for
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..model.schema.sensors import SensorsSection
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..types.trajectory import Trajectory
 from .csvwrite import write_csv_log
 from .resample import hold, interpolate, interpolate_quaternions

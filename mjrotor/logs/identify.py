@@ -35,9 +35,9 @@ import numpy as np
 import yaml
 
 from ..model.airframe import Airframe, parse_airframe_text
-from ..types.flightlog import FlightLog
-from ..util.errors import AirframeError, InputError
+from ..types.telemetry import FlightLog
 from ..util.constants import GRAVITY
+from ..util.errors import AirframeError, InputError
 from ..util.rotations import quat_to_matrix
 from . import grid
 from .checks import require
@@ -456,14 +456,14 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
                      "omega_i columns) with command steps; kept from the base")
     notes.append(f"the mass is the base's ({base.mass:g} kg): a specific force tells b / m, not m")
     if actuation == "thrust":
-        notes.append(f"a thrust-only log's thrust is taken as computed with the base's b ({np.mean(base.b):.6g} N s^2): "
-                     f"the b fitted is that times the scale the logged thrust needs ({coef['b']:.4g})")
+        notes.append(f"a thrust-only log's thrust is taken as computed with the base's b ({np.mean(base.b):.6g} "
+                     f"N s^2): the b fitted is that times the scale the logged thrust needs ({coef['b']:.4g})")
     if any(base.rotor_inertias):
         notes.append("the rotor inertia (gyroscopic and reaction torques) is the base's")
     values.extend(imu_bias)
     values.extend(_calibration_values(calibration))
     notes.extend(_fit_notes(ffit, tfit, values))
-    ident = {"log": log_name or Path(log.source).name, "base": base_ref or base.name}
+    ident: dict[str, Any] = {"log": log_name or Path(log.source).name, "base": base_ref or base.name}
     if actuation == "thrust":
         ident["thrust_reference_b"] = float(np.mean(base.b))
     if delay:
@@ -695,8 +695,8 @@ def _fitted_airframe(base: Airframe, values: dict[str, Value], coef: dict[str, f
         off = I - np.diag(np.diag(I))
         spec["inertia"] = ([_round(x) for x in np.diag(I)] if not np.any(off)
                            else [[_round(x) for x in row] for row in I])
-    drag = spec.get("drag") if isinstance(spec.get("drag"), dict) else {}
-    drag = dict(drag)
+    given = spec.get("drag")
+    drag: dict[str, Any] = dict(given) if isinstance(given, dict) else {}
     drag["linear"] = [_round(values[f"c_lin_{a}"].value) for a in "xyz"]
     for a in "xyz":
         drag[f"c_D{a}"] = _round(values[f"c_quad_{a}"].value)
@@ -708,8 +708,8 @@ def _fitted_airframe(base: Airframe, values: dict[str, Value], coef: dict[str, f
     body = yaml.dump(spec, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=110)
     text = header + body
     if coef["b"] <= 0:
-        raise InputError(f"{log.source}: the fit gives a thrust coefficient of {coef['b'] * b0:.3g} N s^2 (not > 0): the "
-                         "logged specific force does not follow the logged actuation (check the frames and units)")
+        raise InputError(f"{log.source}: the fit gives a thrust coefficient of {coef['b'] * b0:.3g} N s^2 (not > 0): "
+                         "the logged specific force does not follow the logged actuation (check the frames and units)")
     try:
         fitted = parse_airframe_text(text, source=f"<fitted {spec['name']}>", default_name=spec["name"])
     except AirframeError as exc:

@@ -24,7 +24,7 @@ from ..model.airframe import Airframe
 from ..physics import newton_euler as ne
 from ..physics.analytic import parameter_row
 from ..physics.forcemodel import Effects
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..util.jit import njit
 from ..util.rotations import quat_to_matrix
 from .resample import interpolate

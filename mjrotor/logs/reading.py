@@ -4,11 +4,12 @@ the neutral CSV; its frames checked (:func:`.checks.check_frames`)."""
 from __future__ import annotations
 
 import os
+import stat
 from pathlib import Path
 
 from ..interop.parameter_files import ULOG_MAGIC
 from ..model.airframe import Airframe
-from ..types.flightlog import FlightLog
+from ..types.telemetry import FlightLog
 from ..util.errors import InputError
 from .checks import check_frames
 from .csvread import read_csv_log
@@ -20,11 +21,17 @@ def read_log(path: str | os.PathLike, *, every: int = 1, start: float | None = N
     ULog are those of its IMU)."""
     source = str(path)
     p = Path(path)
-    if p.is_dir():
+    try:
+        mode = os.stat(p).st_mode
+    except OSError as exc:
+        raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(mode):
         raise InputError(f"{source}: a directory; expected a flight log (.csv or a PX4 .ulg)")
+    if not stat.S_ISREG(mode):  # a FIFO, a device: opening or reading it could block or never end
+        raise InputError(f"{source}: not a regular file; expected a flight log (.csv or a PX4 .ulg)")
     try:
         with open(p, "rb") as fh:
-            head = fh.read(len(ULOG_MAGIC)) if p.is_file() else b""
+            head = fh.read(len(ULOG_MAGIC))
     except OSError as exc:
         raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
     if head == ULOG_MAGIC:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe, BodyDrag, load_airframe
-from ..types.flightlog import ACTUATIONS, FlightLog
+from ..types.telemetry import ACTUATIONS, FlightLog
 from ..util.errors import InputError, MjrotorError
 from ..util.rotations import rotation_angle_between
 from .checks import require, require_actuation
@@ -182,9 +182,10 @@ def _stats(err: np.ndarray) -> dict[str, float]:
     return {"median": float(np.median(err)), "p90": float(np.percentile(err, 90))}
 
 
-def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions = ReplayOptions(), *,
+def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions | None = None, *,
            nominal: Airframe | None = None, progress: Callable[[int, int], None] | None = None) -> ReplayResult:
     """Replay ``log`` against ``airframe`` and the nominal model (see the module's docstring)."""
+    options = options or ReplayOptions()
     start = time.perf_counter()
     actuation = choose_actuation(log, options.actuation)
     require(log, {"position": "the restarts' state and the rollout errors", "quaternion": "the attitude",

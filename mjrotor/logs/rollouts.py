@@ -25,8 +25,8 @@ import numpy as np
 
 from ..model.airframe import Airframe
 from ..physics.engine import BatchSimulator
-from ..types.flightlog import FlightLog
 from ..types.state import VehicleState
+from ..types.telemetry import FlightLog
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from ..util.rotations import quat_to_matrix

@@ -1,4 +1,4 @@
-"""Read a PX4 ULog into a :class:`~mjrotor.types.flightlog.FlightLog`, in mjrotor's frames.
+"""Read a PX4 ULog into a :class:`~mjrotor.types.telemetry.FlightLog`, in mjrotor's frames.
 
 Topics (PX4 v1.13+): ``vehicle_local_position`` (x, y, z, vx, vy, vz; NED), ``vehicle_attitude``
 (q: FRD body -> NED, w first), ``vehicle_angular_velocity`` (FRD), ``sensor_combined`` (the raw
@@ -28,7 +28,7 @@ import numpy as np
 
 from ..interop.parameter_files import ParameterSet
 from ..interop.ulogfile import open_ulog
-from ..types.flightlog import FlightLog, LogEvent
+from ..types.telemetry import FlightLog, LogEvent
 from ..util.errors import InputError
 from .resample import hold, increasing, interpolate, interpolate_quaternions
 
@@ -139,20 +139,20 @@ def read_ulog_log(path: str | os.PathLike) -> FlightLog:
     n = int(params.values.get("CA_ROTOR_COUNT", 0) or 0)
     meta: dict[str, Any] = {"format": "ulog", "px4_parameters": params, "time_axis":
                             "sensor_combined" if imu is not None else "vehicle_attitude"}
-    rates: dict[str, float] = {"time_axis": _rate(t)}
+    topic_rates: dict[str, float] = {"time_axis": _rate(t)}
     if 1 <= n <= MAX_ROTORS:
         motors = _series(topic["actuator_motors"], [f"control[{i}]" for i in range(n)], t0)
         if motors is not None:
             out["rotor_command"] = np.clip(hold(motors[0], motors[1], t), 0.0, 1.0)
-            rates["rotor_command"] = _rate(motors[0])
+            topic_rates["rotor_command"] = _rate(motors[0])
         esc = topic["esc_status"]
         rpm = _series(esc, [f"esc[{i}].esc_rpm" for i in range(n)], t0)
         if rpm is not None and esc is not None and np.any(rpm[1] != 0):
             out["rotor_speed"] = np.abs(hold(rpm[0], rpm[1], t)) * (2.0 * math.pi / 60.0)
-            rates["rotor_speed"] = _rate(rpm[0])
-    meta["rates_hz"] = rates
+            topic_rates["rotor_speed"] = _rate(rpm[0])
+    meta["rates_hz"] = topic_rates
     battery = _series(topic["battery_status"], ["voltage_v"], t0)
     if battery is not None and np.any(battery[1] > 0):
         out["voltage"] = hold(battery[0], battery[1][:, 0], t)
     events = _events(ulog, t0, topic["vehicle_status"])
-    return FlightLog(time=t, events=events, source=source, meta=meta, **out)  # type: ignore[arg-type]
+    return FlightLog(time=t, events=events, source=source, meta=meta, **out)

@@ -21,6 +21,7 @@ import rerun.blueprint as rrb
 
 from ..recording.blocks import row_blocks, send_scalars
 from ..recording.entities import TIMELINE
+from ..recording.scene import ui_radius
 from ..util.atomic import atomic_path
 from ..util.rotations import rotation_angle_between
 from .replay import ReplayResult, horizon_key
@@ -83,21 +84,21 @@ def _log_paths(rec: rr.RecordingStream, result: ReplayResult) -> None:
     log = result.log
     assert log.position is not None
     t, p = log.time, log.position
-    rec.log(LOGGED_PATH, rr.LineStrips3D.from_fields(colors=[COLORS["logged"]], radii=[rr.Radius.ui_points(1.0)]),
+    rec.log(LOGGED_PATH, rr.LineStrips3D.from_fields(colors=[COLORS["logged"]], radii=[ui_radius(1.0)]),
             static=True)
     segments = np.stack([p[:-1], p[1:]], axis=1)
     for rows in row_blocks(len(segments)):
         rec.send_columns(LOGGED_PATH, indexes=[rr.TimeColumn(TIMELINE, duration=t[1:][rows])],
                          columns=rr.LineStrips3D.columns(strips=segments[rows]))
     rec.log(LOGGED_VEHICLE, rr.Points3D([[0.0, 0.0, 0.0]], colors=[COLORS["logged"]],
-                                        radii=[rr.Radius.ui_points(6.0)]), static=True)
+                                        radii=[ui_radius(6.0)]), static=True)
     q = log.quaternion if log.quaternion is not None else np.tile([1.0, 0.0, 0.0, 0.0], (len(t), 1))
     for rows in row_blocks(len(t)):
         rec.send_columns(LOGGED_VEHICLE, indexes=[rr.TimeColumn(TIMELINE, duration=t[rows])],
                          columns=rr.Transform3D.columns(translation=p[rows], quaternion=q[rows][:, [1, 2, 3, 0]]))
     for which, model in (("model", result.model), ("nominal", result.nominal)):
         r = model.rollouts
-        rec.log(ROLLOUT[which], rr.LineStrips3D.from_fields(colors=[COLORS[which]], radii=[rr.Radius.ui_points(1.5)]),
+        rec.log(ROLLOUT[which], rr.LineStrips3D.from_fields(colors=[COLORS[which]], radii=[ui_radius(1.5)]),
                 static=True)
         for rows in row_blocks(len(r.start)):
             rec.send_columns(ROLLOUT[which], indexes=[rr.TimeColumn(TIMELINE, duration=r.start[rows])],

@@ -1,4 +1,4 @@
-"""A flight log: the time series a flight leaves behind, real or simulated, in mjrotor's frames.
+"""A flight log (telemetry): the time series a flight leaves behind, real or simulated, in mjrotor's frames.
 
 One type for every source (the neutral CSV, a PX4 ULog, ``mjrotor run --log``): whatever a
 reader found, converted to mjrotor's conventions, each series None where the log does not hold it.
@@ -97,7 +97,7 @@ class FlightLog:
         time = self.time[index]
         lo, hi = (float(time[0]), float(time[-1])) if time.size else (0.0, -1.0)
         events = [e for e in self.events if lo <= e.time <= hi]
-        return replace(self, time=time, events=events, meta=dict(self.meta), **values)
+        return replace(self, time=time, events=events, meta=dict(self.meta), **values)  # type: ignore[arg-type]
 
     def between(self, start: float | None = None, end: float | None = None) -> FlightLog:
         """The rows with ``start <= t <= end`` (None: open)."""
