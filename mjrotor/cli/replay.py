@@ -66,7 +66,7 @@ def build_parser(prog: str = "mjrotor replay") -> argparse.ArgumentParser:
     p.add_argument("--restart-every", type=positive_seconds("--restart-every"), default=DEFAULT_RESTART_EVERY,
                    metavar="S", help="restart a rollout from the logged state every S s (default: 0.1)")
     p.add_argument("--dt", type=positive_seconds("--dt"), help="physics step of the 6-DoF rollouts (default: the "
-                   "airframe's)")
+                   "airframe's, up to 5 ms for a log sampled more slowly)")
     add_log_arguments(p)
     p.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the recording (default: {DEFAULT_OUT}/)")
     p.add_argument("--name", help="recording file name without .rrd (default: <log>_replay)")

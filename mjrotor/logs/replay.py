@@ -211,7 +211,7 @@ def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions | None = N
     starts = restart_times(log, every, horizons[-1])
     measured_alpha = derivative(log.time, log.omega_body) if (per_rotor and log.omega_body is not None) else None
     if per_rotor:
-        dt = float(options.timestep or airframe.simulation.timestep)
+        dt = float(options.timestep or replay_timestep(log, airframe, horizons))
         step = sample_step(horizons, dt)
 
         def fly(af: Airframe, part: int) -> Rollouts:
@@ -244,6 +244,22 @@ def replay(log: FlightLog, airframe: Airframe, options: ReplayOptions | None = N
         notes.append(f"the actuation is read {delay * 1e3:.3g} ms ahead (the airframe's identified actuation delay)")
     return ReplayResult(log, airframe, nominal_af, actuation, dynamics, model, nom, horizons, measured_alpha, notes,
                         time.perf_counter() - start)
+
+
+MAX_REPLAY_STEP = 0.005  # s: the 6-DoF rollouts of a slow log need no finer physics step than this
+
+
+def replay_timestep(log: FlightLog, airframe: Airframe, horizons: Sequence[float]) -> float:
+    """The physics step of the 6-DoF rollouts: the airframe's, or coarser for a log sampled more
+    slowly (half its step, at most MAX_REPLAY_STEP: RK4 across samples between which the
+    actuation moves linearly; on a 100 Hz log 5 ms and 1 ms give the same errors to 1e-5 m),
+    one that divides every horizon."""
+    own = float(airframe.simulation.timestep)
+    limit = max(own, min(MAX_REPLAY_STEP, 0.5 * float(np.median(np.diff(log.time)))))
+    for step in sorted({own, 0.001, 0.002, 0.0025, MAX_REPLAY_STEP}, reverse=True):
+        if own <= step <= limit + 1e-12 and all(abs(round(h / step) * step - h) < 1e-9 for h in horizons):
+            return step
+    return own
 
 
 def _thrust_step(log: FlightLog, horizons: list[float]) -> float:
