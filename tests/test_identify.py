@@ -4,14 +4,13 @@ fitted airframe replays the flight as well as the truth does."""
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from mjrotor.cli.main import main as mjrotor_main
 from mjrotor.logs import read_log
@@ -19,11 +18,13 @@ from mjrotor.logs.identify import IdentifyOptions, identify
 from mjrotor.logs.replay import replay
 from mjrotor.model.airframe import load_airframe
 
-X4 = load_airframe("x4")
-B0, D0 = float(X4.b[0]), float(X4.d[0])
-I0 = [float(x) for x in np.diag(X4.inertia)]
-TRUTH = {"b": 1.10 * B0, "d": 0.85 * D0, "I_xx": 1.15 * I0[0], "I_yy": 1.10 * I0[1], "I_zz": 1.08 * I0[2],
-         "k_d": 3.0e-5, "tau_up": 0.025, "tau_down": 0.015, "omega_max": 2200.0}
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "real_flights"  # docs/real-flights.md flies these
+BASE, TRUE, NOISY = (load_airframe(EXAMPLE / f) for f in ("x4_base.yaml", "x4_truth.yaml", "x4_truth_noisy.yaml"))
+B0, D0 = float(BASE.b[0]), float(BASE.d[0])
+P = TRUE.rotors[0].propulsion
+TRUTH = {"b": float(TRUE.b[0]), "d": float(TRUE.d[0]), **{f"I_{a}{a}": float(TRUE.inertia[k, k])
+         for k, a in enumerate("xyz")}, "k_d": P.k_d, "tau_up": P.tau_up, "tau_down": P.tau_down,
+         "omega_max": P.omega_max}  # fmt: skip
 # a figure-eight through waypoints, with a yaw step at each (steps and yaw steps), at up to ~2 m/s
 WAYPOINTS = "1,0.5,1.3,0;0,0,1,90;-1,-0.5,1.4,180;-1,0.5,1,90;0,0,1.3,0;1,-0.5,1,-90;0,0,1,0"
 FLIGHT = ["--scenario", "track", "--param", f"waypoints={WAYPOINTS}", "--param", "speed=2.0", "--duration", "9",
@@ -31,30 +32,20 @@ FLIGHT = ["--scenario", "track", "--param", f"waypoints={WAYPOINTS}", "--param",
 SPLIT_AT = 0.7
 
 
-def _spec(name: str, sensors: dict | None = None, truth: bool = True) -> dict:
-    spec = copy.deepcopy(X4.spec)
-    for key in ("battery", "power"):  # no battery in the loop: the motors' w_max stays the same
-        spec.pop(key, None)
-    spec["name"] = name
-    if truth:
-        p = spec["propulsion"]
-        p.pop("propeller")
-        p.update(b=TRUTH["b"], d=TRUTH["d"], k_d=TRUTH["k_d"], motor_time_constant_up=TRUTH["tau_up"],
-                 motor_time_constant_down=TRUTH["tau_down"])
-        spec["inertia"] = [TRUTH["I_xx"], TRUTH["I_yy"], TRUTH["I_zz"]]
-    if sensors is not None:
-        spec["sensors"] = sensors
-    return spec
+def test_the_truth_differs_from_the_base():
+    p0 = BASE.rotors[0].propulsion
+    base = {"b": B0, "d": D0, **{f"I_{a}{a}": float(BASE.inertia[k, k]) for k, a in enumerate("xyz")},
+            "k_d": p0.k_d, "tau_up": p0.tau_up, "tau_down": p0.tau_down}
+    for name, value in base.items():
+        assert abs(TRUTH[name] - value) > 0.05 * TRUTH[name], name
+    assert NOISY.sensors is not None and NOISY.sensors.noise and TRUE.sensors is None
 
 
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     root = tmp_path_factory.mktemp("identify")
-    files = {}
-    for name, spec in (("base", _spec("x4_base", truth=False)), ("truth", _spec("x4_truth")),
-                       ("noisy_truth", _spec("x4_truth_noisy", {"imu": {"rate": 500}, "mocap": {}}))):
-        files[name] = root / f"{name}.yaml"
-        files[name].write_text(yaml.safe_dump(spec, sort_keys=False))
+    files = {"base": EXAMPLE / "x4_base.yaml", "truth": EXAMPLE / "x4_truth.yaml",
+             "noisy_truth": EXAMPLE / "x4_truth_noisy.yaml"}
     for log, af in (("clean", "truth"), ("noisy", "noisy_truth")):
         files[log] = root / f"{log}.csv"
         assert mjrotor_main(["run", str(files[af]), *FLIGHT, "--log", str(files[log])]) == 0
@@ -96,9 +87,9 @@ def test_noise_off_gives_the_truth_back(clean_fit):
     # the drag forms the truth does not have come out as nothing: dropped, or too small to act
     speed, rate = 2.5, 5.0
     for name in ("c_lin_x", "c_lin_y", "c_lin_z", "c_quad_x", "c_quad_y", "c_quad_z", "k_z", "k_h"):
-        assert status[name] == "dropped" or got[name] * speed**2 < 1e-3 * X4.weight, (name, got[name])
+        assert status[name] == "dropped" or got[name] * speed**2 < 1e-3 * BASE.weight, (name, got[name])
     for name in ("c_ang_x", "c_ang_y", "c_ang_z", "k_flap"):
-        assert status[name] == "dropped" or got[name] * rate < 1e-3 * B0 * 1000.0**2 * X4.arm_length, name
+        assert status[name] == "dropped" or got[name] * rate < 1e-3 * B0 * 1000.0**2 * BASE.arm_length, name
     assert result.delay == 0.0
 
 

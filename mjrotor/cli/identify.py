@@ -78,7 +78,7 @@ def _identify(args: argparse.Namespace) -> int:
         if output.suffix.lower() not in (".yaml", ".yml"):
             raise InputError(f"-o {output}: expected a file name ending in .yaml (the fitted airframe)")
         writable_folder(output.parent)
-    log, base, notes = load_log_and_airframe(args)
+    log, base, _, notes = load_log_and_airframe(args)
     validate = read_log(args.validate, every=args.every) if args.validate else None
     options = IdentifyOptions(split=args.split, validate=validate, cutoff=args.cutoff, max_delay=args.max_delay,
                               actuation=args.actuation)

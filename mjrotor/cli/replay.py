@@ -95,13 +95,13 @@ def load_log_and_airframe(args: argparse.Namespace, flag: str = "--airframe"):
     from ..model.airframe import load_airframe
 
     log = read_log(args.log, every=args.every, start=args.start, end=args.end)
-    airframe = load_airframe(args.airframe)
-    notes = []
-    if args.geometry == "log" and airframe.identified is None:  # a fitted airframe has the log's geometry already
-        airframe, note = airframe_for_log(log, airframe)
+    given = load_airframe(args.airframe)
+    airframe, notes = given, []
+    if args.geometry == "log" and given.identified is None:  # a fitted airframe has the log's geometry already
+        airframe, note = airframe_for_log(log, given)
         if note:
             notes.append(note)
-    return log, airframe, notes
+    return log, airframe, given, notes
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -112,9 +112,9 @@ def _replay(args: argparse.Namespace) -> int:
     from ..util.outdir import writable_folder
     from ..util.progress import progress_bar
 
-    log, airframe, notes = load_log_and_airframe(args)
-    nominal = load_airframe(args.nominal) if args.nominal else nominal_base(airframe)
-    if args.geometry == "log":
+    log, airframe, given, notes = load_log_and_airframe(args)
+    nominal = load_airframe(args.nominal) if args.nominal else nominal_base(given)
+    if args.geometry == "log" and nominal.identified is None:
         nominal, _ = airframe_for_log(log, nominal)
     out_path = None
     if not args.no_record:
