@@ -83,19 +83,22 @@ def csv_mutation(rnd: random.Random) -> bytes:
     for _ in range(rnd.randint(1, 4)):
         choice = rnd.randrange(9)
         r, c = rnd.randrange(len(table)), rnd.randrange(len(cols))
+        if c >= len(table[r]):  # an empty row inserted before, or a column dropped
+            continue
         if choice <= 2:
             table[r][c] = rnd.choice(ODD)
         elif choice == 3:
             del cols[c]
             for row in table:
-                del row[c]
+                if c < len(row):
+                    del row[c]
             if not cols:
                 cols = ["t"]
                 table = [[0.0] for _ in table]
         elif choice == 4:
             cols.append(rnd.choice(cols))
             for row in table:
-                row.append(row[-1])
+                row.append(row[-1] if row else 0.0)
         elif choice == 5:
             table[r][0] = -abs(float(table[r][0]) if isinstance(table[r][0], float) else 1.0)
         elif choice == 6 and "qw" in cols:
