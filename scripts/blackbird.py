@@ -66,8 +66,9 @@ def main() -> int:
     ron = val["nominal"]["rollout_position_error_m"]["1.0"]["median"]
     a, b = ident["split"]["training_s"]
     print(f"log: {args.log} ({whole['samples']} samples, {whole['duration_s']:.1f} s)")
-    print(f"nominal model over the whole log: specific-force residual horizontal "
-          f"{whole['specific_force_rmse_m_s2']['horizontal']:.3f}, z {whole['specific_force_rmse_m_s2']['z']:.3f} m/s^2")
+    whole_sf = whole["specific_force_rmse_m_s2"]
+    print(f"nominal model over the whole log: specific-force residual horizontal {whole_sf['horizontal']:.3f}, "
+          f"z {whole_sf['z']:.3f} m/s^2")
     print(f"split: fitted on t = {a:.2f} to {b:.2f} s (the first {args.split:g}), validated on t = {start:.2f} to "
           f"{whole['duration_s']:.2f} s")
     print(f"actuation delay found: {ident['delay_s'] * 1e3:.3g} ms")

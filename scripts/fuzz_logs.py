@@ -43,7 +43,7 @@ ODD = ["nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e-320", "", " ", "abc",
 def _rows(rnd: random.Random) -> tuple[list[str], list[list[float]]]:
     n = rnd.choice([2, 3, 10, 50, 200, 800])
     dt = rnd.choice([0.001, 0.002, 0.01, 0.02])
-    groups = [g for g in GROUPS if rnd.random() < 0.85]
+    groups = [g for g in GROUPS if rnd.random() < 0.95]
     n_rotors = rnd.choice([0, 0, 4, 6]) if rnd.random() < 0.6 else 0
     cols = ["t"]
     for g in groups:
