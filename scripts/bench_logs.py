@@ -89,7 +89,8 @@ def main() -> int:
                 best[name] = min(best[name], timed(argv))
         print(f"\n60 s log at 100 Hz (6000 rows), restarts every 0.1 s; best of {args.repeat}, {load_average()}")
         for name, wall in best.items():
-            print(f"  {name:<28} {wall:6.2f} s  (target < {TARGET_S:g} s: {'met' if wall < TARGET_S else 'NOT met'})")
+            status = "met" if wall < TARGET_S else f"above the target ({load_average()})"
+            print(f"  {name:<28} {wall:6.2f} s  (target < {TARGET_S:g} s: {status})")
     return 0
 
 

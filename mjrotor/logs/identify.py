@@ -23,7 +23,6 @@ The mass is the base's (a specific force tells b / m, not m).
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 from collections.abc import Callable
@@ -32,37 +31,34 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from ..model.airframe import Airframe, parse_airframe_text
+from ..model.airframe import Airframe
 from ..types.telemetry import FlightLog
-from ..util.constants import GRAVITY
-from ..util.errors import AirframeError, InputError
-from ..util.rotations import quat_to_matrix
+from ..util.errors import InputError
 from . import grid
 from .checks import require
-from .lsq import Fit, fit, select
-from .predict import Inputs, derivative, probe_row, rotor_speeds, wrenches
-from .regressors import (
-    BIAS_TERMS,
-    CALIBRATION_TERMS,
-    FORCE_TERMS,
-    TERMS,
-    TORQUE_TERMS,
-    Term,
-    d_is_scaled,
-    inertia_regressors,
-    rigid_torque,
-    unit_row,
-)
+from .fitted import Value, describe_split, fitted_airframe, round_value, with_residuals
+from .lsq import Fit
+from .predict import derivative, predict
+from .regressors import BIAS_TERMS, CALIBRATION_TERMS, FORCE_TERMS, TERMS, TORQUE_TERMS, Term, d_is_scaled, unit_row
 from .replay import aerodynamics_off, choose_actuation, residual_figures
-from .resample import interpolate, interpolate_quaternions
+from .stages import (
+    ALIKE,
+    calibrate_z,
+    force_fit,
+    grid_log,
+    gridded,
+    known_torque,
+    motor_fit,
+    search_delay,
+    torque_fit,
+    z_corrected,
+)
 
 DEFAULT_SPLIT = 0.7
 DEFAULT_CUTOFF_HZ = 5.0
 DELAY_STEPS = 5  # the delay search spans +-5 log steps (refined to a quarter step)
 POOR = 0.3  # a value whose standard error exceeds this fraction of it is poorly determined
-ALIKE = 0.95  # two estimates correlated beyond this act alike in the log
 MIN_TRAIN_S = 2.0
 MIN_ROTOR_RATE_HZ = 50.0  # rotor speeds logged slower than this cannot tell torques or motor time constants
 
@@ -74,21 +70,6 @@ class IdentifyOptions:
     cutoff: float = DEFAULT_CUTOFF_HZ  # Hz, the fit's low-pass
     max_delay: float | None = None  # s, the delay search's span (default: DELAY_STEPS log steps)
     actuation: str | None = None
-
-
-@dataclass
-class Value:
-    name: str
-    label: str
-    unit: str
-    value: float
-    se: float  # standard error (nan where not fitted)
-    status: str  # fitted | dropped | base (kept from the base: the log cannot tell it)
-    note: str = ""
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"value": self.value, "standard_error": None if math.isnan(self.se) else self.se, "unit": self.unit,
-                "status": self.status, "note": self.note}
 
 
 @dataclass
@@ -115,134 +96,6 @@ class Identification:
         }
 
 
-# ---------------------------------------------------------------------------------------------
-# the data on uniform grids
-
-
-@dataclass
-class Gridded:
-    """The training data on uniform grids, low-passed, stretch after stretch (n samples)."""
-
-    accel: np.ndarray  # (n, 3) filtered specific force
-    W: np.ndarray  # (K, n, 6) filtered wrenches of the parameter rows
-    psi: np.ndarray | None  # (3, n, 3) filtered inertia regressors
-    off: np.ndarray | None  # (n, 3) filtered rigid-body torque of the base's products of inertia
-    block: np.ndarray  # (n,) jackknife block of each sample
-
-
-def _grid_log(log: FlightLog, step: float) -> list[FlightLog]:
-    """The log's stretches between gaps, each resampled onto a uniform grid of ``step``."""
-    out = []
-    for sl in grid.segments(log.time):
-        part = log.rows(sl)
-        t = grid.uniform_grid(part.time, step)
-        if len(t) < 3:
-            continue
-        values: dict[str, Any] = {}
-        for name in part.present():
-            arr = getattr(part, name)
-            values[name] = (interpolate_quaternions(part.time, arr, t) if name == "quaternion"
-                            else interpolate(part.time, arr, t))
-        out.append(replace(part, time=t, events=[], **values))
-    return out
-
-
-def _inputs(part: FlightLog, base: Airframe, actuation: str, delay: float) -> Inputs:
-    assert part.quaternion is not None and part.velocity is not None
-    R = quat_to_matrix(part.quaternion)
-    vb = np.einsum("tji,tj->ti", R, part.velocity)
-    wb = part.omega_body if part.omega_body is not None else np.zeros_like(vb)
-    w = rotor_speeds(part, base, actuation, delay)
-    rate = derivative(part.time, w) if actuation != "thrust" else np.zeros_like(w)
-    return Inputs(part.time, R, part.velocity, vb, wb, w, rate)
-
-
-def gridded(parts: list[FlightLog], base: Airframe, actuation: str, rows: np.ndarray, delay: float,
-            h: np.ndarray | None, torque: bool) -> Gridded:
-    accel, W, psi, off, blocks = [], [], [], [], []
-    I = np.asarray(base.inertia, dtype=float)
-    I_off = I - np.diag(np.diag(I))
-    for part in parts:
-        n = part.n_samples
-        if h is not None and n < len(h) + 3:
-            continue
-        inputs = _inputs(part, base, actuation, delay)
-        assert part.accel is not None
-        accel.append(grid.lowpass(part.accel, h))
-        W.append(np.moveaxis(grid.lowpass(np.moveaxis(wrenches(rows, inputs), 0, 1), h), 1, 0))
-        if torque:
-            omega_dot = derivative(part.time, inputs.omega_body)
-            raw = inertia_regressors(inputs.omega_body, omega_dot)
-            psi.append(np.moveaxis(grid.lowpass(np.moveaxis(raw, 0, 1), h), 1, 0))
-            off.append(grid.lowpass(rigid_torque(I_off, inputs.omega_body, omega_dot), h))
-        blocks.append(part.time[grid.trimmed(n, h)])
-    if not accel:
-        raise InputError("the log's stretches between gaps are all shorter than the fit's low-pass filter; "
-                         "give a higher --cutoff or a longer log")
-    times = np.concatenate(blocks)
-    order = np.argsort(np.argsort(times))
-    from .lsq import BLOCKS
-
-    block = np.minimum(order * BLOCKS // len(times), BLOCKS - 1)
-    return Gridded(np.concatenate(accel), np.concatenate(W, axis=1),
-                   np.concatenate(psi, axis=1) if torque else None,
-                   np.concatenate(off) if torque else None, block)
-
-
-def _stack(W: np.ndarray, cols: slice) -> np.ndarray:
-    """(K, n, 6) -> (3 n, K): the axes of ``cols`` of every sample as rows."""
-    part = W[:, :, cols]  # (K, n, 3)
-    return part.transpose(1, 2, 0).reshape(-1, W.shape[0])
-
-
-# ---------------------------------------------------------------------------------------------
-# the stages
-
-CALIBRATION_CUTOFF_HZ = 1.0  # the z calibration compares the IMU with the motion capture below this
-
-
-def kinematic_specific_force(part: FlightLog) -> np.ndarray:
-    """(T, 3) the specific force the logged motion had, R^T (d v / d t + g e3), body frame."""
-    assert part.quaternion is not None and part.velocity is not None
-    a = derivative(part.time, part.velocity)
-    a[:, 2] += GRAVITY
-    return np.einsum("tji,tj->ti", quat_to_matrix(part.quaternion), a)
-
-
-def calibrate_z(train: FlightLog) -> Fit | None:
-    """The accelerometer's scale and offset along body z against the specific force of the
-    logged motion (``f_imu,z = scale f_kin,z + offset``), both low-passed at
-    CALIBRATION_CUTOFF_HZ (the velocity's derivative is noisy, the attitude may lag): along z a
-    bias of the accelerometer would otherwise pass for thrust. None for a log too short to tell."""
-    rows_k, rows_i, blocks = [], [], []
-    for part in _grid_log(train, grid.median_step(train.time)):
-        h = grid.taps(CALIBRATION_CUTOFF_HZ, grid.median_step(part.time))
-        if h is not None and part.n_samples < len(h) + 3:
-            continue
-        assert part.accel is not None
-        rows_k.append(grid.lowpass(kinematic_specific_force(part)[:, 2], h))
-        rows_i.append(grid.lowpass(part.accel[:, 2], h))
-        blocks.append(part.time[grid.trimmed(part.n_samples, h)])
-    if not rows_k or sum(len(r) for r in rows_k) < 20:
-        return None
-    fk, fi = np.concatenate(rows_k), np.concatenate(rows_i)
-    if np.std(fk) < 0.05:  # no vertical acceleration to tell a scale by
-        return None
-    from .lsq import BLOCKS
-
-    times = np.concatenate(blocks)
-    block = np.minimum(np.argsort(np.argsort(times)) * BLOCKS // len(times), BLOCKS - 1)
-    return fit(np.column_stack([fk, np.ones_like(fk)]), fi, ["imu_scale_z", "imu_offset_z"], block)
-
-
-def _z_corrected(part: FlightLog, calibration: Fit | None) -> FlightLog:
-    if calibration is None or part.accel is None:
-        return part
-    accel = part.accel.copy()
-    accel[:, 2] = (accel[:, 2] - calibration.get("imu_offset_z")) / calibration.get("imu_scale_z")
-    return replace(part, accel=accel)
-
-
 def _calibration_values(calibration: Fit | None) -> list[Value]:
     out = []
     for t in CALIBRATION_TERMS:
@@ -254,121 +107,6 @@ def _calibration_values(calibration: Fit | None) -> list[Value]:
                              "the IMU's, not the airframe's: the fit's specific force along z is the IMU's corrected "
                              "by it"))
     return out
-
-
-def _force_fit(data: Gridded, base: Airframe, names: list[str], select_terms: bool) -> Fit:
-    """The force terms ``names`` and the accelerometer's bias (:data:`.regressors.BIAS_TERMS`) fitted
-    to the specific force times the mass; a bias the log cannot tell from a force term (their
-    estimates correlated beyond ALIKE) is dropped and the fit repeated without it."""
-    n = data.accel.shape[0]
-    bias = np.zeros((3 * n, len(BIAS_TERMS)))
-    for j in range(len(BIAS_TERMS)):
-        bias[j::3, j] = base.mass
-    X = np.concatenate([_stack(data.W[: len(names)], slice(0, 3)), bias], axis=1)
-    all_names = [*names, *(t.name for t in BIAS_TERMS)]
-    y = (base.mass * data.accel).reshape(-1)
-    blocks = np.repeat(data.block, 3)
-    required = {k for k in all_names if TERMS[k].required}
-    if not select_terms:
-        return fit(X, y, all_names, blocks, jackknife=False)
-    keep = list(range(len(all_names)))
-    dropped: dict[str, tuple[float, float, str]] = {}
-    while True:
-        result = select(X[:, keep], y, [all_names[i] for i in keep], required, blocks)
-        alike = _bias_alike(result)
-        if alike is None:
-            result.dropped.update(dropped)
-            return result
-        name, other, rho = alike
-        j = result.names.index(name)
-        dropped[name] = (float(result.value[j]), float(result.se[j]), f"not told apart from {TERMS[other].label} "
-                         f"(correlation {rho:.2f}): assumed 0")
-        keep.remove(all_names.index(name))
-
-
-def _bias_alike(result: Fit) -> tuple[str, str, float] | None:
-    """The bias most correlated beyond ALIKE with a force term, with that term and the correlation."""
-    worst = None
-    for i, name in enumerate(result.names):
-        if not name.startswith("imu_bias_"):
-            continue
-        for j, other in enumerate(result.names):
-            if other.startswith("imu_bias_"):
-                continue
-            rho = result.correlation[i, j]
-            if np.isfinite(rho) and abs(rho) > ALIKE and (worst is None or abs(rho) > abs(worst[2])):
-                worst = (name, other, float(rho))
-    return worst
-
-
-def _search_delay(parts: list[FlightLog], base: Airframe, actuation: str, rows: np.ndarray, names: list[str],
-                  h: np.ndarray | None, step: float, span: float,
-                  progress: Callable[[int, int], None] | None) -> tuple[float, float]:
-    """The delay (s) of least force residual: whole log steps over +-span, then quarter steps."""
-    n = max(1, int(round(span / step)))
-    coarse = [k * step for k in range(-n, n + 1)]
-    fine_offsets = [-0.75, -0.5, -0.25, 0.25, 0.5, 0.75]
-    total = len(coarse) + len(fine_offsets)
-    scores: dict[float, float] = {}
-
-    def score(d: float) -> float:
-        if d not in scores:
-            scores[d] = _force_fit(gridded(parts, base, actuation, rows, d, h, False), base, names, False).rms
-            if progress is not None:
-                progress(len(scores), total)
-        return scores[d]
-
-    best = min(coarse, key=score)
-    best = min([best] + [best + f * step for f in fine_offsets], key=score)
-    return best, 0.25 * step
-
-
-def _torque_fit(data: Gridded, base: Airframe, known: np.ndarray, names: list[str]) -> Fit:
-    assert data.psi is not None
-    Xi = data.psi.transpose(1, 2, 0).reshape(-1, 3)  # (3n, 3)
-    Xo = -_stack(data.W, slice(3, 6))  # the optional terms' torques, moved to the left
-    assert data.off is not None
-    y = (known - data.off).reshape(-1)  # the base's products of inertia stay as they are (known)
-    X = np.concatenate([Xi, Xo], axis=1)
-    all_names = ["I_xx", "I_yy", "I_zz", *names]
-    required = {n for n in all_names if TERMS[n].required}
-    return select(X, y, all_names, required, np.repeat(data.block, 3))
-
-
-def motor_fit(log: FlightLog, base: Airframe) -> tuple[Fit, str] | None:
-    """tau_up, tau_down and w_max from tau_s w_dot + w = w_max u (on w^2 for motor_model omega2),
-    per rotor and sample with forward differences; None without commands and speeds."""
-    if log.rotor_speed is None or log.rotor_command is None:
-        return None
-    t = log.time
-    rows_X, rows_y, blocks = [], [], []
-    squared = base.motor_model == "omega2"
-    for sl in grid.segments(t):
-        tt = t[sl]
-        w = log.rotor_speed[sl] ** 2 if squared else log.rotor_speed[sl]
-        u = log.rotor_command[sl] ** 2 if squared else log.rotor_command[sl]
-        dt = np.diff(tt)[:, None]
-        wdot = np.diff(w, axis=0) / dt
-        wmid = 0.5 * (w[1:] + w[:-1])
-        uk = u[:-1]
-        use = (uk > 1e-6) & (uk < 1.0 - 1e-9) & (log.rotor_command[sl][:-1] > 1e-6)
-        up = (wdot > 0) & use
-        down = (wdot < 0) & use
-        X = np.stack([np.where(up, wdot, 0.0), np.where(down, wdot, 0.0), -uk], axis=-1)[use]
-        rows_X.append(X)
-        rows_y.append(-wmid[use])
-        blocks.append(np.broadcast_to(tt[:-1, None], use.shape)[use])
-    X = np.concatenate(rows_X)
-    y = np.concatenate(rows_y)
-    if len(y) < 10 or not np.any(X[:, 0]) or not np.any(X[:, 1]):
-        return None
-    times = np.concatenate(blocks)
-    from .lsq import BLOCKS
-
-    order = np.argsort(np.argsort(times, kind="stable"), kind="stable")
-    block = np.minimum(order * BLOCKS // len(times), BLOCKS - 1)
-    names = ["tau_up", "tau_down", "omega2_max" if squared else "omega_max"]
-    return fit(X, y, names, block), ("omega2" if squared else "omega")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -411,7 +149,7 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
     step = grid.median_step(train.time)
     h = grid.taps(options.cutoff, step)
     calibration = calibrate_z(train)
-    parts = [_z_corrected(p, calibration) for p in _grid_log(train, step)]
+    parts = [z_corrected(p, calibration) for p in grid_log(train, step)]
     per_rotor = actuation != "thrust"
     speeds_fast = log.rotor_speed is not None and log.rate_of("rotor_speed") >= MIN_ROTOR_RATE_HZ
     torque = per_rotor and speeds_fast and log.omega_body is not None
@@ -419,10 +157,10 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
     torque_names = [t.name for t in TORQUE_TERMS if not t.name.startswith("I_")]
     rows = np.array([unit_row(base, n) for n in force_names + (torque_names if torque else [])])
     span = options.max_delay if options.max_delay is not None else DELAY_STEPS * step
-    delay, delay_step = _search_delay(parts, base, actuation, rows[: len(force_names)], force_names, h, step, span,
+    delay, delay_step = search_delay(parts, base, actuation, rows[: len(force_names)], force_names, h, step, span,
                                       progress)
     data = gridded(parts, base, actuation, rows, delay, h, torque)
-    ffit = _force_fit(data, base, force_names, True)
+    ffit = force_fit(data, base, force_names, True)
     values: list[Value] = []
     notes: list[str] = []
     coef: dict[str, float] = {}
@@ -431,8 +169,8 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
     imu_bias = [_bias_value(t, ffit) for t in BIAS_TERMS]
     tfit = None
     if torque:
-        known = _known_torque(parts, base, actuation, delay, coef, h)
-        tfit = _torque_fit(replace(data, W=data.W[len(force_names):]), base, known, torque_names)
+        known = known_torque(parts, base, actuation, delay, coef, h)
+        tfit = torque_fit(replace(data, W=data.W[len(force_names):]), base, known, torque_names)
         for t in TORQUE_TERMS:
             _collect(values, coef, t, tfit, base)
         _keep_a_rigid_body(values, base, notes)
@@ -467,26 +205,20 @@ def identify(log: FlightLog, base: Airframe, options: IdentifyOptions | None = N
     if actuation == "thrust":
         ident["thrust_reference_b"] = float(np.mean(base.b))
     if delay:
-        ident["actuation_delay"] = _round(delay)
+        ident["actuation_delay"] = round_value(delay)
     text_values = {v.name: v for v in values}
-    fitted, text = _fitted_airframe(base, text_values, coef, ident, name, log, split, delay, actuation)
+    fitted, text = fitted_airframe(base, text_values, coef, ident, name, log, split, delay, actuation)
     residuals = {}
     nominal = aerodynamics_off(base)
-    from .predict import predict
-
     for part_name, part in (("training", train), ("validation", val)):
         alpha = derivative(part.time, part.omega_body) if (per_rotor and part.omega_body is not None) else None
         residuals[part_name] = {
             "fitted": residual_figures(part, predict(part, fitted, actuation), alpha),
             "nominal": residual_figures(part, predict(part, nominal, actuation, nominal=True), alpha),
         }
-    text = _with_residuals(text, residuals, split)
+    text = with_residuals(text, residuals, split)
     return Identification(log, base, fitted, text, actuation, values, delay, delay_step, residuals, split, notes,
                           time.perf_counter() - start)
-
-
-def _round(x: float) -> float:
-    return float(f"{x:.9g}")
 
 
 def _keep_a_rigid_body(values: list[Value], base: Airframe, notes: list[str]) -> None:
@@ -551,36 +283,6 @@ def _collect(values: list[Value], coef: dict[str, float], term: Term, result: Fi
         values.append(Value(name, term.label, term.unit, 0.0, math.nan, "dropped", note))
 
 
-def _known_torque(parts: list[FlightLog], base: Airframe, actuation: str, delay: float, coef: dict[str, float],
-                  h: np.ndarray | None) -> np.ndarray:
-    """(n, 3) the torque of what is known when the torque terms are fitted: b and the rotor
-    aerodynamics of the force fit, the gyroscopic and reaction torques of the base's rotors."""
-    row = probe_row(base).copy()
-    from ..physics import newton_euler as ne
-
-    n = base.n_rotors
-    rotors = row[ne.HEADER :].reshape(n, ne.ROTOR)
-    gamma = rotors[:, ne.K_GAMMA : ne.K_GAMMA + 6]
-    from ..model.cas import cas_columns
-
-    gamma[:] = cas_columns(base.positions, base.axes, base.spins, base.b * coef["b"], np.zeros(n)).T
-    for k, key in ((ne.K_KD, "k_d"), (ne.K_KZ, "k_z"), (ne.K_KH, "k_h")):
-        rotors[:, k] = coef[key]
-    rotors[:, ne.K_KFLAP] = 0.0
-    flags = int(row[ne.P_FLAGS]) & ~(ne.F_DRAG | ne.F_AERO)
-    if coef["k_d"] or coef["k_z"] or coef["k_h"]:
-        flags |= ne.F_AERO
-    row[ne.P_FLAGS] = flags
-    row[ne.P_DRAG_LINEAR : ne.P_DRAG_QUADRATIC + 3] = 0.0
-    out = []
-    for part in parts:
-        if h is not None and part.n_samples < len(h) + 3:
-            continue
-        w = wrenches(row, _inputs(part, base, actuation, delay))[0][:, 3:]
-        out.append(grid.lowpass(w, h))
-    return np.concatenate(out)
-
-
 def _motor_values(values: list[Value], coef: dict[str, float], mfit: tuple[Fit, str] | None, base: Airframe,
                   log: FlightLog) -> None:
     p = base.rotors[0].propulsion
@@ -634,140 +336,9 @@ def _fit_notes(ffit: Fit, tfit: Fit | None, values: list[Value]) -> list[str]:
     return out
 
 
-# ---------------------------------------------------------------------------------------------
-# the fitted airframe's YAML
-
-
-def _scaled(section: dict, key: str, factor: float, fallback: float) -> None:
-    if key in section and isinstance(section[key], (int, float)):
-        section[key] = _round(float(section[key]) * factor)
-    else:
-        section[key] = _round(fallback * factor)
-
-
-def _fitted_airframe(base: Airframe, values: dict[str, Value], coef: dict[str, float], ident: dict[str, Any],
-                     name: str | None, log: FlightLog, split: dict[str, Any], delay: float,
-                     actuation: str) -> tuple[Airframe, str]:
-    spec = copy.deepcopy(base.spec) if base.spec else {}
-    if not spec:
-        raise InputError(f"{base.source}: the base airframe has no spec mapping to write the fitted airframe from")
-    spec.pop("identified", None)
-    spec["name"] = name or f"{base.name}_fitted"
-    spec["description"] = f"{base.name} with values identified from the flight log {ident['log']}"
-    prop = spec.setdefault("propulsion", {})
-    b0 = float(base.rotors[0].propulsion.free_air[0])
-    d0 = float(base.rotors[0].propulsion.free_air[1])
-    sections = [prop]
-    if isinstance(spec.get("propulsion_bottom"), dict):
-        sections.append(spec["propulsion_bottom"])
-    for r in spec.get("rotors") or []:
-        if isinstance(r, dict) and isinstance(r.get("propulsion"), dict):
-            sections.append(r["propulsion"])
-    for i, sec in enumerate(sections):
-        if i == 0 or "b" in sec:
-            _scaled(sec, "b", coef["b"], b0)
-        if values["d"].status == "fitted":
-            if d_is_scaled(base):
-                if i == 0 or "d" in sec:
-                    _scaled(sec, "d", coef["d"], d0)
-            elif i == 0:
-                sec["d"] = _round(coef["d"])
-        for key in ("k_d", "k_z", "k_h", "k_flap"):
-            if values[key].status != "base":
-                if i == 0:
-                    sec[key] = _round(values[key].value)
-                else:
-                    sec.pop(key, None)
-    if values["tau_up"].status == "fitted" or values["tau_down"].status == "fitted":
-        up, down = values["tau_up"].value, values["tau_down"].value
-        if base.motor_model == "omega2":
-            prop["motor_time_constant"] = _round(0.5 * (up + down))
-        else:
-            prop["motor_time_constant"] = _round(0.5 * (up + down))
-            prop["motor_time_constant_up"] = _round(up)
-            prop["motor_time_constant_down"] = _round(down)
-    if values["omega_max"].status == "fitted":
-        prop["omega_max"] = _round(values["omega_max"].value)
-    if all(values[f"I_{a}{a}"].status == "fitted" for a in "xyz"):
-        I = np.array(base.inertia, dtype=float)
-        for k, a in enumerate("xyz"):
-            I[k, k] = values[f"I_{a}{a}"].value
-        off = I - np.diag(np.diag(I))
-        spec["inertia"] = ([_round(x) for x in np.diag(I)] if not np.any(off)
-                           else [[_round(x) for x in row] for row in I])
-    given = spec.get("drag")
-    drag: dict[str, Any] = dict(given) if isinstance(given, dict) else {}
-    drag["linear"] = [_round(values[f"c_lin_{a}"].value) for a in "xyz"]
-    for a in "xyz":
-        drag[f"c_D{a}"] = _round(values[f"c_quad_{a}"].value)
-    if all(values[f"c_ang_{a}"].status != "base" for a in "xyz"):
-        drag["angular"] = [_round(values[f"c_ang_{a}"].value) for a in "xyz"]
-    spec["drag"] = drag
-    spec["identified"] = ident
-    header = _header(base, values, log, split, delay, actuation)
-    body = yaml.dump(spec, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=110)
-    text = header + body
-    if coef["b"] <= 0:
-        raise InputError(f"{log.source}: the fit gives a thrust coefficient of {coef['b'] * b0:.3g} N s^2 (not > 0): "
-                         "the logged specific force does not follow the logged actuation (check the frames and units)")
-    try:
-        fitted = parse_airframe_text(text, source=f"<fitted {spec['name']}>", default_name=spec["name"])
-    except AirframeError as exc:
-        raise InputError(f"{log.source}: the fitted values make no valid airframe: {exc.path or ''} {exc.detail}")\
-            from None
-    return fitted, text
-
-
-class _Dumper(yaml.SafeDumper):
-    """Block mappings, lists of numbers in flow style ([1, 2, 3]), as the shipped airframes are written."""
-
-
-def _flow_numbers(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
-    flow = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-
-_Dumper.add_representer(list, _flow_numbers)
-
-
-def _header(base: Airframe, values: dict[str, Value], log: FlightLog, split: dict[str, Any], delay: float,
-            actuation: str) -> str:
-    lines = [
-        f"# {base.name} fitted to the flight log {Path(log.source).name} by mjrotor identify ({actuation}).",
-        f"# Training: {_describe_split(split)}.",
-        f"# The actuation is logged {delay * 1e3:.3g} ms late against the IMU (read that much ahead).",
-        "# Values (standard errors from a blocked jackknife):",
-    ]
-    for v in values.values():
-        se = "" if math.isnan(v.se) else f" +- {v.se:.3g}"
-        status = {"fitted": "fitted", "dropped": "set to 0", "base": "the base's"}[v.status]
-        lines.append(f"#   {v.name:<10} {v.value:.6g}{se} {v.unit}  ({status})")
-    return "\n".join(lines) + "\n"
-
-
-def _describe_split(split: dict[str, Any]) -> str:
-    if "fraction" in split:
-        a, b = split["training_s"]
-        c, d = split["validation_s"]
-        return f"t = {a:.3g} to {b:.4g} s ({split['fraction']:g} of the log); validation: t = {c:.4g} to {d:.4g} s"
-    return f"{split['training']}; validation: {split['validation']}"
-
-
-def _with_residuals(text: str, residuals: dict[str, dict[str, Any]], split: dict[str, Any]) -> str:
-    lines = ["# Residuals (one-step specific force against the raw IMU, m/s^2; fitted / nominal):"]
-    for part, figs in residuals.items():
-        f, n = figs["fitted"].get("specific_force_rmse_m_s2"), figs["nominal"].get("specific_force_rmse_m_s2")
-        if f is None:
-            continue
-        lines.append(f"#   {part}: horizontal {f['horizontal']:.4g} / {n['horizontal']:.4g}, z {f['z']:.4g} / "
-                     f"{n['z']:.4g}")
-    head, _, rest = text.partition("# Values")
-    return head + "\n".join(lines) + "\n# Values" + rest
-
-
 def format_identification(data: dict[str, Any]) -> str:
     lines = [f"identified {data['fitted']} from {data['log']} on {data['base']} ({data['actuation']})",
-             f"split: {_describe_split(data['split'])}",
+             f"split: {describe_split(data['split'])}",
              f"actuation delay: {data['delay_s'] * 1e3:.3g} ms (resolution {data['delay_resolution_s'] * 1e3:.3g} ms)"]
     width = max(len(k) for k in data["values"])
     for name, v in data["values"].items():
