@@ -351,7 +351,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         from ..logs.fromflight import write_flight_log
 
         pack = result.battery.log if result.battery is not None else None
-        write_flight_log(options.log, airframe, traj, pack, [f"command: {options.command}"])
+        written = write_flight_log(options.log, airframe, traj, pack, [f"command: {options.command}"])
+        log(f"mjrotor: wrote the flight log {options.log} ({written.n_samples:,} rows; docs/real-flights.md)")
     figures = airframe_figures(airframe)
     notes: list[str] = []
     every = int(traj.meta.get("record_every", 1))
