@@ -125,6 +125,10 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
                    "airframe gives them) or paper (the paper's idealised model: the air does not act)")
     p.add_argument("--allow-infeasible", action="store_true",
                    help="fly an airframe that cannot hover or hold its yaw (refused otherwise); every output says so")
+    p.add_argument("--log", type=Path, metavar="FILE.csv",
+                   help="also write the flight as a flight log (the neutral CSV of mjrotor replay and identify: "
+                   "state, IMU with the airframe's sensor noise, rotor speeds and commands, thrust; "
+                   "docs/real-flights.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the summary")
     p.add_argument("--list", action="store_true", help="list airframes and scenarios, one line each")
     return p
@@ -265,6 +269,7 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
         crosscheck_seconds=args.crosscheck_seconds,
         model=args.model,
         allow_infeasible=args.allow_infeasible,
+        log=args.log,
     )
 
 
@@ -292,6 +297,8 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                 from .job import execute, open_command
 
                 if args.policy is not None:
+                    if args.log is not None:
+                        raise InputError("--log with --policy: a flight log is written of a scenario's flight")
                     return _fly_policy(args)
                 data = execute(options_from(args, argv, prog))
                 text = None

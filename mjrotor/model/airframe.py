@@ -46,6 +46,7 @@ from .schema import (
     RotorSpec,
     SimulationSection,
 )
+from .schema.identified import IdentifiedSection
 from .schema.landing_gear import LandingGearSection
 from .schema.limits import MIN_ROTOR_SEPARATION_M
 from .schema.propulsion import INHERITED as INHERITED_PROPULSION
@@ -185,6 +186,7 @@ class Airframe:
     # why it cannot hover (mjrotor.model.feasibility), when loaded with allow_infeasible=True; () if it can
     infeasible: tuple[str, ...] = ()
     model: str = "full"  # the force model in force: "full" (aerodynamics) or "paper" (mjrotor.model.paper.paper_model)
+    identified: IdentifiedSection | None = None  # written by mjrotor identify (mjrotor.logs.identify)
 
     @property
     def n_rotors(self) -> int:
@@ -409,6 +411,7 @@ def build_airframe(spec: AirframeSpec, data: Any, *, source: str, default_name: 
         battery=_battery(spec.battery),
         sensors=spec.sensors,
         camera=spec.camera,
+        identified=spec.identified,
     )
 
 
