@@ -3,10 +3,12 @@
 Physics: the analytic model's equations (:mod:`mjrotor.physics.newton_euler`) in the quaternion
 representation, classical RK4 at ``physics_hz`` (default 500 Hz; ``integrator="euler"``: MuJoCo's
 semi-implicit Euler, one evaluation a step), compiled by numba: a step is one call of the fused
-kernel :func:`mjrotor.envs.kernel.step_worlds` (the worlds in chunks on numba's threads; plain
-Python without numba, slower), which also runs the ``ctbr`` inner loops and writes the
-observations and rewards. Each world has its own parameter row, so domain randomisation changes mass,
-inertia, b, d (and with them Gamma_B) and the motors' time constants per world.
+kernel :func:`mjrotor.envs.kernel.step_worlds` (the worlds in blocks of ``LANES``, structure of
+arrays, the physics vectorised across a block's worlds; runs of blocks on numba's threads; plain
+Python without numba, slower), which also runs the ``ctbr`` inner loops, writes the observations
+and rewards and, for the vector environment, draws the next episode of a finished world. Each
+world has its own parameters, so domain randomisation changes mass, inertia, b, d (and with them
+Gamma_B) and the motors' time constants per world.
 
 Actions (``action``), each component in [-1, 1] (values outside are clipped; NaN is an error):
 
@@ -37,20 +39,17 @@ from ..control.position_cascade import CascadeController
 from ..model.airframe import Airframe, load_airframe
 from ..model.cas import cas_matrix, hover_allocation
 from ..physics import newton_euler as ne
-from ..physics.analytic import parameter_row, parameter_rows, rotor_state_of
+from ..physics.analytic import parameter_row, rotor_state_of
 from ..types.state import VehicleState
 from ..util import jit
 from ..util.errors import InputError, MjrotorError
 from ..util.suggest import suggest
 from . import kernel
-from .randomization import Randomization, between, uniforms
-from .tasks import TASKS, Task
+from .randomization import Randomization
+from .tasks import HOME, TASKS, Task
 
 ACTIONS = ("rotors", "ctbr", "cta")
 INTEGRATORS = ("rk4", "euler")  # classical RK4 (the default), MuJoCo's semi-implicit Euler
-# slots of an episode's draws (randomization.uniforms): the start, the task, then the parameters
-START_SLOTS = 12  # position offset 3, attitude 3, velocity 3, body rates 3
-TASK_SLOTS = 16
 
 
 @dataclass(frozen=True)
@@ -83,7 +82,9 @@ def resolve_airframe(airframe: Airframe | str) -> Airframe:
 
 
 class Fleet:
-    """B worlds: state, parameters, task, controller; :meth:`step` advances every world one action."""
+    """B worlds: state, parameters, task, controller; :meth:`step` advances every world one action
+    (``autoreset``: and starts the next episode of a world whose episode ended, the vector
+    environment's same-step reset)."""
 
     def __init__(
         self,
@@ -99,6 +100,7 @@ class Fleet:
         integrator: str = "rk4",
         randomize=None,
         start_spread: float = 1.0,
+        autoreset: bool = False,
     ) -> None:
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise InputError(f"num_envs: expected a whole number >= 1, got {num_envs!r}")
@@ -151,80 +153,100 @@ class Fleet:
             self.ctl = inner.constants(self.controller)
         self.action_size = self.N if action == "rotors" else 4
         self.obs_size = 18 + self.N
-        n_slots = START_SLOTS + TASK_SLOTS + 3 + 3 * self.N + 3
-        self._slots = n_slots
-        # per world
-        B, S = self.B, ne.QUAT_STATE + self.N
-        self.y = np.zeros((B, S))
-        self.cmd = np.zeros((B, self.N))
-        self.wind = np.zeros((B, 3))
-        self.keys = np.zeros(B, dtype=np.uint64)
-        self.episodes = np.zeros(B, dtype=np.int64)
-        self.steps = np.zeros(B, dtype=np.int64)
-        self._nominal_row = parameter_row(af)
-        self.prm = np.tile(self._nominal_row, (B, 1))
-        self.params = self._nominal_report(B)
+        # per world, in blocks of newton_euler.LANES (mjrotor.envs.kernel's named structures)
+        B, N, S = self.B, self.N, ne.QUAT_STATE + self.N
+        nb, self._nominal_row = ne.n_blocks(B), parameter_row(af)
+        self.worlds = kernel.Worlds(np.zeros((nb, S * ne.LANES)), np.zeros((nb, N * ne.LANES)),
+                                    np.zeros((nb, ne.DRIVE * ne.LANES)), ne.to_blocks(self._nominal_row[None]).repeat(nb, 0),
+                                    B)
+        R = kernel.report_size(N)
+        self.episodes = kernel.Episodes(
+            np.zeros(B, dtype=np.uint64), np.full(B, -1, dtype=np.int64), np.zeros(B, dtype=np.int64), np.zeros(B),
+            np.zeros((B, self.obs_size), dtype=np.float32), np.zeros(B), np.zeros(B, dtype=bool),
+            np.zeros(B, dtype=bool), np.zeros(B), np.zeros((B, R)), np.zeros(B, dtype=bool),
+            np.zeros((B, self.obs_size), dtype=np.float32), np.zeros(B), np.zeros(B, dtype=np.int64), np.zeros((B, R)))
         self.task_state = self.task.allocate(B)
-        self._task_arrays = self.task.arrays(self.task_state, B)
+        self._tasks = self.task.arrays(self.task_state, B)
         self.last_action = np.zeros((B, self.action_size))
-        self.returns = np.zeros(B)
-        # the fused step's outputs (mjrotor.envs.kernel), allocated once
-        self.obs = np.zeros((B, self.obs_size), dtype=np.float32)
-        self.reward = np.zeros(B)
-        self.terminated = np.zeros(B, dtype=bool)
-        self.truncated = np.zeros(B, dtype=bool)
-        self.position_error = np.zeros(B)
         self._rotor_code = {"none": kernel.ROTOR_NONE, "omega": kernel.ROTOR_OMEGA,
                             "omega2": kernel.ROTOR_OMEGA2}[self.rotor_state]
-        self._mode = {"rotors": kernel.MODE_ROTORS, "ctbr": kernel.MODE_CTBR, "cta": kernel.MODE_SCORE}[action]
+        mode = {"rotors": kernel.MODE_ROTORS, "ctbr": kernel.MODE_CTBR, "cta": kernel.MODE_SCORE}[action]
+        self.config = kernel.Config(mode, self.rates.ticks, self.rates.substeps, self.dt, self.rk4, self._rotor_code,
+                                    self.task.task_id, self.rates.action_hz, self.max_steps, bool(autoreset),
+                                    self.thrust_max, self.rate_limit, self.omega_max, self.omega2_max, self.ctl)
+        self.draws = kernel.Draws(self._nominal_row, self._unit_gamma(), self.hover_omega.copy(),
+                                  self.randomization.table(kernel.RANDOMIZED), self.start_spread, HOME.copy())
         self._kernel = kernel.step_worlds_serial if B == 1 else kernel.step_worlds
-        chunks = 1 if B == 1 else min(B, max(1, jit.threads()))  # one chunk of worlds per thread
-        self._physics, self._flat = kernel.scratch(chunks, S, self.N)
+        chunks = 1 if B == 1 else min(nb, max(1, jit.threads()))  # one run of blocks per thread
+        self._scratch = kernel.scratch(chunks, S, N)
+        self._chunks = chunks
 
-    # --- parameters -----------------------------------------------------------------------------
-    def _nominal(self, m: int):
+    def _unit_gamma(self) -> np.ndarray:
+        """Per rotor a_i, xi_i x a_i and P_i a_i: Gamma_B's column is b (a; xi x a) + d (0; P a) (eq. 16)."""
         af = self.airframe
-        return (np.full(m, af.mass), np.broadcast_to(af.inertia, (m, 3, 3)).copy(), np.tile(af.b, (m, 1)),
-                np.tile(af.d, (m, 1)), np.ones((m, self.N)))
+        axes = np.asarray(af.axes, dtype=float)
+        return np.ascontiguousarray(np.concatenate(
+            [axes, np.cross(af.positions, axes), np.asarray(af.spins, dtype=float)[:, None] * axes], axis=1))
 
-    def _nominal_report(self, m: int) -> dict[str, np.ndarray]:
-        mass, inertia, b, d, scale = self._nominal(m)
-        return {"mass": mass, "inertia": np.stack([np.diagonal(i) for i in inertia]), "b": b, "d": d,
-                "motor_time_constant_scale": scale, "wind": np.zeros((m, 3))}
+    # --- the worlds as rows (copies; the blocks are the kernel's) ------------------------------
+    @property
+    def y(self) -> np.ndarray:
+        """States (B, 13 + N): position, quaternion (w x y z), velocity (E-frame), body rates, rotors."""
+        return ne.from_blocks(self.worlds.y, self.B)
 
-    def _draw_parameters(self, u: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Parameter rows (m, P) and their report from the draws u (m, slots)."""
-        m, N = u.shape[0], self.N
-        mass, inertia, b, d, scale = self._nominal(m)
-        r = self.randomization.ranges
-        at = START_SLOTS + TASK_SLOTS
-        f_mass, f_inertia = u[:, at], u[:, at + 1 : at + 4]
-        f_b, f_d, f_tau = (u[:, at + 4 + k * N : at + 4 + (k + 1) * N] for k in range(3))
-        w = u[:, at + 4 + 3 * N : at + 6 + 3 * N]
-        if "mass" in r:
-            mass = mass * between(f_mass, *r["mass"])
-        if "inertia" in r:
-            factors = between(f_inertia, *r["inertia"])
-            root = np.sqrt(factors)  # I' = D I D with D = diag(sqrt(f)): principal moments scale by f
-            inertia = inertia * root[:, :, None] * root[:, None, :]
-        if "b" in r:
-            b = b * between(f_b, *r["b"])
-        if "d" in r:
-            d = d * between(f_d, *r["d"])
-        if "motor_time_constant" in r:
-            scale = between(f_tau, *r["motor_time_constant"])
-        wind = np.zeros((m, 3))
-        if "wind" in r:
-            speed = between(w[:, 0], *r["wind"])
-            heading = 2.0 * math.pi * w[:, 1]
-            wind[:, 0], wind[:, 1] = speed * np.cos(heading), speed * np.sin(heading)
-        if r.keys() - {"wind"}:
-            rows = parameter_rows(self.airframe, mass, inertia, b, d, scale, nominal=self._nominal_row)
-        else:
-            rows = np.broadcast_to(self._nominal_row, (m, self._nominal_row.size))
-        report = {"mass": mass, "inertia": np.stack([np.diagonal(i) for i in inertia]), "b": b, "d": d,
-                  "motor_time_constant_scale": scale, "wind": wind}
-        return rows, report
+    @property
+    def cmd(self) -> np.ndarray:
+        """The rotors' commands Omega_c (B, N) of the last control tick."""
+        return ne.from_blocks(self.worlds.cmd, self.B)
+
+    @property
+    def wind(self) -> np.ndarray:
+        """The worlds' wind (B, 3), m/s, E-frame."""
+        return ne.from_blocks(self.worlds.drive, self.B)[:, ne.D_WIND : ne.D_WIND + 3]
+
+    @property
+    def prm(self) -> np.ndarray:
+        """The worlds' parameter rows (B, P) (:func:`mjrotor.physics.analytic.parameter_row`'s layout)."""
+        return ne.from_blocks(self.worlds.prm, self.B)
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self.episodes.steps
+
+    @property
+    def returns(self) -> np.ndarray:
+        return self.episodes.returns
+
+    @property
+    def obs(self) -> np.ndarray:
+        return self.episodes.obs
+
+    @property
+    def reward(self) -> np.ndarray:
+        return self.episodes.reward
+
+    @property
+    def terminated(self) -> np.ndarray:
+        return self.episodes.terminated
+
+    @property
+    def truncated(self) -> np.ndarray:
+        return self.episodes.truncated
+
+    @property
+    def position_error(self) -> np.ndarray:
+        return self.episodes.position_error
+
+    @property
+    def params(self) -> dict[str, np.ndarray]:
+        """Each world's parameters of its current episode (views of the report rows)."""
+        return self._report_of(self.episodes.report)
+
+    def _report_of(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        N, at = self.N, kernel.REPORT_ROTORS
+        return {"mass": rows[:, kernel.REPORT_MASS], "inertia": rows[:, kernel.REPORT_INERTIA : at],
+                "b": rows[:, at : at + N], "d": rows[:, at + N : at + 2 * N],
+                "motor_time_constant_scale": rows[:, at + 2 * N : at + 3 * N], "wind": rows[:, at + 3 * N :]}
 
     # --- episodes -------------------------------------------------------------------------------
     def seed(self, seed: int | None) -> None:
@@ -233,42 +255,16 @@ class Fleet:
             seed = int(np.random.SeedSequence().generate_state(1)[0])
         if not isinstance(seed, (int, np.integer)) or seed < 0:
             raise InputError(f"seed: expected a whole number >= 0, got {seed!r}")
-        self.keys = (np.uint64(seed) + np.arange(self.B, dtype=np.uint64)).astype(np.uint64)
-        self.episodes[:] = -1
+        self.episodes.keys[:] = (np.uint64(seed) + np.arange(self.B, dtype=np.uint64)).astype(np.uint64)
+        self.episodes.number[:] = -1
 
     def reset_worlds(self, idx: np.ndarray) -> None:
-        """Start the next episode of the worlds ``idx``: parameters, start state, task."""
-        if idx.size == 0:
-            return
-        self.episodes[idx] += 1
-        u = uniforms(self.keys[idx], self.episodes[idx], self._slots)
-        if self.randomization.ranges:  # else every world keeps the nominal rows, report and no wind
-            rows, report = self._draw_parameters(u)
-            self.prm[idx] = rows
-            for k, v in report.items():
-                self.params[k][idx] = v
-            self.wind[idx] = report["wind"]
-        self.task.reset(self.task_state, idx, u[:, START_SLOTS : START_SLOTS + TASK_SLOTS])
-        start = self.task.start_position(self.task_state, idx)
-        s = self.start_spread
-        us = u[:, :START_SLOTS]
-        pos = start + s * between(us[:, 0:3], -0.5, 0.5)
-        euler = s * between(us[:, 3:6], -1.0, 1.0) * np.array([0.35, 0.35, math.pi])
-        vel = s * between(us[:, 6:9], -0.5, 0.5)
-        rates = s * between(us[:, 9:12], -0.5, 0.5)
-        cr, sr = np.cos(0.5 * euler[:, 0]), np.sin(0.5 * euler[:, 0])
-        cp, sp = np.cos(0.5 * euler[:, 1]), np.sin(0.5 * euler[:, 1])
-        cy, sy = np.cos(0.5 * euler[:, 2]), np.sin(0.5 * euler[:, 2])
-        q = np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                      cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=1)  # fmt: skip
-        y = self.y
-        y[idx, 0:3], y[idx, 3:7], y[idx, 7:10], y[idx, 10:13] = pos, q, vel, rates
-        hover = np.broadcast_to(self.hover_omega, (idx.size, self.N))
-        y[idx, 13:] = hover**2 if self.rotor_state == "omega2" else hover
-        self.cmd[idx] = hover**2
-        self.steps[idx] = 0
-        self.last_action[idx] = 0.0
-        self.returns[idx] = 0.0
+        """Start the next episode of the worlds ``idx``: parameters, start state, task
+        (:func:`mjrotor.envs.kernel.reset_world`, the draws the vector environment's autoreset makes)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        if idx.size:
+            kernel.reset_worlds(idx, self.config, self.worlds, self.episodes, self._tasks, self.draws)
+            self.last_action[idx] = 0.0
 
     # --- the state a controller sees ----------------------------------------------------------
     def rotor_omega2(self) -> np.ndarray:
@@ -321,20 +317,17 @@ class Fleet:
     def step(self, a: np.ndarray) -> None:
         """Fly every world one action period under the clipped actions a (B, A) and score it: one
         call of the fused kernel (:func:`mjrotor.envs.kernel.step_worlds`) writes ``obs``,
-        ``reward``, ``terminated``, ``truncated``, ``position_error`` and ``returns``."""
-        if self._mode == kernel.MODE_SCORE:  # cta: the attitude loop in numpy, tick by tick
-            n = self.rates.substeps
+        ``reward``, ``terminated``, ``truncated``, ``position_error`` and ``returns`` (and, with
+        ``autoreset``, starts the next episode of each world whose episode ended: ``episodes.done``)."""
+        a = np.ascontiguousarray(a, dtype=float)
+        if self.config.mode == kernel.MODE_SCORE:  # cta: the attitude loop in numpy, tick by tick
+            w = self.worlds
             for _ in range(self.rates.ticks):
-                cmd = self.rotor_commands(a)
-                self.cmd[:] = np.clip(cmd, 0.0, self.omega2_max)
-                advance = ne.advance_held_serial if self.B == 1 else ne.advance_held
-                advance(self.y, self.cmd, self.wind, self.prm, self.dt, n, self.rk4)
-            self.steps += 1
-        self._kernel(a, self._mode, self.rates.ticks, self.rates.substeps, self.dt, self.rk4, self.y, self.cmd,
-                     self.wind, self.prm, self.ctl, self.thrust_max, self.rate_limit, self.omega_max,
-                     self.omega2_max, self._rotor_code, self.task.task_id, *self._task_arrays, self.steps,
-                     self.rates.action_hz, self.max_steps, self.returns, self.obs, self.reward, self.terminated,
-                     self.truncated, self.position_error, self._physics, self._flat)
+                cmd = np.clip(self.rotor_commands(a), 0.0, self.omega2_max)
+                w.cmd[:] = ne.to_blocks(cmd)
+                ne.advance_blocks(w.y, w.cmd, w.drive, w.prm, self.dt, self.rates.substeps, self.rk4, self._chunks)
+            self.episodes.steps[:] += 1
+        self._kernel(a, self.config, self.worlds, self.episodes, self._tasks, self.draws, self._scratch)
         self.last_action = a
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
@@ -342,10 +335,16 @@ class Fleet:
         position error (reference - position, 3), velocity error (3), R row-major (9), body rates
         (3), rotor speeds / w_max (N); float32. Returns ``obs``."""
         idx = np.arange(self.B) if idx is None else np.asarray(idx, dtype=np.int64)
-        kernel.observe_worlds(idx, self.steps, self.rates.action_hz, self.y, self._rotor_code, self.cmd,
-                              self.omega_max, self.omega2_max, self.task.task_id, *self._task_arrays, self.obs)
+        kernel.observe_worlds(idx, self.config, self.worlds, self.episodes, self._tasks)
         return self.obs
 
     def report(self) -> dict[str, np.ndarray]:
         """Each world's parameters of its current episode (copies)."""
         return {k: v.copy() for k, v in self.params.items()}
+
+    def final_report(self) -> dict[str, np.ndarray]:
+        """The parameters of the episodes that ended in the last step (rows where ``episodes.done``;
+        the others: the current episode's)."""
+        done = self.episodes.done[:, None]
+        return {k: v.copy() for k, v in self._report_of(np.where(done, self.episodes.final_report,
+                                                                  self.episodes.report)).items()}

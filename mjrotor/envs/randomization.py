@@ -9,9 +9,9 @@ A spec maps a parameter to a range ``(low, high)``:
 * ``wind``: the speed of a steady horizontal wind, m/s, in a direction drawn uniformly.
 
 Draws use a counter-based generator (splitmix64 of the world's key, the episode number and the
-draw's slot): world i of a vector environment seeded s has key s + i, so B single environments
-seeded s, s + 1, ... draw the same numbers as the vector environment's worlds, with no generator
-object per world and no loop over worlds.
+draw's slot; compiled into the step: :func:`mjrotor.envs.kernel.reset_world`): world i of a vector
+environment seeded s has key s + i, so B single environments seeded s, s + 1, ... draw the same
+numbers as the vector environment's worlds, with no generator object per world.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from ..util.suggest import suggest
 
 FACTORS = ("mass", "inertia", "b", "d", "motor_time_constant")
 KEYS = (*FACTORS, "wind")
-MASK64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 @dataclass(frozen=True)
@@ -67,28 +66,10 @@ class Randomization:
     def as_dict(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self.ranges.items()}
 
-
-_GOLDEN, _MIX1, _MIX2 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
-
-
-def _splitmix(x: np.ndarray) -> np.ndarray:
-    """splitmix64 (Steele, Lea, Flood 2014) on uint64 arrays: a well-mixed 64-bit hash (wrapping;
-    the caller holds ``np.errstate(over="ignore")``)."""
-    z = x + _GOLDEN
-    z = (z ^ (z >> _S30)) * _MIX1
-    z = (z ^ (z >> _S27)) * _MIX2
-    return z ^ (z >> _S31)
-
-
-def uniforms(keys: np.ndarray, episodes: np.ndarray, n: int) -> np.ndarray:
-    """(M, n) numbers uniform in [0, 1): draw j of the episode ``episodes[m]`` of world key ``keys[m]``."""
-    with np.errstate(over="ignore"):
-        k = _splitmix(np.asarray(keys, dtype=np.uint64))
-        h = _splitmix(k ^ _splitmix(np.asarray(episodes, dtype=np.uint64)))
-        z = _splitmix(h[:, None] + np.arange(n, dtype=np.uint64)[None, :])
-    return (z >> _S11).astype(np.float64) * (1.0 / 9007199254740992.0)
-
-
-def between(u: np.ndarray, low, high) -> np.ndarray:
-    return low + (high - low) * u
+    def table(self, keys: tuple[str, ...]) -> np.ndarray:
+        """(len(keys), 3): per parameter (1 if randomised else 0, low, high), the compiled draws' form."""
+        out = np.zeros((len(keys), 3))
+        for i, key in enumerate(keys):
+            if key in self.ranges:
+                out[i] = (1.0, *self.ranges[key])
+        return out

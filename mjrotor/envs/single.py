@@ -113,7 +113,8 @@ class RotorEnv(gym.Env):
             return None
         if self._renderer is None:
             self._renderer = Renderer(self.fleet.airframe)
-        return self._renderer.render(self.fleet.y[0, 0:3], self.fleet.y[0, 3:7])
+        y = self.fleet.y
+        return self._renderer.render(y[0, 0:3], y[0, 3:7])
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -22,9 +22,11 @@ import math
 
 import numpy as np
 
+from typing import NamedTuple
+
 from ..model.airframe import Airframe
+from ..physics.newton_euler import LANES
 from ..util.jit import njit, njit_inline
-from .randomization import between
 
 ALIVE = 1.0
 CRASH_PENALTY = -10.0
@@ -65,22 +67,27 @@ def reference_world(task, b, t, points, index, phase, heading):
 
 
 @njit_inline
-def outcome_world(task, b, t, y, points, index, phase, heading):
-    """World b's (reward, crashed, position error) for its state y (13 + N, quaternion
-    representation) at its episode time t; a waypoint reached moves ``index[b]`` on."""
+def outcome_world(task, b, t, y, j, points, index, phase, heading):
+    """World b's (reward, crashed, position error) for its state, lane j of the block y
+    (:mod:`mjrotor.physics.newton_euler`: 13 + N rows, quaternion representation) at its episode
+    time t; a waypoint reached moves ``index[b]`` on."""
+    L = LANES
     rpx, rpy, rpz, rvx, rvy, rvz = reference_world(task, b, t, points, index, phase, heading)
-    ex, ey, ez = rpx - y[0], rpy - y[1], rpz - y[2]
-    fx, fy, fz = rvx - y[7], rvy - y[8], rvz - y[9]
+    px, py, pz = y[j], y[L + j], y[2 * L + j]
+    vx, vy, vz = y[7 * L + j], y[8 * L + j], y[9 * L + j]
+    p, q, r = y[10 * L + j], y[11 * L + j], y[12 * L + j]
+    ex, ey, ez = rpx - px, rpy - py, rpz - pz
+    fx, fy, fz = rvx - vx, rvy - vy, rvz - vz
     e_p = math.sqrt(ex * ex + ey * ey + ez * ez)
     e_v = math.sqrt(fx * fx + fy * fy + fz * fz)
-    rate = math.sqrt(y[10] * y[10] + y[11] * y[11] + y[12] * y[12])
-    speed = math.sqrt(y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
-    up = 1.0 - 2.0 * (y[4] * y[4] + y[5] * y[5])  # R_22: cos of the tilt
+    rate = math.sqrt(p * p + q * q + r * r)
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    up = 1.0 - 2.0 * (y[4 * L + j] * y[4 * L + j] + y[5 * L + j] * y[5 * L + j])  # R_22: cos of the tilt
     finite = True
-    for j in range(len(y)):
-        if not math.isfinite(y[j]):
+    for c in range(len(y) // L):
+        if not math.isfinite(y[c * L + j]):
             finite = False
-    crashed = (not finite) or y[2] < 0.0 or up < COS_MAX_TILT or speed > MAX_SPEED or rate > MAX_RATE or (
+    crashed = (not finite) or pz < 0.0 or up < COS_MAX_TILT or speed > MAX_SPEED or rate > MAX_RATE or (
         e_p > MAX_DISTANCE)
     bonus = 0.0
     if task == WAYPOINTS and e_p < WAYPOINT_RADIUS and index[b] < WAYPOINT_COUNT - 1:
@@ -101,6 +108,16 @@ def references(task, t, points, index, phase, heading, out):
 
 
 
+class TaskArrays(NamedTuple):
+    """A task's per-world state as the compiled functions take it (those a task does not use are
+    small placeholders)."""
+
+    points: np.ndarray  # (B, 4, 3) waypoints
+    index: np.ndarray  # (B,) int64: the current waypoint
+    phase: np.ndarray  # (B,) the figure-eight's phase, rad
+    heading: np.ndarray  # (B,) and heading, rad
+
+
 class Task:
     """A task over B worlds: its per-world state (:meth:`arrays`), starts and references."""
 
@@ -114,17 +131,11 @@ class Task:
         return {}
 
     @staticmethod
-    def arrays(ts: dict, B: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(points (B, 4, 3), index (B,), phase (B,), heading (B,)) of the task state ``ts``, those a
-        task does not use as small placeholders (the compiled functions above take all four)."""
-        return (ts.get("points", np.zeros((1, WAYPOINT_COUNT, 3))), ts.get("index", np.zeros(1, np.int64)),
-                ts.get("phase", np.zeros(1)), ts.get("heading", np.zeros(1)))
-
-    def reset(self, ts: dict, idx: np.ndarray, u: np.ndarray) -> None:
-        """New episodes of the worlds idx from their task draws u (len(idx), 16)."""
-
-    def start_position(self, ts: dict, idx: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(HOME, (idx.size, 3))
+    def arrays(ts: dict, B: int) -> TaskArrays:
+        """The task state ``ts`` as the compiled functions take it (new episodes are drawn by
+        :func:`mjrotor.envs.kernel.reset_world`)."""
+        return TaskArrays(ts.get("points", np.zeros((1, WAYPOINT_COUNT, 3))), ts.get("index", np.zeros(1, np.int64)),
+                          ts.get("phase", np.zeros(1)), ts.get("heading", np.zeros(1)))
 
     def reference(self, ts: dict, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference position and velocity (B, 3) at the worlds' episode times t (B,)."""
@@ -146,14 +157,6 @@ class Waypoints(Task):
     def allocate(self, B: int) -> dict[str, np.ndarray]:
         return {"points": np.zeros((B, self.COUNT, 3)), "index": np.zeros(B, dtype=np.int64)}
 
-    def reset(self, ts: dict, idx: np.ndarray, u: np.ndarray) -> None:
-        k = self.COUNT
-        pts = np.empty((idx.size, k, 3))
-        pts[:, :, 0] = between(u[:, 0:k], -2.0, 2.0)
-        pts[:, :, 1] = between(u[:, k : 2 * k], -2.0, 2.0)
-        pts[:, :, 2] = between(u[:, 2 * k : 3 * k], 0.5, 2.0)
-        ts["points"][idx] = pts
-        ts["index"][idx] = 0
 
 
 class Track(Task):
@@ -164,14 +167,6 @@ class Track(Task):
 
     def allocate(self, B: int) -> dict[str, np.ndarray]:
         return {"phase": np.zeros(B), "heading": np.zeros(B)}
-
-    def reset(self, ts: dict, idx: np.ndarray, u: np.ndarray) -> None:
-        ts["phase"][idx] = 2.0 * math.pi * u[:, 0]
-        ts["heading"][idx] = 2.0 * math.pi * u[:, 1]
-
-    def start_position(self, ts: dict, idx: np.ndarray) -> np.ndarray:
-        sub = {k: v[idx] for k, v in ts.items()}
-        return self.reference(sub, np.zeros(idx.size))[0]
 
 
 TASKS: dict[str, type[Task]] = {"hover": Hover, "waypoints": Waypoints, "track": Track}

@@ -43,7 +43,7 @@ class RotorVectorEnv(VectorEnv):
             from ..util.errors import InputError
 
             raise InputError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
-        self.fleet = Fleet(num_envs, task=task, **options)
+        self.fleet = Fleet(num_envs, task=task, autoreset=True, **options)
         self.num_envs = self.fleet.B
         self.render_mode = render_mode
         self.metadata = {**env_metadata(self.fleet), "autoreset_mode": AutoresetMode.SAME_STEP}
@@ -66,28 +66,29 @@ class RotorVectorEnv(VectorEnv):
     def step(self, actions):
         f = self.fleet
         a = f.check_action(actions)
-        f.step(a)  # the fused kernel: flight, reward, episode ends, observation
-        terminated, truncated = f.terminated.copy(), f.truncated.copy()
-        done = terminated | truncated
-        info: dict[str, Any] = {"position_error": f.position_error.copy(), "crashed": terminated}
+        f.step(a)  # the fused kernel: flight, reward, episode ends, observation, and the finished worlds' next episode
+        e = f.episodes
+        terminated, truncated = e.terminated.copy(), e.truncated.copy()
+        info: dict[str, Any] = {"position_error": e.position_error.copy(), "crashed": terminated}
+        done = e.done
         if done.any():
-            idx = np.flatnonzero(done)
-            info["final_obs"] = f.obs.copy()
-            info["_final_obs"] = done
-            info["final_info"] = {"episode_return": f.returns.copy(), "episode_length": f.steps.copy(),
+            d = done.copy()
+            info["final_obs"] = np.where(d[:, None], e.final_obs, e.obs)
+            info["_final_obs"] = d
+            info["final_info"] = {"episode_return": np.where(d, e.final_return, e.returns),
+                                  "episode_length": np.where(d, e.final_steps, e.steps),
                                   "position_error": info["position_error"], "crashed": terminated,
-                                  "randomization": f.report(), "_episode_return": done}
-            f.reset_worlds(idx)
-            f.observe(idx)
+                                  "randomization": f.final_report(), "_episode_return": d}
         info["randomization"] = f.report()
-        return f.obs.copy(), f.reward.copy(), terminated, truncated, info
+        return e.obs.copy(), e.reward.copy(), terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
             self._renderer = Renderer(self.fleet.airframe)
-        return self._renderer.render(self.fleet.y[0, 0:3], self.fleet.y[0, 3:7])
+        y = self.fleet.y
+        return self._renderer.render(y[0, 0:3], y[0, 3:7])
 
     def close(self, **kwargs: Any) -> None:
         if self._renderer is not None:

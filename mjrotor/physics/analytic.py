@@ -197,7 +197,8 @@ class AnalyticModel:
         self.omega2_max = self.omega_max**2
         self.rotor_state = rotor_state_of(airframe)
         self.parameters = parameter_row(airframe, effects, ground)
-        self._parameter_list = self.parameters.tolist()
+        self._parameter_block = ne.to_blocks(self.parameters[None])[0]  # every lane of a block this vehicle
+        self._parameter_list = self._parameter_block.tolist()
 
     # --- state layout: [xi(3) eta(3) v_B(3) omega_B(3) rotor(N)] -------------------------------
     @property
@@ -287,15 +288,14 @@ class AnalyticModel:
         y0 = np.asarray(y0, dtype=float).reshape(B, S)
         if jit.ENABLED:
             out = np.empty((B, n_steps + 1, S))
+            status = np.zeros((B, 2), dtype=np.int64)
             c = np.ascontiguousarray
-            if B == 1:
-                st, at = ne.simulate_euler_angles(c(y0[0]), c(cmd[0]), c(dist[0]), c(winds[0]), self.parameters,
-                                                  self.dt, rk4, out[0], np.empty((5, S)))
-                status = np.array([[st, at]])
+            if B == 1:  # a block of one vehicle, on this thread
+                ne.simulate_euler_angles(c(y0), c(cmd), c(dist), c(winds), self._parameter_block, self.dt, rk4, out,
+                                         status, np.zeros((7 * S + ne.SCRATCH + N + ne.DRIVE) * ne.LANES), 0, 1)
             else:
-                status = np.zeros((B, 2), dtype=np.int64)
-                ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self.parameters, self.dt, rk4, out,
-                                               status)
+                ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self._parameter_block, self.dt, rk4,
+                                               out, status)
         else:
             out, status = self._simulate_python(y0, cmd, dist, winds, rk4, t0)
         singular = status[:, 0] != ne.OK
@@ -319,24 +319,22 @@ class AnalyticModel:
         return out
 
     def _simulate_python(self, y0, cmd, dist, winds, rk4, t0) -> tuple[np.ndarray, np.ndarray]:
-        """The same text in plain Python, vehicle by vehicle, on floats and lists."""
-        B, n_steps, _ = cmd.shape
+        """The same text in plain Python, vehicle by vehicle (a block of one), on floats and lists."""
+        B, n_steps, N = cmd.shape
         S = self.state_size
-        out = np.empty((B, n_steps + 1, S))
+        out = np.full((B, n_steps + 1, S), math.nan)
         status = np.zeros((B, 2), dtype=np.int64)
-        nan = [math.nan] * S
+        size = (7 * S + ne.SCRATCH + N + ne.DRIVE) * ne.LANES
         for b in range(B):
-            rows = [list(nan) for _ in range(n_steps + 1)]
-            work = [[0.0] * S for _ in range(5)]
             try:
-                status[b] = ne.simulate_euler_angles(y0[b].tolist(), cmd[b].tolist(), dist[b].tolist(),
-                                                     winds[b].tolist(), self._parameter_list, self.dt, rk4, rows, work)
+                ne.simulate_euler_angles(y0[b : b + 1], cmd[b : b + 1], dist[b : b + 1], winds[b : b + 1],
+                                         self._parameter_list, self.dt, rk4, out[b : b + 1], status[b : b + 1],
+                                         [0.0] * size, 0, 1)
             except (OverflowError, ValueError, ZeroDivisionError):
-                step = next(i for i, row in enumerate(rows) if math.isnan(row[0])) - 1
+                step = next(i for i, row in enumerate(out[b]) if math.isnan(row[0])) - 1
                 t = t0 + step * self.dt
                 raise SimulationError(f"analytic model: the state left the domain of the model at t = {t:.6g} s",
                                       time=t) from None
-            out[b] = rows
         return out, status
 
     # --- the engine interface ------------------------------------------------------------------

@@ -1,23 +1,38 @@
-"""The analytic model's equations, written once: the derivative and its integrators (eqs. 1-11).
+"""The analytic model's equations, written once over blocks of vehicles: the derivative and its
+integrators (eqs. 1-11).
 
-This is the text :class:`mjrotor.physics.analytic.AnalyticModel` integrates and the learning
-environments' fast engine (:mod:`mjrotor.envs`) runs: module-level functions of scalars,
-loops and indexing only, so that numba compiles them (:mod:`mjrotor.util.jit`; cached machine
-code) and plain Python runs them unchanged on floats and lists when numba is absent.
+This is the text :class:`mjrotor.physics.analytic.AnalyticModel` integrates (the cross-check
+oracle) and the learning environments' fast engine (:mod:`mjrotor.envs`) runs. Every function
+works on a *block* of ``LANES`` vehicles laid out as a structure of arrays: quantity ``r`` of lane
+``j`` of a block sits at ``block[r * LANES + j]``, so each term is one loop over the lanes of
+contiguous float64 values, without branches inside (a term that is off is skipped for the whole
+block; a choice per vehicle is a select), which LLVM vectorises across vehicles (several vehicles
+per SIMD instruction). ``n`` is how many lanes of a block are flown (a single vehicle is a block of
+one: the cross-check; the environments fly whole blocks, the last padded). numba compiles these
+functions (:mod:`mjrotor.util.jit`; cached machine code), no fast-math: each vehicle's arithmetic
+is the written order of operations, whatever lane it runs in or how many run beside it; plain
+Python runs the same text on lists and arrays when numba is absent.
 
-Parameters travel as one flat row of floats per vehicle (:func:`mjrotor.physics.analytic.parameter_row`
-writes it): a header (``P_*``) and one block of ``ROTOR`` entries per rotor (``K_*``), so that
-each vehicle of a batch can have its own mass, inertia, b, d and motor constants.
+Blocks (one row of ``LANES`` values per quantity; :func:`to_blocks` and :func:`from_blocks` turn
+rows of vehicles into blocks and back):
+
+* parameters (``P_*`` the header rows, then per rotor i the rows ``HEADER + i ROTOR + K_*``):
+  :func:`mjrotor.physics.analytic.parameter_row` writes one vehicle's, so that each vehicle of a
+  batch can have its own mass, inertia, b, d and motor constants;
+* the state (two representations, below), the commands (N rows: Omega_c of each rotor), and the
+  drive (``D_*``: the E-frame disturbance force, the body disturbance torque, the E-frame wind at
+  a step's start, middle and end);
+* scratch (``S_*``: a stage's intermediates, the accumulated wrench).
 
 Two state representations share the forces (:func:`wrench`: rotors, air, drag):
 
 * Euler angles (the paper's; the cross-check oracle): y = [xi(3) eta(3) v^B(3) omega^B(3) rotor(N)],
   kinematics eqs. (1) and (6), dynamics (7)-(8) in the body frame; classical RK4 or explicit Euler
-  (:func:`rk4_euler_angles`, :func:`euler_euler_angles`). It is singular at |theta| = 90 deg.
+  (:func:`simulate_euler_angles`). It is singular at |theta| = 90 deg.
 * quaternion (the environments'): y = [xi(3) q(4, w x y z) xi_dot(3, E-frame) omega^B(3) rotor(N)],
   Newton's law in the E-frame and Euler's in the body frame, q_dot = q (0, omega^B) / 2; classical
   RK4 on all components, the quaternion normalised after each step (:func:`rk4_quaternion`: agrees
-  with MuJoCo's RK4 to ~2e-11 m over 2 s at 2 ms, where the Euler-angle form is ~1e-9 m away), or
+  with MuJoCo's RK4 to ~5e-11 m over 2 s at 2 ms, where the Euler-angle form is ~1e-9 m away), or
   MuJoCo's own semi-implicit Euler (:func:`semi_implicit_euler_quaternion`). No singularity at any
   attitude. (RK4 on the tangent space, q0 * exp(h sum_j b_j omega_j / 2), was tried: second order
   in the orientation, 7e-6 m from MuJoCo at 2 ms.)
@@ -34,7 +49,11 @@ import numpy as np
 
 from ..util.jit import njit, njit_inline, njit_parallel, prange
 
-# --- a vehicle's parameter row: the header -----------------------------------------------------
+LANES = 16  # vehicles per block: a whole number of SIMD vectors (4 float64 with AVX2, 8 with AVX-512), and
+# more than LLVM unrolls fully (8 lanes were unrolled into scalar code instead of vectorised)
+L = LANES
+
+# --- a vehicle's parameters: the header rows ---------------------------------------------------
 P_MASS = 0  # kg
 P_GRAVITY = 1  # m/s^2
 P_INERTIA = 2  # 9: I, kg m^2, row-major
@@ -77,159 +96,232 @@ F_GYRO, F_REACTION, F_AERO, F_GROUND, F_DRAG = 1, 2, 4, 8, 16
 
 EULER_STATE = 12  # xi, eta, v^B, omega^B before the rotors
 QUAT_STATE = 13  # xi, q, xi_dot, omega^B before the rotors
-TANGENT = 12  # the quaternion representation's derivative: xi_dot, omega^B, accelerations, then rotors
 
-OK, SINGULAR = 0, 1  # what a derivative returns
+# --- the drive: what acts on a vehicle over a step besides its commands --------------------------
+D_FORCE = 0  # 3: disturbance force, E-frame, N
+D_TORQUE = 3  # 3: disturbance torque, body frame, N m
+D_WIND = 6  # 9: the E-frame wind at the step's start, middle and end, m/s
+DRIVE = 15
+
+# --- scratch: one stage's intermediates --------------------------------------------------------
+S_R = 0  # 9: R, body -> E-frame, row-major
+S_VB = 9  # 3: v^B
+S_AIR = 12  # 3: the air-relative velocity of the COG, body frame
+S_F = 15  # 3: body force (less gravity and the disturbance)
+S_T = 18  # 3: body torque (less the disturbance)
+S_H = 21  # 3: the rotors' angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i
+S_OM = 24  # this rotor's w
+S_OM2 = 25  # its Omega = w^2
+S_RATE = 26  # its state's rate
+S_SHEAR = 27  # the wind's shear factor at the vehicle's height
+S_TRIG = 28  # 4: sin phi, cos phi, sin theta, cos theta (Euler angles)
+S_SINGULAR = 32  # 1.0 where |cos theta| is below the margin (Euler angles)
+S_SIN = 33  # the semi-implicit Euler step's sin(a) / a and cos(a) of its half angle a
+S_COS = 34
+SCRATCH = 35
+
+OK, SINGULAR = 0, 1  # a vehicle's status
+
+
+# sin(a)/a and cos(a) by their Taylor series in a^2 up to a^16 for |a| <= SMALL_ANGLE: the
+# truncation (< 1e-19 at a = 0.5) is below float64's rounding, and the polynomial vectorises
+# where math.sin does not (no vector math library); beyond it math.sin and math.cos, vehicle by vehicle
+SMALL_ANGLE = 0.5
+_SINC = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(9))
+_COS = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(9))
+SC0, SC1, SC2, SC3, SC4, SC5, SC6, SC7, SC8 = _SINC
+CC0, CC1, CC2, CC3, CC4, CC5, CC6, CC7, CC8 = _COS
+
+
+def n_blocks(count: int) -> int:
+    """Blocks that hold ``count`` vehicles."""
+    return max(1, -(-int(count) // LANES))
+
+
+def to_blocks(rows: np.ndarray, pad: np.ndarray | None = None) -> np.ndarray:
+    """Rows of vehicles (B, R) as blocks (ceil(B / LANES), R LANES); the padding lanes of the last
+    block get ``pad`` (R,) (default: the first row), so that they fly something finite."""
+    rows = np.asarray(rows, dtype=float)
+    B, R = rows.shape
+    nb = n_blocks(B)
+    full = np.empty((nb * LANES, R))
+    full[:B] = rows
+    full[B:] = rows[0] if pad is None else pad
+    return np.ascontiguousarray(full.reshape(nb, LANES, R).transpose(0, 2, 1).reshape(nb, R * LANES))
+
+
+def from_blocks(blocks: np.ndarray, count: int) -> np.ndarray:
+    """Blocks (nb, R LANES) back to rows (count, R)."""
+    nb = blocks.shape[0]
+    R = blocks.shape[1] // LANES
+    return blocks.reshape(nb, R, LANES).transpose(0, 2, 1).reshape(nb * LANES, R)[:count].copy()
 
 
 @njit_inline
-def motor_rate(w, cmd, prm, k):
-    """d w/dt of rotor k's motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop): first order
-    toward the command with the spin-up or spin-down constant, idle speed, w_max, slew limit; below
-    0 the motor is off and the rotor free-wheels against its drag, d w/dt = -(d/J) w |w|, or decays
-    with tau_down without rotor inertia."""
-    if cmd < 0.0:
-        J = prm[k + K_J]
-        if J > 0.0:
-            return -(prm[k + K_D] / J) * w * abs(w)
-        return -w / prm[k + K_TAU_DOWN]
-    wc = math.sqrt(cmd)
-    wmin = prm[k + K_OMEGA_MIN]
-    if wmin > 0.0 and 0.0 < wc < wmin:
-        wc = wmin
-    wc = min(wc, prm[k + K_OMEGA_MAX])
-    tau = prm[k + K_TAU_UP] if wc >= w else prm[k + K_TAU_DOWN]  # a select, not a branch
+def motor_rate(w, cmd, prm, k, j):
+    """d w/dt of a motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop), lane j of rotor row
+    block k: first order toward the command with the spin-up or spin-down constant, idle speed,
+    w_max, slew limit; below 0 the motor is off and the rotor free-wheels against its drag,
+    d w/dt = -(d/J) w |w|, or decays with tau_down without rotor inertia. Selects, no branches."""
+    J = prm[(k + K_J) * L + j]
+    free = -(prm[(k + K_D) * L + j] / J) * w * abs(w) if J > 0.0 else -w / prm[(k + K_TAU_DOWN) * L + j]
+    wc = math.sqrt(max(cmd, 0.0))
+    wmin = prm[(k + K_OMEGA_MIN) * L + j]
+    wc = wmin if (wmin > 0.0 and 0.0 < wc and wc < wmin) else wc
+    wc = min(wc, prm[(k + K_OMEGA_MAX) * L + j])
+    tau = prm[(k + K_TAU_UP) * L + j] if wc >= w else prm[(k + K_TAU_DOWN) * L + j]
     rate = (wc - w) / tau
-    slew = prm[k + K_SLEW]
-    if slew > 0.0:
-        rate = min(max(rate, -slew), slew)
-    return rate
+    slew = prm[(k + K_SLEW) * L + j]
+    rate = min(max(rate, -slew), slew) if slew > 0.0 else rate
+    return free if cmd < 0.0 else rate
 
 
-@njit_inline
-def wrench(y, rot0, pz, R, vb, wb, cmd, wind, prm, out, out0):
-    """Body-frame force and torque (fx, fy, fz, tx, ty, tz) of eq. (9) less gravity and the
-    disturbance: u_B = Gamma_B Omega (11), rotor aerodynamics and ground effect in each rotor's
+@njit
+def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
+    """Body-frame force and torque of eq. (9) less gravity and the disturbance, into ``s[S_F]``
+    and ``s[S_T]``: u_B = Gamma_B Omega (11), rotor aerodynamics and ground effect in each rotor's
     frame, the gyroscopic torque (10) and the motors' reaction, body drag against the air. Writes
-    the rotor states' rates into ``out[out0 + i]``. ``y[rot0 + i]`` are the rotor states, ``pz``
-    the height, ``R`` = (r00 .. r22) body -> E-frame, ``vb`` and ``wb`` v^B and omega^B, ``wind``
-    the E-frame wind at this stage."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    u, v, w = vb
-    p, q, r = wb
-    n = int(prm[P_N_ROTORS])
-    state = int(prm[P_ROTOR_STATE])
-    flags = int(prm[P_FLAGS])
+    the rotor states' rates into rows ``out0 + i`` of ``out``. The state's rows: rotors from
+    ``rot0``, omega^B from ``w0``, the height ``z0``; ``s`` holds R (body -> E-frame) and v^B;
+    ``wind`` the drive's row of the wind at this stage. The terms that are on are the block's
+    (every vehicle of a block flies one airframe's terms)."""
+    N = int(prm[P_N_ROTORS * L])
+    state = int(prm[P_ROTOR_STATE * L])
+    flags = int(prm[P_FLAGS * L])
     gyro = (flags & F_GYRO) != 0
     reaction = (flags & F_REACTION) != 0
     aero = (flags & F_AERO) != 0
     ground = (flags & F_GROUND) != 0
-    # the air: body-frame air-relative velocity of the COG, v_a = v^B - R^T w
-    wx, wy, wz = wind[0], wind[1], wind[2]
-    alpha = prm[P_SHEAR_EXPONENT]
-    if alpha != 0.0:  # power-law shear: the wind given at the reference height, scaled by (z / z_ref)^alpha
-        zref = prm[P_SHEAR_HEIGHT]
-        height = max(pz - prm[P_GROUND], 0.01 * zref)
-        scale = (height / zref) ** alpha
-        wx, wy, wz = scale * wx, scale * wy, scale * wz
-    ax_ = u - (r00 * wx + r10 * wy + r20 * wz)
-    ay_ = v - (r01 * wx + r11 * wy + r21 * wz)
-    az_ = w - (r02 * wx + r12 * wy + r22 * wz)
-    fx = fy = fz = tx = ty = tz = 0.0
-    hx = hy = hz = 0.0  # the rotors' angular momentum h = sum_i J_i s_i w_i a_i, s_i = -P_i
-    for i in range(n):
+    for j in range(n):  # power-law shear: the wind given at the reference height, scaled by (z / z_ref)^alpha
+        alpha = prm[P_SHEAR_EXPONENT * L + j]
+        scale = 1.0
+        if alpha != 0.0:
+            zref = prm[P_SHEAR_HEIGHT * L + j]
+            scale = (max(y[z0 * L + j] - prm[P_GROUND * L + j], 0.01 * zref) / zref) ** alpha
+        s[S_SHEAR * L + j] = scale
+    for j in range(n):  # the air: body-frame air-relative velocity of the COG, v_a = v^B - R^T w
+        scale = s[S_SHEAR * L + j]
+        wx, wy, wz = drive[wind * L + j], drive[(wind + 1) * L + j], drive[(wind + 2) * L + j]
+        if scale != 1.0:
+            wx, wy, wz = scale * wx, scale * wy, scale * wz
+        r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
+        r10, r11, r12 = s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j]
+        r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
+        s[S_AIR * L + j] = s[S_VB * L + j] - (r00 * wx + r10 * wy + r20 * wz)
+        s[(S_AIR + 1) * L + j] = s[(S_VB + 1) * L + j] - (r01 * wx + r11 * wy + r21 * wz)
+        s[(S_AIR + 2) * L + j] = s[(S_VB + 2) * L + j] - (r02 * wx + r12 * wy + r22 * wz)
+        for c in range(9):
+            s[(S_F + c) * L + j] = 0.0  # force, torque, the rotors' momentum h
+    for i in range(N):
         k = HEADER + i * ROTOR
-        x = y[rot0 + i]
-        c = cmd[i]
-        if state == STATE_OMEGA:
-            om = max(x, 0.0)
-            om2 = om * om
-            rate = motor_rate(x, c, prm, k)
-        elif state == STATE_OMEGA2:
-            om2 = max(x, 0.0)
-            om = math.sqrt(om2)
-            tau = prm[k + K_TAU]
-            rate = (c - x) / tau if tau > 0.0 else 0.0
-        else:
-            om2 = max(c, 0.0)
-            om = math.sqrt(om2)
-            rate = 0.0
-        out[out0 + i] = rate
-        # u_B = Gamma_B Omega (eq. 11)
-        fx += prm[k + K_GAMMA] * om2
-        fy += prm[k + K_GAMMA + 1] * om2
-        fz += prm[k + K_GAMMA + 2] * om2
-        tx += prm[k + K_GAMMA + 3] * om2
-        ty += prm[k + K_GAMMA + 4] * om2
-        tz += prm[k + K_GAMMA + 5] * om2
-        rx, ry, rz = prm[k + K_POSITION], prm[k + K_POSITION + 1], prm[k + K_POSITION + 2]
+        for j in range(n):  # the rotor's state, its rate and u_B = Gamma_B Omega (eq. 11)
+            x = y[(rot0 + i) * L + j]
+            c = cmd[i * L + j]
+            if state == STATE_OMEGA:
+                om = max(x, 0.0)
+                om2 = om * om
+                rate = motor_rate(x, c, prm, k, j)
+            elif state == STATE_OMEGA2:
+                om2 = max(x, 0.0)
+                om = math.sqrt(om2)
+                tau = prm[(k + K_TAU) * L + j]
+                rate = (c - x) / tau if tau > 0.0 else 0.0
+            else:
+                om2 = max(c, 0.0)
+                om = math.sqrt(om2)
+                rate = 0.0
+            out[(out0 + i) * L + j] = rate
+            s[S_OM * L + j], s[S_OM2 * L + j], s[S_RATE * L + j] = om, om2, rate
+            for e in range(6):
+                s[(S_F + e) * L + j] += prm[(k + K_GAMMA + e) * L + j] * om2
         if aero or ground:
-            f = k + K_FRAME
-            exx, exy, exz = prm[f], prm[f + 1], prm[f + 2]
-            eyx, eyy, eyz = prm[f + 3], prm[f + 4], prm[f + 5]
-            ezx, ezy, ezz = prm[f + 6], prm[f + 7], prm[f + 8]
-            gx = gy = gz = 0.0  # force on the hub in the rotor frame
-            lx = ly = 0.0  # moment in the rotor frame
-            if aero:
-                # hub velocity in the body frame, then in the rotor frame
-                hvx, hvy, hvz = ax_ + (q * rz - r * ry), ay_ + (r * rx - p * rz), az_ + (p * ry - q * rx)
-                vx = exx * hvx + exy * hvy + exz * hvz
-                vy = eyx * hvx + eyy * hvy + eyz * hvz
-                vz = ezx * hvx + ezy * hvy + ezz * hvz
-                kd = prm[k + K_KD]
-                gx, gy = -om * kd * vx, -om * kd * vy
-                gz = -om * prm[k + K_KZ] * vz + prm[k + K_KH] * (vx * vx + vy * vy)
-                # flapping: -k_flap w (v x e_z) = -k_flap w (v_y, -v_x, 0) in the rotor frame
-                kflap = prm[k + K_KFLAP]
-                lx, ly = -kflap * om * vy, kflap * om * vx
-            if ground:  # Cheeseman-Bennett T/T_inf = 1/(1 - (R/4z)^2), bounded at z = R/2
-                radius = prm[k + K_RADIUS]
-                hub_z = max(pz + r20 * rx + r21 * ry + r22 * rz - prm[P_GROUND], 0.5 * radius)
-                ratio = radius / (4.0 * hub_z)
-                gz = gz + prm[k + K_B] * om2 * (1.0 / (1.0 - ratio * ratio) - 1.0)
-            # back to the body frame
-            Fx = exx * gx + eyx * gy + ezx * gz
-            Fy = exy * gx + eyy * gy + ezy * gz
-            Fz = exz * gx + eyz * gy + ezz * gz
-            fx, fy, fz = fx + Fx, fy + Fy, fz + Fz
-            tx += (ry * Fz - rz * Fy) + exx * lx + eyx * ly
-            ty += (rz * Fx - rx * Fz) + exy * lx + eyy * ly
-            tz += (rx * Fy - ry * Fx) + exz * lx + eyz * ly
+            for j in range(n):
+                om, om2 = s[S_OM * L + j], s[S_OM2 * L + j]
+                p, q, r = y[w0 * L + j], y[(w0 + 1) * L + j], y[(w0 + 2) * L + j]
+                rx, ry, rz = prm[(k + K_POSITION) * L + j], prm[(k + K_POSITION + 1) * L + j], prm[
+                    (k + K_POSITION + 2) * L + j]
+                f = k + K_FRAME
+                exx, exy, exz = prm[f * L + j], prm[(f + 1) * L + j], prm[(f + 2) * L + j]
+                eyx, eyy, eyz = prm[(f + 3) * L + j], prm[(f + 4) * L + j], prm[(f + 5) * L + j]
+                ezx, ezy, ezz = prm[(f + 6) * L + j], prm[(f + 7) * L + j], prm[(f + 8) * L + j]
+                gx = gy = gz = 0.0  # force on the hub in the rotor frame
+                lx = ly = 0.0  # moment in the rotor frame
+                if aero:
+                    # hub velocity in the body frame, then in the rotor frame
+                    hvx = s[S_AIR * L + j] + (q * rz - r * ry)
+                    hvy = s[(S_AIR + 1) * L + j] + (r * rx - p * rz)
+                    hvz = s[(S_AIR + 2) * L + j] + (p * ry - q * rx)
+                    vx = exx * hvx + exy * hvy + exz * hvz
+                    vy = eyx * hvx + eyy * hvy + eyz * hvz
+                    vz = ezx * hvx + ezy * hvy + ezz * hvz
+                    kd = prm[(k + K_KD) * L + j]
+                    gx, gy = -om * kd * vx, -om * kd * vy
+                    gz = -om * prm[(k + K_KZ) * L + j] * vz + prm[(k + K_KH) * L + j] * (vx * vx + vy * vy)
+                    # flapping: -k_flap w (v x e_z) = -k_flap w (v_y, -v_x, 0) in the rotor frame
+                    kflap = prm[(k + K_KFLAP) * L + j]
+                    lx, ly = -kflap * om * vy, kflap * om * vx
+                if ground:  # Cheeseman-Bennett T/T_inf = 1/(1 - (R/4z)^2), bounded at z = R/2
+                    radius = prm[(k + K_RADIUS) * L + j]
+                    r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
+                    hub_z = max(y[z0 * L + j] + r20 * rx + r21 * ry + r22 * rz - prm[P_GROUND * L + j], 0.5 * radius)
+                    ratio = radius / (4.0 * hub_z)
+                    gz = gz + prm[(k + K_B) * L + j] * om2 * (1.0 / (1.0 - ratio * ratio) - 1.0)
+                # back to the body frame
+                Fx = exx * gx + eyx * gy + ezx * gz
+                Fy = exy * gx + eyy * gy + ezy * gz
+                Fz = exz * gx + eyz * gy + ezz * gz
+                s[S_F * L + j] = s[S_F * L + j] + Fx
+                s[(S_F + 1) * L + j] = s[(S_F + 1) * L + j] + Fy
+                s[(S_F + 2) * L + j] = s[(S_F + 2) * L + j] + Fz
+                s[S_T * L + j] += (ry * Fz - rz * Fy) + exx * lx + eyx * ly
+                s[(S_T + 1) * L + j] += (rz * Fx - rx * Fz) + exy * lx + eyy * ly
+                s[(S_T + 2) * L + j] += (rx * Fy - ry * Fx) + exz * lx + eyz * ly
         if gyro or reaction:
-            a0, a1, a2 = prm[k + K_AXIS], prm[k + K_AXIS + 1], prm[k + K_AXIS + 2]
-            PJ = prm[k + K_SPIN] * prm[k + K_J]
-            if gyro:
-                hx, hy, hz = hx - PJ * om * a0, hy - PJ * om * a1, hz - PJ * om * a2
-            if reaction:  # the reaction of the torque that spins the rotor up: + P_i J_i w_dot_i a_i
-                tx, ty, tz = tx + PJ * rate * a0, ty + PJ * rate * a1, tz + PJ * rate * a2
+            for j in range(n):
+                a0, a1, a2 = prm[(k + K_AXIS) * L + j], prm[(k + K_AXIS + 1) * L + j], prm[(k + K_AXIS + 2) * L + j]
+                PJ = prm[(k + K_SPIN) * L + j] * prm[(k + K_J) * L + j]
+                if gyro:
+                    om = s[S_OM * L + j]
+                    s[S_H * L + j] = s[S_H * L + j] - PJ * om * a0
+                    s[(S_H + 1) * L + j] = s[(S_H + 1) * L + j] - PJ * om * a1
+                    s[(S_H + 2) * L + j] = s[(S_H + 2) * L + j] - PJ * om * a2
+                if reaction:  # the reaction of the torque that spins the rotor up: + P_i J_i w_dot_i a_i
+                    rate = s[S_RATE * L + j]
+                    s[S_T * L + j] = s[S_T * L + j] + PJ * rate * a0
+                    s[(S_T + 1) * L + j] = s[(S_T + 1) * L + j] + PJ * rate * a1
+                    s[(S_T + 2) * L + j] = s[(S_T + 2) * L + j] + PJ * rate * a2
     if gyro:  # eq. (10): -omega^B x h
-        tx, ty, tz = tx - (q * hz - r * hy), ty - (r * hx - p * hz), tz - (p * hy - q * hx)
+        for j in range(n):
+            p, q, r = y[w0 * L + j], y[(w0 + 1) * L + j], y[(w0 + 2) * L + j]
+            hx, hy, hz = s[S_H * L + j], s[(S_H + 1) * L + j], s[(S_H + 2) * L + j]
+            s[S_T * L + j] = s[S_T * L + j] - (q * hz - r * hy)
+            s[(S_T + 1) * L + j] = s[(S_T + 1) * L + j] - (r * hx - p * hz)
+            s[(S_T + 2) * L + j] = s[(S_T + 2) * L + j] - (p * hy - q * hx)
     if (flags & F_DRAG) != 0:
-        speed = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
-        fx -= (prm[P_DRAG_LINEAR] + speed * prm[P_DRAG_QUADRATIC]) * ax_
-        fy -= (prm[P_DRAG_LINEAR + 1] + speed * prm[P_DRAG_QUADRATIC + 1]) * ay_
-        fz -= (prm[P_DRAG_LINEAR + 2] + speed * prm[P_DRAG_QUADRATIC + 2]) * az_
-        tx -= prm[P_DRAG_ANGULAR] * p
-        ty -= prm[P_DRAG_ANGULAR + 1] * q
-        tz -= prm[P_DRAG_ANGULAR + 2] * r
-    return fx, fy, fz, tx, ty, tz
+        for j in range(n):
+            ax_, ay_, az_ = s[S_AIR * L + j], s[(S_AIR + 1) * L + j], s[(S_AIR + 2) * L + j]
+            speed = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
+            s[S_F * L + j] -= (prm[P_DRAG_LINEAR * L + j] + speed * prm[P_DRAG_QUADRATIC * L + j]) * ax_
+            s[(S_F + 1) * L + j] -= (prm[(P_DRAG_LINEAR + 1) * L + j] + speed * prm[(P_DRAG_QUADRATIC + 1) * L + j]) * ay_
+            s[(S_F + 2) * L + j] -= (prm[(P_DRAG_LINEAR + 2) * L + j] + speed * prm[(P_DRAG_QUADRATIC + 2) * L + j]) * az_
+            s[S_T * L + j] -= prm[P_DRAG_ANGULAR * L + j] * y[w0 * L + j]
+            s[(S_T + 1) * L + j] -= prm[(P_DRAG_ANGULAR + 1) * L + j] * y[(w0 + 1) * L + j]
+            s[(S_T + 2) * L + j] -= prm[(P_DRAG_ANGULAR + 2) * L + j] * y[(w0 + 2) * L + j]
 
 
 @njit_inline
-def angular_acceleration(wb, T, prm):
-    """eq. (8): omega_dot^B = I^-1 (T - omega^B x I omega^B)."""
-    p, q, r = wb
-    tx, ty, tz = T
+def angular_acceleration(p, q, r, tx, ty, tz, prm, j):
+    """eq. (8): omega_dot^B = I^-1 (T - omega^B x I omega^B) of lane j."""
     I = P_INERTIA
-    ix = prm[I] * p + prm[I + 1] * q + prm[I + 2] * r
-    iy = prm[I + 3] * p + prm[I + 4] * q + prm[I + 5] * r
-    iz = prm[I + 6] * p + prm[I + 7] * q + prm[I + 8] * r
+    ix = prm[I * L + j] * p + prm[(I + 1) * L + j] * q + prm[(I + 2) * L + j] * r
+    iy = prm[(I + 3) * L + j] * p + prm[(I + 4) * L + j] * q + prm[(I + 5) * L + j] * r
+    iz = prm[(I + 6) * L + j] * p + prm[(I + 7) * L + j] * q + prm[(I + 8) * L + j] * r
     tx, ty, tz = tx - (q * iz - r * iy), ty - (r * ix - p * iz), tz - (p * iy - q * ix)
     J = P_INVERSE_INERTIA
     return (
-        prm[J] * tx + prm[J + 1] * ty + prm[J + 2] * tz,
-        prm[J + 3] * tx + prm[J + 4] * ty + prm[J + 5] * tz,
-        prm[J + 6] * tx + prm[J + 7] * ty + prm[J + 8] * tz,
+        prm[J * L + j] * tx + prm[(J + 1) * L + j] * ty + prm[(J + 2) * L + j] * tz,
+        prm[(J + 3) * L + j] * tx + prm[(J + 4) * L + j] * ty + prm[(J + 5) * L + j] * tz,
+        prm[(J + 6) * L + j] * tx + prm[(J + 7) * L + j] * ty + prm[(J + 8) * L + j] * tz,
     )
 
 
@@ -237,261 +329,302 @@ def angular_acceleration(wb, T, prm):
 
 
 @njit
-def derivative_euler_angles(y, cmd, fw, tb, wind, prm, out):
-    """dy/dt of y = [xi eta v^B omega^B rotors] into ``out``; returns SINGULAR where |cos theta| is
-    below the model's margin (Omega_B of eq. 6 is undefined at 90 deg), else OK."""
-    phi, th, psi = y[3], y[4], y[5]
-    u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
-    if abs(ct) < prm[P_MIN_COS_THETA]:
-        return SINGULAR
-    # R(eta), eqs. (2)-(5): body -> E-frame
-    r00, r01, r02 = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
-    r10, r11, r12 = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
-    r20, r21, r22 = -st, ct * sf, ct * cf
-    R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
-    fx, fy, fz, tx, ty, tz = wrench(y, EULER_STATE, y[2], R, (u, v, w), (p, q, r), cmd, wind, prm, out, EULER_STATE)
-    # gravity and the E-frame disturbance force, into the body frame (eq. 9)
-    gxw, gyw, gzw = fw[0], fw[1], fw[2] - prm[P_MASS] * prm[P_GRAVITY]
-    fx = fx + r00 * gxw + r10 * gyw + r20 * gzw
-    fy = fy + r01 * gxw + r11 * gyw + r21 * gzw
-    fz = fz + r02 * gxw + r12 * gyw + r22 * gzw
-    dp, dq, dr = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]), prm)
-    tt = st / ct
-    inv_m = 1.0 / prm[P_MASS]
-    out[0] = r00 * u + r01 * v + r02 * w  # eq. (1): xi_dot = R v^B
-    out[1] = r10 * u + r11 * v + r12 * w
-    out[2] = r20 * u + r21 * v + r22 * w
-    out[3] = p + sf * tt * q + cf * tt * r  # eq. (6): eta_dot = Omega_B omega^B
-    out[4] = cf * q - sf * r
-    out[5] = (sf * q + cf * r) / ct
-    out[6] = fx * inv_m - (q * w - r * v)  # eq. (7)
-    out[7] = fy * inv_m - (r * u - p * w)
-    out[8] = fz * inv_m - (p * v - q * u)
-    out[9], out[10], out[11] = dp, dq, dr  # eq. (8)
-    return OK
+def derivative_euler_angles(y, cmd, drive, wind, prm, s, out, o, n):
+    """dy/dt of y = [xi eta v^B omega^B rotors] into rows ``o ..`` of ``out``; ``s[S_SINGULAR]``
+    is 1 where |cos theta| is below the model's margin (Omega_B of eq. 6 is undefined at 90 deg)."""
+    for j in range(n):  # R(eta), eqs. (2)-(5): body -> E-frame
+        phi, th, psi = y[3 * L + j], y[4 * L + j], y[5 * L + j]
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+        cp, sp = math.cos(psi), math.sin(psi)
+        s[S_TRIG * L + j], s[(S_TRIG + 1) * L + j], s[(S_TRIG + 2) * L + j], s[(S_TRIG + 3) * L + j] = sf, cf, st, ct
+        s[S_SINGULAR * L + j] = 1.0 if abs(ct) < prm[P_MIN_COS_THETA * L + j] else 0.0
+        s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
+        s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
+        s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j] = -st, ct * sf, ct * cf
+        for c in range(3):
+            s[(S_VB + c) * L + j] = y[(6 + c) * L + j]
+    wrench(y, EULER_STATE, 9, 2, cmd, drive, wind, prm, s, out, o + EULER_STATE, n)
+    for j in range(n):
+        sf, cf, st, ct = s[S_TRIG * L + j], s[(S_TRIG + 1) * L + j], s[(S_TRIG + 2) * L + j], s[(S_TRIG + 3) * L + j]
+        r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
+        r10, r11, r12 = s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j]
+        r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
+        u, v, w = y[6 * L + j], y[7 * L + j], y[8 * L + j]
+        p, q, r = y[9 * L + j], y[10 * L + j], y[11 * L + j]
+        fx, fy, fz = s[S_F * L + j], s[(S_F + 1) * L + j], s[(S_F + 2) * L + j]
+        # gravity and the E-frame disturbance force, into the body frame (eq. 9)
+        gxw, gyw = drive[D_FORCE * L + j], drive[(D_FORCE + 1) * L + j]
+        gzw = drive[(D_FORCE + 2) * L + j] - prm[P_MASS * L + j] * prm[P_GRAVITY * L + j]
+        fx = fx + r00 * gxw + r10 * gyw + r20 * gzw
+        fy = fy + r01 * gxw + r11 * gyw + r21 * gzw
+        fz = fz + r02 * gxw + r12 * gyw + r22 * gzw
+        dp, dq, dr = angular_acceleration(p, q, r, s[S_T * L + j] + drive[D_TORQUE * L + j],
+                                          s[(S_T + 1) * L + j] + drive[(D_TORQUE + 1) * L + j],
+                                          s[(S_T + 2) * L + j] + drive[(D_TORQUE + 2) * L + j], prm, j)
+        tt = st / ct
+        inv_m = 1.0 / prm[P_MASS * L + j]
+        out[o * L + j] = r00 * u + r01 * v + r02 * w  # eq. (1): xi_dot = R v^B
+        out[(o + 1) * L + j] = r10 * u + r11 * v + r12 * w
+        out[(o + 2) * L + j] = r20 * u + r21 * v + r22 * w
+        out[(o + 3) * L + j] = p + sf * tt * q + cf * tt * r  # eq. (6): eta_dot = Omega_B omega^B
+        out[(o + 4) * L + j] = cf * q - sf * r
+        out[(o + 5) * L + j] = (sf * q + cf * r) / ct
+        out[(o + 6) * L + j] = fx * inv_m - (q * w - r * v)  # eq. (7)
+        out[(o + 7) * L + j] = fy * inv_m - (r * u - p * w)
+        out[(o + 8) * L + j] = fz * inv_m - (p * v - q * u)
+        out[(o + 9) * L + j], out[(o + 10) * L + j], out[(o + 11) * L + j] = dp, dq, dr  # eq. (8)
+
+
+@njit
+def _axpy(y, k, o, scale, out, S, n):
+    """out = y + scale k[rows o ..] over S rows of n lanes."""
+    for c in range(S):
+        for j in range(n):
+            out[c * L + j] = y[c * L + j] + scale * k[(o + c) * L + j]
+
+
+@njit
+def _singular(s, singular, n):
+    for j in range(n):
+        singular[j] = max(singular[j], s[S_SINGULAR * L + j])
+
+
+@njit
+def step_euler_angles(y, cmd, drive, prm, h, rk4, out, k, ys, s, singular, n):
+    """One step of dt = h in the Euler-angle representation into ``out``: classical RK4 (the
+    wind of the drive at the step's start, middle and end), or explicit Euler. ``k`` holds 4 state
+    blocks, ``ys`` one; ``singular[j]`` becomes 1 where a stage met the singularity."""
+    S = EULER_STATE + int(prm[P_N_ROTORS * L])
+    derivative_euler_angles(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    _singular(s, singular, n)
+    if not rk4:
+        _axpy(y, k, 0, h, out, S, n)
+        return
+    _axpy(y, k, 0, 0.5 * h, ys, S, n)
+    derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
+    _singular(s, singular, n)
+    _axpy(y, k, S, 0.5 * h, ys, S, n)
+    derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
+    _singular(s, singular, n)
+    _axpy(y, k, 2 * S, h, ys, S, n)
+    derivative_euler_angles(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
+    _singular(s, singular, n)
+    sixth = h / 6.0
+    for c in range(S):
+        for j in range(n):
+            out[c * L + j] = y[c * L + j] + sixth * (k[c * L + j] + 2.0 * k[(S + c) * L + j] + 2.0 * k[
+                (2 * S + c) * L + j] + k[(3 * S + c) * L + j])
+
+
+@njit
+def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, status, work, lo, n):
+    """Vehicles lo .. lo + n - 1 (n <= LANES) as one block, from y0 (B, S) under per-step commands
+    cmds (B, T, N), disturbances dists (B, T, 6: E-frame force, body torque) and stage winds
+    winds (B, T, 9) into out (B, T + 1, S), ``out[:, 0]`` = y0; ``prm`` a parameter block. ``status``
+    (B, 2) gets each vehicle's (OK, T) or (SINGULAR, the step that met the singularity). ``work``:
+    7 state blocks (k1 .. k4, the stage, the state, the next state) and ``SCRATCH + N + DRIVE`` rows."""
+    S = y0.shape[1]
+    N = cmds.shape[2]
+    SL = S * L
+    k, ys, y, yn = work[0 : 4 * SL], work[4 * SL : 5 * SL], work[5 * SL : 6 * SL], work[6 * SL : 7 * SL]
+    s = work[7 * SL : 7 * SL + SCRATCH * L]
+    cmd = work[7 * SL + SCRATCH * L : 7 * SL + (SCRATCH + N) * L]
+    drive = work[7 * SL + (SCRATCH + N) * L : 7 * SL + (SCRATCH + N + DRIVE) * L]
+    singular = np.zeros(L)
+    for j in range(n):
+        status[lo + j, 0], status[lo + j, 1] = OK, cmds.shape[1]
+        for c in range(S):
+            y[c * L + j] = float(y0[lo + j, c])
+            out[lo + j, 0, c] = y0[lo + j, c]
+    for t in range(cmds.shape[1]):
+        for j in range(n):
+            b = lo + j
+            for i in range(N):
+                cmd[i * L + j] = float(cmds[b, t, i])
+            for c in range(6):
+                drive[c * L + j] = float(dists[b, t, c])
+            for c in range(9):
+                drive[(D_WIND + c) * L + j] = float(winds[b, t, c])
+        step_euler_angles(y, cmd, drive, prm, h, rk4, yn, k, ys, s, singular, n)
+        for j in range(n):
+            b = lo + j
+            if singular[j] > 0.0 and status[b, 0] == OK:
+                status[b, 0], status[b, 1] = SINGULAR, t
+            for c in range(S):
+                y[c * L + j] = yn[c * L + j]
+                out[b, t + 1, c] = yn[c * L + j]
+
+
+@njit_parallel
+def simulate_euler_angles_batch(y0, cmds, dists, winds, prm, h, rk4, out, status):
+    """:func:`simulate_euler_angles` for B vehicles of one parameter block, a block of LANES
+    vehicles per task on numba's threads."""
+    B, S = y0.shape
+    size = (7 * S + SCRATCH + cmds.shape[2] + DRIVE) * L
+    for blk in prange(n_blocks_of(B)):
+        lo = np.int64(blk) * L
+        simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, status, np.zeros(size), lo, min(L, B - lo))
 
 
 @njit_inline
-def _axpy(y, k, scale, out, size):
-    for j in range(size):
-        out[j] = y[j] + scale * k[j]
-
-
-@njit
-def rk4_euler_angles(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
-    """One classical RK4 step of dt = h in the Euler-angle representation into ``out``; ``winds``
-    = the wind at the step's start, middle and end (9 values). Returns OK or SINGULAR."""
-    S = len(y)
-    w0 = (winds[0], winds[1], winds[2])
-    w1 = (winds[3], winds[4], winds[5])
-    w2 = (winds[6], winds[7], winds[8])
-    if derivative_euler_angles(y, cmd, fw, tb, w0, prm, k1) != OK:
-        return SINGULAR
-    _axpy(y, k1, 0.5 * h, ys, S)
-    if derivative_euler_angles(ys, cmd, fw, tb, w1, prm, k2) != OK:
-        return SINGULAR
-    _axpy(y, k2, 0.5 * h, ys, S)
-    if derivative_euler_angles(ys, cmd, fw, tb, w1, prm, k3) != OK:
-        return SINGULAR
-    _axpy(y, k3, h, ys, S)
-    if derivative_euler_angles(ys, cmd, fw, tb, w2, prm, k4) != OK:
-        return SINGULAR
-    s = h / 6.0
-    for j in range(S):
-        out[j] = y[j] + s * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-    return OK
-
-
-@njit
-def euler_euler_angles(y, cmd, fw, tb, winds, prm, h, out, k1, k2, k3, k4, ys):
-    """One explicit (first-order) Euler step in the Euler-angle representation (same arguments)."""
-    if derivative_euler_angles(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k1) != OK:
-        return SINGULAR
-    _axpy(y, k1, h, out, len(y))
-    return OK
-
-
-@njit
-def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, work):
-    """Integrate per-step commands ``cmds`` (n, N), disturbances (n, 6: E-frame force, body torque)
-    and stage winds (n, 9) from y0 into ``out`` (n + 1, S), ``out[0]`` = y0. ``work`` holds 5 rows
-    of S. Returns (status, step): OK and n, or SINGULAR and the step that met the singularity."""
-    S = len(y0)
-    first = out[0]
-    for j in range(S):
-        first[j] = y0[j]
-    k1, k2, k3, k4, ys = work[0], work[1], work[2], work[3], work[4]
-    for i in range(len(cmds)):
-        d = dists[i]
-        fw = (d[0], d[1], d[2])
-        tb = (d[3], d[4], d[5])
-        if rk4:
-            status = rk4_euler_angles(out[i], cmds[i], fw, tb, winds[i], prm, h, out[i + 1], k1, k2, k3, k4, ys)
-        else:
-            status = euler_euler_angles(out[i], cmds[i], fw, tb, winds[i], prm, h, out[i + 1], k1, k2, k3, k4, ys)
-        if status != OK:
-            return status, i
-    return OK, len(cmds)
+def n_blocks_of(count):
+    return max(1, (count + L - 1) // L)
 
 
 # --- the quaternion representation (the environments') ---------------------------------------
 
 
-@njit_inline
-def rotation(y):
-    """R (body -> E-frame, 9 entries row-major) of the quaternion y[3:7] (w x y z, normalised here)."""
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    return (
-        1.0 - s * (qy * qy + qz * qz), s * (qx * qy - qw * qz), s * (qx * qz + qw * qy),
-        s * (qx * qy + qw * qz), 1.0 - s * (qx * qx + qz * qz), s * (qy * qz - qw * qx),
-        s * (qx * qz - qw * qy), s * (qy * qz + qw * qx), 1.0 - s * (qx * qx + qy * qy),
-    )  # fmt: skip
+@njit
+def derivative_quaternion(y, cmd, drive, wind, prm, s, out, o, n):
+    """dy/dt of y = [xi q xi_dot omega^B rotors] into rows ``o ..`` of ``out``: xi_dot, q_dot = q
+    (0, omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
+    for j in range(n):  # R (body -> E-frame) of the quaternion (normalised here), and v^B = R^T xi_dot
+        qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
+        a = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+        r00, r01, r02 = 1.0 - a * (qy * qy + qz * qz), a * (qx * qy - qw * qz), a * (qx * qz + qw * qy)
+        r10, r11, r12 = a * (qx * qy + qw * qz), 1.0 - a * (qx * qx + qz * qz), a * (qy * qz - qw * qx)
+        r20, r21, r22 = a * (qx * qz - qw * qy), a * (qy * qz + qw * qx), 1.0 - a * (qx * qx + qy * qy)
+        s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j] = r00, r01, r02
+        s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j] = r10, r11, r12
+        s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j] = r20, r21, r22
+        vx, vy, vz = y[7 * L + j], y[8 * L + j], y[9 * L + j]
+        s[S_VB * L + j] = r00 * vx + r10 * vy + r20 * vz
+        s[(S_VB + 1) * L + j] = r01 * vx + r11 * vy + r21 * vz
+        s[(S_VB + 2) * L + j] = r02 * vx + r12 * vy + r22 * vz
+    wrench(y, QUAT_STATE, 10, 2, cmd, drive, wind, prm, s, out, o + QUAT_STATE, n)
+    for j in range(n):
+        qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
+        p, q, r = y[10 * L + j], y[11 * L + j], y[12 * L + j]
+        fx, fy, fz = s[S_F * L + j], s[(S_F + 1) * L + j], s[(S_F + 2) * L + j]
+        inv_m = 1.0 / prm[P_MASS * L + j]
+        out[o * L + j], out[(o + 1) * L + j], out[(o + 2) * L + j] = y[7 * L + j], y[8 * L + j], y[9 * L + j]
+        out[(o + 3) * L + j] = 0.5 * (-qx * p - qy * q - qz * r)
+        out[(o + 4) * L + j] = 0.5 * (qw * p + qy * r - qz * q)
+        out[(o + 5) * L + j] = 0.5 * (qw * q + qz * p - qx * r)
+        out[(o + 6) * L + j] = 0.5 * (qw * r + qx * q - qy * p)
+        # Newton in the E-frame: m xi_ddot = R F + d + m g
+        r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
+        r10, r11, r12 = s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j]
+        r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
+        out[(o + 7) * L + j] = (r00 * fx + r01 * fy + r02 * fz + drive[D_FORCE * L + j]) * inv_m
+        out[(o + 8) * L + j] = (r10 * fx + r11 * fy + r12 * fz + drive[(D_FORCE + 1) * L + j]) * inv_m
+        out[(o + 9) * L + j] = (r20 * fx + r21 * fy + r22 * fz + drive[(D_FORCE + 2) * L + j]) * inv_m - prm[
+            P_GRAVITY * L + j]
+        dp, dq, dr = angular_acceleration(p, q, r, s[S_T * L + j] + drive[D_TORQUE * L + j],
+                                          s[(S_T + 1) * L + j] + drive[(D_TORQUE + 1) * L + j],
+                                          s[(S_T + 2) * L + j] + drive[(D_TORQUE + 2) * L + j], prm, j)
+        out[(o + 10) * L + j], out[(o + 11) * L + j], out[(o + 12) * L + j] = dp, dq, dr
 
 
-@njit_inline
-def derivative_quaternion(y, cmd, fw, tb, wind, prm, out, o):
-    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``out[o:o + len(y)]``: xi_dot, q_dot = q (0,
-    omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
-    R = rotation(y)
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    vx, vy, vz = y[7], y[8], y[9]
-    p, q, r = y[10], y[11], y[12]
-    vb = (r00 * vx + r10 * vy + r20 * vz, r01 * vx + r11 * vy + r21 * vz, r02 * vx + r12 * vy + r22 * vz)
-    fx, fy, fz, tx, ty, tz = wrench(y, QUAT_STATE, y[2], R, vb, (p, q, r), cmd, wind, prm, out, o + QUAT_STATE)
-    inv_m = 1.0 / prm[P_MASS]
-    out[o], out[o + 1], out[o + 2] = vx, vy, vz
-    out[o + 3] = 0.5 * (-qx * p - qy * q - qz * r)
-    out[o + 4] = 0.5 * (qw * p + qy * r - qz * q)
-    out[o + 5] = 0.5 * (qw * q + qz * p - qx * r)
-    out[o + 6] = 0.5 * (qw * r + qx * q - qy * p)
-    # Newton in the E-frame: m xi_ddot = R F + d + m g
-    out[o + 7] = (r00 * fx + r01 * fy + r02 * fz + fw[0]) * inv_m
-    out[o + 8] = (r10 * fx + r11 * fy + r12 * fz + fw[1]) * inv_m
-    out[o + 9] = (r20 * fx + r21 * fy + r22 * fz + fw[2]) * inv_m - prm[P_GRAVITY]
-    out[o + 10], out[o + 11], out[o + 12] = angular_acceleration((p, q, r), (tx + tb[0], ty + tb[1], tz + tb[2]),
-                                                                 prm)
-    return OK
-
-
-@njit_inline
-def rk4_quaternion(y, cmd, fw, tb, winds, prm, h, out, k, ys):
+@njit
+def rk4_quaternion(y, cmd, drive, prm, h, out, k, ys, s, n):
     """One classical RK4 step of the quaternion representation into ``out``, the quaternion
-    normalised at the end of the step; ``winds`` the wind at the step's start, middle and end (9
-    values), ``k`` (4 len(y)) receives k1 .. k4, ``ys`` the stage state. The four stages are one
-    loop around one text of the derivative, so that compiled code holds one inlined copy of it
-    and not four (numba's compile time grows with every inlined copy); each stage is the
-    arithmetic of the written-out form (stage 0 evaluates a copy of y)."""
-    S = len(y)
-    for j in range(S):
-        ys[j] = y[j]
-    for m in range(4):
-        a = 3 * ((m + 1) // 2)  # the wind at the step's start (k1), middle (k2, k3) and end (k4)
-        derivative_quaternion(ys, cmd, fw, tb, (winds[a], winds[a + 1], winds[a + 2]), prm, k, m * S)
-        if m < 3:
-            scale = h if m == 2 else 0.5 * h
-            o = m * S
-            for j in range(S):
-                ys[j] = y[j] + scale * k[o + j]
-    s = h / 6.0
-    for j in range(S):
-        out[j] = y[j] + s * (k[j] + 2.0 * k[S + j] + 2.0 * k[2 * S + j] + k[3 * S + j])
-    n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
-    out[3], out[4], out[5], out[6] = out[3] / n, out[4] / n, out[5] / n, out[6] / n
-    return OK
+    normalised at the end of the step; the drive's wind at the step's start, middle and end;
+    ``k`` receives k1 .. k4 (4 state blocks), ``ys`` the stage state."""
+    S = QUAT_STATE + int(prm[P_N_ROTORS * L])
+    derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    _axpy(y, k, 0, 0.5 * h, ys, S, n)
+    derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
+    _axpy(y, k, S, 0.5 * h, ys, S, n)
+    derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
+    _axpy(y, k, 2 * S, h, ys, S, n)
+    derivative_quaternion(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
+    sixth = h / 6.0
+    for c in range(S):
+        for j in range(n):
+            out[c * L + j] = y[c * L + j] + sixth * (k[c * L + j] + 2.0 * k[(S + c) * L + j] + 2.0 * k[
+                (2 * S + c) * L + j] + k[(3 * S + c) * L + j])
+    for j in range(n):
+        qw, qx, qy, qz = out[3 * L + j], out[4 * L + j], out[5 * L + j], out[6 * L + j]
+        norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        out[3 * L + j], out[4 * L + j], out[5 * L + j], out[6 * L + j] = qw / norm, qx / norm, qy / norm, qz / norm
 
 
-@njit_inline
-def semi_implicit_euler_quaternion(y, cmd, fw, tb, winds, prm, h, out, k):
+@njit
+def semi_implicit_euler_quaternion(y, cmd, drive, prm, h, out, k, s, n):
     """One semi-implicit Euler step of the quaternion representation (MuJoCo's ``euler``):
     velocities, rates and rotor states first, then the position with the new velocity and the
     orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation
-    (into ``k``'s first len(y)). Its own inlined derivative, apart from RK4's: one shared stage
-    loop compiled ~4 s faster but ran this step ~8 % slower."""
-    S = len(y)
-    derivative_quaternion(y, cmd, fw, tb, (winds[0], winds[1], winds[2]), prm, k, 0)
-    for j in range(7, S):
-        out[j] = y[j] + h * k[j]
-    for j in range(3):
-        out[j] = y[j] + h * out[7 + j]
-    wx, wy, wz = out[10], out[11], out[12]
-    qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    speed = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if speed > 0.0:
-        s = math.sin(0.5 * h * speed) / speed
-        c = math.cos(0.5 * h * speed)
-        ex, ey, ez = s * wx, s * wy, s * wz
-        out[3] = qw * c - qx * ex - qy * ey - qz * ez
-        out[4] = qw * ex + qx * c + qy * ez - qz * ey
-        out[5] = qw * ey - qx * ez + qy * c + qz * ex
-        out[6] = qw * ez + qx * ey - qy * ex + qz * c
-    else:
-        out[3], out[4], out[5], out[6] = qw, qx, qy, qz
-    return OK
-
-
-WORLD_WORK = 6  # advance_world_into's scratch, in rows of len(y): k1 .. k4, the stage state, the next state
-
-
-@njit
-def advance_world(y, cmd, wind, prm, h, n_steps, rk4):
-    """One vehicle's state y (13 + N, quaternion representation) advanced in place by ``n_steps``
-    steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under a held command
-    (N,) and a held wind (3,), with its parameter row ``prm``."""
-    S = len(y)
-    work = np.empty(WORLD_WORK * S)
-    advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, work[: 4 * S], work[4 * S : 5 * S], work[5 * S :])
+    (into ``k``'s first block)."""
+    S = QUAT_STATE + int(prm[P_N_ROTORS * L])
+    derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    for c in range(7, S):
+        for j in range(n):
+            out[c * L + j] = y[c * L + j] + h * k[c * L + j]
+    for j in range(n):
+        for c in range(3):
+            out[c * L + j] = y[c * L + j] + h * out[(7 + c) * L + j]
+        wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
+        a = 0.5 * h * math.sqrt(wx * wx + wy * wy + wz * wz)  # the half angle of the turn
+        z = a * a
+        s[S_SIN * L + j] = SC0 + z * (SC1 + z * (SC2 + z * (SC3 + z * (SC4 + z * (SC5 + z * (SC6 + z * (
+            SC7 + z * SC8)))))))  # sin(a) / a
+        s[S_COS * L + j] = CC0 + z * (CC1 + z * (CC2 + z * (CC3 + z * (CC4 + z * (CC5 + z * (CC6 + z * (
+            CC7 + z * CC8)))))))  # cos(a)
+    for j in range(n):  # beyond the series' range (a rate of 500 rad/s at 2 ms), math.sin and math.cos
+        wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
+        a = 0.5 * h * math.sqrt(wx * wx + wy * wy + wz * wz)
+        if not a <= SMALL_ANGLE:
+            s[S_SIN * L + j], s[S_COS * L + j] = math.sin(a) / a, math.cos(a)
+    for j in range(n):
+        wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
+        qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
+        norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
+        e = s[S_SIN * L + j] * (0.5 * h)  # sin(a) / |omega|
+        c = s[S_COS * L + j]
+        ex, ey, ez = e * wx, e * wy, e * wz
+        out[3 * L + j] = qw * c - qx * ex - qy * ey - qz * ez
+        out[4 * L + j] = qw * ex + qx * c + qy * ez - qz * ey
+        out[5 * L + j] = qw * ey - qx * ez + qy * c + qz * ex
+        out[6 * L + j] = qw * ez + qx * ey - qy * ex + qz * c
 
 
 @njit
-def advance_world_into(y, cmd, wind, prm, h, n_steps, rk4, k, ys, yn):
-    """:func:`advance_world` on the caller's scratch: ``k`` (4 len(y)), ``ys`` and ``yn`` (len(y)
-    each); nothing allocated. One compiled function (not inlined into its callers): the fused
-    step of the learning environments, :func:`advance_world` and through it :func:`advance_held`
-    share its one compilation, and a call per world and control tick costs nothing beside the
-    ``n_steps`` steps it runs."""
-    S = len(y)
-    wx, wy, wz = wind[0], wind[1], wind[2]
-    stage = (wx, wy, wz, wx, wy, wz, wx, wy, wz)
-    zero = (0.0, 0.0, 0.0)
+def advance_block(y, cmd, drive, prm, h, n_steps, rk4, work, n):
+    """A block's state y (S = 13 + N rows, quaternion representation) advanced in place by
+    ``n_steps`` steps of h (RK4, or MuJoCo's semi-implicit Euler when ``rk4`` is False) under held
+    commands and drive, with its parameter block ``prm``; ``work``: :func:`block_work` floats. One
+    compiled function, called by the environments' fused step and by :func:`advance_blocks`."""
+    SL = (QUAT_STATE + int(prm[P_N_ROTORS * L])) * L
+    k, ys, yn = work[0 : 4 * SL], work[4 * SL : 5 * SL], work[5 * SL : 6 * SL]
+    s = work[6 * SL : 6 * SL + SCRATCH * L]
     for _ in range(n_steps):
         if rk4:
-            rk4_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k, ys)
+            rk4_quaternion(y, cmd, drive, prm, h, yn, k, ys, s, n)
         else:
-            semi_implicit_euler_quaternion(y, cmd, zero, zero, stage, prm, h, yn, k)
-        for j in range(S):
-            y[j] = yn[j]
+            semi_implicit_euler_quaternion(y, cmd, drive, prm, h, yn, k, s, n)
+        for c in range(SL):
+            y[c] = yn[c]
+
+
+@njit_inline
+def block_work(state_size):
+    """Floats of scratch :func:`advance_block` needs for a block of ``state_size`` rows."""
+    return (6 * state_size + SCRATCH) * L
 
 
 @njit_parallel
-def advance_held(states, cmds, winds, prm, h, n_steps, rk4):
-    """B vehicles (the environments' kernel): ``states`` (B, 13 + N) advanced in place by
-    :func:`advance_world` under held commands (B, N) and winds (B, 3), ``prm`` (B, HEADER + N ROTOR)
-    each vehicle's parameters. The vehicles run in parallel (numba's threads); each is computed
-    alone, so the result does not depend on B or on the threads."""
-    for b in prange(states.shape[0]):
-        advance_world(states[b], cmds[b], winds[b], prm[b], h, n_steps, rk4)
+def advance_blocks(y, cmd, drive, prm, h, n_steps, rk4, chunks):
+    """Blocks of vehicles (the rows of y (nb, S LANES), cmd, drive, prm) advanced in place, in
+    ``chunks`` runs of blocks on numba's threads; each vehicle is computed alone, so the result
+    does not depend on how many fly beside it or on the threads."""
+    nb = y.shape[0]
+    size = (nb + chunks - 1) // chunks
+    for c in prange(chunks):
+        work = np.zeros(block_work(y.shape[1] // L))
+        lo = np.int64(c) * size
+        for b in range(lo, min(nb, lo + size)):
+            advance_block(y[b], cmd[b], drive[b], prm[b], h, n_steps, rk4, work, L)
 
 
-@njit
-def advance_held_serial(states, cmds, winds, prm, h, n_steps, rk4):
-    """:func:`advance_held` on one thread (no thread start: the single environment's)."""
-    for b in range(states.shape[0]):
-        advance_world(states[b], cmds[b], winds[b], prm[b], h, n_steps, rk4)
-
-
-@njit_parallel
-def simulate_euler_angles_batch(y0, cmds, dists, winds, prm, h, rk4, out, status):
-    """:func:`simulate_euler_angles` for B vehicles of one parameter row, in parallel: y0 (B, S),
-    cmds (B, n, N), dists (B, n, 6), winds (B, n, 9), out (B, n + 1, S); status (B, 2) gets each
-    vehicle's (status, step)."""
-    B, S = y0.shape
-    for b in prange(B):
-        work = np.empty((5, S))
-        s, i = simulate_euler_angles(y0[b], cmds[b], dists[b], winds[b], prm, h, rk4, out[b], work)
-        status[b, 0] = s
-        status[b, 1] = i
+def advance_rows(states: np.ndarray, cmds: np.ndarray, winds: np.ndarray, prm: np.ndarray, h: float, n_steps: int,
+                 rk4: bool) -> None:
+    """Rows of vehicles advanced in place (a convenience for scripts and tests): ``states`` (B, 13 + N)
+    under held commands (B, N) and winds (B, 3), ``prm`` (B, P) each vehicle's parameter row."""
+    B = states.shape[0]
+    drive = np.zeros((B, DRIVE))
+    drive[:, D_WIND : D_WIND + 9] = np.tile(np.asarray(winds, float).reshape(B, 3), 3)
+    y = to_blocks(states)
+    advance_blocks(y, to_blocks(cmds), to_blocks(drive), to_blocks(prm), h, n_steps, rk4, 1)
+    states[:] = from_blocks(y, B)
