@@ -17,6 +17,7 @@ import mjrotor
 import mjrotor.envs
 from mjrotor.control import CascadeController, Hold
 from mjrotor.envs import ACTIONS, IDS, RotorVectorEnv
+from mjrotor.model.cas import cas_columns
 from mjrotor.physics import newton_euler as ne
 from mjrotor.physics.analytic import AnalyticModel, parameter_row
 from mjrotor.physics.engine import Simulator
@@ -93,12 +94,20 @@ def test_randomization_is_reproducible_and_reported():
     assert np.all((a["b"] >= 0.9 * af.b) & (a["b"] <= 1.1 * af.b)) and np.ptp(a["b"]) > 0
     speed = np.linalg.norm(a["wind"], axis=1)
     assert np.all(speed <= 3.0) and speed.std() > 0
-    # the drawn parameters are the ones flown: world 0's row against one built from the report
-    from mjrotor.physics.analytic import parameter_rows
-
-    row = parameter_rows(af, a["mass"][:1], np.diag(a["inertia"][0])[None], a["b"][:1], a["d"][:1],
-                         a["motor_time_constant_scale"][:1])[0]
-    assert np.array_equal(row, envs.fleet.prm[0])
+    # the drawn parameters are the ones flown: each world's parameters against its report
+    prm, nominal = envs.fleet.prm, parameter_row(af)
+    rotors = prm[:, ne.HEADER :].reshape(16, af.n_rotors, ne.ROTOR)
+    assert np.array_equal(prm[:, ne.P_MASS], a["mass"])
+    inertia = prm[:, ne.P_INERTIA : ne.P_INERTIA + 9].reshape(16, 3, 3)
+    assert np.array_equal(np.diagonal(inertia, axis1=1, axis2=2), a["inertia"])
+    inverse = prm[:, ne.P_INVERSE_INERTIA : ne.P_INVERSE_INERTIA + 9].reshape(16, 3, 3)
+    assert np.allclose(inverse @ inertia, np.eye(3), rtol=0, atol=1e-12)
+    assert np.array_equal(rotors[:, :, ne.K_B], a["b"]) and np.array_equal(rotors[:, :, ne.K_D], a["d"])
+    gamma = np.swapaxes(rotors[:, :, ne.K_GAMMA : ne.K_GAMMA + 6], 1, 2)
+    assert np.allclose(gamma, cas_columns(af.positions, af.axes, af.spins, a["b"], a["d"]),
+                       rtol=1e-15, atol=0)  # Gamma_B follows b and d (eq. 16)
+    tau = nominal[ne.HEADER :].reshape(af.n_rotors, ne.ROTOR)[:, ne.K_TAU_UP]
+    assert np.array_equal(rotors[:, :, ne.K_TAU_UP], tau * a["motor_time_constant_scale"])
     # reported in each step's info too, and again after an autoreset a new draw
     _, _, _, _, info = envs.step(np.zeros((16, 4), np.float32))
     assert np.array_equal(info["randomization"]["mass"], a["mass"])
@@ -162,7 +171,7 @@ def test_environment_physics_agrees_with_mujoco_to_1e9(name):
     prm = parameter_row(af)[None]
     pos, att = [], []
     for i in range(traj.n_samples - 1):
-        ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, True)
+        ne.advance_rows(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, True)
         pos.append(np.linalg.norm(y[0, :3] - traj.position[i + 1]))
         att.append(rotation_angle_between(y[0, 3:7], traj.quaternion[i + 1]))
     assert max(pos) < 1e-9, max(pos)
@@ -179,7 +188,7 @@ def test_environment_euler_is_mujocos_euler(name):
     prm = parameter_row(af)[None]
     worst = 0.0
     for i in range(traj.n_samples - 1):
-        ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
+        ne.advance_rows(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, 0.002, 1, False)
         worst = max(worst, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
     assert worst < 1e-9, worst
 

@@ -1,6 +1,6 @@
 """The environments' fused step (mjrotor.envs.kernel) against the package's own paths, bit for bit:
 the compiled inner loops (mjrotor.control.inner) against the controller's numpy steps 5-8, and
-the kernel's flight against the analytic model's batch integrator under the same commands."""
+the kernel's flight against the analytic model's block integrator under the same commands."""
 
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ def test_constants_match_the_controllers():
 @pytest.mark.parametrize("name", ["x4", "hex_tilted"])
 def test_fused_step_flies_as_the_batch_integrator(name, integrator):
     """Fleet.step (one compiled call: actions, the inner loops, physics, score) leaves every world
-    where the controller's rotor commands and newton_euler.advance_held leave it, bit for bit."""
+    where the controller's rotor commands and newton_euler's block integrator leave it, bit for bit."""
     B = 5  # two chunks of unequal size on two threads
     rng = np.random.default_rng(3)
     for action in ("rotors", "ctbr"):
@@ -85,14 +85,15 @@ def test_fused_step_flies_as_the_batch_integrator(name, integrator):
             a = fused.check_action(rng.uniform(-0.6, 0.8, size=(B, fused.action_size)))
             fused.step(a)
             cmd = np.ascontiguousarray(np.clip(ref.rotor_commands(a), 0.0, ref.omega2_max))
-            ref.cmd[:] = cmd
-            ne.advance_held(ref.y, ref.cmd, ref.wind, ref.prm, ref.dt, ref.rates.substeps, ref.rk4)
-            ref.steps += 1
-            assert np.array_equal(fused.y, ref.y)
+            y = ref.y
+            ne.advance_rows(y, cmd, ref.wind, ref.prm, ref.dt, ref.rates.substeps, ref.rk4)
+            ref.worlds.y[:], ref.worlds.cmd[:] = ne.to_blocks(y), ne.to_blocks(cmd)
+            ref.steps[:] += 1
+            assert np.array_equal(fused.y, y)
             assert np.array_equal(fused.steps, ref.steps)
             want_p, _ = ref.task.reference(ref.task_state, ref.steps / ref.rates.action_hz)
-            assert np.array_equal(fused.obs[:, 0:3], (want_p - ref.y[:, 0:3]).astype(np.float32))
-            assert np.allclose(fused.position_error, np.linalg.norm(want_p - ref.y[:, 0:3], axis=1), rtol=1e-15,
+            assert np.array_equal(fused.obs[:, 0:3], (want_p - y[:, 0:3]).astype(np.float32))
+            assert np.allclose(fused.position_error, np.linalg.norm(want_p - y[:, 0:3], axis=1), rtol=1e-15,
                                atol=0.0)
 
 
@@ -113,5 +114,6 @@ def test_each_big_compiled_body_is_compiled_once():
             f.reset_worlds(np.arange(B))
             f.step(f.check_action(np.zeros((B, f.action_size))))
             f.observe()
-    for fn in (kernel.step_chunk, kernel.observe_world, ne.advance_world_into, inner.rate_command):
+    for fn in (kernel.step_chunk, kernel.observe_world, kernel.reset_world, ne.advance_block, ne.wrench,
+               ne.derivative_quaternion, inner.rate_command):
         assert len(fn.signatures) <= 1, (fn.__name__, fn.signatures)

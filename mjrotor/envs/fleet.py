@@ -156,9 +156,9 @@ class Fleet:
         # per world, in blocks of newton_euler.LANES (mjrotor.envs.kernel's named structures)
         B, N, S = self.B, self.N, ne.QUAT_STATE + self.N
         nb, self._nominal_row = ne.n_blocks(B), parameter_row(af)
+        prm = ne.to_blocks(self._nominal_row[None]).repeat(nb, 0)
         self.worlds = kernel.Worlds(np.zeros((nb, S * ne.LANES)), np.zeros((nb, N * ne.LANES)),
-                                    np.zeros((nb, ne.DRIVE * ne.LANES)), ne.to_blocks(self._nominal_row[None]).repeat(nb, 0),
-                                    B)
+                                    np.zeros((nb, ne.DRIVE * ne.LANES)), prm, B)
         R = kernel.report_size(N)
         self.episodes = kernel.Episodes(
             np.zeros(B, dtype=np.uint64), np.full(B, -1, dtype=np.int64), np.zeros(B, dtype=np.int64), np.zeros(B),

@@ -38,7 +38,7 @@ from ..control.inner import WORK, rate_command
 from ..physics import newton_euler as ne
 from ..physics.newton_euler import LANES, QUAT_STATE, advance_block, block_work
 from ..util.jit import njit, njit_inline, njit_parallel, prange
-from .tasks import TRACK, WAYPOINT_COUNT, WAYPOINTS, TaskArrays, outcome_world, reference_world
+from .tasks import TRACK, WAYPOINT_COUNT, WAYPOINTS, outcome_world, reference_world
 
 MODE_ROTORS, MODE_CTBR, MODE_SCORE = 0, 1, 2  # MODE_SCORE: commands flown already (cta): score only
 ROTOR_NONE, ROTOR_OMEGA, ROTOR_OMEGA2 = 0, 1, 2  # the rotor state the physics carries
@@ -90,7 +90,7 @@ class Worlds(NamedTuple):
     cmd: np.ndarray  # the rotors' commands Omega_c (N rows)
     drive: np.ndarray  # the wind (and disturbance) (newton_euler.DRIVE rows)
     prm: np.ndarray  # the parameters (newton_euler's P_* and K_* rows)
-    count: int  # worlds (the last block's other lanes are padding)
+    active: int  # worlds (the last block's other lanes are padding)
 
 
 class Episodes(NamedTuple):
@@ -118,7 +118,7 @@ class Draws(NamedTuple):
     """What a new episode is drawn from."""
 
     nominal: np.ndarray  # (P,) the airframe's parameter row
-    unit_gamma: np.ndarray  # (N, 9): per rotor a_i, xi_i x a_i and P_i a_i (Gamma_B's column is b (a; xi x a) + d (0; P a))
+    unit_gamma: np.ndarray  # (N, 9): per rotor a_i, xi_i x a_i, P_i a_i: Gamma_B's column b (a; xi x a) + d (0; P a)
     hover: np.ndarray  # (N,) rad/s: the start's rotor speeds
     ranges: np.ndarray  # (6, 3): R_* rows (on, low, high)
     spread: float  # the start's scale
@@ -194,7 +194,7 @@ def observe_world(b, t, cfg, worlds, tasks, obs):
     (3), reference velocity - velocity (3), R row-major (9), body rates (3), rotor speeds / w_max (N)."""
     blk, j = b // L, b % L
     y, cmd = worlds.y[blk], worlds.cmd[blk]
-    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.index, tasks.phase,
+    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.waypoint, tasks.phase,
                                                    tasks.heading)
     obs[b, 0], obs[b, 1], obs[b, 2] = rpx - y[j], rpy - y[L + j], rpz - y[2 * L + j]
     obs[b, 3], obs[b, 4], obs[b, 5] = rvx - y[7 * L + j], rvy - y[8 * L + j], rvz - y[9 * L + j]
@@ -276,11 +276,11 @@ def reset_world(b, cfg, worlds, episodes, tasks, draws):
             tasks.points[b, c, 0] = between(uniform(hashed, START_SLOTS + c), -2.0, 2.0)
             tasks.points[b, c, 1] = between(uniform(hashed, START_SLOTS + WAYPOINT_COUNT + c), -2.0, 2.0)
             tasks.points[b, c, 2] = between(uniform(hashed, START_SLOTS + 2 * WAYPOINT_COUNT + c), 0.5, 2.0)
-        tasks.index[b] = 0
+        tasks.waypoint[b] = 0
     elif cfg.task == TRACK:
         tasks.phase[b] = 2.0 * math.pi * uniform(hashed, START_SLOTS)
         tasks.heading[b] = 2.0 * math.pi * uniform(hashed, START_SLOTS + 1)
-        sx, sy, sz, _, _, _ = reference_world(TRACK, b, 0.0, tasks.points, tasks.index, tasks.phase, tasks.heading)
+        sx, sy, sz, _, _, _ = reference_world(TRACK, b, 0.0, tasks.points, tasks.waypoint, tasks.phase, tasks.heading)
     # the start: around the task's, tilted, moving and turning
     s = draws.spread
     y[j] = sx + s * between(uniform(hashed, 0), -0.5, 0.5)
@@ -336,7 +336,7 @@ def step_chunk(lo, hi, c, actions, cfg, worlds, episodes, tasks, draws, work):
     ctl = cfg.ctl
     for blk in range(lo, hi):
         first = blk * L
-        lanes = min(L, worlds.count - first)  # the worlds of this block (the rest: padding)
+        lanes = min(L, worlds.active - first)  # the worlds of this block (the rest: padding)
         y, cmd, drive, prm = worlds.y[blk], worlds.cmd[blk], worlds.drive[blk], worlds.prm[blk]
         if cfg.mode != MODE_SCORE:
             for _ in range(cfg.ticks):
@@ -361,7 +361,7 @@ def step_chunk(lo, hi, c, actions, cfg, worlds, episodes, tasks, draws, work):
             if cfg.mode != MODE_SCORE:
                 episodes.steps[b] += 1
             t = episodes.steps[b] / cfg.action_hz
-            r, crashed, e_p = outcome_world(cfg.task, b, t, y, j, tasks.points, tasks.index, tasks.phase,
+            r, crashed, e_p = outcome_world(cfg.task, b, t, y, j, tasks.points, tasks.waypoint, tasks.phase,
                                             tasks.heading)
             episodes.reward[b], episodes.terminated[b], episodes.position_error[b] = r, crashed, e_p
             ended = episodes.steps[b] >= cfg.max_steps and not crashed

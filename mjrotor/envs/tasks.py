@@ -19,10 +19,9 @@ the reference, or a non-finite state. Truncation: the episode's duration (``epis
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-
-from typing import NamedTuple
 
 from ..model.airframe import Airframe
 from ..physics.newton_euler import LANES
@@ -113,7 +112,7 @@ class TaskArrays(NamedTuple):
     small placeholders)."""
 
     points: np.ndarray  # (B, 4, 3) waypoints
-    index: np.ndarray  # (B,) int64: the current waypoint
+    waypoint: np.ndarray  # (B,) int64: the current waypoint's index
     phase: np.ndarray  # (B,) the figure-eight's phase, rad
     heading: np.ndarray  # (B,) and heading, rad
 

@@ -24,11 +24,11 @@ state-dependent term evaluated at every stage; the inputs held over a step are t
 the disturbance; the wind is evaluated at the stage times. Works on a leading batch dimension
 (B vehicles of one airframe).
 
-The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (scalar
-functions that numba compiles when it is installed, and that run as plain Python on floats and
-lists when it is not); this module holds the model's parameter row (:func:`parameter_row`,
-:func:`parameter_rows` for variants of an airframe), packs states and flies the engine interface.
-The learning environments' fast engine (:mod:`mjrotor.envs`) runs the same text.
+The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (over blocks
+of vehicles, structure of arrays, which numba compiles and vectorises; plain Python runs the same
+text when numba is absent): a vehicle here is a block of one, a batch blocks of ``LANES``. This
+module holds the model's parameter row (:func:`parameter_row`), packs states and flies the engine
+interface. The learning environments' fast engine (:mod:`mjrotor.envs`) runs the same text.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.cas import cas_columns, cas_matrix
+from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF
 from ..types.commands import HeldCommands, Policy
 from ..types.state import VehicleState
@@ -135,37 +135,6 @@ def parameter_row(
     return row
 
 
-def parameter_rows(
-    airframe: Airframe,
-    mass: np.ndarray,
-    inertia: np.ndarray,
-    b: np.ndarray,
-    d: np.ndarray,
-    time_scale: np.ndarray,
-    effects: Effects = ALL_EFFECTS,
-    ground: float | None = None,
-    nominal: np.ndarray | None = None,
-) -> np.ndarray:
-    """Parameter rows (B, P) of B variants of ``airframe``: mass (B,), inertia (B, 3, 3), b and d
-    (B, N), and the motors' time constants scaled by time_scale (B, N). Gamma_B's columns follow
-    b and d (eq. 16, :func:`mjrotor.model.cas.cas_columns`). ``nominal``: the airframe's own row
-    (:func:`parameter_row` with ``effects`` and ``ground``), when the caller has it already."""
-    if nominal is None:
-        nominal = parameter_row(airframe, effects, ground)
-    B, n = np.shape(b)
-    rows = np.tile(nominal, (B, 1))
-    rows[:, ne.P_MASS] = mass
-    rows[:, ne.P_INERTIA : ne.P_INERTIA + 9] = np.reshape(inertia, (B, 9))
-    rows[:, ne.P_INVERSE_INERTIA : ne.P_INVERSE_INERTIA + 9] = np.linalg.inv(inertia).reshape(B, 9)
-    rotors = rows[:, ne.HEADER :].reshape(B, n, ne.ROTOR)
-    gamma = cas_columns(airframe.positions, airframe.axes, airframe.spins, b, d)  # (B, 6, N)
-    rotors[:, :, ne.K_GAMMA : ne.K_GAMMA + 6] = np.swapaxes(gamma, 1, 2)
-    rotors[:, :, ne.K_B], rotors[:, :, ne.K_D] = b, d
-    for key in (ne.K_TAU_UP, ne.K_TAU_DOWN, ne.K_TAU):
-        rotors[:, :, key] = rotors[:, :, key] * time_scale
-    return rows
-
-
 class AnalyticModel:
     """Integration of eqs. (1)-(11) and the real-flight terms for one airframe, over B vehicles.
 
@@ -198,7 +167,6 @@ class AnalyticModel:
         self.rotor_state = rotor_state_of(airframe)
         self.parameters = parameter_row(airframe, effects, ground)
         self._parameter_block = ne.to_blocks(self.parameters[None])[0]  # every lane of a block this vehicle
-        self._parameter_list = self._parameter_block.tolist()
 
     # --- state layout: [xi(3) eta(3) v_B(3) omega_B(3) rotor(N)] -------------------------------
     @property
@@ -319,7 +287,7 @@ class AnalyticModel:
         return out
 
     def _simulate_python(self, y0, cmd, dist, winds, rk4, t0) -> tuple[np.ndarray, np.ndarray]:
-        """The same text in plain Python, vehicle by vehicle (a block of one), on floats and lists."""
+        """The same text in plain Python, vehicle by vehicle (a block of one), on numpy's arrays."""
         B, n_steps, N = cmd.shape
         S = self.state_size
         out = np.full((B, n_steps + 1, S), math.nan)
@@ -327,9 +295,10 @@ class AnalyticModel:
         size = (7 * S + ne.SCRATCH + N + ne.DRIVE) * ne.LANES
         for b in range(B):
             try:
-                ne.simulate_euler_angles(y0[b : b + 1], cmd[b : b + 1], dist[b : b + 1], winds[b : b + 1],
-                                         self._parameter_list, self.dt, rk4, out[b : b + 1], status[b : b + 1],
-                                         [0.0] * size, 0, 1)
+                with np.errstate(all="ignore"):  # a state that leaves the model's domain is caught below
+                    ne.simulate_euler_angles(y0[b : b + 1], cmd[b : b + 1], dist[b : b + 1], winds[b : b + 1],
+                                             self._parameter_block, self.dt, rk4, out[b : b + 1], status[b : b + 1],
+                                             np.zeros(size), 0, 1)
             except (OverflowError, ValueError, ZeroDivisionError):
                 step = next(i for i, row in enumerate(out[b]) if math.isnan(row[0])) - 1
                 t = t0 + step * self.dt

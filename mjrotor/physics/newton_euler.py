@@ -158,33 +158,34 @@ def from_blocks(blocks: np.ndarray, count: int) -> np.ndarray:
 
 
 @njit_inline
-def motor_rate(w, cmd, prm, k, j):
-    """d w/dt of a motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop), lane j of rotor row
-    block k: first order toward the command with the spin-up or spin-down constant, idle speed,
-    w_max, slew limit; below 0 the motor is off and the rotor free-wheels against its drag,
+def motor_rate(w, cmd, pk, j):
+    """d w/dt of a motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop), lane j of the rotor's
+    parameter rows ``pk`` (its K_* rows): first order toward the command with the spin-up or
+    spin-down constant, idle speed, w_max, slew limit; below 0 the motor is off and the rotor free-wheels against its drag,
     d w/dt = -(d/J) w |w|, or decays with tau_down without rotor inertia. Selects, no branches."""
-    J = prm[(k + K_J) * L + j]
-    free = -(prm[(k + K_D) * L + j] / J) * w * abs(w) if J > 0.0 else -w / prm[(k + K_TAU_DOWN) * L + j]
+    J = pk[K_J * L + j]
+    free = -(pk[K_D * L + j] / J) * w * abs(w) if J > 0.0 else -w / pk[K_TAU_DOWN * L + j]
     wc = math.sqrt(max(cmd, 0.0))
-    wmin = prm[(k + K_OMEGA_MIN) * L + j]
+    wmin = pk[K_OMEGA_MIN * L + j]
     wc = wmin if (wmin > 0.0 and 0.0 < wc and wc < wmin) else wc
-    wc = min(wc, prm[(k + K_OMEGA_MAX) * L + j])
-    tau = prm[(k + K_TAU_UP) * L + j] if wc >= w else prm[(k + K_TAU_DOWN) * L + j]
+    wc = min(wc, pk[K_OMEGA_MAX * L + j])
+    tau = pk[K_TAU_UP * L + j] if wc >= w else pk[K_TAU_DOWN * L + j]
     rate = (wc - w) / tau
-    slew = prm[(k + K_SLEW) * L + j]
+    slew = pk[K_SLEW * L + j]
     rate = min(max(rate, -slew), slew) if slew > 0.0 else rate
     return free if cmd < 0.0 else rate
 
 
 @njit
-def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
+def wrench(yr, yw, yz, cmd, dw, prm, s, out, n):
     """Body-frame force and torque of eq. (9) less gravity and the disturbance, into ``s[S_F]``
     and ``s[S_T]``: u_B = Gamma_B Omega (11), rotor aerodynamics and ground effect in each rotor's
     frame, the gyroscopic torque (10) and the motors' reaction, body drag against the air. Writes
-    the rotor states' rates into rows ``out0 + i`` of ``out``. The state's rows: rotors from
-    ``rot0``, omega^B from ``w0``, the height ``z0``; ``s`` holds R (body -> E-frame) and v^B;
-    ``wind`` the drive's row of the wind at this stage. The terms that are on are the block's
-    (every vehicle of a block flies one airframe's terms)."""
+    the rotor states' rates into ``out``'s rows. Row views of the block (a row's lanes first):
+    ``yr`` the rotor states, ``yw`` omega^B, ``yz`` the height, ``dw`` the wind at this stage;
+    ``s`` holds R (body -> E-frame) and v^B. The terms that are on are the block's (every vehicle
+    of a block flies one airframe's terms). (Rows are reached through views so that every index in
+    a lane loop is a constant plus the lane: LLVM then loads the lanes as vectors.)"""
     N = int(prm[P_N_ROTORS * L])
     state = int(prm[P_ROTOR_STATE * L])
     flags = int(prm[P_FLAGS * L])
@@ -192,16 +193,16 @@ def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
     reaction = (flags & F_REACTION) != 0
     aero = (flags & F_AERO) != 0
     ground = (flags & F_GROUND) != 0
-    for j in range(n):  # power-law shear: the wind given at the reference height, scaled by (z / z_ref)^alpha
+    for j in range(min(n, L)):  # power-law shear: the wind given at the reference height, scaled by (z / z_ref)^alpha
         alpha = prm[P_SHEAR_EXPONENT * L + j]
         scale = 1.0
         if alpha != 0.0:
             zref = prm[P_SHEAR_HEIGHT * L + j]
-            scale = (max(y[z0 * L + j] - prm[P_GROUND * L + j], 0.01 * zref) / zref) ** alpha
+            scale = (max(yz[j] - prm[P_GROUND * L + j], 0.01 * zref) / zref) ** alpha
         s[S_SHEAR * L + j] = scale
-    for j in range(n):  # the air: body-frame air-relative velocity of the COG, v_a = v^B - R^T w
+    for j in range(min(n, L)):  # the air: body-frame air-relative velocity of the COG, v_a = v^B - R^T w
         scale = s[S_SHEAR * L + j]
-        wx, wy, wz = drive[wind * L + j], drive[(wind + 1) * L + j], drive[(wind + 2) * L + j]
+        wx, wy, wz = dw[j], dw[L + j], dw[2 * L + j]
         if scale != 1.0:
             wx, wy, wz = scale * wx, scale * wy, scale * wz
         r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
@@ -213,37 +214,36 @@ def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
         for c in range(9):
             s[(S_F + c) * L + j] = 0.0  # force, torque, the rotors' momentum h
     for i in range(N):
-        k = HEADER + i * ROTOR
-        for j in range(n):  # the rotor's state, its rate and u_B = Gamma_B Omega (eq. 11)
-            x = y[(rot0 + i) * L + j]
-            c = cmd[i * L + j]
+        pk = prm[(HEADER + i * ROTOR) * L :]  # the rotor's K_* rows
+        xi, ci, oi = yr[i * L :], cmd[i * L :], out[i * L :]
+        for j in range(min(n, L)):  # the rotor's state, its rate and u_B = Gamma_B Omega (eq. 11)
+            x = xi[j]
+            c = ci[j]
             if state == STATE_OMEGA:
                 om = max(x, 0.0)
                 om2 = om * om
-                rate = motor_rate(x, c, prm, k, j)
+                rate = motor_rate(x, c, pk, j)
             elif state == STATE_OMEGA2:
                 om2 = max(x, 0.0)
                 om = math.sqrt(om2)
-                tau = prm[(k + K_TAU) * L + j]
+                tau = pk[K_TAU * L + j]
                 rate = (c - x) / tau if tau > 0.0 else 0.0
             else:
                 om2 = max(c, 0.0)
                 om = math.sqrt(om2)
                 rate = 0.0
-            out[(out0 + i) * L + j] = rate
+            oi[j] = rate
             s[S_OM * L + j], s[S_OM2 * L + j], s[S_RATE * L + j] = om, om2, rate
             for e in range(6):
-                s[(S_F + e) * L + j] += prm[(k + K_GAMMA + e) * L + j] * om2
+                s[(S_F + e) * L + j] += pk[(K_GAMMA + e) * L + j] * om2
         if aero or ground:
-            for j in range(n):
+            for j in range(min(n, L)):
                 om, om2 = s[S_OM * L + j], s[S_OM2 * L + j]
-                p, q, r = y[w0 * L + j], y[(w0 + 1) * L + j], y[(w0 + 2) * L + j]
-                rx, ry, rz = prm[(k + K_POSITION) * L + j], prm[(k + K_POSITION + 1) * L + j], prm[
-                    (k + K_POSITION + 2) * L + j]
-                f = k + K_FRAME
-                exx, exy, exz = prm[f * L + j], prm[(f + 1) * L + j], prm[(f + 2) * L + j]
-                eyx, eyy, eyz = prm[(f + 3) * L + j], prm[(f + 4) * L + j], prm[(f + 5) * L + j]
-                ezx, ezy, ezz = prm[(f + 6) * L + j], prm[(f + 7) * L + j], prm[(f + 8) * L + j]
+                p, q, r = yw[j], yw[L + j], yw[2 * L + j]
+                rx, ry, rz = pk[K_POSITION * L + j], pk[(K_POSITION + 1) * L + j], pk[(K_POSITION + 2) * L + j]
+                exx, exy, exz = pk[K_FRAME * L + j], pk[(K_FRAME + 1) * L + j], pk[(K_FRAME + 2) * L + j]
+                eyx, eyy, eyz = pk[(K_FRAME + 3) * L + j], pk[(K_FRAME + 4) * L + j], pk[(K_FRAME + 5) * L + j]
+                ezx, ezy, ezz = pk[(K_FRAME + 6) * L + j], pk[(K_FRAME + 7) * L + j], pk[(K_FRAME + 8) * L + j]
                 gx = gy = gz = 0.0  # force on the hub in the rotor frame
                 lx = ly = 0.0  # moment in the rotor frame
                 if aero:
@@ -254,18 +254,18 @@ def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
                     vx = exx * hvx + exy * hvy + exz * hvz
                     vy = eyx * hvx + eyy * hvy + eyz * hvz
                     vz = ezx * hvx + ezy * hvy + ezz * hvz
-                    kd = prm[(k + K_KD) * L + j]
+                    kd = pk[K_KD * L + j]
                     gx, gy = -om * kd * vx, -om * kd * vy
-                    gz = -om * prm[(k + K_KZ) * L + j] * vz + prm[(k + K_KH) * L + j] * (vx * vx + vy * vy)
+                    gz = -om * pk[K_KZ * L + j] * vz + pk[K_KH * L + j] * (vx * vx + vy * vy)
                     # flapping: -k_flap w (v x e_z) = -k_flap w (v_y, -v_x, 0) in the rotor frame
-                    kflap = prm[(k + K_KFLAP) * L + j]
+                    kflap = pk[K_KFLAP * L + j]
                     lx, ly = -kflap * om * vy, kflap * om * vx
                 if ground:  # Cheeseman-Bennett T/T_inf = 1/(1 - (R/4z)^2), bounded at z = R/2
-                    radius = prm[(k + K_RADIUS) * L + j]
+                    radius = pk[K_RADIUS * L + j]
                     r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
-                    hub_z = max(y[z0 * L + j] + r20 * rx + r21 * ry + r22 * rz - prm[P_GROUND * L + j], 0.5 * radius)
+                    hub_z = max(yz[j] + r20 * rx + r21 * ry + r22 * rz - prm[P_GROUND * L + j], 0.5 * radius)
                     ratio = radius / (4.0 * hub_z)
-                    gz = gz + prm[(k + K_B) * L + j] * om2 * (1.0 / (1.0 - ratio * ratio) - 1.0)
+                    gz = gz + pk[K_B * L + j] * om2 * (1.0 / (1.0 - ratio * ratio) - 1.0)
                 # back to the body frame
                 Fx = exx * gx + eyx * gy + ezx * gz
                 Fy = exy * gx + eyy * gy + ezy * gz
@@ -277,9 +277,9 @@ def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
                 s[(S_T + 1) * L + j] += (rz * Fx - rx * Fz) + exy * lx + eyy * ly
                 s[(S_T + 2) * L + j] += (rx * Fy - ry * Fx) + exz * lx + eyz * ly
         if gyro or reaction:
-            for j in range(n):
-                a0, a1, a2 = prm[(k + K_AXIS) * L + j], prm[(k + K_AXIS + 1) * L + j], prm[(k + K_AXIS + 2) * L + j]
-                PJ = prm[(k + K_SPIN) * L + j] * prm[(k + K_J) * L + j]
+            for j in range(min(n, L)):
+                a0, a1, a2 = pk[K_AXIS * L + j], pk[(K_AXIS + 1) * L + j], pk[(K_AXIS + 2) * L + j]
+                PJ = pk[K_SPIN * L + j] * pk[K_J * L + j]
                 if gyro:
                     om = s[S_OM * L + j]
                     s[S_H * L + j] = s[S_H * L + j] - PJ * om * a0
@@ -291,22 +291,24 @@ def wrench(y, rot0, w0, z0, cmd, drive, wind, prm, s, out, out0, n):
                     s[(S_T + 1) * L + j] = s[(S_T + 1) * L + j] + PJ * rate * a1
                     s[(S_T + 2) * L + j] = s[(S_T + 2) * L + j] + PJ * rate * a2
     if gyro:  # eq. (10): -omega^B x h
-        for j in range(n):
-            p, q, r = y[w0 * L + j], y[(w0 + 1) * L + j], y[(w0 + 2) * L + j]
+        for j in range(min(n, L)):
+            p, q, r = yw[j], yw[L + j], yw[2 * L + j]
             hx, hy, hz = s[S_H * L + j], s[(S_H + 1) * L + j], s[(S_H + 2) * L + j]
             s[S_T * L + j] = s[S_T * L + j] - (q * hz - r * hy)
             s[(S_T + 1) * L + j] = s[(S_T + 1) * L + j] - (r * hx - p * hz)
             s[(S_T + 2) * L + j] = s[(S_T + 2) * L + j] - (p * hy - q * hx)
     if (flags & F_DRAG) != 0:
-        for j in range(n):
+        for j in range(min(n, L)):
             ax_, ay_, az_ = s[S_AIR * L + j], s[(S_AIR + 1) * L + j], s[(S_AIR + 2) * L + j]
             speed = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
             s[S_F * L + j] -= (prm[P_DRAG_LINEAR * L + j] + speed * prm[P_DRAG_QUADRATIC * L + j]) * ax_
-            s[(S_F + 1) * L + j] -= (prm[(P_DRAG_LINEAR + 1) * L + j] + speed * prm[(P_DRAG_QUADRATIC + 1) * L + j]) * ay_
-            s[(S_F + 2) * L + j] -= (prm[(P_DRAG_LINEAR + 2) * L + j] + speed * prm[(P_DRAG_QUADRATIC + 2) * L + j]) * az_
-            s[S_T * L + j] -= prm[P_DRAG_ANGULAR * L + j] * y[w0 * L + j]
-            s[(S_T + 1) * L + j] -= prm[(P_DRAG_ANGULAR + 1) * L + j] * y[(w0 + 1) * L + j]
-            s[(S_T + 2) * L + j] -= prm[(P_DRAG_ANGULAR + 2) * L + j] * y[(w0 + 2) * L + j]
+            s[(S_F + 1) * L + j] -= (prm[(P_DRAG_LINEAR + 1) * L + j] + speed * prm[
+                (P_DRAG_QUADRATIC + 1) * L + j]) * ay_
+            s[(S_F + 2) * L + j] -= (prm[(P_DRAG_LINEAR + 2) * L + j] + speed * prm[
+                (P_DRAG_QUADRATIC + 2) * L + j]) * az_
+            s[S_T * L + j] -= prm[P_DRAG_ANGULAR * L + j] * yw[j]
+            s[(S_T + 1) * L + j] -= prm[(P_DRAG_ANGULAR + 1) * L + j] * yw[L + j]
+            s[(S_T + 2) * L + j] -= prm[(P_DRAG_ANGULAR + 2) * L + j] * yw[2 * L + j]
 
 
 @njit_inline
@@ -332,19 +334,22 @@ def angular_acceleration(p, q, r, tx, ty, tz, prm, j):
 def derivative_euler_angles(y, cmd, drive, wind, prm, s, out, o, n):
     """dy/dt of y = [xi eta v^B omega^B rotors] into rows ``o ..`` of ``out``; ``s[S_SINGULAR]``
     is 1 where |cos theta| is below the model's margin (Omega_B of eq. 6 is undefined at 90 deg)."""
-    for j in range(n):  # R(eta), eqs. (2)-(5): body -> E-frame
+    for j in range(min(n, L)):  # R(eta), eqs. (2)-(5): body -> E-frame
         phi, th, psi = y[3 * L + j], y[4 * L + j], y[5 * L + j]
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
         cp, sp = math.cos(psi), math.sin(psi)
         s[S_TRIG * L + j], s[(S_TRIG + 1) * L + j], s[(S_TRIG + 2) * L + j], s[(S_TRIG + 3) * L + j] = sf, cf, st, ct
         s[S_SINGULAR * L + j] = 1.0 if abs(ct) < prm[P_MIN_COS_THETA * L + j] else 0.0
-        s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
-        s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
-        s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j] = -st, ct * sf, ct * cf
+        R = (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
+             sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
+             -st, ct * sf, ct * cf)  # fmt: skip
+        for c in range(9):
+            s[(S_R + c) * L + j] = R[c]
         for c in range(3):
             s[(S_VB + c) * L + j] = y[(6 + c) * L + j]
-    wrench(y, EULER_STATE, 9, 2, cmd, drive, wind, prm, s, out, o + EULER_STATE, n)
-    for j in range(n):
+    oo = out[o * L :]
+    wrench(y[EULER_STATE * L :], y[9 * L :], y[2 * L :], cmd, drive[wind * L :], prm, s, oo[EULER_STATE * L :], n)
+    for j in range(min(n, L)):
         sf, cf, st, ct = s[S_TRIG * L + j], s[(S_TRIG + 1) * L + j], s[(S_TRIG + 2) * L + j], s[(S_TRIG + 3) * L + j]
         r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
         r10, r11, r12 = s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j]
@@ -363,29 +368,36 @@ def derivative_euler_angles(y, cmd, drive, wind, prm, s, out, o, n):
                                           s[(S_T + 2) * L + j] + drive[(D_TORQUE + 2) * L + j], prm, j)
         tt = st / ct
         inv_m = 1.0 / prm[P_MASS * L + j]
-        out[o * L + j] = r00 * u + r01 * v + r02 * w  # eq. (1): xi_dot = R v^B
-        out[(o + 1) * L + j] = r10 * u + r11 * v + r12 * w
-        out[(o + 2) * L + j] = r20 * u + r21 * v + r22 * w
-        out[(o + 3) * L + j] = p + sf * tt * q + cf * tt * r  # eq. (6): eta_dot = Omega_B omega^B
-        out[(o + 4) * L + j] = cf * q - sf * r
-        out[(o + 5) * L + j] = (sf * q + cf * r) / ct
-        out[(o + 6) * L + j] = fx * inv_m - (q * w - r * v)  # eq. (7)
-        out[(o + 7) * L + j] = fy * inv_m - (r * u - p * w)
-        out[(o + 8) * L + j] = fz * inv_m - (p * v - q * u)
-        out[(o + 9) * L + j], out[(o + 10) * L + j], out[(o + 11) * L + j] = dp, dq, dr  # eq. (8)
+        oo[j] = r00 * u + r01 * v + r02 * w  # eq. (1): xi_dot = R v^B
+        oo[1 * L + j] = r10 * u + r11 * v + r12 * w
+        oo[2 * L + j] = r20 * u + r21 * v + r22 * w
+        oo[3 * L + j] = p + sf * tt * q + cf * tt * r  # eq. (6): eta_dot = Omega_B omega^B
+        oo[4 * L + j] = cf * q - sf * r
+        oo[5 * L + j] = (sf * q + cf * r) / ct
+        oo[6 * L + j] = fx * inv_m - (q * w - r * v)  # eq. (7)
+        oo[7 * L + j] = fy * inv_m - (r * u - p * w)
+        oo[8 * L + j] = fz * inv_m - (p * v - q * u)
+        oo[9 * L + j], oo[10 * L + j], oo[11 * L + j] = dp, dq, dr  # eq. (8)
 
 
 @njit
-def _axpy(y, k, o, scale, out, S, n):
-    """out = y + scale k[rows o ..] over S rows of n lanes."""
-    for c in range(S):
-        for j in range(n):
-            out[c * L + j] = y[c * L + j] + scale * k[(o + c) * L + j]
+def _axpy(y, k, scale, out, size):
+    """out = y + scale k over the first ``size`` values (whole blocks: every lane)."""
+    for e in range(size):
+        out[e] = y[e] + scale * k[e]
+
+
+@njit
+def _rk4_sum(y, k, sixth, out, size):
+    """out = y + h/6 (k1 + 2 k2 + 2 k3 + k4) over ``size`` values, k the four derivatives' blocks."""
+    k1, k2, k3, k4 = k[0:size], k[size : 2 * size], k[2 * size : 3 * size], k[3 * size : 4 * size]
+    for e in range(size):
+        out[e] = y[e] + sixth * (k1[e] + 2.0 * k2[e] + 2.0 * k3[e] + k4[e])
 
 
 @njit
 def _singular(s, singular, n):
-    for j in range(n):
+    for j in range(min(n, L)):
         singular[j] = max(singular[j], s[S_SINGULAR * L + j])
 
 
@@ -395,25 +407,22 @@ def step_euler_angles(y, cmd, drive, prm, h, rk4, out, k, ys, s, singular, n):
     wind of the drive at the step's start, middle and end), or explicit Euler. ``k`` holds 4 state
     blocks, ``ys`` one; ``singular[j]`` becomes 1 where a stage met the singularity."""
     S = EULER_STATE + int(prm[P_N_ROTORS * L])
+    SL = S * L
     derivative_euler_angles(y, cmd, drive, D_WIND, prm, s, k, 0, n)
     _singular(s, singular, n)
     if not rk4:
-        _axpy(y, k, 0, h, out, S, n)
+        _axpy(y, k, h, out, SL)
         return
-    _axpy(y, k, 0, 0.5 * h, ys, S, n)
+    _axpy(y, k, 0.5 * h, ys, SL)
     derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
     _singular(s, singular, n)
-    _axpy(y, k, S, 0.5 * h, ys, S, n)
+    _axpy(y, k[SL:], 0.5 * h, ys, SL)
     derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
     _singular(s, singular, n)
-    _axpy(y, k, 2 * S, h, ys, S, n)
+    _axpy(y, k[2 * SL :], h, ys, SL)
     derivative_euler_angles(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
     _singular(s, singular, n)
-    sixth = h / 6.0
-    for c in range(S):
-        for j in range(n):
-            out[c * L + j] = y[c * L + j] + sixth * (k[c * L + j] + 2.0 * k[(S + c) * L + j] + 2.0 * k[
-                (2 * S + c) * L + j] + k[(3 * S + c) * L + j])
+    _rk4_sum(y, k, h / 6.0, out, SL)
 
 
 @njit
@@ -431,13 +440,13 @@ def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, status, work
     cmd = work[7 * SL + SCRATCH * L : 7 * SL + (SCRATCH + N) * L]
     drive = work[7 * SL + (SCRATCH + N) * L : 7 * SL + (SCRATCH + N + DRIVE) * L]
     singular = np.zeros(L)
-    for j in range(n):
+    for j in range(min(n, L)):
         status[lo + j, 0], status[lo + j, 1] = OK, cmds.shape[1]
         for c in range(S):
             y[c * L + j] = float(y0[lo + j, c])
             out[lo + j, 0, c] = y0[lo + j, c]
     for t in range(cmds.shape[1]):
-        for j in range(n):
+        for j in range(min(n, L)):
             b = lo + j
             for i in range(N):
                 cmd[i * L + j] = float(cmds[b, t, i])
@@ -446,7 +455,7 @@ def simulate_euler_angles(y0, cmds, dists, winds, prm, h, rk4, out, status, work
             for c in range(9):
                 drive[(D_WIND + c) * L + j] = float(winds[b, t, c])
         step_euler_angles(y, cmd, drive, prm, h, rk4, yn, k, ys, s, singular, n)
-        for j in range(n):
+        for j in range(min(n, L)):
             b = lo + j
             if singular[j] > 0.0 and status[b, 0] == OK:
                 status[b, 0], status[b, 1] = SINGULAR, t
@@ -478,7 +487,7 @@ def n_blocks_of(count):
 def derivative_quaternion(y, cmd, drive, wind, prm, s, out, o, n):
     """dy/dt of y = [xi q xi_dot omega^B rotors] into rows ``o ..`` of ``out``: xi_dot, q_dot = q
     (0, omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
-    for j in range(n):  # R (body -> E-frame) of the quaternion (normalised here), and v^B = R^T xi_dot
+    for j in range(min(n, L)):  # R (body -> E-frame) of the quaternion (normalised here), and v^B = R^T xi_dot
         qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
         a = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
         r00, r01, r02 = 1.0 - a * (qy * qy + qz * qz), a * (qx * qy - qw * qz), a * (qx * qz + qw * qy)
@@ -491,29 +500,30 @@ def derivative_quaternion(y, cmd, drive, wind, prm, s, out, o, n):
         s[S_VB * L + j] = r00 * vx + r10 * vy + r20 * vz
         s[(S_VB + 1) * L + j] = r01 * vx + r11 * vy + r21 * vz
         s[(S_VB + 2) * L + j] = r02 * vx + r12 * vy + r22 * vz
-    wrench(y, QUAT_STATE, 10, 2, cmd, drive, wind, prm, s, out, o + QUAT_STATE, n)
-    for j in range(n):
+    oo = out[o * L :]
+    wrench(y[QUAT_STATE * L :], y[10 * L :], y[2 * L :], cmd, drive[wind * L :], prm, s, oo[QUAT_STATE * L :], n)
+    for j in range(min(n, L)):
         qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
         p, q, r = y[10 * L + j], y[11 * L + j], y[12 * L + j]
         fx, fy, fz = s[S_F * L + j], s[(S_F + 1) * L + j], s[(S_F + 2) * L + j]
         inv_m = 1.0 / prm[P_MASS * L + j]
-        out[o * L + j], out[(o + 1) * L + j], out[(o + 2) * L + j] = y[7 * L + j], y[8 * L + j], y[9 * L + j]
-        out[(o + 3) * L + j] = 0.5 * (-qx * p - qy * q - qz * r)
-        out[(o + 4) * L + j] = 0.5 * (qw * p + qy * r - qz * q)
-        out[(o + 5) * L + j] = 0.5 * (qw * q + qz * p - qx * r)
-        out[(o + 6) * L + j] = 0.5 * (qw * r + qx * q - qy * p)
+        oo[j], oo[1 * L + j], oo[2 * L + j] = y[7 * L + j], y[8 * L + j], y[9 * L + j]
+        oo[3 * L + j] = 0.5 * (-qx * p - qy * q - qz * r)
+        oo[4 * L + j] = 0.5 * (qw * p + qy * r - qz * q)
+        oo[5 * L + j] = 0.5 * (qw * q + qz * p - qx * r)
+        oo[6 * L + j] = 0.5 * (qw * r + qx * q - qy * p)
         # Newton in the E-frame: m xi_ddot = R F + d + m g
         r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
         r10, r11, r12 = s[(S_R + 3) * L + j], s[(S_R + 4) * L + j], s[(S_R + 5) * L + j]
         r20, r21, r22 = s[(S_R + 6) * L + j], s[(S_R + 7) * L + j], s[(S_R + 8) * L + j]
-        out[(o + 7) * L + j] = (r00 * fx + r01 * fy + r02 * fz + drive[D_FORCE * L + j]) * inv_m
-        out[(o + 8) * L + j] = (r10 * fx + r11 * fy + r12 * fz + drive[(D_FORCE + 1) * L + j]) * inv_m
-        out[(o + 9) * L + j] = (r20 * fx + r21 * fy + r22 * fz + drive[(D_FORCE + 2) * L + j]) * inv_m - prm[
+        oo[7 * L + j] = (r00 * fx + r01 * fy + r02 * fz + drive[D_FORCE * L + j]) * inv_m
+        oo[8 * L + j] = (r10 * fx + r11 * fy + r12 * fz + drive[(D_FORCE + 1) * L + j]) * inv_m
+        oo[9 * L + j] = (r20 * fx + r21 * fy + r22 * fz + drive[(D_FORCE + 2) * L + j]) * inv_m - prm[
             P_GRAVITY * L + j]
         dp, dq, dr = angular_acceleration(p, q, r, s[S_T * L + j] + drive[D_TORQUE * L + j],
                                           s[(S_T + 1) * L + j] + drive[(D_TORQUE + 1) * L + j],
                                           s[(S_T + 2) * L + j] + drive[(D_TORQUE + 2) * L + j], prm, j)
-        out[(o + 10) * L + j], out[(o + 11) * L + j], out[(o + 12) * L + j] = dp, dq, dr
+        oo[10 * L + j], oo[11 * L + j], oo[12 * L + j] = dp, dq, dr
 
 
 @njit
@@ -522,19 +532,16 @@ def rk4_quaternion(y, cmd, drive, prm, h, out, k, ys, s, n):
     normalised at the end of the step; the drive's wind at the step's start, middle and end;
     ``k`` receives k1 .. k4 (4 state blocks), ``ys`` the stage state."""
     S = QUAT_STATE + int(prm[P_N_ROTORS * L])
+    SL = S * L
     derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
-    _axpy(y, k, 0, 0.5 * h, ys, S, n)
+    _axpy(y, k, 0.5 * h, ys, SL)
     derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
-    _axpy(y, k, S, 0.5 * h, ys, S, n)
+    _axpy(y, k[SL:], 0.5 * h, ys, SL)
     derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
-    _axpy(y, k, 2 * S, h, ys, S, n)
+    _axpy(y, k[2 * SL :], h, ys, SL)
     derivative_quaternion(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
-    sixth = h / 6.0
-    for c in range(S):
-        for j in range(n):
-            out[c * L + j] = y[c * L + j] + sixth * (k[c * L + j] + 2.0 * k[(S + c) * L + j] + 2.0 * k[
-                (2 * S + c) * L + j] + k[(3 * S + c) * L + j])
-    for j in range(n):
+    _rk4_sum(y, k, h / 6.0, out, SL)
+    for j in range(min(n, L)):
         qw, qx, qy, qz = out[3 * L + j], out[4 * L + j], out[5 * L + j], out[6 * L + j]
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         out[3 * L + j], out[4 * L + j], out[5 * L + j], out[6 * L + j] = qw / norm, qx / norm, qy / norm, qz / norm
@@ -548,10 +555,8 @@ def semi_implicit_euler_quaternion(y, cmd, drive, prm, h, out, k, s, n):
     (into ``k``'s first block)."""
     S = QUAT_STATE + int(prm[P_N_ROTORS * L])
     derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
-    for c in range(7, S):
-        for j in range(n):
-            out[c * L + j] = y[c * L + j] + h * k[c * L + j]
-    for j in range(n):
+    _axpy(y[7 * L :], k[7 * L :], h, out[7 * L :], (S - 7) * L)
+    for j in range(min(n, L)):
         for c in range(3):
             out[c * L + j] = y[c * L + j] + h * out[(7 + c) * L + j]
         wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
@@ -561,12 +566,12 @@ def semi_implicit_euler_quaternion(y, cmd, drive, prm, h, out, k, s, n):
             SC7 + z * SC8)))))))  # sin(a) / a
         s[S_COS * L + j] = CC0 + z * (CC1 + z * (CC2 + z * (CC3 + z * (CC4 + z * (CC5 + z * (CC6 + z * (
             CC7 + z * CC8)))))))  # cos(a)
-    for j in range(n):  # beyond the series' range (a rate of 500 rad/s at 2 ms), math.sin and math.cos
+    for j in range(min(n, L)):  # beyond the series' range (a rate of 500 rad/s at 2 ms), math.sin and math.cos
         wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
         a = 0.5 * h * math.sqrt(wx * wx + wy * wy + wz * wz)
         if not a <= SMALL_ANGLE:
             s[S_SIN * L + j], s[S_COS * L + j] = math.sin(a) / a, math.cos(a)
-    for j in range(n):
+    for j in range(min(n, L)):
         wx, wy, wz = out[10 * L + j], out[11 * L + j], out[12 * L + j]
         qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
