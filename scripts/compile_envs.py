@@ -35,23 +35,28 @@ def main() -> int:
 
     from mjrotor.envs.fleet import Fleet
 
-    cpu0, total = time.process_time(), 0.0
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from benchutil import load_average
+
+    cpu0, wall0, total = time.process_time(), time.perf_counter(), 0.0
     print(f"numba cache {cache}{' (fresh)' if not args.cache else ''}")
     for B, action, integrator in PATHS:
-        f = Fleet(B, "x4", action=action, integrator=integrator)
+        f = Fleet(B, "x4", action=action, integrator=integrator, autoreset=True)
         f.seed(0)
         f.reset_worlds(np.arange(B))
         a = f.check_action(np.zeros((B, f.action_size)))
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         f.step(a)
         f.observe()
-        first = time.perf_counter() - t
+        first, first_cpu = time.perf_counter() - t, time.process_time() - c
         t = time.perf_counter()
         f.step(a)
         second = time.perf_counter() - t
         total += first
-        print(f"B={B} {action:>6} {integrator:>5}: first step {first:7.2f} s, second {second * 1e3:7.3f} ms")
-    print(f"first steps {total:.1f} s wall, {time.process_time() - cpu0:.1f} s CPU")
+        print(f"B={B} {action:>6} {integrator:>5}: first step {first:7.2f} s ({first_cpu:6.2f} s CPU), second "
+              f"{second * 1e3:7.3f} ms")
+    print(f"first steps {total:.1f} s wall; everything (resets too) {time.perf_counter() - wall0:.1f} s wall, "
+          f"{time.process_time() - cpu0:.1f} s CPU; {load_average()}")
     if not args.cache:
         shutil.rmtree(cache, ignore_errors=True)
     return 0

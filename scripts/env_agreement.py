@@ -5,7 +5,7 @@
 
 MuJoCo (mjrotor's engine, the force model at every stage) flies 2 s of closed-loop flight from a
 tilted, moving, spinning start (the cascade at 100 Hz holding (0, 0, 1) m); the environments'
-engine (:func:`mjrotor.physics.newton_euler.advance_held`, quaternion representation) replays
+engine (:mod:`mjrotor.physics.newton_euler`, quaternion representation, a block of one) replays
 MuJoCo's commands step by step from the same start. Printed: the largest position and attitude
 differences over the flight, and for comparison the analytic model's Euler-angle form (the
 cross-check oracle, classical RK4) on the same commands.
@@ -50,7 +50,7 @@ def main() -> None:
         prm = parameter_row(af)[None]
         pos = att = 0.0
         for i in range(traj.n_samples - 1):
-            ne.advance_held_serial(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, args.dt, 1,
+            ne.advance_rows(y, np.ascontiguousarray(cmd[i][None]), np.zeros((1, 3)), prm, args.dt, 1,
                             args.integrator == "rk4")
             pos = max(pos, float(np.linalg.norm(y[0, :3] - traj.position[i + 1])))
             att = max(att, float(rotation_angle_between(y[0, 3:7], traj.quaternion[i + 1])))

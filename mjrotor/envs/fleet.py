@@ -325,7 +325,8 @@ class Fleet:
             for _ in range(self.rates.ticks):
                 cmd = np.clip(self.rotor_commands(a), 0.0, self.omega2_max)
                 w.cmd[:] = ne.to_blocks(cmd)
-                ne.advance_blocks(w.y, w.cmd, w.drive, w.prm, self.dt, self.rates.substeps, self.rk4, self._chunks)
+                ne.advance_blocks(w.y, w.cmd, w.drive, w.prm, self.dt, self.rates.substeps, self.rk4, self._chunks,
+                                  self.B)
             self.episodes.steps[:] += 1
         self._kernel(a, self.config, self.worlds, self.episodes, self._tasks, self.draws, self._scratch)
         self.last_action = a

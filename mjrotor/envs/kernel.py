@@ -355,7 +355,7 @@ def step_chunk(lo, hi, c, actions, cfg, worlds, episodes, tasks, draws, work):
                                      oa, u, cl, iw)
                     for i in range(N):
                         cmd[i * L + j] = min(max(cl[i], 0.0), cfg.omega2_max[i])
-                advance_block(y, cmd, drive, prm, cfg.h, cfg.substeps, cfg.rk4, phys, L)  # every lane at once
+                advance_block(y, cmd, drive, prm, cfg.h, cfg.substeps, cfg.rk4, phys, lanes)  # every world at once
         for j in range(lanes):  # the score, world by world
             b = first + j
             if cfg.mode != MODE_SCORE:

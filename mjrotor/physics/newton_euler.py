@@ -610,17 +610,17 @@ def block_work(state_size):
 
 
 @njit_parallel
-def advance_blocks(y, cmd, drive, prm, h, n_steps, rk4, chunks):
-    """Blocks of vehicles (the rows of y (nb, S LANES), cmd, drive, prm) advanced in place, in
-    ``chunks`` runs of blocks on numba's threads; each vehicle is computed alone, so the result
-    does not depend on how many fly beside it or on the threads."""
+def advance_blocks(y, cmd, drive, prm, h, n_steps, rk4, chunks, count):
+    """``count`` vehicles in blocks (the rows of y (nb, S LANES), cmd, drive, prm) advanced in
+    place, in ``chunks`` runs of blocks on numba's threads; each vehicle is computed alone, so the
+    result does not depend on how many fly beside it or on the threads."""
     nb = y.shape[0]
     size = (nb + chunks - 1) // chunks
     for c in prange(chunks):
         work = np.zeros(block_work(y.shape[1] // L))
         lo = np.int64(c) * size
         for b in range(lo, min(nb, lo + size)):
-            advance_block(y[b], cmd[b], drive[b], prm[b], h, n_steps, rk4, work, L)
+            advance_block(y[b], cmd[b], drive[b], prm[b], h, n_steps, rk4, work, min(L, count - b * L))
 
 
 def advance_rows(states: np.ndarray, cmds: np.ndarray, winds: np.ndarray, prm: np.ndarray, h: float, n_steps: int,
@@ -631,5 +631,5 @@ def advance_rows(states: np.ndarray, cmds: np.ndarray, winds: np.ndarray, prm: n
     drive = np.zeros((B, DRIVE))
     drive[:, D_WIND : D_WIND + 9] = np.tile(np.asarray(winds, float).reshape(B, 3), 3)
     y = to_blocks(states)
-    advance_blocks(y, to_blocks(cmds), to_blocks(drive), to_blocks(prm), h, n_steps, rk4, 1)
+    advance_blocks(y, to_blocks(cmds), to_blocks(drive), to_blocks(prm), h, n_steps, rk4, 1, B)
     states[:] = from_blocks(y, B)
