@@ -8,12 +8,17 @@ Paths, in order (x4 hover): B = 1 and B = 2 worlds (serial and parallel fused st
 ctbr and Euler, which add nothing: one compilation serves every mode and integrator), then the
 ``cta`` mode (the attitude loop in numpy: the controller's batch inner loops and the batch
 integrator). A clean clone (CI) pays this once per test run; numba then caches the machine code.
+On a fresh cache it then prints, for the physics' block functions, how many double-precision
+arithmetic instructions of their machine code are packed (SIMD across the block's worlds: ``pd``
+on ymm/zmm registers) and how many scalar (``sd``: the lane loops' remainders, the shear's power,
+the fall-back sine): the check that LLVM vectorised the lane loops.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -57,6 +62,15 @@ def main() -> int:
               f"{second * 1e3:7.3f} ms")
     print(f"first steps {total:.1f} s wall; everything (resets too) {time.perf_counter() - wall0:.1f} s wall, "
           f"{time.process_time() - cpu0:.1f} s CPU; {load_average()}")
+    from mjrotor.physics import newton_euler as ne
+
+    for fn in (ne.wrench, ne.derivative_quaternion, ne.rk4_quaternion, ne.semi_implicit_euler_quaternion):
+        for asm in fn.inspect_asm().values():  # empty when the machine code came from the cache
+            ops = re.findall(r"^\s+v(?:add|sub|mul|div|sqrt|max|min)(pd|sd)\s+(%[xyz]mm)?", asm, re.M)
+            packed = [r for kind, r in ops if kind == "pd"]
+            widest = "zmm (8 lanes)" if "%zmm" in packed else "ymm (4 lanes)" if "%ymm" in packed else "xmm"
+            print(f"{fn.__name__}: {len(packed)} packed double ops (widest {widest}), "
+                  f"{sum(kind == 'sd' for kind, _ in ops)} scalar")
     if not args.cache:
         shutil.rmtree(cache, ignore_errors=True)
     return 0

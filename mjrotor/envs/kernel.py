@@ -126,19 +126,19 @@ class Draws(NamedTuple):
 
 
 class Scratch(NamedTuple):
-    """Per run of blocks (one per thread): the physics' work and the inner loops'."""
+    """Per run of blocks (one row per thread): the physics' work and the inner loops'."""
 
     physics: np.ndarray  # (chunks, newton_euler.block_work)
-    flat: np.ndarray  # (chunks, flat_size): measured Omega, demand, commands, the inner loops' work
-
-
-def flat_size(n_rotors: int) -> int:
-    return 2 * n_rotors + 6 + WORK * n_rotors
+    measured: np.ndarray  # (chunks, N): Omega as the controller measures it
+    demand: np.ndarray  # (chunks, 6): [Fx Fy Fz Tphi Ttheta Tpsi]
+    commands: np.ndarray  # (chunks, N): the inner loops' rotor commands
+    inner: np.ndarray  # (chunks, control.inner.work_size)
 
 
 def scratch(chunks: int, state_size: int, n_rotors: int) -> Scratch:
     """The fused step's scratch for ``chunks`` runs of blocks, allocated once by the caller."""
-    return Scratch(np.zeros((chunks, int(block_work(state_size)))), np.zeros((chunks, flat_size(n_rotors))))
+    return Scratch(np.zeros((chunks, int(block_work(state_size)))), np.zeros((chunks, n_rotors)),
+                   np.zeros((chunks, 6)), np.zeros((chunks, n_rotors)), np.zeros((chunks, WORK * n_rotors)))
 
 
 # --- draws: counter-based, one number per (world key, episode, slot) -----------------------------
@@ -331,8 +331,7 @@ def step_chunk(lo, hi, c, actions, cfg, worlds, episodes, tasks, draws, work):
     """The action period, score and (autoreset) new episodes of the blocks lo .. hi - 1 on run c's
     scratch (see :func:`step_worlds`)."""
     N = cfg.omega_max.shape[0]
-    phys, fl = work.physics[c], work.flat[c]
-    oa, u, cl, iw = fl[0:N], fl[N : N + 6], fl[N + 6 : 2 * N + 6], fl[2 * N + 6 :]
+    phys, oa, u, cl, iw = work.physics[c], work.measured[c], work.demand[c], work.commands[c], work.inner[c]
     ctl = cfg.ctl
     for blk in range(lo, hi):
         first = blk * L

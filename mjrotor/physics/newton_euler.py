@@ -161,8 +161,9 @@ def from_blocks(blocks: np.ndarray, count: int) -> np.ndarray:
 def motor_rate(w, cmd, pk, j):
     """d w/dt of a motor on w (``cmd`` = w_c^2; 0 brakes the motor to a stop), lane j of the rotor's
     parameter rows ``pk`` (its K_* rows): first order toward the command with the spin-up or
-    spin-down constant, idle speed, w_max, slew limit; below 0 the motor is off and the rotor free-wheels against its drag,
-    d w/dt = -(d/J) w |w|, or decays with tau_down without rotor inertia. Selects, no branches."""
+    spin-down constant, idle speed, w_max, slew limit; below 0 the motor is off and the rotor
+    free-wheels against its drag, d w/dt = -(d/J) w |w|, or decays with tau_down without rotor
+    inertia. Selects, no branches."""
     J = pk[K_J * L + j]
     free = -(pk[K_D * L + j] / J) * w * abs(w) if J > 0.0 else -w / pk[K_TAU_DOWN * L + j]
     wc = math.sqrt(max(cmd, 0.0))
