@@ -188,14 +188,10 @@ def rotor_omega2(y, j, rotor_state, cmd, omega2_max, i):
     return min(max(cmd[i * L + j], 0.0), omega2_max[i])
 
 
-@njit
-def observe_world(b, t, cfg, worlds, tasks, obs):
-    """World b's observation at its episode time t into ``obs[b]`` (float32): reference - position
+@njit_inline
+def write_observation(b, y, j, cmd, rpx, rpy, rpz, rvx, rvy, rvz, rotor_state, omega_max, omega2_max, obs):
+    """World b's observation (lane j of its block y) into ``obs[b]`` (float32): reference - position
     (3), reference velocity - velocity (3), R row-major (9), body rates (3), rotor speeds / w_max (N)."""
-    blk, j = b // L, b % L
-    y, cmd = worlds.y[blk], worlds.cmd[blk]
-    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.waypoint, tasks.phase,
-                                                   tasks.heading)
     obs[b, 0], obs[b, 1], obs[b, 2] = rpx - y[j], rpy - y[L + j], rpz - y[2 * L + j]
     obs[b, 3], obs[b, 4], obs[b, 5] = rvx - y[7 * L + j], rvy - y[8 * L + j], rvz - y[9 * L + j]
     qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
@@ -209,8 +205,18 @@ def observe_world(b, t, cfg, worlds, tasks, obs):
     obs[b, 13] = 2.0 * (qy * qz + qw * qx)
     obs[b, 14] = 1.0 - 2.0 * (qx * qx + qy * qy)
     obs[b, 15], obs[b, 16], obs[b, 17] = y[10 * L + j], y[11 * L + j], y[12 * L + j]
-    for i in range(cfg.omega_max.shape[0]):
-        obs[b, 18 + i] = math.sqrt(rotor_omega2(y, j, cfg.rotor_state, cmd, cfg.omega2_max, i)) / cfg.omega_max[i]
+    for i in range(omega_max.shape[0]):
+        obs[b, 18 + i] = math.sqrt(rotor_omega2(y, j, rotor_state, cmd, omega2_max, i)) / omega_max[i]
+
+
+@njit
+def observe_world(b, t, cfg, worlds, tasks, obs):
+    """World b's observation at its episode time t into ``obs[b]`` (:func:`write_observation`)."""
+    blk, j = b // L, b % L
+    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.waypoint, tasks.phase,
+                                                   tasks.heading)
+    write_observation(b, worlds.y[blk], j, worlds.cmd[blk], rpx, rpy, rpz, rvx, rvy, rvz, cfg.rotor_state,
+                      cfg.omega_max, cfg.omega2_max, obs)
 
 
 # --- a new episode -----------------------------------------------------------------------------
@@ -360,13 +366,18 @@ def step_chunk(lo, hi, c, actions, cfg, worlds, episodes, tasks, draws, work):
             if cfg.mode != MODE_SCORE:
                 episodes.steps[b] += 1
             t = episodes.steps[b] / cfg.action_hz
-            r, crashed, e_p = outcome_world(cfg.task, b, t, y, j, tasks.points, tasks.waypoint, tasks.phase,
-                                            tasks.heading)
+            rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.waypoint, tasks.phase,
+                                                           tasks.heading)
+            r, crashed, e_p = outcome_world(cfg.task, b, y, j, rpx, rpy, rpz, rvx, rvy, rvz, tasks.waypoint)
             episodes.reward[b], episodes.terminated[b], episodes.position_error[b] = r, crashed, e_p
             ended = episodes.steps[b] >= cfg.max_steps and not crashed
             episodes.truncated[b] = ended
             episodes.returns[b] += r
-            observe_world(b, t, cfg, worlds, tasks, episodes.obs)
+            if cfg.task == WAYPOINTS:  # the waypoint reached: the next is the observation's reference
+                rpx, rpy, rpz, rvx, rvy, rvz = reference_world(cfg.task, b, t, tasks.points, tasks.waypoint,
+                                                               tasks.phase, tasks.heading)
+            write_observation(b, y, j, cmd, rpx, rpy, rpz, rvx, rvy, rvz, cfg.rotor_state, cfg.omega_max,
+                              cfg.omega2_max, episodes.obs)
             done = crashed or ended
             episodes.done[b] = done
             if done and cfg.autoreset:

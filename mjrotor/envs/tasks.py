@@ -66,12 +66,11 @@ def reference_world(task, b, t, points, index, phase, heading):
 
 
 @njit_inline
-def outcome_world(task, b, t, y, j, points, index, phase, heading):
+def outcome_world(task, b, y, j, rpx, rpy, rpz, rvx, rvy, rvz, index):
     """World b's (reward, crashed, position error) for its state, lane j of the block y
-    (:mod:`mjrotor.physics.newton_euler`: 13 + N rows, quaternion representation) at its episode
-    time t; a waypoint reached moves ``index[b]`` on."""
+    (:mod:`mjrotor.physics.newton_euler`: 13 + N rows, quaternion representation), and its reference
+    (position, velocity: :func:`reference_world`); a waypoint reached moves ``index[b]`` on."""
     L = LANES
-    rpx, rpy, rpz, rvx, rvy, rvz = reference_world(task, b, t, points, index, phase, heading)
     px, py, pz = y[j], y[L + j], y[2 * L + j]
     vx, vy, vz = y[7 * L + j], y[8 * L + j], y[9 * L + j]
     p, q, r = y[10 * L + j], y[11 * L + j], y[12 * L + j]

@@ -332,9 +332,10 @@ def angular_acceleration(p, q, r, tx, ty, tz, prm, j):
 
 
 @njit
-def derivative_euler_angles(y, cmd, drive, wind, prm, s, out, o, n):
-    """dy/dt of y = [xi eta v^B omega^B rotors] into rows ``o ..`` of ``out``; ``s[S_SINGULAR]``
-    is 1 where |cos theta| is below the model's margin (Omega_B of eq. 6 is undefined at 90 deg)."""
+def derivative_euler_angles(y, cmd, drive, dw, prm, s, oo, n):
+    """dy/dt of y = [xi eta v^B omega^B rotors] into ``oo``; ``dw`` the drive's rows of the wind at
+    this stage; ``s[S_SINGULAR]`` is 1 where |cos theta| is below the model's margin (Omega_B of
+    eq. 6 is undefined at 90 deg)."""
     for j in range(min(n, L)):  # R(eta), eqs. (2)-(5): body -> E-frame
         phi, th, psi = y[3 * L + j], y[4 * L + j], y[5 * L + j]
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
@@ -348,8 +349,7 @@ def derivative_euler_angles(y, cmd, drive, wind, prm, s, out, o, n):
             s[(S_R + c) * L + j] = R[c]
         for c in range(3):
             s[(S_VB + c) * L + j] = y[(6 + c) * L + j]
-    oo = out[o * L :]
-    wrench(y[EULER_STATE * L :], y[9 * L :], y[2 * L :], cmd, drive[wind * L :], prm, s, oo[EULER_STATE * L :], n)
+    wrench(y[EULER_STATE * L :], y[9 * L :], y[2 * L :], cmd, dw, prm, s, oo[EULER_STATE * L :], n)
     for j in range(min(n, L)):
         sf, cf, st, ct = s[S_TRIG * L + j], s[(S_TRIG + 1) * L + j], s[(S_TRIG + 2) * L + j], s[(S_TRIG + 3) * L + j]
         r00, r01, r02 = s[S_R * L + j], s[(S_R + 1) * L + j], s[(S_R + 2) * L + j]
@@ -409,19 +409,19 @@ def step_euler_angles(y, cmd, drive, prm, h, rk4, out, k, ys, s, singular, n):
     blocks, ``ys`` one; ``singular[j]`` becomes 1 where a stage met the singularity."""
     S = EULER_STATE + int(prm[P_N_ROTORS * L])
     SL = S * L
-    derivative_euler_angles(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    derivative_euler_angles(y, cmd, drive, drive[D_WIND * L :], prm, s, k, n)
     _singular(s, singular, n)
     if not rk4:
         _axpy(y, k, h, out, SL)
         return
     _axpy(y, k, 0.5 * h, ys, SL)
-    derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
+    derivative_euler_angles(ys, cmd, drive, drive[(D_WIND + 3) * L :], prm, s, k[SL:], n)
     _singular(s, singular, n)
     _axpy(y, k[SL:], 0.5 * h, ys, SL)
-    derivative_euler_angles(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
+    derivative_euler_angles(ys, cmd, drive, drive[(D_WIND + 3) * L :], prm, s, k[2 * SL :], n)
     _singular(s, singular, n)
     _axpy(y, k[2 * SL :], h, ys, SL)
-    derivative_euler_angles(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
+    derivative_euler_angles(ys, cmd, drive, drive[(D_WIND + 6) * L :], prm, s, k[3 * SL :], n)
     _singular(s, singular, n)
     _rk4_sum(y, k, h / 6.0, out, SL)
 
@@ -485,9 +485,11 @@ def n_blocks_of(count):
 
 
 @njit
-def derivative_quaternion(y, cmd, drive, wind, prm, s, out, o, n):
-    """dy/dt of y = [xi q xi_dot omega^B rotors] into rows ``o ..`` of ``out``: xi_dot, q_dot = q
-    (0, omega^B) / 2, xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates."""
+def derivative_quaternion(y, cmd, drive, dw, prm, s, oo, n):
+    """dy/dt of y = [xi q xi_dot omega^B rotors] into ``oo``: xi_dot, q_dot = q (0, omega^B) / 2,
+    xi_ddot (Newton in the E-frame), omega_dot^B (eq. 8) and the rotor rates; ``dw`` the drive's
+    rows of the wind at this stage. (Row views, not row numbers, as arguments: a literal row number
+    would compile a second specialisation.)"""
     for j in range(min(n, L)):  # R (body -> E-frame) of the quaternion (normalised here), and v^B = R^T xi_dot
         qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
         a = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
@@ -501,8 +503,7 @@ def derivative_quaternion(y, cmd, drive, wind, prm, s, out, o, n):
         s[S_VB * L + j] = r00 * vx + r10 * vy + r20 * vz
         s[(S_VB + 1) * L + j] = r01 * vx + r11 * vy + r21 * vz
         s[(S_VB + 2) * L + j] = r02 * vx + r12 * vy + r22 * vz
-    oo = out[o * L :]
-    wrench(y[QUAT_STATE * L :], y[10 * L :], y[2 * L :], cmd, drive[wind * L :], prm, s, oo[QUAT_STATE * L :], n)
+    wrench(y[QUAT_STATE * L :], y[10 * L :], y[2 * L :], cmd, dw, prm, s, oo[QUAT_STATE * L :], n)
     for j in range(min(n, L)):
         qw, qx, qy, qz = y[3 * L + j], y[4 * L + j], y[5 * L + j], y[6 * L + j]
         p, q, r = y[10 * L + j], y[11 * L + j], y[12 * L + j]
@@ -534,13 +535,13 @@ def rk4_quaternion(y, cmd, drive, prm, h, out, k, ys, s, n):
     ``k`` receives k1 .. k4 (4 state blocks), ``ys`` the stage state."""
     S = QUAT_STATE + int(prm[P_N_ROTORS * L])
     SL = S * L
-    derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    derivative_quaternion(y, cmd, drive, drive[D_WIND * L :], prm, s, k, n)
     _axpy(y, k, 0.5 * h, ys, SL)
-    derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, S, n)
+    derivative_quaternion(ys, cmd, drive, drive[(D_WIND + 3) * L :], prm, s, k[SL:], n)
     _axpy(y, k[SL:], 0.5 * h, ys, SL)
-    derivative_quaternion(ys, cmd, drive, D_WIND + 3, prm, s, k, 2 * S, n)
+    derivative_quaternion(ys, cmd, drive, drive[(D_WIND + 3) * L :], prm, s, k[2 * SL :], n)
     _axpy(y, k[2 * SL :], h, ys, SL)
-    derivative_quaternion(ys, cmd, drive, D_WIND + 6, prm, s, k, 3 * S, n)
+    derivative_quaternion(ys, cmd, drive, drive[(D_WIND + 6) * L :], prm, s, k[3 * SL :], n)
     _rk4_sum(y, k, h / 6.0, out, SL)
     for j in range(min(n, L)):
         qw, qx, qy, qz = out[3 * L + j], out[4 * L + j], out[5 * L + j], out[6 * L + j]
@@ -555,7 +556,7 @@ def semi_implicit_euler_quaternion(y, cmd, drive, prm, h, out, k, s, n):
     orientation turned by exp(h omega_new / 2) (q * exp, body frame). First order; one evaluation
     (into ``k``'s first block)."""
     S = QUAT_STATE + int(prm[P_N_ROTORS * L])
-    derivative_quaternion(y, cmd, drive, D_WIND, prm, s, k, 0, n)
+    derivative_quaternion(y, cmd, drive, drive[D_WIND * L :], prm, s, k, n)
     _axpy(y[7 * L :], k[7 * L :], h, out[7 * L :], (S - 7) * L)
     for j in range(min(n, L)):
         for c in range(3):
