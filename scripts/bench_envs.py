@@ -13,8 +13,9 @@ integrator alone over the worlds' blocks (5 steps a call). With a Python
 that has crazyflow (``python3 -m venv /tmp/cf && /tmp/cf/bin/pip install crazyflow``), crazyflow's
 state-controlled hover at the same B with its documented loop (scripts/crazyflow_hover.py), and
 the ratios. Both sides timed alike: the best of ``--windows`` windows of ``--periods`` env steps
-(control periods), over ``--repeat`` interleaved repetitions (mjrotor's measurements, then
-crazyflow's, then again); the load average when each best was measured is printed beside it.
+(control periods), over ``--repeat`` repetitions, crazyflow's windows interleaved with mjrotor's
+one by one (its script serves measurements on request: after each ``ctbr`` measurement and after
+each B's, crazyflow's at that B); the load average when each best was measured is printed beside it.
 """
 
 from __future__ import annotations
@@ -99,14 +100,29 @@ def engine_rate(B: int, periods: int, windows: int, integrator: str) -> float:
     return 5 * periods * B / best_window(advance, periods, windows)
 
 
-def crazyflow_rates(python: str, sizes: list[int], periods: int, windows: int) -> dict[int, float]:
-    out = subprocess.run([python, str(ROOT / "scripts" / "crazyflow_hover.py"), "--worlds", *map(str, sizes),
-                          "--periods", str(periods), "--repeat", str(windows)],
-                         capture_output=True, text=True, timeout=1800)
-    if out.returncode != 0:
-        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "crazyflow failed")
-    rows = json.loads(out.stdout.strip().splitlines()[-1])
-    return {r["worlds"]: r["world_steps_s"] for r in rows}
+class Crazyflow:
+    """crazyflow's documented loop in its own Python (scripts/crazyflow_hover.py --serve), asked for
+    one measurement at a time, so that its windows interleave with mjrotor's."""
+
+    def __init__(self, python: str, windows: int) -> None:
+        self.proc = subprocess.Popen([python, str(ROOT / "scripts" / "crazyflow_hover.py"), "--serve", "--repeat",
+                                      str(windows)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def rate(self, B: int, periods: int) -> float:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.proc.stdin.write(f"{B} {periods}\n")
+        self.proc.stdin.flush()
+        while True:  # skip what crazyflow itself prints (MuJoCo's warnings)
+            line = self.proc.stdout.readline()
+            if not line:
+                raise RuntimeError(f"crazyflow_hover.py --serve ended (exit {self.proc.wait()})")
+            if line.startswith("{"):
+                return float(json.loads(line)["world_steps_s"])
+
+    def close(self) -> None:
+        if self.proc.stdin is not None:
+            self.proc.stdin.close()
+        self.proc.wait(timeout=60)
 
 
 def main() -> int:
@@ -124,23 +140,28 @@ def main() -> int:
           f"{load_average()} before")
     best: dict[tuple, float] = {}
     load: dict[tuple, float] = {}
-    cf: dict[int, float] = {}
 
     def keep(key: tuple, rate: float) -> None:
         if rate > best.get(key, 0.0):
             best[key], load[key] = rate, os.getloadavg()[0]
 
-    for _ in range(args.repeat):
-        for integrator in args.integrators:
-            for B in args.worlds:
-                for action in args.actions:
-                    keep((integrator, B, action), env_rate(B, action, args.periods, args.windows, integrator))
-                keep((integrator, B, "kernel"), kernel_rate(B, args.periods, args.windows, integrator))
-                keep((integrator, B, "engine"), engine_rate(B, args.periods, args.windows, integrator))
-        if args.crazyflow_python:
-            for B, rate in crazyflow_rates(args.crazyflow_python, args.worlds, args.periods, args.windows).items():
-                keep(("crazyflow", B), rate)
-                cf[B] = best[("crazyflow", B)]
+    crazyflow = Crazyflow(args.crazyflow_python, args.windows) if args.crazyflow_python else None
+    try:
+        for _ in range(args.repeat):
+            for integrator in args.integrators:
+                for B in args.worlds:
+                    for action in args.actions:
+                        keep((integrator, B, action), env_rate(B, action, args.periods, args.windows, integrator))
+                        if crazyflow is not None and action == "ctbr":  # right after: the same load
+                            keep(("crazyflow", B), crazyflow.rate(B, args.periods))
+                    keep((integrator, B, "kernel"), kernel_rate(B, args.periods, args.windows, integrator))
+                    keep((integrator, B, "engine"), engine_rate(B, args.periods, args.windows, integrator))
+                    if crazyflow is not None:
+                        keep(("crazyflow", B), crazyflow.rate(B, args.periods))
+    finally:
+        if crazyflow is not None:
+            crazyflow.close()
+    cf = {B: best[("crazyflow", B)] for B in args.worlds if ("crazyflow", B) in best}
     hz = 5  # physics steps per action (500 Hz / 100 Hz)
     print(f"{load_average()} after")
     head = f"{'integ':>5} {'B':>5} {'mode':>7} {'env-steps/s':>12} {'world-steps/s':>14}"

@@ -14,6 +14,7 @@ from mjrotor.control.ops import VECTOR
 from mjrotor.envs.fleet import Fleet
 from mjrotor.model.cas import cas_matrix, hover_allocation
 from mjrotor.physics import newton_euler as ne
+from mjrotor.physics.analytic import parameter_row
 from mjrotor.types.state import VehicleState
 
 SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]
@@ -117,3 +118,31 @@ def test_each_big_compiled_body_is_compiled_once():
     for fn in (kernel.step_chunk, kernel.observe_world, kernel.reset_world, ne.advance_block, ne.wrench,
                ne.derivative_quaternion, inner.rate_command):
         assert len(fn.signatures) <= 1, (fn.__name__, fn.signatures)
+
+
+def test_semi_implicit_euler_turn_by_its_series_equals_the_sine():
+    """The Euler step turns q by exp(h omega / 2) with sin and cos from their series (vectorised)
+    up to a half-angle of SMALL_ANGLE and from math.sin beyond: both equal the closed form to
+    rounding, on either side of the switch."""
+    af = mjrotor.load_airframe("x4")
+    h = 0.002
+    half = np.array([1e-4, 0.2, 0.49, 0.51, 1.3])  # half-angles h |omega| / 2 of the turn, rad
+    B = half.size
+    y = np.zeros((B, ne.QUAT_STATE + af.n_rotors))
+    y[:, 2], y[:, 3:7] = 1.0, [0.9, 0.1, -0.3, 0.2]
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    y[:, 10:13] = (2.0 * half / h)[:, None] * axis
+    out = y.copy()
+    ne.advance_rows(out, np.zeros((B, af.n_rotors)), np.zeros((B, 3)), np.tile(parameter_row(af), (B, 1)), h, 1,
+                    False)
+    w = out[:, 10:13]  # the new rates turn the attitude (semi-implicit)
+    a = 0.5 * h * np.linalg.norm(w, axis=1)
+    assert np.all(np.abs(a - half) < 1e-3)
+    q = y[:, 3:7] / np.linalg.norm(y[:, 3:7], axis=1, keepdims=True)
+    e = (np.sin(a) / np.linalg.norm(w, axis=1))[:, None] * w
+    c = np.cos(a)
+    want = np.stack([q[:, 0] * c - (q[:, 1:] * e).sum(1),
+                     q[:, 0] * e[:, 0] + q[:, 1] * c + q[:, 2] * e[:, 2] - q[:, 3] * e[:, 1],
+                     q[:, 0] * e[:, 1] - q[:, 1] * e[:, 2] + q[:, 2] * c + q[:, 3] * e[:, 0],
+                     q[:, 0] * e[:, 2] + q[:, 1] * e[:, 1] - q[:, 2] * e[:, 0] + q[:, 3] * c], axis=1)
+    assert np.abs(out[:, 3:7] - want).max() < 4e-16
