@@ -130,14 +130,13 @@ def test_semi_implicit_euler_turn_by_its_series_equals_the_sine():
     B = half.size
     y = np.zeros((B, ne.QUAT_STATE + af.n_rotors))
     y[:, 2], y[:, 3:7] = 1.0, [0.9, 0.1, -0.3, 0.2]
-    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
-    y[:, 10:13] = (2.0 * half / h)[:, None] * axis
+    y[:, 12] = 2.0 * half / h  # about a principal axis, rotors stopped: the rates stay (no torque)
     out = y.copy()
     ne.advance_rows(out, np.zeros((B, af.n_rotors)), np.zeros((B, 3)), np.tile(parameter_row(af), (B, 1)), h, 1,
                     False)
     w = out[:, 10:13]  # the new rates turn the attitude (semi-implicit)
     a = 0.5 * h * np.linalg.norm(w, axis=1)
-    assert np.all(np.abs(a - half) < 1e-3)
+    assert np.allclose(a, half, rtol=1e-12, atol=0) and a[2] < ne.SMALL_ANGLE < a[3]
     q = y[:, 3:7] / np.linalg.norm(y[:, 3:7], axis=1, keepdims=True)
     e = (np.sin(a) / np.linalg.norm(w, axis=1))[:, None] * w
     c = np.cos(a)
