@@ -1,6 +1,6 @@
 """The environments' fused step (mjrotor.envs.kernel) against the package's own paths, bit for bit:
 the compiled inner loops (mjrotor.control.inner) against the controller's numpy steps 5-8, and
-the kernel's flight against the analytic model's batch integrator under the same commands."""
+the kernel's flight against the analytic model's block integrator under the same commands."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from mjrotor.control.ops import VECTOR
 from mjrotor.envs.fleet import Fleet
 from mjrotor.model.cas import cas_matrix, hover_allocation
 from mjrotor.physics import newton_euler as ne
+from mjrotor.physics.analytic import parameter_row
 from mjrotor.types.state import VehicleState
 
 SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]
@@ -72,7 +73,7 @@ def test_constants_match_the_controllers():
 @pytest.mark.parametrize("name", ["x4", "hex_tilted"])
 def test_fused_step_flies_as_the_batch_integrator(name, integrator):
     """Fleet.step (one compiled call: actions, the inner loops, physics, score) leaves every world
-    where the controller's rotor commands and newton_euler.advance_held leave it, bit for bit."""
+    where the controller's rotor commands and newton_euler's block integrator leave it, bit for bit."""
     B = 5  # two chunks of unequal size on two threads
     rng = np.random.default_rng(3)
     for action in ("rotors", "ctbr"):
@@ -85,14 +86,15 @@ def test_fused_step_flies_as_the_batch_integrator(name, integrator):
             a = fused.check_action(rng.uniform(-0.6, 0.8, size=(B, fused.action_size)))
             fused.step(a)
             cmd = np.ascontiguousarray(np.clip(ref.rotor_commands(a), 0.0, ref.omega2_max))
-            ref.cmd[:] = cmd
-            ne.advance_held(ref.y, ref.cmd, ref.wind, ref.prm, ref.dt, ref.rates.substeps, ref.rk4)
-            ref.steps += 1
-            assert np.array_equal(fused.y, ref.y)
+            y = ref.y
+            ne.advance_rows(y, cmd, ref.wind, ref.prm, ref.dt, ref.rates.substeps, ref.rk4)
+            ref.worlds.y[:], ref.worlds.cmd[:] = ne.to_blocks(y), ne.to_blocks(cmd)
+            ref.steps[:] += 1
+            assert np.array_equal(fused.y, y)
             assert np.array_equal(fused.steps, ref.steps)
             want_p, _ = ref.task.reference(ref.task_state, ref.steps / ref.rates.action_hz)
-            assert np.array_equal(fused.obs[:, 0:3], (want_p - ref.y[:, 0:3]).astype(np.float32))
-            assert np.allclose(fused.position_error, np.linalg.norm(want_p - ref.y[:, 0:3], axis=1), rtol=1e-15,
+            assert np.array_equal(fused.obs[:, 0:3], (want_p - y[:, 0:3]).astype(np.float32))
+            assert np.allclose(fused.position_error, np.linalg.norm(want_p - y[:, 0:3], axis=1), rtol=1e-15,
                                atol=0.0)
 
 
@@ -109,5 +111,33 @@ def test_each_big_compiled_body_is_compiled_once():
             f.reset_worlds(np.arange(B))
             f.step(f.check_action(np.zeros((B, f.action_size))))
             f.observe()
-    for fn in (kernel.step_chunk, kernel.observe_world, ne.advance_world_into, inner.rate_command):
+    for fn in (kernel.step_chunk, kernel.observe_world, kernel.reset_world, ne.advance_block, ne.wrench,
+               ne.derivative_quaternion, inner.rate_command):
         assert len(fn.signatures) <= 1, (fn.__name__, fn.signatures)
+
+
+def test_semi_implicit_euler_turn_by_its_series_equals_the_sine():
+    """The Euler step turns q by exp(h omega / 2) with sin and cos from their series (vectorised)
+    up to a half-angle of SMALL_ANGLE and from math.sin beyond: both equal the closed form to
+    rounding, on either side of the switch."""
+    af = mjrotor.load_airframe("x4")
+    h = 0.002
+    half = np.array([1e-4, 0.2, 0.49, 0.51, 1.3])  # half-angles h |omega| / 2 of the turn, rad
+    B = half.size
+    y = np.zeros((B, ne.QUAT_STATE + af.n_rotors))
+    y[:, 2], y[:, 3:7] = 1.0, [0.9, 0.1, -0.3, 0.2]
+    y[:, 12] = 2.0 * half / h  # about a principal axis, rotors stopped: the rates stay (no torque)
+    out = y.copy()
+    ne.advance_rows(out, np.zeros((B, af.n_rotors)), np.zeros((B, 3)), np.tile(parameter_row(af), (B, 1)), h, 1,
+                    False)
+    w = out[:, 10:13]  # the new rates turn the attitude (semi-implicit)
+    a = 0.5 * h * np.linalg.norm(w, axis=1)
+    assert np.allclose(a, half, rtol=1e-12, atol=0) and a[2] < ne.SMALL_ANGLE < a[3]
+    q = y[:, 3:7] / np.linalg.norm(y[:, 3:7], axis=1, keepdims=True)
+    e = (np.sin(a) / np.linalg.norm(w, axis=1))[:, None] * w
+    c = np.cos(a)
+    want = np.stack([q[:, 0] * c - (q[:, 1:] * e).sum(1),
+                     q[:, 0] * e[:, 0] + q[:, 1] * c + q[:, 2] * e[:, 2] - q[:, 3] * e[:, 1],
+                     q[:, 0] * e[:, 1] - q[:, 1] * e[:, 2] + q[:, 2] * c + q[:, 3] * e[:, 0],
+                     q[:, 0] * e[:, 2] + q[:, 1] * e[:, 1] - q[:, 2] * e[:, 0] + q[:, 3] * c], axis=1)
+    assert np.abs(out[:, 3:7] - want).max() < 4e-16

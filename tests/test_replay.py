@@ -17,6 +17,7 @@ from mjrotor.logs.predict import predict
 from mjrotor.logs.reading import airframe_for_log
 from mjrotor.logs.replay import replay
 from mjrotor.model.airframe import load_airframe
+from mjrotor.model.paper import paper_model
 from mjrotor.types.telemetry import FlightLog
 from mjrotor.util.constants import GRAVITY
 
@@ -30,25 +31,25 @@ KEYS = {"specific_force_rmse_m_s2", "angular_acceleration_rmse_rad_s2", "rollout
 
 
 @pytest.fixture(scope="module")
-def h6_aero_log(tmp_path_factory):
-    path = tmp_path_factory.mktemp("replay") / "h6_aero.csv"
-    assert mjrotor_main(["run", "h6_aero", *FLIGHT, "--log", str(path)]) == 0
+def h6_log(tmp_path_factory):
+    path = tmp_path_factory.mktemp("replay") / "h6.csv"
+    assert mjrotor_main(["run", "h6", *FLIGHT, "--log", str(path)]) == 0
     return path
 
 
-def test_the_model_predicts_its_own_imu_to_rounding(h6_aero_log):
+def test_the_model_predicts_its_own_imu_to_rounding(h6_log):
     """Specific force from the analytic model's terms at each logged state = MuJoCo's accelerometer
     in the flight (rotor drag, induced inflow and parasitic drag on), to 1e-9 m/s^2."""
-    log = read_log(h6_aero_log)
-    pred = predict(log, load_airframe("h6_aero"), "rotor_speed")
+    log = read_log(h6_log)
+    pred = predict(log, load_airframe("h6"), "rotor_speed")
     assert np.abs(pred.specific_force - log.accel).max() < 1e-9
-    nominal = predict(log, load_airframe("h6_aero"), "rotor_speed", nominal=True)
+    nominal = predict(log, load_airframe("h6"), "rotor_speed", nominal=True)
     assert np.abs(nominal.specific_force - log.accel).max() > 0.1  # without the aerodynamics it is off
 
 
-def test_replay_json_has_the_figures_for_the_model_and_the_nominal(h6_aero_log, tmp_path, capsys):
+def test_replay_json_has_the_figures_for_the_model_and_the_nominal(h6_log, tmp_path, capsys):
     out = tmp_path / "rec"
-    assert mjrotor_main(["replay", str(h6_aero_log), "--airframe", "h6_aero", "--out", str(out), "--json"]) == 0
+    assert mjrotor_main(["replay", str(h6_log), "--airframe", "h6", "--out", str(out), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert KEYS <= set(data) and KEYS == set(data["nominal"])
     assert set(data["specific_force_rmse_m_s2"]) == {"horizontal", "z"}
@@ -61,7 +62,7 @@ def test_replay_json_has_the_figures_for_the_model_and_the_nominal(h6_aero_log, 
     # restarts at t = 0.001 + 0.1 k; a horizon counts those that end within the log (t <= 4.0)
     assert data["rollouts_per_horizon"] == {"0.1": 39, "0.5": 35, "1.0": 30}
     rrd = Path(data["recording"])
-    assert rrd == out / "h6_aero_replay.rrd" and rrd.stat().st_size > 0
+    assert rrd == out / "h6_replay.rrd" and rrd.stat().st_size > 0
     from rerun.chunk import RrdReader
 
     entities = {chunk.entity_path for chunk in RrdReader(str(rrd)).stream()}
@@ -70,8 +71,8 @@ def test_replay_json_has_the_figures_for_the_model_and_the_nominal(h6_aero_log, 
         assert entity in entities, entity
 
 
-def test_horizons_and_restarts_follow_the_flags(h6_aero_log, capsys):
-    assert mjrotor_main(["replay", str(h6_aero_log), "--airframe", "h6_aero", "--no-record", "--json",
+def test_horizons_and_restarts_follow_the_flags(h6_log, capsys):
+    assert mjrotor_main(["replay", str(h6_log), "--airframe", "h6", "--no-record", "--json",
                          "--horizons", "0.2,0.4", "--restart-every", "0.5"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert list(data["rollout_position_error_m"]) == ["0.2", "0.4"] and data["restarts"] == 8
@@ -91,7 +92,7 @@ def _ballistic_log(thrust: float, mass: float, n: int = 301, dt: float = 0.01) -
 
 
 def test_a_thrust_only_replay_flies_the_closed_form():
-    x4 = load_airframe("x4")
+    x4 = paper_model(load_airframe("x4"))  # the closed form has no drag: the paper's idealised model
     log = _ballistic_log(thrust=6.0, mass=x4.mass)
     result = replay(log, x4).as_dict()
     assert result["dynamics"].startswith("translational dynamics with the logged attitude")
@@ -136,16 +137,16 @@ def test_the_px4_sample_log_replays(capsys):
     assert 0 < data["specific_force_rmse_m_s2"]["z"] < 1.0  # the base's mass against the hover: about right
 
 
-def test_replay_refuses_what_it_cannot_fly(h6_aero_log, tmp_path, capsys):
-    assert mjrotor_main(["replay", str(h6_aero_log), "--airframe", "x4", "--no-record"]) == 2
+def test_replay_refuses_what_it_cannot_fly(h6_log, tmp_path, capsys):
+    assert mjrotor_main(["replay", str(h6_log), "--airframe", "x4", "--no-record"]) == 2
     assert "the log has 6 rotors (omega_i / u_i columns), the airframe x4 4" in capsys.readouterr().err
-    log = read_log(h6_aero_log)
+    log = read_log(h6_log)
     short = dataclasses.replace(log.rows(slice(0, 50)), rotor_speed=None)
     from mjrotor.logs.csvwrite import write_csv_log
 
     path = tmp_path / "short.csv"
     write_csv_log(path, short)
-    assert mjrotor_main(["replay", str(path), "--airframe", "h6_aero", "--no-record", "--actuation",
+    assert mjrotor_main(["replay", str(path), "--airframe", "h6", "--no-record", "--actuation",
                          "rotor_speed"]) == 2
     assert "--actuation rotor_speed: the log has no rotor_speed" in capsys.readouterr().err
     assert mjrotor_main(["run", "h6", "--duration", "0.1", "--no-record", "--log", str(tmp_path / "x.txt")]) == 2

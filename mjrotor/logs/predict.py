@@ -35,28 +35,41 @@ NO_GROUND = Effects(ground_effect=False)
 
 @njit
 def sample_wrenches(prms, R, vb, wb, rotor, cmd, out):
-    """out[k, t] = the body wrench (fx fy fz tx ty tz) of parameter row prms[k] at sample t:
-    R (T, 3, 3) body -> world, vb and wb (T, 3) v^B and omega^B, rotor (T, N) the rotor states,
-    cmd (T, N) the commands (rad^2/s^2)."""
+    """out[k, t] = the body wrench (fx fy fz tx ty tz) of parameter row k at sample t: ``prms``
+    (K, P LANES) each row as a block of the analytic model (:func:`mjrotor.physics.newton_euler.to_blocks`
+    of one row: every lane that row), the samples flown ``LANES`` at a time across the lanes; R (T, 3, 3)
+    body -> world, vb and wb (T, 3) v^B and omega^B, rotor (T, N) the rotor states, cmd (T, N) the
+    commands (rad^2/s^2). No wind, at height 0 (the parameter rows switch ground effect off)."""
+    L = ne.LANES
     K = prms.shape[0]
     T = R.shape[0]
     n = rotor.shape[1]
-    rates = np.zeros(n)
-    wind = np.zeros(3)
-    y = np.zeros(n)
-    c = np.zeros(n)
+    yr = np.zeros(n * L)
+    c = np.zeros(n * L)
+    rates = np.zeros(n * L)
+    yw = np.zeros(3 * L)
+    yz = np.zeros(L)
+    dw = np.zeros(3 * L)
+    s = np.zeros(ne.SCRATCH * L)
     for k in range(K):
         prm = prms[k]
-        for t in range(T):
-            for i in range(n):
-                y[i] = rotor[t, i]
-                c[i] = cmd[t, i]
-            Rt = (R[t, 0, 0], R[t, 0, 1], R[t, 0, 2], R[t, 1, 0], R[t, 1, 1], R[t, 1, 2], R[t, 2, 0], R[t, 2, 1],
-                  R[t, 2, 2])
-            f = ne.wrench(y, 0, 0.0, Rt, (vb[t, 0], vb[t, 1], vb[t, 2]), (wb[t, 0], wb[t, 1], wb[t, 2]), c, wind,
-                          prm, rates, 0)
-            for j in range(6):
-                out[k, t, j] = f[j]
+        for t0 in range(0, T, L):
+            m = min(L, T - t0)
+            for j in range(m):
+                t = t0 + j
+                for i in range(n):
+                    yr[i * L + j] = rotor[t, i]
+                    c[i * L + j] = cmd[t, i]
+                for a in range(3):
+                    yw[a * L + j] = wb[t, a]
+                    s[(ne.S_VB + a) * L + j] = vb[t, a]
+                    for b in range(3):
+                        s[(ne.S_R + 3 * a + b) * L + j] = R[t, a, b]
+            ne.wrench(yr, yw, yz, c, dw, prm, s, rates, m)
+            for j in range(m):
+                for a in range(3):
+                    out[k, t0 + j, a] = s[(ne.S_F + a) * L + j]
+                    out[k, t0 + j, 3 + a] = s[(ne.S_T + a) * L + j]
 
 
 @dataclass
@@ -155,7 +168,8 @@ def wrenches(rows: np.ndarray, inputs: Inputs) -> np.ndarray:
     """(K, T, 6) body wrenches of parameter rows (K, P) at the samples of ``inputs``."""
     rows = np.ascontiguousarray(np.atleast_2d(rows), dtype=float)
     out = np.zeros((rows.shape[0], len(inputs.time), 6))
-    sample_wrenches(rows, np.ascontiguousarray(inputs.R), np.ascontiguousarray(inputs.v_body),
+    blocks = np.ascontiguousarray(np.concatenate([ne.to_blocks(row[None]) for row in rows]))
+    sample_wrenches(blocks, np.ascontiguousarray(inputs.R), np.ascontiguousarray(inputs.v_body),
                     np.ascontiguousarray(inputs.omega_body), np.ascontiguousarray(inputs.rotor_omega),
                     np.ascontiguousarray(inputs.commands), out)
     return out

@@ -24,10 +24,11 @@ state-dependent term evaluated at every stage; the inputs held over a step are t
 the disturbance; the wind is evaluated at the stage times. Works on a leading batch dimension
 (B vehicles of one airframe).
 
-The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (scalar
-functions that numba compiles); this module holds the model's parameter row (:func:`parameter_row`,
-:func:`parameter_rows` for variants of an airframe), packs states and flies the engine interface.
-The learning environments' fast engine (:mod:`mjrotor.envs`) runs the same text.
+The equations themselves are written once, in :mod:`mjrotor.physics.newton_euler` (over blocks
+of vehicles, structure of arrays, which numba compiles and vectorises): a vehicle here is a block
+of one, a batch blocks of ``LANES``. This module holds the model's parameter row
+(:func:`parameter_row`), packs states and flies the engine interface. The learning environments'
+fast engine (:mod:`mjrotor.envs`) runs the same text.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..model.airframe import Airframe
-from ..model.cas import cas_columns, cas_matrix
+from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF
 from ..types.commands import HeldCommands, Policy
 from ..types.state import VehicleState
@@ -133,37 +134,6 @@ def parameter_row(
     return row
 
 
-def parameter_rows(
-    airframe: Airframe,
-    mass: np.ndarray,
-    inertia: np.ndarray,
-    b: np.ndarray,
-    d: np.ndarray,
-    time_scale: np.ndarray,
-    effects: Effects = ALL_EFFECTS,
-    ground: float | None = None,
-    nominal: np.ndarray | None = None,
-) -> np.ndarray:
-    """Parameter rows (B, P) of B variants of ``airframe``: mass (B,), inertia (B, 3, 3), b and d
-    (B, N), and the motors' time constants scaled by time_scale (B, N). Gamma_B's columns follow
-    b and d (eq. 16, :func:`mjrotor.model.cas.cas_columns`). ``nominal``: the airframe's own row
-    (:func:`parameter_row` with ``effects`` and ``ground``), when the caller has it already."""
-    if nominal is None:
-        nominal = parameter_row(airframe, effects, ground)
-    B, n = np.shape(b)
-    rows = np.tile(nominal, (B, 1))
-    rows[:, ne.P_MASS] = mass
-    rows[:, ne.P_INERTIA : ne.P_INERTIA + 9] = np.reshape(inertia, (B, 9))
-    rows[:, ne.P_INVERSE_INERTIA : ne.P_INVERSE_INERTIA + 9] = np.linalg.inv(inertia).reshape(B, 9)
-    rotors = rows[:, ne.HEADER :].reshape(B, n, ne.ROTOR)
-    gamma = cas_columns(airframe.positions, airframe.axes, airframe.spins, b, d)  # (B, 6, N)
-    rotors[:, :, ne.K_GAMMA : ne.K_GAMMA + 6] = np.swapaxes(gamma, 1, 2)
-    rotors[:, :, ne.K_B], rotors[:, :, ne.K_D] = b, d
-    for key in (ne.K_TAU_UP, ne.K_TAU_DOWN, ne.K_TAU):
-        rotors[:, :, key] = rotors[:, :, key] * time_scale
-    return rows
-
-
 class AnalyticModel:
     """Integration of eqs. (1)-(11) and the real-flight terms for one airframe, over B vehicles.
 
@@ -195,6 +165,7 @@ class AnalyticModel:
         self.omega2_max = self.omega_max**2
         self.rotor_state = rotor_state_of(airframe)
         self.parameters = parameter_row(airframe, effects, ground)
+        self._parameter_block = ne.to_blocks(self.parameters[None])[0]  # every lane of a block this vehicle
 
     # --- state layout: [xi(3) eta(3) v_B(3) omega_B(3) rotor(N)] -------------------------------
     @property
@@ -283,15 +254,14 @@ class AnalyticModel:
         rk4 = self.integrator == "rk4"
         y0 = np.asarray(y0, dtype=float).reshape(B, S)
         out = np.empty((B, n_steps + 1, S))
+        status = np.zeros((B, 2), dtype=np.int64)
         c = np.ascontiguousarray
-        if B == 1:
-            st, at = ne.simulate_euler_angles(c(y0[0]), c(cmd[0]), c(dist[0]), c(winds[0]), self.parameters,
-                                              self.dt, rk4, out[0], np.empty((5, S)))
-            status = np.array([[st, at]])
+        if B == 1:  # a block of one vehicle, on this thread
+            ne.simulate_euler_angles(c(y0), c(cmd), c(dist), c(winds), self._parameter_block, self.dt, rk4, out,
+                                     status, np.zeros((7 * S + ne.SCRATCH + N + ne.DRIVE) * ne.LANES), 0, 1)
         else:
-            status = np.zeros((B, 2), dtype=np.int64)
-            ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self.parameters, self.dt, rk4, out,
-                                           status)
+            ne.simulate_euler_angles_batch(c(y0), c(cmd), c(dist), c(winds), self._parameter_block, self.dt, rk4,
+                                           out, status)
         singular = status[:, 0] != ne.OK
         if singular.any():
             b = int(np.argmax(singular))
