@@ -68,7 +68,9 @@ def fly_everything(airframes: Path) -> dict[str, np.ndarray]:
     for name in ("h6", "h6_aero"):
         af = mjrotor.load_airframe(str(airframes / f"{name}.yaml"))
         for scenario in CLOSED_LOOP:
-            wind = parse_wind_argument(WIND, seed=0) if scenario == "hover_hold" else None
+            # the wind only where it acts: on an airframe without aerodynamic coefficients the baseline's
+            # wind did nothing, and a later mjrotor refuses such a wind rather than fly it silently
+            wind = parse_wind_argument(WIND, seed=0) if scenario == "hover_hold" and name == "h6_aero" else None
             label = f"{name} {scenario}" + (" wind 5,0,0 + Dryden" if wind is not None else "")
             keep(label, fly(af, scenario, with_crosscheck=False, wind=wind).trajectory)
 
@@ -127,10 +129,15 @@ def compare(before, after) -> list[tuple[str, float, float, float, bool]]:
         keys = [k for k in before.files if k.rsplit("/", 1)[0] == flight]
         same = all(k in after.files and before[k].shape == after[k].shape and np.array_equal(before[k], after[k])
                    for k in keys)
-        if f"{flight}/metrics" in before.files:
-            d = max_abs(before[f"{flight}/metrics"], after[f"{flight}/metrics"])
-            same = same and str(before[f"{flight}/names"]) == str(after[f"{flight}/names"])
-            rows.append((flight, d, float("nan"), float("nan"), same))
+        if f"{flight}/metrics" in before.files:  # the baseline's metrics, each equal in the tree (which may add more)
+            names_before = json.loads(str(before[f"{flight}/names"]))
+            names_after = json.loads(str(after[f"{flight}/names"])) if f"{flight}/names" in after.files else []
+            value_after = dict(zip(names_after, after[f"{flight}/metrics"] if names_after else [], strict=True))
+            missing = [n for n in names_before if n not in value_after]
+            b = before[f"{flight}/metrics"]
+            a = np.array([value_after.get(n, np.nan) for n in names_before])
+            d = float("inf") if missing else max_abs(b, a)
+            rows.append((flight, d, float("nan"), float("nan"), not missing and np.array_equal(a, b)))
             continue
         rows.append((flight, max_abs(before[f"{flight}/position"], after[f"{flight}/position"]),
                      max_abs(before[f"{flight}/quaternion"], after[f"{flight}/quaternion"]),
