@@ -67,16 +67,22 @@ def test_the_inflow_coefficient_is_the_slope_of_the_bemt_thrust():
 
 
 def analytic_drag(af, air_speed: float) -> np.ndarray:
-    """The E-frame aerodynamic force of the analytic model on the level vehicle at the hover rotor
-    speeds in an air flow of ``air_speed`` along x (the wrench less Gamma_B Omega)."""
-    prm = parameter_row(af)
+    """The E-frame aerodynamic force of the analytic model on the level vehicle 1 m up at the hover
+    rotor speeds in an air flow of ``air_speed`` along x (the wrench less Gamma_B Omega): its
+    :func:`~mjrotor.physics.newton_euler.wrench` on a block of one vehicle."""
+    L, n = ne.LANES, af.n_rotors
+    prm = ne.to_blocks(parameter_row(af)[None])[0]
     w = np.sqrt(np.clip(hover_allocation(af).omega2, 0.0, None))
-    y = np.zeros(13 + af.n_rotors)
-    y[13:] = w
-    level = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
-    f = ne.wrench(y, 13, 1.0, level, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), w, np.array([air_speed, 0.0, 0.0]), prm,
-                  np.zeros(13 + af.n_rotors), 0)
-    return np.array(f[:3]) - (cas_matrix(af) @ w**2)[:3]
+    rotors, commands = np.zeros(n * L), np.zeros(n * L)
+    rotors[::L], commands[::L] = w, w**2
+    wind = np.zeros(3 * L)
+    wind[0] = air_speed
+    scratch = np.zeros(ne.SCRATCH * L)
+    for k in (0, 4, 8):  # R = I: level, body axes along the world's; v^B = 0, omega^B = 0
+        scratch[(ne.S_R + k) * L] = 1.0
+    ne.wrench(rotors, np.zeros(3 * L), np.full(L, 1.0), commands, wind, prm, scratch, np.zeros(n * L), 1)
+    force = scratch[ne.S_F * L : (ne.S_F + 3) * L : L]
+    return force - (cas_matrix(af) @ w**2)[:3]
 
 
 @pytest.mark.parametrize("name", FLAT)

@@ -140,9 +140,11 @@ def test_bad_input_is_one_line_and_compiles_nothing(tmp_path, case):
     """A bad airframe file; a bad scenario parameter of a flight in a world (whose engine is built
     before the scenario is checked): one line, exit 2, and an empty numba cache."""
     bad = tmp_path / "bad.yaml"
-    bad.write_text((TESTS.parent / "airframes" / "x4.yaml").read_text().replace("\nmass: 0.5", "\nmass: -0.5", 1))
+    text = (TESTS.parent / "airframes" / "x4.yaml").read_text()
+    bad.write_text(text.replace("\nmass: 0.5", "\nmass: -0.5", 1))
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("mass: 0.5"))
     args, expected = {
-        "airframe": ([str(bad)], "bad.yaml:8: mass:"),
+        "airframe": ([str(bad)], f"bad.yaml:{line}: mass:"),
         "world": (["h6", "--scene", "room", "--scenario", "track", "--param", "waypoints=1,2"], "waypoint 1:"),
     }[case]
     cache = tmp_path / "cache"

@@ -1,9 +1,9 @@
 """Every command the README and the pages under docs/ show, run as a user would type it.
 
-Commands are taken from fenced ``bash``/``console``/``text`` blocks (one a line; ``$ `` prompts
-dropped; the comment after ``#`` dropped) and from inline code spans in the prose that start with
-``mjrotor `` or ``python -m mjrotor``; any page added under docs/ is picked up. An inline span with
-a placeholder in capitals (``mjrotor COMMAND --help``) is a pattern: its command must exist.
+Commands are taken from fenced ``bash``/``console``/``text`` blocks (one a line, or continued on
+the next with a trailing backslash; ``$ `` prompts dropped; the comment after ``#`` dropped) and
+from inline code spans in the prose that start with ``mjrotor `` or ``python -m mjrotor``; any page
+added under docs/ is picked up. An inline span with a placeholder in capitals (``mjrotor COMMAND --help``) is a pattern: its command must exist.
 
 How each kind is run (in a folder where ``airframes/``, ``assets/``, ``examples/``, ``scripts/`` and
 ``tests/`` are the repository's, so that nothing is written into the repository):
@@ -70,7 +70,14 @@ def doc_commands() -> list[tuple[str, tuple[tuple[str, int], ...]]]:
         block: list[tuple[str, int]] = []
         start = 0
         prose: list[str] = []
+        pending = ""  # a command continued on the next line (a trailing backslash)
         for n, raw in enumerate(lines):
+            if lang is not None and (pending or raw.rstrip().endswith("\\")):
+                joined = pending + raw.strip()
+                if joined.endswith("\\"):
+                    pending = joined[:-1].rstrip() + " "
+                    continue
+                raw, pending = joined, ""
             m = FENCE.match(raw)
             if lang is None and m:
                 lang, block, start = m.group(1), [], n + 1
