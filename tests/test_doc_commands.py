@@ -1,9 +1,10 @@
 """Every command the README and the pages under docs/ show, run as a user would type it.
 
-Commands are taken from fenced ``bash``/``console``/``text`` blocks (one a line, or continued on
-the next with a trailing backslash; ``$ `` prompts dropped; the comment after ``#`` dropped) and
-from inline code spans in the prose that start with ``mjrotor `` or ``python -m mjrotor``; any page
-added under docs/ is picked up. An inline span with a placeholder in capitals (``mjrotor COMMAND --help``) is a pattern: its command must exist.
+Commands are taken from fenced ``bash``/``console``/``text`` blocks (one a line, or continued on the
+next with a trailing backslash; ``$ `` prompts dropped; the comment after ``#`` dropped) and from
+inline code spans in the prose that start with ``mjrotor `` or ``python -m mjrotor``; any page added
+under docs/ is picked up. An inline span with a placeholder in capitals (``mjrotor COMMAND --help``)
+is a pattern: its command must exist.
 
 How each kind is run (in a folder where ``airframes/``, ``assets/``, ``examples/``, ``scripts/`` and
 ``tests/`` are the repository's, so that nothing is written into the repository):
