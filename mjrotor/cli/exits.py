@@ -13,6 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 from ..util.errors import MjrotorError, OutputError, SimulationError
+from ..util.libwarnings import captured_warnings
 
 EXIT_OK = 0
 EXIT_FAILED = 1  # a simulation failed (a sweep: some runs failed)
@@ -23,6 +24,8 @@ EPILOG = "Exit status: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted."
 
 
 def print_error(message: str) -> None:
+    """The one line of a command that failed (library warnings captured meanwhile are not shown)."""
+    _FAILED_WITH_ERROR.append(True)
     print(f"error: {message}", file=sys.stderr, flush=True)
 
 
@@ -43,6 +46,21 @@ def run_command(
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    with captured_warnings() as (said, outermost):
+        if outermost:
+            _FAILED_WITH_ERROR.clear()
+        code = _run_body(body, args, interrupted)
+        if outermost:
+            if code in (EXIT_OK, EXIT_FAILED) and not _FAILED_WITH_ERROR:
+                said.print_notes()
+            _FAILED_WITH_ERROR.clear()
+    return code
+
+
+_FAILED_WITH_ERROR: list[bool] = []  # set when a command ended with its one-line error (no notes then)
+
+
+def _run_body(body: Callable[[argparse.Namespace], int], args: argparse.Namespace, interrupted: str) -> int:
     try:
         return body(args)
     except KeyboardInterrupt:

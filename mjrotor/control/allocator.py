@@ -134,12 +134,16 @@ class Allocator:
             raise ControlError(self.loss_message())
 
     def loss_message(self) -> str:
-        out = ", ".join(str(i + 1) for i in self.failed) or "none"
         kept = ", ".join(ROW_NAMES[r] for r in self.rows) or "none"
         lost = ", ".join(ROW_LABELS[name] for name in self.lost)
+        if self.failed:
+            out = ", ".join(str(i + 1) for i in self.failed)
+            who = f"{self.name} with rotor{'s' if len(self.failed) > 1 else ''} {out} failed cannot be controlled: " \
+                  f"the {len(self.active)} rotors left"
+        else:
+            who = f"{self.name} cannot be controlled: its {len(self.active)} rotors"
         return (
-            f"{self.name} with rotor {out} failed cannot be controlled: the {len(self.active)} rotors left "
-            f"cannot set {lost} (CAS matrix rank {self.rank}; independent controls left: {kept}); "
+            f"{who} cannot set {lost} (CAS matrix rank {self.rank}; independent controls left: {kept}); "
             "it cannot hold a position"
         )
 

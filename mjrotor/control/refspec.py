@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ..util.errors import InputError
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.validation import FieldProblem, kind, suggest, validate
 from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from .reference import FigureEight, Hold, Reference, Waypoint, Waypoints
@@ -55,8 +56,11 @@ def load_reference(path: str | Path, start: tuple[float, float, float], start_ya
     """Read a reference YAML file. ``start``: where the vehicle is (a waypoint path begins there)."""
     p = Path(path)
     source = str(p)
-    if not p.is_file():
-        raise InputError(f"{source}: no such reference file")
+    try:
+        check_regular_file(p)
+    except FileRefused as exc:
+        reason = "no such reference file" if exc.reason == "no such file" else exc.reason
+        raise InputError(f"{source}: {reason}") from None
     try:
         data, lines = read_yaml_file(p)
     except SpecError as exc:

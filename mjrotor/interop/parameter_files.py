@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..util.errors import InputError
+from ..util.safeio import FileRefused, check_regular_file, read_regular_file, read_regular_head
 from .ulogfile import open_ulog
 
 ULOG_MAGIC = b"ULog\x01\x12\x35"
@@ -80,27 +81,21 @@ def read_parameters(path: str | os.PathLike) -> ParameterSet:
     """Read a QGroundControl ``.params`` file or a ULog (recognised by its first bytes)."""
     p = Path(path)
     source = str(path)
-    if p.is_dir():
-        raise InputError(f"{source}: is a directory; expected a PX4 parameter file (.params) or a ULog (.ulg)")
-    if not p.is_file():
-        raise InputError(f"{source}: no such file")
     try:
-        with open(p, "rb") as fh:
-            head = fh.read(len(ULOG_MAGIC))
-    except OSError as exc:
-        raise InputError(f"{source}: cannot read: {exc.strerror}") from None
+        check_regular_file(p)
+    except FileRefused as exc:
+        hint = "; expected a PX4 parameter file (.params) or a ULog (.ulg)" if "is a" in exc.reason else ""
+        raise InputError(f"{source}: {exc.reason.removesuffix('; expected a regular file')}{hint}") from None
+    head = read_regular_head(p, len(ULOG_MAGIC))
     if head == ULOG_MAGIC:
         return read_ulog_parameters(p)
     if p.suffix.lower() == ".ulg":
         raise InputError(f"{source}: not a ULog file (it does not start with the ULog header bytes)")
-    if p.stat().st_size > MAX_PARAMETER_FILE_BYTES:
-        raise InputError(f"{source}: {p.stat().st_size} bytes is too large for a parameter file")
+    raw = read_regular_file(p, MAX_PARAMETER_FILE_BYTES)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{source}: neither a text parameter file (.params) nor a ULog (.ulg)") from None
-    except OSError as exc:
-        raise InputError(f"{source}: cannot read: {exc.strerror}") from None
     return parse_qgc_parameters(text, source)
 
 

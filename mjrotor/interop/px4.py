@@ -47,7 +47,7 @@ from .._version import __version__
 from ..model.airframe import Airframe, find_airframe_file, parse_airframe, parse_airframe_text
 from ..model.layouts import COAXIAL, LAYOUTS
 from ..util.errors import AirframeError, InputError
-from ..util.yamlio import LineMap, SpecError, load_yaml
+from ..util.yamlio import LineMap, SpecError, read_yaml_file
 from . import yamltext as yt
 from .parameter_files import (
     ParameterSet,
@@ -235,13 +235,7 @@ def _read_base(base: str | os.PathLike | Airframe) -> _Base:
     path = find_airframe_file(base)
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise AirframeError("not a text (UTF-8) YAML file", source=source) from None
-    except OSError as exc:
-        raise AirframeError(f"cannot read: {exc.strerror}", source=source) from None
-    try:
-        data, lines = load_yaml(text)
+        data, lines = read_yaml_file(path)
     except SpecError as exc:
         raise AirframeError(exc.message, source=source, line=exc.line, path=exc.path) from None
     if not isinstance(data, dict):

@@ -29,6 +29,7 @@ from ..propulsion.powertrain import PowerTrain
 from ..util.constants import GRAVITY
 from ..util.errors import AirframeError, UnknownAirframeError
 from ..util.gcpause import gc_paused
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.suggest import suggest
 from ..util.validation import FieldProblem, field_names, fmt, validate
 from ..util.yamlio import LineMap, SpecError, line_of, load_yaml, read_yaml_file
@@ -285,11 +286,13 @@ def shipped_airframes() -> dict[str, Path]:
 def find_airframe_file(name_or_path: str | os.PathLike) -> Path:
     text = str(name_or_path)
     p = Path(text)
-    if p.suffix.lower() in (".yaml", ".yml") or os.sep in text or p.is_file():
+    if p.suffix.lower() in (".yaml", ".yml") or os.sep in text or p.exists():
         if p.is_dir():
             raise AirframeError("is a directory; expected an airframe YAML file or a shipped name", source=text)
-        if not p.is_file():
-            raise AirframeError("no such file", source=text)
+        try:
+            check_regular_file(p)
+        except FileRefused as exc:
+            raise AirframeError(exc.reason.replace("a regular file", "an airframe YAML file"), source=text) from None
         return p
     shipped = shipped_airframes()
     if text in shipped:

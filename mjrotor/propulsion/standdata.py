@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..util.errors import InputError
+from ..util.safeio import FileRefused, read_regular_file
 from .powertrain import GRAM_FORCE
 
 TWO_PI = 2.0 * math.pi
@@ -136,16 +137,9 @@ def _read_rows(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
     """Header and data rows (with their lines); at most MAX_CSV_BYTES are read and MAX_CSV_ROWS
     rows accepted, so a huge file or a device is refused, not read whole."""
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_CSV_BYTES + 1)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory; expected a CSV file") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
-    if len(raw) > MAX_CSV_BYTES:
-        raise InputError(f"{path}: refused: the file is larger than the limit of {MAX_CSV_BYTES:,} bytes")
+        raw = read_regular_file(path, MAX_CSV_BYTES)
+    except FileRefused as exc:
+        raise InputError(f"{path}: {exc.reason.replace('expected a regular file', 'expected a CSV file')}") from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:

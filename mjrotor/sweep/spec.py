@@ -47,6 +47,7 @@ from ..scenarios.registry import get_scenario, scenario_names
 from ..util.envlimit import env_limit
 from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.validation import FieldProblem, excerpt, field_names, suggest, validate
 from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from ..world.scene import load_scene, parse_spawn, shipped_scenes, site_names
@@ -170,8 +171,10 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file; SweepError (file:line: field: message) if it is bad."""
     path = Path(path)
     source = str(path)
-    if not path.is_file():
-        raise SweepError("no such sweep file", source=source)
+    try:
+        check_regular_file(path)
+    except FileRefused as exc:
+        raise SweepError("no such sweep file" if exc.reason == "no such file" else exc.reason, source=source) from None
     try:
         data, lines = read_yaml_file(path)
     except SpecError as exc:

@@ -16,6 +16,7 @@ import yaml
 
 from . import yamlsafe
 from .gcpause import gc_paused
+from .safeio import FileRefused, read_regular_file
 
 LineMap = dict[str, int]
 
@@ -103,13 +104,14 @@ def _load_yaml(text: str) -> tuple[Any, LineMap]:
 
 
 def read_yaml_file(path: Path) -> tuple[Any, LineMap]:
-    """Read and parse a YAML file: at most ``MJROTOR_YAML_MAX_BYTES`` are read (a device or a
-    huge file is refused, not slurped). OSError if it cannot be read."""
+    """Read and parse a YAML file: a regular file of at most ``MJROTOR_YAML_MAX_BYTES`` (a FIFO,
+    a device or a huge file is refused from what it is and its size, not read:
+    :func:`mjrotor.util.safeio.read_regular_file`). SpecError (without the path) if it cannot be read."""
     limit = yamlsafe.max_bytes()
-    with open(path, "rb") as fh:
-        raw = fh.read(limit + 1)
-    if len(raw) > limit:
-        raise SpecError(f"refused: the file is larger than the limit of {limit:,} bytes (MJROTOR_YAML_MAX_BYTES)")
+    try:
+        raw = read_regular_file(path, limit, limit_name="MJROTOR_YAML_MAX_BYTES")
+    except FileRefused as exc:
+        raise SpecError(exc.reason) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.suggest import suggest
 
 SCENE_SUFFIXES = (".xml", ".mjcf")
@@ -47,11 +48,13 @@ def find_scene_file(name_or_path: str | os.PathLike) -> Path:
     """The MJCF file of a shipped scene name or a path; InputError naming what was given."""
     text = str(name_or_path)
     p = Path(text)
-    if p.suffix.lower() in SCENE_SUFFIXES or os.sep in text or p.is_file():
+    if p.suffix.lower() in SCENE_SUFFIXES or os.sep in text or p.exists():
         if p.is_dir():
             raise InputError(f"scene {text}: is a directory; expected an MJCF file or a shipped scene name")
-        if not p.is_file():
-            raise InputError(f"scene {text}: no such file")
+        try:
+            check_regular_file(p)
+        except FileRefused as exc:
+            raise InputError(f"scene {text}: {exc.reason.replace('a regular file', 'an MJCF file')}") from None
         return p
     shipped = shipped_scenes()
     if text in shipped:
@@ -169,6 +172,10 @@ def resolve_spawn(spawn: Spawn, model: mujoco.MjModel, source: Path | str, what:
     sid = model.site(spawn.site).id
     R = data.site_xmat[sid].reshape(3, 3)
     yaw = math.atan2(R[1, 0], R[0, 0])
+    if not (np.isfinite(data.site_xpos[sid]).all() and math.isfinite(yaw)):
+        where = ", ".join(f"{v:g}" for v in data.site_xpos[sid])
+        raise InputError(f"{what}: site {spawn.site!r} of scene {source} is at ({where}), not a finite position "
+                         "(its pos, quat or a parent body's holds a NaN or an infinity)")
     return Pose(tuple(float(v) for v in data.site_xpos[sid]), float(yaw))  # type: ignore[arg-type]
 
 

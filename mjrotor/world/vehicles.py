@@ -25,6 +25,7 @@ from pydantic import Field, field_validator
 from ..model.airframe import Airframe, find_airframe_file, load_airframe
 from ..model.schema.common import spawn_text
 from ..util.errors import InputError, MjrotorError
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.validation import SpecModel, bad, kind, suggest, validate
 from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from .scene import Spawn, as_spawn, default_spawn, find_scene_file, load_scene, site_names
@@ -90,8 +91,11 @@ def load_vehicles(path: str | Path, default: Airframe, scene: str | None = None)
     ``scene`` (the command's) replaces the file's. InputError (FILE:LINE: field: message)."""
     path = Path(path)
     source = str(path)
-    if not path.is_file():
-        raise InputError(f"--vehicles {source}: no such file (give a whole number N >= 1 or a vehicles YAML file)")
+    try:
+        check_regular_file(path)
+    except FileRefused as exc:
+        hint = " (give a whole number N >= 1 or a vehicles YAML file)" if exc.reason == "no such file" else ""
+        raise InputError(f"--vehicles {source}: {exc.reason}{hint}") from None
     lines: LineMap = {}
     try:
         data, lines = read_yaml_file(path)
