@@ -75,3 +75,11 @@ def _run_body(body: Callable[[argparse.Namespace], int], args: argparse.Namespac
     except MjrotorError as exc:
         print_error(str(exc))
         return EXIT_BAD_INPUT
+    except Exception as exc:
+        if type(exc).__name__ == "FatalError" and type(exc).__module__.startswith("mujoco"):
+            # MuJoCo's own fatal errors (its arena overflowing mid-flight): one line, not a traceback
+            text = " ".join(str(exc).split()).split(" max =")[0][:200]
+            print_error(f"simulation failed: MuJoCo stopped: {text} (a scene with many contacts may need "
+                        "<size memory=...>)")
+            return EXIT_FAILED
+        raise

@@ -80,3 +80,29 @@ def _importable(name: str) -> bool:
     import importlib.util
 
     return importlib.util.find_spec(name) is not None
+
+
+class MujocoWarning(UserWarning):
+    """A warning MuJoCo gave (``XML contains a 'NaN'``, ``Nan, Inf or huge value in QACC``)."""
+
+
+@contextlib.contextmanager
+def mujoco_warnings_kept() -> Iterator[None]:
+    """Keep MuJoCo from printing its warnings (and writing MUJOCO_LOG.TXT) while a model is loaded
+    outside a command: they become Python warnings (:class:`MujocoWarning`) when the block ends
+    normally and are dropped when it raises (its error says what went wrong). Inside a command's
+    :func:`captured_warnings` the command's capture collects them instead."""
+    if _ACTIVE:
+        yield
+        return
+    import mujoco
+
+    said: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(said.append)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    for text in dict.fromkeys(said):
+        warnings.warn(MujocoWarning(f"MuJoCo: {' '.join(text.split())}"), stacklevel=3)

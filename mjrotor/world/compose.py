@@ -31,6 +31,7 @@ from ..physics import forcemodel as fm
 from ..util.callbacks import python_callbacks_suspended
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
+from ..util.libwarnings import mujoco_warnings_kept
 from .scene import Pose, Spawn, load_scene, resolve_spawn
 
 # a contact deeper than this at the start is a vehicle spawned inside something (a vehicle placed
@@ -152,6 +153,13 @@ def compose(
     except ValueError as exc:
         text = " ".join(str(exc).split())[:300]
         raise InputError(f"scene {source}: MuJoCo cannot compile it with the vehicles attached: {text}") from None
+    try:  # its contacts once: a world whose overlaps overflow MuJoCo's arena fails here, not in flight
+        with python_callbacks_suspended(), mujoco_warnings_kept():
+            mujoco.mj_forward(model, mujoco.MjData(model))
+    except mujoco.FatalError as exc:
+        text = " ".join(str(exc).split()).split(" max =")[0][:200]
+        raise InputError(f"scene {source}: MuJoCo cannot compute its contacts with the vehicles attached ({text}); "
+                         "give it more memory (<size memory=...>) or fewer overlapping geoms") from None
     slots = [_slot(model, i, p, a, pose) for i, (a, p, pose) in enumerate(zip(airframes, prefixes, poses, strict=True))]
     world = World(model, slots, scene_name, source)
     fill_parameters(world, forces, ground=None)

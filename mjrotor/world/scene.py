@@ -22,8 +22,10 @@ import numpy as np
 
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError
+from ..util.libwarnings import mujoco_warnings_kept
 from ..util.safeio import FileRefused, check_regular_file
 from ..util.suggest import suggest
+from .scenelimits import check_model, check_scene
 
 SCENE_SUFFIXES = (".xml", ".mjcf")
 
@@ -72,21 +74,26 @@ def _first_line(exc: Exception) -> str:
 
 def load_scene(name_or_path: str | os.PathLike) -> tuple[mujoco.MjSpec, Path]:
     """Parse a scene into an MjSpec (and compile it once, so that a broken world fails here,
-    naming the file and MuJoCo's own message in one line)."""
+    naming the file and MuJoCo's own message in one line). The file, its includes and its assets
+    are checked first (:func:`.scenelimits.check_scene`: regular files within the size limit, no
+    more memory, bodies, height-field or texture samples than the limits); MuJoCo's warnings are
+    kept from the terminal (:func:`mjrotor.util.libwarnings.mujoco_warnings_kept`)."""
     path = find_scene_file(name_or_path)
+    check_scene(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"scene {path}: cannot read it ({exc})") from None
-    try:
-        with python_callbacks_suspended():
+        with python_callbacks_suspended(), mujoco_warnings_kept():
             # from_file resolves meshes and textures relative to the scene's folder
             spec = mujoco.MjSpec.from_file(str(path))
-            spec.compile()
+            model = spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
         raise InputError(f"scene {path}: MuJoCo cannot load it: {_first_line(exc)}") from None
-    if not text.strip():
-        raise InputError(f"scene {path}: the file is empty")
+    check_model(model, path)
+    try:  # its contacts once: a scene whose own overlaps overflow MuJoCo's arena fails here, not in flight
+        with python_callbacks_suspended(), mujoco_warnings_kept():
+            mujoco.mj_forward(model, mujoco.MjData(model))
+    except (ValueError, mujoco.FatalError) as exc:
+        raise InputError(f"scene {path}: MuJoCo cannot compute its contacts ({_first_line(exc).split(' max =')[0]}); "
+                         "give it more memory (<size memory=...>) or fewer overlapping geoms") from None
     return spec, path
 
 
