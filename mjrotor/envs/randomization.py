@@ -27,6 +27,8 @@ from ..util.suggest import suggest
 
 FACTORS = ("mass", "inertia", "b", "d", "motor_time_constant")
 KEYS = (*FACTORS, "wind")
+FACTOR_RANGE = (0.1, 10.0)  # the factors a range may reach
+MAX_WIND = 50.0  # m/s, a storm
 MASK64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
@@ -50,6 +52,8 @@ class Randomization:
                 raise InputError(f"{where}: unknown parameter {key!r}{suggest(str(key), KEYS)}; expected one of "
                                  f"{', '.join(KEYS)}")
             try:
+                if isinstance(value, (str, bytes, Mapping)) or any(isinstance(x, (bool, complex)) for x in value):
+                    raise TypeError(value)
                 low, high = (float(x) for x in value)
             except (TypeError, ValueError):
                 raise InputError(f"{where}.{key}: expected a pair (low, high) of numbers, got {value!r}") from None
@@ -59,8 +63,14 @@ class Randomization:
                 raise InputError(f"{where}.{key}: low {low:g} is greater than high {high:g}")
             if key in FACTORS and low <= 0.0:
                 raise InputError(f"{where}.{key}: factors must be > 0, got low {low:g}")
+            if key in FACTORS and not (FACTOR_RANGE[0] <= low and high <= FACTOR_RANGE[1]):
+                lo, hi = FACTOR_RANGE
+                raise InputError(f"{where}.{key}: factors in [{lo:g}, {hi:g}] (a tenfold change either way keeps every "
+                                 f"world's dynamics finite), got ({low:g}, {high:g})")
             if key == "wind" and low < 0.0:
                 raise InputError(f"{where}.wind: a wind speed is >= 0 m/s, got low {low:g}")
+            if key == "wind" and high > MAX_WIND:
+                raise InputError(f"{where}.wind: at most {MAX_WIND:g} m/s, got high {high:g}")
             ranges[key] = (low, high)
         return cls(ranges)
 

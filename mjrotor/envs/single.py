@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..types.trajectory import Trajectory
+from .arguments import check_actions, check_env_arguments, check_fleet, check_seed
 from .fleet import Fleet
 from .renderer import Renderer
 from .vector import env_metadata, spaces_of
@@ -30,7 +31,8 @@ class RotorEnv(gym.Env):
             from ..util.errors import InputError
 
             raise InputError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
-        self.fleet = Fleet(1, task=task, **options)
+        self.fleet = Fleet(1, task=task, **check_env_arguments(task, options))
+        check_fleet(self.fleet)
         self.render_mode = render_mode
         self.metadata = env_metadata(self.fleet)
         self.observation_space, self.action_space = spaces_of(self.fleet)
@@ -40,6 +42,7 @@ class RotorEnv(gym.Env):
         self._seeded = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        seed = check_seed(seed, 1)
         super().reset(seed=seed)
         f = self.fleet
         if seed is not None or not self._seeded:
@@ -51,7 +54,7 @@ class RotorEnv(gym.Env):
 
     def step(self, action):
         f = self.fleet
-        a = f.check_action(action)
+        a = f.check_action(check_actions(action))
         f.step(a)  # the fused kernel: flight, reward, episode ends, observation
         if self.keep_history:
             self._history.append(self._sample())

@@ -18,6 +18,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .arguments import check_actions, check_env_arguments, check_fleet, check_num_envs, check_seed
 from .fleet import Fleet
 from .renderer import Renderer
 
@@ -43,7 +44,11 @@ class RotorVectorEnv(VectorEnv):
             from ..util.errors import InputError
 
             raise InputError(f"render_mode: expected 'rgb_array' or None, got {render_mode!r}")
-        self.fleet = Fleet(num_envs, task=task, **options)
+        checked = check_env_arguments(task, options)
+        num_envs = check_num_envs(num_envs)
+        self.fleet = Fleet(num_envs, task=task, **checked)
+        check_num_envs(num_envs, self.fleet.N)
+        check_fleet(self.fleet)
         self.num_envs = self.fleet.B
         self.render_mode = render_mode
         self.metadata = {**env_metadata(self.fleet), "autoreset_mode": AutoresetMode.SAME_STEP}
@@ -56,7 +61,8 @@ class RotorVectorEnv(VectorEnv):
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         f = self.fleet
         if isinstance(seed, (list, tuple)):
-            seed = seed[0]
+            seed = seed[0] if seed else None
+        seed = check_seed(seed, f.B)
         if seed is not None or not self._seeded:
             f.seed(seed)
             self._seeded = True
@@ -65,7 +71,7 @@ class RotorVectorEnv(VectorEnv):
 
     def step(self, actions):
         f = self.fleet
-        a = f.check_action(actions)
+        a = f.check_action(check_actions(actions))
         f.step(a)  # the fused kernel: flight, reward, episode ends, observation
         terminated, truncated = f.terminated.copy(), f.truncated.copy()
         done = terminated | truncated
