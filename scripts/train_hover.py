@@ -2,12 +2,15 @@
 
     pip install -e ".[rl]"            # stable-baselines3 (torch), numba, gymnasium, matplotlib
     python scripts/train_hover.py --airframe h6 --steps 3000000 --out runs/hover_h6
-    mjrotor run h6 --policy runs/hover_h6/policy.zip     # fly it once, print the result, record it
+    mjrotor run h6 --policy runs/hover_h6/policy.json    # fly it once, print the result, record it
 
-Writes OUT/policy.zip (the PPO policy), OUT/policy.json (the environment it was trained in: what
-``mjrotor run --policy`` builds again), OUT/curve.csv and OUT/curve.png (the learning curve: the
-mean return of the episodes that ended in each update against environment steps), and prints
-the evaluation: mean episode return and final position error over deterministic episodes.
+Writes OUT/policy.json and OUT/policy.safetensors (the trained actor as data: the network's
+description, the environment it was trained in, the weights as plain tensors; what
+``mjrotor run --policy`` flies without torch: docs/learning.md), OUT/curve.csv and OUT/curve.png
+(the learning curve: the mean return of the episodes that ended in each update against
+environment steps), and prints the evaluation (of the written files, in numpy): mean episode
+return and final position error over deterministic episodes. ``--evaluate OUT/policy.json``
+evaluates a policy written before.
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ import numpy as np
 
 import mjrotor.envs  # noqa: F401  (registers the ids)
 from mjrotor.envs import RotorVectorEnv
+from mjrotor.envs.policyfile import read_policy, write_policy
+from mjrotor.envs.sb3convert import agreement, layers_of
 
 try:
     from stable_baselines3 import PPO
@@ -85,7 +90,7 @@ class SB3Adapter(VecEnv):
         return [False] * self.num_envs
 
 
-def evaluate(model, settings: dict, episodes: int, seed: int) -> dict:
+def evaluate(policy, settings: dict, episodes: int, seed: int) -> dict:
     """Deterministic episodes from random starts: mean return, crashes, and the final position
     error (at the episode's end, 5 s) of those that did not crash."""
     env = RotorVectorEnv(num_envs=episodes, **settings)
@@ -95,8 +100,7 @@ def evaluate(model, settings: dict, episodes: int, seed: int) -> dict:
     final = np.full(episodes, np.nan)
     crashed = np.zeros(episodes, dtype=bool)
     for _ in range(env.fleet.max_steps):
-        action, _ = model.predict(obs, deterministic=True)
-        obs, reward, term, trunc, info = env.step(action)
+        obs, reward, term, trunc, info = env.step(policy(obs))
         returns += np.where(alive, reward, 0.0)
         done = (term | trunc) & alive
         if done.any():
@@ -121,11 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/hover"))
     p.add_argument("--curve", type=Path, default=None, help="also copy the learning curve PNG here")
-    p.add_argument("--evaluate", type=Path, default=None, help="only evaluate this trained policy.zip")
+    p.add_argument("--evaluate", type=Path, default=None, help="only evaluate this trained policy.json")
     args = p.parse_args(argv)
     settings = {"task": "hover", "airframe": args.airframe, "action": args.action, "episode_s": 5.0}
     if args.evaluate is not None:
-        print(json.dumps(evaluate(PPO.load(args.evaluate, device="cpu"), settings, 64, seed=10_000 + args.seed)))
+        policy = read_policy(args.evaluate)
+        print(json.dumps(evaluate(policy, {**settings, **policy.env}, 64, seed=10_000 + args.seed)))
         return 0
     env = SB3Adapter(RotorVectorEnv(num_envs=args.envs, **settings))
     env.seed(args.seed)
@@ -136,13 +141,17 @@ def main(argv: list[str] | None = None) -> int:
     model.learn(total_timesteps=args.steps)
     wall = time.perf_counter() - start
     args.out.mkdir(parents=True, exist_ok=True)
-    model.save(args.out / "policy.zip")
-    (args.out / "policy.json").write_text(json.dumps({"env": settings, "steps": args.steps, "wall_s": wall}, indent=2))
+    layers = layers_of(model)
+    worst = agreement(model, layers)
+    write_policy(args.out / "policy.json", layers, settings,
+                 {"algorithm": "PPO (stable-baselines3), scripts/train_hover.py", "steps": args.steps, "wall_s": wall,
+                  "seed": args.seed, "note": f"numpy actions within {worst:.2g} of stable-baselines3's"})
+    policy = read_policy(args.out / "policy.json")
     with open(args.out / "curve.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["env_steps", "episode_return", "final_position_error_m"])
         w.writerows(env.curve)
-    ev = evaluate(model, settings, 64, seed=10_000 + args.seed)
+    ev = evaluate(policy, settings, 64, seed=10_000 + args.seed)
     (args.out / "evaluation.json").write_text(json.dumps({**ev, "train_steps": args.steps, "train_wall_s": wall},
                                                          indent=2))
     print(f"trained {args.steps} env steps in {wall:.0f} s ({args.steps / wall:,.0f} env-steps/s with PPO's updates)")

@@ -242,10 +242,10 @@ def test_render_rgb_array_headless_with_egl():
 def test_run_policy_bad_input_exits_2(tmp_path, capsys):
     from mjrotor.cli.run import main
 
-    assert main(["h6", "--policy", str(tmp_path / "missing.zip")]) == 2
-    assert "missing.zip: no such file" in capsys.readouterr().err
-    junk = tmp_path / "junk.zip"
+    assert main(["h6", "--policy", str(tmp_path / "missing.json")]) == 2
+    assert "missing.json: no such file" in capsys.readouterr().err
+    junk = tmp_path / "junk.json"
     junk.write_text("not a policy")
     assert main(["h6", "--policy", str(junk), "--no-record"]) == 2
     err = capsys.readouterr().err
-    assert "not a stable-baselines3 PPO policy" in err or "needs stable-baselines3" in err
+    assert "junk.json: not valid JSON" in err

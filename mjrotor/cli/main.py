@@ -7,6 +7,7 @@
     mjrotor sweep SPEC.yaml         # grids of runs, resumable            (python -m mjrotor.sweep)
     mjrotor schema airframe         # the JSON Schema of an input format
     mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
+    mjrotor policy show FILE.json   # a learned policy (data only); policy convert FILE.zip
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -40,9 +41,10 @@ COMMANDS: tuple[Command, ...] = (
     Command("props", "props", "the propeller database, and fitting b and d to thrust-stand data"),
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
-    Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind"),
+    Command("schema", "schema", "the JSON Schema of an input format (airframe, sweep, propellers, reference, ...)"),
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
+    Command("policy", "policy", "learned policies as data: show one; convert a stable-baselines3 zip (runs its code)"),
 )
 
 

@@ -108,8 +108,8 @@ def build_parser(prog: str = "python -m mjrotor.run") -> argparse.ArgumentParser
                    help="N vehicles in one world, a formation on a grid around the spawn, each with its own controller "
                    "(default: 1); or a vehicles file: an airframe and a spawn pose each (docs/scenes.md)")
     p.add_argument("--policy", type=Path, metavar="FILE",
-                   help="fly a learned policy (a stable-baselines3 .zip, e.g. from scripts/train_hover.py) in its "
-                   "environment from a random start (--seed) and record the episode")
+                   help="fly a learned policy (FILE.json and its FILE.safetensors, from scripts/train_hover.py or "
+                   "'mjrotor policy convert') in its environment from a random start (--seed) and record the episode")
     p.add_argument("--estimator", choices=("truth", "ekf", "complementary"), default="truth",
                    help="what the controller flies on: the true state (default), the error-state EKF or the "
                    "complementary filter on the sensors' samples (docs/sensors.md)")
@@ -284,10 +284,14 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                 from .job import execute, open_command
 
                 if args.policy is not None:
-                    return _fly_policy(args)
-                data = execute(options_from(args, argv, prog))
-                text = None
-                if not args.json:
+                    from ..envs.playback import format_result
+
+                    data = _fly_policy(args)
+                    text = None if args.json else format_result(data)
+                else:
+                    data = execute(options_from(args, argv, prog))
+                    text = None
+                if not args.json and text is None:
                     from ..performance.figures import format_summary
 
                     cmd = None if data["recording"] is None else open_command(Path(data["recording"]))
@@ -314,17 +318,24 @@ def exit_now_if_the_writer_is_stuck(code: int) -> None:
         os._exit(code)
 
 
-def _fly_policy(args: argparse.Namespace) -> int:
-    from ..envs.playback import fly_policy, format_result
+def _fly_policy(args: argparse.Namespace) -> dict[str, Any]:
+    """``--policy FILE``: the recording's name and folder checked as a run's are (``--name``: a file
+    name within ``--out``), the temporaries of killed runs cleaned, the free disk checked."""
+    from ..envs.playback import fly_policy
     from ..model.airframe import load_airframe
+    from .job import RunOptions, check_writable_dir, clean_stale_temporaries, recording_name
 
-    name = args.name or f"{load_airframe(args.airframe).name}_policy"
-    record = None if args.no_record else Path(args.out) / f"{name}.rrd"
-    if record is not None:
-        record.parent.mkdir(parents=True, exist_ok=True)
-    data = fly_policy(args.policy, args.airframe, seed=args.seed, record=record)
-    print(json.dumps(data, allow_nan=False) if args.json else format_result(data))
-    return EXIT_OK
+    airframe = load_airframe(args.airframe)
+    record = None
+    if not args.no_record:
+        name = recording_name(RunOptions(airframe=args.airframe, scenario="policy", name=args.name), airframe,
+                              "policy")
+        folder = check_writable_dir(Path(args.out))
+        record = folder / f"{name}.rrd"
+        stale = clean_stale_temporaries(folder)
+        if stale:
+            print(f"mjrotor: removed {len(stale)} temporary file(s) that killed runs left in {folder}", file=sys.stderr)
+    return fly_policy(args.policy, args.airframe, seed=args.seed, record=record)
 
 
 if __name__ == "__main__":

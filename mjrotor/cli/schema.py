@@ -1,6 +1,6 @@
 """``mjrotor schema KIND``: print the JSON Schema of an input format, made from its spec models.
 
-    mjrotor schema airframe            # or: sweep, propellers, reference, wind
+    mjrotor schema airframe            # or: sweep, propellers, reference, wind, policy
     mjrotor schema --write schemas     # (re)write schemas/<kind>.schema.json
 
 The files under ``schemas/`` are these schemas, committed so that an editor with the YAML
@@ -61,12 +61,20 @@ def _reference() -> dict:
     }
 
 
+def _policy() -> dict:
+    from ..envs.policyfile import PolicySpec
+    from ..util.validation import json_schema
+
+    return json_schema(PolicySpec, title="mjrotor policy description (mjrotor run --policy FILE.json)")
+
+
 KINDS: dict[str, Callable[[], dict]] = {
     "airframe": _airframe,
     "sweep": _sweep,
     "propellers": _propellers,
     "reference": _reference,
     "wind": _wind,
+    "policy": _policy,
 }
 
 

@@ -1,63 +1,49 @@
 """Fly a learned policy in its environment and record the episode (``mjrotor run h6 --policy FILE``).
 
-A policy is a stable-baselines3 ``.zip`` (``scripts/train_hover.py`` writes one) with a
-``.json`` beside it holding the environment it was trained in (``{"env": {task, airframe,
-action, episode_s, ...}}``); the airframe given on the command line replaces the one there.
+A policy is a description ``FILE.json`` and its weights ``FILE.safetensors``
+(:mod:`mjrotor.envs.policyfile`: data only, read without any unpickler; ``scripts/train_hover.py``
+writes them); the network runs in numpy (:mod:`mjrotor.envs.mlp`), so flying one needs neither
+torch nor stable-baselines3. The environment is the one in the description, its arguments
+checked like any other's; the airframe given on the command line replaces the one there.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..util.errors import InputError
+from .policyfile import Policy, read_policy
 from .single import RotorEnv
 
 
-def load_policy(path: Path) -> tuple[Any, dict]:
-    """(model, environment settings) of a saved policy; clear errors for what is missing."""
-    if not path.is_file():
-        raise InputError(f"--policy {path}: no such file")
-    meta_path = path.with_suffix(".json")
-    settings: dict = {}
-    if meta_path.is_file():
-        try:
-            meta = json.loads(meta_path.read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{meta_path}: not a policy description ({exc})") from None
-        settings = dict(meta.get("env", {})) if isinstance(meta, dict) else {}
-    try:
-        from stable_baselines3 import PPO
-    except ImportError:
-        raise InputError("--policy needs stable-baselines3 (pip install -e '.[rl]')") from None
-    try:
-        model = PPO.load(str(path), device="cpu")
-    except Exception as exc:  # a zip that is not a stable-baselines3 PPO policy
-        raise InputError(f"--policy {path}: not a stable-baselines3 PPO policy ({type(exc).__name__}: {exc})") from None
-    return model, settings
+def load_policy(path: str | Path) -> Policy:
+    """The policy of ``path`` (``FILE.json`` or ``FILE.safetensors``); InputError, one line, otherwise."""
+    return read_policy(path)
+
+
+def policy_env(policy: Policy, airframe: str) -> RotorEnv:
+    """The policy's environment with ``airframe``, its observation and action sizes the network's."""
+    env = RotorEnv(**{**policy.env, "airframe": airframe})
+    net = policy.network
+    if env.observation_space.shape != (net.observation_size,) or env.action_space.shape != (net.action_size,):
+        raise InputError(f"--policy {policy.source}: it was trained for observations ({net.observation_size},) and "
+                         f"actions ({net.action_size},); {airframe} with action {env.fleet.action_mode!r} has "
+                         f"{env.observation_space.shape} and {env.action_space.shape}")
+    return env
 
 
 def fly_policy(path: str | Path, airframe: str, *, seed: int = 0, record: Path | None = None) -> dict:
     """One deterministic episode of the policy from the environment's random start (``seed``):
     its return, length, whether it crashed, the final position error; recorded to ``record``."""
-    model, settings = load_policy(Path(path))
-    settings = {**settings, "airframe": airframe}
-    env = RotorEnv(**settings)
-    if env.observation_space.shape != model.observation_space.shape or (
-        env.action_space.shape != model.action_space.shape
-    ):
-        raise InputError(f"--policy {path}: it was trained for observations {model.observation_space.shape} and "
-                         f"actions {model.action_space.shape}; {airframe} with action {env.fleet.action_mode!r} "
-                         f"has {env.observation_space.shape} and {env.action_space.shape}")
+    policy = load_policy(path)
+    env = policy_env(policy, airframe)
     obs, _ = env.reset(seed=seed)
     total, info, terminated = 0.0, {}, False
     for _ in range(env.fleet.max_steps):
-        action, _ = model.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
         total += reward
         if terminated or truncated:
             break

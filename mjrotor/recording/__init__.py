@@ -10,6 +10,7 @@ Entity paths are in :mod:`mjrotor.recording.entities`; one module per part of th
 
 from __future__ import annotations
 
+from . import _quiet  # noqa: F401  (before anything imports rerun)
 from .entities import TIMELINE
 from .events import Event, flight_events
 from .flight import record_flight

@@ -133,6 +133,7 @@ def write_recording(
             send_events(rec, [*derived, *events])
             rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
             rec.disconnect()  # closes the file and writes its footer
+            _require_footer(tmp)  # a footer lost to a full disk is reported by nothing else
         except RuntimeError as exc:  # Rerun's file-writer stopped (the disk filled) or is stuck (flush timed out)
             _close_or_abandon(rec)
             raise _write_failure(tmp, exc) from None
@@ -170,6 +171,25 @@ def _write_failure(tmp: Path, exc: RuntimeError) -> OSError:
     if free is not None and free < FULL_DISK_BYTES:
         return OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} (Rerun: {exc})", str(tmp.parent))
     return OSError(errno.EIO, f"Rerun could not write the recording ({exc})", str(tmp.parent))
+
+
+RRD_FOOTER = b"RRF2FOOT"  # an .rrd (Rerun 0.41) ends with this and a 4-byte version
+
+
+def _require_footer(tmp: Path) -> None:
+    """RuntimeError (a failed write) unless ``tmp`` ends with Rerun's footer: when the disk fills
+    as the file is closed, Rerun's writer thread logs the error and the call returns as if it
+    had succeeded, leaving a file without its end."""
+    try:
+        with open(tmp, "rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            size = fh.tell()
+            fh.seek(max(0, size - 12))
+            tail = fh.read(12)
+    except OSError as exc:
+        raise RuntimeError(f"cannot read the written file back ({exc.strerror})") from None
+    if RRD_FOOTER not in tail:
+        raise RuntimeError(f"the file ends after {size:,} bytes without Rerun's footer")
 
 
 def _default_permissions(path: Path) -> None:

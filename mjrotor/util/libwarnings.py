@@ -52,12 +52,13 @@ def captured_warnings() -> Iterator[tuple[Captured, bool]]:
         return
     box = Captured()
     previous_handler: Any = None
-    mujoco: Any = None
+    mj: Any = None
     if _importable("mujoco"):
-        import mujoco
+        import importlib
 
-        previous_handler = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(lambda text: box.add(f"MuJoCo: {text}"))
+        mj = importlib.import_module("mujoco")
+        previous_handler = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(lambda text: box.add(f"MuJoCo: {text}"))
     old_showwarning = warnings.showwarning
 
     def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
@@ -72,8 +73,8 @@ def captured_warnings() -> Iterator[tuple[Captured, bool]]:
         finally:
             _ACTIVE.pop()
             warnings.showwarning = old_showwarning
-            if mujoco is not None:
-                mujoco.set_mju_user_warning(previous_handler)
+            if mj is not None:
+                mj.set_mju_user_warning(previous_handler)
 
 
 def _importable(name: str) -> bool:
