@@ -35,7 +35,7 @@ def test_parts_resume_and_compaction(tmp_path):
         store.write_part([row(3, "failed", error="boom", **{"metric.b": "text"})])
         assert store.done() == {"id00", "id02", "id03"}
         assert store.done(retry_failed=True) == {"id00", "id02"}
-        (tmp_path / "parts" / ".part-x.parquet.123.part").write_bytes(b"half a file")
+        (tmp_path / "parts" / ".part-x.parquet.mjrotor-k1ll3d_x.part").write_bytes(b"half a file")  # a killed writer's
         table = store.compact(points)
     # grid order, each run once, columns unified across parts (int + float -> float, missing -> null)
     assert table["run_id"].to_pylist() == ["id00", "id02", "id03"]

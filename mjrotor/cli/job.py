@@ -98,7 +98,7 @@ def check_disk(folder: Path, need: int, fp: FlightPlan) -> None:
         )
 
 
-MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.XXXXXXXX.part" adds 19
+MAX_NAME_BYTES = 200  # a recording's file stem: NAME_MAX is 255 bytes; ".NAME.rrd.mjrotor-XXXXXXXX.part" adds 27
 
 
 def recording_name(options: RunOptions, airframe: Airframe, scenario: str) -> str:

@@ -30,7 +30,7 @@ import pyarrow.compute as pc
 import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
-from ..util.atomic import atomic_path
+from ..util.atomic import atomic_path, clean_stale_temporaries
 from ..util.errors import InputError
 from .points import RunPoint
 
@@ -90,11 +90,11 @@ class ResultStore:
             self._lock_fd = None
 
     def _clean_temporaries(self) -> None:
-        """Remove temporary files a killed writer left (never a finished part)."""
+        """Remove the temporary files killed writers left (never a finished part, never a file that
+        is not mjrotor's own temporary, never through a symbolic link: util.atomic.clean_stale_temporaries).
+        The sweep's lock is held, so no other sweep writes here; a live writer's file stays locked."""
         for folder in (self.out, self.parts, self.recordings):
-            if folder.is_dir():
-                for p in folder.glob(".*.part"):
-                    p.unlink(missing_ok=True)
+            clean_stale_temporaries(folder, stale_after_s=0.0)
 
     # -- parts --------------------------------------------------------------------------------
     def part_files(self) -> list[Path]:
