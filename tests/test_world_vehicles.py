@@ -49,7 +49,7 @@ def test_a_vehicles_file_flies_each_airframe_at_its_spawn_as_alone(tmp_path, cap
         ("vehicles:\n  - {airframe: h6}\n  - {airframe: x4}\n",
          ":1: vehicles: the vehicles of one world must share a rotor count, got [4, 6] (h6: 6, x4: 4)"),
         ("vehicles:\n  - {airframe: h7}\n", ":2: vehicles[0].airframe: unknown airframe 'h7' (did you mean 'h6'?)"),
-        ("vehicles: []\n", ":1: vehicles: expected 1 to 1,024 vehicles (N >= 1), got 0"),
+        ("vehicles: []\n", ":1: vehicles: expected 1 to 256 vehicles (N >= 1), got 0"),
         ("scene: room\nvehicles:\n  - {spawn: spwan}\n",
          ":3: vehicles[0].spawn: scene "),
         ("vehicles:\n  - {spawn: pad}\n", ":2: vehicles[0].spawn: site 'pad' needs a scene"),

@@ -283,6 +283,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequen
                     raise InputError("give an airframe: a shipped name or a YAML path (see --list)")
                 from .job import execute, open_command
 
+                if isinstance(args.vehicles, int):
+                    from ..world.vehicles import check_vehicle_count
+
+                    check_vehicle_count(args.vehicles)  # before anything is loaded: 100,000 is refused at once
                 if args.policy is not None:
                     from ..envs.playback import format_result
 

@@ -98,15 +98,10 @@ class FlightPlan:
 
 
 def _memory_limit() -> int:
-    import os
 
-    text = os.environ.get("MJROTOR_MAX_RUN_MEMORY")
-    limit = RUN_MEMORY_LIMIT
-    if text:
-        try:
-            limit = int(float(text))
-        except ValueError:
-            raise InputError(f"MJROTOR_MAX_RUN_MEMORY={text!r}: expected a number of bytes") from None
+    from ..util.envlimit import env_limit
+
+    limit = env_limit("MJROTOR_MAX_RUN_MEMORY", RUN_MEMORY_LIMIT)  # a whole number of bytes >= 1, else one line
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:

@@ -34,6 +34,8 @@ import copy
 import dataclasses
 import itertools
 import json
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -202,18 +204,39 @@ def parse_sweep(
         raise SweepError(exc.message, source=source, line=exc.line or line_of(lines, exc.path), path=exc.path) from None
 
 
+_MEMO: list[dict] = []  # while a sweep is parsed: what its grids share (airframe files, scenes), found once
+
+
+def _memo(key: tuple, make: Callable[[], Any]) -> Any:
+    """``make()`` once per ``key`` during one parse (sub-grids name the same airframes and scenes)."""
+    if not _MEMO:
+        return make()
+    table = _MEMO[-1]
+    if key not in table:
+        table[key] = make()
+    return table[key]
+
+
 def _parse(model: SweepSpecModel, source: str, lines: LineMap, base_dir: Path, default_name: str) -> SweepSpec:
     name = model.name or default_name
-    if model.grids is not None:
-        grids = [
-            _grid(model, g, f"grids[{i}]", g.name or f"grid{i + 1}", base_dir) for i, g in enumerate(model.grids)
-        ]
-        names = [g.name for g in grids]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(dupes)}", "grids")
-    else:
-        grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
+    _MEMO.append({})
+    try:
+        if model.grids is not None:
+            if len(model.grids) > max_sweep_runs():
+                raise FieldProblem(f"refused: {len(model.grids):,} sub-grids, more than the {max_sweep_runs():,} runs "
+                                   "one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit)", "grids")
+            grids = [
+                _grid(model, g, f"grids[{i}]", g.name or f"grid{i + 1}", base_dir) for i, g in enumerate(model.grids)
+            ]
+            counts = Counter(g.name for g in grids)
+            dupes = sorted(n for n, c in counts.items() if c > 1)
+            if dupes:
+                raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(excerpt(d) for d in dupes[:10])}"
+                                   + (f" and {len(dupes) - 10:,} more" if len(dupes) > 10 else ""), "grids")
+        else:
+            grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
+    finally:
+        _MEMO.pop()
     return SweepSpec(source, name, model.description, model.crosscheck, tuple(grids), lines)
 
 
@@ -275,9 +298,15 @@ def _airframe(where: str, value: str, base_dir: Path) -> AirframeChoice:
         raise FieldProblem(f"expected an airframe name (x4, h6, ...) or a YAML path, got {value!r}", where)
     text = value.strip()
     is_path = text.lower().endswith((".yaml", ".yml")) or "/" in text
-    try:
-        path = find_airframe_file(base_dir / text if is_path and not Path(text).is_absolute() else text)
-    except AirframeError:
+
+    def find() -> Path | None:
+        try:
+            return find_airframe_file(base_dir / text if is_path and not Path(text).is_absolute() else text)
+        except AirframeError:
+            return None
+
+    path = _memo(("airframe", text, base_dir), find)
+    if path is None:
         if is_path:
             raise FieldProblem(
                 f"no such airframe file {excerpt(text)!r} (paths are relative to the sweep file)", where
@@ -350,7 +379,7 @@ def _scene(where: str, value: str, base_dir: Path) -> str:
     shipped = shipped_scenes()
     relative = value not in shipped and value.endswith(".xml") and not Path(value).is_absolute()
     try:
-        _, path = load_scene(str(base_dir / value) if relative else value)
+        _, path = _memo(("scene", value, base_dir), lambda: load_scene(str(base_dir / value) if relative else value))
     except InputError as exc:
         raise FieldProblem(str(exc), where) from None
     return value if value in shipped else str(path.resolve())
@@ -365,7 +394,7 @@ def _spawn_for(where: str, spawn: str | None, scene: str) -> str | None:
     except InputError as exc:
         raise FieldProblem(str(exc).removeprefix("spawn: "), where) from None
     if parsed.site is not None:
-        sites = site_names(load_scene(scene)[0])
+        sites = _memo(("sites", scene), lambda: site_names(load_scene(scene)[0]))
         if parsed.site not in sites:
             raise FieldProblem(f"scene {scene} has no site {parsed.site!r}{suggest(parsed.site, sites)}; its sites: "
                                f"{', '.join(sites) or 'none'}", where)
@@ -680,7 +709,10 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
     a 1,000 x 1,000 grid is never expanded)."""
     limit = max_sweep_runs()
     if spec.size > limit:
-        sizes = ", ".join(f"{g.name!r}: {_axes(g)}" for g in spec.grids if g.size)
+        big = sorted((g for g in spec.grids if g.size), key=lambda g: -g.size)
+        sizes = ", ".join(f"{excerpt(g.name)!r}: {_axes(g)}" for g in big[:5])
+        if len(big) > 5:
+            sizes += f", and {len(big) - 5:,} more sub-grids"
         raise spec.error(
             None,
             f"refused: the sweep has {spec.size:,} runs ({sizes}), more than the {limit:,} one sweep may have "

@@ -114,6 +114,9 @@ def compose(
     an InputError with a suggestion)."""
     if len(airframes) < 1:
         raise InputError("a world needs at least one vehicle (N >= 1)")
+    from .vehicles import check_vehicle_count
+
+    check_vehicle_count(len(airframes), "vehicles:")
     if len(spawns) != len(airframes):
         raise InputError(f"{len(spawns)} spawn poses given for {len(airframes)} vehicles")
     if scene is None:

@@ -24,13 +24,28 @@ from pydantic import Field, field_validator
 
 from ..model.airframe import Airframe, find_airframe_file, load_airframe
 from ..model.schema.common import spawn_text
+from ..util.envlimit import env_limit
 from ..util.errors import InputError, MjrotorError
 from ..util.safeio import FileRefused, check_regular_file
 from ..util.validation import SpecModel, bad, kind, suggest, validate
 from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from .scene import Spawn, as_spawn, default_spawn, find_scene_file, load_scene, site_names
 
-MAX_VEHICLES = 1024  # one world; a batch of independent worlds is the fleet's (docs/fleets.md)
+MAX_VEHICLES = 256  # one world (composing it grows faster than linearly: 400 took 7 s); more: docs/fleets.md
+
+
+def max_vehicles() -> int:
+    """The limit in force: ``MJROTOR_MAX_VEHICLES`` if set, else :data:`MAX_VEHICLES`."""
+    return env_limit("MJROTOR_MAX_VEHICLES", MAX_VEHICLES)
+
+
+def check_vehicle_count(n: int, what: str = "--vehicles") -> int:
+    """``n`` within :func:`max_vehicles`; InputError naming the limit otherwise."""
+    limit = max_vehicles()
+    if n > limit:
+        raise InputError(f"{what} {n:,}: at most {limit:,} vehicles fly in one world (MJROTOR_MAX_VEHICLES raises "
+                         "the limit; independent worlds in a batch: docs/fleets.md)")
+    return n
 
 
 class VehicleEntry(SpecModel):
@@ -57,8 +72,8 @@ class VehiclesFile(SpecModel):
     def _count(cls, value: Any) -> Any:
         if not isinstance(value, list):
             raise bad(f"expected a list of vehicles, got {kind(value)}")
-        if not 1 <= len(value) <= MAX_VEHICLES:
-            raise bad(f"expected 1 to {MAX_VEHICLES:,} vehicles (N >= 1), got {len(value)}")
+        if not 1 <= len(value) <= max_vehicles():
+            raise bad(f"expected 1 to {max_vehicles():,} vehicles (N >= 1), got {len(value)}")
         return value
 
 
