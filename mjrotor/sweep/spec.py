@@ -178,11 +178,14 @@ def load_sweep(path: str | Path) -> SweepSpec:
     except FileRefused as exc:
         raise SweepError("no such sweep file" if exc.reason == "no such file" else exc.reason, source=source) from None
     try:
-        data, lines = read_yaml_file(path)
+        data, lines = read_yaml_file(path, max_sweep_bytes(), "MJROTOR_SWEEP_MAX_BYTES")
     except SpecError as exc:
         raise SweepError(exc.message, source=source, line=exc.line, path=exc.path) from None
-    except OSError as exc:
-        raise SweepError(f"cannot read: {exc.strerror}", source=source) from None
+    grids = data.get("grids") if isinstance(data, dict) else None
+    if isinstance(grids, list) and len(grids) > MAX_SUBGRIDS:
+        raise SweepError(f"refused: {len(grids):,} sub-grids, more than the {MAX_SUBGRIDS:,} a sweep may list (its "
+                         "axes multiply: a sub-grid is for a different set of axes)", source=source,
+                         line=line_of(lines, "grids"), path="grids")
     return parse_sweep(data, source=source, lines=lines, base_dir=path.parent, default_name=path.stem)
 
 
@@ -696,6 +699,13 @@ def _describe_source(
 
 
 MAX_SWEEP_RUNS = 100_000  # runs in one sweep (each is validated and listed before any flies)
+MAX_SWEEP_BYTES = 1024**2  # a sweep file (the paper's is 2 kB: its axes multiply)
+MAX_SUBGRIDS = 1_000
+
+
+def max_sweep_bytes() -> int:
+    """The sweep file's size limit: ``MJROTOR_SWEEP_MAX_BYTES`` if set, else :data:`MAX_SWEEP_BYTES`."""
+    return env_limit("MJROTOR_SWEEP_MAX_BYTES", MAX_SWEEP_BYTES)
 
 
 def max_sweep_runs() -> int:

@@ -103,13 +103,14 @@ def _load_yaml(text: str) -> tuple[Any, LineMap]:
     return data, lines
 
 
-def read_yaml_file(path: Path) -> tuple[Any, LineMap]:
+def read_yaml_file(path: Path, limit: int | None = None, limit_name: str = "MJROTOR_YAML_MAX_BYTES"
+                   ) -> tuple[Any, LineMap]:
     """Read and parse a YAML file: a regular file of at most ``MJROTOR_YAML_MAX_BYTES`` (a FIFO,
     a device or a huge file is refused from what it is and its size, not read:
     :func:`mjrotor.util.safeio.read_regular_file`). SpecError (without the path) if it cannot be read."""
-    limit = yamlsafe.max_bytes()
+    limit = yamlsafe.max_bytes() if limit is None else limit
     try:
-        raw = read_regular_file(path, limit, limit_name="MJROTOR_YAML_MAX_BYTES")
+        raw = read_regular_file(path, limit, limit_name=limit_name)
     except FileRefused as exc:
         raise SpecError(exc.reason) from None
     try:
