@@ -37,12 +37,14 @@ def python(code: str, *args: str, cwd: Path, timeout: float = 120) -> subprocess
 # a run killed while it writes its recording
 
 KILL_WHILE_WRITING = """
-import os, signal, sys
+import os, signal, sys, time
 import mjrotor.recording.writer as w
 real = w.send_plots
 def send_then_die(*a, **k):
     real(*a, **k)
     os.kill(os.getpid(), signal.SIGKILL)   # no handler, no finally: the process just ends
+    while True:  # never go on writing, whenever the kernel ends the process
+        time.sleep(1)
 w.send_plots = send_then_die
 from mjrotor.run import main
 sys.exit(main(sys.argv[1:]))
@@ -241,6 +243,15 @@ def _children(pid: int) -> set[int]:
     return kids
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (0 once it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except FileNotFoundError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -263,7 +274,9 @@ def test_workers_die_with_their_driver(tmp_path):
             workers = {k for k in _children(driver.pid)
                        if "spawn_main" in Path(f"/proc/{k}/cmdline").read_bytes().decode(errors="replace")}
             time.sleep(0.1)
-        time.sleep(1.0)  # they are flying now
+        while min(_cpu_seconds(w) for w in workers) < 1.0:  # an event, not a delay: both are at work
+            assert driver.poll() is None and time.monotonic() < deadline, "the workers never got to work"
+            time.sleep(0.05)
         driver.kill()
         driver.wait(timeout=10)
         deadline = time.monotonic() + 10

@@ -162,8 +162,12 @@ import mjrotor.recording.writer as w
 real = w.send_plots
 def send_then_interrupt(*a, **k):
     real(*a, **k)
-    os.kill(os.getpid(), signal.SIGINT)   # Ctrl-C in the middle of writing the file
-    real(*a, **k)
+    # Ctrl-C in the middle of writing the file: raise_signal delivers SIGINT to this thread and
+    # Python runs its handler before raise_signal returns, so the KeyboardInterrupt comes from
+    # here, every time (os.kill to the process could be taken by another thread and handled later,
+    # after the file was complete: the run then ended 0)
+    signal.raise_signal(signal.SIGINT)
+    raise AssertionError("the interrupt did not arrive")
 w.send_plots = send_then_interrupt
 from mjrotor.run import main
 sys.exit(main(sys.argv[1:]))

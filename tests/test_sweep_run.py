@@ -8,12 +8,10 @@ The paper sweep here is scripts/sweeps/paper.yaml reduced to keep the suite fast
 from __future__ import annotations
 
 import math
-import os
 import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -96,67 +94,74 @@ def test_paper_sweep_end_to_end(paper_run):
     assert all(r["metric.measured_mean_angular_accel_rad_s2"] > 0 for r in roll)
 
 
-def _rows_in_parts(parts: Path, seen: dict[Path, list[str]]) -> list[str]:
-    """run_ids of every finished part (parts are renamed into place whole; each read once)."""
-    for part in parts.glob("part-*.parquet"):
-        if part not in seen:
-            seen[part] = pq.read_table(part, columns=["run_id"])["run_id"].to_pylist()
-    return [r for ids in seen.values() for r in ids]
+KILL_AT_PART = """
+import os, signal, sys, time
+import mjrotor.sweep.results as results
+k, mode = int(sys.argv[1]), sys.argv[2]
+real_write, real_table = results.ResultStore.write_part, results.pq.write_table
+count = [0]
+
+def die():
+    os.killpg(0, signal.SIGKILL)  # the sweep and its pool's workers (their own session, not pytest)
+    while True:
+        time.sleep(1)
+
+def write_part(self, rows, recordings=None):
+    count[0] += 1
+    if count[0] == k and mode == "before":  # the task's runs flown, its part not begun
+        die()
+    if count[0] == k and mode == "mid":  # the part's bytes in its temporary file, not renamed into place
+        def table_then_die(table, where, *args, **kwargs):
+            real_table(table, where, *args, **kwargs)
+            die()
+        results.pq.write_table = table_then_die
+    out = real_write(self, rows, recordings)
+    if count[0] == k and mode == "after":  # the part in place, the next task not written
+        die()
+    return out
+
+results.ResultStore.write_part = write_part
+from mjrotor.cli.sweep import main
+sys.exit(main(sys.argv[3:]))
+"""
 
 
-def _kill_when(proc: subprocess.Popen, parts: Path, rows: int, delay: float) -> int:
-    """SIGKILL the sweep (its process group: the pool's workers too) ``delay`` s after its parts
-    first hold ``rows`` rows; the distinct runs done then."""
-    seen: dict[Path, list[str]] = {}
-    try:
-        deadline = time.monotonic() + 120
-        while len(_rows_in_parts(parts, seen)) < rows:
-            assert proc.poll() is None, f"the sweep ended before {rows} runs were done"
-            assert time.monotonic() < deadline
-            time.sleep(0.005)
-        time.sleep(delay)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-    time.sleep(0.1)  # a part the workers were renaming as they died is in place (or never will be)
-    return len(set(_rows_in_parts(parts, {})))
+def _rows_in_parts(parts: Path) -> list[str]:
+    """run_ids of every finished part (parts are renamed into place whole)."""
+    return [r for part in parts.glob("part-*.parquet") for r in pq.read_table(part, columns=["run_id"])["run_id"]
+            .to_pylist()]
 
 
 def test_sigkill_at_random_points_then_resume_gives_the_same_table(paper_run, tmp_path):
-    """Issue 17: SIGKILL of a sweep at random points, each followed by a rerun, gives every run
-    exactly once with results equal to an uninterrupted sweep's, bit for bit. Three moments drawn
-    from a seeded RNG over the sweep's progress: the k-th once a random number of runs in the k-th
-    third of them is done (short of the last two), then after a random delay of up to 50 ms, so
-    that the kill lands anywhere in flying or writing the next part (or in writing the table,
-    should the last runs finish meanwhile). The first kill stops a pool of 2 workers, the later
-    ones a sweep running in its own process (``--jobs 1``: 2 s of start-up instead of 5 to 8 on
-    this machine, which keeps the test under 30 s); the uninterrupted table is the 2-job one, so
-    the resumed table also shows that the job count changes nothing."""
+    """SIGKILL of a sweep at random points, each followed by a rerun, gives every run exactly once
+    with results equal to an uninterrupted sweep's, bit for bit. The kill is delivered from inside
+    the sweep (deterministic: never a race with the sweep's progress): at the k-th part written
+    (k drawn from a seeded RNG over the parts left), either before the part is begun, with its
+    bytes in the temporary file but not renamed, or just after it is in place. The first kill stops
+    a pool of 2 workers, the later ones a sweep in its own process (``--jobs 1``); the uninterrupted
+    table is the 2-job one, so the resumed table also shows that the job count changes nothing."""
     import random
 
     spec, full_out, _ = paper_run
+    n_parts = len(list((full_out / "parts").glob("part-*.parquet")))
+    assert n_parts >= 4, n_parts
     out = tmp_path / "killed"
     parts = out / "parts"
     rng = random.Random(17)
-    done, kills = 0, []
-    for k, jobs in enumerate((2, 1, 1)):
-        if done >= N_REDUCED - 1:
-            break  # nothing left to kill in the middle of
-        low = max(done + 1, k * N_REDUCED // 3 + 1)
-        target = rng.randint(low, max(low, (k + 1) * N_REDUCED // 3 if k < 2 else N_REDUCED - 2))
-        proc = subprocess.Popen(
-            sweep_cmd(spec, out, "-q", "--no-plot", jobs=jobs),
-            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-        )
-        now = _kill_when(proc, parts, target, rng.uniform(0.0, 0.05))
-        assert target <= now <= N_REDUCED, (target, now)
-        kills.append((target, now))
-        done = now
-    assert sum(now < N_REDUCED for _, now in kills) >= 2, kills  # at least two kills in the middle of the runs
+    done = 0
+    for jobs, mode in ((2, "mid"), (1, "before"), (1, "after")):
+        k = rng.randint(1, 2)  # parts of this invocation (each resumes with fewer runs left)
+        before = set(_rows_in_parts(parts)) if parts.is_dir() else set()
+        proc = subprocess.run(
+            [sys.executable, "-c", KILL_AT_PART, str(k), mode, str(spec), "--out", str(out), "--jobs", str(jobs),
+             "-q", "--no-plot"], cwd=ROOT, capture_output=True, text=True, start_new_session=True, timeout=300)
+        assert proc.returncode == -signal.SIGKILL, proc.stderr
+        now = set(_rows_in_parts(parts))
+        assert before <= now and len(now) < N_REDUCED, (mode, len(before), len(now))
+        assert (len(now) > len(before)) == (mode == "after" or k > 1), (mode, k, len(before), len(now))
+        if mode == "mid":
+            assert list(parts.glob(".*.part")), "the killed part's temporary file"
+        done = len(now)
     again = subprocess.run(sweep_cmd(spec, out, "-q", jobs=1), capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert again.returncode == 0, again.stderr
     ran, skipped = map(int, re.search(r"ran (\d+) \(0 failed\), (\d+) already done", again.stdout).groups())
