@@ -1,6 +1,7 @@
-"""Fuzz the airframe loader end to end: generated airframe files through load -> CAS -> MJCF -> compile -> 0.1 s flight.
+"""Fuzz mjrotor's readers: airframe files end to end (load -> CAS -> MJCF -> compile -> 0.1 s flight),
+scenes, PX4 ULogs, policy files and environment arguments.
 
-Every example is one airframe file of one of four families:
+Every example is one input of one family. The airframe families:
 
 * ``valid``: a spec that should load: a shipped airframe with its numbers perturbed, or an
   instance of the airframe JSON Schema (schemas/airframe.schema.json) drawn within its bounds;
@@ -10,6 +11,24 @@ Every example is one airframe file of one of four families:
   short, YAML tags, anchors, aliases (an alias bomb), deep nesting, NULs, long lines, bad UTF-8;
 * ``special``: a path that is not a plain file: a folder, a FIFO, /dev/zero, /dev/null, a link
   loop, a missing file, an empty file, /proc and /etc files.
+
+The other families (``scripts/fuzz_families.py``, where a new reader adds its generator and checker):
+
+* ``scene``: MJCF scenes: a shipped scene with obstacles added (within the limits) or with hostile
+  pieces (huge ``<size>`` numbers, height fields, textures, builtin meshes, nested replicates,
+  includes of /etc/passwd, /dev/zero or itself, a DTD, NaN positions), bytes flipped, special
+  files; loaded and composed with an x4 (MuJoCo's contacts computed once);
+* ``ulog``: the shipped ULog with bytes flipped, cut short, or with hostile messages spliced in
+  (nested formats, a format containing itself, appended-data offsets anywhere, a 65,535-byte size,
+  zeros, data of no subscription), special files; opened and its parameters read;
+* ``policy``: the shipped policy with fields changed, removed or added, its weights' bytes flipped
+  or cut (with and without a matching SHA-256), its JSON flipped, accepted changes (task, episode,
+  randomisation, integrator), a hostile stable-baselines3 zip under any name (its payload must not
+  run), special files; read, its environment built and 5 steps flown;
+* ``env``: environment arguments (the accepted ranges' corners, and values beyond them or of the
+  wrong type), seeds, and actions (uniform, bang-bang, far outside [-1, 1], complex, strings, a
+  dict, NaN); up to 40 steps of a single or a vector environment, every observation, reward,
+  position error and final observation finite.
 
 Each ends in one outcome: ``accepted`` (flew 0.1 s, every metric, cross-check figure and final
 state finite), ``refused`` (a one-line MjrotorError naming the file, at most 400 characters),
@@ -21,12 +40,14 @@ the file). It prints the counts per family and outcome, the wall time,
 and the first defects with their files (kept under ``--keep``); exit 1 if any defect.
 
     python scripts/fuzz.py --examples 10000 [--seed 0] [--timeout 20] [--no-crosscheck] [--keep DIR] [--progress 30]
+    python scripts/fuzz.py --families scene,ulog,policy,env --examples 2000
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import json
 import math
 import os
 import random
@@ -49,7 +70,11 @@ if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY") and not os.
     os.environ["MUJOCO_GL"] = "egl"
 
 ROOT = Path(__file__).resolve().parents[1]
-FAMILIES = ("valid", "mutation", "raw", "special")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import fuzz_families  # noqa: E402  (scripts/fuzz_families.py: the families beyond airframes)
+
+AIRFRAME_FAMILIES = ("valid", "mutation", "raw", "special")
+FAMILIES = (*AIRFRAME_FAMILIES, *fuzz_families.FAMILIES)
 DEFECTS = ("crash", "nan", "hang", "bad_message")
 MAX_MESSAGE = 400  # characters: an error quotes at most a short excerpt of a file
 
@@ -401,7 +426,8 @@ def _print(line: str) -> None:
 
 
 def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: float = 20.0,
-         keep: Path | None = None, log: Callable[[str], None] = _print, progress_every: float = 30.0) -> Counter:
+         keep: Path | None = None, log: Callable[[str], None] = _print, progress_every: float = 30.0,
+         families: tuple[str, ...] = FAMILIES) -> Counter:
     """Run ``examples`` examples (the families in turn); Counter of (family, outcome).
 
     Every ``progress_every`` seconds it logs how many are done, the counts so far and the rate."""
@@ -413,15 +439,23 @@ def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: floa
     with tempfile.TemporaryDirectory(prefix="mjrotor-fuzz-") as tmpdir:
         tmp = Path(tmpdir)
         for i in range(examples):
-            family = FAMILIES[i % len(FAMILIES)]
-            path = make_example(family, rnd, tmp, i)
-            outcome, detail = check_airframe_file(path, crosscheck=crosscheck, timeout=timeout)
+            family = families[i % len(families)]
+            if family in AIRFRAME_FAMILIES:
+                path = make_example(family, rnd, tmp, i)
+                outcome, detail = check_airframe_file(path, crosscheck=crosscheck, timeout=timeout)
+            else:
+                fam = fuzz_families.FAMILIES[family]
+                example = fam.make(rnd, tmp, i)
+                outcome, detail = fam.check(example, max(timeout, fam.timeout))
+                path = example if isinstance(example, Path) else tmp / f"env{i}.json"
+                if not isinstance(example, Path) and outcome in DEFECTS:
+                    path.write_text(json.dumps(example, default=repr))
             counts[family, outcome] += 1
             if outcome in DEFECTS:
                 kept = path
-                if keep is not None and path.is_file() and path.parent == tmp:
+                if keep is not None and path.is_file() and tmp in path.parents:
                     keep.mkdir(parents=True, exist_ok=True)
-                    kept = keep / f"{outcome}_{i}.yaml"
+                    kept = keep / f"{outcome}_{i}{path.suffix}"
                     shutil.copyfile(path, kept)
                 if shown < 30:
                     log(f"  {outcome} [{family} #{i}] {kept}: {detail}")
@@ -434,11 +468,11 @@ def fuzz(examples: int, seed: int = 0, *, crosscheck: bool = True, timeout: floa
                     totals[outcome_] += n
                 log(f"  [{i + 1}/{examples}, {now - t0:.0f} s, {(i + 1) / (now - t0):.1f}/s] "
                     + ", ".join(f"{o} {n}" for o, n in sorted(totals.items())))
-            if path.parent == tmp and (path.is_file() or path.is_symlink() or path.exists()):
-                if path.is_dir() and not path.is_symlink():
-                    path.rmdir()
+            for left in list(tmp.iterdir()):
+                if left.is_dir() and not left.is_symlink():
+                    shutil.rmtree(left)
                 else:
-                    path.unlink(missing_ok=True)
+                    left.unlink(missing_ok=True)
     return counts
 
 
@@ -450,19 +484,25 @@ def main() -> int:
     ap.add_argument("--no-crosscheck", action="store_true", help="fly without the analytic cross-check")
     ap.add_argument("--keep", type=Path, default=None, help="copy the files of defects here")
     ap.add_argument("--progress", type=float, default=30.0, help="seconds between progress lines (0: none)")
+    ap.add_argument("--families", default=",".join(FAMILIES),
+                    help=f"comma-separated families, taken in turn (default: all: {', '.join(FAMILIES)})")
     args = ap.parse_args()
+    families = tuple(f.strip() for f in args.families.split(",") if f.strip())
+    unknown = [f for f in families if f not in FAMILIES]
+    if unknown or not families:
+        ap.error(f"unknown families {unknown}; known: {', '.join(FAMILIES)}")
     t0 = time.perf_counter()
     counts = fuzz(args.examples, args.seed, crosscheck=not args.no_crosscheck, timeout=args.timeout, keep=args.keep,
-                  progress_every=args.progress)
+                  progress_every=args.progress, families=families)
     wall = time.perf_counter() - t0
     outcomes = ["accepted", "refused", "diverged", *DEFECTS]
     print(f"{'family':<10}" + "".join(f"{o:>12}" for o in outcomes) + f"{'total':>8}")
-    for family in FAMILIES:
+    for family in families:
         row = [counts[family, o] for o in outcomes]
         print(f"{family:<10}" + "".join(f"{n:>12}" for n in row) + f"{sum(row):>8}")
-    totals = [sum(counts[f, o] for f in FAMILIES) for o in outcomes]
+    totals = [sum(counts[f, o] for f in families) for o in outcomes]
     print(f"{'all':<10}" + "".join(f"{n:>12}" for n in totals) + f"{sum(totals):>8}")
-    defects = sum(counts[f, o] for f in FAMILIES for o in DEFECTS)
+    defects = sum(counts[f, o] for f in families for o in DEFECTS)
     print(f"{args.examples} examples (seed {args.seed}) in {wall:.1f} s wall; defects: {defects}")
     return 1 if defects else 0
 

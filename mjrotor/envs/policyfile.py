@@ -172,7 +172,7 @@ def read_policy(path: str | os.PathLike) -> Policy:
     if hashlib.sha256(raw).hexdigest() != spec.weights_sha256:
         raise InputError(f"{desc}: weights_sha256: {weights_path} is not the weights this description was written "
                          "with (its SHA-256 differs)")
-    tensors = parse_safetensors(raw, str(weights_path))
+    tensors = parse_safetensors(raw, f"{desc}: weights {spec.weights}")
     network = build_network(spec.network, tensors, str(desc))
     return Policy(network, spec.env.arguments(), spec, desc)
 
