@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from datetime import timedelta
 from pathlib import Path
 
@@ -408,3 +409,28 @@ def test_command_lines(capsys, monkeypatch, argv):
         assert last.startswith(("error: ", "mjrotor ")) or ": error: " in last, (argv, err[-500:])
     if code == 0 and "--json" in argv and argv[0] in ("run", "analyze") and "--help" not in argv:
         strict_json(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# scenes, ULogs, policies, environments: the campaign's families (scripts/fuzz_families.py)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import fuzz_families  # noqa: E402
+
+
+@pytest.mark.parametrize("family, examples", [("scene", 40), ("ulog", 60), ("policy", 40), ("env", 40)])
+def test_fuzz_families(tmp_path, family, examples):
+    """Each family's seeded examples end accepted or refused in one line: no crash, NaN, hang or
+    unclear message (the same examples every run: a seeded generator per family)."""
+    import random
+
+    fam = fuzz_families.FAMILIES[family]
+    rnd = random.Random(f"ci-{family}")
+    outcomes: dict[str, int] = {}
+    for i in range(examples):
+        example = fam.make(rnd, tmp_path, i)
+        outcome, detail = fam.check(example, fam.timeout)
+        outcomes[outcome] = outcomes.get(outcome, 0) + 1
+        assert outcome not in fuzz_families.DEFECTS, (family, i, outcome, detail, example)
+    assert outcomes.get("accepted", 0) > 0 and outcomes.get("refused", 0) > 0, outcomes  # both sides reached
+    assert not (tmp_path / "PAYLOAD_RAN").exists()

@@ -261,7 +261,7 @@ def _check_hfield(scene: _Scene, elem: ET.Element) -> None:
         if found is not None:
             rows, cols = _image_or_hfield_size(scene, found)
     if rows * cols > MAX_HFIELD_SAMPLES:
-        raise _error(scene, f"<hfield name={name!r}>: {rows:,} x {cols:,} samples, more than the "
+        raise _error(scene, f"<hfield name={name!r}>: {_n(rows)} x {_n(cols)} samples, more than the "
                      f"{MAX_HFIELD_SAMPLES:,} a height field may have")
 
 
@@ -277,7 +277,7 @@ def _check_texture(scene: _Scene, elem: ET.Element) -> None:
                 w, h = _image_or_hfield_size(scene, found)
                 pixels = max(pixels, w * h)
     if pixels > MAX_TEXTURE_PIXELS:
-        raise _error(scene, f"<texture name={name!r}>: {pixels:,} pixels, more than the {MAX_TEXTURE_PIXELS:,} "
+        raise _error(scene, f"<texture name={name!r}>: {_n(pixels)} pixels, more than the {MAX_TEXTURE_PIXELS:,} "
                      "(4096 x 4096) a texture may have")
 
 
@@ -361,6 +361,11 @@ def _memory(scene: _Scene, raw: str) -> float:
         raise _error(scene, f"<size memory={raw[:40]!r}>: expected a size such as 64M")
     value = float(match.group(1)) * MEMORY_UNITS[match.group(2)]
     return 0.0 if value < 0 else value
+
+
+def _n(x: float) -> str:
+    """A count for a message: with thousands separators, or 3 significant digits when huge."""
+    return f"{x:,.0f}" if abs(x) < 1e12 else f"{x:.3g}"
 
 
 def _count_text(n: float) -> str:
