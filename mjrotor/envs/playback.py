@@ -26,7 +26,13 @@ def load_policy(path: str | Path) -> Policy:
 
 def policy_env(policy: Policy, airframe: str) -> RotorEnv:
     """The policy's environment with ``airframe``, its observation and action sizes the network's."""
-    env = RotorEnv(**{**policy.env, "airframe": airframe})
+    try:
+        env = RotorEnv(**{**policy.env, "airframe": airframe})
+    except InputError as exc:
+        text = str(exc)
+        if text.startswith(f"{airframe}") or "airframe" in text.split(":")[0]:
+            raise
+        raise InputError(f"{policy.source}: env.{text}") from None
     net = policy.network
     if env.observation_space.shape != (net.observation_size,) or env.action_space.shape != (net.action_size,):
         raise InputError(f"--policy {policy.source}: it was trained for observations ({net.observation_size},) and "

@@ -365,7 +365,11 @@ def _memory(scene: _Scene, raw: str) -> float:
 
 def _n(x: float) -> str:
     """A count for a message: with thousands separators, or 3 significant digits when huge."""
-    return f"{x:,.0f}" if abs(x) < 1e12 else f"{x:.3g}"
+    if abs(x) < 1e12:
+        return f"{x:,.0f}"
+    if isinstance(x, int) and abs(x) > 1e300:
+        return f"about 10^{len(str(abs(x))) - 1}"
+    return f"{x:.3g}"
 
 
 def _count_text(n: float) -> str:
