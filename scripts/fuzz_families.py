@@ -307,7 +307,7 @@ def check_policy(path: Path, timeout: float = 30.0) -> tuple[str, str]:
         env.fleet.max_steps = min(env.fleet.max_steps, 20)
         obs, _ = env.reset(seed=0)
         for _ in range(5):
-            a = policy(obs)
+            a = policy(obs)  # an InputError (refused) if the network's actions are not finite
             if not np.isfinite(a).all():
                 return "nan", "non-finite actions"
             obs, reward, *_ = env.step(a)
@@ -329,8 +329,8 @@ def check_policy(path: Path, timeout: float = 30.0) -> tuple[str, str]:
 ENV_VALUES: dict[str, tuple[tuple, tuple]] = {  # (accepted values, the corners included; values to refuse)
     "airframe": (("x4", "h6", "h6_aero", "hex_tilted", "y6", "o8"), (3, ["x4"], None, "nope")),
     "action": (("rotors", "ctbr", "cta"), ("rates", 1, None)),
-    "action_hz": ((100.0, 50.0, 250, 1.0), (0, -1, 1e9, math.nan, True, "100")),
-    "physics_hz": ((500.0, 1000, 200, 2000), (20, 1e9, 0, math.inf)),
+    "action_hz": ((100.0, 50.0, 250, 25.0), (1.0, 10.0, 0, -1, 1e9, math.nan, True, "100")),
+    "physics_hz": ((500.0, 1000, 200, 2000, 100), (20, 1e9, 0, math.inf)),
     "control_hz": ((None,), (1e9, 0.5, "x")),
     "episode_s": ((5.0, 0.05, 0.3, 2.0), (1e7, 1e300, -1, 0, math.nan)),
     "integrator": (("rk4", "euler"), ("implicit", 0)),

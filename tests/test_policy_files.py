@@ -207,7 +207,7 @@ def _set(path: str, value):
     (_set("env", [1, 2]), "env: expected the environment's arguments"),
     (_set("env.foo", 1), "env.foo: unknown key"),
     (_set("env.episode_s", 1e7), "episode_s: an episode of 1e+07 s at physics_hz 500 is 5e+09 physics steps"),
-    (_set("env.physics_hz", 1e9), "physics_hz: expected a number in [1, 100000] Hz"),
+    (_set("env.physics_hz", 1e9), "physics_hz: expected a number in [25, 100000] Hz"),
     (_set("env.task", "hoover"), "env.task: expected one of hover, waypoints, track, got 'hoover'"),
     (_set("network.layers", []), "network.layers"),
     (_set("network.action_size", 5), "the last layer gives 4 outputs; action_size is 5"),

@@ -28,7 +28,9 @@ from ..util.suggest import suggest
 OPTIONS = ("airframe", "action", "action_hz", "physics_hz", "control_hz", "episode_s", "integrator", "randomize",
            "start_spread")
 MAX_ACTION_HZ = 10_000.0
-MIN_ACTION_HZ = 1.0
+MIN_ACTION_HZ = 25.0  # a world's crash checks run once per action step: at 10 Hz, bang-bang actions at the
+# randomisation corners overflowed within one step (NaN); from 25 Hz on they stayed finite (measured,
+# x4 o8 hex_tilted h6_aero, every action mode, RK4 and Euler, physics 100-1000 Hz)
 MAX_PHYSICS_HZ = 100_000.0
 MAX_SUBSTEPS = 10_000  # physics steps per action step: bounded work for one step()
 MAX_EPISODE_STEPS = 10**8  # physics steps of one episode (the run command's limit)
@@ -107,6 +109,8 @@ def check_env_arguments(task: Any, options: Mapping[str, Any]) -> dict[str, Any]
             out["airframe"] = os.fspath(out["airframe"])
     action_hz = _real("action_hz", out.get("action_hz", 100.0), MIN_ACTION_HZ, MAX_ACTION_HZ, unit=" Hz")
     physics_hz = _real("physics_hz", out.get("physics_hz", 500.0), MIN_ACTION_HZ, MAX_PHYSICS_HZ, unit=" Hz")
+    if physics_hz < action_hz:
+        raise InputError(f"physics_hz: {physics_hz:g} Hz is below action_hz {action_hz:g} Hz")
     control = out.get("control_hz")
     if control is not None:
         _real("control_hz", control, MIN_ACTION_HZ, MAX_PHYSICS_HZ, unit=" Hz")
@@ -144,7 +148,8 @@ def check_fleet(fleet: Any) -> None:
     if shortest < fleet.dt:
         scaled = f" x the randomize factor {low:g}" if low != 1.0 else ""
         narrow = " or narrow randomize.motor_time_constant" if scaled else ""
-        raise InputError(f"physics_hz: the motors' shortest time constant ({min(taus):g} s{scaled} = {shortest:.3g} s) "
+        value = f"{min(taus):g} s{scaled} = {shortest:.3g} s" if scaled else f"{shortest:g} s"
+        raise InputError(f"physics_hz: the motors' shortest time constant ({value}) "
                          f"is shorter than the physics step {fleet.dt:.3g} s: raise physics_hz to at least "
                          f"{math.ceil(1.0 / shortest):,} Hz{narrow}")
 

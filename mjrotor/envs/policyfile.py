@@ -47,6 +47,7 @@ MAX_HEADER_BYTES = 1024**2  # a safetensors header
 MAX_LAYERS = 16
 MAX_WIDTH = 4096
 MAX_PARAMETERS = 16_000_000
+MAX_WEIGHT = 1e4  # |weight|, |bias|: a trained network's are O(1); larger ones overflow float32 in a few layers
 DTYPES: dict[str, np.dtype] = {"F32": np.dtype("<f4"), "F64": np.dtype("<f8")}
 ZIP_MAGIC = b"PK\x03\x04"
 TENSOR_NAME = r"[A-Za-z0-9_.\-]{1,128}"
@@ -141,7 +142,12 @@ class Policy:
     source: Path
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return self.network(obs)
+        """The actions for ``obs``; InputError naming the file if the network gives a NaN or an
+        infinity (a chain of ReLU layers can overflow float32 on large observations)."""
+        actions = self.network(obs)
+        if not np.isfinite(actions).all():
+            raise InputError(f"{self.source}: the network's actions are not finite for this observation")
+        return actions
 
 
 def description_path(path: str | os.PathLike) -> Path:
@@ -298,6 +304,8 @@ def build_network(net: NetworkSpec, tensors: dict[str, np.ndarray], source: str)
             raise InputError(f"{where}.bias: shape {list(b.shape)}; expected [{w.shape[0]}]")
         if not (np.isfinite(w).all() and np.isfinite(b).all()):
             raise InputError(f"{where}: the weights hold a NaN or an infinity")
+        if max(float(np.max(np.abs(w), initial=0.0)), float(np.max(np.abs(b), initial=0.0))) > MAX_WEIGHT:
+            raise InputError(f"{where}: a weight beyond +-{MAX_WEIGHT:g} (a trained network's are of order 1)")
         layers.append(Layer(w, b, layer.activation))
         inputs = w.shape[0]
     if inputs != net.action_size:
