@@ -32,7 +32,7 @@ import numpy as np
 
 import mjrotor.envs  # noqa: F401  (registers the ids)
 from mjrotor.envs import RotorVectorEnv
-from mjrotor.envs.policyfile import read_policy, write_policy
+from mjrotor.envs.savedpolicy import read_policy, write_policy
 from mjrotor.envs.sb3convert import agreement, layers_of
 
 try:

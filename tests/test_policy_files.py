@@ -24,7 +24,7 @@ import pytest
 from mjrotor.cli.main import main as mjrotor_main
 from mjrotor.cli.run import main as run_main
 from mjrotor.envs.mlp import Layer, MlpPolicy
-from mjrotor.envs.policyfile import parse_safetensors, safetensors_bytes, write_policy
+from mjrotor.envs.savedpolicy import parse_safetensors, safetensors_bytes, write_policy
 from mjrotor.util.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]

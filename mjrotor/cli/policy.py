@@ -59,7 +59,7 @@ def _run(args: argparse.Namespace) -> int:
         print(f"wrote {target} and {target.with_suffix('.safetensors')} (actions within {worst:.2g} of "
               "stable-baselines3's)")
         return EXIT_OK
-    from ..envs.policyfile import read_policy
+    from ..envs.savedpolicy import read_policy
 
     policy = read_policy(args.file)
     net = policy.network

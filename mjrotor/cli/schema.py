@@ -62,7 +62,7 @@ def _reference() -> dict:
 
 
 def _policy() -> dict:
-    from ..envs.policyfile import PolicySpec
+    from ..envs.savedpolicy import PolicySpec
     from ..util.validation import json_schema
 
     return json_schema(PolicySpec, title="mjrotor policy description (mjrotor run --policy FILE.json)")

@@ -2,7 +2,7 @@
 
 What stable-baselines3's ``MlpPolicy`` computes for a deterministic action (its policy network and
 its action head; the action then clipped to the action box), with no torch: the weights are plain
-arrays read from a policy file (:mod:`mjrotor.envs.policyfile`). The arithmetic is in the weights'
+arrays read from a policy file (:mod:`mjrotor.envs.savedpolicy`). The arithmetic is in the weights'
 own precision (float32 for a network trained with torch), so the actions agree with torch's to
 float32 rounding.
 """

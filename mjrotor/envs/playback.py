@@ -1,7 +1,7 @@
 """Fly a learned policy in its environment and record the episode (``mjrotor run h6 --policy FILE``).
 
 A policy is a description ``FILE.json`` and its weights ``FILE.safetensors``
-(:mod:`mjrotor.envs.policyfile`: data only, read without any unpickler; ``scripts/train_hover.py``
+(:mod:`mjrotor.envs.savedpolicy`: data only, read without any unpickler; ``scripts/train_hover.py``
 writes them); the network runs in numpy (:mod:`mjrotor.envs.mlp`), so flying one needs neither
 torch nor stable-baselines3. The environment is the one in the description, its arguments
 checked like any other's; the airframe given on the command line replaces the one there.
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..util.errors import InputError
-from .policyfile import Policy, read_policy
+from .savedpolicy import Policy, read_policy
 from .single import RotorEnv
 
 

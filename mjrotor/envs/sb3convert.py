@@ -2,7 +2,7 @@
 
 A stable-baselines3 ``.zip`` holds pickled Python objects (``cloudpickle`` entries in its ``data``
 and torch files): loading one runs whatever code its author put there. mjrotor never loads one
-to fly it (:mod:`mjrotor.envs.policyfile` refuses a zip); this module is what converts one, once,
+to fly it (:mod:`mjrotor.envs.savedpolicy` refuses a zip); this module is what converts one, once,
 for a user who trusts the file: ``mjrotor policy convert FILE.zip`` loads it with
 stable-baselines3 (running its code), takes the deterministic actor's weights (the MLP policy
 network and the action head) out as plain arrays, checks on random observations that the numpy
@@ -22,8 +22,8 @@ import numpy as np
 from ..util.errors import InputError
 from ..util.safeio import FileRefused, read_regular_file
 from .mlp import Layer, MlpPolicy
-from .policyfile import EnvSpec, parse_json, write_policy
-from .policyfile import read_policy as read_mjrotor_policy
+from .savedpolicy import EnvSpec, parse_json, write_policy
+from .savedpolicy import read_policy as read_mjrotor_policy
 
 AGREEMENT = 1e-5  # largest |action difference| accepted between stable-baselines3 and the numpy network
 

@@ -25,7 +25,7 @@ from ..util.errors import InputError
 from ..util.libwarnings import mujoco_warnings_kept
 from ..util.safeio import FileRefused, check_regular_file
 from ..util.suggest import suggest
-from .scenelimits import check_model, check_scene
+from .xmlbounds import check_model, check_scene
 
 SCENE_SUFFIXES = (".xml", ".mjcf")
 
@@ -75,7 +75,7 @@ def _first_line(exc: Exception) -> str:
 def load_scene(name_or_path: str | os.PathLike) -> tuple[mujoco.MjSpec, Path]:
     """Parse a scene into an MjSpec (and compile it once, so that a broken world fails here,
     naming the file and MuJoCo's own message in one line). The file, its includes and its assets
-    are checked first (:func:`.scenelimits.check_scene`: regular files within the size limit, no
+    are checked first (:func:`.xmlbounds.check_scene`: regular files within the size limit, no
     more memory, bodies, height-field or texture samples than the limits); MuJoCo's warnings are
     kept from the terminal (:func:`mjrotor.util.libwarnings.mujoco_warnings_kept`)."""
     path = find_scene_file(name_or_path)
