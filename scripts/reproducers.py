@@ -106,7 +106,8 @@ def cases(d: Path) -> list[tuple[str, list[str], dict[str, str]]]:
     run = ["run", "x4", "--no-record", "--duration", "0.1", "--no-crosscheck"]
     env: dict[str, str] = {}
     return [
-        ("baseline: mjrotor run x4 --duration 0 (success: start-up)", [*run[:-3], "--duration", "1e-9"], env),
+        ("baseline: a 1 ms hover (success: the start-up)", ["run", "x4", "--scenario", "hover", "--duration", "0.001",
+                                                          "--no-crosscheck", "--no-record"], env),
         ("policy: hostile stable-baselines3 zip", ["run", "h6", "--policy", str(z), "--out", str(d / "out")], env),
         ("policy: --name ../../x", ["run", "h6", "--policy", str(POLICY), "--name", "../../x"], env),
         ("policy: --name /abs/x", ["run", "h6", "--policy", str(POLICY), "--name", "/abs/x"], env),
