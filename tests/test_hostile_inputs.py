@@ -1,4 +1,5 @@
-"""The hostile inputs of the security review, one regression test each: a one-line error naming the
+"""The hostile inputs of the security review, one regression test each (time bounds in CPU time,
+which the machine's load does not move): a one-line error naming the
 file and the field (exit 2 on the command line, InputError through the API), or the documented
 success; never a traceback, a hang, an unbounded allocation or library noise before the error.
 (``scripts/reproducers.py`` runs the same inputs as commands, with their time and memory.)"""
@@ -60,10 +61,10 @@ def test_a_scene_asking_too_much_is_one_line(tmp_path, capsys, name):
     text, needle = SCENES[name]
     p = tmp_path / f"{name}.xml" if name != "loop" else tmp_path / "loop.xml"
     p.write_text(text)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     line = one_line(capsys, mjrotor([*RUN, "--scene", str(p)]))
     assert needle in line and str(p) in line, line
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     from mjrotor.world.scene import load_scene
 
     with pytest.raises(InputError) as info:
@@ -119,10 +120,10 @@ def test_fifos_are_refused_by_every_reader(tmp_path, capsys):
         ([*RUN, "--wind", str(tmp_path / "w.yaml")], "is a FIFO (named pipe)"),
     ]
     for argv, needle in cases:
-        t0 = time.perf_counter()
+        t0 = time.perf_counter()  # wall time: a read blocked on a FIFO uses no CPU
         line = one_line(capsys, mjrotor(argv))
         assert needle in line, (argv, line)
-        assert time.perf_counter() - t0 < 10.0, argv  # refused at once (a blocking read would never end)
+        assert time.perf_counter() - t0 < 60.0, argv  # refused at once (a blocking read would never end)
 
 
 def test_no_library_warning_before_the_error(tmp_path, capsys):
@@ -160,9 +161,9 @@ def ulog_messages(*messages: tuple[bytes, bytes]) -> bytes:
 def test_a_37_byte_ulog_ends_at_once(tmp_path, capsys):
     p = tmp_path / "short.ulg"
     p.write_bytes(SAMPLE_ULOG.read_bytes()[:37])
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     assert "not a readable ULog file: cut" in one_line(capsys, mjrotor(["import", "px4", str(p), *BODY_ARGS]))
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 def test_zeros_after_a_ulog_header_end_at_once(tmp_path, capsys):
@@ -170,10 +171,10 @@ def test_zeros_after_a_ulog_header_end_at_once(tmp_path, capsys):
     with open(p, "wb") as fh:
         fh.write(SAMPLE_ULOG.read_bytes()[:16])
         fh.truncate(20 * 1024**2)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     line = one_line(capsys, mjrotor(["import", "px4", str(p), *BODY_ARGS]))
     assert "damaged: a message of type 0x00 and 0 bytes at byte 16" in line
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 def test_ulog_size_cap(tmp_path, capsys, monkeypatch):
@@ -189,10 +190,10 @@ def test_nested_ulog_formats_are_refused_before_pyulog_expands_them(tmp_path):
     p.write_bytes(ulog_messages((b"B", bytes(40)), (b"F", b"t0:uint64_t timestamp;uint8_t[255] a"),
                                 (b"F", b"t1:uint64_t timestamp;t0[255] b"), (b"F", b"t2:uint64_t timestamp;t1[255] c"),
                                 (b"A", b"\x00\x01\x00t2")))
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(InputError, match="expands to more than 20,000 fields"):
         open_ulog(p)
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
     p.write_bytes(ulog_messages((b"F", b"t0:uint64_t timestamp;t0 self"), (b"A", b"\x00\x01\x00t0")))
     with pytest.raises(InputError, match="contains itself"):
         open_ulog(p)
@@ -236,14 +237,14 @@ def test_ulog_mutations_end_quickly(tmp_path):
         for _ in range(rng.randint(1, 12)):
             b[rng.randrange(16, len(b))] = rng.randrange(256)
         p.write_bytes(bytes(b[: rng.randrange(17, len(b) + 1)]) if rng.random() < 0.5 else bytes(b))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
                 open_ulog(p, header_only=rng.random() < 0.5)
             except InputError as exc:
                 assert "\n" not in str(exc)
-        worst = max(worst, time.perf_counter() - t0)
+        worst = max(worst, time.process_time() - t0)
     assert worst < 1.0
 
 
@@ -252,9 +253,9 @@ def test_ulog_mutations_end_quickly(tmp_path):
 
 
 def test_vehicle_count_is_bounded(capsys):
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     assert "--vehicles 100,000: at most 256 vehicles" in one_line(capsys, mjrotor([*RUN, "--vehicles", "100000"]))
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
 
 
 @pytest.mark.parametrize("value", ["inf", "1e400", "-1", "abc"])
@@ -343,10 +344,10 @@ def test_environment_arguments_are_checked(kwargs, needle):
 def test_num_envs_is_a_whole_number_within_memory(num_envs, needle):
     from mjrotor.envs import RotorVectorEnv
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(InputError, match=needle.replace("(", r"\(")):
         RotorVectorEnv(num_envs=num_envs)
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
 
 
 def test_seeds_and_actions_are_checked():

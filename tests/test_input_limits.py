@@ -60,12 +60,16 @@ def alias_bomb(levels: int = 9) -> str:
 # YAML: size, nesting, aliases, integers
 
 
+# The time bounds below are CPU time (time.process_time): a refusal that does bounded work stays
+# under them whatever the machine's load (wall-clock bounds failed under a load of 12).
+
+
 def test_alias_bomb_refused_in_milliseconds(tmp_path):
     bomb = alias_bomb()
     assert len(bomb) < 1600  # the 1.5 kB bomb: 9^9 = 387 million strings expanded
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     msg = message(tmp_path, bomb)
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert elapsed < 0.5, elapsed
     assert msg.startswith(":7: refused: the document expands to more than 1,000,000 values"), msg
     ref = tmp_path / "ref.yaml"
@@ -284,10 +288,10 @@ def _many_rotors(n: int) -> str:
 
 def test_rotor_limit_refuses_quickly():
     text = _many_rotors(10_000)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(AirframeError) as info:
         parse_airframe_text(text, source="big.yaml")
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     assert str(info.value) == (
         "big.yaml:5: rotors: 10000 rotors: at most 256 are allowed (MJROTOR_MAX_ROTORS raises the limit)"
     )
@@ -356,10 +360,10 @@ def test_sweep_name_cannot_name_a_path(tmp_path):
 def test_csv_row_limit(tmp_path):
     p = tmp_path / "stand.csv"
     p.write_text("rpm,thrust_n\n" + "1000,0.1\n" * (MAX_CSV_ROWS + 1))
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(InputError, match=rf"stand.csv:{MAX_CSV_ROWS + 2}: refused: more than 200,000 data rows"):
         read_stand_csv(p)
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 def test_csv_size_limit(tmp_path, monkeypatch):
@@ -519,9 +523,9 @@ def test_a_million_point_grid_is_refused_at_once(tmp_path, capsys):
     spec = tmp_path / "big.yaml"
     spec.write_text(f"name: big\nairframes: [x4]\nfields:\n  mass: [{values}]\n  arm_length: [{values}]\n"
                     "scenarios: [{name: hover, duration: 0.05}]\n")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     msg = sweep_error(capsys, str(spec), "--dry-run")
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     assert msg == (f"error: {spec}: refused: the sweep has 1,000,000 runs ('main': 1,000 mass x 1,000 arm_length), "
                    "more than the 100,000 one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit); split it into "
                    "several sweeps")
