@@ -1,4 +1,5 @@
-"""The flight-log readers' families of the fuzz campaign (``python scripts/fuzz.py --target logs``).
+"""The flight-log readers' families of the fuzz campaign (``python scripts/fuzz.py --families log_csv_valid,...``;
+registered in scripts/fuzz_families.py as ``log_*``).
 
 Every example is one flight-log file of one of five families, through read -> replay (a short
 horizon) -> identify where the log holds enough:

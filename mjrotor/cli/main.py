@@ -9,6 +9,7 @@
     mjrotor replay LOG --airframe h6  # a flight log against the model      (docs/real-flights.md)
     mjrotor identify LOG --airframe B -o FIT.yaml  # an airframe fitted to a flight log
     mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
+    mjrotor policy show FILE.json   # a learned policy (data only); policy convert FILE.zip
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -43,11 +44,12 @@ COMMANDS: tuple[Command, ...] = (
     Command("mjcf", "mjcf", "write an airframe's MJCF (actuator gear = CAS column, ctrl = omega^2)"),
     Command("sweep", "sweep", "grids of headless flights into a Parquet table (local or Ray); rerun to resume"),
     Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind, "
-            "flightlog"),
+            "flightlog, policy"),
     Command("replay", "replay", "replay a flight log (CSV or PX4 ULog) against an airframe's model and the nominal"),
     Command("identify", "identify", "fit an airframe to a flight log: thrust, drag, inertia, motors, standard errors"),
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
+    Command("policy", "policy", "learned policies as data: show one; convert a stable-baselines3 zip (runs its code)"),
 )
 
 

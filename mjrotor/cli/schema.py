@@ -1,6 +1,6 @@
 """``mjrotor schema KIND``: print the JSON Schema of an input format, made from its spec models.
 
-    mjrotor schema airframe            # or: sweep, propellers, reference, wind, flightlog
+    mjrotor schema airframe            # or: sweep, propellers, reference, wind, flightlog, policy
     mjrotor schema --write schemas     # (re)write schemas/<kind>.schema.json
 
 The files under ``schemas/`` are these schemas, committed so that an editor with the YAML
@@ -67,6 +67,13 @@ def _flightlog() -> dict:
     return row_json_schema()
 
 
+def _policy() -> dict:
+    from ..envs.savedpolicy import PolicySpec
+    from ..util.validation import json_schema
+
+    return json_schema(PolicySpec, title="mjrotor policy description (mjrotor run --policy FILE.json)")
+
+
 KINDS: dict[str, Callable[[], dict]] = {
     "airframe": _airframe,
     "sweep": _sweep,
@@ -74,6 +81,7 @@ KINDS: dict[str, Callable[[], dict]] = {
     "reference": _reference,
     "wind": _wind,
     "flightlog": _flightlog,
+    "policy": _policy,
 }
 
 

@@ -34,6 +34,8 @@ import copy
 import dataclasses
 import itertools
 import json
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,6 +49,7 @@ from ..scenarios.registry import get_scenario, scenario_names
 from ..util.envlimit import env_limit
 from ..util.errors import AirframeError, InputError, MjrotorError
 from ..util.jsonable import canonical_json
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.validation import FieldProblem, excerpt, field_names, suggest, validate
 from ..util.yamlio import LineMap, SpecError, line_of, read_yaml_file
 from ..world.scene import load_scene, parse_spawn, shipped_scenes, site_names
@@ -172,14 +175,19 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file; SweepError (file:line: field: message) if it is bad."""
     path = Path(path)
     source = str(path)
-    if not path.is_file():
-        raise SweepError("no such sweep file", source=source)
     try:
-        data, lines = read_yaml_file(path)
+        check_regular_file(path)
+    except FileRefused as exc:
+        raise SweepError("no such sweep file" if exc.reason == "no such file" else exc.reason, source=source) from None
+    try:
+        data, lines = read_yaml_file(path, max_sweep_bytes(), "MJROTOR_SWEEP_MAX_BYTES")
     except SpecError as exc:
         raise SweepError(exc.message, source=source, line=exc.line, path=exc.path) from None
-    except OSError as exc:
-        raise SweepError(f"cannot read: {exc.strerror}", source=source) from None
+    grids = data.get("grids") if isinstance(data, dict) else None
+    if isinstance(grids, list) and len(grids) > MAX_SUBGRIDS:
+        raise SweepError(f"refused: {len(grids):,} sub-grids, more than the {MAX_SUBGRIDS:,} a sweep may list (its "
+                         "axes multiply: a sub-grid is for a different set of axes)", source=source,
+                         line=line_of(lines, "grids"), path="grids")
     return parse_sweep(data, source=source, lines=lines, base_dir=path.parent, default_name=path.stem)
 
 
@@ -201,18 +209,39 @@ def parse_sweep(
         raise SweepError(exc.message, source=source, line=exc.line or line_of(lines, exc.path), path=exc.path) from None
 
 
+_MEMO: list[dict] = []  # while a sweep is parsed: what its grids share (airframe files, scenes), found once
+
+
+def _memo(key: tuple, make: Callable[[], Any]) -> Any:
+    """``make()`` once per ``key`` during one parse (sub-grids name the same airframes and scenes)."""
+    if not _MEMO:
+        return make()
+    table = _MEMO[-1]
+    if key not in table:
+        table[key] = make()
+    return table[key]
+
+
 def _parse(model: SweepSpecModel, source: str, lines: LineMap, base_dir: Path, default_name: str) -> SweepSpec:
     name = model.name or default_name
-    if model.grids is not None:
-        grids = [
-            _grid(model, g, f"grids[{i}]", g.name or f"grid{i + 1}", base_dir) for i, g in enumerate(model.grids)
-        ]
-        names = [g.name for g in grids]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(dupes)}", "grids")
-    else:
-        grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
+    _MEMO.append({})
+    try:
+        if model.grids is not None:
+            if len(model.grids) > max_sweep_runs():
+                raise FieldProblem(f"refused: {len(model.grids):,} sub-grids, more than the {max_sweep_runs():,} runs "
+                                   "one sweep may have (MJROTOR_MAX_SWEEP_RUNS raises the limit)", "grids")
+            grids = [
+                _grid(model, g, f"grids[{i}]", g.name or f"grid{i + 1}", base_dir) for i, g in enumerate(model.grids)
+            ]
+            counts = Counter(g.name for g in grids)
+            dupes = sorted(n for n, c in counts.items() if c > 1)
+            if dupes:
+                raise FieldProblem(f"sub-grid names must differ; repeated: {', '.join(excerpt(d) for d in dupes[:10])}"
+                                   + (f" and {len(dupes) - 10:,} more" if len(dupes) > 10 else ""), "grids")
+        else:
+            grids = [_grid(model, None, "", DEFAULT_GRID, base_dir)]
+    finally:
+        _MEMO.pop()
     return SweepSpec(source, name, model.description, model.crosscheck, tuple(grids), lines, model.model,
                      model.allow_infeasible)
 
@@ -275,9 +304,15 @@ def _airframe(where: str, value: str, base_dir: Path) -> AirframeChoice:
         raise FieldProblem(f"expected an airframe name (x4, h6, ...) or a YAML path, got {value!r}", where)
     text = value.strip()
     is_path = text.lower().endswith((".yaml", ".yml")) or "/" in text
-    try:
-        path = find_airframe_file(base_dir / text if is_path and not Path(text).is_absolute() else text)
-    except AirframeError:
+
+    def find() -> Path | None:
+        try:
+            return find_airframe_file(base_dir / text if is_path and not Path(text).is_absolute() else text)
+        except AirframeError:
+            return None
+
+    path = _memo(("airframe", text, base_dir), find)
+    if path is None:
         if is_path:
             raise FieldProblem(
                 f"no such airframe file {excerpt(text)!r} (paths are relative to the sweep file)", where
@@ -350,7 +385,7 @@ def _scene(where: str, value: str, base_dir: Path) -> str:
     shipped = shipped_scenes()
     relative = value not in shipped and value.endswith(".xml") and not Path(value).is_absolute()
     try:
-        _, path = load_scene(str(base_dir / value) if relative else value)
+        _, path = _memo(("scene", value, base_dir), lambda: load_scene(str(base_dir / value) if relative else value))
     except InputError as exc:
         raise FieldProblem(str(exc), where) from None
     return value if value in shipped else str(path.resolve())
@@ -365,7 +400,7 @@ def _spawn_for(where: str, spawn: str | None, scene: str) -> str | None:
     except InputError as exc:
         raise FieldProblem(str(exc).removeprefix("spawn: "), where) from None
     if parsed.site is not None:
-        sites = site_names(load_scene(scene)[0])
+        sites = _memo(("sites", scene), lambda: site_names(load_scene(scene)[0]))
         if parsed.site not in sites:
             raise FieldProblem(f"scene {scene} has no site {parsed.site!r}{suggest(parsed.site, sites)}; its sites: "
                                f"{', '.join(sites) or 'none'}", where)
@@ -675,6 +710,13 @@ def _describe_source(
 
 
 MAX_SWEEP_RUNS = 100_000  # runs in one sweep (each is validated and listed before any flies)
+MAX_SWEEP_BYTES = 1024**2  # a sweep file (the paper's is 2 kB: its axes multiply)
+MAX_SUBGRIDS = 1_000
+
+
+def max_sweep_bytes() -> int:
+    """The sweep file's size limit: ``MJROTOR_SWEEP_MAX_BYTES`` if set, else :data:`MAX_SWEEP_BYTES`."""
+    return env_limit("MJROTOR_SWEEP_MAX_BYTES", MAX_SWEEP_BYTES)
 
 
 def max_sweep_runs() -> int:
@@ -688,7 +730,10 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
     a 1,000 x 1,000 grid is never expanded)."""
     limit = max_sweep_runs()
     if spec.size > limit:
-        sizes = ", ".join(f"{g.name!r}: {_axes(g)}" for g in spec.grids if g.size)
+        big = sorted((g for g in spec.grids if g.size), key=lambda g: -g.size)
+        sizes = ", ".join(f"{excerpt(g.name)!r}: {_axes(g)}" for g in big[:5])
+        if len(big) > 5:
+            sizes += f", and {len(big) - 5:,} more sub-grids"
         raise spec.error(
             None,
             f"refused: the sweep has {spec.size:,} runs ({sizes}), more than the {limit:,} one sweep may have "

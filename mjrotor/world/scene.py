@@ -21,7 +21,10 @@ import mujoco
 import numpy as np
 
 from ..util.errors import InputError
+from ..util.libwarnings import mujoco_warnings_kept
+from ..util.safeio import FileRefused, check_regular_file
 from ..util.suggest import suggest
+from .xmlbounds import check_model, check_scene
 
 SCENE_SUFFIXES = (".xml", ".mjcf")
 
@@ -46,11 +49,13 @@ def find_scene_file(name_or_path: str | os.PathLike) -> Path:
     """The MJCF file of a shipped scene name or a path; InputError naming what was given."""
     text = str(name_or_path)
     p = Path(text)
-    if p.suffix.lower() in SCENE_SUFFIXES or os.sep in text or p.is_file():
+    if p.suffix.lower() in SCENE_SUFFIXES or os.sep in text or p.exists():
         if p.is_dir():
             raise InputError(f"scene {text}: is a directory; expected an MJCF file or a shipped scene name")
-        if not p.is_file():
-            raise InputError(f"scene {text}: no such file")
+        try:
+            check_regular_file(p)
+        except FileRefused as exc:
+            raise InputError(f"scene {text}: {exc.reason.replace('a regular file', 'an MJCF file')}") from None
         return p
     shipped = shipped_scenes()
     if text in shipped:
@@ -68,20 +73,26 @@ def _first_line(exc: Exception) -> str:
 
 def load_scene(name_or_path: str | os.PathLike) -> tuple[mujoco.MjSpec, Path]:
     """Parse a scene into an MjSpec (and compile it once, so that a broken world fails here,
-    naming the file and MuJoCo's own message in one line)."""
+    naming the file and MuJoCo's own message in one line). The file, its includes and its assets
+    are checked first (:func:`.xmlbounds.check_scene`: regular files within the size limit, no
+    more memory, bodies, height-field or texture samples than the limits); MuJoCo's warnings are
+    kept from the terminal (:func:`mjrotor.util.libwarnings.mujoco_warnings_kept`)."""
     path = find_scene_file(name_or_path)
+    check_scene(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"scene {path}: cannot read it ({exc})") from None
-    try:
-        # from_file resolves meshes and textures relative to the scene's folder
-        spec = mujoco.MjSpec.from_file(str(path))
-        spec.compile()
+        with mujoco_warnings_kept():
+            # from_file resolves meshes and textures relative to the scene's folder
+            spec = mujoco.MjSpec.from_file(str(path))
+            model = spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
         raise InputError(f"scene {path}: MuJoCo cannot load it: {_first_line(exc)}") from None
-    if not text.strip():
-        raise InputError(f"scene {path}: the file is empty")
+    check_model(model, path)
+    try:  # its contacts once: a scene whose own overlaps overflow MuJoCo's arena fails here, not in flight
+        with mujoco_warnings_kept():
+            mujoco.mj_forward(model, mujoco.MjData(model))
+    except (ValueError, mujoco.FatalError) as exc:
+        raise InputError(f"scene {path}: MuJoCo cannot compute its contacts ({_first_line(exc).split(' max =')[0]}); "
+                         "give it more memory (<size memory=...>) or fewer overlapping geoms") from None
     return spec, path
 
 
@@ -166,6 +177,10 @@ def resolve_spawn(spawn: Spawn, model: mujoco.MjModel, source: Path | str, what:
     sid = model.site(spawn.site).id
     R = data.site_xmat[sid].reshape(3, 3)
     yaw = math.atan2(R[1, 0], R[0, 0])
+    if not (np.isfinite(data.site_xpos[sid]).all() and math.isfinite(yaw)):
+        where = ", ".join(f"{v:g}" for v in data.site_xpos[sid])
+        raise InputError(f"{what}: site {spawn.site!r} of scene {source} is at ({where}), not a finite position "
+                         "(its pos, quat or a parent body's holds a NaN or an infinity)")
     return Pose(tuple(float(v) for v in data.site_xpos[sid]), float(yaw))  # type: ignore[arg-type]
 
 
