@@ -10,14 +10,14 @@ How each kind is run (in a folder where ``airframes/``, ``assets/``, ``examples/
 ``tests/`` are the repository's, so that nothing is written into the repository):
 
 * ``mjrotor X ...`` / ``python -m mjrotor[.X] ...``: in this process through :func:`mjrotor.cli.main.main`,
-  as shown; a flight shortened to 0.6 s without the cross-check (and without a recording unless it
-  asks for a camera), a sweep with ``--dry-run`` (validated, every run listed, nothing flown). The
-  expected exit status is 2 where the page shows ``error:`` after it, else 0.
+  as shown; a flight shortened to 0.6 s (as long as shown when it writes a flight log, which the page
+  goes on to use) without the cross-check (and without a recording unless it asks for a camera), a
+  sweep with ``--dry-run`` (validated, every run listed, nothing flown). The expected exit status is 2 where the page shows ``error:`` after it, else 0.
 * ``python scripts/S.py ...``: the script exists and its ``--help`` exits 0 (the benchmarks and the
   training take minutes; ``MJROTOR_DOC_COMMANDS=all`` runs them as shown).
-* commands that need what a clone does not have are marked and run only where it is present: a
-  learned policy (stable-baselines3), the Betaflight binary (``MJROTOR_BETAFLIGHT``), a real flight
-  log (``MJROTOR_FLIGHT_LOG``).
+* commands that need what a clone does not have are marked and run only where it is present:
+  stable-baselines3 and its zip (``policy convert``), the Betaflight binary (``MJROTOR_BETAFLIGHT``),
+  the flight log a ``replay``/``identify`` names (a real one, e.g. a PX4 ULog).
 * the set-up commands (``pip``, ``python3 -m venv``, ``pytest``, ``mkdocs``: the CI runs them) and
   ``rerun`` (a viewer) are not run here.
 """
@@ -35,15 +35,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
-LINKED_DIRS = ("airframes", "assets", "examples", "scripts", "tests")
+LINKED_DIRS = ("airframes", "assets", "docs", "examples", "scripts", "tests")
 FENCE = re.compile(r"^```(\w*)\s*$")
 SHELL_BLOCKS = ("bash", "sh", "shell", "console", "text")
 INLINE = re.compile(r"`((?:mjrotor |python -m mjrotor)[^`]*)`")
-PLACEHOLDER = re.compile(r"\b[A-Z][A-Z_0-9]*\b(?![.\w])|--[\w-]+/--")
+PLACEHOLDER = re.compile(r"\b[A-Z][A-Z_0-9]*\b(?![.\w])|\b[A-Z][A-Z_0-9]*\.(?:json|zip|csv|ulg|yaml|rrd|xml)\b|"
+                         r"--[\w-]+/--")
 SCRIPT_NEEDS = {"train_hover.py": "stable_baselines3"}  # a script that needs an extra the [test] one lacks
 NOT_RUN = ("pip ", "python3 -m venv", "pytest", "mkdocs", "rerun ", "cd ", "git ", "apt", "bash ", "ls ", "grep ",
            "cat ", "export ", "nice ")
 SHORT_FLIGHT = ["--duration", "0.6", "--no-crosscheck"]
+LOGGED_FLIGHT = ["--no-crosscheck"]  # as long as shown: the page goes on to fit and replay parts of the log
 
 
 def _strip(line: str) -> str:
@@ -141,17 +143,19 @@ COMMANDS = doc_commands()
 
 def _needs(argv: list[str]) -> str | None:
     """Why a command cannot run here (None: it can)."""
-    if "--policy" in argv:
+    if argv[:2] == ["policy", "convert"]:
         try:
             import stable_baselines3  # noqa: F401
         except ImportError:
-            return "needs stable-baselines3 (the [rl] extra) to fly a learned policy"
+            return "needs stable-baselines3 (the [rl] extra) to convert its policy file"
+        if not Path(argv[2]).exists():
+            return "needs the stable-baselines3 zip it names (scripts/train_hover.py writes one)"
     if argv and argv[0] == "sitl" and not os.environ.get("MJROTOR_BETAFLIGHT"):
         return "needs the Betaflight SITL binary (MJROTOR_BETAFLIGHT)"
     if any(a.endswith((".ulg", ".bin")) and not Path(a).exists() for a in argv) or (
-        argv and argv[0] in ("replay", "identify") and not os.environ.get("MJROTOR_FLIGHT_LOG")
+        argv and argv[0] in ("replay", "identify") and (len(argv) < 2 or not Path(argv[1]).exists())
     ):
-        return "needs a real flight log (MJROTOR_FLIGHT_LOG)"
+        return "needs the flight log it names"
     return None
 
 
@@ -161,7 +165,8 @@ def _shortened(argv: list[str], out: Path) -> list[str]:
     if argv[0] == "run" and "--list" not in argv and "--help" not in argv:
         record = [] if "--camera" in argv else ["--no-record"]
         events = ["--param", "fail_time=0.3"] if "motor_failure" in argv else []  # within the short flight
-        return [*argv, *SHORT_FLIGHT, *record, *events]
+        short = LOGGED_FLIGHT if "--log" in argv else SHORT_FLIGHT  # a log long enough to identify from
+        return [*argv, *short, *record, *events]
     if argv[0] == "sweep" and "--help" not in argv:
         return [*argv, "--dry-run", "--out", str(out / "sweep")]
     return argv

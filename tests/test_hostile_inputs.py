@@ -128,12 +128,17 @@ def test_fifos_are_refused_by_every_reader(tmp_path, capsys):
 
 def test_no_library_warning_before_the_error(tmp_path, capsys):
     """MuJoCo's 'XML contains a NaN' and its decoder warning used to come before the one line."""
+    log = Path.cwd() / "MUJOCO_LOG.TXT"  # where MuJoCo appends its warnings unless a handler takes them
+
+    def log_state() -> tuple[int, int] | None:
+        return (log.stat().st_size, log.stat().st_mtime_ns) if log.exists() else None
+
+    before = log_state()
     (tmp_path / "nan.xml").write_text('<mujoco><worldbody><site name="s" pos="nan 0 1"/></worldbody></mujoco>')
     line = one_line(capsys, mjrotor([*RUN, "--scene", str(tmp_path / "nan.xml"), "--spawn", "s"]))
     assert "site 's' of scene" in line and "not a finite position" in line  # named as such
     assert "MuJoCo cannot load it" in one_line(capsys, mjrotor([*RUN, "--scene", "/etc/passwd"]))
-    assert not (Path.cwd() / "MUJOCO_LOG.TXT").exists() or (Path.cwd() / "MUJOCO_LOG.TXT").stat().st_mtime < \
-        time.time() - 60
+    assert log_state() == before  # nothing appended
 
 
 def test_px4_parameters_out_of_range_are_one_line(tmp_path, capsys):
@@ -377,7 +382,7 @@ def test_accepted_extremes_give_finite_numbers():
     from mjrotor.envs import RotorVectorEnv
 
     corner = {k: (0.1, 10.0) for k in ("mass", "inertia", "b", "d", "motor_time_constant")}
-    env = RotorVectorEnv(num_envs=16, airframe="h6_aero", action="rotors", start_spread=10.0,
+    env = RotorVectorEnv(num_envs=16, airframe="h6", action="rotors", start_spread=10.0,
                          randomize={**corner, "wind": (0.0, 50.0)})
     env.reset(seed=3)
     rng = np.random.default_rng(0)

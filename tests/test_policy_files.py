@@ -74,17 +74,17 @@ def test_safetensors_round_trip_and_layout():
 
 
 def test_shipped_policy_flies_the_episode_stable_baselines3_flew(tmp_path, capsys):
-    """Seed 7 with the stable-baselines3 zip gave return 397.4356 and a final error of 0.7323 cm
-    (docs/learning.md; measured with torch 2.13.0 and stable-baselines3 2.9.2 before the zip was
-    converted, and equal to 4 decimals for seeds 0, 3, 7 after it); the numpy network flies the
-    same episode."""
+    """Seed 7 with the stable-baselines3 zip the policy was converted from gives return 396.1606 and a
+    final error of 0.7290 cm on h6 with its aerodynamics (torch 2.13.0, stable-baselines3 2.9.2: the
+    zip's own network, deterministic; seeds 0, 3, 7 equal to 4 decimals, actions within 8.4e-7); the
+    numpy network flies the same episode."""
     assert "torch" not in sys.modules and "stable_baselines3" not in sys.modules
     code = run_main(["h6", "--policy", str(SHIPPED), "--seed", "7", "--json", "--out", str(tmp_path)])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
-    assert abs(out["episode_return"] - 397.4356) < 2e-3 and out["episode_steps"] == 500 and not out["crashed"]
-    assert abs(out["final_position_error_m"] - 0.007323) < 2e-5
-    assert Path(out["recording"]).name == "h6_policy.rrd"
+    assert abs(out["episode_return"] - 396.1606) < 2e-3 and out["episode_steps"] == 500 and not out["crashed"]
+    assert abs(out["final_position_error_m"] - 0.007290) < 2e-5
+    assert Path(out["recording"]).name == "h6_policy_hover_h6_ctbr.rrd"
     assert "torch" not in sys.modules and "stable_baselines3" not in sys.modules
     spec = json.loads(SHIPPED.read_text())
     weights = SHIPPED.with_suffix(".safetensors").read_bytes()

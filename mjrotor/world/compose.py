@@ -154,7 +154,7 @@ def compose(
         text = " ".join(str(exc).split())[:300]
         raise InputError(f"scene {source}: MuJoCo cannot compile it with the vehicles attached: {text}") from None
     try:  # its contacts once: a world whose overlaps overflow MuJoCo's arena fails here, not in flight
-        with python_callbacks_suspended(), mujoco_warnings_kept():
+        with mujoco_warnings_kept():
             mujoco.mj_forward(model, mujoco.MjData(model))
     except mujoco.FatalError as exc:
         text = " ".join(str(exc).split()).split(" max =")[0][:200]
