@@ -12,7 +12,8 @@ How each kind is run (in a folder where ``airframes/``, ``assets/``, ``examples/
 * ``mjrotor X ...`` / ``python -m mjrotor[.X] ...``: in this process through :func:`mjrotor.cli.main.main`,
   as shown; a flight shortened to 0.6 s (as long as shown when it writes a flight log, which the page
   goes on to use) without the cross-check (and without a recording unless it asks for a camera), a
-  sweep with ``--dry-run`` (validated, every run listed, nothing flown). The expected exit status is 2 where the page shows ``error:`` after it, else 0.
+  sweep with ``--dry-run`` (validated, every run listed, nothing flown). The expected exit status
+  is 2 where the page shows ``error:`` after it, else 0.
 * ``python scripts/S.py ...``: the script exists and its ``--help`` exits 0 (the benchmarks and the
   training take minutes; ``MJROTOR_DOC_COMMANDS=all`` runs them as shown).
 * commands that need what a clone does not have are marked and run only where it is present:
