@@ -12,6 +12,7 @@ own layer or lower ones; docs/architecture.md):
        world                 scenes, vehicles attached into one world, its engine, collision events
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
+       firmware              a flight controller's firmware in the loop (Betaflight SITL): build, link, bridge
     7  recording             Rerun .rrd writer and reader
     8  sweep, envs           sweeps (local / Ray); Gymnasium environments for learning
     9  cli                   the mjrotor command and its sub-commands
@@ -47,6 +48,7 @@ LAYERS = {
     "estimation": 5,
     "performance": 5,
     "scenarios": 6,
+    "firmware": 6,
     "recording": 7,
     "sweep": 8,
     "envs": 8,

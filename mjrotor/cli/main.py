@@ -7,6 +7,7 @@
     mjrotor sweep SPEC.yaml         # grids of runs, resumable            (python -m mjrotor.sweep)
     mjrotor schema airframe         # the JSON Schema of an input format
     mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
+    mjrotor sitl betaflight x4 --rc angle_hover   # Betaflight's SITL flies it, lock step
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -43,6 +44,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("schema", "schema", "the JSON Schema of an input format: airframe, sweep, propellers, reference, wind"),
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
+    Command("sitl", "sitl", "a flight controller's firmware in the loop: Betaflight 4.6 SITL flies an airframe"),
 )
 
 

@@ -257,6 +257,8 @@ def fly(
     if airframe.sensors is not None and airframe.sensors.kinds():
         suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
         observers.append(suite)
+        if hasattr(commands, "use_sensors"):  # a policy that reads the sensors itself (a firmware in the loop)
+            commands.use_sensors(suite)
         if estimator != "truth" and not isinstance(commands, HeldCommands):
             onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
             commands = onboard

@@ -335,6 +335,9 @@ def fly_in_world(
     check_estimator(estimator, sc, setups[0], airframes)
     check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
     onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
+    for setup, suite in zip(setups, onboard.suites, strict=True):
+        if suite is not None and hasattr(setup.commands, "use_sensors"):  # a firmware in the loop reads them itself
+            setup.commands.use_sensors(suite)
     try:
         commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
     except BaseException:
