@@ -21,7 +21,7 @@ from mjrotor.util.errors import AirframeError, InputError, SimulationError
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("mjrotor")  # the console script pip installs beside python
-COMMAND_NAMES = ["run", "analyze", "props", "mjcf", "sweep", "schema", "import", "export"]
+COMMAND_NAMES = ["run", "analyze", "props", "mjcf", "sweep", "schema", "import", "export", "sitl"]
 PYTHON_M_FORMS = ["run", "analyze", "props", "mjcf", "sweep"]  # the documented python -m mjrotor.X forms
 
 

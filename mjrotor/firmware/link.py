@@ -22,6 +22,8 @@ from typing import Protocol
 
 import numpy as np
 
+from ..util.constants import GRAVITY
+
 
 @dataclass
 class SensorFrame:
@@ -29,7 +31,7 @@ class SensorFrame:
 
     time: float = 0.0  # s, simulated
     gyro: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad/s, the IMU's frame (FLU mounted level)
-    specific_force: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 9.80665]))  # m/s^2, IMU frame
+    specific_force: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, GRAVITY]))  # m/s^2, IMU frame
     quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))  # w x y z, body -> world
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m/s, world
     position: np.ndarray = field(default_factory=lambda: np.zeros(3))  # m, world

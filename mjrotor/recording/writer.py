@@ -30,6 +30,7 @@ from .blueprint import make_blueprint
 from .documents import log_documents
 from .entities import EVENTS, TIMELINE
 from .events import Event, flight_events, tracking_events, wind_events
+from .firmware import firmware_events, firmware_plots
 from .onboard import camera_views, estimate_plots, has_camera, send_camera, sensor_plots
 from .scene import arm_length, log_scene
 from .series import flight_plots, send_plots
@@ -99,7 +100,7 @@ def write_recording(
     main, tabs = flight_plots(
         airframe, traj, analytic=analytic, electrical_power=electrical_power, target_position=target_position
     )
-    tabs = [*tabs, *estimate_plots(traj), *sensor_plots(traj)]
+    tabs = [*tabs, *estimate_plots(traj), *sensor_plots(traj), *firmware_plots(traj)]
     camera = has_camera(traj)
     lo, hi = traj.position.min(axis=0), traj.position.max(axis=0)
     extra = world.bounds() if world is not None else None
@@ -127,7 +128,7 @@ def write_recording(
             send_plots(rec, traj.time, [*main, *tabs])
             if camera:
                 send_camera(rec, traj, TIMELINE)
-            derived = [*flight_events(airframe, traj), *wind_events(traj)]
+            derived = [*flight_events(airframe, traj), *wind_events(traj), *firmware_events(traj)]
             if target_position is not None:
                 derived += tracking_events(traj, np.asarray(target_position, dtype=float))
             send_events(rec, [*derived, *events])

@@ -39,6 +39,7 @@ from . import source
 
 PATCH_FILE = Path(__file__).with_name("sitl-lockstep.patch")
 LOOP_RATES_HZ = (8000, 4000, 2000, 1000)  # the virtual gyro's rates a lock-step build may have (whole us)
+REALTIME_PACKET_HZ = 1000  # --realtime: state packets per second (the firmware's own loop stays 8 kHz)
 LOCKSTEP_MARKER = b"[SITL] lockstep:"  # in a binary built with the lock-step patch (its log lines)
 BINARY_ENV = "MJROTOR_BETAFLIGHT_SITL"
 JOBS_ENV = "MJROTOR_BUILD_JOBS"
@@ -77,8 +78,10 @@ class Variant:
 
     @property
     def period(self) -> float:
-        """One FC loop, s."""
-        return 1.0 / self.loop_rate_hz
+        """The bridge's tick, s: one FC loop in lock step; in real time the firmware loops on its own
+        (8 kHz, the wall clock) and the bridge exchanges packets at REALTIME_PACKET_HZ, as simulators
+        built for the stock SITL do."""
+        return 1.0 / self.loop_rate_hz if self.lockstep else 1.0 / REALTIME_PACKET_HZ
 
 
 def patch_sha256() -> str:

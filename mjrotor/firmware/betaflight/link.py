@@ -57,7 +57,8 @@ class BetaflightLink:
         self.lockstep = variant.lockstep
         self.period = variant.period
         self.n_motors = airframe.n_rotors
-        mode = f"lock step, {variant.loop_rate_hz} Hz" if variant.lockstep else "real time, its own 8 kHz loop"
+        mode = (f"lock step, {variant.loop_rate_hz} Hz" if variant.lockstep else
+                f"real time: its own 8 kHz loop, state packets at {1 / variant.period:.0f} Hz")
         self.name = f"Betaflight {FIRMWARE_VERSION} SITL ({mode})"
         self.workdir: Path | None = None
         self.process: SitlProcess | None = None
@@ -88,6 +89,8 @@ class BetaflightLink:
             self.process = SitlProcess(self.binary, self.workdir)
             self.process.start()
             self.process.wait_for_cli().close()  # up and listening (in lock step it then waits for packets)
+            if not self.lockstep:
+                self._realtime_preamble(0.0)
             self._drain()
             self._last_time = 0.0
         except BaseException:
@@ -103,8 +106,11 @@ class BetaflightLink:
         assert self._motors is not None
         self._motors.settimeout(CONFIG_REPLY_TIMEOUT_S)  # `save` ends the process: a lost answer is no wait
         try:
-            cli = Cli(proc.wait_for_cli(), self._idle_tick, proc)
+            sock = proc.wait_for_cli()
             self._idle_time = 0.0
+            if not self.lockstep:
+                self._realtime_preamble(0.0)
+            cli = Cli(sock, self._idle_tick, proc)
             cli.enter()
             cli.commands(self.cli_lines)
             cli.save()
@@ -129,6 +135,16 @@ class BetaflightLink:
                 raise self._no_answer() from None
         else:
             time.sleep(self.period)
+
+    def _realtime_preamble(self, t0: float) -> None:
+        """Two state packets 30 ms apart, ending 30 ms before ``t0``. The stock SITL derives its clock
+        rate from the gap between packets, but after its first packet it measures the second's gap
+        from the machine's boot: with packets 1 ms apart its clock would nearly stop (its main loop
+        then sleeps for minutes). A second packet more than 20 ms after the first skips that
+        measurement, and the third starts a sane one."""
+        for k in (2, 1):
+            self.send(SensorFrame(time=t0 - 0.03 * k), np.zeros(6))
+            time.sleep(0.03)
 
     def _drain(self) -> None:
         """Drop motor packets left from the configuring run."""
@@ -223,7 +239,7 @@ class BetaflightLink:
             cli.close()
         for line in status.splitlines():
             if line.startswith("Arming disable flags:"):
-                flags = line.split(":", 1)[1].strip()
+                flags = " ".join(f for f in line.split(":", 1)[1].split() if f != "CLI") or "none"
                 return f"its arming disable flags: {flags} (docs/firmware.md: arming)"
         return "its status shows no arming disable flags"
 

@@ -28,12 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model.airframe import Airframe
-from ...model.cas import cas_matrix
+from ...model.cas import cas_matrix, independent_rows
 from ..errors import FirmwareSetupError
 
 MAX_MOTORS = 8  # MAX_SUPPORTED_MOTORS of the SITL target
 DIRECTION_TOLERANCE_DEG = 10.0
-AXIS_TOLERANCE = 1e-9  # |torque| below this fraction of the largest is no torque
 
 # name -> rows (R, P, Y) in Betaflight's motor order (mixer_init.c)
 NAMED: dict[str, tuple[tuple[float, float, float], ...]] = {
@@ -102,17 +101,15 @@ def torque_effects(airframe: Airframe) -> np.ndarray:
             f"z axis, and rotor {i + 1} is tilted {angle:.1f} deg from it"
         )
     gamma = cas_matrix(airframe)
-    torque = gamma[3:6].T.copy()  # (N, 3)
-    scale = float(np.max(np.abs(torque)))
-    for k, axis in enumerate(("roll", "pitch", "yaw")):
-        if np.max(np.abs(torque[:, k])) <= AXIS_TOLERANCE * scale:
-            why = "they all spin the same way" if axis == "yaw" else "the rotors sit on one line"
-            raise FirmwareSetupError(f"{airframe.source}: Betaflight cannot mix {name}: its rotors make no {axis} "
-                                     f"torque ({why})")
-    if np.linalg.matrix_rank(torque / scale, tol=1e-9) < 3:
-        raise FirmwareSetupError(f"{airframe.source}: Betaflight cannot mix {name}: its rotors' roll, pitch and yaw "
-                                 "torques are not independent")
-    return torque
+    controls = independent_rows(gamma)
+    for row, axis in ((3, "roll"), (4, "pitch"), (5, "yaw")):
+        if row not in controls:
+            spins = np.asarray(airframe.spins)
+            why = ("they all spin the same way, so yaw moves with thrust" if axis == "yaw" and np.all(spins == spins[0])
+                   else "it moves with the thrust or the other torques")
+            raise FirmwareSetupError(f"{airframe.source}: Betaflight cannot mix {name}: its rotors cannot set a {axis} "
+                                     f"torque of its own ({why})")
+    return gamma[3:6].T.copy()  # (N, 3)
 
 
 def _directions(rp: np.ndarray) -> np.ndarray:
