@@ -18,3 +18,19 @@ FLAT = [n for n in SHIPPED if n != "hex_tilted"]
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     return DATA
+
+
+import sitl_build  # noqa: E402  (tests/sitl_build.py: the Betaflight binaries of test_sitl_betaflight.py)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The firmware-in-the-loop tests (test_sitl_betaflight.py) run last, one at a time (the SITL's
+    ports are fixed): their binary builds in the background, on the other core, while the rest runs."""
+    sitl = [item for item in items if item.path.name == sitl_build.SITL_TESTS]
+    if sitl:
+        items[:] = [item for item in items if item.path.name != sitl_build.SITL_TESTS] + sitl
+        sitl_build.start()
+
+
+def pytest_unconfigure(config):
+    sitl_build.stop()

@@ -35,7 +35,7 @@ from . import config as bfconfig
 from . import packets as P
 from .build import Variant
 from .mixer import MixerChoice
-from .process import HOST, Cli, SitlProcess, bind_udp, check_ports, fresh_workdir, remove_workdir
+from .process import HOST, Cli, SitlProcess, bind_udp, check_ports, fresh_workdir, remove_workdir, wait_port_reusable
 from .source import FIRMWARE_VERSION
 
 REPLY_TIMEOUT_S = 5.0
@@ -86,6 +86,7 @@ class BetaflightLink:
         self.workdir = fresh_workdir()
         try:
             self._configure()
+            wait_port_reusable(P.PORT_CLI)
             self.process = SitlProcess(self.binary, self.workdir)
             self.process.start()
             self.process.wait_for_cli().close()  # up and listening (in lock step it then waits for packets)

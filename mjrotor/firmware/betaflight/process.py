@@ -79,6 +79,26 @@ def port_taken(kind: int, port: int) -> bool:
         s.close()
 
 
+def wait_port_reusable(port: int, timeout: float = 5.0) -> None:
+    """Wait until TCP ``port`` can be listened on again (the configuring firmware's connection may
+    linger in the kernel for a moment after it exits); FirmwareSetupError after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((HOST, port))
+            s.listen(1)
+            return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise FirmwareSetupError(f"TCP port {port} stayed taken for {timeout:g} s after the firmware's "
+                                         "configuring run ended: another program holds it") from None
+            time.sleep(0.02)
+        finally:
+            s.close()
+
+
 def check_ports() -> None:
     """FirmwareSetupError naming the port when one of the SITL's fixed ports is taken."""
     for kind, port, what in (
@@ -181,6 +201,9 @@ class SitlProcess:
             try:
                 return socket.create_connection((HOST, PORT_CLI), timeout=0.2)
             except OSError:
+                if f"bind port {PORT_CLI} for UART1 failed" in self.tail(50):
+                    raise FirmwareSetupError(f"Betaflight SITL could not listen on TCP {HOST}:{PORT_CLI}: another "
+                                             f"program holds the port (its log: {self.log_path})") from None
                 if time.monotonic() > deadline:
                     raise FirmwareSetupError(f"Betaflight SITL did not open its CLI port (TCP {HOST}:{PORT_CLI}) "
                                              f"within {timeout:g} s (its log: {self.log_path})") from None
