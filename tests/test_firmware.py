@@ -159,8 +159,10 @@ def test_the_quaternion_conversion_is_a_rotation_by_pi_about_x_on_both_sides():
 
 
 def test_isa_pressure():
-    assert packets.pressure_at(0.0) == 101325.0
-    assert packets.pressure_at(1000.0) == pytest.approx(89875, rel=1e-3)
+    from mjrotor.firmware.bridge import isa_pressure
+
+    assert isa_pressure(0.0) == 101325.0
+    assert isa_pressure(1000.0) == pytest.approx(89875, rel=1e-3)  # the ISA table's 898.75 hPa
 
 
 # --- RC scripts --------------------------------------------------------------------------------
@@ -399,3 +401,10 @@ def test_bad_input_on_the_command_line_is_one_line_exit_2_before_any_build(tmp_p
         assert res.returncode == 2, (args, res.stderr)
         assert message in res.stderr and "Traceback" not in res.stderr, (args, res.stderr)
         assert res.stdout == ""
+
+
+def test_a_ramp_cannot_start_from_a_held_height(tmp_path):
+    p = tmp_path / "r.yaml"
+    p.write_text("steps:\n  - {at: 0, throttle: hold 1}\n  - {at: 1, throttle: 0.2, ramp: true}\n")
+    with pytest.raises(InputError, match=r"r.yaml:3: steps\[1\].ramp: the previous step holds a height"):
+        load_script(p)

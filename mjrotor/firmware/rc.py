@@ -268,6 +268,9 @@ def parse_script(data: Any, lines: LineMap | None, source: str, name: str) -> Rc
                              f"{excerpt(repr(ramp))}")
         if ramp and k == 0:
             raise InputError(f"{_where(source, lines, path + '.ramp')}: the first step has nothing to ramp from")
+        if ramp and not math.isnan(hold):
+            raise InputError(f"{_where(source, lines, path + '.ramp')}: the previous step holds a height (the pilot "
+                             "flies the throttle): give this step's throttle without a ramp")
         for key, value in step.items():
             if key in ("at", "ramp"):
                 continue

@@ -24,7 +24,6 @@ use; the pressure feeds the virtual barometer.
 
 from __future__ import annotations
 
-import math
 import struct
 
 import numpy as np
@@ -37,19 +36,12 @@ STATE_RC_SIZE = FDM_SIZE + RC_SIZE  # a lock-step loop's one datagram
 PORT_MOTORS_RAW, PORT_MOTORS, PORT_STATE, PORT_RC, PORT_CLI = 9001, 9002, 9003, 9004, 5761
 RC_CHANNELS = 16
 PWM_STOP_US, PWM_FULL_US = 1000.0, 2000.0
-SEA_LEVEL_PA = 101325.0
 
 
 def quaternion_frd_ned(q_flu: np.ndarray) -> tuple[float, float, float, float]:
     """mjrotor's attitude (w, x, y, z: body FLU -> world Z up) as body FRD -> earth NED (x north =
     the world's x): the rotation by pi about x on both sides, which negates y and z."""
     return (float(q_flu[0]), float(q_flu[1]), -float(q_flu[2]), -float(q_flu[3]))
-
-
-def pressure_at(altitude_m: float) -> float:
-    """The ISA troposphere's pressure (Pa) at ``altitude_m`` above sea level."""
-    return SEA_LEVEL_PA * (1.0 - 2.25577e-5 * altitude_m) ** 5.25588 if altitude_m < 11000.0 else 22632.1 * math.exp(
-        -(altitude_m - 11000.0) / 6341.62)
 
 
 def pack_fdm(buf: bytearray | memoryview, t: float, gyro_flu: np.ndarray, specific_force_flu: np.ndarray,
