@@ -4,8 +4,10 @@
 is the bridge (:class:`~mjrotor.firmware.bridge.FirmwareInTheLoop`) and flies it with
 :func:`mjrotor.scenarios.flight.fly` (or, in a scene, :func:`~mjrotor.scenarios.in_world.fly_in_world`)
 at the firmware's loop period. So everything a flight has applies: the ground and its contacts
-(take-off, touch-down, crash events; a crash ends the flight), the sensors, wind, the battery in
-the loop, the recording. The vehicle starts standing on its landing gear, rotors stopped.
+(take-off, touch-down, crash events; a crash ends the flight), the sensors, wind, the recording. The
+vehicle starts standing on its landing gear, rotors stopped. The battery is not in the loop by
+default: mjrotor's battery model caps the rotor speed at the sagging voltage, while a firmware's
+output is a throttle fraction of whatever the pack gives (``battery=True`` flies with the cap anyway).
 
 An airframe without an IMU gets one at the firmware's loop rate (``sensors: {imu: {rate: 8000}}``:
 a flight controller's gyro, every other sensor default); one with an IMU flies on it as configured.
@@ -90,7 +92,7 @@ def fly_firmware(
     record_every: int | None = None,
     crosscheck: bool = False,
     pipeline: bool = True,
-    battery: bool = True,
+    battery: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_start: Callable[[], None] | None = None,
 ) -> FirmwareFlight:
