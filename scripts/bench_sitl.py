@@ -14,6 +14,10 @@ every figure:
   computes loop k while MuJoCo steps) and not (--no-pipeline), with the realtime factor
   (simulated / wall seconds from the first to the last state packet) and the per-loop breakdown;
 * per loop rate (a lock-step build each; --build builds the missing ones): the flight's realtime factor.
+
+Beside the wall times, the CPU time per loop of mjrotor's process and of the firmware's (from
+/proc): on a machine others load, wall times grow with the load, CPU times much less; with a core
+each, a pipelined loop cannot be faster than the larger of the two.
 """
 
 from __future__ import annotations
@@ -90,19 +94,34 @@ def round_trip(af, binary, n: int) -> float:
         link.close()
 
 
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (its threads included), s."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def flight(af, binary, variant: Variant, seconds: float, pipeline: bool) -> dict:
     link = BetaflightLink(af, binary, variant, choose_mixer(af))
     link.start()
     try:
+        assert link.process is not None and link.process.pid is not None
+        fw0, me0 = cpu_seconds(link.process.pid), time.process_time()
         f = fly_firmware(af, link, load_script("acro_roll_step"), duration=seconds, pipeline=pipeline)
+        fw, me = cpu_seconds(link.process.pid) - fw0, time.process_time() - me0
     finally:
         link.close()
-    return {"rtf": f.result.metrics["realtime_factor"], **f.bridge.timing()}
+    n = f.bridge.ticks
+    return {"rtf": f.result.metrics["realtime_factor"], "cpu_us": 1e6 * me / n, "fw_cpu_us": 1e6 * fw / n,
+            **f.bridge.timing()}
 
 
 def instant(af, seconds: float, period: float) -> dict:
+    me0 = time.process_time()
     f = fly_firmware(af, InstantLink(af, period), load_script("acro_roll_step"), duration=seconds)
-    return {"rtf": f.result.metrics["realtime_factor"], **f.bridge.timing()}
+    me = time.process_time() - me0
+    return {"rtf": f.result.metrics["realtime_factor"], "cpu_us": 1e6 * me / f.bridge.ticks, "fw_cpu_us": 0.0,
+            **f.bridge.timing()}
 
 
 def main() -> None:
@@ -133,7 +152,8 @@ def main() -> None:
     print(f"round trip (rest frames, Betaflight answering): {min(rt):.1f} us median per packet   [{load()}]")
     for key, r in best.items():
         print(f"{key:32s} realtime factor {r['rtf']:.3f}   per loop: engine {r['engine_us']:.0f} us, firmware wait "
-              f"{r['firmware_wait_us']:.0f} us, bridge {r['bridge_us']:.0f} us   [{load()}]")
+              f"{r['firmware_wait_us']:.0f} us, bridge {r['bridge_us']:.0f} us; CPU per loop: mjrotor "
+              f"{r['cpu_us']:.0f} us, firmware {r['fw_cpu_us']:.0f} us   [{load()}]")
     rates = [int(r) for r in args.loop_rates.split(",") if r]
     for rate in rates:
         variant = Variant(loop_rate_hz=rate)
@@ -146,8 +166,8 @@ def main() -> None:
         results = [flight(af, b, variant, args.seconds, True) for _ in range(args.repeat)]
         r = max(results, key=lambda x: x["rtf"])
         print(f"loop rate {rate:5d} Hz: realtime factor {r['rtf']:.3f} (per loop {1e6 / rate:.0f} us simulated: engine "
-              f"{r['engine_us']:.0f} us, firmware wait {r['firmware_wait_us']:.0f} us, bridge {r['bridge_us']:.0f} us)"
-              f"   [{load()}]")
+              f"{r['engine_us']:.0f} us, firmware wait {r['firmware_wait_us']:.0f} us, bridge {r['bridge_us']:.0f} us; "
+              f"CPU mjrotor {r['cpu_us']:.0f} us, firmware {r['fw_cpu_us']:.0f} us)   [{load()}]")
 
 
 if __name__ == "__main__":

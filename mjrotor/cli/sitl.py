@@ -157,6 +157,7 @@ def _fly_and_report(args: argparse.Namespace, argv: Sequence[str], prog: str) ->
     from ..firmware.flight import fly_firmware
     from ..firmware.rc import load_script
     from ..model.airframe import load_airframe
+    from ..physics.forcemodel import feels_the_air
     from ..physics.wind import combine, parse_wind_argument
     from ..util.progress import progress_bar
     from .job import check_writable_dir
@@ -167,6 +168,9 @@ def _fly_and_report(args: argparse.Namespace, argv: Sequence[str], prog: str) ->
     variant = Variant(lockstep=not args.realtime, loop_rate_hz=args.loop_rate)
     mixer = choose_mixer(airframe, args.mixer)
     wind = combine([parse_wind_argument(w, seed=args.seed) for w in args.wind])
+    if wind is not None and not feels_the_air(airframe):
+        _log(f"mjrotor: note: {airframe.name} has no aerodynamic coefficients (propulsion k_d, k_z, k_h, k_flap; "
+             "drag): the wind does not act on it (h6_aero has them)")
     if args.spawn is not None and args.scene is None:
         raise InputError("--spawn places the vehicle in a scene: give --scene too")
     out_path = None
