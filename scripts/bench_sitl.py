@@ -28,6 +28,7 @@ import statistics
 import time
 
 import numpy as np
+from benchutil import load_average
 
 from mjrotor.firmware.betaflight.build import Variant, ensure_binary, find_binary
 from mjrotor.firmware.betaflight.link import BetaflightLink
@@ -39,8 +40,7 @@ from mjrotor.model.airframe import load_airframe
 
 
 def load() -> str:
-    a, b, c = os.getloadavg()
-    return f"load {a:.2f} {b:.2f} {c:.2f}"
+    return load_average()
 
 
 class InstantLink:
