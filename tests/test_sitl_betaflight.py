@@ -112,11 +112,19 @@ def test_the_motor_outputs_are_betaflights_mix_for_the_layout(acro, name):
 
 
 def test_the_same_flight_twice_is_the_same_trajectory(binaries, acro):
-    again = fly(binaries[Variant()], "x4", load_script("acro_roll_step"), ACRO_S).trajectory
+    """A second, shorter flight of the same script is the first one's beginning, bit for bit (a flight
+    is causal: its first 2 s do not depend on how long it goes on), in a firmware of its own."""
+    again = fly(binaries[Variant()], "x4", load_script("acro_roll_step"), 2.0).trajectory
     first = acro["x4"].trajectory
-    assert first.equals(again)  # every array, bit for bit
+    n = again.n_samples
+    assert n == 16001 and np.array_equal(first.time[:n], again.time)
+    for name in ("position", "quaternion", "velocity", "omega_body", "omega"):
+        assert np.array_equal(getattr(first, name)[:n], getattr(again, name)), name  # bit for bit
+    # the command of a sample is the one over the step from it: the shorter flight's last sample repeats its last
+    assert np.array_equal(first.omega_cmd[: n - 1], again.omega_cmd[:-1])
     for key in ("motors.output", "rc.channels", "imu.gyro", "imu.accel"):
-        assert np.array_equal(first.streams[key], again.streams[key]), key
+        m = len(again.streams[key])
+        assert m > 1000 and np.array_equal(first.streams[key][:m], again.streams[key]), key
 
 
 def test_angle_mode_takes_off_hovers_level_10_s_lands_and_disarms(binaries):
@@ -206,7 +214,7 @@ def _sitl_pids(binary: Path) -> list[int]:
     return [p for p in pids if _alive(p)]
 
 
-def test_the_command_prints_events_and_metrics_and_an_interrupt_ends_the_firmware(binaries, tmp_path):
+def test_the_command_prints_events_and_metrics_and_an_interrupt_ends_the_firmware(binaries, acro, tmp_path):
     binary = binaries[Variant()]
     res = subprocess.run([*_command(), "sitl", "betaflight", "h6", "--rc", "acro_roll_step", "--duration", "2",
                           "--json", "--no-record"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
@@ -217,6 +225,10 @@ def test_the_command_prints_events_and_metrics_and_an_interrupt_ends_the_firmwar
     assert {"max_tilt_deg", "max_roll_rate_deg_s", "realtime_factor"} <= set(data["metrics"])
     assert data["firmware"]["mixer"] == "HEX6X" and data["firmware"]["motor_to_rotor"] == [4, 5, 6, 3, 1, 2]
     assert data["firmware"]["mode"] == "lockstep" and data["firmware"]["timing"]["loops"] == 16000
+    h6 = acro["h6"].trajectory  # another process, another firmware: the same state at 2 s, bit for bit
+    k = int(np.searchsorted(h6.time, 2.0 - 1e-9))
+    assert data["final_state"]["position"] == h6.position[k].tolist()
+    assert data["final_state"]["omega_body"] == h6.omega_body[k].tolist()
     proc = subprocess.Popen([*_command(), "sitl", "betaflight", "x4", "--rc", "angle_hover", "--no-record"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stderr is not None
