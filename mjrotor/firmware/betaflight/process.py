@@ -39,7 +39,7 @@ from .packets import PORT_CLI, PORT_MOTORS, PORT_MOTORS_RAW, PORT_RC, PORT_STATE
 HOST = "127.0.0.1"
 START_TIMEOUT_S = 10.0  # the CLI port must accept a connection this soon after the start
 STOP_TIMEOUT_S = 3.0  # SIGTERM, then SIGKILL after this long
-CLI_TIMEOUT_S = 5.0  # one CLI command's answer (firmware time runs only while packets flow)
+CLI_TIMEOUT_S = 15.0  # one CLI command's answer (firmware time runs only while packets flow; a loaded machine is slow)
 LOG_NAME = "betaflight.log"
 PR_SET_PDEATHSIG = 1
 
