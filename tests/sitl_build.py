@@ -67,8 +67,6 @@ def binaries() -> dict:
     """{variant: binary} once the build is done (pytest.skip / pytest.fail with the reason otherwise)."""
     import pytest
 
-    from mjrotor.firmware.betaflight.build import find_binary
-
     start()
     if _skip is not None:
         pytest.skip(_skip)
@@ -81,11 +79,22 @@ def binaries() -> dict:
         if code != 0:
             tail = _log.read_text(errors="replace").strip().splitlines()[-3:] if _log else []
             pytest.fail(f"the Betaflight build failed (exit {code}); its log: {_log}: {' | '.join(tail)}")
-    found = {v: find_binary(v) for v in variants()}
+    found = {v: _found(v) for v in variants()}
     lockstep = found[variants()[0]]
     if lockstep is None:
         pytest.fail(f"no Betaflight SITL binary after the build; its log: {_log}")
     return found
+
+
+def _found(variant):
+    """The variant's binary, None when there is none (or the one given is of the other kind)."""
+    from mjrotor.firmware.betaflight.build import find_binary
+    from mjrotor.firmware.errors import FirmwareSetupError
+
+    try:
+        return find_binary(variant)
+    except FirmwareSetupError:
+        return None
 
 
 def stop() -> None:
