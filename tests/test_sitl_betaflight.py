@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -179,6 +180,7 @@ def test_a_firmware_that_stops_answering_is_an_error_naming_the_port(binaries):
     assert time.monotonic() - t0 < 15  # a few seconds, never a hang
     assert not _alive(pid)
     assert link.workdir is not None and (link.workdir / "betaflight.log").is_file()  # kept for the error's reader
+    shutil.rmtree(link.workdir)
     check_ports()
 
 
