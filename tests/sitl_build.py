@@ -79,6 +79,8 @@ def binaries() -> dict:
         if code != 0:
             tail = _log.read_text(errors="replace").strip().splitlines()[-3:] if _log else []
             pytest.fail(f"the Betaflight build failed (exit {code}); its log: {_log}: {' | '.join(tail)}")
+        if _log is not None:  # built: the cache keeps each build's own log
+            _log.unlink(missing_ok=True)
     found = {v: _found(v) for v in variants()}
     lockstep = found[variants()[0]]
     if lockstep is None:
