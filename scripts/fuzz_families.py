@@ -327,7 +327,7 @@ def check_policy(path: Path, timeout: float = 30.0) -> tuple[str, str]:
 
 
 ENV_VALUES: dict[str, tuple[tuple, tuple]] = {  # (accepted values, the corners included; values to refuse)
-    "airframe": (("x4", "h6", "h6_aero", "hex_tilted", "y6", "o8"), (3, ["x4"], None, "nope")),
+    "airframe": (("x4", "h6", "hex_tilted", "y6", "o8"), (3, ["x4"], None, "nope")),
     "action": (("rotors", "ctbr", "cta"), ("rates", 1, None)),
     "action_hz": ((100.0, 50.0, 250, 25.0), (1.0, 10.0, 0, -1, 1e9, math.nan, True, "100")),
     "physics_hz": ((500.0, 1000, 200, 2000, 100), (20, 1e9, 0, math.inf)),

@@ -10,6 +10,7 @@
     mjrotor identify LOG --airframe B -o FIT.yaml  # an airframe fitted to a flight log
     mjrotor import px4 FILE.params  # a PX4 vehicle as an airframe; mjrotor export px4|ardupilot h6
     mjrotor policy show FILE.json   # a learned policy (data only); policy convert FILE.zip
+    mjrotor sitl betaflight x4 --rc angle_hover   # Betaflight's SITL flies it, lock step
     mjrotor --version
 
 A sub-command is one row of :data:`COMMANDS`: its name, the module whose ``main(argv, prog)`` runs
@@ -50,6 +51,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("import", "interop", "a PX4 vehicle's geometry (.params or ULog) as an airframe YAML", "import_main"),
     Command("export", "interop", "an airframe's geometry for PX4 (.params, init) or ArduPilot (Lua)", "export_main"),
     Command("policy", "policy", "learned policies as data: show one; convert a stable-baselines3 zip (runs its code)"),
+    Command("sitl", "sitl", "a flight controller's firmware in the loop: Betaflight 4.6 SITL flies an airframe"),
 )
 
 

@@ -30,7 +30,7 @@ OPTIONS = ("airframe", "action", "action_hz", "physics_hz", "control_hz", "episo
 MAX_ACTION_HZ = 10_000.0
 MIN_ACTION_HZ = 25.0  # a world's crash checks run once per action step: at 10 Hz, bang-bang actions at the
 # randomisation corners overflowed within one step (NaN); from 25 Hz on they stayed finite (measured,
-# x4 o8 hex_tilted h6_aero, every action mode, RK4 and Euler, physics 100-1000 Hz)
+# x4 o8 hex_tilted h6 (with aerodynamics), every action mode, RK4 and Euler, physics 100-1000 Hz)
 MAX_PHYSICS_HZ = 100_000.0
 MAX_SUBSTEPS = 10_000  # physics steps per action step: bounded work for one step()
 MAX_EPISODE_STEPS = 10**8  # physics steps of one episode (the run command's limit)
