@@ -87,7 +87,8 @@ def test_airframes_betaflight_cannot_mix_are_refused_with_the_reason():
         choose_mixer(load_airframe("hex_tilted"))
     same_spin = parse_airframe({"name": "spin", "mass": 1.0, "inertia": [0.01, 0.01, 0.02],
                                 "propulsion": {"b": 1e-6, "d": 1e-8, "omega_max": 2000.0},
-                                "rotors": [{"angle_deg": a, "arm": 0.2, "spin": "cw"} for a in (45, 135, 225, 315)]})
+                                "rotors": [{"angle_deg": a, "arm": 0.2, "spin": "cw"} for a in (45, 135, 225, 315)]},
+                               allow_infeasible=True)  # refused on load otherwise: its yaw is uncontrollable
     with pytest.raises(FirmwareSetupError, match="cannot set a yaw torque of its own .they all spin the same way"):
         torque_effects(same_spin)
     with pytest.raises(FirmwareSetupError, match="mixer QUADX does not fit h6: QUADX drives 4 motors"):
