@@ -66,10 +66,9 @@ def flight_times(repeat: int) -> None:
 def camera_cost(frames: int) -> None:
     from mjrotor.model.airframe import parse_airframe_text
     from mjrotor.model.mounts import CAMERA_NAME
-    from mjrotor.physics.engine import STATE_SPEC
+    from mjrotor.physics.engine import STATE_SPEC, MujocoEngine
     from mjrotor.sensors.camera import OnboardCamera, gl_backend
     from mjrotor.world.compose import compose
-    from mjrotor.world.engine import WorldEngine
     from mjrotor.world.scene import Pose
 
     text = (Path(mjrotor.__file__).resolve().parents[1] / "airframes" / "h6.yaml").read_text(encoding="utf-8")
@@ -78,7 +77,7 @@ def camera_cost(frames: int) -> None:
         cam = f"camera: {{width: {size[0]}, height: {size[1]}, shadows: {str(shadows).lower()}}}"
         af = parse_airframe_text(text + "\n" + cam + "\n", "h6_camera.yaml")
         world = compose("room", [af], [Pose((0.0, 0.0, 1.0), 0.3)])
-        engine = WorldEngine(world)
+        engine = MujocoEngine(world)
         prefix = world.vehicles[0].prefix
         camera = OnboardCamera(af, world.model, engine.dt, camera_name=prefix + CAMERA_NAME)
         rest = mujoco.MjData(world.model)  # the vehicle where it was attached, 1 m up, turned 0.3 rad

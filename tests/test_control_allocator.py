@@ -6,6 +6,7 @@ import pytest
 from conftest import SHIPPED
 
 import mjrotor
+from mjrotor.control import CascadeController, inner
 from mjrotor.control.allocator import Allocator
 from mjrotor.model.cas import cas_matrix, independent_rows
 from mjrotor.util.errors import ControlError
@@ -33,16 +34,21 @@ def test_unsaturated_is_the_pseudo_inverse(name):
 
 
 @pytest.mark.parametrize("name", ["x4", "h6", "x8", "hex_tilted"])
-def test_batch_equals_single_and_list_path(name):
+def test_batch_equals_single_and_the_compiled_path(name):
     af = mjrotor.load_airframe(name)
-    alloc = Allocator.for_airframe(af)
+    alloc = CascadeController(af).allocator
     u = _demands(af, 300, 6.0, seed=1)  # most of these saturate
     batch = alloc.allocate(u)
     assert 0.3 < batch.saturated.mean() < 1.0
     single = np.array([alloc.allocate(x).omega2 for x in u])
-    listed = np.array([alloc.allocate_list(list(x), [0.0] * af.n_rotors, list(alloc.box_max)) for x in u])
+    ctl = CascadeController(af).ctl  # the controller's packed allocator (control.inner.constants)
+    compiled = np.zeros((len(u), af.n_rotors))
+    for b, x in enumerate(u):
+        om = np.empty(inner.work_size(af.n_rotors))
+        inner.allocate(ctl, x, om, 0)
+        compiled[b, list(alloc.active)] = om[: len(alloc.active)]
     assert np.array_equal(batch.omega2, single)
-    assert np.array_equal(batch.omega2, listed)
+    assert np.array_equal(batch.omega2, compiled)
     top = af.omega_max**2
     assert np.all(batch.omega2 >= 0) and np.all(batch.omega2 <= top)
 

@@ -1,6 +1,7 @@
-"""The environments' fused step (mjrotor.envs.kernel) against the package's own paths, bit for bit:
-the compiled inner loops (mjrotor.control.inner) against the controller's numpy steps 5-8, and
-the kernel's flight against the analytic model's batch integrator under the same commands."""
+"""The environments' fused step (mjrotor.envs.kernel) against the package's own paths: the
+compiled inner loops (mjrotor.control.inner) against steps 5-8 written out in numpy here (the
+allocation bit for bit, the rest to rounding), and the kernel's flight against the analytic
+model's batch integrator under the same commands, bit for bit."""
 
 from __future__ import annotations
 
@@ -9,8 +10,6 @@ import pytest
 
 import mjrotor
 from mjrotor.control import CascadeController, inner
-from mjrotor.control import position_cascade as pc
-from mjrotor.control.ops import VECTOR
 from mjrotor.envs.fleet import Fleet
 from mjrotor.model.cas import cas_matrix, hover_allocation
 from mjrotor.physics import newton_euler as ne
@@ -19,13 +18,39 @@ from mjrotor.types.state import VehicleState
 SHIPPED = ["x4", "h6", "o8", "y6", "x8", "quad_plus", "hex_plus", "octa_plus", "hex_tilted"]
 
 
-def numpy_rate_commands(c: CascadeController, state: VehicleState, thrust: np.ndarray, rates: np.ndarray):
-    """Steps 5-8 through the controller's numpy batch path (its _torque and _rotor_commands)."""
+def numpy_rate_commands(c: CascadeController, state: VehicleState, thrust: np.ndarray, rates: np.ndarray,
+                        u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steps 5-8 written out in numpy, independently of control.inner: the torque T = I alpha +
+    w x (I w + h), and for the demand ``u`` the compiled path reached, the allocator's numpy batch
+    path, the motor-lag lead and the least-norm yaw-reaction feedforward (np.linalg.solve).
+    Returns (torque (B, 3), Omega_des of the active rotors, rotor commands (B, N))."""
     w, oa = np.asarray(state.omega_body, float), np.asarray(state.rotor_omega2, float)
-    h = pc._products(np.sqrt(np.maximum(oa, 0.0)).T, c._gyro).T
-    tx, ty, tz = c._torque(VECTOR, tuple(w.T), (rates[:, 0], rates[:, 1], rates[:, 2]), h[:, 0], h[:, 1], h[:, 2])
-    zero = np.zeros(w.shape[0])
-    return c._rotor_commands(np.stack([zero, zero, thrust, tx, ty, tz]), oa)
+    h = np.sqrt(np.maximum(oa, 0.0)) @ c._gyro.T
+    inertia = np.asarray(c.airframe.inertia, float)
+    torque = (np.asarray(c.gains.rate) * (rates - w)) @ inertia.T + np.cross(w, w @ inertia.T + h)
+    act, top = c._act, c._top
+    des = c.allocator.allocate(u).omega2[:, act]
+    a = oa[:, act]
+    out = np.zeros_like(oa)
+    if not c._omega:
+        out[:, act] = np.clip(a + c._k * (des - a), 0.0, top)
+        return torque, des, out
+    wa = np.sqrt(np.maximum(a, 0.0))
+    wd = np.sqrt(np.where(des > 1e-12 * top, des, 0.0))
+    wc = wa + np.where(wd >= wa, c._k, c._k_down) * (wd - wa)
+    if c._react:
+        for b in range(len(wc)):
+            r0 = c._rj * np.where(wc[b] >= wa[b], c._r_up, c._r_down)
+            A = np.vstack([r0, c._thrust_rows * (2.0 * wc[b])])  # yaw torque, Fz, Tphi, Ttheta per rad/s
+            error = c._rd @ (des[b] - wa[b] ** 2) - r0 @ (wc[b] - wa[b])
+            M = A @ A.T
+            M += 1e-12 * np.trace(M) * np.eye(4)
+            delta = A.T @ np.linalg.solve(M, np.array([error, 0.0, 0.0, 0.0]))
+            room = np.where(delta > 0, (np.sqrt(top) - wc[b]) / np.where(delta > 0, delta, 1.0),
+                            np.where(delta < 0, -wc[b] / np.where(delta < 0, delta, 1.0), np.inf))
+            wc[b] = wc[b] + max(min(1.0, room.min()), 0.0) * delta
+    out[:, act] = np.minimum(np.maximum(wc, 0.0) ** 2, top)
+    return torque, des, out
 
 
 def random_states(af, B: int, rng) -> VehicleState:
@@ -37,9 +62,10 @@ def random_states(af, B: int, rng) -> VehicleState:
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_compiled_inner_loops_equal_the_controllers_numpy_path(name):
-    """Rotor commands of control.inner equal the numpy steps 5-8 bit for bit, over hover,
-    saturating and rotor-failure cases."""
+def test_compiled_inner_loops_equal_steps_5_to_8_in_numpy(name):
+    """Rotor commands of control.inner against steps 5-8 in numpy, over hover, saturating and
+    rotor-failure cases: the allocation bit for bit (the allocator's own numpy path), the torque
+    and the lead and feedforward to rounding."""
     af = mjrotor.load_airframe(name)
     c = CascadeController(af, period=0.01)
     rng = np.random.default_rng(7)
@@ -48,9 +74,18 @@ def test_compiled_inner_loops_equal_the_controllers_numpy_path(name):
     thrust = af.weight * rng.uniform(0.0, 2.5, size=B)
     rates = rng.normal(scale=4.0, size=(B, 3))
     rates[:10] = 0.0  # steady hover demands
-    got = c.rate_commands(state, thrust, rates)
-    want = numpy_rate_commands(c, state, thrust, rates)
-    assert np.array_equal(got, want), np.abs(got - want).max()
+
+    def check(c: CascadeController) -> np.ndarray:
+        got = c.rate_commands(state, thrust, rates)
+        u = np.array(c.last_u)
+        torque, des, want = numpy_rate_commands(c, state, thrust, rates, u)
+        assert np.array_equal(u[:, :3], np.stack([0 * thrust, 0 * thrust, thrust], axis=1))
+        np.testing.assert_allclose(u[:, 3:], torque, rtol=1e-12, atol=1e-15)
+        assert np.array_equal(c.last_omega2_des, des)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * af.omega_max.max() ** 2)
+        return got
+
+    got = check(c)
     des = c.last_omega2_des  # the allocation: on the box's faces where the desaturation was flown
     assert ((des == c._top) | (des == 0.0)).any(axis=1).sum() > B // 10
     # one vehicle (the serial path) equals the batch
@@ -59,13 +94,7 @@ def test_compiled_inner_loops_equal_the_controllers_numpy_path(name):
         rates[:1]), got[:1])
     if name == "h6":  # a failed rotor: the allocation the controller rebuilds, compiled again
         c.fail_rotor(0)
-        got = c.rate_commands(state, thrust, rates)
-        assert np.array_equal(got, numpy_rate_commands(c, state, thrust, rates))
-        assert (got[:, 0] == 0.0).all()
-
-
-def test_constants_match_the_controllers():
-    assert inner.ROUNDING == pc.ROUNDING and inner.REGULARISATION == pc.REGULARISATION
+        assert (check(c)[:, 0] == 0.0).all()
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])

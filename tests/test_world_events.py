@@ -16,13 +16,13 @@ from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import gear_dimensions
 from mjrotor.performance.figures import format_summary
 from mjrotor.physics.contacts import CrashLimits
+from mjrotor.physics.engine import MujocoEngine
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import fly_in_world
 from mjrotor.types.commands import HeldCommands
 from mjrotor.types.state import VehicleState
 from mjrotor.util.constants import GRAVITY
 from mjrotor.world.compose import compose
-from mjrotor.world.engine import WorldEngine
 from mjrotor.world.scene import Pose
 
 AF = load_airframe("h6")
@@ -47,7 +47,7 @@ def test_a_fall_onto_the_pad_above_the_crash_speed_is_an_impact_crash_when_the_g
     the event is at the first step at or after that, at the speed of the step before
     (v0 + g (t - dt), free fall), and that is above the crash speed: an impact crash too."""
     world = compose("room", [AF], [Pose()])
-    engine = WorldEngine(world)
+    engine = MujocoEngine(world)
     top = box_top(world.model, "landing_pad")
     z0, v0 = top + 0.5, 4.0
     start = VehicleState.at_rest(6, position=(0.0, 0.0, z0), velocity=(0.0, 0.0, -v0))
@@ -66,7 +66,7 @@ def test_a_fall_onto_the_pad_above_the_crash_speed_is_an_impact_crash_when_the_g
 
 def test_the_same_fall_below_the_crash_speed_is_a_collision_only():
     world = compose("room", [AF], [Pose()])
-    engine = WorldEngine(world)
+    engine = MujocoEngine(world)
     top = box_top(world.model, "landing_pad")
     start = VehicleState.at_rest(6, position=(0.0, 0.0, top + 0.3), velocity=(0.0, 0.0, -1.0))
     engine.run(HeldCommands.constant(np.zeros(6), 0.3), 0.3, start)
@@ -190,7 +190,7 @@ def test_a_landing_then_rest_is_one_collision_and_the_rest_is_listed_rarely():
     every refresh_steps in the steady contact are listed again."""
     from mjrotor.model.collision import standing_height
 
-    engine = WorldEngine(compose("room", [AF], [Pose((-2.0, -2.0, 0.0))]))
+    engine = MujocoEngine(compose("room", [AF], [Pose((-2.0, -2.0, 0.0))]))
     steps = counting_looks(engine.watch)
     start = VehicleState.at_rest(6, position=(-2.0, -2.0, standing_height(AF) + 0.03))
     engine.run(HeldCommands.constant(np.zeros(6), 1.0), 1.0, start)
@@ -207,7 +207,7 @@ def test_a_slow_tip_over_in_a_steady_contact_is_caught_between_two_looks():
     from mjrotor.world.contacts import CollisionWatch
 
     world = compose("room", [AF], [Pose((-2.0, -2.0, 0.0))])
-    engine = WorldEngine(world)
+    engine = MujocoEngine(world)
     row = np.zeros(engine.layout.size)
     row[1:4], row[4] = (-2.0, -2.0, standing_height(AF)), 1.0
     watch = CollisionWatch(world)

@@ -11,7 +11,7 @@ import pytest
 
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import collision_parts, gear_dimensions, lowest_collision_point
-from mjrotor.physics.engine import Simulator
+from mjrotor.physics.engine import MujocoEngine, Simulator
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import (
     START_CLEARANCE_M,
@@ -27,7 +27,6 @@ from mjrotor.types.commands import HeldCommands
 from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import InputError
 from mjrotor.world.compose import compose
-from mjrotor.world.engine import WorldEngine
 from mjrotor.world.scene import Pose, Spawn, parse_spawn, shipped_scenes
 
 AF = load_airframe("h6")
@@ -104,7 +103,7 @@ def test_frames_round_trip():
 def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
     """h6 flies at 2 m/s along +x at hover thrust toward the room's east wall (its face at
     x = 4 m): the first sample at which its reach touches the face is the collision's time."""
-    engine = WorldEngine(compose("room", [AF], [Pose()]))
+    engine = MujocoEngine(compose("room", [AF], [Pose()]))
     x0, v = 2.5, 2.0
     start = VehicleState.at_rest(6, position=(x0, 0.0, 1.2), velocity=(v, 0.0, 0.0), rotor_omega2=HOVER)
     engine.run(HeldCommands.constant(HOVER, 1.0), 1.0, start)
@@ -121,7 +120,7 @@ def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
 
 
 def test_two_vehicles_flown_into_each_other_report_a_vehicle_vehicle_collision():
-    engine = WorldEngine(compose(None, [AF, AF], [Pose(), Pose()]))
+    engine = MujocoEngine(compose(None, [AF, AF], [Pose(), Pose()]))
     start = VehicleState(
         np.array([[-1.0, 0.0, 1.2], [1.0, 0.0, 1.2]]), np.array([[1.0, 0, 0, 0]] * 2),
         np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.zeros((2, 3)), np.tile(HOVER, (2, 1)),

@@ -25,8 +25,8 @@ the per-rotor gains), applied, then half the gain recomputed, applied again. Rot
 column below 20 % of its largest are not used to desaturate (large gains otherwise).
 
 Batch: ``u`` of shape (B, 6) gives Omega (B, N), each vehicle saturating on its own, in one call.
-A single vehicle takes a pure-Python path (:meth:`Allocator.allocate_list`) with the same
-operations in the same order, so both give identical numbers.
+The compiled cascade's allocator (:func:`mjrotor.control.inner.allocate`, one vehicle) runs the
+same operations in the same order on the numbers built here, so both give identical numbers.
 
 After a rotor failure (:meth:`Allocator.fail`) its column is removed and P rebuilt; where the
 rotors left cannot set Fz, Tphi, Ttheta and Tpsi independently, :class:`~mjrotor.util.errors.ControlError`
@@ -113,12 +113,6 @@ class Allocator:
         slides = {j: top_mix[:, j] for j in top} | {j: d for j, _, d in later}
         self._dirs = slides
         self._inv = {j: _reciprocals(d) for j, d in slides.items()}
-        # the same numbers as Python lists for the one-vehicle path
-        self._mix_l = [[(j, float(mix[i, j])) for j in rows] for i in range(n)]
-        self._top_l = [[(j, float(top_mix[i, j])) for j in top] for i in range(n)]
-        self._later_l = [(j, [float(x) for x in row], [float(x) for x in d]) for j, row, d in later]
-        self._dir_l = {j: [float(x) for x in d] for j, d in slides.items()}
-        self._inv_l = {j: [(i, float(x)) for i, x in enumerate(inv) if x != 0.0] for j, inv in self._inv.items()}
 
     def fail(self, rotor: int) -> None:
         """Remove rotor ``rotor`` (0-based) and rebuild P. Raises ControlError if controls are lost."""
@@ -231,67 +225,6 @@ class Allocator:
         col = self._dirs[j][:, None]
         om = om + self._gain(om, j, lo, hi) * col
         return om + (0.5 * self._gain(om, j, lo, hi)) * col
-
-    # -- allocating, one vehicle (pure Python, same operations) -----------------------------------
-    def allocate_list(self, u: list[float], lo: list[float], hi: list[float]) -> list[float]:
-        """One vehicle: u (6 floats), box of the active rotors -> Omega of the active rotors."""
-        om = []
-        for entries in self._mix_l:
-            acc = None
-            for j, p in entries:
-                term = u[j] * p
-                acc = term if acc is None else acc + term
-            om.append(0.0 if acc is None else acc)
-        for o, a, b in zip(om, lo, hi, strict=True):
-            if o < a or o > b:
-                break
-        else:
-            return om
-        seq = []
-        for entries in self._top_l:
-            acc = None
-            for j, p in entries:
-                term = u[j] * p
-                acc = term if acc is None else acc + term
-            seq.append(0.0 if acc is None else acc)
-        for j in self._top:
-            self._slide_list(seq, j, lo, hi)
-        for j, row, d in self._later_l:
-            have = seq[0] * row[0]  # the same sum, in the same order, as the batch path
-            for o, r in zip(seq[1:], row[1:], strict=True):
-                have = have + o * r
-            miss = u[j] - have
-            for i in range(len(seq)):
-                seq[i] = seq[i] + miss * d[i]
-            self._slide_list(seq, j, lo, hi)
-        return [min(max(o, a), b) for o, a, b in zip(seq, lo, hi, strict=True)]
-
-    def _gain_list(self, om: list[float], j: int, lo: list[float], hi: list[float]) -> float:
-        k_min = k_max = 0.0
-        for i, inv in self._inv_l[j]:
-            o = om[i]
-            if o < lo[i]:
-                k = (lo[i] - o) * inv  # the same number as the batch path's -(o - lo) * inv
-            elif o > hi[i]:
-                k = (hi[i] - o) * inv
-            else:
-                continue
-            if k < k_min:
-                k_min = k
-            elif k > k_max:
-                k_max = k
-        return k_min + k_max
-
-    def _slide_list(self, om: list[float], j: int, lo: list[float], hi: list[float]) -> None:
-        col = self._dir_l[j]
-        g = self._gain_list(om, j, lo, hi)
-        if g != 0.0:
-            for i in range(len(om)):
-                om[i] = om[i] + g * col[i]
-        g = 0.5 * self._gain_list(om, j, lo, hi)
-        if g != 0.0:
-            for i in range(len(om)):
-                om[i] = om[i] + g * col[i]
 
 
 def _reciprocals(direction: np.ndarray) -> np.ndarray:

@@ -4,17 +4,19 @@ Steps 5-8 of :mod:`mjrotor.control.position_cascade` (the rate loop, the saturat
 :mod:`mjrotor.control.allocator`, the motor-lag lead and the yaw-reaction feedforward) as
 module-level functions of one vehicle, written in numba's nopython subset (:mod:`mjrotor.util.jit`):
 scalars, loops and indexing, so that numba compiles them into the learning environments' fused
-step (:mod:`mjrotor.envs.kernel`) and plain Python runs them unchanged without numba.
+step (:mod:`mjrotor.envs.kernel`), the whole cascade (:mod:`mjrotor.control.outer`) and the
+closed loop flown inside the engine's stepping (:mod:`mjrotor.control.loop`); plain Python runs
+them unchanged without numba.
 
 :meth:`CascadeController.rate_commands <mjrotor.control.position_cascade.CascadeController.rate_commands>`
 (and with it ``attitude_commands`` and the environments' ``ctbr`` and ``cta`` modes) calls
-:func:`rate_commands_batch`; this is the one implementation of those steps for a thrust and
-body-rate command. The numbers it reads are the controller's own: :func:`constants` packs the
-gains, the inertia, the allocator's pseudo-inverses and slide directions, the lag lead's factors
-and the feedforward's rows, all computed once by :class:`~mjrotor.control.allocator.Allocator` and
+:func:`rate_commands_batch`; this is the one implementation of those steps. The numbers it
+reads are the controller's own: :func:`constants` packs the gains, the inertia, the allocator's
+pseudo-inverses and slide directions, the lag lead's factors, the feedforward's rows and the
+outer loops' constants, all computed once by :class:`~mjrotor.control.allocator.Allocator` and
 :class:`~mjrotor.control.position_cascade.CascadeController`, into one flat row of floats. Every
-sum runs over the rotors in rotor order, the operations of the controller's batch path one for
-one, so the rotor commands equal that path's bit for bit (tested).
+sum runs over the rotors in rotor order, the first term alone: a vehicle's commands do not
+depend on which path or batch computed them.
 """
 
 from __future__ import annotations
@@ -53,11 +55,26 @@ O_RD = 32  # P_i d_i a_iz (NA)
 O_THRUST_ROWS = 33  # Fz, Tphi, Ttheta rows of Gamma per active rotor (3 x NA)
 O_R_UP = 34  # 1 / tau_up (NA)
 O_R_DOWN = 35  # 1 / tau_down (NA)
-HEADER = 36
-CF_OMEGA, CF_REACT, CF_DIAGONAL = 1, 2, 4
+# the outer loops (steps 1-4, mjrotor.control.outer)
+C_MASS = 36  # kg
+C_GRAVITY = 37  # m/s^2
+C_VEL_GAIN_XY = 38  # 1/s
+C_VEL_GAIN_Z = 39  # 1/s
+C_ACC_XY = 40  # m/s^2, the horizontal acceleration limit
+C_ACC_UP = 41  # m/s^2
+C_ACC_DOWN = 42  # m/s^2
+C_TAN_TILT = 43  # tan of the largest tilt the position loop may ask for
+C_LAW_XY = 44  # 5: the horizontal position law (gain, linear, 2 a, linear / 2, cap)
+C_LAW_Z = 49  # 5: the vertical position law
+C_LAW_ATT = 54  # 15: the attitude laws (roll, pitch, yaw)
+O_DEAD = 69  # offset of: the failed rotors, their count then (index, the wrench per Omega (6)) each
+HEADER = 70
+CF_OMEGA, CF_REACT, CF_DIAGONAL, CF_FULL = 1, 2, 4, 8
 
-ROUNDING = 1e-12  # position_cascade.ROUNDING (tested equal)
-REGULARISATION = 1e-12  # position_cascade.REGULARISATION (tested equal)
+# an allocated Omega below this fraction of w_max^2 is the allocator's rounding: 0 (its square root
+# would turn rounding noise of 1e-10 rad^2/s^2 into 1e-5 rad/s)
+ROUNDING = 1e-12
+REGULARISATION = 1e-12  # relative to the trace: the least-norm solve of step 8 with an A of lower rank
 WORK = 8  # scratch rows of NA the functions below use (:func:`work_size`)
 
 
@@ -77,10 +94,19 @@ def constants(controller: Any) -> np.ndarray:
     head = np.zeros(HEADER)
     head[C_N], head[C_NA] = N, NA
     head[C_FLAGS] = (CF_OMEGA if c._omega else 0) | (CF_REACT if c._react else 0) | (
-        CF_DIAGONAL if c._diagonal_inertia else 0)
+        CF_DIAGONAL if c._diagonal_inertia else 0) | (CF_FULL if c.full_actuation else 0)
     head[C_N_ROWS], head[C_N_TOP], head[C_N_LATER] = len(al.rows), len(al._top), len(al._later)
     head[C_RATE_GAIN : C_RATE_GAIN + 3] = c._c.rate_gain
     head[C_INERTIA : C_INERTIA + 9] = np.asarray(c._c.inertia, float).ravel()
+    k = c._c
+    head[C_MASS], head[C_GRAVITY] = k.mass, k.gravity
+    head[C_VEL_GAIN_XY], head[C_VEL_GAIN_Z] = k.velocity_gain_xy, k.velocity_gain_z
+    head[C_ACC_XY], head[C_ACC_UP], head[C_ACC_DOWN], head[C_TAN_TILT] = (k.acc_xy_max, k.acc_up_max,
+                                                                          k.acc_down_max, k.tan_tilt_max)
+    for at, law in ((C_LAW_XY, k.position_xy), (C_LAW_Z, k.position_z), (C_LAW_ATT, k.attitude[0]),
+                    (C_LAW_ATT + 5, k.attitude[1]), (C_LAW_ATT + 10, k.attitude[2])):
+        head[at : at + 5] = law.gain, law.linear, law.twice_accel, law.half_linear, law.cap
+    dead = [np.concatenate([[i], np.asarray(c._dead_cols[:, j], float)]) for j, i in enumerate(c._dead)]
     later = np.concatenate([np.concatenate([[j], row, d]) for j, row, d in al._later]) if al._later else np.zeros(0)
     dirs, inv = np.zeros((6, NA)), np.zeros((6, NA))
     for j, d in al._dirs.items():
@@ -106,6 +132,7 @@ def constants(controller: Any) -> np.ndarray:
         (O_THRUST_ROWS, np.asarray(c._thrust_rows, float).ravel() if react else np.zeros(3 * NA)),
         (O_R_UP, np.asarray(c._r_up, float) if react else zeros),
         (O_R_DOWN, np.asarray(c._r_down, float) if react else zeros),
+        (O_DEAD, np.concatenate([[len(dead)], *dead])),
     ]
     parts, at = [head], HEADER
     for slot, values in blocks:
@@ -244,14 +271,12 @@ def _cholesky4_first_column(a00, a01, a02, a03, a11, a12, a13, a22, a23, a33):
     return ok, y0, y1, y2, y3
 
 
-
-# the same text uncompiled, for the controller's scalar path (position_cascade): one Cholesky, not two
-cholesky4_first_column_python = getattr(_cholesky4_first_column, "py_func", _cholesky4_first_column)
-
 @njit_inline
 def _reaction_feedforward(ctl, work, na):
-    """Step 8 (CascadeController._reaction_feedforward, one vehicle): w_cmd moved by the least
-    change that makes the coming tick's yaw torque the allocation's. ``work`` holds Omega_des,
+    """Step 8: w_cmd moved by the least change that makes the coming tick's yaw torque the
+    allocation's and leaves thrust, roll and pitch torque unchanged to first order (A A^T
+    accumulated in one pass over the rotors, a 4 x 4 Cholesky), scaled back where a rotor would
+    leave [0, w_max]. ``work`` holds Omega_des,
     w_act and w_cmd (changed in place) at 0, na and 2 na, and gets the rows r0..r3 and the change
     at 3 na .. 8 na."""
     rj, rd, rows = int(ctl[O_RJ]), int(ctl[O_RD]), int(ctl[O_THRUST_ROWS])
@@ -264,24 +289,15 @@ def _reaction_feedforward(ctl, work, na):
         work[R1 + i] = ctl[rows + i] * c2
         work[R2 + i] = ctl[rows + na + i] * c2
         work[R3 + i] = ctl[rows + 2 * na + i] * c2
-    s_des = s_act = s_lead = 0.0
+    error = 0.0
     m00 = m01 = m02 = m03 = m11 = m12 = m13 = m22 = m23 = m33 = 0.0
-    for i in range(na):  # each sum in rotor order, its first term alone (the batch path's _dot)
+    for i in range(na):  # one pass over the rotors, in rotor order
         a, c = work[WA + i], work[WC + i]
         r0, r1, r2, r3 = work[R0 + i], work[R1 + i], work[R2 + i], work[R3 + i]
-        if i == 0:
-            s_des, s_act, s_lead = ctl[rd] * work[DES], ctl[rd] * (a * a), r0 * (c - a)
-            m00, m01, m02, m03 = r0 * r0, r0 * r1, r0 * r2, r0 * r3
-            m11, m12, m13 = r1 * r1, r1 * r2, r1 * r3
-            m22, m23, m33 = r2 * r2, r2 * r3, r3 * r3
-        else:
-            s_des = s_des + ctl[rd + i] * work[DES + i]
-            s_act = s_act + ctl[rd + i] * (a * a)
-            s_lead = s_lead + r0 * (c - a)
-            m00, m01, m02, m03 = m00 + r0 * r0, m01 + r0 * r1, m02 + r0 * r2, m03 + r0 * r3
-            m11, m12, m13 = m11 + r1 * r1, m12 + r1 * r2, m13 + r1 * r3
-            m22, m23, m33 = m22 + r2 * r2, m23 + r2 * r3, m33 + r3 * r3
-    error = s_des - (s_act + s_lead)
+        error = error + (ctl[rd + i] * (work[DES + i] - a * a) - r0 * (c - a))
+        m00, m01, m02, m03 = m00 + r0 * r0, m01 + r0 * r1, m02 + r0 * r2, m03 + r0 * r3
+        m11, m12, m13 = m11 + r1 * r1, m12 + r1 * r2, m13 + r1 * r3
+        m22, m23, m33 = m22 + r2 * r2, m23 + r2 * r3, m33 + r3 * r3
     lam = REGULARISATION * (m00 + m11 + m22 + m33)
     ok, y0, y1, y2, y3 = _cholesky4_first_column(m00 + lam, m01, m02, m03, m11 + lam, m12, m13, m22 + lam, m23,
                                                  m33 + lam)
@@ -300,11 +316,13 @@ def _reaction_feedforward(ctl, work, na):
         work[WC + i] = work[WC + i] + scale * work[DELTA + i]
 
 
-@njit_inline
+@njit
 def rotor_commands(ctl, u, oa, out, work):
     """Steps 6-8: the demand u (6: Fx Fy Fz Tphi Ttheta Tpsi) and the measured Omega ``oa`` (N)
     -> the rotor commands Omega (``out``, N; 0 for a failed rotor). ``work``: :func:`work_size`
-    floats; Omega_des is left in its first NA."""
+    floats; Omega_des is left in its first NA. Compiled once and called (not inlined) by
+    :func:`rate_command` and :func:`mjrotor.control.outer.cascade_command`: the steps inside are
+    inlined into it, so that numba compiles the allocator once (:mod:`mjrotor.util.jit`)."""
     n, na = int(ctl[C_N]), int(ctl[C_NA])
     flags = int(ctl[C_FLAGS])
     act, k_up, k_down, top = int(ctl[O_ACT]), int(ctl[O_K]), int(ctl[O_K_DOWN]), int(ctl[O_TOP])

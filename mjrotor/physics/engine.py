@@ -1,14 +1,21 @@
-"""The MuJoCo engine: B vehicles, each in its own world, stepped together; one vehicle is B = 1.
+"""The MuJoCo engine: vehicles flown in free flight (each in its own world) or together in one world.
 
-Every vehicle's model is the airframe's MJCF (actuator gear = CAS column, ctrl = w^2) with the
-force model's parameters in it (:mod:`mjrotor.physics.forcemodel`); mjrotor's physics callbacks
+Free flight: B vehicles, each on the airframe's own model (actuator gear = CAS column, ctrl = w^2)
+with the force model's parameters in it (:mod:`mjrotor.physics.forcemodel`), one simulation per
+vehicle; one vehicle is B = 1. A world (:class:`~mjrotor.world.compose.World`: a scene with one
+or many vehicles attached) is one simulation holding every vehicle, with contacts between them
+and with the scene; each vehicle's state row is laid out as a one-vehicle model's (time, free
+joint, rotor states), which is what the rest reads. mjrotor's physics callbacks
 (:mod:`mjrotor.physics.native`) evaluate every state-dependent force at every integrator stage.
-Steps run in C through ``mujoco.batch`` (``Batch.rollout``: the commands, the disturbance and the
-wind of each step go in as per-step controls), in chunks: a control tick of a closed-loop policy,
-or up to ``CHUNK_STEPS`` steps open loop. After each chunk the engine checks for divergence,
+
+The steps run compiled (:mod:`mjrotor.physics.stepper`: a MuJoCo batch, ``mj_step`` called from
+a compiled loop), in chunks: up to ``CHUNK_STEPS`` steps with the commands given per step or
+held, the same with a closed-loop policy that offers a compiled form (the cascade controller
+and its wrappers: :mod:`mjrotor.control.loop`), or one control tick per chunk for a Python
+policy (called with the reported state). After each chunk the engine checks for divergence,
 keeps the samples ``record_every`` asks for, hands the chunk to its observers (the streaming
-cross-check) and reports progress. Memory is bounded by the chunk and the kept samples, not by the
-length of the flight.
+cross-check, the sensors, the contact events) and reports progress. Memory is bounded by the
+chunk and the kept samples, not by the length of the flight.
 
 :class:`Simulator` (one airframe; states and trajectories without a vehicle axis) and
 :class:`BatchSimulator` (B vehicles; a leading vehicle axis) are the two faces of it.
@@ -17,36 +24,35 @@ length of the flight.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
-from mujoco import batch as mjbatch
 
 from ..model.airframe import Airframe, check_timestep_for_motors
 from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF, ROOT_JOINT, build_model
 from ..types.commands import HeldCommands, Policy
 from ..types.state import VehicleState
+from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError, SimulationError
+from ..world.compose import World, fill_parameters, overlaps
+from ..world.contacts import CollisionWatch
 from . import forcemodel as fm
 from .checks import Bounds, describe_state, diverged, first_bad, steps_for, steps_per_tick
+from .contacts import ContactEvent
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
 from .native import Backend, install
+from .stepper import INTEGRATION, STATE_SPEC, Batch, Stepping
 from .wind import Wind, as_wind
 
-STATE_SPEC = (
-    mujoco.mjtState.mjSTATE_TIME
-    | mujoco.mjtState.mjSTATE_QPOS
-    | mujoco.mjtState.mjSTATE_QVEL
-    | mujoco.mjtState.mjSTATE_ACT
-)
-CHUNK_STEPS = 1000  # open-loop steps per C call
-CHECK_EVERY = 200  # physics steps between divergence checks (a closed loop's ticks are checked together)
+CHUNK_STEPS = 1000  # steps per compiled call (open loop, or a closed loop flown compiled)
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+_INTEGRATORS = {int(mujoco.mjtIntegrator.mjINT_RK4): "rk4", int(mujoco.mjtIntegrator.mjINT_EULER): "euler"}
 
 
 @dataclass(frozen=True)
@@ -107,21 +113,46 @@ class Observer(Protocol):
     def on_chunk(self, chunk: Chunk) -> None: ...
 
 
-class MujocoEngine:
-    """B vehicles of one rotor count and motor model, each in its own world.
+@dataclass
+class Buffers:
+    """Where a chunk's steps land (arrays (B, k, ...), C-contiguous): the state after each step, the
+    command applied over it, and with contacts the contact count and the free joint's constraint force."""
 
-    ``effects`` switches terms of the force model off (the older ``gyroscopic=`` / ``drag=``
-    keywords too); ``ground`` is the height of a ground plane (ground effect and, with
-    ``contacts`` (the default when there is a ground), MuJoCo's contacts with the vehicle's
-    collision geometry), None for free air; with a ground and ``contacts=False`` the plane is
-    drawn only, and a vehicle whose COG passes below it is a SimulationError;
-    ``nthread`` the batch's threads (default: 1 for one vehicle, every core for more);
-    ``per_data`` steps each vehicle's MjData from Python instead of in ``mujoco.batch`` (what the
-    engine does when the force model runs as Python callbacks)."""
+    states: np.ndarray
+    ctrl: np.ndarray
+    ncon: np.ndarray | None
+    force: np.ndarray | None
+
+
+class CompiledLoop(Protocol):
+    """A closed-loop policy flown inside the engine's compiled stepping (:mod:`mjrotor.control.loop`):
+    its ticks every ``tick`` steps; :meth:`fly` flies steps ``step`` .. ``step + k`` (a chunk from
+    time ``t_start``, its wind (B, k, 9) and disturbance (k, 6) or None) into ``buffers`` and
+    returns how many it flew (k, or fewer where it must hand back: a non-finite command, a contact
+    in a world whose crashed vehicles it disarms)."""
+
+    tick: int
+
+    def fly(self, engine: MujocoEngine, step: int, k: int, t_start: float, wind: np.ndarray | None,
+            dist: np.ndarray | None, buffers: Buffers) -> int: ...
+
+
+class MujocoEngine:
+    """Vehicles of one rotor count and motor model: B in free flight, or the vehicles of a world.
+
+    ``airframes``: one airframe (``n_vehicles`` copies of it), a list of them, or a
+    :class:`~mjrotor.world.compose.World`. ``effects`` switches terms of the force model off (the
+    older ``gyroscopic=`` / ``drag=`` keywords too); ``ground`` is the height of a ground plane
+    (ground effect and, with ``contacts`` (the default when there is a ground), MuJoCo's contacts
+    with the vehicle's collision geometry), None for free air; with a ground and
+    ``contacts=False`` the plane is drawn only, and a vehicle whose COG passes below it is a
+    SimulationError; ``nthread`` the threads (default: 1 for one vehicle, every core for more).
+    A world's contacts are always on; ``check_start`` refuses a start with a vehicle inside
+    something (an InputError naming both bodies and the depth)."""
 
     def __init__(
         self,
-        airframes: Airframe | Sequence[Airframe],
+        airframes: Airframe | Sequence[Airframe] | World,
         n_vehicles: int | None = None,
         *,
         integrator: str | None = None,
@@ -134,7 +165,7 @@ class MujocoEngine:
         batched: bool = True,
         gyroscopic: bool | None = None,
         drag: bool | None = None,
-        per_data: bool = False,
+        check_start: bool = True,
     ) -> None:
         if gyroscopic is not None or drag is not None:  # the older keyword form of `effects`
             effects = Effects(
@@ -144,76 +175,122 @@ class MujocoEngine:
                 ground_effect=effects.ground_effect,
                 body_drag=effects.body_drag if drag is None else drag,
             )
-        if isinstance(airframes, Airframe):
+        self.world: World | None = airframes if isinstance(airframes, World) else None
+        if self.world is not None:
+            self.airframes = [v.airframe for v in self.world.vehicles]
+        elif isinstance(airframes, Airframe):
             count = 1 if n_vehicles is None else n_vehicles
             if not (isinstance(count, int) and count >= 1):
                 raise InputError(f"the number of vehicles must be a whole number >= 1, got {n_vehicles!r}")
             self.airframes = [airframes] * count
         else:
-            self.airframes = list(airframes)
+            self.airframes = list(airframes)  # type: ignore[arg-type]  # a sequence of airframes here
             if not self.airframes:
                 raise InputError("a batch needs at least one airframe")
             if n_vehicles is not None and n_vehicles != len(self.airframes):
                 raise InputError(f"{len(self.airframes)} airframes given for {n_vehicles} vehicles")
-        first = self.airframes[0]
+        which = "the vehicles of one world" if self.world is not None else "vehicles of one batch"
         rotor_counts = {a.n_rotors for a in self.airframes}
         if len(rotor_counts) != 1:
-            raise InputError(f"vehicles of one batch must share a rotor count, got {sorted(rotor_counts)}")
-        self.batched = batched
+            raise InputError(f"{which} must share a rotor count, got {sorted(rotor_counts)}")
+        self.batched = batched or self.world is not None
         self.B = len(self.airframes)
-        self.n_rotors = first.n_rotors
-        self.integrator = (integrator or first.simulation.integrator).lower()
+        self.n_rotors = self.airframes[0].n_rotors
         self.effects = effects
         self.ground = None if ground is None else float(ground)
-        self.contacts = self.ground is not None and (contacts is None or bool(contacts))
         self.bounds = bounds or Bounds()
         self.backend: Backend = install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
         if len(modes) != 1:
-            raise InputError("vehicles of one batch must share a motor model (omega, omega2 or no lag)")
+            raise InputError(f"{which} must share a motor model (omega, omega2 or no lag)")
         self.mode = modes.pop()
-        self.models = {id(a): self._compile(a, timestep) for a in distinct}
-        self.model = self.models[id(first)]
+        if self.world is not None:
+            self._build_world(self.world, check_start)
+        else:
+            self._build_free(distinct, integrator, timestep, contacts)
         self.dt = float(self.model.opt.timestep)
         for a in distinct:
             why = check_timestep_for_motors(a.rotors, self.dt)
             if why is not None:
                 raise InputError(f"{a.source}: {why}")
-        layouts = {(m.nq, m.nv, m.nu, m.na, m.nuserdata, m.nnumericdata) for m in self.models.values()}
-        if len(layouts) != 1:
-            raise InputError("vehicles of one batch must give MuJoCo the same model layout (rotor count, motor lag)")
-        if {float(m.opt.timestep) for m in self.models.values()} != {self.dt}:
-            raise InputError("vehicles of one batch must share a timestep")
-        self.layout = StateLayout.of(self.model)
         self.omega_max = np.stack([a.omega_max for a in self.airframes])  # (B, N)
         self.omega2_max = self.omega_max**2
         self.gammas = np.stack([cas_matrix(a) for a in self.airframes])  # (B, 6, N)
-        per_vehicle = [self.models[id(a)] for a in self.airframes]
-        if self.backend.batch_capable and not per_data:
-            threads = (1 if self.B == 1 else 0) if nthread is None else nthread
-            self._batch = mjbatch.Batch(self.model, self.B, nthread=threads)
-            if len(self.models) > 1:
-                self._batch.set_models(per_vehicle)
-            self._datas: list[mujoco.MjData] | None = None
+        sims = 1 if self.world is not None else self.B
+        threads = (1 if sims == 1 else 0) if nthread is None else nthread
+        per_sim = None if self.world is not None or len(self.models) == 1 else self._vehicle_models
+        self._batch = Batch(self.model, sims, threads, per_sim)
+        if self.world is not None:
+            n_act = self.layout.size - 14
+            placements = [[(v.qposadr, v.dofadr, v.actadr[0] if n_act else 0, n_act, v.first_actuator, self.n_rotors,
+                            1 + fm.WIND_VALUES * v.index) for v in self.world.vehicles]]
         else:
-            self._batch = None
-            self._datas = [mujoco.MjData(m) for m in per_vehicle]
-        self._vehicle_models = per_vehicle
+            m = self.model
+            placements = [[(0, self.layout.dof, 0, m.na, 0, m.nu, 1)] for _ in range(self.B)]
+        self.stepping = Stepping(self._batch, placements, whole=self.world is None,
+                                 models=[self.model] if self.world is not None else self._vehicle_models,
+                                 python=not self.backend.batch_capable)
+        if self.stepping.row_size != self.layout.size:
+            raise InputError("a vehicle's state row differs from the engine's layout")  # a model mjrotor did not build
+        self._scratch = mujoco.MjData(self.model)
         self._state = np.zeros((self.B, self.layout.size))
         self._t_origin: float | None = None  # the time set_state started from (None: not yet set)
-        self._warned: np.ndarray = np.zeros(self.B, dtype=int)  # MuJoCo's bad-state warnings so far
+        self._warned: np.ndarray = np.zeros(sims, dtype=int)  # MuJoCo's bad-state warnings so far
         self._warning_vehicle: int | None = None
-        self._pending: list[np.ndarray] = []  # states flown since the last divergence check
-        self._pending_steps = 0
-        self._checked = self._state.copy()  # the state before them
-        self._record = (STATE_SPEC, "ncon", "qfrc_constraint") if self.contacts else (STATE_SPEC,)
         self._contacts: tuple[np.ndarray, np.ndarray] | None = None  # of the last chunk
         self._probes: list[tuple[mujoco.MjModel, mujoco.MjData, float]] | None = None  # for in_contact
         self.stopped_at: float | None = None  # the time an observer ended the last run (None: it ran to the end)
 
     # --- models --------------------------------------------------------------------------------
+    def _build_free(self, distinct: list[Airframe], integrator: str | None, timestep: float | None,
+                    contacts: bool | None) -> None:
+        self.integrator = (integrator or self.airframes[0].simulation.integrator).lower()
+        self.contacts = self.ground is not None and (contacts is None or bool(contacts))
+        self.models = {id(a): self._compile(a, timestep) for a in distinct}
+        self.model = self.models[id(self.airframes[0])]
+        layouts = {(m.nq, m.nv, m.nu, m.na, m.nuserdata, m.nnumericdata) for m in self.models.values()}
+        if len(layouts) != 1:
+            raise InputError("vehicles of one batch must give MuJoCo the same model layout (rotor count, motor lag)")
+        if {float(m.opt.timestep) for m in self.models.values()} != {float(self.model.opt.timestep)}:
+            raise InputError("vehicles of one batch must share a timestep")
+        self.layout = StateLayout.of(self.model)
+        self._vehicle_models = [self.models[id(a)] for a in self.airframes]
+        self.watch: CollisionWatch | None = None
+
+    def _build_world(self, world: World, check_start: bool) -> None:
+        m = world.model
+        self.integrator = _INTEGRATORS.get(int(m.opt.integrator), "implicitfast")
+        self.contacts = True  # a world's contacts are on (the scene's geoms, the other vehicles)
+        fill_parameters(world, [self.forces[id(a)] for a in self.airframes], self.ground)
+        self.model = m
+        self.models = {id(a): m for a in self.airframes}
+        n_act = len(world.vehicles[0].actadr) if m.na else 0
+        self.layout = StateLayout(size=14 + n_act, time=0, position=slice(1, 4), quaternion=slice(4, 8),
+                                  velocity=slice(8, 11), omega_body=slice(11, 14), act=slice(14, 14 + n_act))
+        # where each vehicle's row sits in the world's state row (STATE_SPEC: time, qpos, qvel, act)
+        nq, nv = m.nq, m.nv
+        if nq != 7 * self.B or nv != 6 * self.B:
+            raise InputError(f"scene {world.scene_source}: a scene with joints of its own is not supported "
+                             "(its bodies must be fixed; the vehicles are the world's only joints)")
+        self._gather = np.array(
+            [[0, *range(1 + v.qposadr, 1 + v.qposadr + 7), *range(1 + nq + v.dofadr, 1 + nq + v.dofadr + 6),
+              *([1 + nq + nv + a for a in v.actadr] if n_act else [])] for v in world.vehicles],
+            dtype=int,
+        )
+        self._ctrl_cols = np.concatenate([v.first_actuator + np.arange(self.n_rotors) for v in world.vehicles])
+        rest = mujoco.MjData(m)
+        self._rest = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
+        mujoco.mj_getState(m, rest, self._rest, STATE_SPEC)
+        self._vehicle_models = [m] * self.B
+        self.watch = CollisionWatch(world)
+        self.check_start = check_start
+        self._step_count = 0
+        # m per vehicle: how far a caller lifted each start above its spawn (in_world.start_lift), for the
+        # no-room message (a vehicle spawned at z = 0 is reported at the height it was lifted to)
+        self.start_lifts: list[float] | None = None
+
     def _compile(self, airframe: Airframe, timestep: float | None) -> mujoco.MjModel:
         forces = self.forces[id(airframe)]
         size = fm.block_size([forces])
@@ -259,24 +336,25 @@ class MujocoEngine:
         self._state = rows
         self._t_origin = float(rows[0, L.time])  # step 0 of what follows (Chunk.start of step())
         self._omega2_now = np.clip(np.asarray(s.rotor_omega2, dtype=float), 0.0, self.omega2_max)
+        self._warned = self._batch.warnings(BAD_WARNINGS)
+        self._warning_vehicle = None
 
     def _load(self, rows: np.ndarray) -> None:
-        if self._batch is not None:
-            b = self._batch
-            b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-            nq, nv = self.model.nq, self.model.nv
-            b.bind("time")[:] = rows[:, self.layout.time]
-            b.bind("qpos")[:] = rows[:, 1 : 1 + nq]
-            b.bind("qvel")[:] = rows[:, 1 + nq : 1 + nq + nv]
-            if self.model.na:
-                b.bind("act")[:] = rows[:, self.layout.act]
-            for name in ("ctrl", "qfrc_applied", "userdata"):
-                b.bind(name)[:] = 0.0
+        """The simulations' state rows (MuJoCo's integration state: everything else at its reset value)."""
+        if self.world is not None:
+            full = self.full_row(rows)
+            if self.check_start:
+                self._refuse_overlaps(full)
+            self.watch.reset(full)  # type: ignore[union-attr]
+            self._step_count = 0
+            sims = [(self.model, full)]
         else:
-            assert self._datas is not None
-            for m, d, row in zip(self._vehicle_models, self._datas, rows, strict=True):
-                mujoco.mj_resetData(m, d)
-                mujoco.mj_setState(m, d, row, STATE_SPEC)
+            sims = list(zip(self._vehicle_models, rows, strict=True))
+        d = self._scratch
+        for i, (m, row) in enumerate(sims):
+            mujoco.mj_resetData(m, d)
+            mujoco.mj_setState(m, d, row, STATE_SPEC)
+            mujoco.mj_getState(m, d, self._batch.state[i], INTEGRATION)
 
     def state_of_rows(self, rows: np.ndarray, omega2: np.ndarray) -> VehicleState:
         """The (batched) VehicleState of state rows (B, size) with rotor speeds^2 ``omega2``."""
@@ -290,27 +368,10 @@ class MujocoEngine:
             float(rows[0, L.time]),
         )
 
-    def in_contact(self, states: np.ndarray) -> np.ndarray:
-        """(B, k) whether at each state row (B, k, size) a collision geom of the vehicle touches
-        another or is within one step's travel of it (:func:`near_contact`); all False without
-        contacts. The engine's recorded ``ncon`` is that of a step's last evaluation (RK4's fourth
-        stage), so a contact that acted only at an earlier stage of a step shows here, at a state
-        the step starts or ends at. Only states within reach of the ground are looked at."""
-        B, k = states.shape[:2]
-        out = np.zeros((B, k), dtype=bool)
-        if not self.contacts or self.ground is None:
-            return out
-        if self._probes is None:
-            self._probes = [contact_probe(m) for m in self._vehicle_models]
-        L = self.layout
-        z = states[:, :, L.position.start + 2] - self.ground
-        for b in range(B):
-            m, d, reach = self._probes[b]
-            travel = self.dt * (np.linalg.norm(states[b, :, L.velocity], axis=1)
-                                + reach * np.linalg.norm(states[b, :, L.omega_body], axis=1))
-            for j in np.flatnonzero(z[b] <= reach + travel):
-                out[b, j] = near_contact(m, d, states[b, j], float(travel[j]))
-        return out
+    def get_state(self) -> VehicleState:
+        """The current state (a batch's, or one vehicle's without the vehicle axis)."""
+        state = self.state_of_rows(self._state, self._omega2_now.copy())
+        return state if self.batched else state[0]
 
     def rotor_omega2(self, rows: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         """Squared rotor speeds of state rows (..., size); ``cmd`` for a model without lag."""
@@ -321,12 +382,109 @@ class MujocoEngine:
             return np.maximum(act, 0.0)
         return np.clip(cmd, 0.0, self.omega2_max[..., None, :] if cmd.ndim == 3 else self.omega2_max)
 
+    # --- a world's rows -------------------------------------------------------------------------
+    def full_row(self, rows: np.ndarray) -> np.ndarray:
+        """A world's state row with every vehicle's row (B, size) put in its place."""
+        full = self._rest.copy()
+        for v in range(self.B):
+            full[self._gather[v]] = rows[v]
+        return full
+
+    def full_rows(self, states: np.ndarray) -> np.ndarray:
+        """A world's state rows (k, full size) of vehicle rows (B, k, size)."""
+        full = np.repeat(self._rest[None], states.shape[1], axis=0)
+        for v in range(self.B):
+            full[:, self._gather[v]] = states[v]
+        return full
+
+    def full_ctrl(self, omega2: np.ndarray) -> np.ndarray:
+        """A world's ctrl (nu,) with every vehicle's command (B, N) on its actuators."""
+        c = np.zeros(self.model.nu)
+        c[self._ctrl_cols] = np.asarray(omega2, dtype=float).reshape(-1)
+        return c
+
+    def _refuse_overlaps(self, full: np.ndarray) -> None:
+        assert self.world is not None
+        m = self.model
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, full, STATE_SPEC)
+        with python_callbacks_suspended():
+            mujoco.mj_forward(m, d)
+        found = overlaps(self.world, d)
+        if found:
+            worst = max(found, key=lambda o: o.depth_m)
+            v = self.world.vehicles[worst.vehicle]
+            x, y, z = (float(c) for c in full[self._gather[worst.vehicle]][1:4])
+            lift = self.start_lifts[worst.vehicle] if self.start_lifts else 0.0
+            lifted = f", its start lifted {lift * 100:.3g} cm clear of the spawn surface" if lift else ""
+            raise InputError(
+                f"scene {self.world.scene_source}: {v.name} starts inside {worst.bodies[1]!r} "
+                f"({worst.depth_m * 100:.3g} cm deep, the vehicle at ({x:.3g}, {y:.3g}, {z:.3g}) m{lifted}): "
+                "no room at the spawn pose; move the spawn (--spawn) or start the scenario higher"
+            )
+
+    # --- contacts -------------------------------------------------------------------------------
+    def in_contact(self, states: np.ndarray) -> np.ndarray:
+        """(B, k) whether at each state row (B, k, size) a collision geom of the vehicle touches
+        another or is within one step's travel of it (:func:`near_contact`); all False without
+        contacts. The engine's recorded ``ncon`` is that of a step's last evaluation (RK4's fourth
+        stage), so a contact that acted only at an earlier stage of a step shows here, at a state
+        the step starts or ends at. Only states within reach of the ground are looked at; in a
+        world, whose contacts are shared by its vehicles (as its ``ncon`` is), every state."""
+        B, k = states.shape[:2]
+        out = np.zeros((B, k), dtype=bool)
+        L = self.layout
+        if self.world is not None:
+            if self._probes is None:
+                self._probes = [contact_probe(self.model)]
+            m, d, _ = self._probes[0]
+            reach = max(float(np.max(np.linalg.norm(a.positions, axis=1), initial=0.0)) for a in self.airframes) + 0.5
+            travel = self.dt * np.max(np.linalg.norm(states[:, :, L.velocity], axis=2)
+                                      + reach * np.linalg.norm(states[:, :, L.omega_body], axis=2), axis=0)
+            hit = np.array([near_contact(m, d, self.full_row(states[:, j]), float(travel[j])) for j in range(k)],
+                           dtype=bool)
+            return np.broadcast_to(hit, (B, k)).copy()
+        if not self.contacts or self.ground is None:
+            return out
+        if self._probes is None:
+            self._probes = [contact_probe(m) for m in self._vehicle_models]
+        z = states[:, :, L.position.start + 2] - self.ground
+        for b in range(B):
+            m, d, reach = self._probes[b]
+            travel = self.dt * (np.linalg.norm(states[b, :, L.velocity], axis=1)
+                                + reach * np.linalg.norm(states[b, :, L.omega_body], axis=1))
+            for j in np.flatnonzero(z[b] <= reach + travel):
+                out[b, j] = near_contact(m, d, states[b, j], float(travel[j]))
+        return out
+
+    @property
+    def events(self) -> list[ContactEvent]:
+        """A world's collision and crash events of the last run, in time order."""
+        return self.collisions()[0]
+
+    def collisions(self) -> tuple[list[ContactEvent], list[np.ndarray]]:
+        """A world's collision events of the last run in time order, and the contact point of each."""
+        if self.watch is None:
+            return [], []
+        ev = self.watch.events
+        end = math.inf if self.stopped_at is None else self.stopped_at + 0.5 * self.dt  # a run ended at a crash
+        order = sorted((i for i in range(len(ev)) if ev[i].time_s <= end), key=lambda i: (ev[i].time_s, ev[i].vehicle))
+        return [ev[i] for i in order], [self.watch.points[i] for i in order]
+
+    @property
+    def first_contact_time(self) -> float | None:
+        """When a vehicle of a world first touched anything in the last run (None: never)."""
+        step = None if self.watch is None else self.watch.first_contact_step
+        return None if step is None else float(step * self.dt)
+
     def accelerations(
         self, state: VehicleState, omega2: np.ndarray | None = None, disturbance: np.ndarray | None = None
     ) -> np.ndarray:
         """qacc of the first vehicle's model (linear E-frame, angular B-frame) at one vehicle's
         ``state`` with every term of the force model, the rotors at the state's speeds and the
         command ``omega2`` (default: the state's), in still air."""
+        if self.world is not None:
+            raise InputError("accelerations() is defined for one vehicle in free air: use a Simulator")
         m = self._vehicle_models[0]
         d = mujoco.MjData(m)
         L = self.layout
@@ -346,61 +504,56 @@ class MujocoEngine:
         mujoco.mj_forward(m, d)
         return d.qacc.copy()
 
-    def get_state(self) -> VehicleState:
-        """The current state (a batch's, or one vehicle's without the vehicle axis)."""
-        state = self.state_of_rows(self._state, self._omega2_now.copy())
-        return state if self.batched else state[0]
-
     # --- stepping ------------------------------------------------------------------------------
-    def _advance(self, ctrl: np.ndarray, userdata: np.ndarray | None, qfrc: np.ndarray | None) -> np.ndarray:
-        """Step every vehicle k times with per-step inputs (B, k, ...); the states after each step."""
-        B, k, _ = ctrl.shape
-        S = mujoco.mjtState
-        if self._batch is not None:
-            spec = S.mjSTATE_CTRL
-            parts = [ctrl]
-            if qfrc is not None:
-                spec |= S.mjSTATE_QFRC_APPLIED
-                parts.append(qfrc)
-            if userdata is not None:
-                spec |= S.mjSTATE_USERDATA
-                parts.append(userdata)
-            control = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=2)
-            try:
-                out = self._batch.rollout(k, control, control_spec=int(spec), record=self._record)
-            except mjbatch.SimulationError as exc:
-                raise SimulationError(f"MuJoCo failed: {exc}") from None
-            states = out[STATE_SPEC]
-            if self.contacts:
-                dof = self.layout.dof
-                self._contacts = (out["ncon"], out["qfrc_constraint"][:, :, dof : dof + 6])
-            warned = self._batch.warning[:, [int(w) for w in BAD_WARNINGS], 1].sum(axis=1)
-            if np.any(warned > self._warned):
+    def buffers(self, k: int) -> Buffers:
+        """New buffers for a chunk of k steps."""
+        B, N, S = self.B, self.n_rotors, self.layout.size
+        ncon = np.zeros((B, k), dtype=np.int32) if self.contacts else None
+        force = np.zeros((B, k, 6)) if self.contacts else None
+        return Buffers(np.empty((B, k, S)), np.empty((B, k, N)), ncon, force)
+
+    def _advance(self, t_start: float, k: int, buf: Buffers, wind: np.ndarray | None, dist: np.ndarray | None) -> None:
+        """Step every vehicle k times with the commands in ``buf.ctrl`` (B, k, N)."""
+        call = self.stepping.call(k, self.dt, t_start, buf.ctrl, buf.states, wind=wind, dist=dist, ncon=buf.ncon,
+                                  force=buf.force)
+        self.stepping.advance(call)
+
+    def _after(self, start: int, buf: Buffers, k: int) -> None:
+        """What every chunk of k steps needs once flown: MuJoCo's warnings, a world's collision watch,
+        the contacts for the chunk."""
+        warned = self._batch.warnings(BAD_WARNINGS)
+        if np.any(warned > self._warned) and self._warning_vehicle is None:
+            if self.world is not None:
+                self._warning_vehicle = self._worst_vehicle(buf.states[:, k - 1])
+            else:
                 self._warning_vehicle = int(np.argmax(warned > self._warned))
-            self._warned = warned.copy()
-            return states
-        assert self._datas is not None
-        states = np.empty((B, k, self.layout.size))
-        ncon = np.zeros((B, k), dtype=np.int32)
-        force = np.zeros((B, k, 6))
-        dof = self.layout.dof
-        for b, (m, d) in enumerate(zip(self._vehicle_models, self._datas, strict=True)):
-            for j in range(k):
-                d.ctrl[:] = ctrl[b, j]
-                if qfrc is not None:
-                    d.qfrc_applied[:] = qfrc[b, j]
-                if userdata is not None:
-                    d.userdata[:] = userdata[b, j]
-                mujoco.mj_step(m, d)
-                mujoco.mj_getState(m, d, states[b, j], STATE_SPEC)
-                if self.contacts:
-                    ncon[b, j] = d.ncon
-                    force[b, j] = d.qfrc_constraint[dof : dof + 6]
-            if any(d.warning[w].number for w in BAD_WARNINGS) and self._warning_vehicle is None:
-                self._warning_vehicle = b
+        self._warned = warned
         if self.contacts:
-            self._contacts = (ncon, force)
-        return states
+            assert buf.ncon is not None and buf.force is not None
+            self._contacts = (buf.ncon[:, :k], buf.force[:, :k])
+        if self.watch is not None:
+            assert buf.ncon is not None
+            self.watch.on_chunk(self._step_count, self.full_rows(buf.states[:, :k]), buf.ncon[0, :k])
+            self._step_count += k
+
+    def _worst_vehicle(self, rows: np.ndarray) -> int:
+        bad = ~np.all(np.isfinite(rows), axis=1)
+        if bad.any():
+            return int(np.argmax(bad))
+        return int(np.argmax(np.linalg.norm(rows[:, self.layout.velocity], axis=1)))
+
+    def _step_inputs(self, t_start: float, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
+        """The per-step inputs of k steps from ``t_start`` besides the commands: the wind at each
+        step's RK4 stage times (B, k, 3, 3) and as the stepping takes it (B, k, 9), and the
+        disturbance held over each step (k, 6); None where absent."""
+        stage_wind = wind9 = dist = None
+        if winds is not None:
+            samples = np.stack([w.stage_samples(t_start, self.dt, k) for w in winds])
+            stage_wind = np.broadcast_to(samples, (self.B, k, 3, 3))
+            wind9 = np.ascontiguousarray(stage_wind.reshape(self.B, k, 9))
+        if disturbance is not None:
+            dist = np.ascontiguousarray(disturbance.sample(t_start + np.arange(k) * self.dt), dtype=float)
+        return stage_wind, wind9, dist
 
     def run(
         self,
@@ -416,13 +569,14 @@ class MujocoEngine:
         observers: Sequence[Observer] = (),
     ):
         """Fly every vehicle ``duration`` seconds from ``initial`` (default: at rest 1 m up, rotors
-        stopped) and return the :class:`~mjrotor.trajectory.Trajectory`.
+        stopped) and return the :class:`~mjrotor.types.trajectory.Trajectory`.
 
         ``commands``: open-loop :class:`HeldCommands` (shared), per-step commands (B or 1,
         n_steps, N) or (n_steps, N), or a closed-loop policy called once per ``policy.period``
         with the reported state (batched, or one vehicle's for a :class:`Simulator`) returning
-        Omega. ``wind``: a :class:`~mjrotor.physics.wind.Wind`, a constant (wx, wy, wz), or one
-        Wind per vehicle. ``record_every``: keep every k-th state (None: the first and the last).
+        Omega (flown compiled when it offers ``compiled_loop``). ``wind``: a
+        :class:`~mjrotor.physics.wind.Wind`, a constant (wx, wy, wz), or one Wind per vehicle.
+        ``record_every``: keep every k-th state (None: the first and the last).
         ``progress(done, total)`` is called after each chunk."""
         n_steps = steps_for(duration, self.dt)
         every = n_steps if record_every is None else record_every
@@ -433,10 +587,9 @@ class MujocoEngine:
         t0 = float(self._state[0, self.layout.time])
         winds = self._winds(wind)
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        policy, per_step, tick = None, None, CHUNK_STEPS
+        policy, per_step, held, loop, chunk = None, None, None, None, CHUNK_STEPS
         if isinstance(commands, HeldCommands):
             held = commands
-            per_step = None
         elif isinstance(commands, np.ndarray):
             arr = np.asarray(commands, dtype=float)
             if arr.ndim == 2:
@@ -444,44 +597,55 @@ class MujocoEngine:
             if arr.ndim != 3 or arr.shape[1] < n_steps or arr.shape[2] != N or arr.shape[0] not in (1, B):
                 raise InputError(f"per-step commands must be (B, n_steps, {N}) with n_steps >= {n_steps}, "
                                  f"got {np.shape(commands)}")
-            per_step, held = arr, None
+            per_step = arr
         else:
-            policy, held = commands, None
-            tick = steps_per_tick(policy.period, self.dt)
-        self._warned = np.zeros(B, dtype=int)
-        self._warning_vehicle = None
+            tick = steps_per_tick(commands.period, self.dt)
+            make = getattr(commands, "compiled_loop", None)
+            loop = make(self) if make is not None else None
+            if loop is None:
+                policy, chunk = commands, tick
+            else:
+                chunk = tick * max(1, CHUNK_STEPS // tick)
         self.stopped_at = None
-        self._pending = []
-        self._pending_steps = 0
-        self._checked = self._state.copy()
         keep = _Recorder(every, n_steps, self._state)
         step = 0
         while step < n_steps:
-            k = min(tick, n_steps - step)
-            if policy is not None:
-                cmd = self._policy_command(policy)
-                ctrl = np.broadcast_to(cmd[:, None, :], (B, k, N))
-            elif held is not None:
-                rows = held.per_step(step + k, self.dt, start=step)
-                if rows.shape[1] != N:
-                    raise InputError(f"commands have {rows.shape[1]} columns, the airframe has {N} rotors")
-                ctrl = self.clamp(np.broadcast_to(rows[None], (B, k, N)), self.omega2_max[:, None, :])
+            k = min(chunk, n_steps - step)
+            t_start = t0 + step * self.dt
+            stage_wind, wind9, dist = self._step_inputs(t_start, k, winds, dist_of)
+            buf = self.buffers(k)
+            if loop is not None:
+                flown = loop.fly(self, step, k, t_start, wind9, dist, buf)
+                if flown < k:  # the loop handed back early: the rest of the chunk was not flown
+                    k = flown
+                    stage_wind = None if stage_wind is None else stage_wind[:, :k]
+                    dist = None if dist is None else dist[:k]
+                    buf = Buffers(buf.states[:, :k], buf.ctrl[:, :k], None if buf.ncon is None else buf.ncon[:, :k],
+                                  None if buf.force is None else buf.force[:, :k])
             else:
-                assert per_step is not None
-                ctrl = np.broadcast_to(per_step[:, step : step + k], (B, k, N))
-                ctrl = self.clamp(ctrl, self.omega2_max[:, None, :])
-            ctrl = np.ascontiguousarray(ctrl, dtype=float)
-            stage_wind, ud, dist, qf = self._step_inputs(t0 + step * self.dt, k, winds, dist_of)
-            states = self._advance(ctrl, ud, qf)
-            self._pending.append(states)
-            self._pending_steps += k
-            if self._pending_steps >= CHECK_EVERY or step + k == n_steps or self._warning_vehicle is not None:
-                self._check_pending()
+                if policy is not None:
+                    buf.ctrl[:] = self._policy_command(policy)[:, None, :]
+                elif held is not None:
+                    rows = held.per_step(step + k, self.dt, start=step)
+                    if rows.shape[1] != N:
+                        raise InputError(f"commands have {rows.shape[1]} columns, the airframe has {N} rotors")
+                    buf.ctrl[:] = self.clamp(np.broadcast_to(rows[None], (B, k, N)), self.omega2_max[:, None, :])
+                else:
+                    assert per_step is not None
+                    buf.ctrl[:] = self.clamp(np.broadcast_to(per_step[:, step : step + k], (B, k, N)),
+                                             self.omega2_max[:, None, :])
+                self._advance(t_start, k, buf, wind9, dist)
+            states, ctrl = buf.states, buf.ctrl
+            if k:
+                self._after(step, buf, k)
+                self._check(states, self._state)
+            if loop is not None and k < chunk and step + k < n_steps and getattr(loop, "failure", None):
+                raise loop.failure  # a non-finite command, once the states are checked
             omega2 = self.rotor_omega2(states, ctrl)
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
-            chunk = Chunk(step, states, ctrl, dist, stage_wind, self.layout, ncon, force)
+            chunk_ = Chunk(step, states, ctrl, dist, stage_wind, self.layout, ncon, force)
             for obs in observers:
-                obs.on_chunk(chunk)
+                obs.on_chunk(chunk_)
             stop = any(getattr(obs, "stop", False) for obs in observers)
             if stop:  # the run ends at the first step an observer named (stop_time), else with the chunk
                 times = [getattr(obs, "stop_time", None) for obs in observers if getattr(obs, "stop", False)]
@@ -493,14 +657,14 @@ class MujocoEngine:
                     stage_wind = None if stage_wind is None else stage_wind[:, :k]
                     dist = None if dist is None else dist[:k]
                 keep.n_steps = step + k
-            keep.add(step, states, ctrl, stage_wind, dist)
-            self._state = states[:, -1].copy()
-            self._omega2_now = omega2[:, -1].copy()
+            if k:
+                keep.add(step, states, ctrl, stage_wind, dist)
+                self._state = states[:, -1].copy()
+                self._omega2_now = omega2[:, -1].copy()
             step += k
             if progress is not None:
                 progress(step, n_steps)
             if stop:
-                self._check_pending()
                 self.stopped_at = float(self._state[0, self.layout.time])
                 break
         info = {
@@ -517,24 +681,15 @@ class MujocoEngine:
         }
         info.update(meta or {})
         traj = keep.trajectory(self, info)
+        if self.world is not None:
+            traj.meta["world"] = {
+                "scene": self.world.scene_name,
+                "scene_source": self.world.scene_source,
+                "vehicles": [{"name": v.name, "airframe": v.airframe.name, "spawn": v.pose.describe()}
+                             for v in self.world.vehicles],
+            }
+            traj.meta["events"] = [e.as_dict() for e in self.events]
         return traj if self.batched else traj.vehicle(0)
-
-    def _step_inputs(self, t_start: float, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
-        """The per-step inputs of k steps from ``t_start`` besides the commands: the wind at each
-        step's RK4 stage times (B, k, 3, 3) and the userdata rows that carry it (B, k, size), the
-        disturbance held over each step (k, 6) and its qfrc_applied rows (B, k, 6); None where absent."""
-        B = self.B
-        stage_wind = ud = dist = qf = None
-        if winds is not None:
-            stage_wind = np.stack([w.stage_samples(t_start, self.dt, k) for w in winds])
-            stage_wind = np.broadcast_to(stage_wind, (B, k, 3, 3))
-            ud = np.empty((B, k, fm.userdata_size(1)))
-            ud[:, :, fm.USERDATA_T0] = t_start + np.arange(k) * self.dt
-            ud[:, :, 1:] = stage_wind.reshape(B, k, 9)
-        if disturbance is not None:
-            dist = disturbance.sample(t_start + np.arange(k) * self.dt)
-            qf = np.ascontiguousarray(np.broadcast_to(dist, (B, k, 6)))
-        return stage_wind, ud, dist, qf
 
     def step(
         self,
@@ -571,25 +726,23 @@ class MujocoEngine:
                              f"B = {B}, n_steps = {k}; got shape {np.shape(commands)}")
         if not np.isfinite(cmd).all():
             raise InputError("commands must be finite numbers (rad^2/s^2)")
-        ctrl = np.ascontiguousarray(self.clamp(cmd, self.omega2_max[:, None, :]))
+        buf = self.buffers(k)
+        buf.ctrl[:] = self.clamp(cmd, self.omega2_max[:, None, :])
         t_start = float(self._state[0, self.layout.time])
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        stage_wind, ud, dist, qf = self._step_inputs(t_start, k, self._winds(wind), dist_of)
-        self._checked = self._state.copy()
-        self._pending, self._pending_steps = [], 0
-        states = self._advance(ctrl, ud, qf)
-        self._check(states, self._checked)
-        self._checked = states[:, -1].copy()
-        omega2 = self.rotor_omega2(states, ctrl)
+        stage_wind, wind9, dist = self._step_inputs(t_start, k, self._winds(wind), dist_of)
+        self._advance(t_start, k, buf, wind9, dist)
+        self._after(int(round((t_start - self._t_origin) / self.dt)), buf, k)
+        self._check(buf.states, self._state)
         if observers:
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
-            chunk = Chunk(int(round((t_start - self._t_origin) / self.dt)), states, ctrl, dist, stage_wind,
+            chunk = Chunk(int(round((t_start - self._t_origin) / self.dt)), buf.states, buf.ctrl, dist, stage_wind,
                           self.layout, ncon, force)
             for obs in observers:
                 obs.on_chunk(chunk)
-        self._state = states[:, -1].copy()
-        self._omega2_now = omega2[:, -1].copy()
-        return states if self.batched else states[0]
+        self._state = buf.states[:, -1].copy()
+        self._omega2_now = self.rotor_omega2(buf.states[:, -1:], buf.ctrl[:, -1:])[:, 0]
+        return buf.states if self.batched else buf.states[0]
 
     def _winds(self, wind) -> list[Wind] | None:
         if wind is None:
@@ -617,23 +770,17 @@ class MujocoEngine:
         if cmd.shape != expected:
             raise InputError(f"policy returned shape {cmd.shape}, expected {expected}")
         if not np.isfinite(cmd).all():
-            self._check_pending()  # a state that went bad says so first
-            raise SimulationError(
-                f"the controller returned a non-finite rotor command at t = {t:.6g} s: {cmd.tolist()}", time=t
-            )
+            raise self.nonfinite_command(t, cmd)
         return self.clamp(cmd.reshape(self.B, self.n_rotors), self.omega2_max)
 
-    def _check_pending(self) -> None:
-        """Check the states flown since the last check (every CHECK_EVERY steps, and at the end)."""
-        if not self._pending:
-            return
-        states = self._pending[0] if len(self._pending) == 1 else np.concatenate(self._pending, axis=1)
-        before = self._checked
-        self._pending, self._pending_steps = [], 0
-        self._checked = states[:, -1].copy()
-        self._check(states, before)
+    @staticmethod
+    def nonfinite_command(t: float, cmd: Any) -> SimulationError:
+        return SimulationError(f"the controller returned a non-finite rotor command at t = {t:.6g} s: "
+                               f"{np.asarray(cmd).tolist()}", time=t)
 
     def _check(self, states: np.ndarray, before: np.ndarray) -> None:
+        """A SimulationError at the first state of ``states`` (B, k, size) that is bad, ``before`` the
+        states the chunk started from."""
         L = self.layout
         found = first_bad(
             states[:, :, L.time], states[:, :, L.position], states[:, :, L.quaternion],

@@ -48,13 +48,13 @@ from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
+from ..physics.engine import MujocoEngine
 from ..physics.wind import Wind
 from ..types.commands import GroupedPolicy, HeldCommands, Policy
 from ..types.state import VehicleState
 from ..types.trajectory import Trajectory
 from ..util.errors import InputError
 from ..world.compose import World, compose
-from ..world.engine import WorldEngine
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
 from .flight import FlightResult, Timed, check_estimator, check_onboard_memory, plan
@@ -225,7 +225,7 @@ class WorldInfo:
 class _EndWhenAllCrashed:
     """Ends the run at the crash of the last vehicle still flying (an engine observer)."""
 
-    def __init__(self, engine: WorldEngine) -> None:
+    def __init__(self, engine: MujocoEngine) -> None:
         self.engine = engine
 
     def on_chunk(self, chunk) -> None:
@@ -233,22 +233,25 @@ class _EndWhenAllCrashed:
 
     @property
     def stop(self) -> bool:
+        assert self.engine.watch is not None  # a world's engine
         return len(self.engine.watch.crashed) == self.engine.B
 
     @property
     def stop_time(self) -> float | None:
+        assert self.engine.watch is not None
         return max(self.engine.watch.crashed.values()) if self.stop else None
 
 
 class _DisarmCrashed:
     """A world's policy with each crashed vehicle's commands set to zero (rotors stopped)."""
 
-    def __init__(self, policy: Policy, engine: WorldEngine) -> None:
+    def __init__(self, policy: Policy, engine: MujocoEngine) -> None:
         self.policy, self.engine = policy, engine
         self.period = policy.period
 
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         out = np.asarray(self.policy(t, state), dtype=float)
+        assert self.engine.watch is not None  # a world's engine
         crashed = list(self.engine.watch.crashed)
         if crashed:
             out = out.copy()
@@ -318,7 +321,7 @@ def fly_in_world(
     if any(isinstance(s, _GridSpawn) for s in base):  # a grid around a site: place it now that the site is known
         poses = [_place(s, pose) for s, pose in zip(base, poses, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
-    engine = WorldEngine(world)
+    engine = MujocoEngine(world)
     if record_every not in (None, 1):  # a world's metrics are computed from the kept samples
         raise InputError(f"a flight in a world keeps every step: record_every must be 1, got {record_every!r}")
     fp = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
@@ -330,7 +333,7 @@ def fly_in_world(
     if any(lifts):  # a free-flight start below the gear's height: lift its origin (module docstring)
         poses = [_lifted(pose, lift) for pose, lift in zip(poses, lifts, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
-        engine = WorldEngine(world)
+        engine = MujocoEngine(world)
         engine.start_lifts = lifts
     check_estimator(estimator, sc, setups[0], airframes)
     check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
@@ -444,7 +447,7 @@ def fly_setup_in_world(
     lift = start_lift(airframe, setup) if scene is not None else 0.0
     if lift:  # a free-flight start below the gear's height: its origin lifted, as fly_in_world does
         world = compose(scene, [airframe], [_lifted(world.vehicles[0].pose, lift)])
-    engine = WorldEngine(world)
+    engine = MujocoEngine(world)
     engine.start_lifts = [lift]
     pose = world.vehicles[0].pose
     initial = _stack([to_world(setup.initial, pose)])
@@ -501,7 +504,7 @@ def _stack(states: list[VehicleState]) -> VehicleState:
     )
 
 
-def _commands(setups, poses, airframes, engine: WorldEngine, duration: float, battery: bool,
+def _commands(setups, poses, airframes, engine: MujocoEngine, duration: float, battery: bool,
               onboard: WorldOnboard | None = None, estimator: str = "truth"):
     """One command source for the world: each vehicle's policy in its own frame (on its
     estimator's estimate, where it has one), or the open-loop commands of each vehicle side by side."""

@@ -23,18 +23,17 @@ from ..estimation import EstimatedPolicy, fly_on_estimate
 from ..model.airframe import Airframe
 from ..model.mounts import CAMERA_NAME
 from ..physics import forcemodel as fm
-from ..physics.engine import STATE_SPEC, Chunk
+from ..physics.engine import STATE_SPEC, Chunk, MujocoEngine
 from ..sensors import SensorSuite
 from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..sensors.suite import SensorProbe
 from ..types.state import VehicleState
-from ..world.engine import WorldEngine
 
 
 class WorldForward:
     """The world's model posed at a chunk's step, once per step for all the vehicles' sensors."""
 
-    def __init__(self, engine: WorldEngine) -> None:
+    def __init__(self, engine: MujocoEngine) -> None:
         self.engine = engine
         self.model = engine.model
         self.data = mujoco.MjData(self.model)
@@ -98,7 +97,7 @@ class WorldOnboard:
                 cam.close()
 
 
-def world_onboard(engine: WorldEngine, airframes: Sequence[Airframe], prefixes: Sequence[str], duration: float,
+def world_onboard(engine: MujocoEngine, airframes: Sequence[Airframe], prefixes: Sequence[str], duration: float,
                   seed: int) -> WorldOnboard:
     """The sensors and cameras of a world's vehicles (checked before anything flies)."""
     forward = WorldForward(engine)

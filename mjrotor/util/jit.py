@@ -71,5 +71,140 @@ if _numba is not None:
 
 
 def threads() -> int:
-    """The threads a parallel kernel uses (1 without numba)."""
+    """The threads a parallel kernel called from this thread uses now (1 without numba)."""
     return int(_numba.get_num_threads()) if _numba is not None else 1
+
+
+def max_threads() -> int:
+    """The threads numba has (1 without numba)."""
+    return int(_numba.config.NUMBA_NUM_THREADS) if _numba is not None else 1
+
+
+def set_threads(n: int) -> None:
+    """Let parallel kernels called from this thread use ``n`` threads (at most :func:`max_threads`)."""
+    if _numba is not None:
+        _numba.set_num_threads(max(1, min(int(n), max_threads())))
+
+
+class _PythonCallback:
+    """A Python function as a C callback (ctypes), for when numba is absent: ``.address`` as numba's."""
+
+    def __init__(self, fn: Callable[..., None]) -> None:
+        import ctypes
+
+        kind = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p)
+        self._c = kind(lambda m, d, sim, block: fn(m or 0, d or 0, sim, block or 0))
+        self.address = ctypes.cast(self._c, ctypes.c_void_p).value
+
+
+def batch_callback(fn: Callable[..., None]) -> Any:
+    """``fn(m, d, sim, block)`` as the C function ``void f(const mjModel*, mjData*, int, void*)`` that
+    MuJoCo's batch runs on each simulation (``mjb_apply``): a numba ``@cfunc``, cached; ``.address``
+    is its address. The pointers arrive as ``void*``: :func:`address` turns them into integers."""
+    if _numba is None:
+        return _PythonCallback(fn)
+    sig = _numba.types.void(_numba.types.voidptr, _numba.types.voidptr, _numba.types.intc, _numba.types.voidptr)
+    return _numba.cfunc(sig, cache=True, error_model="numpy")(fn)
+
+
+# --- memory that numpy does not own: MuJoCo's structs, reached from compiled code by address ------
+def address_of_double(address: int, n: int):
+    """The ``n`` float64 values at byte ``address`` as a (writable) array: a view, not a copy."""
+    import ctypes
+
+    import numpy as np
+
+    return np.ctypeslib.as_array((ctypes.c_double * n).from_address(address))
+
+
+def address_of_int(address: int, n: int):
+    """The ``n`` int32 values at byte ``address`` as an array view."""
+    import ctypes
+
+    import numpy as np
+
+    return np.ctypeslib.as_array((ctypes.c_int32 * n).from_address(address))
+
+
+def address_of_int64(address: int, n: int):
+    """The ``n`` int64 values at byte ``address`` as an array view."""
+    import ctypes
+
+    import numpy as np
+
+    return np.ctypeslib.as_array((ctypes.c_int64 * n).from_address(address))
+
+
+def address(pointer) -> int:
+    """A C pointer (a ``void*`` argument of a compiled callback) as its address, an integer."""
+    return int(pointer)
+
+
+def call_c(function: int, a: int, b: int) -> None:
+    """Call the C function ``void f(void*, void*)`` at address ``function`` with the addresses
+    ``a`` and ``b`` (e.g. ``mj_step(m, d)``). Compiled, this is a plain call through the pointer
+    (an address that is an argument, not a constant, so that the caller's machine code is cached)."""
+    import ctypes
+
+    ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(function)(a, b)
+
+
+if _numba is not None:
+    from numba import types as _types
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+    from numba.extending import overload as _overload
+
+    @_intrinsic
+    def _call_c(typingctx, function, a, b):
+        def codegen(context, builder, signature, args):
+            from llvmlite import ir
+
+            fnty = ir.FunctionType(ir.VoidType(), [_cgutils.voidptr_t, _cgutils.voidptr_t])
+            fn = builder.inttoptr(args[0], fnty.as_pointer())
+            builder.call(fn, [builder.inttoptr(args[1], _cgutils.voidptr_t),
+                              builder.inttoptr(args[2], _cgutils.voidptr_t)])
+            return context.get_dummy_value()
+
+        return _types.void(_types.int64, _types.int64, _types.int64), codegen
+
+    def _typed_pointer(element):
+        @_intrinsic
+        def cast(typingctx, address):
+            def codegen(context, builder, signature, args):
+                return builder.inttoptr(args[0], context.get_value_type(_types.CPointer(element)))
+
+            return _types.CPointer(element)(_types.int64), codegen
+
+        return cast
+
+    _f64ptr = _typed_pointer(_types.float64)
+    _i32ptr = _typed_pointer(_types.int32)
+    _i64ptr = _typed_pointer(_types.int64)
+
+    @_intrinsic
+    def _ptrtoint(typingctx, pointer):
+        def codegen(context, builder, signature, args):
+            return builder.ptrtoint(args[0], context.get_value_type(_types.int64))
+
+        return _types.int64(pointer), codegen
+
+    @_overload(address)
+    def _address(pointer):
+        return lambda pointer: _ptrtoint(pointer)  # type: ignore[call-arg]
+
+    @_overload(address_of_int64)
+    def _address_of_int64(address, n):
+        return lambda address, n: _numba.carray(_i64ptr(address), n)
+
+    @_overload(call_c)
+    def _call_c_overload(function, a, b):
+        return lambda function, a, b: _call_c(function, a, b)  # type: ignore[call-arg]
+
+    @_overload(address_of_double)
+    def _address_of_double(address, n):
+        return lambda address, n: _numba.carray(_f64ptr(address), n)
+
+    @_overload(address_of_int)
+    def _address_of_int(address, n):
+        return lambda address, n: _numba.carray(_i32ptr(address), n)

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..model.collision import ROLE_ROTOR, part_role
 from ..physics.contacts import COLLISION, CRASH, IMPACT, ROTOR_STRIKE, TIP_OVER, ContactEvent, CrashLimits, tilt_deg
-from ..physics.engine import STATE_SPEC
+from ..physics.stepper import STATE_SPEC
 from ..util.callbacks import python_callbacks_suspended
 from .compose import World, geom_owner_name, vehicle_side
 

@@ -1,0 +1,407 @@
+"""MuJoCo stepped from compiled code: one call into C per chunk of steps, for one vehicle or thousands.
+
+The engine's simulations live in a MuJoCo batch (libmujoco's ``mjb_*`` API, reached through
+ctypes): one state row per simulation (``mjSTATE_INTEGRATION``), one MjData per thread, a
+simulation's result bit-identical at any thread count. A chunk of steps is one ``mjb_apply``
+call: on each simulation MuJoCo runs a compiled callback (a numba ``@cfunc``) that writes each
+step's inputs (the rotor commands, the disturbance, the wind at the step's RK4 stage times) into
+the MjData, calls ``mj_step`` through its function pointer, and copies every vehicle's state
+out after it. MuJoCo runs whatever physics callbacks are installed (the force model,
+:mod:`mjrotor.physics.native`) inside ``mj_step``, exactly as when Python calls it.
+
+:func:`open_loop` is the callback for commands given per step; the closed loop
+(:mod:`mjrotor.control.loop`) has its own, which computes the commands at each control tick and
+steps through the same :func:`step_sim`. A simulation holds one vehicle (free flight) or several
+(a world); a vehicle's state row is [time, its qpos, its qvel, its rotor states] (for a model of
+one vehicle: MuJoCo's own state with time, qpos, qvel and act).
+
+What the callbacks read is one block of int64 (:data:`A_*`: addresses and sizes) and one of
+float64 (:data:`T_*`), built per call by :class:`Call`; the MjData's fields are found through
+the byte offsets of their pointers in the mjData struct (:func:`field_offsets`, found once per
+MuJoCo version by looking for the arrays' addresses in the struct).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+from collections.abc import Sequence
+from functools import cache
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ..util.callbacks import python_callbacks_suspended
+from ..util.errors import SimulationError
+from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, call_c, njit
+from .forcemodel import USERDATA_T0, WIND_VALUES
+
+INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+# a vehicle's state row, and a simulation's of one vehicle: time, qpos, qvel, act
+STATE_SPEC = (
+    mujoco.mjtState.mjSTATE_TIME
+    | mujoco.mjtState.mjSTATE_QPOS
+    | mujoco.mjtState.mjSTATE_QVEL
+    | mujoco.mjtState.mjSTATE_ACT
+)
+
+# the mjData fields a step touches: byte offsets in the struct (field_offsets); the pointer fields first
+F_QPOS, F_QVEL, F_ACT, F_CTRL, F_QFRC, F_USER, F_CONSTRAINT, F_SENSOR = range(8)
+F_TIME, F_NCON = 8, 9  # a float64 and an int32 in the struct itself
+F_SIZE = 10
+# per vehicle (rows of Stepping.vehicles): where its parts sit in its simulation's MjData
+V_SIM, V_QPOS, V_NQ, V_QVEL, V_NV, V_ACT, V_NA, V_CTRL, V_NU, V_WIND, V_DOF = range(11)
+V_SIZE = 11  # V_DOF: its free joint's first dof (the disturbance, the recorded constraint force)
+# the int64 block of a call
+A_STEP, A_FORWARD, A_FIELDS, A_VEHICLES, A_SIMS = 0, 1, 2, 3, 4  # mj_step, mj_forward, tables
+A_J0, A_K, A_KBUF, A_ROW, A_N = 5, 6, 7, 8, 9  # steps j0 .. j0 + k of buffers kbuf long; row and command sizes
+A_CTRL, A_WIND, A_DIST, A_STATES, A_NCON, A_FORCE = 10, 11, 12, 13, 14, 15  # buffers (0: none)
+A_TIMES, A_PROGRAM, A_DONE = 16, 17, 18  # the float64 block; a closed loop's own block; steps done per simulation
+A_SIZE = 19
+T_T0, T_DT = 0, 1  # the float64 block: the time the chunk's step 0 starts at, the timestep
+T_SIZE = 2
+
+
+# --- libmujoco ------------------------------------------------------------------------------------
+class _Config(ctypes.Structure):
+    _fields_ = [("nthread", ctypes.c_int), ("persistent", ctypes.c_ubyte)]
+
+
+@cache
+def library() -> ctypes.CDLL:
+    """libmujoco as the mujoco wheel ships it (the library its Python bindings run on), with the
+    signatures of the functions used here."""
+    folder = Path(mujoco.__file__).resolve().parent
+    pattern = {"darwin": "libmujoco*.dylib", "win32": "mujoco*.dll"}.get(sys.platform, "libmujoco.so*")
+    found = sorted(p for p in folder.glob(pattern) if mujoco.__version__ in p.name) or sorted(folder.glob(pattern))
+    if not found:
+        raise OSError(f"libmujoco not found beside the mujoco package ({folder})")
+    lib = ctypes.CDLL(str(found[0]))
+    p, i = ctypes.c_void_p, ctypes.c_int
+    for name, res, args in (
+        ("mj_step", None, [p, p]), ("mj_forward", None, [p, p]),
+        ("mjb_makeBatch", p, [p, i, ctypes.POINTER(_Config), ctypes.c_char_p, i]), ("mjb_deleteBatch", None, [p]),
+        ("mjb_state", p, [p]), ("mjb_nstate", i, [p]), ("mjb_warning", p, [p]), ("mjb_status", p, [p]),
+        ("mjb_error", ctypes.c_char_p, [p, i]), ("mjb_apply", i, [p, p, i, p, p, i]), ("mjb_setModels", None, [p, p]),
+        ("mjb_nthread", i, [p]),
+    ):
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = res, args
+    return lib
+
+
+def function_address(name: str) -> int:
+    """The address of one of libmujoco's functions (``mj_step``, ``mj_forward``)."""
+    return int(ctypes.cast(getattr(library(), name), ctypes.c_void_p).value or 0)
+
+
+_PROBES = (  # models whose MjData differ in the sizes of many arrays: an empty array's pointer aliases the next
+    """<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body pos="0 0 .05"><freejoint name="j"/>
+    <geom type="box" size=".1 .1 .05"/></body><body pos="1 0 .5"><freejoint/><geom size=".1"/></body>
+    <site name="s"/></worldbody><actuator><general joint="j" dyntype="filter" dynprm="1"/></actuator>
+    <sensor><framepos objtype="site" objname="s"/></sensor><size nuserdata="2"/></mujoco>""",
+    """<mujoco><worldbody><body name="b"><freejoint/><geom size=".1"/><site name="s"/><body><joint/>
+    <geom size=".1" pos=".3 0 0"/></body></body><body mocap="true"><geom size=".1" contype="0"/></body></worldbody>
+    <equality><weld body1="b"/></equality><actuator><motor site="s" gear="0 0 1 0 0 0"/>
+    <general site="s" gear="1 0 0 0 0 0" dyntype="integrator"/><general site="s" dyntype="filter" dynprm="1"/>
+    </actuator><sensor><accelerometer site="s"/><gyro site="s"/></sensor><custom><numeric name="n" size="3"/>
+    </custom><size nuserdata="7"/></mujoco>""",
+)
+
+
+@cache
+def field_offsets() -> np.ndarray:
+    """Byte offsets in mjData of the fields the callbacks touch (:data:`F_*`), found once per MuJoCo
+    version without parsing a header: where the struct holds the address of each array (as numpy
+    sees it) in MjData of models of different sizes, where it holds a time set to an unlikely
+    number, and where a contact count that changes from pose to pose of one MjData (its
+    maximum-use counter, which also holds a contact count, then differs)."""
+    span = 1 << 21
+    out = np.zeros(F_SIZE, dtype=np.int64)
+    arrays = ((F_QPOS, "qpos"), (F_QVEL, "qvel"), (F_ACT, "act"), (F_CTRL, "ctrl"), (F_QFRC, "qfrc_applied"),
+              (F_USER, "userdata"), (F_CONSTRAINT, "qfrc_constraint"), (F_SENSOR, "sensordata"))
+    with python_callbacks_suspended():  # a Python physics callback would raise in these models
+        return _field_offsets(span, out, arrays)
+
+
+def _field_offsets(span: int, out: np.ndarray, arrays: tuple) -> np.ndarray:
+    found: dict[int, set[int]] = {}
+    datas = []
+    for xml in _PROBES:
+        m = mujoco.MjModel.from_xml_string(xml)
+        d = mujoco.MjData(m)
+        datas.append((m, d))
+        words = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int64)
+        for slot, name in arrays:
+            hit = set((np.flatnonzero(words == getattr(d, name).ctypes.data) * 8).tolist())
+            found[slot] = hit if slot not in found else found[slot] & hit
+    for slot, name in arrays:  # two places that hold the same pointer in every probe are one array (an alias)
+        if not found[slot]:
+            raise OSError(f"mujoco {mujoco.__version__}: mjData's pointer to {name} was not found")
+        out[slot] = min(found[slot])
+    m, d = datas[0]
+    d.time = 0.1234567890123 * np.pi
+    doubles = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.float64)
+    times = np.flatnonzero(doubles == d.time)
+    candidates: set[int] | None = None
+    for z0, z1 in ((0.3, 0.5), (0.05, 0.09), (-0.01, 0.5), (0.05, 2.0), (2.0, 0.5)):
+        d.qpos[2], d.qpos[9] = z0, z1
+        mujoco.mj_forward(m, d)
+        ints = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int32)
+        hit = set((np.flatnonzero(ints == d.ncon) * 4).tolist())
+        candidates = hit if candidates is None else candidates & hit
+    if len(times) != 1 or not candidates or len(candidates) != 1:
+        raise OSError(f"mujoco {mujoco.__version__}: mjData's time and ncon could not be located")
+    out[F_TIME], out[F_NCON] = times[0] * 8, next(iter(candidates))
+    return out
+
+
+# --- the engine's simulations --------------------------------------------------------------------
+class Batch:
+    """``nsim`` simulations of ``model`` (simulation i on ``models[i]`` when given) in a MuJoCo
+    batch on ``nthread`` threads (including the caller's)."""
+
+    def __init__(self, model: mujoco.MjModel, nsim: int, nthread: int,
+                 models: Sequence[mujoco.MjModel] | None = None) -> None:
+        lib = library()
+        error = ctypes.create_string_buffer(1000)
+        self._lib, self.model, self.nsim = lib, model, int(nsim)
+        self._ptr = lib.mjb_makeBatch(model._address, self.nsim, ctypes.byref(_Config(int(nthread), 0)), error, 1000)
+        if not self._ptr:
+            raise SimulationError(f"MuJoCo could not make a batch of {nsim}: {error.value.decode(errors='replace')}")
+        self._models = list(models) if models is not None else None  # kept alive while the batch runs on them
+        if self._models is not None:
+            self._model_ptrs = np.array([m._address for m in self._models], dtype=np.int64)
+            lib.mjb_setModels(self._ptr, self._model_ptrs.ctypes.data)
+        self.nstate = int(lib.mjb_nstate(self._ptr))
+        self.nthread = int(lib.mjb_nthread(self._ptr))
+        self.state = np.ctypeslib.as_array((ctypes.c_double * (self.nsim * self.nstate)).from_address(
+            lib.mjb_state(self._ptr))).reshape(self.nsim, self.nstate)
+        n_warning = len(mujoco.MjData(model).warning)
+        self._warning = np.ctypeslib.as_array((ctypes.c_int32 * (self.nsim * n_warning * 2)).from_address(
+            lib.mjb_warning(self._ptr))).reshape(self.nsim, n_warning, 2)
+
+    def warnings(self, kinds: Sequence[int]) -> np.ndarray:
+        """(nsim,) how many of MuJoCo's warnings of ``kinds`` each simulation has raised."""
+        return self._warning[:, [int(k) for k in kinds], 1].sum(axis=1)
+
+    def reset_warnings(self) -> None:
+        self._warning[:] = 0
+
+    def apply(self, callback: int, block: np.ndarray) -> None:
+        """Run the compiled callback at address ``callback`` on every simulation with ``block``
+        (a :class:`Call`'s int64 block); the simulations' states are saved after it."""
+        failed = self._lib.mjb_apply(self._ptr, None, 0, callback, block.ctypes.data, 1)
+        if failed:
+            status = np.ctypeslib.as_array((ctypes.c_int * self.nsim).from_address(self._lib.mjb_status(self._ptr)))
+            sim = int(np.flatnonzero(status)[0])
+            why = (self._lib.mjb_error(self._ptr, sim) or b"").decode(errors="replace")
+            raise SimulationError(f"MuJoCo failed in simulation {sim}: {why}")
+
+    def __del__(self) -> None:
+        ptr = getattr(self, "_ptr", None)
+        if ptr:
+            self._lib.mjb_deleteBatch(ptr)
+            self._ptr = None
+
+
+class Stepping:
+    """An engine's simulations (a :class:`Batch`) and where its vehicles sit in them.
+
+    ``placements[s]`` lists the vehicles of simulation ``s``: (qpos address of its free joint, its
+    first dof, its rotor states' first address and count, its first actuator and count, the
+    userdata address of its wind). ``whole``: each simulation holds one vehicle whose state row
+    is the simulation's state (time, qpos, qvel, act)."""
+
+    def __init__(self, batch: Batch, placements: Sequence[Sequence[tuple[int, int, int, int, int, int, int]]],
+                 whole: bool, models: Sequence[mujoco.MjModel] | None = None, python: bool = False) -> None:
+        m = batch.model
+        self.batch = batch
+        self.models = list(models) if models is not None else [m] * batch.nsim
+        self.python = python  # the force model runs as Python callbacks: MuJoCo's batch cannot run them
+        sims: list[tuple[int, int]] = []
+        vehicles: list[np.ndarray] = []
+        for s, placed in enumerate(placements):
+            first = len(vehicles)
+            for qpos, dof, act, n_act, ctrl, n_ctrl, wind in placed:
+                v = np.zeros(V_SIZE, dtype=np.int64)
+                v[V_SIM], v[V_CTRL], v[V_NU], v[V_WIND], v[V_DOF] = s, ctrl, n_ctrl, wind, dof
+                if whole:
+                    v[V_QPOS], v[V_NQ], v[V_QVEL], v[V_NV], v[V_ACT], v[V_NA] = 0, m.nq, 0, m.nv, 0, m.na
+                else:
+                    v[V_QPOS], v[V_NQ], v[V_QVEL], v[V_NV], v[V_ACT], v[V_NA] = qpos, 7, dof, 6, act, n_act
+                vehicles.append(v)
+            sims.append((first, len(vehicles)))
+        self.sims = np.array(sims, dtype=np.int64)
+        self.vehicles = np.stack(vehicles)
+        self.whole = whole
+        self.row_size = int(1 + self.vehicles[0, V_NQ] + self.vehicles[0, V_NV] + self.vehicles[0, V_NA])
+        self.n_vehicles = len(vehicles)
+        self.n_rotors = int(self.vehicles[0, V_NU])
+        self.fields = field_offsets()
+        self.step_address, self.forward_address = function_address("mj_step"), function_address("mj_forward")
+
+    def call(self, k: int, dt: float, t0: float, ctrl: np.ndarray, states: np.ndarray, *, j0: int = 0,
+             wind: np.ndarray | None = None, dist: np.ndarray | None = None, ncon: np.ndarray | None = None,
+             force: np.ndarray | None = None) -> Call:
+        """The blocks of one call over steps j0 .. j0 + k of chunk buffers (B, kbuf, ...)."""
+        return Call(self, k, dt, t0, ctrl, states, j0, wind, dist, ncon, force)
+
+    def advance(self, call: Call) -> None:
+        """Step every simulation through the call's steps with the commands given per step."""
+        if self.python:
+            self._advance_python(call)
+        else:
+            self.batch.apply(open_loop_address(), call.block)
+
+    def _advance_python(self, call: Call) -> None:
+        """:meth:`advance` in Python, one MjData per simulation stepped by ``mujoco.mj_step``: for a
+        force model that runs as Python callbacks, which a MuJoCo batch refuses."""
+        ctrl, states, wind, dist, ncon, force = call.ctrl, call.states, call.wind, call.dist, call.ncon, call.force
+        j0, k = int(call.block[A_J0]), int(call.block[A_K])
+        t0, dt = call.times
+        if not hasattr(self, "_datas"):
+            self._datas = [mujoco.MjData(m) for m in self.models]
+        for s, (m, d) in enumerate(zip(self.models, self._datas, strict=True)):
+            mujoco.mj_setState(m, d, self.batch.state[s], INTEGRATION)
+            first, last = self.sims[s]
+            for j in range(j0, j0 + k):
+                for v in range(first, last):
+                    veh = self.vehicles[v]
+                    d.ctrl[veh[V_CTRL] : veh[V_CTRL] + veh[V_NU]] = ctrl[v, j]
+                    if dist is not None:
+                        d.qfrc_applied[veh[V_DOF] : veh[V_DOF] + 6] = dist[j]
+                    if wind is not None:
+                        d.userdata[USERDATA_T0] = t0 + j * dt
+                        d.userdata[veh[V_WIND] : veh[V_WIND] + WIND_VALUES] = wind[v, j]
+                mujoco.mj_step(m, d)
+                for v in range(first, last):
+                    veh = self.vehicles[v]
+                    row = states[v, j]
+                    nq, nv, na = veh[V_NQ], veh[V_NV], veh[V_NA]
+                    row[0] = d.time
+                    row[1 : 1 + nq] = d.qpos[veh[V_QPOS] : veh[V_QPOS] + nq]
+                    row[1 + nq : 1 + nq + nv] = d.qvel[veh[V_QVEL] : veh[V_QVEL] + nv]
+                    row[1 + nq + nv : 1 + nq + nv + na] = d.act[veh[V_ACT] : veh[V_ACT] + na]
+                    if ncon is not None and force is not None:
+                        ncon[v, j] = d.ncon
+                        force[v, j] = d.qfrc_constraint[veh[V_DOF] : veh[V_DOF] + 6]
+            mujoco.mj_getState(m, d, self.batch.state[s], INTEGRATION)
+
+
+class Call:
+    """The int64 and float64 blocks a compiled callback reads (:data:`A_*`, :data:`T_*`); it keeps
+    the arrays they point into alive. Buffers: ctrl (B, kbuf, N), states (B, kbuf, row), wind
+    (B, kbuf, 9), dist (kbuf, 6), ncon (B, kbuf) int32, force (B, kbuf, 6), all C-contiguous."""
+
+    def __init__(self, stepping: Stepping, k: int, dt: float, t0: float, ctrl: np.ndarray, states: np.ndarray,
+                 j0: int, wind: np.ndarray | None, dist: np.ndarray | None, ncon: np.ndarray | None,
+                 force: np.ndarray | None) -> None:
+        self.times = np.array([t0, dt], dtype=float)
+        self.ctrl, self.states, self.wind, self.dist, self.ncon, self.force = ctrl, states, wind, dist, ncon, force
+        self.keep: list[np.ndarray | None] = [stepping.fields, stepping.vehicles, stepping.sims, ctrl, states, wind,
+                                              dist, ncon, force]
+        for a in self.keep:
+            if a is not None and not a.flags.c_contiguous:
+                raise ValueError("the stepping buffers must be C-contiguous")
+        b = np.zeros(A_SIZE, dtype=np.int64)
+        b[A_STEP], b[A_FORWARD] = stepping.step_address, stepping.forward_address
+        b[A_FIELDS], b[A_VEHICLES], b[A_SIMS] = (stepping.fields.ctypes.data, stepping.vehicles.ctypes.data,
+                                                 stepping.sims.ctypes.data)
+        b[A_J0], b[A_K], b[A_KBUF], b[A_ROW], b[A_N] = j0, k, states.shape[1], stepping.row_size, stepping.n_rotors
+        b[A_CTRL], b[A_STATES] = ctrl.ctypes.data, states.ctypes.data
+        for slot, array in ((A_WIND, wind), (A_DIST, dist), (A_NCON, ncon), (A_FORCE, force)):
+            b[slot] = 0 if array is None else array.ctypes.data
+        b[A_TIMES] = self.times.ctypes.data
+        self.block = b
+
+    def set_program(self, program: np.ndarray) -> None:
+        """A closed loop's own int64 block (:mod:`mjrotor.control.loop`)."""
+        self.keep.append(program)
+        self.block[A_PROGRAM] = program.ctypes.data
+
+
+# --- the compiled part ---------------------------------------------------------------------------
+@njit
+def _array(d, fields, slot, offset, n):
+    """n float64 of the MjData array whose pointer sits at ``fields[slot]``, from element ``offset``."""
+    return address_of_double(address_of_int64(d + fields[slot], 1)[0] + 8 * offset, n)
+
+
+@njit
+def read_row(d, fields, veh, out):
+    """Vehicle ``veh`` (a row of Stepping.vehicles) of the MjData at ``d``: its state row
+    [time, qpos, qvel, rotor states] into ``out``."""
+    out[0] = address_of_double(d + fields[F_TIME], 1)[0]
+    nq, nv, na = veh[V_NQ], veh[V_NV], veh[V_NA]
+    qpos = _array(d, fields, F_QPOS, veh[V_QPOS], nq)
+    for i in range(nq):
+        out[1 + i] = qpos[i]
+    qvel = _array(d, fields, F_QVEL, veh[V_QVEL], nv)
+    for i in range(nv):
+        out[1 + nq + i] = qvel[i]
+    if na > 0:
+        act = _array(d, fields, F_ACT, veh[V_ACT], na)
+        for i in range(na):
+            out[1 + nq + nv + i] = act[i]
+
+
+@njit
+def step_sim(m, d, sim, a, j):
+    """One ``mj_step`` of simulation ``sim`` (its model at ``m``, its MjData at ``d``) as step ``j``
+    of the chunk buffers of the call block ``a``: each vehicle's command (``ctrl[v, j]``), the
+    disturbance (``dist[j]`` on its free joint) and the wind (``wind[v, j]``: its 9 stage values)
+    written before, its state row (``states[v, j]``) and, when asked, the contact count and its
+    free joint's constraint force written after."""
+    fields = address_of_int64(a[A_FIELDS], F_SIZE)
+    sims = address_of_int64(a[A_SIMS] + 16 * sim, 2)
+    kbuf, row, n = a[A_KBUF], a[A_ROW], a[A_N]
+    t0, dt = address_of_double(a[A_TIMES], T_SIZE)[T_T0], address_of_double(a[A_TIMES], T_SIZE)[T_DT]
+    for v in range(sims[0], sims[1]):
+        veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
+        c = _array(d, fields, F_CTRL, veh[V_CTRL], n)
+        cmd = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + j) * n), n)
+        for i in range(n):
+            c[i] = cmd[i]
+        if a[A_DIST] != 0:
+            q = _array(d, fields, F_QFRC, veh[V_DOF], 6)
+            dist = address_of_double(a[A_DIST] + 8 * 6 * j, 6)
+            for i in range(6):
+                q[i] = dist[i]
+        if a[A_WIND] != 0:
+            u = _array(d, fields, F_USER, 0, veh[V_WIND] + WIND_VALUES)
+            u[USERDATA_T0] = t0 + j * dt
+            w = address_of_double(a[A_WIND] + 8 * WIND_VALUES * (v * kbuf + j), WIND_VALUES)
+            for i in range(WIND_VALUES):
+                u[veh[V_WIND] + i] = w[i]
+    call_c(a[A_STEP], m, d)  # mj_step
+    for v in range(sims[0], sims[1]):
+        veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
+        read_row(d, fields, veh, address_of_double(a[A_STATES] + 8 * ((v * kbuf + j) * row), row))
+        if a[A_NCON] != 0:
+            address_of_int(a[A_NCON] + 4 * (v * kbuf + j), 1)[0] = address_of_int(d + fields[F_NCON], 1)[0]
+            f = _array(d, fields, F_CONSTRAINT, veh[V_DOF], 6)
+            out = address_of_double(a[A_FORCE] + 8 * 6 * (v * kbuf + j), 6)
+            for i in range(6):
+                out[i] = f[i]
+
+
+@njit
+def _open_loop(m, d, sim, block):
+    a = address_of_int64(block, A_SIZE)
+    for j in range(a[A_J0], a[A_J0] + a[A_K]):
+        step_sim(m, d, sim, a, j)
+
+
+@batch_callback
+def open_loop(m, d, sim, block):
+    """What MuJoCo's batch runs on each simulation for commands given per step."""
+    _open_loop(address(m), address(d), sim, address(block))
+
+
+def open_loop_address() -> int:
+    return int(open_loop.address)
+
+
+__all__ = ["Batch", "Call", "Stepping", "field_offsets", "library", "open_loop", "read_row", "step_sim"]
