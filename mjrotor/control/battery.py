@@ -13,6 +13,7 @@ reason and time are kept (``ended``, ``end_time``); the commands stay capped aft
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from ..propulsion.powertrain import PowerTrain, shaft_power
 from ..types.commands import Policy
 from ..types.state import VehicleState
 from ..util.errors import InputError
+from .loop import O_THRUST, CompiledLoop, Pilot
 
 TICK_TOLERANCE = 1e-9  # s
 
@@ -92,3 +94,42 @@ class BatteryInLoop:
         if s.ended is None and np.any(cmd > cap * (1.0 + 1e-12)):
             s.ended, s.end_time = END_THRUST, t
         return np.where(cmd < 0.0, cmd, np.minimum(cmd, cap))  # a motor switched off stays off
+
+    # -- flown compiled (mjrotor.control.loop) --------------------------------------------------
+    def pilot(self, engine: Any, vehicles: list[int] | None = None, one: bool | None = None) -> Pilot | None:
+        make = getattr(self.policy, "pilot", None)
+        if type(self).__call__ is not BatteryInLoop.__call__ or make is None:
+            return None
+        p = make(engine, vehicles, one)
+        return None if p is None else p.wrap(_Pack(self))
+
+    def compiled_loop(self, engine: Any) -> CompiledLoop | None:
+        p = self.pilot(engine)
+        return None if p is None else p.loop(engine, [p])
+
+
+class _Pack:
+    """What a :class:`BatteryInLoop` does in a compiled loop: its update every ``battery_period``
+    (an event), the cap on the commands and the "w_max too low" check between updates."""
+
+    def __init__(self, battery: BatteryInLoop) -> None:
+        self.b = battery
+
+    def next_event(self, t: float) -> float:
+        return self.b.state.next_update
+
+    def at(self, t: float, state: VehicleState) -> None:
+        if t >= self.b.state.next_update - TICK_TOLERANCE:
+            self.b._update(t, state.rotor_omega2)
+
+    def prepare(self, pilot: Pilot, t: float) -> None:
+        s = self.b.state
+        pilot.cap = self.b.omega2_max * np.asarray(s.scale)[..., None] ** 2
+        pilot.cap_on = s.ended is None
+
+    def finish(self, pilot: Pilot, ticks: np.ndarray, out: np.ndarray, watch: np.ndarray) -> None:
+        s = self.b.state
+        hit = out[:, O_THRUST]
+        if s.ended is None and (hit >= 0).any():
+            s.ended, s.end_time = END_THRUST, float(ticks[int(hit[hit >= 0].min())])
+

@@ -68,7 +68,8 @@ C_LAW_XY = 44  # 5: the horizontal position law (gain, linear, 2 a, linear / 2, 
 C_LAW_Z = 49  # 5: the vertical position law
 C_LAW_ATT = 54  # 15: the attitude laws (roll, pitch, yaw)
 O_DEAD = 69  # offset of: the failed rotors, their count then (index, the wrench per Omega (6)) each
-HEADER = 70
+C_LENGTH = 70  # the row's length
+HEADER = 71
 CF_OMEGA, CF_REACT, CF_DIAGONAL, CF_FULL = 1, 2, 4, 8
 
 # an allocated Omega below this fraction of w_max^2 is the allocator's rounding: 0 (its square root
@@ -139,6 +140,7 @@ def constants(controller: Any) -> np.ndarray:
         head[slot] = at
         parts.append(values)
         at += values.size
+    head[C_LENGTH] = at
     return np.ascontiguousarray(np.concatenate(parts))
 
 

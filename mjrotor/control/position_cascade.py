@@ -56,6 +56,7 @@ from ..util.errors import InputError
 from . import inner, outer
 from .allocator import FX, FY, Allocator
 from .gains import Gains, derive_gains
+from .loop import CompiledLoop, Pilot, cascade_pilot
 from .reference import Hold, Reference, ReferenceSample
 
 CONTROL_PERIOD = 0.002  # s: 500 Hz
@@ -207,6 +208,20 @@ class CascadeController:
     # -- the policy -----------------------------------------------------------------------------
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         return self.command(state, self.reference.evaluate(t))
+
+    def pilot(self, engine: Any, vehicles: list[int] | None = None, one: bool | None = None) -> Pilot | None:
+        """This controller's part of a closed loop flown inside ``engine``'s compiled stepping
+        (:mod:`mjrotor.control.loop`), flying ``vehicles`` (default: all); None where it cannot be
+        (a subclass that changes the call or the command)."""
+        cls = type(self)
+        if cls.__call__ is not CascadeController.__call__ or cls.command is not CascadeController.command:
+            return None
+        return cascade_pilot(self, engine, vehicles, one)
+
+    def compiled_loop(self, engine: Any) -> CompiledLoop | None:
+        """This controller flown inside ``engine``'s compiled stepping (None: through Python calls)."""
+        p = self.pilot(engine)
+        return None if p is None else p.loop(engine, [p])
 
     def command(self, state: VehicleState, ref: ReferenceSample) -> np.ndarray:
         """Omega (N,) or (B, N) for ``state`` (one vehicle or a batch) and a reference sample

@@ -1,14 +1,15 @@
 """References the controller tracks: setpoints, steps, minimum-jerk waypoint paths, a figure-eight.
 
-Every reference answers :meth:`Reference.evaluate` with a :class:`ReferenceSample`: position,
-velocity, acceleration, yaw and yaw rate (E-frame, SI units, yaw in rad), a named tuple of floats
-(the cheapest named thing to hand a controller at 500 Hz). :meth:`Reference.sample` evaluates many
-times at once for metrics and plots.
+Every reference is written once, over arrays of times: :meth:`Reference.samples` gives its
+position, velocity, acceleration, yaw and yaw rate (E-frame, SI units, yaw in rad) at each time,
+rows in the order of :class:`ReferenceSample`. The closed loop flown compiled samples a stretch of
+control ticks in one call (:mod:`mjrotor.control.loop`); :meth:`Reference.evaluate` is one time's
+row as a :class:`ReferenceSample` (a named tuple of floats), :meth:`Reference.sample` the
+positions and yaws for metrics and plots.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,6 +20,9 @@ import numpy as np
 from ..util.errors import InputError
 
 Vec3 = tuple[float, float, float]
+
+
+FIELDS = 11  # a sample's values: px py pz vx vy vz ax ay az yaw yaw_rate
 
 
 class ReferenceSample(NamedTuple):
@@ -63,12 +67,21 @@ def _vec3(v: Sequence[float], what: str) -> Vec3:
 
 
 class Reference:
-    """Base class: a reference trajectory of position and yaw over time."""
+    """Base class: a reference trajectory of position and yaw over time. A subclass gives
+    :meth:`samples` (or :meth:`evaluate`, which the base class's :meth:`samples` then calls per time)."""
 
     duration: float = 0.0  # s; after it the reference holds its final point
 
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        """The reference at each of ``times`` (T,): (T, 11) rows in :class:`ReferenceSample`'s order."""
+        rows = [tuple(self.evaluate(float(t))) for t in np.atleast_1d(times)]
+        return np.array(rows, dtype=float).reshape(-1, FIELDS)
+
     def evaluate(self, t: float) -> ReferenceSample:
-        raise NotImplementedError
+        """The reference at one time."""
+        if type(self).samples is Reference.samples:
+            raise NotImplementedError(f"{type(self).__name__} defines neither samples() nor evaluate()")
+        return ReferenceSample(*self.samples(np.array([float(t)]))[0].tolist())
 
     def phases(self) -> list[tuple[float, str]]:
         """The reference's parts as (start time in s, what it asks for), for a recording's events."""
@@ -76,9 +89,14 @@ class Reference:
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (T, 3) and yaw (T,) at ``times``."""
-        samples = [self.evaluate(float(t)) for t in np.atleast_1d(times)]
-        positions = np.array([s.position for s in samples], dtype=float).reshape(-1, 3)
-        return positions, np.array([s.yaw for s in samples], dtype=float)
+        rows = self.samples(np.atleast_1d(np.asarray(times, dtype=float)))
+        return rows[:, 0:3].copy(), rows[:, 9].copy()
+
+
+def sample_rows(*columns) -> np.ndarray:
+    """(T, 11) rows of the 11 columns (arrays of one length, or numbers)."""
+    arrays = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in columns))
+    return np.stack(arrays, axis=-1).reshape(-1, FIELDS)
 
 
 @dataclass(frozen=True)
@@ -96,6 +114,9 @@ class Hold(Reference):
     def evaluate(self, t: float) -> ReferenceSample:
         return self._sample
 
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        return np.repeat(np.array([self._sample], dtype=float), np.size(times), axis=0)
+
     def phases(self) -> list[tuple[float, str]]:
         return [(0.0, f"hold {point_text(self.position)}{_yaw_text(self.yaw)}")]
 
@@ -109,22 +130,32 @@ class Steps(Reference):
         self.times = [float(s[0]) for s in steps]
         if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
             raise InputError(f"steps: times must increase, got {self.times}")
-        self.samples = [at_rest(_vec3(s[1], "step position"), s[2]) for s in steps]
+        self.setpoints = [at_rest(_vec3(s[1], "step position"), s[2]) for s in steps]
+        self._table = np.array(self.setpoints, dtype=float)
         self.duration = self.times[-1]
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        return self.samples[max(bisect.bisect_right(self.times, t) - 1, 0)]
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        k = np.maximum(np.searchsorted(self.times, np.atleast_1d(times), side="right") - 1, 0)
+        return self._table[k]
 
     def phases(self) -> list[tuple[float, str]]:
-        return [(t, f"setpoint {point_text(s.position)}{_yaw_text(s.yaw)}") for t, s in zip(self.times, self.samples,
+        return [(t, f"setpoint {point_text(s.position)}{_yaw_text(s.yaw)}") for t, s in zip(self.times, self.setpoints,
                                                                                            strict=True)]
 
 
-def min_jerk(s: float) -> tuple[float, float, float]:
+def power(x: np.ndarray, n: float) -> np.ndarray:
+    """x ** n elementwise by C's ``pow``, as Python computes ``**`` on floats (numpy's power and a
+    product round some squares and cubes otherwise: a reference is one set of numbers, however it
+    is sampled)."""
+    values = np.asarray(x, dtype=float)
+    return np.array([math.pow(v, n) for v in values.ravel().tolist()], dtype=float).reshape(values.shape)
+
+
+def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] and its 1st, 2nd derivatives."""
-    s = min(max(s, 0.0), 1.0)
+    s = np.minimum(np.maximum(s, 0.0), 1.0)
     s2 = s * s
-    return s2 * s * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * (1.0 - s) ** 2, 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
+    return s2 * s * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * power(1.0 - s, 2), 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
 
 
 @dataclass(frozen=True)
@@ -170,6 +201,10 @@ class Waypoints(Reference):
             p0, yaw0 = p1, float(wp.yaw)
         self.starts = [s[0] for s in self.segments]
         self.duration = t
+        seg = self.segments
+        self._t0, self._T = np.array([x[0] for x in seg]), np.array([x[1] for x in seg])
+        self._p0, self._p1 = np.array([x[2] for x in seg]), np.array([x[3] for x in seg])
+        self._y0, self._y1 = np.array([x[4] for x in seg]), np.array([x[5] for x in seg])
 
     def phases(self) -> list[tuple[float, str]]:
         out = []
@@ -182,18 +217,16 @@ class Waypoints(Reference):
             out.append((t0, f"{verb} to {point_text(p1)}{_yaw_text(y1)} in {T:.3g} s"))
         return out
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        k = max(bisect.bisect_right(self.starts, t) - 1, 0)
-        t0, T, p0, p1, y0, y1 = self.segments[k]
-        s, ds, dds = min_jerk((t - t0) / T)
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        k = np.maximum(np.searchsorted(self.starts, t, side="right") - 1, 0)
+        T, p0, p1, y0 = self._T[k], self._p0[k], self._p1[k], self._y0[k]
+        s, ds, dds = min_jerk((t - self._t0[k]) / T)
         v, a = ds / T, dds / (T * T)
-        dx, dy, dz, dyaw = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2], y1 - y0
-        return ReferenceSample(
-            p0[0] + dx * s, p0[1] + dy * s, p0[2] + dz * s,
-            dx * v, dy * v, dz * v,
-            dx * a, dy * a, dz * a,
-            y0 + dyaw * s, dyaw * v,
-        )
+        d, dyaw = p1 - p0, self._y1[k] - y0
+        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+        return sample_rows(p0[:, 0] + dx * s, p0[:, 1] + dy * s, p0[:, 2] + dz * s, dx * v, dy * v, dz * v,
+                     dx * a, dy * a, dz * a, y0 + dyaw * s, dyaw * v)
 
 
 class FigureEight(Reference):
@@ -221,29 +254,24 @@ class FigureEight(Reference):
         return [(0.0, f"figure-eight around {point_text(self.center)}: {self.size:g} m, {self.period:g} s per lap, "
                       f"{laps}")]
 
-    def phase(self, t: float) -> tuple[float, float, float]:
-        """phi, dphi/dt, d2phi/dt2 at t."""
+    def phase(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """phi, dphi/dt, d2phi/dt2 at t: the smooth ramp in, the steady laps, the ramp out."""
         w, Tr, D = self.omega, self.ramp, self.duration
-        t = min(max(t, 0.0), D)
-        if t < Tr:
-            s = t / Tr
-            return w * Tr * (s**3 - 0.5 * s**4), w * (3 * s * s - 2 * s**3), w / Tr * (6 * s - 6 * s * s)
-        if t > D - Tr:
-            s = (D - t) / Tr
-            total = w * (D - Tr)
-            return total - w * Tr * (s**3 - 0.5 * s**4), w * (3 * s * s - 2 * s**3), -w / Tr * (6 * s - 6 * s * s)
-        return w * (t - 0.5 * Tr), w, 0.0
+        t = np.minimum(np.maximum(np.asarray(t, dtype=float), 0.0), D)
+        s = np.where(t < Tr, t / Tr, (D - t) / Tr)
+        s3 = power(s, 3)
+        ramp = w * Tr * (s3 - 0.5 * power(s, 4))
+        rate, accel = w * (3 * s * s - 2 * s3), w / Tr * (6 * s - 6 * s * s)
+        inside = (t >= Tr) & (t <= D - Tr)
+        phi = np.where(inside, w * (t - 0.5 * Tr), np.where(t < Tr, ramp, w * (D - Tr) - ramp))
+        return (phi, np.where(inside, w, rate), np.where(inside, 0.0, np.where(t < Tr, accel, -accel)))
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        phi, dphi, ddphi = self.phase(t)
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        phi, dphi, ddphi = self.phase(np.atleast_1d(times))
         A, (cx, cy, cz) = self.size, self.center
-        s1, c1, s2, c2 = math.sin(phi), math.cos(phi), math.sin(2 * phi), math.cos(2 * phi)
-        return ReferenceSample(
-            cx + A * s1, cy + 0.5 * A * s2, cz,
-            A * c1 * dphi, A * c2 * dphi, 0.0,
-            A * (c1 * ddphi - s1 * dphi * dphi), A * (c2 * ddphi - 2.0 * s2 * dphi * dphi), 0.0,
-            self.yaw, 0.0,
-        )
+        s1, c1, s2, c2 = np.sin(phi), np.cos(phi), np.sin(2 * phi), np.cos(2 * phi)
+        return sample_rows(cx + A * s1, cy + 0.5 * A * s2, cz, A * c1 * dphi, A * c2 * dphi, 0.0,
+                     A * (c1 * ddphi - s1 * dphi * dphi), A * (c2 * ddphi - 2.0 * s2 * dphi * dphi), 0.0, self.yaw, 0.0)
 
 
 class Chain(Reference):
@@ -260,9 +288,14 @@ class Chain(Reference):
             t += p.duration
         self.duration = t
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        k = max(bisect.bisect_right(self.starts, t) - 1, 0)
-        return self.parts[k].evaluate(t - self.starts[k])
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        k = np.maximum(np.searchsorted(self.starts, t, side="right") - 1, 0)
+        out = np.empty((len(t), FIELDS))
+        for i in np.unique(k):
+            here = k == i
+            out[here] = self.parts[i].samples(t[here] - self.starts[i])
+        return out
 
     def phases(self) -> list[tuple[float, str]]:
         return [(start + t, text) for start, part in zip(self.starts, self.parts, strict=True)
@@ -272,4 +305,4 @@ class Chain(Reference):
 def end_point(ref: Reference) -> tuple[Vec3, float]:
     """Position and yaw a reference ends at."""
     end = ref.evaluate(ref.duration)
-    return end.position, end.yaw
+    return (float(end.px), float(end.py), float(end.pz)), float(end.yaw)

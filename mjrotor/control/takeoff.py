@@ -26,12 +26,30 @@ recording. The ground height is the take-off point's: the vehicle lands where it
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
 from ..model.cas import hover_allocation
 from ..types.state import VehicleState
+from .loop import (
+    O_AIRBORNE,
+    O_LANDED,
+    W_AIR,
+    W_AIR_Z,
+    W_HEIGHT,
+    W_HOME_Z,
+    W_LAND,
+    W_PRESSED,
+    W_SPEED,
+    W_STILL,
+    W_TIME,
+    CompiledLoop,
+    Pilot,
+)
 from .position_cascade import CascadeController
-from .reference import Reference, ReferenceSample, at_rest
+from .reference import Reference, ReferenceSample, at_rest, sample_rows
 
 IDLE, SPINUP, FLIGHT, LAND, DISARMED = "idle", "spinup", "flight", "land", "disarmed"
 PRESSED_BELOW = 0.1  # m: the descent reference this far below the vehicle that does not follow it: on the ground
@@ -48,17 +66,17 @@ class Descent(Reference):
         drop = self.start[2] - self.floor
         self.duration = max(drop / self.speed + 0.5 * self.ramp, self.ramp) if self.speed > 0 else 0.0
 
-    def evaluate(self, t: float) -> ReferenceSample:
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
         x, y, z0 = self.start
         v, T = self.speed, self.ramp
-        if t < T:  # accelerate uniformly to the descent speed
-            dz, vz, az = 0.5 * v * t * t / T, v * t / T, v / T
-        else:
-            dz, vz, az = 0.5 * v * T + v * (t - T), v, 0.0
+        speeding = t < T  # accelerate uniformly to the descent speed
+        dz = np.where(speeding, 0.5 * v * t * t / T, 0.5 * v * T + v * (t - T))
+        vz, az = np.where(speeding, v * t / T, v), np.where(speeding, v / T, 0.0)
         z = z0 - dz
-        if z <= self.floor:
-            return ReferenceSample(x, y, self.floor, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.yaw, 0.0)
-        return ReferenceSample(x, y, z, 0.0, 0.0, -vz, 0.0, 0.0, -az, self.yaw, 0.0)
+        down = z <= self.floor  # then holding at the floor
+        return sample_rows(x, y, np.where(down, self.floor, z), 0.0, 0.0, np.where(down, 0.0, -vz), 0.0, 0.0,
+                     np.where(down, 0.0, -az), self.yaw, 0.0)
 
     def phases(self) -> list[tuple[float, str]]:
         return [(0.0, f"descend at {self.speed:.3g} m/s to land")]
@@ -149,6 +167,31 @@ class GroundPhases:
         self._still_since = None
         return False
 
+    # -- flown compiled (mjrotor.control.loop) --------------------------------------------------
+    def reference_samples(self, times: np.ndarray) -> np.ndarray:
+        """:meth:`reference_at` at each of ``times`` (T,): (T, 11) rows."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        landing = t >= self.t_land - TICK
+        out = np.empty((len(t), 11))
+        if landing.any():
+            out[landing] = self._descent.samples(t[landing] - self.t_land)
+        if not landing.all():
+            out[~landing] = self.flight.samples(np.maximum(t[~landing] - self.t_flight, 0.0))
+        return out
+
+    def pilot(self, engine: Any, vehicles: list[int] | None = None, one: bool | None = None) -> Pilot | None:
+        if type(self).__call__ is not GroundPhases.__call__:
+            return None
+        p = self.controller.pilot(engine, vehicles, one)
+        if p is None or len(p.vehicles) != 1:  # the phases watch one vehicle
+            return None
+        p.reference = self.reference_samples
+        return p.wrap(_Phasing(self))
+
+    def compiled_loop(self, engine: Any) -> CompiledLoop | None:
+        p = self.pilot(engine)
+        return None if p is None else p.loop(engine, [p])
+
     def phases(self) -> list[tuple[float, str]]:
         """The reference's phases on the flight's clock, with the ground phases."""
         out = [(0.0, "idle on the ground, motors stopped"), (self.t_spinup, "spin up (armed)"),
@@ -156,6 +199,55 @@ class GroundPhases:
         out += [(self.t_flight + t, text) for t, text in self.flight.phases()]
         out.append((self.t_land, f"land: descend at {self.land_speed:.3g} m/s, then disarm"))
         return out
+
+
+class _Phasing:
+    """What :class:`GroundPhases` does in a compiled loop: its phase changes by time (events), the
+    commands of each phase, and its lift-off and land detection (run compiled, tick by tick)."""
+
+    def __init__(self, phases: GroundPhases) -> None:
+        self.g = phases
+
+    def next_event(self, t: float) -> float:
+        g = self.g
+        ahead = {IDLE: g.t_spinup, SPINUP: g.t_flight, FLIGHT: g.t_land}.get(g.phase, math.inf)
+        return ahead if t < ahead - TICK else math.inf
+
+    def at(self, t: float, state: VehicleState) -> None:
+        g = self.g
+        if g.phase == IDLE and t >= g.t_spinup - TICK:
+            g._enter(t, SPINUP)
+        if g.phase == SPINUP and t >= g.t_flight - TICK:
+            g._enter(t, FLIGHT)
+        if g.phase == FLIGHT and t >= g.t_land - TICK:
+            g._enter(t, LAND)
+
+    def prepare(self, pilot: Pilot, t: float) -> None:
+        g = self.g
+        if g.phase in (IDLE, DISARMED):
+            pilot.given = lambda ticks: np.zeros((len(ticks), g._n))
+        elif g.phase == SPINUP:
+            pilot.given = lambda ticks: g.spinup[None, :] * np.minimum(
+                np.maximum((ticks - g.t_spinup) / g.spinup_time, 0.0), 1.0)[:, None]
+        w = pilot.watch
+        w[W_AIR] = 1.0 if g.airborne_at is None and g.phase in (FLIGHT, LAND) else 0.0
+        w[W_AIR_Z] = g.home[2] + g.liftoff_height
+        w[W_LAND] = 1.0 if g.phase == LAND else 0.0
+        w[W_HOME_Z], w[W_HEIGHT], w[W_PRESSED] = g.home[2], g.detect_height, PRESSED_BELOW
+        w[W_SPEED], w[W_TIME] = g.detect_speed, g.detect_time
+        w[W_STILL] = math.nan if g._still_since is None else g._still_since
+
+    def finish(self, pilot: Pilot, ticks: np.ndarray, out: np.ndarray, watch: np.ndarray) -> None:
+        g = self.g
+        if out[0, O_AIRBORNE] >= 0 and g.airborne_at is None:
+            g.airborne_at = float(ticks[out[0, O_AIRBORNE]])
+        if g.phase == LAND:
+            still = float(watch[0, W_STILL])
+            g._still_since = None if math.isnan(still) else still
+        if out[0, O_LANDED] >= 0 and g.phase == LAND:
+            t = float(ticks[out[0, O_LANDED]])
+            g.landed_at = t
+            g._enter(t, DISARMED)
 
 
 class GroundReference(Reference):
@@ -169,13 +261,15 @@ class GroundReference(Reference):
         h = phases.home
         self._home = at_rest((float(h[0]), float(h[1]), float(h[2])), 0.0)
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        p = self.p
-        if t < p.t_flight:
-            return self._home
-        if t < p.t_land:
-            return p.flight.evaluate(t - p.t_flight)
-        return self.descent.evaluate(t - p.t_land)
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        p, t = self.p, np.atleast_1d(np.asarray(times, dtype=float))
+        out = np.repeat(np.array([self._home], dtype=float), len(t), axis=0)
+        flying, landing = (t >= p.t_flight) & (t < p.t_land), t >= p.t_land
+        if flying.any():
+            out[flying] = p.flight.samples(t[flying] - p.t_flight)
+        if landing.any():
+            out[landing] = self.descent.samples(t[landing] - p.t_land)
+        return out
 
     def phases(self) -> list[tuple[float, str]]:
         return self.p.phases()

@@ -126,14 +126,15 @@ class Buffers:
 
 class CompiledLoop(Protocol):
     """A closed-loop policy flown inside the engine's compiled stepping (:mod:`mjrotor.control.loop`):
-    its ticks every ``tick`` steps; :meth:`fly` flies steps ``step`` .. ``step + k`` (a chunk from
-    time ``t_start``, its wind (B, k, 9) and disturbance (k, 6) or None) into ``buffers`` and
-    returns how many it flew (k, or fewer where it must hand back: a non-finite command, a contact
-    in a world whose crashed vehicles it disarms)."""
+    its ticks every ``tick`` steps; :meth:`fly` flies steps ``step`` .. ``step + k`` (a chunk whose
+    steps start at ``starts``, its wind (B, k, 9) and disturbance (k, 6) or None) into ``buffers`` and
+    returns how many it flew (k, or fewer where it must hand back: a non-finite command, then
+    ``failure``, or a contact in a world whose crashed vehicles it disarms)."""
 
     tick: int
+    failure: Exception | None
 
-    def fly(self, engine: MujocoEngine, step: int, k: int, t_start: float, wind: np.ndarray | None,
+    def fly(self, engine: MujocoEngine, step: int, k: int, starts: np.ndarray, wind: np.ndarray | None,
             dist: np.ndarray | None, buffers: Buffers) -> int: ...
 
 
@@ -512,10 +513,10 @@ class MujocoEngine:
         force = np.zeros((B, k, 6)) if self.contacts else None
         return Buffers(np.empty((B, k, S)), np.empty((B, k, N)), ncon, force)
 
-    def _advance(self, t_start: float, k: int, buf: Buffers, wind: np.ndarray | None, dist: np.ndarray | None) -> None:
+    def _advance(self, starts: np.ndarray, k: int, buf: Buffers, wind: np.ndarray | None,
+                 dist: np.ndarray | None) -> None:
         """Step every vehicle k times with the commands in ``buf.ctrl`` (B, k, N)."""
-        call = self.stepping.call(k, self.dt, t_start, buf.ctrl, buf.states, wind=wind, dist=dist, ncon=buf.ncon,
-                                  force=buf.force)
+        call = self.stepping.call(k, starts, buf.ctrl, buf.states, wind=wind, dist=dist, ncon=buf.ncon, force=buf.force)
         self.stepping.advance(call)
 
     def _after(self, start: int, buf: Buffers, k: int) -> None:
@@ -542,17 +543,28 @@ class MujocoEngine:
             return int(np.argmax(bad))
         return int(np.argmax(np.linalg.norm(rows[:, self.layout.velocity], axis=1)))
 
-    def _step_inputs(self, t_start: float, k: int, winds: list[Wind] | None, disturbance: Disturbance | None):
-        """The per-step inputs of k steps from ``t_start`` besides the commands: the wind at each
-        step's RK4 stage times (B, k, 3, 3) and as the stepping takes it (B, k, 9), and the
-        disturbance held over each step (k, 6); None where absent."""
+    def _step_starts(self, t0: float, step: int, k: int, tick: int | None = None) -> np.ndarray:
+        """The time each of steps ``step`` .. ``step + k`` of a run from ``t0`` starts at, as the
+        inputs of time (wind, disturbance) are sampled at: from the chunk's start, or (``tick``)
+        from each control tick's, as the ticks of a policy called from Python are stepped."""
+        if tick is None:
+            return (t0 + step * self.dt) + np.arange(k) * self.dt
+        j = np.arange(k)
+        first = step + (j // tick) * tick
+        return (t0 + first * self.dt) + (j % tick) * self.dt
+
+    def _step_inputs(self, starts: np.ndarray, winds: list[Wind] | None, disturbance: Disturbance | None):
+        """The per-step inputs of the steps that start at ``starts`` (k,) besides the commands: the
+        wind at each step's RK4 stage times (B, k, 3, 3) and as the stepping takes it (B, k, 9),
+        and the disturbance held over each step (k, 6); None where absent."""
         stage_wind = wind9 = dist = None
+        k = len(starts)
         if winds is not None:
-            samples = np.stack([w.stage_samples(t_start, self.dt, k) for w in winds])
+            samples = np.stack([w.stage_samples(float(starts[0]), self.dt, k, starts) for w in winds])
             stage_wind = np.broadcast_to(samples, (self.B, k, 3, 3))
             wind9 = np.ascontiguousarray(stage_wind.reshape(self.B, k, 9))
         if disturbance is not None:
-            dist = np.ascontiguousarray(disturbance.sample(t_start + np.arange(k) * self.dt), dtype=float)
+            dist = np.ascontiguousarray(disturbance.sample(starts), dtype=float)
         return stage_wind, wind9, dist
 
     def run(
@@ -587,7 +599,7 @@ class MujocoEngine:
         t0 = float(self._state[0, self.layout.time])
         winds = self._winds(wind)
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        policy, per_step, held, loop, chunk = None, None, None, None, CHUNK_STEPS
+        policy, per_step, held, loop, chunk, tick = None, None, None, None, CHUNK_STEPS, None
         if isinstance(commands, HeldCommands):
             held = commands
         elif isinstance(commands, np.ndarray):
@@ -611,11 +623,11 @@ class MujocoEngine:
         step = 0
         while step < n_steps:
             k = min(chunk, n_steps - step)
-            t_start = t0 + step * self.dt
-            stage_wind, wind9, dist = self._step_inputs(t_start, k, winds, dist_of)
+            starts = self._step_starts(t0, step, k, tick)
+            stage_wind, wind9, dist = self._step_inputs(starts, winds, dist_of)
             buf = self.buffers(k)
             if loop is not None:
-                flown = loop.fly(self, step, k, t_start, wind9, dist, buf)
+                flown = loop.fly(self, step, k, starts, wind9, dist, buf)
                 if flown < k:  # the loop handed back early: the rest of the chunk was not flown
                     k = flown
                     stage_wind = None if stage_wind is None else stage_wind[:, :k]
@@ -634,12 +646,12 @@ class MujocoEngine:
                     assert per_step is not None
                     buf.ctrl[:] = self.clamp(np.broadcast_to(per_step[:, step : step + k], (B, k, N)),
                                              self.omega2_max[:, None, :])
-                self._advance(t_start, k, buf, wind9, dist)
+                self._advance(starts, k, buf, wind9, dist)
             states, ctrl = buf.states, buf.ctrl
             if k:
                 self._after(step, buf, k)
                 self._check(states, self._state)
-            if loop is not None and k < chunk and step + k < n_steps and getattr(loop, "failure", None):
+            if loop is not None and loop.failure is not None:
                 raise loop.failure  # a non-finite command, once the states are checked
             omega2 = self.rotor_omega2(states, ctrl)
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
@@ -730,8 +742,9 @@ class MujocoEngine:
         buf.ctrl[:] = self.clamp(cmd, self.omega2_max[:, None, :])
         t_start = float(self._state[0, self.layout.time])
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        stage_wind, wind9, dist = self._step_inputs(t_start, k, self._winds(wind), dist_of)
-        self._advance(t_start, k, buf, wind9, dist)
+        starts = t_start + np.arange(k) * self.dt
+        stage_wind, wind9, dist = self._step_inputs(starts, self._winds(wind), dist_of)
+        self._advance(starts, k, buf, wind9, dist)
         self._after(int(round((t_start - self._t_origin) / self.dt)), buf, k)
         self._check(buf.states, self._state)
         if observers:

@@ -15,8 +15,8 @@ steps through the same :func:`step_sim`. A simulation holds one vehicle (free fl
 (a world); a vehicle's state row is [time, its qpos, its qvel, its rotor states] (for a model of
 one vehicle: MuJoCo's own state with time, qpos, qvel and act).
 
-What the callbacks read is one block of int64 (:data:`A_*`: addresses and sizes) and one of
-float64 (:data:`T_*`), built per call by :class:`Call`; the MjData's fields are found through
+What the callbacks read is one block of int64 (:data:`A_*`: addresses and sizes), built per call
+by :class:`Call`; the MjData's fields are found through
 the byte offsets of their pointers in the mjData struct (:func:`field_offsets`, found once per
 MuJoCo version by looking for the arrays' addresses in the struct).
 """
@@ -28,6 +28,7 @@ import sys
 from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -57,10 +58,9 @@ V_SIZE = 11  # V_DOF: its free joint's first dof (the disturbance, the recorded 
 A_STEP, A_FORWARD, A_FIELDS, A_VEHICLES, A_SIMS = 0, 1, 2, 3, 4  # mj_step, mj_forward, tables
 A_J0, A_K, A_KBUF, A_ROW, A_N = 5, 6, 7, 8, 9  # steps j0 .. j0 + k of buffers kbuf long; row and command sizes
 A_CTRL, A_WIND, A_DIST, A_STATES, A_NCON, A_FORCE = 10, 11, 12, 13, 14, 15  # buffers (0: none)
-A_TIMES, A_PROGRAM, A_DONE = 16, 17, 18  # the float64 block; a closed loop's own block; steps done per simulation
-A_SIZE = 19
-T_T0, T_DT = 0, 1  # the float64 block: the time the chunk's step 0 starts at, the timestep
-T_SIZE = 2
+A_PROGRAM = 17  # a closed loop's own block
+A_STARTS = 19  # the time each step of the buffers starts at (kbuf,): the wind's userdata stamp
+A_SIZE = 20
 
 
 # --- libmujoco ------------------------------------------------------------------------------------
@@ -242,11 +242,12 @@ class Stepping:
         self.fields = field_offsets()
         self.step_address, self.forward_address = function_address("mj_step"), function_address("mj_forward")
 
-    def call(self, k: int, dt: float, t0: float, ctrl: np.ndarray, states: np.ndarray, *, j0: int = 0,
+    def call(self, k: int, starts: np.ndarray, ctrl: np.ndarray, states: np.ndarray, *, j0: int = 0,
              wind: np.ndarray | None = None, dist: np.ndarray | None = None, ncon: np.ndarray | None = None,
              force: np.ndarray | None = None) -> Call:
-        """The blocks of one call over steps j0 .. j0 + k of chunk buffers (B, kbuf, ...)."""
-        return Call(self, k, dt, t0, ctrl, states, j0, wind, dist, ncon, force)
+        """The block of one call over steps j0 .. j0 + k of chunk buffers (B, kbuf, ...); ``starts``
+        (kbuf,) the time each step starts at."""
+        return Call(self, k, starts, ctrl, states, j0, wind, dist, ncon, force)
 
     def advance(self, call: Call) -> None:
         """Step every simulation through the call's steps with the commands given per step."""
@@ -260,7 +261,6 @@ class Stepping:
         force model that runs as Python callbacks, which a MuJoCo batch refuses."""
         ctrl, states, wind, dist, ncon, force = call.ctrl, call.states, call.wind, call.dist, call.ncon, call.force
         j0, k = int(call.block[A_J0]), int(call.block[A_K])
-        t0, dt = call.times
         if not hasattr(self, "_datas"):
             self._datas = [mujoco.MjData(m) for m in self.models]
         for s, (m, d) in enumerate(zip(self.models, self._datas, strict=True)):
@@ -273,7 +273,7 @@ class Stepping:
                     if dist is not None:
                         d.qfrc_applied[veh[V_DOF] : veh[V_DOF] + 6] = dist[j]
                     if wind is not None:
-                        d.userdata[USERDATA_T0] = t0 + j * dt
+                        d.userdata[USERDATA_T0] = call.starts[j]
                         d.userdata[veh[V_WIND] : veh[V_WIND] + WIND_VALUES] = wind[v, j]
                 mujoco.mj_step(m, d)
                 for v in range(first, last):
@@ -291,17 +291,17 @@ class Stepping:
 
 
 class Call:
-    """The int64 and float64 blocks a compiled callback reads (:data:`A_*`, :data:`T_*`); it keeps
-    the arrays they point into alive. Buffers: ctrl (B, kbuf, N), states (B, kbuf, row), wind
-    (B, kbuf, 9), dist (kbuf, 6), ncon (B, kbuf) int32, force (B, kbuf, 6), all C-contiguous."""
+    """The int64 block a compiled callback reads (:data:`A_*`); it keeps the arrays it points into
+    alive. Buffers: ctrl (B, kbuf, N), states (B, kbuf, row), wind (B, kbuf, 9), dist (kbuf, 6),
+    ncon (B, kbuf) int32, force (B, kbuf, 6), starts (kbuf,), all C-contiguous."""
 
-    def __init__(self, stepping: Stepping, k: int, dt: float, t0: float, ctrl: np.ndarray, states: np.ndarray,
+    def __init__(self, stepping: Stepping, k: int, starts: np.ndarray, ctrl: np.ndarray, states: np.ndarray,
                  j0: int, wind: np.ndarray | None, dist: np.ndarray | None, ncon: np.ndarray | None,
                  force: np.ndarray | None) -> None:
-        self.times = np.array([t0, dt], dtype=float)
+        self.starts = np.ascontiguousarray(starts, dtype=float)
         self.ctrl, self.states, self.wind, self.dist, self.ncon, self.force = ctrl, states, wind, dist, ncon, force
-        self.keep: list[np.ndarray | None] = [stepping.fields, stepping.vehicles, stepping.sims, ctrl, states, wind,
-                                              dist, ncon, force]
+        self.keep: list[Any] = [stepping.fields, stepping.vehicles, stepping.sims, ctrl, states, wind, dist, ncon,
+                                force, self.starts]
         for a in self.keep:
             if a is not None and not a.flags.c_contiguous:
                 raise ValueError("the stepping buffers must be C-contiguous")
@@ -313,7 +313,7 @@ class Call:
         b[A_CTRL], b[A_STATES] = ctrl.ctypes.data, states.ctypes.data
         for slot, array in ((A_WIND, wind), (A_DIST, dist), (A_NCON, ncon), (A_FORCE, force)):
             b[slot] = 0 if array is None else array.ctypes.data
-        b[A_TIMES] = self.times.ctypes.data
+        b[A_STARTS] = self.starts.ctypes.data
         self.block = b
 
     def set_program(self, program: np.ndarray) -> None:
@@ -357,7 +357,6 @@ def step_sim(m, d, sim, a, j):
     fields = address_of_int64(a[A_FIELDS], F_SIZE)
     sims = address_of_int64(a[A_SIMS] + 16 * sim, 2)
     kbuf, row, n = a[A_KBUF], a[A_ROW], a[A_N]
-    t0, dt = address_of_double(a[A_TIMES], T_SIZE)[T_T0], address_of_double(a[A_TIMES], T_SIZE)[T_DT]
     for v in range(sims[0], sims[1]):
         veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
         c = _array(d, fields, F_CTRL, veh[V_CTRL], n)
@@ -371,7 +370,7 @@ def step_sim(m, d, sim, a, j):
                 q[i] = dist[i]
         if a[A_WIND] != 0:
             u = _array(d, fields, F_USER, 0, veh[V_WIND] + WIND_VALUES)
-            u[USERDATA_T0] = t0 + j * dt
+            u[USERDATA_T0] = address_of_double(a[A_STARTS] + 8 * j, 1)[0]
             w = address_of_double(a[A_WIND] + 8 * WIND_VALUES * (v * kbuf + j), WIND_VALUES)
             for i in range(WIND_VALUES):
                 u[veh[V_WIND] + i] = w[i]

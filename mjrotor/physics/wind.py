@@ -281,11 +281,13 @@ class Wind:
             out += self.turbulence.sample(t)
         return out
 
-    def stage_samples(self, t0: float, dt: float, n_steps: int) -> np.ndarray:
-        """(n_steps, 3, 3): the wind at the start, middle and end of each step from t0."""
-        starts = t0 + np.arange(n_steps) * dt
+    def stage_samples(self, t0: float, dt: float, n_steps: int, starts: np.ndarray | None = None) -> np.ndarray:
+        """(n_steps, 3, 3): the wind at the start, middle and end of each step from t0 (steps of dt
+        starting at ``starts``, when given)."""
+        if starts is None:
+            starts = t0 + np.arange(n_steps) * dt
         times = np.stack([starts, starts + 0.5 * dt, starts + dt], axis=1).reshape(-1)
-        return self.sample(times).reshape(n_steps, 3, 3)
+        return self.sample(times).reshape(len(starts), 3, 3)
 
 
 CALM = Wind()

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..control.battery import BatteryInLoop
-from ..control.reference import Reference, ReferenceSample
+from ..control.reference import Reference
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
@@ -152,6 +152,17 @@ class FramedPolicy:
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         return self.policy(t, to_local(state, self.pose))
 
+    def pilot(self, engine, vehicles=None, one=None):
+        """The framed policy's part of a compiled closed loop (mjrotor.control.loop): the policy's
+        own, seeing its vehicle in the scenario's frame."""
+        make = getattr(self.policy, "pilot", None)
+        if type(self).__call__ is not FramedPolicy.__call__ or make is None:
+            return None
+        p = make(engine, vehicles, one)
+        if p is not None:
+            p.frame = self.pose
+        return p
+
 
 class FramedReference(Reference):
     """A scenario's reference seen from the world: moved and turned to ``pose`` (for plots and the
@@ -162,13 +173,13 @@ class FramedReference(Reference):
         self.duration = reference.duration
         self._R = _rz(pose.yaw)
 
-    def evaluate(self, t: float) -> ReferenceSample:
-        s = self.reference.evaluate(t)
-        p = self._R @ np.array([s.px, s.py, s.pz]) + np.asarray(self.pose.position)
-        v = self._R @ np.array([s.vx, s.vy, s.vz])
-        a = self._R @ np.array([s.ax, s.ay, s.az])
-        return ReferenceSample(float(p[0]), float(p[1]), float(p[2]), float(v[0]), float(v[1]), float(v[2]),
-                               float(a[0]), float(a[1]), float(a[2]), s.yaw + self.pose.yaw, s.yaw_rate)
+    def samples(self, times: np.ndarray) -> np.ndarray:
+        rows = self.reference.samples(times).copy()
+        for at in (0, 3, 6):  # position, velocity, acceleration turned; the position moved too
+            rows[:, at : at + 3] = rows[:, at : at + 3] @ self._R.T
+        rows[:, 0:3] += np.asarray(self.pose.position)
+        rows[:, 9] += self.pose.yaw
+        return rows
 
     def phases(self) -> list[tuple[float, str]]:
         return self.reference.phases()
@@ -248,6 +259,15 @@ class _DisarmCrashed:
     def __init__(self, policy: Policy, engine: MujocoEngine) -> None:
         self.policy, self.engine = policy, engine
         self.period = policy.period
+
+    def compiled_loop(self, engine):
+        """The policy flown compiled, the crashed vehicles disarmed at each segment of ticks (a chunk
+        handed back at every tick with a contact, so that the watch has judged it)."""
+        make = getattr(self.policy, "compiled_loop", None)
+        loop = None if type(self).__call__ is not _DisarmCrashed.__call__ or make is None else make(engine)
+        if loop is not None:
+            loop.disarm_crashed = True
+        return loop
 
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         out = np.asarray(self.policy(t, state), dtype=float)

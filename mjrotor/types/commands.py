@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -71,6 +71,18 @@ class GroupedPolicy:
         self.policies = list(policies)
         self.groups = [np.asarray(g, dtype=int) for g in groups]
         self.shape = (n_vehicles, n_rotors)
+
+    def compiled_loop(self, engine: Any) -> Any:
+        """The groups flown inside ``engine``'s compiled stepping, when every policy offers its part
+        (``pilot``, :mod:`mjrotor.control.loop`); None otherwise (then each is called from Python)."""
+        pilots = []
+        for policy, idx in zip(self.policies, self.groups, strict=True):
+            make = getattr(policy, "pilot", None)
+            pilot = None if make is None else make(engine, [int(i) for i in idx], len(idx) == 1)
+            if pilot is None:
+                return None
+            pilots.append(pilot)
+        return pilots[0].loop(engine, pilots) if pilots else None
 
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
         out = np.empty(self.shape)

@@ -1,0 +1,449 @@
+"""The closed loop inside the engine's stepping: the cascade and its wrappers flown compiled, chunk by chunk.
+
+A :class:`~mjrotor.control.position_cascade.CascadeController` (with the policies that wrap it in
+the scenarios: :class:`~mjrotor.control.battery.BatteryInLoop`,
+:class:`~mjrotor.control.failure.RotorFailure`, :class:`~mjrotor.control.takeoff.GroundPhases`,
+a world's framed and grouped policies) offers ``compiled_loop(engine)``: the engine then flies a
+chunk of steps as one call into compiled code (:func:`closed_loop`, the callback MuJoCo's batch
+runs on each simulation) instead of one Python round trip per control tick. At each tick that
+callback reads every vehicle's state from MuJoCo, computes its rotor commands with the one text
+of the cascade (:func:`mjrotor.control.outer.cascade_command`), applies what the wrappers do to
+them (a failed rotor's motor switched off, the battery's cap on w_max, a crashed vehicle
+disarmed) and the engine's clamp, and steps the tick's physics steps (:func:`mjrotor.physics.stepper.step_sim`).
+
+What stays in Python, between the compiled stretches (*segments*), is what changes at known times
+and is cheap there: the reference, sampled for a segment's ticks at once (a function of time,
+:meth:`~mjrotor.control.reference.Reference.samples`); the battery's update (every 0.1 s, from the
+rotor speeds at that tick); a rotor failure's switch-off and, ``detect_delay`` later, the
+controller's rebuilt allocation; the ground phases' changes by time (spin-up, flight, landing).
+A segment ends at the first tick at or after the next such event, and the event is handled
+there, with the state at that tick, exactly as the policy's own ``__call__`` would. What depends
+on the state at every tick runs compiled: the ground phases' lift-off and land detection, the
+battery's "w_max too low" check. In a world whose vehicles are disarmed when they crash, a
+chunk is handed back to the engine at every tick with a contact, so that the collision watch
+judges it before the next tick, as it does for a Python policy.
+
+:class:`Pilot` is one controller's part of a loop (its vehicles, its reference, what its
+wrappers set for a segment); :class:`CompiledLoop` is the engine's side (the segments of a chunk,
+the blocks the callback reads: :data:`P_*`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..physics import forcemodel as fm
+from ..physics.stepper import (
+    A_CTRL,
+    A_FIELDS,
+    A_J0,
+    A_K,
+    A_KBUF,
+    A_N,
+    A_NCON,
+    A_PROGRAM,
+    A_ROW,
+    A_SIMS,
+    A_SIZE,
+    A_VEHICLES,
+    F_SIZE,
+    V_SIZE,
+    read_row,
+    step_sim,
+)
+from ..types.state import VehicleState
+from ..util.constants import MOTOR_OFF
+from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, njit
+from . import inner
+from .outer import cascade_command
+
+TICK_TOLERANCE = 1e-9  # s: an event at t is handled at the first tick at or after t - this (the wrappers' own)
+CONTROL, GIVEN = 0, 1  # a pilot's mode in a segment: the cascade, or commands given per tick
+# the program block (int64): addresses of the arrays below and sizes
+P_TICK, P_NTICK, P_TIMES, P_PILOT, P_CTL, P_REF, P_GIVEN, P_MODE = 0, 1, 2, 3, 4, 5, 6, 7
+P_CAP, P_OFF, P_FRAME, P_WATCH, P_OUT, P_LAST, P_DISARM, P_OMAX = 8, 9, 10, 11, 12, 13, 14, 15
+P_ENGINE_MODE, P_STATUS, P_STOP_ON_CONTACT, P_WORK, P_MEASURED = 16, 17, 18, 19, 20
+P_SIZE = 21  # P_MEASURED: the first tick reads the rotor speeds in P_LAST (what the engine reported before the call)
+# per vehicle: the frame (scenario origin in the world), the watch (ground phases), the outputs
+FR_X, FR_Y, FR_Z, FR_YAW, FR_ON = range(5)
+FR_SIZE = 5
+W_LAND, W_HOME_Z, W_HEIGHT, W_PRESSED, W_SPEED, W_TIME, W_STILL, W_AIR, W_AIR_Z = range(9)
+W_SIZE = 9  # W_STILL: the land detection's "still since" time (NaN: not still), carried across segments
+O_AIRBORNE, O_LANDED, O_THRUST, O_CAP_ON = range(4)  # ticks (-1: none); O_CAP_ON in: the battery's check armed
+O_SIZE = 4
+S_TICKS, S_WHY, S_TICK = range(3)  # per simulation: ticks flown, why it stopped, at which tick
+S_SIZE = 3
+STOP_NONE, STOP_NONFINITE, STOP_CONTACT, STOP_TIME = 0, 1, 2, 3
+
+
+class Wrapper(Protocol):
+    """What a policy that wraps the cascade adds to a :class:`Pilot`: its events (``next_event``:
+    the time of the next one after ``t``; ``at``: handle those due at tick time ``t``, the pilot's
+    vehicles at ``state``), what it sets for a segment (``prepare``) and what it reads back from
+    one (``finish``)."""
+
+    def next_event(self, t: float) -> float: ...
+
+    def at(self, t: float, state: VehicleState) -> None: ...
+
+    def prepare(self, pilot: Pilot, t: float) -> None: ...
+
+    def finish(self, pilot: Pilot, ticks: np.ndarray, out: np.ndarray, watch: np.ndarray) -> None: ...
+
+
+class Pilot:
+    """One controller's part of a compiled closed loop: the engine's vehicles ``vehicles`` it flies,
+    the reference it tracks (a function of the ticks' times: (T, 11) rows), and, set per segment
+    by its wrappers (outermost first in ``wrappers``): the mode (the cascade, or commands given per
+    tick by ``given``), the battery's cap on the commands (``cap``, (n, N)), the rotors switched off
+    (``off``), the ground phases' watch; ``frame`` the pose of its scenario's origin in the world
+    (a world's vehicle). ``one``: its policy sees one vehicle's state (not a batch's)."""
+
+    def __init__(self, controller: Any, vehicles: Sequence[int], reference: Callable[[np.ndarray], np.ndarray],
+                 one: bool) -> None:
+        self.controller = controller
+        self.vehicles = list(vehicles)
+        self.reference = reference
+        self.one = one
+        self.wrappers: list[Wrapper] = []
+        self.mode = CONTROL
+        self.given: Callable[[np.ndarray], np.ndarray] | None = None
+        self.cap: np.ndarray | None = None
+        self.cap_on = False  # the battery's "w_max too low" check is armed (its flight has not ended)
+        self.off: np.ndarray | None = None
+        self.frame: Any = None
+        self.watch = np.full(W_SIZE, np.nan)
+        self.watch[[W_LAND, W_AIR]] = 0.0
+
+    def wrap(self, wrapper: Wrapper) -> Pilot:
+        self.wrappers.insert(0, wrapper)
+        return self
+
+    def loop(self, engine: Any, pilots: Sequence[Pilot]) -> CompiledLoop | None:
+        """The engine's compiled loop of ``pilots`` (this one among them)."""
+        return CompiledLoop.of(engine, list(pilots))
+
+
+def cascade_pilot(controller: Any, engine: Any, vehicles: Sequence[int] | None, one: bool | None,
+                  reference: Callable[[np.ndarray], np.ndarray] | None = None) -> Pilot | None:
+    """A pilot of ``controller`` (a CascadeController), or None where the engine cannot fly it compiled
+    (the force model as Python callbacks)."""
+    if getattr(engine, "stepping", None) is None or engine.stepping.python:
+        return None
+    vs = list(range(engine.B)) if vehicles is None else list(vehicles)
+    flies_one = (not engine.batched) if one is None else one
+    return Pilot(controller, vs, reference or controller.reference.samples, flies_one)
+
+
+class CompiledLoop:
+    """The engine's side of a compiled closed loop (:class:`mjrotor.physics.engine.CompiledLoop`)."""
+
+    def __init__(self, engine: Any, pilots: list[Pilot]) -> None:
+        self.engine = engine
+        self.pilots = pilots
+        self.tick = _common_tick(engine, pilots)
+        B, N = engine.B, engine.n_rotors
+        self.pilot_of = np.full(B, -1, dtype=np.int64)
+        for i, p in enumerate(pilots):
+            self.pilot_of[p.vehicles] = i
+        if (self.pilot_of < 0).any():
+            raise ValueError("every vehicle needs a pilot")
+        self.frames = np.zeros((B, FR_SIZE))
+        for p in pilots:
+            if p.frame is not None:
+                for v in p.vehicles:
+                    x, y, z = p.frame.position
+                    self.frames[v] = (x, y, z, p.frame.yaw, 1.0)
+        self.last = np.ascontiguousarray(engine.rotor_omega2(engine._state[:, None], engine._omega2_now[:, None])[:, 0])
+        self.disarm_crashed = False  # a world's crashed vehicles are disarmed (mjrotor.scenarios.in_world)
+        self.failure: Exception | None = None
+        self.omega2_max = np.ascontiguousarray(engine.omega2_max, dtype=float)
+        self.n_rotors = N
+
+    @classmethod
+    def of(cls, engine: Any, pilots: list[Pilot]) -> CompiledLoop | None:
+        if any(p is None for p in pilots):
+            return None
+        return cls(engine, pilots)
+
+    # -- the engine's call -------------------------------------------------------------------------
+    def fly(self, engine: Any, step: int, k: int, starts: np.ndarray, wind: np.ndarray | None,
+            dist: np.ndarray | None, buffers: Any) -> int:
+        """Steps ``step`` .. ``step + k`` into ``buffers``; returns the steps flown (k, or the steps up
+        to a tick that handed back: a non-finite command (then :attr:`failure`), a contact)."""
+        times = np.empty(k + 1)  # the state time at each step of the chunk, as MuJoCo accumulates it
+        t = float(engine._state[0, engine.layout.time])
+        for j in range(k + 1):
+            times[j] = t
+            t = t + engine.dt
+        tick_at = np.arange(0, k, self.tick)  # the steps at which the ticks start
+        n_ticks, done = len(tick_at), 0
+        # the rotor speeds the engine reports now (after set_state: the initial ones, not those of its rotor
+        # states, which round them); the first tick of the call reads these, later ones the rotor states
+        self.last[:] = engine._omega2_now
+        while done < n_ticks:
+            if done == 0:
+                rows, omega2 = engine._state, engine._omega2_now
+            else:
+                rows = buffers.states[:, tick_at[done] - 1]
+                omega2 = engine.rotor_omega2(rows[:, None], self.last[:, None])[:, 0]
+            t_now = float(times[tick_at[done]])
+            for p in self.pilots:  # what is due at this tick, as each policy's own call would do it
+                if p.wrappers:
+                    state = engine.state_of_rows(rows[p.vehicles], omega2[p.vehicles])
+                    state = state[0] if p.one else state
+                    for w in p.wrappers:
+                        w.at(t_now, state)
+            nxt = min((w.next_event(t_now) for p in self.pilots for w in p.wrappers), default=math.inf)
+            end = n_ticks
+            if nxt < math.inf:  # the segment ends at the first later tick at or after the next event
+                later = np.flatnonzero(times[tick_at[done + 1 :]] >= nxt - TICK_TOLERANCE)
+                if later.size:
+                    end = done + 1 + int(later[0])
+            flown = self._segment(engine, times, tick_at, done, end, k, starts, wind, dist, buffers)
+            done += flown
+            if done < end:  # handed back early
+                return int(tick_at[done]) if done < n_ticks else k
+        return k
+
+    def _segment(self, engine: Any, times: np.ndarray, tick_at: np.ndarray, first: int, end: int, k: int,
+                 starts: np.ndarray, wind: np.ndarray | None, dist: np.ndarray | None, buffers: Any) -> int:
+        """Fly ticks ``first`` .. ``end`` of the chunk compiled; returns the ticks flown."""
+        B, N = engine.B, self.n_rotors
+        ticks = np.ascontiguousarray(times[tick_at[first:end]])
+        T, P = len(ticks), len(self.pilots)
+        ctls = [np.ascontiguousarray(p.controller.ctl) for p in self.pilots]
+        ref = np.zeros((P, T, 11))
+        given = np.zeros((P, T, N))
+        mode = np.zeros(P, dtype=np.int64)
+        cap = np.full((B, N), np.inf)
+        off = np.zeros((B, N), dtype=np.int64)
+        watch = np.zeros((B, W_SIZE))
+        out = np.full((B, O_SIZE), -1, dtype=np.int64)
+        for i, p in enumerate(self.pilots):
+            p.given, p.cap, p.off, p.cap_on = None, None, None, False
+            for w in reversed(p.wrappers):  # innermost first
+                w.prepare(p, float(ticks[0]))
+            mode[i] = GIVEN if p.given is not None else CONTROL
+            if p.given is not None:
+                given[i] = p.given(ticks)
+            else:
+                ref[i] = p.reference(ticks)
+            if p.cap is not None:
+                cap[p.vehicles] = p.cap
+            if p.off is not None:
+                off[p.vehicles] = p.off
+            watch[p.vehicles] = p.watch
+            out[p.vehicles, O_CAP_ON] = 1 if p.cap_on else 0
+        disarm = np.zeros(B, dtype=np.int64)
+        if self.disarm_crashed and engine.watch is not None:
+            disarm[list(engine.watch.crashed)] = 1
+        ctl_addr = np.array([c.ctypes.data for c in ctls], dtype=np.int64)
+        status = np.zeros((engine.stepping.batch.nsim, S_SIZE), dtype=np.int64)
+        contact = int(self.disarm_crashed and B > 1 and buffers.ncon is not None)
+        program = np.zeros(P_SIZE, dtype=np.int64)
+        program[P_TICK], program[P_NTICK] = self.tick, T
+        for slot, array in ((P_TIMES, ticks), (P_PILOT, self.pilot_of), (P_CTL, ctl_addr), (P_REF, ref),
+                            (P_GIVEN, given), (P_MODE, mode), (P_CAP, cap), (P_OFF, off), (P_FRAME, self.frames),
+                            (P_WATCH, watch), (P_OUT, out), (P_LAST, self.last), (P_DISARM, disarm),
+                            (P_OMAX, self.omega2_max), (P_STATUS, status)):
+            program[slot] = array.ctypes.data
+        program[P_ENGINE_MODE], program[P_STOP_ON_CONTACT] = engine.mode, contact
+        program[P_WORK] = inner.work_size(N)
+        program[P_MEASURED] = 1 if first == 0 else 0
+        j0 = int(tick_at[first])
+        j1 = int(tick_at[end]) if end < len(tick_at) else k
+        call = engine.stepping.call(j1 - j0, starts, buffers.ctrl, buffers.states, j0=j0, wind=wind, dist=dist,
+                                    ncon=buffers.ncon, force=buffers.force)
+        call.set_program(program)
+        self._keep = (ctls, ctl_addr, ref, given, mode, cap, off, watch, out, disarm, status, ticks, call)
+        engine.stepping.batch.apply(closed_loop.address, call.block)
+        flown = int(status[:, S_TICKS].min())
+        for p in self.pilots:
+            for w in p.wrappers:
+                w.finish(p, ticks, out[p.vehicles], watch[p.vehicles])
+        bad = status[:, S_WHY] == STOP_NONFINITE
+        if bad.any():
+            s = int(np.argmax(bad))
+            at = int(status[s, S_TICK])
+            v = int(engine.stepping.sims[s, 0])
+            self.failure = engine.nonfinite_command(float(ticks[at]), buffers.ctrl[v, tick_at[first + at]])
+        return flown
+
+
+def _common_tick(engine: Any, pilots: Sequence[Pilot]) -> int:
+    from ..physics.checks import steps_per_tick
+
+    ticks = {steps_per_tick(p.controller.period, engine.dt) for p in pilots}
+    if len(ticks) != 1:
+        raise ValueError("the pilots of one loop must share a control period")
+    return ticks.pop()
+
+
+# --- the compiled part ---------------------------------------------------------------------------
+@njit
+def _local_state(row, frame, s):
+    """The state the controller sees (its scenario's frame, :func:`mjrotor.types.frames.to_local`)
+    from a state row [time, p (3), q (4), v (3), w (3), ...] into s (13)."""
+    for i in range(13):
+        s[i] = row[1 + i]
+    if frame[FR_ON] == 0.0:
+        return
+    dx, dy, dz = row[1] - frame[FR_X], row[2] - frame[FR_Y], row[3] - frame[FR_Z]
+    yaw = frame[FR_YAW]
+    if yaw == 0.0:
+        s[0], s[1], s[2] = dx, dy, dz
+        return
+    c, sn = math.cos(yaw), math.sin(yaw)
+    s[0], s[1], s[2] = dx * c + dy * sn, -dx * sn + dy * c, dz  # (p - origin) R(yaw)
+    vx, vy = row[8], row[9]
+    s[7], s[8] = vx * c + vy * sn, -vx * sn + vy * c
+    hw, hz = math.cos(-0.5 * yaw), math.sin(-0.5 * yaw)  # q(-yaw) * q
+    qw, qx, qy, qz = row[4], row[5], row[6], row[7]
+    s[3] = hw * qw - hz * qz
+    s[4] = hw * qx - hz * qy
+    s[5] = hw * qy + hz * qx
+    s[6] = hw * qz + hz * qw
+
+
+@njit
+def _rotor_omega2(engine_mode, row, size, n, last, oa):
+    """The measured Omega of a state row (the engine's rotor_omega2): from the rotor states, or
+    ``last`` (the last command of a motor without lag, what the engine reported before a call)."""
+    act = size - n
+    for i in range(n):
+        if engine_mode == fm.MODE_OMEGA:
+            a = max(row[act + i], 0.0)
+            oa[i] = a * a
+        elif engine_mode == fm.MODE_OMEGA2_FILTER:
+            oa[i] = max(row[act + i], 0.0)
+        else:
+            oa[i] = last[i]
+
+
+@njit
+def _landed(watch, t, z, vz, z_ref):
+    """The ground phases' land detection (control.takeoff.GroundPhases._landed) at tick time t."""
+    down = z < watch[W_HOME_Z] + watch[W_HEIGHT] or z_ref < z - watch[W_PRESSED]
+    if down and abs(vz) < watch[W_SPEED]:
+        if math.isnan(watch[W_STILL]):
+            watch[W_STILL] = t
+        return t - watch[W_STILL] >= watch[W_TIME] - TICK_TOLERANCE
+    watch[W_STILL] = math.nan
+    return False
+
+
+@njit
+def _command(p, v, i, t, row, oa, s, u, cmd, work, n):
+    """Vehicle v's rotor commands ``cmd`` (N) at tick i (time t) from its state row: its pilot's mode,
+    the ground phases' watch, the cascade, then the wrappers (rotors off, the battery's cap), a
+    crashed vehicle disarmed, and the engine's clamp. Returns False for a non-finite command."""
+    pilot = address_of_int64(p[P_PILOT], v + 1)[v]
+    ntick = p[P_NTICK]
+    out = address_of_int64(p[P_OUT] + 8 * O_SIZE * v, O_SIZE)
+    watch = address_of_double(p[P_WATCH] + 8 * W_SIZE * v, W_SIZE)
+    mode = address_of_int64(p[P_MODE] + 8 * pilot, 1)[0]
+    if mode == GIVEN or out[O_LANDED] >= 0:
+        g = address_of_double(p[P_GIVEN] + 8 * n * (pilot * ntick + i), n)
+        for r in range(n):
+            cmd[r] = g[r] if out[O_LANDED] < 0 else 0.0
+    else:
+        _local_state(row, address_of_double(p[P_FRAME] + 8 * FR_SIZE * v, FR_SIZE), s)
+        ref = address_of_double(p[P_REF] + 8 * 11 * (pilot * ntick + i), 11)
+        if watch[W_AIR] != 0.0 and out[O_AIRBORNE] < 0 and s[2] > watch[W_AIR_Z]:
+            out[O_AIRBORNE] = i
+        landed = watch[W_LAND] != 0.0 and _landed(watch, t, s[2], s[9], ref[2])
+        if landed:
+            out[O_LANDED] = i
+            for r in range(n):
+                cmd[r] = 0.0
+        else:
+            at = address_of_int64(p[P_CTL] + 8 * pilot, 1)[0]
+            ctl = address_of_double(at, int(address_of_double(at + 8 * inner.C_LENGTH, 1)[0]))
+            cascade_command(ctl, s, oa, ref, u, cmd, work)
+    off = address_of_int64(p[P_OFF] + 8 * n * v, n)
+    for r in range(n):
+        if off[r] != 0:
+            cmd[r] = MOTOR_OFF
+    cap = address_of_double(p[P_CAP] + 8 * n * v, n)
+    if out[O_CAP_ON] != 0 and out[O_THRUST] < 0:
+        for r in range(n):
+            if cmd[r] > cap[r] * (1.0 + 1e-12):
+                out[O_THRUST] = i
+                break
+    for r in range(n):
+        if not cmd[r] < 0.0 and cmd[r] > cap[r]:
+            cmd[r] = cap[r]
+    if address_of_int64(p[P_DISARM] + 8 * v, 1)[0] != 0:
+        for r in range(n):
+            cmd[r] = 0.0
+    omax = address_of_double(p[P_OMAX] + 8 * n * v, n)
+    last = address_of_double(p[P_LAST] + 8 * n * v, n)
+    for r in range(n):
+        c = cmd[r]
+        if not math.isfinite(c):
+            return False
+        clipped = min(max(c, 0.0), omax[r])
+        cmd[r] = MOTOR_OFF if p[P_ENGINE_MODE] == fm.MODE_OMEGA and c < 0.0 else clipped
+        last[r] = clipped
+    return True
+
+
+@njit
+def _closed_loop(m, d, sim, block):
+    a = address_of_int64(block, A_SIZE)
+    p = address_of_int64(a[A_PROGRAM], P_SIZE)
+    fields = address_of_int64(a[A_FIELDS], F_SIZE)
+    sims = address_of_int64(a[A_SIMS] + 16 * sim, 2)
+    status = address_of_int64(p[P_STATUS] + 8 * S_SIZE * sim, S_SIZE)
+    n, kbuf, tick = a[A_N], a[A_KBUF], p[P_TICK]
+    j0, j1 = a[A_J0], a[A_J0] + a[A_K]
+    times = address_of_double(p[P_TIMES], p[P_NTICK])
+    size = a[A_ROW]
+    row = np.empty(size)
+    s, u = np.empty(13), np.empty(6)
+    oa, cmd = np.empty(n), np.empty(n)
+    work = np.empty(p[P_WORK])
+    i = 0
+    j = j0
+    while j < j1:
+        k = min(tick, j1 - j)
+        for v in range(sims[0], sims[1]):
+            veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
+            read_row(d, fields, veh, row)
+            if row[0] != times[i]:  # MuJoCo reset the state (a bad acceleration): the engine's checks say so
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_TIME, i
+                return
+            mode = p[P_ENGINE_MODE] if i > 0 or p[P_MEASURED] == 0 else fm.MODE_DIRECT
+            _rotor_omega2(mode, row, size, n, address_of_double(p[P_LAST] + 8 * n * v, n), oa)
+            if not _command(p, v, i, times[i], row, oa, s, u, cmd, work, n):
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_NONFINITE, i
+                c = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + j) * n), n)
+                for r in range(n):
+                    c[r] = cmd[r]
+                return
+            for jj in range(j, j + k):
+                c = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + jj) * n), n)
+                for r in range(n):
+                    c[r] = cmd[r]
+        touched = False
+        for jj in range(j, j + k):
+            step_sim(m, d, sim, a, jj)
+            if p[P_STOP_ON_CONTACT] != 0 and address_of_int(a[A_NCON] + 4 * (sims[0] * kbuf + jj), 1)[0] > 0:
+                touched = True
+        i += 1
+        j += k
+        if touched:
+            status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_CONTACT, i
+            return
+    status[S_TICKS], status[S_WHY] = i, STOP_NONE
+
+
+@batch_callback
+def closed_loop(m, d, sim, block):
+    """What MuJoCo's batch runs on each simulation for a closed loop flown compiled."""
+    _closed_loop(address(m), address(d), sim, address(block))
