@@ -65,22 +65,21 @@ class BatteryInLoop:
             s.charge = s.charge + s.rate * (t - s.last_update)  # the rate held since the last update
         s.last_update = t
         soc = 1.0 - s.charge / bat.capacity
-        omega = np.sqrt(np.clip(rotor_omega2, 0.0, None))
+        omega = np.sqrt(np.maximum(rotor_omega2, 0.0))
         p_el = np.asarray(self.power.electrical_power(shaft_power(self.d, omega).sum(axis=-1)), dtype=float)
         current = np.asarray(bat.current(p_el, soc), dtype=float)
-        with np.errstate(invalid="ignore"):
-            volts = np.where(np.isfinite(current), bat.open_circuit_voltage(soc) - current * bat.resistance, np.nan)
-        s.log.append((t, float(np.ravel(p_el)[0]), float(np.ravel(current)[0]), float(np.ravel(volts)[0])))
+        good = np.isfinite(current)
+        volts = np.where(good, bat.open_circuit_voltage(soc) - current * bat.resistance, np.nan)  # NaN: quietly
+        s.log.append((t, float(p_el.flat[0]), float(current.flat[0]), float(volts.flat[0])))
         if s.ended is None:
-            if not np.all(np.isfinite(current)):
+            if not good.all():
                 s.ended = END_POWER
-            elif np.any(s.charge >= bat.usable_fraction * bat.capacity):
+            elif (s.charge >= bat.usable_fraction * bat.capacity).any():
                 s.ended = END_USABLE
-            elif np.any(volts < bat.cutoff_voltage):
+            elif (volts < bat.cutoff_voltage).any():
                 s.ended = END_CUTOFF
             if s.ended is not None:
                 s.end_time = t
-        good = np.isfinite(current)
         s.rate = np.where(good, bat.drain_current(np.where(good, current, 0.0)), s.rate)
         s.scale = np.where(good, bat.speed_scale(np.where(good, volts, bat.nominal_voltage)), s.scale)
         s.next_update = t + self.battery_period
@@ -118,9 +117,9 @@ class _Pack:
     def next_event(self, t: float) -> float:
         return self.b.state.next_update
 
-    def at(self, t: float, state: VehicleState) -> None:
+    def at(self, t: float, rotor_omega2: np.ndarray) -> None:
         if t >= self.b.state.next_update - TICK_TOLERANCE:
-            self.b._update(t, state.rotor_omega2)
+            self.b._update(t, rotor_omega2)
 
     def prepare(self, pilot: Pilot, t: float) -> None:
         s = self.b.state

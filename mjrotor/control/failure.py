@@ -68,7 +68,7 @@ class _Failing:
         ahead = [x for x in (math.inf if f.detected else f.detect_time, f.time) if t < x - TICK_TOLERANCE]
         return min(ahead, default=math.inf)
 
-    def at(self, t: float, state: VehicleState) -> None:
+    def at(self, t: float, rotor_omega2: np.ndarray) -> None:
         f = self.f
         if not f.detected and t >= f.detect_time - TICK_TOLERANCE:
             f.controller.fail_rotor(f.rotor)

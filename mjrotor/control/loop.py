@@ -30,6 +30,7 @@ the blocks the callback reads: :data:`P_*`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
@@ -55,7 +56,6 @@ from ..physics.stepper import (
     read_row,
     step_sim,
 )
-from ..types.state import VehicleState
 from ..util.constants import MOTOR_OFF
 from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, njit
 from . import inner
@@ -66,8 +66,10 @@ CONTROL, GIVEN = 0, 1  # a pilot's mode in a segment: the cascade, or commands g
 # the program block (int64): addresses of the arrays below and sizes
 P_TICK, P_NTICK, P_TIMES, P_PILOT, P_CTL, P_REF, P_GIVEN, P_MODE = 0, 1, 2, 3, 4, 5, 6, 7
 P_CAP, P_OFF, P_FRAME, P_WATCH, P_OUT, P_LAST, P_DISARM, P_OMAX = 8, 9, 10, 11, 12, 13, 14, 15
-P_ENGINE_MODE, P_STATUS, P_STOP_ON_CONTACT, P_WORK, P_MEASURED = 16, 17, 18, 19, 20
-P_SIZE = 21  # P_MEASURED: the first tick reads the rotor speeds in P_LAST (what the engine reported before the call)
+P_ENGINE_MODE, P_STATUS, P_STOP_ON_CONTACT, P_WORK, P_MEASURED, P_STRIDE, P_FIRST = 16, 17, 18, 19, 20, 21, 22
+P_SIZE = 23
+# P_TIMES, P_REF and P_GIVEN hold every tick of the chunk (P_STRIDE per pilot); a call flies P_NTICK of them from
+# P_FIRST; P_MEASURED: its first tick reads the rotor speeds in P_LAST (what the engine reported before the call)
 # per vehicle: the frame (scenario origin in the world), the watch (ground phases), the outputs
 FR_X, FR_Y, FR_Z, FR_YAW, FR_ON = range(5)
 FR_SIZE = 5
@@ -83,16 +85,17 @@ STOP_NONE, STOP_NONFINITE, STOP_CONTACT, STOP_TIME = 0, 1, 2, 3
 class Wrapper(Protocol):
     """What a policy that wraps the cascade adds to a :class:`Pilot`: its events (``next_event``:
     the time of the next one after ``t``; ``at``: handle those due at tick time ``t``, the pilot's
-    vehicles at ``state``), what it sets for a segment (``prepare``) and what it reads back from
-    one (``finish``)."""
+    vehicles' squared rotor speeds then ``rotor_omega2``, (N,) for a pilot of one vehicle), what it
+    sets for a segment (``prepare``) and what it reads back from one (``finish``)."""
 
     def next_event(self, t: float) -> float: ...
 
-    def at(self, t: float, state: VehicleState) -> None: ...
+    def at(self, t: float, rotor_omega2: np.ndarray) -> None: ...
 
     def prepare(self, pilot: Pilot, t: float) -> None: ...
 
     def finish(self, pilot: Pilot, ticks: np.ndarray, out: np.ndarray, watch: np.ndarray) -> None: ...
+    # ``ticks``: the times of the chunk's ticks, which ``out``'s tick indices (-1: none) refer to
 
 
 class Pilot:
@@ -107,6 +110,7 @@ class Pilot:
                  one: bool) -> None:
         self.controller = controller
         self.vehicles = list(vehicles)
+        self.index = np.array(self.vehicles, dtype=np.int64)
         self.reference = reference
         self.one = one
         self.wrappers: list[Wrapper] = []
@@ -175,103 +179,113 @@ class CompiledLoop:
             dist: np.ndarray | None, buffers: Any) -> int:
         """Steps ``step`` .. ``step + k`` into ``buffers``; returns the steps flown (k, or the steps up
         to a tick that handed back: a non-finite command (then :attr:`failure`), a contact)."""
-        times = np.empty(k + 1)  # the state time at each step of the chunk, as MuJoCo accumulates it
-        t = float(engine._state[0, engine.layout.time])
-        for j in range(k + 1):
-            times[j] = t
-            t = t + engine.dt
+        t0 = float(engine._state[0, engine.layout.time])  # the state time at each step, as MuJoCo accumulates it
+        times = np.fromiter(itertools.accumulate(itertools.repeat(engine.dt, k), initial=t0), float, k + 1)
         tick_at = np.arange(0, k, self.tick)  # the steps at which the ticks start
+        ticks = np.ascontiguousarray(times[tick_at])
         n_ticks, done = len(tick_at), 0
+        chunk = _Chunk(self, engine, ticks, starts, wind, dist, buffers)
         # the rotor speeds the engine reports now (after set_state: the initial ones, not those of its rotor
         # states, which round them); the first tick of the call reads these, later ones the rotor states
         self.last[:] = engine._omega2_now
         while done < n_ticks:
-            if done == 0:
-                rows, omega2 = engine._state, engine._omega2_now
-            else:
-                rows = buffers.states[:, tick_at[done] - 1]
-                omega2 = engine.rotor_omega2(rows[:, None], self.last[:, None])[:, 0]
-            t_now = float(times[tick_at[done]])
+            t_now = float(ticks[done])
+            nxt = math.inf
             for p in self.pilots:  # what is due at this tick, as each policy's own call would do it
                 if p.wrappers:
-                    state = engine.state_of_rows(rows[p.vehicles], omega2[p.vehicles])
-                    state = state[0] if p.one else state
+                    if done == 0:
+                        omega2 = engine._omega2_now[p.index]
+                    else:
+                        rows = buffers.states[p.index, tick_at[done] - 1]
+                        omega2 = engine.rotor_omega2(rows[:, None], self.last[p.index][:, None])[:, 0]
+                    omega2 = omega2[0] if p.one else omega2
                     for w in p.wrappers:
-                        w.at(t_now, state)
-            nxt = min((w.next_event(t_now) for p in self.pilots for w in p.wrappers), default=math.inf)
+                        w.at(t_now, omega2)
+                        nxt = min(nxt, w.next_event(t_now))
             end = n_ticks
             if nxt < math.inf:  # the segment ends at the first later tick at or after the next event
-                later = np.flatnonzero(times[tick_at[done + 1 :]] >= nxt - TICK_TOLERANCE)
-                if later.size:
-                    end = done + 1 + int(later[0])
-            flown = self._segment(engine, times, tick_at, done, end, k, starts, wind, dist, buffers)
+                end = max(done + 1, int(np.searchsorted(ticks, nxt - TICK_TOLERANCE, side="left")))
+                end = min(end, n_ticks)
+            flown = chunk.fly(done, end, int(tick_at[end]) if end < n_ticks else k)
             done += flown
             if done < end:  # handed back early
                 return int(tick_at[done]) if done < n_ticks else k
         return k
 
-    def _segment(self, engine: Any, times: np.ndarray, tick_at: np.ndarray, first: int, end: int, k: int,
-                 starts: np.ndarray, wind: np.ndarray | None, dist: np.ndarray | None, buffers: Any) -> int:
-        """Fly ticks ``first`` .. ``end`` of the chunk compiled; returns the ticks flown."""
-        B, N = engine.B, self.n_rotors
-        ticks = np.ascontiguousarray(times[tick_at[first:end]])
-        T, P = len(ticks), len(self.pilots)
-        ctls = [np.ascontiguousarray(p.controller.ctl) for p in self.pilots]
-        ref = np.zeros((P, T, 11))
-        given = np.zeros((P, T, N))
-        mode = np.zeros(P, dtype=np.int64)
-        cap = np.full((B, N), np.inf)
-        off = np.zeros((B, N), dtype=np.int64)
-        watch = np.zeros((B, W_SIZE))
-        out = np.full((B, O_SIZE), -1, dtype=np.int64)
-        for i, p in enumerate(self.pilots):
+
+class _Chunk:
+    """The arrays the callback reads for one chunk of steps, filled anew for each segment of it."""
+
+    def __init__(self, loop: CompiledLoop, engine: Any, ticks: np.ndarray, starts: np.ndarray,
+                 wind: np.ndarray | None, dist: np.ndarray | None, buffers: Any) -> None:
+        self.loop, self.engine, self.ticks, self.buffers = loop, engine, ticks, buffers
+        B, N, T, P = engine.B, loop.n_rotors, len(ticks), len(loop.pilots)
+        self.ref, self.given = np.zeros((P, T, 11)), np.zeros((P, T, N))
+        self.mode = np.zeros(P, dtype=np.int64)
+        self.cap, self.off = np.full((B, N), np.inf), np.zeros((B, N), dtype=np.int64)
+        self.watch, self.out = np.zeros((B, W_SIZE)), np.full((B, O_SIZE), -1, dtype=np.int64)
+        self.disarm = np.zeros(B, dtype=np.int64)
+        self.status = np.zeros((engine.stepping.batch.nsim, S_SIZE), dtype=np.int64)
+        self.ctls: list[Any] = [None] * P
+        self.sampled = [False] * P
+        self.ctl_addr = np.zeros(P, dtype=np.int64)
+        self.program = program = np.zeros(P_SIZE, dtype=np.int64)
+        program[P_TICK], program[P_STRIDE] = loop.tick, T
+        for slot, array in ((P_TIMES, ticks), (P_PILOT, loop.pilot_of), (P_CTL, self.ctl_addr), (P_REF, self.ref),
+                            (P_GIVEN, self.given), (P_MODE, self.mode), (P_CAP, self.cap), (P_OFF, self.off),
+                            (P_FRAME, loop.frames), (P_WATCH, self.watch), (P_OUT, self.out), (P_LAST, loop.last),
+                            (P_DISARM, self.disarm), (P_OMAX, loop.omega2_max), (P_STATUS, self.status)):
+            program[slot] = array.ctypes.data
+        program[P_ENGINE_MODE] = engine.mode
+        program[P_STOP_ON_CONTACT] = int(loop.disarm_crashed and B > 1 and buffers.ncon is not None)
+        program[P_WORK] = inner.work_size(N)
+        self.call = engine.stepping.call(0, starts, buffers.ctrl, buffers.states, wind=wind, dist=dist,
+                                         ncon=buffers.ncon, force=buffers.force)
+        self.call.set_program(program)
+
+    def fly(self, first: int, end: int, j1: int) -> int:
+        """Fly ticks ``first`` .. ``end`` (steps up to ``j1``) compiled; returns the ticks flown."""
+        loop, engine, program = self.loop, self.engine, self.program
+        T = end - first
+        ticks = self.ticks[first:end]
+        for i, p in enumerate(loop.pilots):
+            if self.ctls[i] is not p.controller.ctl:  # a failure rebuilds the controller's row
+                self.ctls[i] = np.ascontiguousarray(p.controller.ctl)
+                self.ctl_addr[i] = self.ctls[i].ctypes.data
             p.given, p.cap, p.off, p.cap_on = None, None, None, False
             for w in reversed(p.wrappers):  # innermost first
                 w.prepare(p, float(ticks[0]))
-            mode[i] = GIVEN if p.given is not None else CONTROL
+            self.mode[i] = GIVEN if p.given is not None else CONTROL
             if p.given is not None:
-                given[i] = p.given(ticks)
-            else:
-                ref[i] = p.reference(ticks)
-            if p.cap is not None:
-                cap[p.vehicles] = p.cap
-            if p.off is not None:
-                off[p.vehicles] = p.off
-            watch[p.vehicles] = p.watch
-            out[p.vehicles, O_CAP_ON] = 1 if p.cap_on else 0
-        disarm = np.zeros(B, dtype=np.int64)
-        if self.disarm_crashed and engine.watch is not None:
-            disarm[list(engine.watch.crashed)] = 1
-        ctl_addr = np.array([c.ctypes.data for c in ctls], dtype=np.int64)
-        status = np.zeros((engine.stepping.batch.nsim, S_SIZE), dtype=np.int64)
-        contact = int(self.disarm_crashed and B > 1 and buffers.ncon is not None)
-        program = np.zeros(P_SIZE, dtype=np.int64)
-        program[P_TICK], program[P_NTICK] = self.tick, T
-        for slot, array in ((P_TIMES, ticks), (P_PILOT, self.pilot_of), (P_CTL, ctl_addr), (P_REF, ref),
-                            (P_GIVEN, given), (P_MODE, mode), (P_CAP, cap), (P_OFF, off), (P_FRAME, self.frames),
-                            (P_WATCH, watch), (P_OUT, out), (P_LAST, self.last), (P_DISARM, disarm),
-                            (P_OMAX, self.omega2_max), (P_STATUS, status)):
-            program[slot] = array.ctypes.data
-        program[P_ENGINE_MODE], program[P_STOP_ON_CONTACT] = engine.mode, contact
-        program[P_WORK] = inner.work_size(N)
+                self.given[i, first:end] = p.given(ticks)
+            elif not self.sampled[i]:  # a function of time: sampled once for the chunk's ticks
+                self.ref[i] = p.reference(self.ticks)
+                self.sampled[i] = True
+            vs = p.index
+            self.cap[vs] = np.inf if p.cap is None else p.cap
+            self.off[vs] = 0 if p.off is None else p.off
+            self.watch[vs] = p.watch
+            self.out[vs] = -1
+            self.out[vs, O_CAP_ON] = 1 if p.cap_on else 0
+        if loop.disarm_crashed and engine.watch is not None:
+            self.disarm[list(engine.watch.crashed)] = 1
+        program[P_NTICK], program[P_FIRST] = T, first
         program[P_MEASURED] = 1 if first == 0 else 0
-        j0 = int(tick_at[first])
-        j1 = int(tick_at[end]) if end < len(tick_at) else k
-        call = engine.stepping.call(j1 - j0, starts, buffers.ctrl, buffers.states, j0=j0, wind=wind, dist=dist,
-                                    ncon=buffers.ncon, force=buffers.force)
-        call.set_program(program)
-        self._keep = (ctls, ctl_addr, ref, given, mode, cap, off, watch, out, disarm, status, ticks, call)
-        engine.stepping.batch.apply(closed_loop.address, call.block)
+        block = self.call.block
+        block[A_J0] = int(first * loop.tick)
+        block[A_K] = j1 - block[A_J0]
+        engine.stepping.batch.apply(closed_loop.address, block)
+        status = self.status
         flown = int(status[:, S_TICKS].min())
-        for p in self.pilots:
+        for p in loop.pilots:  # their outputs are ticks of the chunk
             for w in p.wrappers:
-                w.finish(p, ticks, out[p.vehicles], watch[p.vehicles])
+                w.finish(p, self.ticks, self.out[p.index], self.watch[p.index])
         bad = status[:, S_WHY] == STOP_NONFINITE
         if bad.any():
             s = int(np.argmax(bad))
             at = int(status[s, S_TICK])
             v = int(engine.stepping.sims[s, 0])
-            self.failure = engine.nonfinite_command(float(ticks[at]), buffers.ctrl[v, tick_at[first + at]])
+            loop.failure = engine.nonfinite_command(float(ticks[at]), self.buffers.ctrl[v, (first + at) * loop.tick])
         return flown
 
 
@@ -338,12 +352,12 @@ def _landed(watch, t, z, vz, z_ref):
 
 
 @njit
-def _command(p, v, i, t, row, oa, s, u, cmd, work, n):
+def _command(p, v, i, t, row, oa, s, u, cmd, work, n):  # i: the tick's index in the chunk
     """Vehicle v's rotor commands ``cmd`` (N) at tick i (time t) from its state row: its pilot's mode,
     the ground phases' watch, the cascade, then the wrappers (rotors off, the battery's cap), a
     crashed vehicle disarmed, and the engine's clamp. Returns False for a non-finite command."""
     pilot = address_of_int64(p[P_PILOT], v + 1)[v]
-    ntick = p[P_NTICK]
+    ntick = p[P_STRIDE]
     out = address_of_int64(p[P_OUT] + 8 * O_SIZE * v, O_SIZE)
     watch = address_of_double(p[P_WATCH] + 8 * W_SIZE * v, W_SIZE)
     mode = address_of_int64(p[P_MODE] + 8 * pilot, 1)[0]
@@ -402,13 +416,13 @@ def _closed_loop(m, d, sim, block):
     status = address_of_int64(p[P_STATUS] + 8 * S_SIZE * sim, S_SIZE)
     n, kbuf, tick = a[A_N], a[A_KBUF], p[P_TICK]
     j0, j1 = a[A_J0], a[A_J0] + a[A_K]
-    times = address_of_double(p[P_TIMES], p[P_NTICK])
+    times = address_of_double(p[P_TIMES], p[P_STRIDE])
     size = a[A_ROW]
     row = np.empty(size)
     s, u = np.empty(13), np.empty(6)
     oa, cmd = np.empty(n), np.empty(n)
     work = np.empty(p[P_WORK])
-    i = 0
+    i = p[P_FIRST]  # the tick, in the chunk
     j = j0
     while j < j1:
         k = min(tick, j1 - j)
@@ -416,12 +430,12 @@ def _closed_loop(m, d, sim, block):
             veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
             read_row(d, fields, veh, row)
             if row[0] != times[i]:  # MuJoCo reset the state (a bad acceleration): the engine's checks say so
-                status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_TIME, i
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_TIME, i - p[P_FIRST]
                 return
-            mode = p[P_ENGINE_MODE] if i > 0 or p[P_MEASURED] == 0 else fm.MODE_DIRECT
+            mode = p[P_ENGINE_MODE] if i > p[P_FIRST] or p[P_MEASURED] == 0 else fm.MODE_DIRECT
             _rotor_omega2(mode, row, size, n, address_of_double(p[P_LAST] + 8 * n * v, n), oa)
             if not _command(p, v, i, times[i], row, oa, s, u, cmd, work, n):
-                status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_NONFINITE, i
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_NONFINITE, i - p[P_FIRST]
                 c = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + j) * n), n)
                 for r in range(n):
                     c[r] = cmd[r]
@@ -438,9 +452,9 @@ def _closed_loop(m, d, sim, block):
         i += 1
         j += k
         if touched:
-            status[S_TICKS], status[S_WHY], status[S_TICK] = i, STOP_CONTACT, i
+            status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_CONTACT, i - p[P_FIRST]
             return
-    status[S_TICKS], status[S_WHY] = i, STOP_NONE
+    status[S_TICKS], status[S_WHY] = i - p[P_FIRST], STOP_NONE
 
 
 @batch_callback

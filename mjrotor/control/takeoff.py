@@ -213,7 +213,7 @@ class _Phasing:
         ahead = {IDLE: g.t_spinup, SPINUP: g.t_flight, FLIGHT: g.t_land}.get(g.phase, math.inf)
         return ahead if t < ahead - TICK else math.inf
 
-    def at(self, t: float, state: VehicleState) -> None:
+    def at(self, t: float, rotor_omega2: np.ndarray) -> None:
         g = self.g
         if g.phase == IDLE and t >= g.t_spinup - TICK:
             g._enter(t, SPINUP)

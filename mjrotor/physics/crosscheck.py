@@ -226,7 +226,7 @@ class StreamingCrossCheck:
             kept = ends % self.every == 0
             if kept.any():
                 self._rows.append(ys[:, kept])
-                self._steps.extend(int(x) for x in ends[kept])
+                self._steps.extend(ends[kept].tolist())
             self._last = (ys[:, -1:].copy(), int(ends[-1]), cmd[:, -1:].copy())
         self.y = ys[:, -1]
         self.t += k * self.dt

@@ -50,7 +50,8 @@ from .native import Backend, install
 from .stepper import INTEGRATION, STATE_SPEC, Batch, Stepping
 from .wind import Wind, as_wind
 
-CHUNK_STEPS = 1000  # steps per compiled call (open loop, or a closed loop flown compiled)
+CHUNK_STEPS = 10_000  # at most this many steps per chunk (one compiled call, open loop or a compiled closed loop)
+CHUNK_VALUES = 1 << 21  # and at most about this many floats of state rows per chunk (B vehicles x steps x row)
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 _INTEGRATORS = {int(mujoco.mjtIntegrator.mjINT_RK4): "rk4", int(mujoco.mjtIntegrator.mjINT_EULER): "euler"}
 
@@ -616,8 +617,10 @@ class MujocoEngine:
             loop = make(self) if make is not None else None
             if loop is None:
                 policy, chunk = commands, tick
-            else:
-                chunk = tick * max(1, CHUNK_STEPS // tick)
+        if policy is None:  # a chunk of many steps: bounded in steps and in memory, whole control ticks
+            chunk = max(1, min(CHUNK_STEPS, CHUNK_VALUES // (B * (self.layout.size + N))))
+            if loop is not None:
+                chunk = tick * max(1, chunk // tick)
         self.stopped_at = None
         keep = _Recorder(every, n_steps, self._state)
         step = 0
@@ -890,7 +893,7 @@ class _Recorder:
         kept = np.flatnonzero((ends % self.every == 0) | (ends == self.n_steps))
         if kept.size:
             self.rows.append(states[:, kept])
-            self.steps.extend(int(x) for x in ends[kept])
+            self.steps.extend(ends[kept].tolist())
         self._last_cmd = ctrl[:, -1:].copy()  # not a view: it would keep the whole chunk alive
         self._last_wind = None if wind is None else wind[:, -1:, 2].copy()
 

@@ -184,7 +184,11 @@ class Batch:
 
     def warnings(self, kinds: Sequence[int]) -> np.ndarray:
         """(nsim,) how many of MuJoCo's warnings of ``kinds`` each simulation has raised."""
-        return self._warning[:, [int(k) for k in kinds], 1].sum(axis=1)
+        counts = self._warning[:, :, 1]
+        out = counts[:, int(kinds[0])].copy()
+        for k in kinds[1:]:
+            out += counts[:, int(k)]
+        return out
 
     def reset_warnings(self) -> None:
         self._warning[:] = 0
