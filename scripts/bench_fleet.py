@@ -4,10 +4,11 @@ For B = 1, 64, 1024 and three rate sets (500 Hz Euler physics with the controlle
 or 100 Hz, and 1 kHz RK4 physics with the controller at 500 Hz), this times, one after the
 other in this process:
 
-* ``bare``: the bare batched MuJoCo rollout of the same model at the same rate (``mujoco.rollout``
-  with hover commands, one MjData per core) — the baseline;
-* ``mujoco``: mjrotor's closed-loop hover in ``mujoco.batch`` (:class:`mjrotor.physics.engine.BatchSimulator`:
-  cascaded controller and saturating allocator vectorised over B, the force model at every stage);
+* ``bare``: one ``mujoco.rollout`` call of the engine's own compiled model (the force model installed)
+  at the same rate, with constant hover commands, one MjData per thread — the baseline;
+* ``mujoco``: mjrotor's closed-loop hover through MuJoCo (:class:`mjrotor.physics.engine.BatchSimulator`:
+  the cascade controller and its allocator flown compiled inside the engine's stepping, the force
+  model at every stage);
 * ``analytic``: the same controller on mjrotor's batched Newton-Euler model
   (:meth:`mjrotor.physics.analytic.AnalyticModel.run`, explicit Euler or RK4 to match the rate set;
   compiled by numba when it is installed);
@@ -47,7 +48,7 @@ from mjrotor.scenarios import hover_start
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchutil import load_average, verdict  # noqa: E402
 
-FLEET_TARGET, FLEET_TARGET_B = 0.7, 1024  # closed-loop mujoco.batch >= 0.7x the bare rollout at B >= 1024
+FLEET_TARGET, FLEET_TARGET_B = 0.8, 1024  # the closed loop through MuJoCo >= 0.8x the bare rollout at B >= 1024
 RATE_SETS = {  # physics integrator and step, controller period
     "euler_500hz_ctrl500": {"integrator": "euler", "timestep": 0.002, "control_period": 0.002},
     "euler_500hz_ctrl100": {"integrator": "euler", "timestep": 0.002, "control_period": 0.01},
@@ -73,7 +74,8 @@ def timed(fn) -> float:
 
 
 def bare_rollout(af, rates: dict, B: int, n: int) -> float:
-    model = mjrotor.build_model(af, integrator=rates["integrator"], timestep=rates["timestep"])
+    model = BatchSimulator(af, 1, integrator=rates["integrator"], timestep=rates["timestep"],
+                           gyroscopic=rates.get("gyroscopic", True)).model  # the engine's own compiled model
     nthread = 1 if B == 1 else os.cpu_count() or 1
     datas = [mujoco.MjData(model) for _ in range(nthread)]
     hover = mjrotor.hover_allocation(af).omega2
@@ -138,11 +140,14 @@ def rss():
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 af = mjrotor.load_airframe(sys.argv[1])
-BatchSimulator(af, 1)._batch.step()  # libraries and thread pool loaded
+hover = mjrotor.hover_allocation(af).omega2
+one = BatchSimulator(af, 1)  # libraries, the compiled stepping and the thread pool loaded
+one.set_state(hover_start(af))
+one.step(hover)
 r0 = rss()
 sim = BatchSimulator(af, 1024)
 sim.set_state(hover_start(af))
-sim._batch.step()
+sim.step(hover)
 print((rss() - r0) / 1024)
 """
 
@@ -175,6 +180,7 @@ def main() -> int:
     args = ap.parse_args()
     af = mjrotor.load_airframe(args.airframe)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+    log(f"before: {load_average()}; interleaved, best of {args.repeat} each")
     result: dict = {"airframe": af.name, "n_rotors": af.n_rotors, "cpu_count": os.cpu_count(),
                     "mjrotor_world_steps_s": {}, "bare_rollout_world_steps_s": {}, "ratio_vs_bare": {},
                     "max_hover_error_m": {}}
@@ -196,19 +202,19 @@ def main() -> int:
             result["mjrotor_world_steps_s"][name][B] = {"mujoco": fleet, "analytic": an}
             result["ratio_vs_bare"][name][B] = {"mujoco": fleet / bare, "analytic": an / bare}
             result["max_hover_error_m"][name][B] = {"mujoco": err_m, "analytic": err_a}
-            target = f"; mujoco.batch {verdict(fleet / bare, FLEET_TARGET)}" if B >= FLEET_TARGET_B else ""
+            target = f"; closed loop {verdict(fleet / bare, FLEET_TARGET)}" if B >= FLEET_TARGET_B else ""
             log(f"{name:27s} B={B:5d} steps={n:5d}  bare rollout {bare:11.0f}  mjrotor mujoco {fleet:11.0f} "
                 f"({fleet / bare:.2f}x)  mjrotor analytic {an:11.0f} ({an / bare:.2f}x)  world-steps/s{target}")
     per_vehicle = batch_memory_per_vehicle(af.name)
     sim = BatchSimulator(af, 1)
     result["memory_per_vehicle_bytes"] = {
         "mujoco_batch_resident": int(per_vehicle),
-        "mujoco_state_row": int(sim._batch.state.nbytes),
+        "mujoco_state_row": int(sim._batch.state[0].nbytes),
         "analytic_state": int((12 + af.n_rotors) * 8),
         "recorded_sample": int((7 + 6 + af.n_rotors) * 8),
     }
-    log(f"memory per vehicle: a mujoco.batch of 1024 adds {per_vehicle:.0f} B resident per vehicle (state row "
-        f"{int(sim._batch.state.nbytes)} B; one MjData per thread is shared); analytic state "
+    log(f"memory per vehicle: a batch of 1024 adds {per_vehicle:.0f} B resident per vehicle (state row "
+        f"{int(sim._batch.state[0].nbytes)} B; one MjData per thread is shared); analytic state "
         f"{(12 + af.n_rotors) * 8} B; each recorded sample {(7 + 6 + af.n_rotors) * 8} B")
     python = find_crazyflow(args.crazyflow_python)
     if python:
