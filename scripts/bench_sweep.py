@@ -32,7 +32,7 @@ from mjrotor.physics import native
 from mjrotor.physics.engine import Simulator
 from mjrotor.scenarios import get_scenario
 from mjrotor.sweep import run_sweep
-from mjrotor.sweep.grouping import fly_batch_group
+from mjrotor.sweep.grouping import PointFlight, fly_batch_group
 from mjrotor.sweep.worker import perturb_state
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -159,6 +159,8 @@ def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> di
     world_steps = vehicles * steps
     afs, setups, durs = group(vehicles, steps, 5.0e-6)
     models, inits, controls = bare_rollout_inputs(afs, setups, durs)
+    sc = get_scenario("gust")
+    hows = [PointFlight(sc, sc.params(), d, {}, crosscheck=False) for d in durs]
     datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
     spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
 
@@ -170,7 +172,7 @@ def bench_batched_at(nthread: int, vehicles: int, steps: int, repeat: int) -> di
             native.install()
 
     bare_s, batch = best_of(
-        repeat, bare, lambda: fly_batch_group(afs, setups, durs, [{}] * vehicles, nthread),
+        repeat, bare, lambda: fly_batch_group(afs, setups, hows, nthread),
     )
     return {
         "bare_rollout_world_steps_s": world_steps / bare_s,

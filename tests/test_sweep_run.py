@@ -259,3 +259,30 @@ def test_seeded_perturbation_is_reproducible():
     # one deviation does not change the others' draws
     only_rate = perturb_state(s0, {"omega_body_rad_s": 0.1}, 1)
     assert np.array_equal(only_rate.omega_body, a.omega_body) and np.array_equal(only_rate.position, s0.position)
+
+
+def test_a_sweep_point_flies_what_run_flies_battery_in_the_loop(tmp_path):
+    """A point (alone and in a batch) flies exactly what ``mjrotor run`` (fly) flies: the battery in
+    the loop included. A pack with a high internal resistance sags under the climb and caps w_max,
+    so the same flight without the battery ends elsewhere."""
+    from mjrotor.model.airframe import parse_airframe
+    from mjrotor.scenarios.flight import fly
+    from mjrotor.sweep.worker import flatten
+
+    spec = tmp_path / "bat.yaml"
+    spec.write_text("airframes: [h6]\nfields: {battery.cell_resistance: [0.08, 0.09]}\n"
+                    "scenarios: [{name: step_xyz, duration: 1.0}]\n")
+    points = expand(load_sweep(spec))
+    batch = _rows(points, "batch", 2)
+    for point, in_batch in zip(points, batch, strict=True):
+        alone = _rows([point], "single", 1)[0]
+        af = parse_airframe(point.airframe_spec, source=point.airframe_source)
+        run = fly(af, point.scenario, duration=point.duration, params=point.params)
+        want = {**flatten(run.metrics, "metric."), **flatten(run.crosscheck.as_dict(), "crosscheck.")}
+        for row in (alone, in_batch):
+            assert row["status"] == "ok", row["error"]
+            for k, v in want.items():  # bit for bit, NaN (a step never reached) as NaN
+                assert row[k] == v or (isinstance(v, float) and math.isnan(v) and math.isnan(row[k])), k
+        assert run.battery is not None and run.battery.ended == "voltage sag: w_max too low to hover"
+        unlimited = fly(af, point.scenario, duration=point.duration, params=point.params, battery=False)
+        assert unlimited.metrics["final_position_error_m"] != run.metrics["final_position_error_m"]

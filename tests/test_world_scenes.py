@@ -16,11 +16,11 @@ from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import (
     START_CLEARANCE_M,
     fly_in_world,
-    fly_setup_in_world,
     formation,
     start_lift,
     to_local,
     to_world,
+    trajectory_to_local,
 )
 from mjrotor.scenarios.registry import get_scenario, hover_omega2
 from mjrotor.types.commands import HeldCommands
@@ -265,10 +265,12 @@ def test_a_lifted_start_inside_an_obstacle_is_still_refused():
 
 
 def test_a_prepared_setup_in_a_scene_is_lifted_as_a_flight_is():
-    """The sweep's path (fly_setup_in_world) lifts a low free-flight start the same way."""
+    """A setup built already (a sweep point's) flown in a scene is lifted the same way."""
     sc = get_scenario("mission")
     setup = sc.build(AF, sc.params(None), 0.3)
-    flown = fly_setup_in_world(AF, setup, "field", None, 0.3)
-    assert flown.lift_m == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
-    assert flown.events == [] and flown.ended_at is None
-    assert flown.local.position[0] == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)  # the scenario's frame
+    flown = fly_in_world("field", [AF], [None], sc, duration=0.3, setups=[setup], with_crosscheck=False)
+    w = flown.world
+    assert w.lifts[0] == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
+    assert w.events == [] and w.ended_at is None
+    local = trajectory_to_local(w.trajectories[0], w.poses[0])
+    assert local.position[0] == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)  # the scenario's frame

@@ -106,7 +106,8 @@ class StreamingCrossCheck:
 
     ``record_every`` keeps the analytic states at the samples the run keeps (the same
     ``record_every``), for :meth:`analytic_trajectory` (the recording plots the error over time);
-    ``max_seconds`` stops comparing after that much flight (the analytic model is plain Python).
+    ``max_seconds`` stops comparing after that much flight. Vehicles of different airframes are
+    each flown by their own airframe's model; :meth:`result` gives every vehicle's errors or one's.
 
     In a world with contacts the analytic model (free flight) applies only in the air: a step
     that starts or ends with a contact is not compared, and after it the analytic model restarts
@@ -122,22 +123,26 @@ class StreamingCrossCheck:
         record_every: int | None = None,
         max_seconds: float | None = None,
     ) -> None:
-        airframes = {id(a): a for a in engine.airframes}
-        if len(airframes) != 1:
-            raise InputError("the streaming cross-check needs one airframe for all vehicles")
         integrator = "euler" if engine.integrator != "rk4" else "rk4"
-        self.model = AnalyticModel(
-            engine.airframes[0], engine.dt, integrator=integrator, effects=engine.effects, ground=engine.ground
-        )
+        models: dict[int, tuple[AnalyticModel, list[int]]] = {}  # one per airframe, with its vehicles
+        for b, a in enumerate(engine.airframes):
+            if id(a) not in models:
+                models[id(a)] = (AnalyticModel(a, engine.dt, integrator=integrator, effects=engine.effects,
+                                               ground=engine.ground), [])
+            models[id(a)][1].append(b)
+        self.groups = [(m, np.array(idx)) for m, idx in models.values()]
+        self.model = self.groups[0][0]
+        self.model_of = [m for b in range(engine.B) for m, idx in self.groups if b in idx]
         state = initial if initial.n_vehicles is not None else initial.batched(engine.B)
-        self.y = self.model.pack(state)
+        self.y = self.pack(state)
         self.t0 = float(initial.time)
         self.t = self.t0
         self.dt = engine.dt
         self.batched = engine.batched
         self.limit = None if max_seconds is None else int(round(max_seconds / engine.dt))
         self.steps = 0
-        self.errors = _Errors()
+        self.errors = _Errors()  # over every vehicle
+        self.vehicle_errors = [_Errors() for _ in range(engine.B)]
         self.every = record_every
         self._rows: list[np.ndarray] = [self.y[:, None].copy()]
         self._steps: list[int] = [0]
@@ -147,6 +152,23 @@ class StreamingCrossCheck:
         self._touching = self._touching_at(initial)  # in contact at the last state
         self._contact_start: float | None = None
         self._intervals: list[tuple[float, float]] = []
+
+    def pack(self, state: VehicleState) -> np.ndarray:
+        """The analytic model's packed states (B, 12 + N) of a batched state, each by its own airframe's model."""
+        if len(self.groups) == 1:
+            return self.model.pack(state)
+        y = np.empty((int(state.n_vehicles or 1), 12 + self.model.n))
+        for m, idx in self.groups:
+            y[idx] = m.pack(state[idx])
+        return y
+
+    def _simulate(self, y, cmd, dist, wind, t0) -> np.ndarray:
+        if len(self.groups) == 1:
+            return self.model.simulate_packed(y, cmd, dist, wind, t0)
+        out = np.empty((y.shape[0], cmd.shape[1] + 1, y.shape[1]))
+        for m, idx in self.groups:
+            out[idx] = m.simulate_packed(y[idx], cmd[idx], dist, None if wind is None else wind[idx], t0)
+        return out
 
     def _touching_at(self, state: VehicleState) -> np.ndarray:
         """(B,) whether each vehicle touches something at ``state`` (for the start)."""
@@ -205,11 +227,12 @@ class StreamingCrossCheck:
         if skip is not None and skip.all():  # every vehicle touches: nothing to fly, restart from MuJoCo
             ys = np.empty((self.y.shape[0], k, self.y.shape[1]))
         else:
-            ys = self.model.simulate_packed(self.y, cmd, dist, wind, self.t)[:, 1:]
+            ys = self._simulate(self.y, cmd, dist, wind, self.t)[:, 1:]
+        keep = None
         if skip is not None and skip.any():
             rows = s[:, -1]
             state = self.engine.state_of_rows(rows, self.engine.rotor_omega2(rows, cmd[:, -1]))
-            ys[skip, -1] = self.model.pack(state)[skip]
+            ys[skip, -1] = self.pack(state)[skip]
             keep = ~skip
             if keep.any():
                 _compare(self.errors, ys[keep], s[keep][..., L.position], s[keep][..., L.quaternion],
@@ -217,6 +240,11 @@ class StreamingCrossCheck:
         else:
             _compare(self.errors, ys, s[..., L.position], s[..., L.quaternion], s[..., L.velocity],
                      s[..., L.omega_body])
+        if len(self.vehicle_errors) > 1:  # each vehicle's own (a batch's points)
+            for b, errors in enumerate(self.vehicle_errors):
+                if keep is None or keep[b]:
+                    _compare(errors, ys[b], s[b, :, L.position], s[b, :, L.quaternion], s[b, :, L.velocity],
+                             s[b, :, L.omega_body])
         if self.every is not None:
             starts = self.steps + np.arange(k)
             starting = starts % self.every == 0
@@ -232,7 +260,8 @@ class StreamingCrossCheck:
         self.t += k * self.dt
         self.steps += k
 
-    def result(self) -> CrossCheck:
+    def result(self, vehicle: int | None = None) -> CrossCheck:
+        """The errors over every vehicle, or over ``vehicle``'s alone."""
         intervals = list(self._intervals)
         if self._contact_start is not None:
             intervals.append((self._contact_start, self.t))
@@ -243,10 +272,12 @@ class StreamingCrossCheck:
             else:
                 merged.append((a, b))
         compared = max(self.steps * self.dt - sum(b - a for a, b in merged), 0.0)
-        return self.errors.result(compared, tuple((round(a, 9), round(b, 9)) for a, b in merged))
+        errors = self.errors if vehicle is None or len(self.vehicle_errors) == 1 else self.vehicle_errors[vehicle]
+        return errors.result(compared, tuple((round(a, 9), round(b, 9)) for a, b in merged))
 
     def analytic_trajectory(self):
-        """The analytic model's trajectory at the samples the run kept (``record_every``)."""
+        """The analytic model's trajectory at the samples the run kept (``record_every``); for a batch
+        of several airframes, a list of each vehicle's."""
         if self.every is None or self._last is None:
             raise InputError("the cross-check kept no samples (give record_every)")
         rows, steps, cmds = list(self._rows), list(self._steps), list(self._cmds)
@@ -257,7 +288,11 @@ class StreamingCrossCheck:
         states = np.concatenate(rows, axis=1)
         cmd = np.concatenate([*cmds, last_cmd], axis=1)[:, : states.shape[1]]
         time = self.t0 + np.asarray(steps) * self.dt
-        traj = self.model.trajectory(states, cmd, None, time, {"integrator": f"analytic-{self.model.integrator}"})
+        meta = {"integrator": f"analytic-{self.model.integrator}"}
+        if len(self.groups) > 1:  # each vehicle by its own airframe's model, one vehicle at a time
+            return [self.model_of[b].trajectory(states[b : b + 1], cmd[b : b + 1], None, time, meta).vehicle(0)
+                    for b in range(states.shape[0])]
+        traj = self.model.trajectory(states, cmd, None, time, meta)
         return traj if self.batched else traj.vehicle(0)
 
 

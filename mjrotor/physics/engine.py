@@ -9,8 +9,8 @@ joint, rotor states), which is what the rest reads. mjrotor's physics callbacks
 (:mod:`mjrotor.physics.native`) evaluate every state-dependent force at every integrator stage.
 
 The steps run compiled (:mod:`mjrotor.physics.stepper`: a MuJoCo batch, ``mj_step`` called from
-a compiled loop), in chunks: up to ``CHUNK_STEPS`` steps with the commands given per step or
-held, the same with a closed-loop policy that offers a compiled form (the cascade controller
+a compiled loop), in chunks: ``OPEN_CHUNK_STEPS`` steps of commands given per step or held, up
+to ``CHUNK_STEPS`` of a closed-loop policy that offers a compiled form (the cascade controller
 and its wrappers: :mod:`mjrotor.control.loop`), or one control tick per chunk for a Python
 policy (called with the reported state). After each chunk the engine checks for divergence,
 keeps the samples ``record_every`` asks for, hands the chunk to its observers (the streaming
@@ -50,8 +50,9 @@ from .native import Backend, install
 from .stepper import INTEGRATION, STATE_SPEC, Batch, Stepping
 from .wind import Wind, as_wind
 
-CHUNK_STEPS = 10_000  # at most this many steps per chunk (one compiled call, open loop or a compiled closed loop)
-CHUNK_VALUES = 1 << 21  # and at most about this many floats of state rows per chunk (B vehicles x steps x row)
+OPEN_CHUNK_STEPS = 1000  # steps per chunk of commands given per step or held (the inputs of time are sampled per chunk)
+CHUNK_STEPS = 10_000  # at most this many steps per chunk of a compiled closed loop (its inputs are sampled per tick)
+CHUNK_VALUES = 1 << 21  # and at most about this many floats of state rows per such chunk (B vehicles x steps x row)
 BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 _INTEGRATORS = {int(mujoco.mjtIntegrator.mjINT_RK4): "rk4", int(mujoco.mjtIntegrator.mjINT_EULER): "euler"}
 
@@ -108,8 +109,9 @@ class Chunk:
 
 
 class Observer(Protocol):
-    """Sees every chunk of a run (e.g. the streaming cross-check). An observer whose ``stop``
-    attribute is true after a chunk ends the run there (a crash: an outcome, not an error)."""
+    """Sees every chunk of a run (e.g. the streaming cross-check). An observer with a ``stop``
+    attribute sees each chunk first; one whose ``stop`` is true after it ends the run there, at
+    its ``stop_time`` (a crash: an outcome, not an error), and the others see the chunk up to then."""
 
     def on_chunk(self, chunk: Chunk) -> None: ...
 
@@ -337,6 +339,7 @@ class MujocoEngine:
         self._load(rows)
         self._state = rows
         self._t_origin = float(rows[0, L.time])  # step 0 of what follows (Chunk.start of step())
+        self._steps_done = 0  # steps step() has flown since
         self._omega2_now = np.clip(np.asarray(s.rotor_omega2, dtype=float), 0.0, self.omega2_max)
         self._warned = self._batch.warnings(BAD_WARNINGS)
         self._warning_vehicle = None
@@ -544,15 +547,11 @@ class MujocoEngine:
             return int(np.argmax(bad))
         return int(np.argmax(np.linalg.norm(rows[:, self.layout.velocity], axis=1)))
 
-    def _step_starts(self, t0: float, step: int, k: int, tick: int | None = None) -> np.ndarray:
+    def _step_starts(self, t0: float, step: int, k: int) -> np.ndarray:
         """The time each of steps ``step`` .. ``step + k`` of a run from ``t0`` starts at, as the
-        inputs of time (wind, disturbance) are sampled at: from the chunk's start, or (``tick``)
-        from each control tick's, as the ticks of a policy called from Python are stepped."""
-        if tick is None:
-            return (t0 + step * self.dt) + np.arange(k) * self.dt
-        j = np.arange(k)
-        first = step + (j // tick) * tick
-        return (t0 + first * self.dt) + (j % tick) * self.dt
+        inputs of time (wind, disturbance) are sampled: t0 + j dt for step j, however the run is
+        cut into chunks and control ticks."""
+        return t0 + (step + np.arange(k)) * self.dt
 
     def _step_inputs(self, starts: np.ndarray, winds: list[Wind] | None, disturbance: Disturbance | None):
         """The per-step inputs of the steps that start at ``starts`` (k,) besides the commands: the
@@ -600,7 +599,7 @@ class MujocoEngine:
         t0 = float(self._state[0, self.layout.time])
         winds = self._winds(wind)
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        policy, per_step, held, loop, chunk, tick = None, None, None, None, CHUNK_STEPS, None
+        policy, per_step, held, loop, chunk, tick = None, None, None, None, OPEN_CHUNK_STEPS, None
         if isinstance(commands, HeldCommands):
             held = commands
         elif isinstance(commands, np.ndarray):
@@ -617,16 +616,18 @@ class MujocoEngine:
             loop = make(self) if make is not None else None
             if loop is None:
                 policy, chunk = commands, tick
-        if policy is None:  # a chunk of many steps: bounded in steps and in memory, whole control ticks
+        if loop is not None:  # a chunk of many ticks, bounded in steps and in memory
+            assert tick is not None
             chunk = max(1, min(CHUNK_STEPS, CHUNK_VALUES // (B * (self.layout.size + N))))
-            if loop is not None:
-                chunk = tick * max(1, chunk // tick)
+            chunk = tick * max(1, chunk // tick)
+        elif policy is None:
+            chunk = OPEN_CHUNK_STEPS
         self.stopped_at = None
         keep = _Recorder(every, n_steps, self._state)
         step = 0
         while step < n_steps:
             k = min(chunk, n_steps - step)
-            starts = self._step_starts(t0, step, k, tick)
+            starts = self._step_starts(t0, step, k)
             stage_wind, wind9, dist = self._step_inputs(starts, winds, dist_of)
             buf = self.buffers(k)
             if loop is not None:
@@ -658,12 +659,13 @@ class MujocoEngine:
                 raise loop.failure  # a non-finite command, once the states are checked
             omega2 = self.rotor_omega2(states, ctrl)
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
+            deciders = [obs for obs in observers if hasattr(obs, "stop")]  # those that may end the run: first
             chunk_ = Chunk(step, states, ctrl, dist, stage_wind, self.layout, ncon, force)
-            for obs in observers:
+            for obs in deciders:
                 obs.on_chunk(chunk_)
-            stop = any(getattr(obs, "stop", False) for obs in observers)
+            stop = any(getattr(obs, "stop", False) for obs in deciders)
             if stop:  # the run ends at the first step an observer named (stop_time), else with the chunk
-                times = [getattr(obs, "stop_time", None) for obs in observers if getattr(obs, "stop", False)]
+                times = [getattr(obs, "stop_time", None) for obs in deciders if getattr(obs, "stop", False)]
                 at = min((t for t in times if t is not None), default=None)
                 if at is not None:
                     k = int(np.searchsorted(states[0, :, self.layout.time], at - 0.5 * self.dt)) + 1
@@ -671,7 +673,13 @@ class MujocoEngine:
                     states, ctrl, omega2 = states[:, :k], ctrl[:, :k], omega2[:, :k]
                     stage_wind = None if stage_wind is None else stage_wind[:, :k]
                     dist = None if dist is None else dist[:k]
+                    ncon = None if ncon is None else ncon[:, :k]
+                    force = None if force is None else force[:, :k]
+                    chunk_ = Chunk(step, states, ctrl, dist, stage_wind, self.layout, ncon, force)
                 keep.n_steps = step + k
+            for obs in observers:  # the others see the steps the run keeps
+                if obs not in deciders:
+                    obs.on_chunk(chunk_)
             if k:
                 keep.add(step, states, ctrl, stage_wind, dist)
                 self._state = states[:, -1].copy()
@@ -743,17 +751,17 @@ class MujocoEngine:
             raise InputError("commands must be finite numbers (rad^2/s^2)")
         buf = self.buffers(k)
         buf.ctrl[:] = self.clamp(cmd, self.omega2_max[:, None, :])
-        t_start = float(self._state[0, self.layout.time])
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
-        starts = t_start + np.arange(k) * self.dt
+        done = self._steps_done
+        starts = self._step_starts(self._t_origin, done, k)
         stage_wind, wind9, dist = self._step_inputs(starts, self._winds(wind), dist_of)
         self._advance(starts, k, buf, wind9, dist)
-        self._after(int(round((t_start - self._t_origin) / self.dt)), buf, k)
+        self._after(done, buf, k)
         self._check(buf.states, self._state)
+        self._steps_done += k
         if observers:
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
-            chunk = Chunk(int(round((t_start - self._t_origin) / self.dt)), buf.states, buf.ctrl, dist, stage_wind,
-                          self.layout, ncon, force)
+            chunk = Chunk(done, buf.states, buf.ctrl, dist, stage_wind, self.layout, ncon, force)
             for obs in observers:
                 obs.on_chunk(chunk)
         self._state = buf.states[:, -1].copy()

@@ -8,25 +8,25 @@ This is the one function the command line, the recorder and the sweeps call::
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-from ..control.battery import BatteryInLoop, BatteryState
-from ..estimation import ESTIMATORS, fly_on_estimate
+from ..control.battery import BatteryState
+from ..estimation import ESTIMATORS
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
-from ..physics.contacts import ContactEvent, ContactEvents
-from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
+from ..physics.contacts import ContactEvent
+from ..physics.crosscheck import CrossCheck
 from ..physics.engine import Simulator
 from ..physics.wind import Wind
-from ..sensors import SensorSuite
-from ..sensors.camera import OnboardCamera, check_frame_memory, frame_bytes, frame_rate
+from ..sensors.camera import check_frame_memory, frame_bytes, frame_rate
 from ..sensors.suite import stream_bytes
 from ..types.commands import HeldCommands
 from ..types.trajectory import Trajectory
 from ..util.errors import InputError
+from .assembly import FlightOptions, FreeFlight
 from .everystep import EveryStepMetrics
 from .registry import Scenario, ScenarioSetup, get_scenario
 
@@ -189,39 +189,22 @@ def check_estimator(estimator: str, sc: Scenario, setup: ScenarioSetup, airframe
                              "or choose a sensor set (--sensors mocap|gps)")
 
 
-class Timed:
-    """An engine observer that times another (the cross-check's share of a run's wall time)."""
-
-    def __init__(self, observer: StreamingCrossCheck) -> None:
-        self.observer, self.seconds = observer, 0.0
-
-    def on_chunk(self, chunk) -> None:
-        t0 = time.perf_counter()
-        self.observer.on_chunk(chunk)
-        self.seconds += time.perf_counter() - t0
-
-
 def fly(
     airframe: Airframe,
     scenario: str | Scenario,
     *,
     duration: float | None = None,
+    with_crosscheck: bool = True,
     params: dict | None = None,
+    setup: ScenarioSetup | None = None,
+    simulator: Simulator | None = None,
     integrator: str | None = None,
     timestep: float | None = None,
-    with_crosscheck: bool = True,
-    simulator: Simulator | None = None,
-    progress=None,
-    wind: Wind | None = None,
     record_every: int | None = None,
-    crosscheck_seconds: float | None = None,
-    keep_analytic: bool = False,
-    battery: bool = True,
-    on_start: Callable[[], None] | None = None,
-    estimator: str = "truth",
-    seed: int = 0,
+    **options: Any,
 ) -> FlightResult:
-    """Build ``scenario`` for ``airframe``, fly it in MuJoCo and compute its metrics.
+    """Build ``scenario`` for ``airframe`` (or fly ``setup``, one built already: a sweep point's),
+    fly it in MuJoCo and compute its metrics.
 
     With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
     observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
@@ -235,86 +218,53 @@ def fly(
     An airframe with a ``sensors:`` section flies with its sensors sampled (``seed`` seeds their
     noise); ``estimator`` (``ekf``, ``complementary``; default ``truth``) flies a closed-loop
     controller on that estimator's estimate. The samples and the estimate land in
-    ``trajectory.streams``, the estimation errors in the metrics."""
+    ``trajectory.streams``, the estimation errors in the metrics. The options are
+    :class:`~mjrotor.scenarios.assembly.FlightOptions`' (``progress`` too); the flight is assembled
+    by :mod:`mjrotor.scenarios.assembly`, as a sweep's points are."""
     start = time.perf_counter()
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
+    opts = flight_options(with_crosscheck, options)
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
-    fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=with_crosscheck and keep_analytic)
-    every = fp.record_every
-    setup = sc.build(airframe, p, dur)
+    fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=opts.crosscheck and opts.keep_analytic)
+    opts.record_every = fp.record_every
+    setup = setup if setup is not None else sc.build(airframe, p, dur)
     if setup.info.get("needs_ground") and not sim.contacts:
         why = (f"the airframe {airframe.name!r} sets simulation.ground: false" if not airframe.simulation.ground
                else "the simulator given has no ground with contacts: Simulator(airframe, ground=0.0)")
         raise InputError(f"scenario {sc.name!r} starts on the ground: it needs a world with the ground ({why})")
-    check_estimator(estimator, sc, setup, [airframe])
+    check_estimator(opts.estimator, sc, setup, [airframe])
     check_frame_memory(airframe, dur)
-    check_onboard_memory([airframe], fp, dur, estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
-    commands = setup.commands
-    observers: list = []
-    suite = onboard = None
-    if airframe.sensors is not None and airframe.sensors.kinds():
-        suite = SensorSuite(airframe, sim.model, sim.dt, seed=seed)
-        observers.append(suite)
-        if estimator != "truth" and not isinstance(commands, HeldCommands):
-            onboard = fly_on_estimate(commands, suite, estimator, airframe, setup.initial)
-            commands = onboard
-    camera = OnboardCamera(airframe, sim.model, sim.dt) if airframe.camera is not None else None
-    if camera is not None:
-        observers.insert(0, camera)
-    if on_start is not None:  # everything checked and built: the flight starts now
-        on_start()
-    air = wind if wind is not None else setup.wind
-    pack = None
-    if battery and not isinstance(commands, HeldCommands) and airframe.battery is not None and airframe.power:
-        commands = BatteryInLoop(commands, airframe)
-        pack = commands.state
-    check = None
-    contacts = None
-    if sim.contacts:  # a crash ends a closed-loop flight: an outcome, not a divergence
-        contacts = ContactEvents(sim, setup.initial, stop_on_crash=sc.closed_loop)
-        observers.append(contacts)
-    if with_crosscheck:
-        check = StreamingCrossCheck(
-            sim, setup.initial, record_every=every if keep_analytic else None, max_seconds=crosscheck_seconds
-        )
-        observers.append(Timed(check))
+    check_onboard_memory([airframe], fp, dur, opts.estimator, 1.0 / getattr(setup.commands, "period", sim.dt))
     exact = None
     if fp.thinned and sc.metrics is not None:
         assert sc.every_step is not None
         metric_fn = sc.metrics
         exact = EveryStepMetrics(sc.every_step(airframe, setup, p), lambda t: metric_fn(airframe, t, setup, p))
-    t0 = time.perf_counter()
-    try:
-        traj = sim.run(
-            commands, dur, setup.initial, setup.disturbance, record_every=every,
-            meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
-            observers=observers if exact is None else [*observers, exact],
-        )
-    finally:
-        if camera is not None:
-            camera.close()
-    sim_time = time.perf_counter() - t0
-    cc_time = sum(o.seconds for o in observers if isinstance(o, Timed))
-    cc = check.result() if check is not None else None
-    analytic = check.analytic_trajectory() if check is not None and keep_analytic else None
-    events = contacts.events if contacts is not None else []
-    setup.info["contact_events"] = events
-    if suite is not None:
-        traj.streams.update(suite.streams())
-    if onboard is not None:
-        traj.streams.update(onboard.streams())
-    if camera is not None:
-        traj.streams.update(camera.streams())
-        traj.meta["camera_render_s"] = camera.render_seconds
+    flown = FreeFlight(sim, [airframe], [setup], sc, p, dur, opts, every_step=exact).fly()
+    traj = flown.trajectory
+    traj.streams.update(flown.streams[0])
+    if airframe.camera is not None:
+        traj.meta["camera_render_s"] = flown.camera_render_s
+    setup.info["contact_events"] = flown.events
     if exact is not None:
         metrics = exact.result(traj)
     else:
         metrics = sc.metrics(airframe, traj, setup, p) if sc.metrics else {}
-    if onboard is not None:
+    if flown.estimated[0]:
         metrics.update(estimation_errors(traj))
     return FlightResult(
-        airframe, sc, p, setup, traj, cc, metrics, time.perf_counter() - start, sim_time - cc_time, analytic, cc_time,
-        air, pack, events, sim.stopped_at, estimator=estimator,
+        airframe, sc, p, setup, traj, flown.crosscheck, metrics, time.perf_counter() - start, flown.sim_s,
+        flown.analytic, flown.crosscheck_s, opts.wind if opts.wind is not None else setup.wind, flown.packs[0],
+        flown.events, flown.ended_at, estimator=opts.estimator,
     )
+
+
+def flight_options(crosscheck: bool, options: dict[str, Any]) -> FlightOptions:
+    """:class:`FlightOptions` of keyword arguments (an unknown one is a TypeError, as a call's)."""
+    known = {f.name for f in fields(FlightOptions)} - {"crosscheck", "record_every"}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise TypeError(f"fly() got an unexpected keyword argument {unknown[0]!r}")
+    return FlightOptions(crosscheck=crosscheck, **options)

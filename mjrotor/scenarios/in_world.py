@@ -38,18 +38,18 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
-from ..control.battery import BatteryInLoop
 from ..control.reference import Reference
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
+from ..physics.checks import steps_for
 from ..physics.contacts import ContactEvent
-from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
+from ..physics.crosscheck import StreamingCrossCheck
 from ..physics.engine import MujocoEngine
-from ..physics.wind import Wind
 from ..types.commands import GroupedPolicy, HeldCommands, Policy
 from ..types.state import VehicleState
 from ..types.trajectory import Trajectory
@@ -57,8 +57,9 @@ from ..util.errors import InputError
 from ..world.compose import World, compose
 from ..world.geometry import SceneGeometry, scene_geometry
 from ..world.scene import Pose, Spawn, as_spawn, default_spawn, grid_offsets
-from .flight import FlightResult, Timed, check_estimator, check_onboard_memory, plan
-from .onboard import WorldOnboard, world_onboard
+from .assembly import FlightOptions, Flown, Timed, battery_of, command_chain, stack
+from .flight import FlightResult, check_estimator, check_onboard_memory, flight_options, plan
+from .onboard import world_onboard
 from .registry import Scenario, ScenarioSetup, get_scenario
 
 GRID_SPACING_ARMS = 5.0  # a formation's spacing: this many arm lengths (rotor distance + disc), at least 0.5 m
@@ -305,26 +306,24 @@ class _GridSpawn:
 def fly_in_world(
     scene: str | None,
     airframes: Sequence[Airframe],
-    spawns: Sequence[Spawn | Pose | str | _GridSpawn],
+    spawns: Sequence[Spawn | Pose | str | _GridSpawn | None],
     scenario: str | Scenario,
     *,
     duration: float | None = None,
+    with_crosscheck: bool = True,
     params: dict | None = None,
+    setups: Sequence[ScenarioSetup] | None = None,
     integrator: str | None = None,
     timestep: float | None = None,
-    with_crosscheck: bool = True,
-    wind: Wind | None = None,
     record_every: int | None = None,
-    crosscheck_seconds: float | None = None,
-    keep_analytic: bool = False,
-    battery: bool = True,
-    progress=None,
-    on_start=None,
-    estimator: str = "truth",
-    seed: int = 0,
+    **options: Any,
 ) -> FlightResult:
     """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
-    an MJCF path, or None for an empty world with contacts on); see the module docstring."""
+    an MJCF path, or None for an empty world with contacts on; a spawn None: the scene's site
+    ``spawn`` if it has one, else the origin); see the module docstring. ``setups``: the scenario
+    already built for each vehicle (a sweep point's, perturbed). The options are
+    :class:`~mjrotor.scenarios.assembly.FlightOptions`' (the flight assembled as
+    :func:`~mjrotor.scenarios.flight.fly` assembles one)."""
     start = time.perf_counter()
     if len(airframes) < 1:
         raise InputError("a world needs at least one vehicle (N >= 1)")
@@ -334,60 +333,32 @@ def fly_in_world(
                          "with a floor (--scene room, --scene field or an MJCF file)")
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
-    base = [s if isinstance(s, _GridSpawn) else as_spawn(s) for s in spawns]
+    opts = flight_options(with_crosscheck, options)
+    base = [s if isinstance(s, _GridSpawn) else (default_spawn(scene) if s is None else as_spawn(s)) for s in spawns]
     world = compose(scene, list(airframes), [_first_pass(s) for s in base], integrator=integrator,
                     timestep=timestep)
     poses = [v.pose for v in world.vehicles]
     if any(isinstance(s, _GridSpawn) for s in base):  # a grid around a site: place it now that the site is known
         poses = [_place(s, pose) for s, pose in zip(base, poses, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
-    engine = MujocoEngine(world)
     if record_every not in (None, 1):  # a world's metrics are computed from the kept samples
         raise InputError(f"a flight in a world keeps every step: record_every must be 1, got {record_every!r}")
-    fp = plan(sc, sum(a.n_rotors for a in airframes), dur, engine.dt, 1,
-              analytic=with_crosscheck and keep_analytic)  # refuses a flight beyond the limits
-    every = fp.record_every
-    setups = [sc.build(a, p, dur) for a in airframes]
+    dt = float(world.model.opt.timestep)
+    fp = plan(sc, sum(a.n_rotors for a in airframes), dur, dt, 1,
+              analytic=opts.crosscheck and opts.keep_analytic)  # refuses a flight beyond the limits
+    setups = list(setups) if setups is not None else [sc.build(a, p, dur) for a in airframes]
     lifts = [start_lift(a, s) if scene is not None else 0.0 for a, s in zip(airframes, setups, strict=True)]
     spawned = poses
     if any(lifts):  # a free-flight start below the gear's height: lift its origin (module docstring)
         poses = [_lifted(pose, lift) for pose, lift in zip(poses, lifts, strict=True)]
         world = compose(scene, list(airframes), poses, integrator=integrator, timestep=timestep)
-        engine = MujocoEngine(world)
-        engine.start_lifts = lifts
-    check_estimator(estimator, sc, setups[0], airframes)
-    check_onboard_memory(airframes, fp, dur, estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
-    onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], dur, seed)
-    try:
-        commands = _commands(setups, poses, airframes, engine, dur, battery, onboard, estimator)
-    except BaseException:
-        onboard.close()
-        raise
-    initial = _stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
-    try:
-        engine.set_state(initial)  # refuses a vehicle that starts inside something, before the flight is announced
-    except BaseException:
-        onboard.close()
-        raise
-    if on_start is not None:  # everything checked and built: the flight starts now
-        on_start()
-    air = wind if wind is not None else setups[0].wind
-    if isinstance(commands, GroupedPolicy):
-        commands = _DisarmCrashed(commands, engine)
-    check, observers = None, []
-    if with_crosscheck and len({id(a) for a in airframes}) == 1:
-        check = StreamingCrossCheck(engine, initial, record_every=every if keep_analytic else None,
-                                    max_seconds=crosscheck_seconds)
-        observers.append(Timed(check))  # over the airborne intervals (StreamingCrossCheck)
-    t0 = time.perf_counter()
-    try:
-        traj = engine.run(commands, dur, initial, setups[0].disturbance, record_every=every,
-                          meta={"scenario": sc.name, "params": p}, progress=progress, wind=air,
-                          observers=[*observers, *onboard.observers, _EndWhenAllCrashed(engine)])
-    finally:
-        onboard.close()
-    sim_time = time.perf_counter() - t0
-    cc_time = observers[0].seconds if observers else 0.0
+    engine = MujocoEngine(world)
+    engine.start_lifts = lifts
+    check_estimator(opts.estimator, sc, setups[0], airframes)
+    check_onboard_memory(airframes, fp, dur, opts.estimator, 1.0 / getattr(setups[0].commands, "period", engine.dt))
+    flight = WorldFlight(engine, list(airframes), setups, poses, sc, p, dur, opts)
+    flown = flight.fly()
+    traj = flown.trajectory
     trajs = [traj.vehicle(i) for i in range(engine.B)]
     for t in trajs:
         t.meta.pop("vehicle", None)
@@ -398,7 +369,7 @@ def fly_in_world(
         for a, t, pose, s in zip(airframes, trajs, poses, setups, strict=True)
     ]
     for i, t in enumerate(trajs):
-        t.streams.update(onboard.streams(i))
+        t.streams.update(flown.streams[i])
         if "estimate.time" in t.streams:
             metrics[i].update(estimation_errors(t))
     targets: list[Reference | None] = []
@@ -411,101 +382,80 @@ def fly_in_world(
     )
     first = setups[0]
     shown = replace(first, info={**first.info, "reference": targets[0]} if targets[0] is not None else first.info)
-    cc = check.result() if check is not None else None
-    analytic = None
-    if check is not None and keep_analytic:
-        analytic = check.analytic_trajectory().vehicle(0)
+    analytic = flown.analytic.vehicle(0) if flown.analytic is not None else None
     return FlightResult(
-        airframes[0], sc, p, shown, trajs[0], cc, metrics[0], time.perf_counter() - start, sim_time - cc_time,
-        analytic, cc_time, air, _first_pack(commands), world=info, estimator=estimator,
+        airframes[0], sc, p, shown, trajs[0], flown.crosscheck, metrics[0], time.perf_counter() - start, flown.sim_s,
+        analytic, flown.crosscheck_s, opts.wind if opts.wind is not None else setups[0].wind, flown.packs[0],
+        world=info, estimator=opts.estimator,
     )
 
 
-@dataclass
-class SetupFlight:
-    """One prepared scenario flown in a scene (:func:`fly_setup_in_world`)."""
+class WorldFlight:
+    """The vehicles of a world's engine, each flying its setup in its scenario's frame at ``poses[i]``
+    (:mod:`mjrotor.scenarios.assembly`'s chains, framed; a crash disarms a vehicle, and the flight
+    ends when every vehicle has crashed)."""
 
-    trajectory: Trajectory  # world frame
-    local: Trajectory  # the same flight in the scenario's frame (for its metrics and the cross-check)
-    pose: Pose
-    events: list[ContactEvent]  # collisions and crashes, in time order
-    first_contact_s: float | None  # when the vehicle first touched anything (None: never)
-    ended_at: float | None  # when its crash ended the flight (None: it flew its duration)
-    scene: str  # the scene's name
-    geometry: SceneGeometry  # the scene's geoms, for a recording
-    points: list[np.ndarray] = field(default_factory=list)  # the contact point of each event
-    crosscheck: CrossCheck | None = None  # over the airborne intervals (``crosscheck=True``)
-    analytic: Trajectory | None = None  # the analytic model at every sample (world frame), with it
-    crosscheck_s: float = 0.0  # its wall time
-    lift_m: float = 0.0  # how far the scenario's origin was lifted above the spawn (start_lift)
+    def __init__(self, engine: MujocoEngine, airframes: list[Airframe], setups: list[ScenarioSetup],
+                 poses: list[Pose], scenario: Scenario, params: dict, duration: float, options: FlightOptions) -> None:
+        assert engine.world is not None
+        self.engine, self.airframes, self.setups, self.poses = engine, airframes, setups, poses
+        self.scenario, self.params, self.duration, self.options = scenario, params, duration, options
+        world = engine.world
+        self.onboard = world_onboard(engine, airframes, [v.prefix for v in world.vehicles], duration, options.seed)
+        try:
+            self.commands = self._commands()
+            self.initial = stack([to_world(s.initial, pose) for s, pose in zip(setups, poses, strict=True)])
+            engine.set_state(self.initial)  # refuses a vehicle that starts inside something, before it is announced
+        except BaseException:
+            self.onboard.close()
+            raise
 
+    def _commands(self):
+        """One command source for the world: each vehicle's chain in its own frame, or the open-loop
+        commands of each vehicle side by side."""
+        e, o = self.engine, self.options
+        self.packs: list = [None] * e.B
+        held = [s.commands for s in self.setups if isinstance(s.commands, HeldCommands)]
+        if len(held) == len(self.setups):
+            n = steps_for(self.duration, e.dt)
+            return np.stack([c.per_step(n, e.dt) for c in held])
+        chains = []
+        for i, (s, pose, a) in enumerate(zip(self.setups, self.poses, self.airframes, strict=True)):
+            suite = self.onboard.suites[i]
 
-def fly_setup_in_world(
-    airframe: Airframe,
-    setup: ScenarioSetup,
-    scene: str | None,
-    spawn: Spawn | Pose | str | None,
-    duration: float,
-    *,
-    wind: Wind | None = None,
-    meta: dict | None = None,
-    battery: bool = False,
-    crosscheck: bool = False,
-    estimator: str = "truth",
-    seed: int = 0,
-) -> SetupFlight:
-    """A scenario already built (``setup``, e.g. a sweep point's, perturbed) flown by one vehicle
-    in ``scene`` at ``spawn`` (None: the scene's site ``spawn`` if it has one, else the origin), as
-    :func:`fly_in_world` flies it (a free-flight start lifted clear of the spawn surface:
-    :func:`start_lift`): a crash disarms it and ends the flight. ``battery``: the pack in
-    the loop (the sweep's single-run path flies without, as its free flights do); ``crosscheck``:
-    the analytic model flies beside it over the airborne intervals, as in :func:`fly_in_world`;
-    ``estimator`` and ``seed`` as for :func:`fly_in_world`. The setup's ``contact_events`` are the
-    vehicle's events (a landing's metrics read them)."""
-    where = default_spawn(scene) if spawn is None else as_spawn(spawn)
-    world = compose(scene, [airframe], [where])
-    lift = start_lift(airframe, setup) if scene is not None else 0.0
-    if lift:  # a free-flight start below the gear's height: its origin lifted, as fly_in_world does
-        world = compose(scene, [airframe], [_lifted(world.vehicles[0].pose, lift)])
-    engine = MujocoEngine(world)
-    engine.start_lifts = [lift]
-    pose = world.vehicles[0].pose
-    initial = _stack([to_world(setup.initial, pose)])
-    onboard = world_onboard(engine, [airframe], [world.vehicles[0].prefix], duration, seed)
-    commands = _commands([setup], [pose], [airframe], engine, duration, battery, onboard, estimator)
-    if isinstance(commands, GroupedPolicy):
-        commands = _DisarmCrashed(commands, engine)
-    check = StreamingCrossCheck(engine, initial, record_every=1) if crosscheck else None
-    timed = [Timed(check)] if check is not None else []
-    try:
-        traj = engine.run(commands, duration, initial, setup.disturbance, meta=meta,
-                          wind=wind if wind is not None else setup.wind,
-                          observers=[*timed, _EndWhenAllCrashed(engine), *onboard.observers])
-    finally:
-        onboard.close()
-    flown = traj.vehicle(0)
-    flown.meta.pop("vehicle", None)
-    flown.streams.update(onboard.streams(0))  # world frame: estimation errors are taken against this one
-    events, points = engine.collisions()
-    setup.info["contact_events"] = list(events)
-    return SetupFlight(flown, trajectory_to_local(flown, pose), pose, events, engine.first_contact_time,
-                       engine.stopped_at, world.scene_name, scene_geometry(world), points,
-                       check.result() if check is not None else None,
-                       check.analytic_trajectory().vehicle(0) if check is not None else None,
-                       timed[0].seconds if timed else 0.0, lift)
+            def framed(policy: Policy, pose: Pose = pose) -> Policy:
+                return FramedPolicy(policy, pose)
 
+            chain, estimate = command_chain(replace(s, initial=to_world(s.initial, pose)), a, suite, o, frame=framed)
+            if estimate is not None:
+                self.onboard.estimates[i] = estimate
+            chains.append(chain)
+        self.packs = [battery_of(c) for c in chains]
+        return _DisarmCrashed(GroupedPolicy(chains, [[i] for i in range(len(chains))], len(chains), e.n_rotors), e)
 
-def _first_pack(commands):
-    """The first vehicle's battery state when its battery was in the loop."""
-    if isinstance(commands, _DisarmCrashed):
-        commands = commands.policy
-    if isinstance(commands, GroupedPolicy):
-        first: object = commands.policies[0]
-        first = getattr(first, "controller", first)  # flown on an estimate: EstimatedPolicy(FramedPolicy(...))
-        pack = getattr(first, "policy", None)
-        if isinstance(pack, BatteryInLoop):
-            return pack.state
-    return None
+    def fly(self) -> Flown:
+        e, o, sc = self.engine, self.options, self.scenario
+        if o.on_start is not None:  # everything checked and built: the flight starts now
+            o.on_start()
+        check = timed = None
+        if o.crosscheck and len({id(a) for a in self.airframes}) == 1:
+            check = StreamingCrossCheck(e, self.initial, record_every=o.record_every if o.keep_analytic else None,
+                                        max_seconds=o.crosscheck_seconds)
+            timed = Timed(check)  # over the airborne intervals (StreamingCrossCheck)
+        t0 = time.perf_counter()
+        try:
+            traj = e.run(self.commands, self.duration, self.initial, self.setups[0].disturbance, record_every=1,
+                         meta={"scenario": sc.name, "params": self.params, **(o.meta or {})}, progress=o.progress,
+                         wind=o.wind if o.wind is not None else self.setups[0].wind,
+                         observers=[*([timed] if timed else []), *self.onboard.observers, _EndWhenAllCrashed(e)])
+        finally:
+            self.onboard.close()
+        wall = time.perf_counter() - t0
+        cc_s = timed.seconds if timed is not None else 0.0
+        streams = [self.onboard.streams(i) for i in range(e.B)]
+        return Flown(traj, check.result() if check is not None else None, check,
+                     check.analytic_trajectory() if check is not None and o.keep_analytic else None, streams,
+                     self.packs, [], wall - cc_s, cc_s, e.stopped_at, [i in self.onboard.estimates for i in range(e.B)])
 
 
 def _first_pass(s: Spawn | _GridSpawn) -> Spawn | Pose:
@@ -514,33 +464,3 @@ def _first_pass(s: Spawn | _GridSpawn) -> Spawn | Pose:
 
 def _place(s: Spawn | _GridSpawn, resolved: Pose) -> Pose:
     return resolved.offset(s.dx, s.dy) if isinstance(s, _GridSpawn) else resolved
-
-
-def _stack(states: list[VehicleState]) -> VehicleState:
-    return VehicleState(
-        np.stack([s.position for s in states]), np.stack([s.quaternion for s in states]),
-        np.stack([s.velocity for s in states]), np.stack([s.omega_body for s in states]),
-        np.stack([s.rotor_omega2 for s in states]), float(states[0].time),
-    )
-
-
-def _commands(setups, poses, airframes, engine: MujocoEngine, duration: float, battery: bool,
-              onboard: WorldOnboard | None = None, estimator: str = "truth"):
-    """One command source for the world: each vehicle's policy in its own frame (on its
-    estimator's estimate, where it has one), or the open-loop commands of each vehicle side by side."""
-    kinds = {isinstance(s.commands, HeldCommands) for s in setups}
-    if kinds == {True}:
-        from ..physics.checks import steps_for
-
-        n = steps_for(duration, engine.dt)
-        return np.stack([s.commands.per_step(n, engine.dt) for s in setups])
-    policies: list[Policy] = []
-    for s, pose, a in zip(setups, poses, airframes, strict=True):
-        policy = s.commands
-        if battery and a.battery is not None and a.power:
-            policy = BatteryInLoop(policy, a)
-        framed: Policy = FramedPolicy(policy, pose)
-        if onboard is not None:
-            framed = onboard.estimated(len(policies), framed, a, to_world(s.initial, pose), estimator)
-        policies.append(framed)
-    return GroupedPolicy(policies, [[i] for i in range(len(policies))], len(policies), engine.n_rotors)

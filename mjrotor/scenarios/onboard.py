@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from ..estimation import EstimatedPolicy, fly_on_estimate
+from ..estimation import EstimatedPolicy
 from ..model.airframe import Airframe
 from ..model.mounts import CAMERA_NAME
 from ..physics import forcemodel as fm
@@ -27,7 +27,6 @@ from ..physics.engine import STATE_SPEC, Chunk, MujocoEngine
 from ..sensors import SensorSuite
 from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..sensors.suite import SensorProbe
-from ..types.state import VehicleState
 
 
 class WorldForward:
@@ -74,14 +73,6 @@ class WorldOnboard:
     cameras: list[OnboardCamera | None]
     observers: list = field(default_factory=list)
     estimates: dict[int, EstimatedPolicy] = field(default_factory=dict)
-
-    def estimated(self, i: int, policy, airframe: Airframe, initial: VehicleState, estimator: str):
-        """``policy`` (vehicle ``i``'s, seeing world states) flown on ``estimator``'s estimate."""
-        suite = self.suites[i]
-        if estimator == "truth" or suite is None:
-            return policy
-        self.estimates[i] = fly_on_estimate(policy, suite, estimator, airframe, initial)
-        return self.estimates[i]
 
     def streams(self, i: int) -> dict[str, np.ndarray]:
         """Vehicle ``i``'s sensor samples, estimate and camera frames (see Trajectory.streams)."""

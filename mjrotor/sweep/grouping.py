@@ -5,13 +5,14 @@ resumed or distributed sweep simulates each run exactly as an uninterrupted loca
 
 * ``batch``: the points of a group share rotor count, motor model, timestep, integrator,
   scenario, parameters and length, and fly as one :class:`mjrotor.physics.engine.BatchSimulator`
-  (``mujoco.batch``, each vehicle on its own compiled model); closed-loop points each keep their
-  own controller (:class:`mjrotor.types.commands.GroupedPolicy`). A batch gives every vehicle
-  exactly the trajectory a batch of one (a single run) gives it, bit for bit, whatever its
-  companions and the thread count (tests/test_batch.py: batch against single runs, and 1 against
-  2 threads, array for array), so grouping and chunking are free;
-* ``single``: one point at a time, as :func:`mjrotor.scenarios.flight.fly` flies it (``--no-batch``, or a
-  group that could not fly together).
+  (each vehicle on its own compiled model), assembled as a single flight is
+  (:class:`mjrotor.scenarios.assembly.FreeFlight`: each point keeps its own command chain, the
+  battery in the loop included, and its own cross-check). A batch gives every vehicle exactly the
+  trajectory a batch of one (a single run) gives it, bit for bit, whatever its companions and the
+  thread count (tests/test_batch.py: batch against single runs, and 1 against 2 threads, array
+  for array), so grouping and chunking are free;
+* ``single``: one point at a time, as ``mjrotor run`` flies it (:func:`fly_point`: ``--no-batch``,
+  or a group that could not fly together).
 """
 
 from __future__ import annotations
@@ -26,13 +27,14 @@ import numpy as np
 from ..model.airframe import Airframe
 from ..physics.checks import steps_for
 from ..physics.disturbance import NO_DISTURBANCE
-from ..physics.engine import BatchSimulator, Simulator
+from ..physics.engine import BatchSimulator
 from ..physics.forcemodel import motor_mode
-from ..scenarios.registry import ScenarioSetup
-from ..types.commands import GroupedPolicy, HeldCommands
-from ..types.state import VehicleState
+from ..scenarios.assembly import FlightOptions, FreeFlight
+from ..scenarios.flight import FlightResult, fly, plan, world_of
+from ..scenarios.in_world import fly_in_world
+from ..scenarios.registry import Scenario, ScenarioSetup
 from ..types.trajectory import Trajectory
-from ..util.errors import MjrotorError
+from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 
 BACKENDS = ("single", "batch")
@@ -60,41 +62,73 @@ def backend_for(
 
 @dataclass
 class Flown:
-    """The outcome of one point's flight: a trajectory or the error, and its share of sim time."""
+    """The outcome of one point's flight: its result or the error, and its share of sim time."""
 
-    trajectory: Trajectory | None
+    result: FlightResult | None
     error: Exception | None
     sim_time_s: float
     path: str = "single"  # the backend that flew it
-    world: Any = None  # a flight in a scene: its mjrotor.scenarios.in_world.SetupFlight
+
+    @property
+    def trajectory(self) -> Trajectory | None:
+        return None if self.result is None else self.result.trajectory
+
+    @property
+    def world(self) -> Any:
+        """A flight in a scene: its mjrotor.scenarios.in_world.WorldInfo (None: free flight)."""
+        return None if self.result is None else self.result.world
 
 
-def _fly_single(airframe: Airframe, setup: ScenarioSetup, duration: float, meta: dict, path: str = "single") -> Flown:
-    """One point by :meth:`Simulator.run`."""
+@dataclass(frozen=True)
+class PointFlight:
+    """What a point flies besides its airframe and its built scenario (the run command's options)."""
+
+    scenario: Scenario
+    params: dict
+    duration: float
+    meta: dict
+    crosscheck: bool = True
+    keep_analytic: bool = False
+    estimator: str = "truth"
+    seed: int = 0
+    scene: str | None = None
+    spawn: str | None = None
+
+
+def fly_point(airframe: Airframe, setup: ScenarioSetup, how: PointFlight, path: str = "single") -> Flown:
+    """One point, exactly as ``mjrotor run`` flies it (:func:`mjrotor.scenarios.flight.fly`, or in its
+    scene :func:`mjrotor.scenarios.in_world.fly_in_world`): the battery in the loop, the cross-check
+    streaming beside it, its sensors and estimator."""
     t0 = time.perf_counter()
+    path = "scene" if how.scene is not None else path
+    common: dict[str, Any] = dict(duration=how.duration, with_crosscheck=how.crosscheck, params=how.params,
+                  keep_analytic=how.keep_analytic and how.crosscheck, estimator=how.estimator, seed=how.seed,
+                  meta=how.meta)
     try:
-        traj = Simulator(airframe).run(setup.commands, duration, setup.initial, setup.disturbance, meta=meta,
-                                       wind=setup.wind)
-        return Flown(traj, None, time.perf_counter() - t0, path)
+        if how.scene is not None:
+            result = fly_in_world(how.scene, [airframe], [how.spawn], how.scenario, setups=[setup], **common)
+        else:
+            result = fly(airframe, how.scenario, setup=setup, **common)
+        return Flown(result, None, time.perf_counter() - t0, path)
     except MjrotorError as exc:
         return Flown(None, exc, time.perf_counter() - t0, path)
 
 
-def fly_batch_group(
-    airframes: list[Airframe], setups: list[ScenarioSetup], durations: list[float], metas: list[dict], nthread: int = 1
-) -> list[Flown]:
-    """Fly points through :class:`mjrotor.physics.engine.BatchSimulator`.
+def fly_batch_group(airframes: list[Airframe], setups: list[ScenarioSetup], hows: list[PointFlight],
+                    nthread: int = 1) -> list[Flown]:
+    """Fly points through one :class:`mjrotor.physics.engine.BatchSimulator`, as the single path
+    flies each (:func:`mjrotor.scenarios.assembly.FreeFlight`, one command chain per point).
 
     Points are sub-grouped by disturbance, wind and start time (a batch shares them). If the batch
     raises (one vehicle diverged), every point is flown again alone, so each gets its own result
     or error; a vehicle's result does not depend on its batch companions.
     """
     out: list[Flown | None] = [None] * len(airframes)
-    for members in _subgroups(airframes, setups, durations).values():
+    for members in _subgroups(airframes, setups, [h.duration for h in hows]).values():
         try:
-            flown = _batch(airframes, setups, durations, metas, members, nthread)
+            flown = _batch(airframes, setups, hows, members, nthread)
         except MjrotorError:
-            flown = [_fly_single(airframes[i], setups[i], durations[i], metas[i]) for i in members]
+            flown = [fly_point(airframes[i], setups[i], hows[i]) for i in members]
         for i, f in zip(members, flown, strict=True):
             out[i] = f
     assert all(f is not None for f in out)
@@ -114,38 +148,33 @@ def _subgroups(airframes: list[Airframe], setups: list[ScenarioSetup], durations
     return groups
 
 
-def _batch(airframes, setups, durations, metas, members: list[int], nthread: int) -> list[Flown]:
+def _batch(airframes, setups, hows, members: list[int], nthread: int) -> list[Flown]:
     afs = [airframes[i] for i in members]
     sts = [setups[i] for i in members]
-    sim = BatchSimulator(afs, nthread=nthread)
-    n = steps_for(durations[members[0]], sim.dt)
-    held = [isinstance(s.commands, HeldCommands) for s in sts]
-    commands: np.ndarray | GroupedPolicy
-    if all(held):
-        commands = np.stack([s.commands.per_step(n, sim.dt) for s in sts])
-    elif not any(held):  # closed loop: each point's own controller drives its own vehicle
-        commands = GroupedPolicy([s.commands for s in sts], [[j] for j in range(len(sts))], len(sts),
-                                 afs[0].n_rotors)
-    else:
-        raise ValueError("a batch group flies either open-loop commands or policies, not both")
-    initial = VehicleState(
-        np.stack([s.initial.position for s in sts]),
-        np.stack([s.initial.quaternion for s in sts]),
-        np.stack([s.initial.velocity for s in sts]),
-        np.stack([s.initial.omega_body for s in sts]),
-        np.stack([s.initial.rotor_omega2 for s in sts]),
-        float(sts[0].initial.time),
-    )
+    how = hows[members[0]]
+    sc, dur = how.scenario, how.duration
+    sim = BatchSimulator(afs, nthread=nthread, ground=world_of(afs[0], sc))
+    fp = plan(sc, afs[0].n_rotors, dur, sim.dt, None)
+    if fp.thinned or any(h.estimator != "truth" or h.keep_analytic for h in (hows[i] for i in members)):
+        raise SimulationError("flown one by one")  # thinned flights, estimators and recordings fly singly
+    opts = FlightOptions(crosscheck=how.crosscheck, meta=how.meta)
     t0 = time.perf_counter()
-    bt = sim.run(commands, durations[members[0]], initial, sts[0].disturbance, meta=metas[members[0]],
-                 wind=sts[0].wind)
+    flown = FreeFlight(sim, afs, sts, sc, how.params, dur, opts).fly()
     share = (time.perf_counter() - t0) / len(members)
-    flown = []
+    out = []
     for j, i in enumerate(members):
-        traj = bt.vehicle(j)
+        traj = flown.trajectory.vehicle(j)
         traj.meta.pop("vehicle", None)
         traj.meta.pop("n_vehicles", None)
-        traj.meta.update(metas[i])
+        traj.meta.update(hows[i].meta)
         traj.meta["airframe"] = airframes[i].name
-        flown.append(Flown(traj, None, share, "batch"))
-    return flown
+        traj.streams.update(flown.streams[j])
+        setup = setups[i]
+        events = [e for e in flown.events if e.vehicle == j]
+        setup.info["contact_events"] = events
+        metrics = sc.metrics(airframes[i], traj, setup, how.params) if sc.metrics else {}
+        cc = flown.check.result(j) if flown.check is not None else None
+        result = FlightResult(airframes[i], sc, how.params, setup, traj, cc, metrics, share, share, None,
+                              flown.crosscheck_s / len(members), setup.wind, flown.packs[j], events, flown.ended_at)
+        out.append(Flown(result, None, share, "batch"))
+    return out

@@ -14,28 +14,23 @@ import math
 import tempfile
 import time
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..estimation import fly_on_estimate
-from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe, parse_airframe
 from ..performance.design import analyze
-from ..physics.crosscheck import CrossCheck, analytic_replay
-from ..physics.engine import Simulator
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
-from ..sensors import SensorSuite
 from ..sensors.presets import with_sensors
 from ..types.trajectory import Trajectory
 from ..util.errors import MjrotorError, SimulationError
 from ..util.jsonable import canonical_json
 from ..util.rotations import euler_to_quat, quat_to_euler
 from .environment import fingerprint
-from .grouping import Flown, fly_batch_group
+from .grouping import Flown, PointFlight, fly_batch_group, fly_point
 from .points import RunPoint
 
 RECORD_MODES = ("none", "failed", "all")
@@ -90,13 +85,11 @@ def run_task(task: Task) -> TaskResult:
     ready = [p for p in preps if p.setup is not None]
     flown: dict[int, Flown] = {}
     if task.backend == "batch" and len(ready) > 0:
-        fly_group = fly_batch_group
         try:
-            results = fly_group(
+            results = fly_batch_group(
                 [p.airframe for p in ready],  # type: ignore[misc]
                 [p.setup for p in ready],  # type: ignore[misc]
-                [p.point.duration for p in ready],
-                [_meta(p) for p in ready],
+                [_how(p, task.record) for p in ready],
                 task.nthread,
             )
             flown = {id(p): f for p, f in zip(ready, results, strict=True)}
@@ -108,7 +101,8 @@ def run_task(task: Task) -> TaskResult:
     out = TaskResult([])
     for p in preps:
         if p.setup is not None and id(p) not in flown:
-            flown[id(p)] = _fly_single(p)
+            assert p.airframe is not None
+            flown[id(p)] = fly_point(p.airframe, p.setup, _how(p, task.record))
         row, rrd = _finish(p, flown.get(id(p)), task.record)
         out.rows.append(row)
         if rrd is not None:
@@ -171,54 +165,24 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
     return prep
 
 
-def _fly_single(p: _Prepared) -> Flown:
-    """The per-point path: exactly what :func:`mjrotor.scenarios.flight.fly` does (in a scene:
-    :func:`mjrotor.scenarios.in_world.fly_setup_in_world`)."""
-    t0 = time.perf_counter()
-    if p.point.scene is not None:
-        return _fly_in_scene(p, t0)
-    try:
-        sim = Simulator(p.airframe)  # type: ignore[arg-type]
-        setup = p.setup
-        assert setup is not None and p.airframe is not None
-        commands, observers, onboard = setup.commands, [], None
-        if p.point.estimator not in (None, "truth"):  # as mjrotor run --estimator: the controller on the estimate
-            suite = SensorSuite(p.airframe, sim.model, sim.dt, seed=p.point.seed)
-            onboard = fly_on_estimate(commands, suite, str(p.point.estimator), p.airframe, setup.initial)  # type: ignore[arg-type]
-            commands = onboard
-            observers.append(suite)
-        traj = sim.run(commands, p.point.duration, setup.initial, setup.disturbance, meta=_meta(p),
-                       wind=setup.wind, observers=observers)
-        if onboard is not None:
-            traj.streams.update(onboard.suite.streams())
-            traj.streams.update(onboard.streams())
-        return Flown(traj, None, time.perf_counter() - t0)
-    except Exception as exc:  # noqa: BLE001
-        return Flown(None, exc, time.perf_counter() - t0)
+def _how(p: _Prepared, record: str) -> PointFlight:
+    """What ``mjrotor run`` would fly for this point: its scenario, scene and estimator, the
+    cross-check as the point asks (kept for the recording when one may be written)."""
+    assert p.scenario is not None
+    return PointFlight(p.scenario, p.scenario.params(p.point.params), p.point.duration, _meta(p),
+                       crosscheck=p.point.crosscheck, keep_analytic=record != "none",
+                       estimator=p.point.estimator or "truth", seed=p.point.seed, scene=p.point.scene,
+                       spawn=p.point.spawn)
 
 
-def _fly_in_scene(p: _Prepared, t0: float) -> Flown:
-    """The point flown in its scene; the trajectory is the scenario's frame's (its metrics and
-    the cross-check read it), the events and the world's figures go to ``world``."""
-    from ..scenarios.in_world import fly_setup_in_world
-
-    try:
-        assert p.airframe is not None and p.setup is not None
-        flight = fly_setup_in_world(p.airframe, p.setup, p.point.scene, p.point.spawn, p.point.duration,
-                                    wind=p.setup.wind, meta=_meta(p), crosscheck=p.point.crosscheck,
-                                    estimator=p.point.estimator or "truth", seed=p.point.seed)
-        return Flown(flight.local, None, time.perf_counter() - t0, "scene", world=flight)
-    except Exception as exc:  # noqa: BLE001
-        return Flown(None, exc, time.perf_counter() - t0, "scene")
-
-
-def world_columns(flight: Any) -> dict:
-    """A flight in a scene as ``world.*`` columns: its collisions, its crash, when it ended."""
-    crash = next((e for e in flight.events if e.kind == "crash"), None)
-    hits = [e for e in flight.events if e.kind == "collision"]
+def world_columns(world: Any) -> dict:
+    """A flight in a scene (its :class:`~mjrotor.scenarios.in_world.WorldInfo`) as ``world.*`` columns:
+    its collisions, its crash, when it ended."""
+    crash = next((e for e in world.events if e.kind == "crash"), None)
+    hits = [e for e in world.events if e.kind == "collision"]
     first = hits[0] if hits else None
     return {
-        "world.scene": flight.scene,
+        "world.scene": world.world.scene_name,
         "world.collisions": len(hits),
         "world.first_collision_s": first.time_s if first else None,
         "world.first_collision_with": first.bodies[1] if first else None,
@@ -226,9 +190,9 @@ def world_columns(flight: Any) -> dict:
         "world.crashed": crash is not None,
         "world.crash_time_s": crash.time_s if crash else None,
         "world.crash_cause": crash.cause if crash else None,
-        "world.ended_at_s": flight.ended_at,
-        "world.first_contact_s": flight.first_contact_s,
-        "world.start_lift_m": flight.lift_m,  # a low free-flight start lifted clear of the spawn surface
+        "world.ended_at_s": world.ended_at,
+        "world.first_contact_s": world.first_contact_s,
+        "world.start_lift_m": world.lifts[0] if world.lifts else 0.0,  # a low free-flight start lifted clear
     }
 
 
@@ -236,37 +200,15 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
     started = time.perf_counter()
     row = p.row
     row["sim_path"] = flown.path if flown is not None else None
-    time_cc = 0.0
-    reference: Trajectory | None = None
-    traj = flown.trajectory if flown is not None else None
+    result = flown.result if flown is not None else None
     if flown is not None and flown.error is not None:
         p.errors.append(_message(flown.error))
-    if traj is not None:
-        try:
-            sc = p.scenario
-            assert sc is not None and p.setup is not None and p.airframe is not None
-            if sc.metrics:
-                row.update(flatten(sc.metrics(p.airframe, traj, p.setup, p.point.params), "metric."))
-            flown_world = flown.world.trajectory if flown is not None and flown.world is not None else traj
-            if "estimate.time" in flown_world.streams:  # the estimate against the truth in its own (world) frame
-                row.update(flatten(estimation_errors(flown_world), "metric."))
-        except Exception as exc:  # noqa: BLE001
-            p.errors.append(f"metrics: {_message(exc)}")
-        world = flown.world if flown is not None else None
-        if world is not None:
-            row.update(world_columns(world))
-        if world is not None and world.crosscheck is not None:
-            # in a scene: flown beside the world over the airborne intervals (world frame: the air is the world's)
-            row.update(flatten(world.crosscheck.as_dict(), "crosscheck."))
-            reference, time_cc = world.analytic, world.crosscheck_s
-        elif p.point.crosscheck and world is None:
-            t0 = time.perf_counter()
-            try:
-                reference = analytic_replay(p.airframe, traj, wind=p.setup.wind)  # type: ignore[arg-type,union-attr]
-                row.update(flatten(CrossCheck.compare(traj, reference).as_dict(), "crosscheck."))
-            except Exception as exc:  # noqa: BLE001
-                p.errors.append(f"cross-check: {_message(exc)}")
-            time_cc = time.perf_counter() - t0
+    if result is not None:
+        row.update(flatten(result.metrics, "metric."))
+        if result.world is not None:
+            row.update(world_columns(result.world))
+        if result.crosscheck is not None:
+            row.update(flatten(result.crosscheck.as_dict(), "crosscheck."))
     failed = bool(p.errors)
     row["status"] = STATUS_FAILED if failed else STATUS_OK
     row["error"] = "; ".join(p.errors) if failed else None
@@ -274,19 +216,20 @@ def _finish(p: _Prepared, flown: Flown | None, record: str) -> tuple[dict, bytes
     t_rec = 0.0
     if record == "all" or (record == "failed" and failed):
         t0 = time.perf_counter()
-        shown = traj if flown is None or flown.world is None else flown.world.trajectory  # a scene's: world frame
-        rrd, note = _record(p, shown, reference, flown)
+        rrd, note = _record(p, result, flown)
         t_rec = time.perf_counter() - t0
         row["recording"] = f"recordings/{p.point.run_id}.rrd" if rrd is not None else None
         if note:
             row["recording_note"] = note
     else:
         row["recording"] = None
-    row["time_sim_s"] = flown.sim_time_s if flown is not None else 0.0
+    time_cc = result.crosscheck_wall_time_s if result is not None else 0.0
+    row["time_sim_s"] = (flown.sim_time_s - time_cc) if flown is not None else 0.0
     row["time_crosscheck_s"] = time_cc
     row["time_record_s"] = t_rec
     # its own set-up, flight (a batch's share) and evaluation; not the wait for batch companions
-    row["time_total_s"] = p.prepare_s + row["time_sim_s"] + (time.perf_counter() - started)
+    row["time_total_s"] = p.prepare_s + (flown.sim_time_s if flown is not None else 0.0) + (
+        time.perf_counter() - started)
     return row, rrd
 
 
@@ -415,9 +358,7 @@ def perturb_state(state: Any, perturb: dict, seed: int) -> Any:
 # recordings
 
 
-def _record(
-    p: _Prepared, traj: Trajectory | None, reference: Trajectory | None, flown: Flown | None
-) -> tuple[bytes | None, str | None]:
+def _record(p: _Prepared, result: Any, flown: Flown | None) -> tuple[bytes | None, str | None]:
     """The run's .rrd as bytes (or None and why not). A diverged run is flown again up to its
     last good state, so its recording shows the way there."""
     from ..recording import write_recording  # rerun is imported only when recording
@@ -426,6 +367,8 @@ def _record(
     if p.airframe is None or p.setup is None:
         return None, "no flight: the run failed before it started"
     events = []
+    traj = result.trajectory if result is not None else None
+    reference = result.analytic if result is not None else None
     if traj is None:
         err = flown.error if flown is not None else None
         if not isinstance(err, SimulationError) or err.time is None:
@@ -436,11 +379,11 @@ def _record(
         events.append(Event(float(traj.time[-1]), f"run failed: {err}", "ERROR"))
     info = {"run_id": p.point.run_id, **p.point.inputs, "params": p.point.params}
     world = None
-    if flown is not None and flown.world is not None:  # a flight in a scene: its geoms and collisions
+    if result is not None and result.world is not None:  # a flight in a scene: its geoms and collisions
         from ..recording.world import WorldRecording
 
-        w = flown.world
-        world = WorldRecording(w.geometry, (), list(w.events), list(w.points))  # its collisions: log lines too
+        w = result.world
+        world = WorldRecording(w.geometry, (), list(w.events), list(w.collision_points))  # its collisions: log lines
         if reference is not None and reference.n_samples != traj.n_samples:
             reference = None  # compared up to the first contact only: not drawn beside the whole flight
     with tempfile.TemporaryDirectory(prefix="mjrotor-rrd-") as tmp:
@@ -453,15 +396,15 @@ def _record(
 
 
 def _partial(p: _Prepared, t_fail: float) -> Trajectory | None:
+    """The point flown again (as it flew: :func:`fly_point`) up to the step before ``t_fail``."""
     assert p.airframe is not None and p.scenario is not None
-    sim = Simulator(p.airframe)
     setup = p.scenario.build(p.airframe, p.scenario.params(p.point.params), p.point.duration)
     if p.point.wind is not None:
         setup.wind = parse_wind_argument(p.point.wind, seed=p.point.seed)
-    n = int(math.floor((t_fail - setup.initial.time) / sim.dt + 1e-9)) - 1
+    dt = p.airframe.simulation.timestep
+    n = int(math.floor((t_fail - setup.initial.time) / dt + 1e-9)) - 1
     if n < 1:
         return None
-    try:
-        return sim.run(setup.commands, n * sim.dt, setup.initial, setup.disturbance, meta=_meta(p), wind=setup.wind)
-    except MjrotorError:
-        return None
+    how = replace(_how(p, "none"), duration=n * dt, crosscheck=False)
+    flown = fly_point(p.airframe, setup, how)
+    return flown.trajectory
