@@ -204,7 +204,7 @@ def test_a_slow_tip_over_in_a_steady_contact_is_caught_between_two_looks():
     step with the contact count unchanged: the tip-over is the first state above 60 deg (step 77,
     between the looks at steps 75 and 100)."""
     from mjrotor.model.collision import standing_height
-    from mjrotor.world.contacts import CollisionWatch
+    from mjrotor.physics.contacts import CollisionWatch
 
     world = compose("room", [AF], [Pose((-2.0, -2.0, 0.0))])
     engine = MujocoEngine(world)

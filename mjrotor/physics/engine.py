@@ -40,10 +40,9 @@ from ..types.state import VehicleState
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError, SimulationError
 from ..world.compose import World, fill_parameters, overlaps
-from ..world.contacts import CollisionWatch
 from . import forcemodel as fm
 from .checks import Bounds, describe_state, diverged, first_bad, steps_for, steps_per_tick
-from .contacts import ContactEvent
+from .contacts import CollisionWatch, ContactEvent
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
 from .native import Backend, install

@@ -12,7 +12,7 @@ are in ``world.trajectories``.
     result = fly_in_world("room", [af], [Spawn(site="spawn")], "hover_hold")
     result.world.events  # collisions: which vehicle body hit which body, when, how fast; crashes
 
-A crash (:mod:`mjrotor.world.contacts`: a rotor strike, an impact above the crash speed, a
+A crash (:mod:`mjrotor.physics.contacts`: a rotor strike, an impact above the crash speed, a
 tip-over) is an outcome, not an error: in closed loop the crashed vehicle's controller is disarmed
 (its rotors are commanded to stop from the next control tick), and the flight ends when every
 vehicle of the world has crashed (``result.world.ended_at``); the run returns normally.
