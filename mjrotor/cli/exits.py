@@ -9,6 +9,8 @@ one of mjrotor's own (a bug) keeps its traceback.
 from __future__ import annotations
 
 import argparse
+import atexit
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -20,6 +22,21 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 
 EPILOG = "Exit status: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted."
+
+
+def end_process(status: int) -> None:
+    """End the command's process with ``status`` once its work is done: the exit handlers run and
+    the output is flushed as at a normal exit, but the interpreter's teardown of every module
+    (which, with numba's compiler loaded, costs a good part of a second) is skipped. Only for
+    the command line's own process (``mjrotor ...``, ``python -m mjrotor ...``), never for a
+    ``main([...])`` called from Python."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be written anyway
+            pass
+    os._exit(status)
 
 
 def print_error(message: str) -> None:

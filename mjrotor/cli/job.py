@@ -11,12 +11,14 @@ folder and file name, seeding, progress bars, timings).
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import os
 import random
 import shlex
 import shutil
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -225,6 +227,15 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
         yield report
 
 
+def import_in_background(name: str) -> None:
+    """Import module ``name`` on a thread: Rerun's SDK takes a good part of a second to import, and a
+    run that records imports it while it flies (the flight's compiled stepping leaves the
+    interpreter free). The recorder's own import then finds it loaded, or waits for it."""
+    if name not in sys.modules:
+        threading.Thread(target=importlib.import_module, args=(name,), daemon=True,
+                         name=f"mjrotor-import-{name}").start()
+
+
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
     """Fly, cross-check and record one run; return its report (see :func:`mjrotor.performance.figures.report`).
 
@@ -233,6 +244,8 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
+    if options.record:
+        import_in_background("rerun")
     airframe = load_airframe(options.airframe)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors

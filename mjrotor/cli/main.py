@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .._version import __version__
-from .exits import EPILOG, EXIT_BAD_INPUT, run_command
+from .exits import EPILOG, EXIT_BAD_INPUT, end_process, run_command
 
 
 @dataclass(frozen=True)
@@ -62,13 +62,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``mjrotor`` console script; returns the exit status."""
+    """The ``mjrotor`` console script; returns the exit status (run as the command line's own
+    process, without ``argv``, it ends the process: :func:`~mjrotor.cli.exits.end_process`)."""
+    own = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     if not argv:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
-    return run_command(parser, argv, _dispatch)
+    status = run_command(parser, argv, _dispatch)
+    if own:
+        end_process(status)
+    return status
 
 
 def _dispatch(args: argparse.Namespace) -> int:

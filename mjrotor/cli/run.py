@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 from ..util.errors import InputError, MjrotorError
 from ..util.outdir import describe_os_error
 from .args import positive_int, positive_seconds
-from .exits import EPILOG, EXIT_FAILED, EXIT_OK, print_error, run_command
+from .exits import EPILOG, EXIT_FAILED, EXIT_OK, end_process, print_error, run_command
 
 if TYPE_CHECKING:
     from .job import RunOptions
@@ -261,12 +261,17 @@ def options_from(args: argparse.Namespace, argv: Sequence[str], prog: str = "pyt
 
 
 def main(argv: Sequence[str] | None = None, prog: str = "python -m mjrotor.run") -> int:
-    """The run command (``mjrotor run``, ``python -m mjrotor.run``); returns the exit status."""
+    """The run command (``mjrotor run``, ``python -m mjrotor.run``); returns the exit status (run as
+    the command line's own process, without ``argv``, it ends the process: :func:`end_process`)."""
+    own = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)
-    return run_command(
+    status = run_command(
         parser, argv, lambda args: _run(parser, args, argv, prog), interrupted="interrupted; no recording was written"
     )
+    if own:
+        end_process(status)
+    return status
 
 
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str], prog: str) -> int:

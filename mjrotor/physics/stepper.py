@@ -24,6 +24,8 @@ MuJoCo version by looking for the arrays' addresses in the struct).
 from __future__ import annotations
 
 import ctypes
+import json
+import os
 import sys
 from collections.abc import Sequence
 from functools import cache
@@ -33,6 +35,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from ..util.atomic import atomic_write_text
 from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import SimulationError
 from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, call_c, njit
@@ -116,22 +119,71 @@ def field_offsets() -> np.ndarray:
     version without parsing a header: where the struct holds the address of each array (as numpy
     sees it) in MjData of models of different sizes, where it holds a time set to an unlikely
     number, and where a contact count that changes from pose to pose of one MjData (its
-    maximum-use counter, which also holds a contact count, then differs)."""
-    span = 1 << 21
-    out = np.zeros(F_SIZE, dtype=np.int64)
+    maximum-use counter, which also holds a contact count, then differs). Kept in the cache folder
+    (``$MJROTOR_CACHE``, else ``$XDG_CACHE_HOME/mjrotor``, else ``~/.cache/mjrotor``) and checked
+    against a fresh MjData when read back."""
     arrays = ((F_QPOS, "qpos"), (F_QVEL, "qvel"), (F_ACT, "act"), (F_CTRL, "ctrl"), (F_QFRC, "qfrc_applied"),
               (F_USER, "userdata"), (F_CONSTRAINT, "qfrc_constraint"), (F_SENSOR, "sensordata"))
+    path = _cache_folder() / f"mjdata_offsets_{mujoco.__version__}_{sys.platform}.json"
     with python_callbacks_suspended():  # a Python physics callback would raise in these models
-        return _field_offsets(span, out, arrays)
+        try:
+            cached = np.array(json.loads(path.read_text()), dtype=np.int64)
+            if cached.shape == (F_SIZE,) and _offsets_hold(cached, arrays):
+                return cached
+        except (OSError, ValueError):
+            pass
+        out = _field_offsets(np.zeros(F_SIZE, dtype=np.int64), arrays)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, json.dumps(out.tolist()))
+    except OSError:  # a read-only cache: found again next time
+        pass
+    return out
 
 
-def _field_offsets(span: int, out: np.ndarray, arrays: tuple) -> np.ndarray:
+def _cache_folder() -> Path:
+    env = os.environ.get("MJROTOR_CACHE")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "mjrotor"
+
+
+def _offsets_hold(offsets: np.ndarray, arrays: tuple) -> bool:
+    """Whether ``offsets`` locate the fields in a fresh MjData of the first probe model."""
+    m = mujoco.MjModel.from_xml_string(_PROBES[0])
+    d = mujoco.MjData(m)
+    d.time = 0.25 * np.pi
+    mujoco.mj_forward(m, d)
+    words = address_of_int64(d._address, int(offsets.max()) // 8 + 1)
+    pointers = all(int(words[offsets[slot] // 8]) == getattr(d, name).ctypes.data for slot, name in arrays)
+    return (pointers and address_of_double(d._address + int(offsets[F_TIME]), 1)[0] == d.time
+            and address_of_int(d._address + int(offsets[F_NCON]), 1)[0] == d.ncon)
+
+
+def _readable(address: int, want: int) -> int:
+    """How many bytes from ``address`` can be read, up to ``want``: to the end of its memory mapping
+    (/proc/self/maps; ``want`` where that cannot be read)."""
+    try:
+        with open("/proc/self/maps") as fh:
+            for line in fh:
+                lo, hi = (int(x, 16) for x in line.split(None, 1)[0].split("-"))
+                if lo <= address < hi:
+                    return min(want, hi - address)
+    except (OSError, ValueError):
+        pass
+    return want
+
+
+def _field_offsets(out: np.ndarray, arrays: tuple) -> np.ndarray:
     found: dict[int, set[int]] = {}
     datas = []
+    span = 1 << 21  # the struct is about 160 KB in mujoco 4.2
     for xml in _PROBES:
         m = mujoco.MjModel.from_xml_string(xml)
         d = mujoco.MjData(m)
         datas.append((m, d))
+        span = _readable(d._address, span) // 8 * 8
         words = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int64)
         for slot, name in arrays:
             hit = set((np.flatnonzero(words == getattr(d, name).ctypes.data) * 8).tolist())

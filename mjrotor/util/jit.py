@@ -75,17 +75,6 @@ def threads() -> int:
     return int(_numba.get_num_threads()) if _numba is not None else 1
 
 
-def max_threads() -> int:
-    """The threads numba has (1 without numba)."""
-    return int(_numba.config.NUMBA_NUM_THREADS) if _numba is not None else 1
-
-
-def set_threads(n: int) -> None:
-    """Let parallel kernels called from this thread use ``n`` threads (at most :func:`max_threads`)."""
-    if _numba is not None:
-        _numba.set_num_threads(max(1, min(int(n), max_threads())))
-
-
 class _PythonCallback:
     """A Python function as a C callback (ctypes), for when numba is absent: ``.address`` as numba's."""
 
