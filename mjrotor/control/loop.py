@@ -240,7 +240,8 @@ class _Chunk:
         program[P_STOP_ON_CONTACT] = int(loop.disarm_crashed and B > 1 and buffers.ncon is not None)
         program[P_WORK] = inner.work_size(N)
         self.call = engine.stepping.call(0, starts, buffers.ctrl, buffers.states, wind=wind, dist=dist,
-                                         ncon=buffers.ncon, force=buffers.force)
+                                         ncon=buffers.ncon, force=buffers.force, suspect=buffers.suspect,
+                                         bounds=buffers.bounds)
         self.call.set_program(program)
 
     def fly(self, first: int, end: int, j1: int) -> int:

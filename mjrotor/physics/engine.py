@@ -46,7 +46,7 @@ from .contacts import CollisionWatch, ContactEvent
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
 from .native import Backend, install
-from .stepper import INTEGRATION, STATE_SPEC, Batch, Stepping
+from .stepper import B_BEFORE, INTEGRATION, STATE_SPEC, Batch, Stepping
 from .wind import Wind, as_wind
 
 OPEN_CHUNK_STEPS = 1000  # steps per chunk of commands given per step or held (the inputs of time are sampled per chunk)
@@ -118,12 +118,16 @@ class Observer(Protocol):
 @dataclass
 class Buffers:
     """Where a chunk's steps land (arrays (B, k, ...), C-contiguous): the state after each step, the
-    command applied over it, and with contacts the contact count and the free joint's constraint force."""
+    command applied over it, and with contacts the contact count and the free joint's constraint force;
+    ``suspect`` (B,): the first step of each vehicle whose state the checks must look at (-1: none)
+    and ``bounds`` what the stepping compares against (:data:`mjrotor.physics.stepper.B_SIZE`)."""
 
     states: np.ndarray
     ctrl: np.ndarray
     ncon: np.ndarray | None
     force: np.ndarray | None
+    suspect: np.ndarray
+    bounds: np.ndarray
 
 
 class CompiledLoop(Protocol):
@@ -238,6 +242,10 @@ class MujocoEngine:
         if self.stepping.row_size != self.layout.size:
             raise InputError("a vehicle's state row differs from the engine's layout")  # a model mjrotor did not build
         self._scratch = mujoco.MjData(self.model)
+        self._step_calls: dict[tuple, tuple[Buffers, Any]] = {}  # step()'s, by (steps, wind, disturbance)
+        b = self.bounds  # what the compiled stepping marks for the checks to look at
+        self._bounds = np.array([b.position_m, b.speed_m_s, b.rate_rad_s, 0.0 if self.ground is None else self.ground,
+                                 1.0 if self.ground is not None and not self.contacts else 0.0, 0.0])
         self._state = np.zeros((self.B, self.layout.size))
         self._t_origin: float | None = None  # the time set_state started from (None: not yet set)
         self._warned: np.ndarray = np.zeros(sims, dtype=int)  # MuJoCo's bad-state warnings so far
@@ -514,12 +522,15 @@ class MujocoEngine:
         B, N, S = self.B, self.n_rotors, self.layout.size
         ncon = np.zeros((B, k), dtype=np.int32) if self.contacts else None
         force = np.zeros((B, k, 6)) if self.contacts else None
-        return Buffers(np.empty((B, k, S)), np.empty((B, k, N)), ncon, force)
+        bounds = self._bounds.copy()
+        bounds[B_BEFORE] = self._state[0, self.layout.time]
+        return Buffers(np.empty((B, k, S)), np.empty((B, k, N)), ncon, force, np.full(B, -1, dtype=np.int64), bounds)
 
     def _advance(self, starts: np.ndarray, k: int, buf: Buffers, wind: np.ndarray | None,
                  dist: np.ndarray | None) -> None:
         """Step every vehicle k times with the commands in ``buf.ctrl`` (B, k, N)."""
-        call = self.stepping.call(k, starts, buf.ctrl, buf.states, wind=wind, dist=dist, ncon=buf.ncon, force=buf.force)
+        call = self.stepping.call(k, starts, buf.ctrl, buf.states, wind=wind, dist=dist, ncon=buf.ncon, force=buf.force,
+                                  suspect=buf.suspect, bounds=buf.bounds)
         self.stepping.advance(call)
 
     def _after(self, start: int, buf: Buffers, k: int) -> None:
@@ -636,7 +647,7 @@ class MujocoEngine:
                     stage_wind = None if stage_wind is None else stage_wind[:, :k]
                     dist = None if dist is None else dist[:k]
                     buf = Buffers(buf.states[:, :k], buf.ctrl[:, :k], None if buf.ncon is None else buf.ncon[:, :k],
-                                  None if buf.force is None else buf.force[:, :k])
+                                  None if buf.force is None else buf.force[:, :k], buf.suspect, buf.bounds)
             else:
                 if policy is not None:
                     buf.ctrl[:] = self._policy_command(policy)[:, None, :]
@@ -653,7 +664,7 @@ class MujocoEngine:
             states, ctrl = buf.states, buf.ctrl
             if k:
                 self._after(step, buf, k)
-                self._check(states, self._state)
+                self._check(states, self._state, None if self.stepping.python else buf.suspect)
             if loop is not None and loop.failure is not None:
                 raise loop.failure  # a non-finite command, once the states are checked
             omega2 = self.rotor_omega2(states, ctrl)
@@ -748,15 +759,26 @@ class MujocoEngine:
                              f"B = {B}, n_steps = {k}; got shape {np.shape(commands)}")
         if not np.isfinite(cmd).all():
             raise InputError("commands must be finite numbers (rad^2/s^2)")
-        buf = self.buffers(k)
-        buf.ctrl[:] = self.clamp(cmd, self.omega2_max[:, None, :])
         dist_of = None if disturbance is None or disturbance.is_zero else disturbance
         done = self._steps_done
         starts = self._step_starts(self._t_origin, done, k)
         stage_wind, wind9, dist = self._step_inputs(starts, self._winds(wind), dist_of)
-        self._advance(starts, k, buf, wind9, dist)
+        buf, call = self._step_call(k, wind9 is not None, dist is not None)
+        buf.ctrl[:] = self.clamp(cmd, self.omega2_max[:, None, :])
+        call.starts[:] = starts
+        if wind9 is not None:
+            assert call.wind is not None
+            call.wind[:] = wind9
+        if dist is not None:
+            assert call.dist is not None
+            call.dist[:] = dist
+        buf.suspect[:] = -1
+        buf.bounds[B_BEFORE] = self._state[0, self.layout.time]
+        self.stepping.advance(call)
+        buf = Buffers(buf.states.copy(), buf.ctrl.copy(), None if buf.ncon is None else buf.ncon.copy(),
+                      None if buf.force is None else buf.force.copy(), buf.suspect, buf.bounds)  # the caller's own
         self._after(done, buf, k)
-        self._check(buf.states, self._state)
+        self._check(buf.states, self._state, None if self.stepping.python else buf.suspect)
         self._steps_done += k
         if observers:
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)
@@ -766,6 +788,21 @@ class MujocoEngine:
         self._state = buf.states[:, -1].copy()
         self._omega2_now = self.rotor_omega2(buf.states[:, -1:], buf.ctrl[:, -1:])[:, 0]
         return buf.states if self.batched else buf.states[0]
+
+    def _step_call(self, k: int, wind: bool, dist: bool) -> tuple[Buffers, Any]:
+        """The buffers and the compiled call :meth:`step` flies k steps through (made once for each k
+        and set of inputs, filled anew each time: a firmware steps one tick at a time)."""
+        key = (k, wind, dist)
+        cached = self._step_calls.get(key)
+        if cached is None:
+            buf = self.buffers(k)
+            call = self.stepping.call(k, np.zeros(k), buf.ctrl, buf.states, wind=np.zeros((self.B, k, 9)) if wind
+                                      else None, dist=np.zeros((k, 6)) if dist else None, ncon=buf.ncon,
+                                      force=buf.force, suspect=buf.suspect, bounds=buf.bounds)
+            if len(self._step_calls) > 8:
+                self._step_calls.clear()
+            cached = self._step_calls[key] = (buf, call)
+        return cached
 
     def _winds(self, wind) -> list[Wind] | None:
         if wind is None:
@@ -801,9 +838,12 @@ class MujocoEngine:
         return SimulationError(f"the controller returned a non-finite rotor command at t = {t:.6g} s: "
                                f"{np.asarray(cmd).tolist()}", time=t)
 
-    def _check(self, states: np.ndarray, before: np.ndarray) -> None:
+    def _check(self, states: np.ndarray, before: np.ndarray, suspect: np.ndarray | None = None) -> None:
         """A SimulationError at the first state of ``states`` (B, k, size) that is bad, ``before`` the
-        states the chunk started from."""
+        states the chunk started from; with ``suspect`` (the compiled stepping's marks, a superset of
+        what is bad) none marked and no warning of MuJoCo's is a good chunk."""
+        if suspect is not None and not (suspect >= 0).any() and self._warning_vehicle is None:
+            return
         L = self.layout
         found = first_bad(
             states[:, :, L.time], states[:, :, L.position], states[:, :, L.quaternion],

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -63,7 +64,12 @@ A_J0, A_K, A_KBUF, A_ROW, A_N = 5, 6, 7, 8, 9  # steps j0 .. j0 + k of buffers k
 A_CTRL, A_WIND, A_DIST, A_STATES, A_NCON, A_FORCE = 10, 11, 12, 13, 14, 15  # buffers (0: none)
 A_PROGRAM = 17  # a closed loop's own block
 A_STARTS = 19  # the time each step of the buffers starts at (kbuf,): the wind's userdata stamp
-A_SIZE = 20
+A_SUSPECT, A_BOUNDS = 20, 21  # per vehicle the first step whose state the engine must check (B,), the bounds
+A_SIZE = 22
+# the bounds a state is looked at against (the engine's checks.Bounds, a ground without contacts), and the time
+# of the state before the buffers' first step
+B_POSITION, B_SPEED, B_RATE, B_GROUND, B_BELOW, B_BEFORE = range(6)
+B_SIZE = 6
 
 
 # --- libmujoco ------------------------------------------------------------------------------------
@@ -233,14 +239,19 @@ class Batch:
         n_warning = len(mujoco.MjData(model).warning)
         self._warning = np.ctypeslib.as_array((ctypes.c_int32 * (self.nsim * n_warning * 2)).from_address(
             lib.mjb_warning(self._ptr))).reshape(self.nsim, n_warning, 2)
+        self._views: dict[tuple, Any] = {}  # warnings(): a view of the counters asked for
 
     def warnings(self, kinds: Sequence[int]) -> np.ndarray:
         """(nsim,) how many of MuJoCo's warnings of ``kinds`` each simulation has raised."""
-        counts = self._warning[:, :, 1]
-        out = counts[:, int(kinds[0])].copy()
-        for k in kinds[1:]:
-            out += counts[:, int(k)]
-        return out
+        key = tuple(kinds)
+        view = self._views.get(key)
+        if view is None:
+            ks = sorted(int(k) for k in kinds)
+            neighbours = ks == list(range(ks[0], ks[-1] + 1))
+            view = self._views[key] = self._warning[:, ks[0] : ks[-1] + 1, 1] if neighbours else ks
+        if isinstance(view, list):
+            return self._warning[:, view, 1].sum(axis=1)
+        return view.sum(axis=1)
 
     def reset_warnings(self) -> None:
         self._warning[:] = 0
@@ -300,10 +311,13 @@ class Stepping:
 
     def call(self, k: int, starts: np.ndarray, ctrl: np.ndarray, states: np.ndarray, *, j0: int = 0,
              wind: np.ndarray | None = None, dist: np.ndarray | None = None, ncon: np.ndarray | None = None,
-             force: np.ndarray | None = None) -> Call:
+             force: np.ndarray | None = None, suspect: np.ndarray | None = None,
+             bounds: np.ndarray | None = None) -> Call:
         """The block of one call over steps j0 .. j0 + k of chunk buffers (B, kbuf, ...); ``starts``
-        (kbuf,) the time each step starts at."""
-        return Call(self, k, starts, ctrl, states, j0, wind, dist, ncon, force)
+        (kbuf,) the time each step starts at; ``suspect`` (B,) int64 -1, where the first step of
+        each vehicle whose state is outside ``bounds`` (:data:`B_SIZE`: :data:`B_POSITION` ...), or not finite,
+        or not later than the one before, is marked (a superset of what the engine's checks find)."""
+        return Call(self, k, starts, ctrl, states, j0, wind, dist, ncon, force, suspect, bounds)
 
     def advance(self, call: Call) -> None:
         """Step every simulation through the call's steps with the commands given per step."""
@@ -353,8 +367,10 @@ class Call:
 
     def __init__(self, stepping: Stepping, k: int, starts: np.ndarray, ctrl: np.ndarray, states: np.ndarray,
                  j0: int, wind: np.ndarray | None, dist: np.ndarray | None, ncon: np.ndarray | None,
-                 force: np.ndarray | None) -> None:
-        self.starts = np.ascontiguousarray(starts, dtype=float)
+                 force: np.ndarray | None, suspect: np.ndarray | None = None,
+                 bounds: np.ndarray | None = None) -> None:
+        self.starts = np.ascontiguousarray(starts, dtype=float) if starts.dtype != float or not (
+            starts.flags.c_contiguous) else starts
         self.ctrl, self.states, self.wind, self.dist, self.ncon, self.force = ctrl, states, wind, dist, ncon, force
         self.keep: list[Any] = [stepping.fields, stepping.vehicles, stepping.sims, ctrl, states, wind, dist, ncon,
                                 force, self.starts]
@@ -370,6 +386,9 @@ class Call:
         for slot, array in ((A_WIND, wind), (A_DIST, dist), (A_NCON, ncon), (A_FORCE, force)):
             b[slot] = 0 if array is None else array.ctypes.data
         b[A_STARTS] = self.starts.ctypes.data
+        if suspect is not None and bounds is not None:
+            self.keep += [suspect, bounds]
+            b[A_SUSPECT], b[A_BOUNDS] = suspect.ctypes.data, bounds.ctypes.data
         self.block = b
 
     def set_program(self, program: np.ndarray) -> None:
@@ -404,6 +423,27 @@ def read_row(d, fields, veh, out):
 
 
 @njit
+def _suspect(row, before, bounds):
+    """Whether a state row [time, p, q, v, w, ...] may fail the engine's checks: not finite, a
+    coordinate beyond the box, a speed or a rate near or beyond its bound, a time not after
+    ``before``'s (MuJoCo reset the state), below a ground without contacts."""
+    for i in range(1, 14):
+        if not math.isfinite(row[i]):
+            return True
+    if row[0] <= before:
+        return True
+    for i in range(1, 4):
+        if abs(row[i]) > bounds[B_POSITION]:
+            return True
+    margin = 1.0 - 1e-9  # norms: the engine computes them its own way; close to a bound it looks itself
+    v2 = row[8] * row[8] + row[9] * row[9] + row[10] * row[10]
+    w2 = row[11] * row[11] + row[12] * row[12] + row[13] * row[13]
+    if v2 > (bounds[B_SPEED] * margin) ** 2 or w2 > (bounds[B_RATE] * margin) ** 2:
+        return True
+    return bounds[B_BELOW] != 0.0 and row[3] < bounds[B_GROUND]
+
+
+@njit
 def step_sim(m, d, sim, a, j):
     """One ``mj_step`` of simulation ``sim`` (its model at ``m``, its MjData at ``d``) as step ``j``
     of the chunk buffers of the call block ``a``: each vehicle's command (``ctrl[v, j]``), the
@@ -433,7 +473,16 @@ def step_sim(m, d, sim, a, j):
     call_c(a[A_STEP], m, d)  # mj_step
     for v in range(sims[0], sims[1]):
         veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
-        read_row(d, fields, veh, address_of_double(a[A_STATES] + 8 * ((v * kbuf + j) * row), row))
+        out_row = address_of_double(a[A_STATES] + 8 * ((v * kbuf + j) * row), row)
+        read_row(d, fields, veh, out_row)
+        if a[A_SUSPECT] != 0:
+            suspect = address_of_int64(a[A_SUSPECT] + 8 * v, 1)
+            if suspect[0] < 0:
+                bounds = address_of_double(a[A_BOUNDS], B_SIZE)
+                before = address_of_double(a[A_STATES] + 8 * ((v * kbuf + j - 1) * row), 1)[0] if j > 0 else (
+                    bounds[B_BEFORE])
+                if _suspect(out_row, before, bounds):
+                    suspect[0] = j
         if a[A_NCON] != 0:
             address_of_int(a[A_NCON] + 4 * (v * kbuf + j), 1)[0] = address_of_int(d + fields[F_NCON], 1)[0]
             f = _array(d, fields, F_CONSTRAINT, veh[V_DOF], 6)
@@ -456,7 +505,7 @@ def open_loop(m, d, sim, block):
 
 
 def open_loop_address() -> int:
-    return int(open_loop.address)
+    return open_loop.address
 
 
 __all__ = ["Batch", "Call", "Stepping", "field_offsets", "library", "open_loop", "read_row", "step_sim"]

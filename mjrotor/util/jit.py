@@ -86,14 +86,32 @@ class _PythonCallback:
         self.address = ctypes.cast(self._c, ctypes.c_void_p).value
 
 
+class _Callback:
+    """A numba ``@cfunc`` made (compiled, or read from numba's cache) when its address is first asked for."""
+
+    def __init__(self, fn: Callable[..., None]) -> None:
+        self.fn = fn
+        self._compiled: Any = None
+        self._address = 0
+
+    @property
+    def address(self) -> int:
+        if not self._address:
+            types = _numba.types
+            sig = types.void(types.voidptr, types.voidptr, types.intc, types.voidptr)
+            self._compiled = _numba.cfunc(sig, cache=True, error_model="numpy")(self.fn)
+            self._address = int(self._compiled.address)
+        return self._address
+
+
 def batch_callback(fn: Callable[..., None]) -> Any:
     """``fn(m, d, sim, block)`` as the C function ``void f(const mjModel*, mjData*, int, void*)`` that
-    MuJoCo's batch runs on each simulation (``mjb_apply``): a numba ``@cfunc``, cached; ``.address``
-    is its address. The pointers arrive as ``void*``: :func:`address` turns them into integers."""
+    MuJoCo's batch runs on each simulation (``mjb_apply``): a numba ``@cfunc``, cached, made at its
+    first use; ``.address`` is its address. The pointers arrive as ``void*``: :func:`address`
+    turns them into integers."""
     if _numba is None:
         return _PythonCallback(fn)
-    sig = _numba.types.void(_numba.types.voidptr, _numba.types.voidptr, _numba.types.intc, _numba.types.voidptr)
-    return _numba.cfunc(sig, cache=True, error_model="numpy")(fn)
+    return _Callback(fn)
 
 
 # --- memory that numpy does not own: MuJoCo's structs, reached from compiled code by address ------
