@@ -291,7 +291,7 @@ def test_inertial_error_model_terms():
     e = InertialErrors(spec, 100.0, np.random.default_rng(0))
     x = np.array([[0.3, -0.4, 0.5], [10.0, 0.0, -10.0]])
     y = e.apply(x)
-    expected = np.round(np.clip(x @ e.matrix.T + e.bias0, -2.0, 2.0) / 0.001) * 0.001
+    expected = np.round(np.clip(np.array([e.matrix @ v for v in x]) + e.bias0, -2.0, 2.0) / 0.001) * 0.001
     assert np.array_equal(y, expected)
     assert y[1, 0] == 2.0 and y[1, 2] == -2.0  # saturated
     assert np.count_nonzero(e.matrix - np.eye(3)) == 9 and np.abs(e.bias0).max() > 0
@@ -450,3 +450,33 @@ def test_each_vehicle_of_a_batch_reads_its_own_state_and_draws_its_own_noise(h6_
             assert np.abs(st[1]["gps.position"][0] - st[0]["gps.position"][0] - [0.5, 0.0, 0.5]).max() < 1e-9
         else:
             assert not np.array_equal(st[0]["barometer.altitude"], st[1]["barometer.altitude"])
+
+
+@pytest.mark.parametrize("kind", ["imu", "gps", "barometer", "mocap", "magnetometer", "rangefinder"])
+def test_measurements_do_not_depend_on_how_the_samples_come(kind):
+    """A flight's samples come in blocks as long as its chunks: every sensor model gives the same
+    numbers for one block, for pieces of it (across a block of its drawn normals) and one by one."""
+    from mjrotor.model.schema import sensors as S
+    from mjrotor.sensors.measurement import FIELDS, MODELS
+
+    sections = {"imu": S.ImuSection(), "gps": S.GpsSection(), "barometer": S.BarometerSection(),
+                "mocap": S.MocapSection(), "magnetometer": S.MagnetometerSection(),
+                "rangefinder": S.RangefinderSection()}
+    width = {"accel": 3, "gyro": 3, "position": 3, "velocity": 3, "altitude": 1, "quaternion": 4, "field": 3,
+             "distance": 1}
+    r = np.random.default_rng(1)
+    n = 4200  # past a block of normals (4096 samples)
+    exact = {f: r.normal(size=(n, width[f])) for f in FIELDS[kind]}
+    if kind == "mocap":
+        exact["quaternion"] /= np.linalg.norm(exact["quaternion"], axis=1, keepdims=True)
+    if kind == "rangefinder":
+        exact["distance"] = np.abs(exact["distance"]) + 1.0
+    whole = MODELS[kind](sections[kind], np.random.default_rng(5), True).measure(exact)
+    model = MODELS[kind](sections[kind], np.random.default_rng(5), True)
+    cuts = [0, 1, 3, 300, 4097, 4098, n]
+    parts = [model.measure({f: v[a:b] for f, v in exact.items()}) for a, b in zip(cuts, cuts[1:], strict=False)]
+    single = MODELS[kind](sections[kind], np.random.default_rng(5), True)
+    ones = [single.measure({f: v[i : i + 1] for f, v in exact.items()}) for i in range(n)]
+    for f in whole:
+        assert np.array_equal(whole[f], np.concatenate([p[f] for p in parts])), f
+        assert np.array_equal(whole[f], np.concatenate([p[f] for p in ones])), f

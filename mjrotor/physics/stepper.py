@@ -492,6 +492,46 @@ def step_sim(m, d, sim, a, j):
 
 
 @njit
+def _forward_rows(forward, m, d, fields, rows, nq, nv, na, ctrl, userdata, out):
+    for i in range(rows.shape[0]):
+        address_of_double(d + fields[F_TIME], 1)[0] = rows[i, 0]
+        qpos, qvel = _array(d, fields, F_QPOS, 0, nq), _array(d, fields, F_QVEL, 0, nv)
+        for k in range(nq):
+            qpos[k] = rows[i, 1 + k]
+        for k in range(nv):
+            qvel[k] = rows[i, 1 + nq + k]
+        if na > 0:
+            act = _array(d, fields, F_ACT, 0, na)
+            for k in range(na):
+                act[k] = rows[i, 1 + nq + nv + k]
+        c = _array(d, fields, F_CTRL, 0, ctrl.shape[1])
+        for k in range(ctrl.shape[1]):
+            c[k] = ctrl[i, k]
+        if userdata.shape[0] > 0:
+            u = _array(d, fields, F_USER, 0, userdata.shape[1])
+            for k in range(userdata.shape[1]):
+                u[k] = userdata[i, k]
+        call_c(forward, m, d)  # mj_forward
+        sensors = _array(d, fields, F_SENSOR, 0, out.shape[1])
+        for k in range(out.shape[1]):
+            out[i, k] = sensors[k]
+
+
+def forward_rows(model: mujoco.MjModel, data: mujoco.MjData, rows: np.ndarray, ctrl: np.ndarray,
+                 userdata: np.ndarray | None) -> np.ndarray:
+    """MuJoCo's sensors at each of the state rows (n, [time, qpos, qvel, act]) of ``model``, under
+    the commands ``ctrl`` (n, nu) and the userdata rows (n, nuserdata; None: left as they are):
+    ``mj_forward`` on ``data`` per row, compiled (n, nsensordata)."""
+    out = np.empty((len(rows), model.nsensordata))
+    none = np.zeros((0, max(model.nuserdata, 1)))
+    _forward_rows(function_address("mj_forward"), model._address, data._address, field_offsets(),
+                  np.ascontiguousarray(rows, dtype=float), model.nq, model.nv, model.na,
+                  np.ascontiguousarray(ctrl, dtype=float),
+                  none if userdata is None else np.ascontiguousarray(userdata, dtype=float), out)
+    return out
+
+
+@njit
 def _open_loop(m, d, sim, block):
     a = address_of_int64(block, A_SIZE)
     for j in range(a[A_J0], a[A_J0] + a[A_K]):

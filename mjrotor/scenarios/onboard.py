@@ -23,35 +23,44 @@ from ..estimation import EstimatedPolicy
 from ..model.airframe import Airframe
 from ..model.mounts import CAMERA_NAME
 from ..physics import forcemodel as fm
-from ..physics.engine import STATE_SPEC, Chunk, MujocoEngine
+from ..physics.engine import Chunk, MujocoEngine
+from ..physics.stepper import forward_rows
 from ..sensors import SensorSuite
 from ..sensors.camera import OnboardCamera, check_frame_memory
 from ..sensors.suite import SensorProbe
 
 
 class WorldForward:
-    """The world's model posed at a chunk's step, once per step for all the vehicles' sensors."""
+    """The world's model posed at a chunk's steps, once per step for all the vehicles' sensors."""
 
     def __init__(self, engine: MujocoEngine) -> None:
         self.engine = engine
         self.model = engine.model
         self.data = mujoco.MjData(self.model)
-        self._key: tuple[int, int] | None = None
-        self._out = np.zeros(0)
+        self._chunk: int | None = None
+        self._rows: dict[int, np.ndarray] = {}  # the chunk's steps posed so far: sensordata
 
     def sensordata(self, chunk: Chunk, j: int) -> np.ndarray:
-        key = (chunk.start, j)
-        if key != self._key:
-            m, d, e = self.model, self.data, self.engine
-            mujoco.mj_setState(m, d, e.full_row(chunk.states[:, j]), STATE_SPEC)
-            d.ctrl[:] = e.full_ctrl(chunk.omega2_cmd[:, j])
-            d.userdata[:] = 0.0
-            d.userdata[fm.USERDATA_T0] = d.time
+        return self.sensordata_steps(chunk, np.array([j]))[0]
+
+    def sensordata_steps(self, chunk: Chunk, js: np.ndarray) -> np.ndarray:
+        """sensordata (len(js), nsensordata) at steps ``js`` of ``chunk``: the whole world posed at each
+        (every vehicle's state, command and wind), ``mj_forward`` compiled, shared by the suites."""
+        if chunk.start != self._chunk:
+            self._chunk, self._rows = chunk.start, {}
+        todo = np.array([j for j in np.unique(js) if int(j) not in self._rows], dtype=int)
+        if len(todo):
+            e, m = self.engine, self.model
+            rows = e.full_rows(chunk.states[:, todo])
+            ctrl = np.zeros((len(todo), m.nu))
+            ctrl[:, e._ctrl_cols] = chunk.omega2_cmd[:, todo].transpose(1, 0, 2).reshape(len(todo), -1)
+            userdata = np.zeros((len(todo), m.nuserdata))
+            userdata[:, fm.USERDATA_T0] = rows[:, 0]
             if chunk.wind is not None:
-                d.userdata[1:] = np.tile(chunk.wind[:, j, 2], (1, 3)).ravel()
-            mujoco.mj_forward(m, d)
-            self._key, self._out = key, d.sensordata.copy()
-        return self._out
+                userdata[:, 1:] = np.tile(chunk.wind[:, todo, 2], (1, 1, 3)).transpose(1, 0, 2).reshape(len(todo), -1)
+            for j, row in zip(todo.tolist(), forward_rows(m, self.data, rows, ctrl, userdata), strict=True):
+                self._rows[j] = row
+        return np.stack([self._rows[int(j)] for j in js])
 
 
 class WorldProbe(SensorProbe):
@@ -63,6 +72,9 @@ class WorldProbe(SensorProbe):
 
     def read_chunk(self, chunk: Chunk, b: int, j: int) -> np.ndarray:
         return self.forward.sensordata(chunk, j)
+
+    def read_steps(self, chunk: Chunk, b: int, js: np.ndarray) -> np.ndarray:
+        return self.forward.sensordata_steps(chunk, js)
 
 
 @dataclass

@@ -22,29 +22,50 @@ from ..model.schema.sensors import InertialAxis
 NORMAL_BLOCK = 4096  # rows of normals drawn at once by an inertial sensor
 
 
-def white(rng: np.random.Generator, n: int, density: float, rate: float, dim: int = 3) -> np.ndarray:
-    """n samples of white noise of ``density`` (unit/sqrt(Hz)) at ``rate`` Hz, (n, dim)."""
-    return rng.standard_normal((n, dim)) * (density * np.sqrt(rate))
+class Normals:
+    """Rows of ``width`` standard normals from ``rng``, drawn ahead in blocks of ``NORMAL_BLOCK``
+    rows: the same numbers whether the samples come one at a time or many at once (a sensor sampled
+    in the chunks of a flight, however long they are)."""
+
+    def __init__(self, rng: np.random.Generator, width: int) -> None:
+        self.rng, self.width = rng, int(width)
+        self._rows = np.empty((0, self.width))
+        self._next = 0
+
+    @property
+    def left(self) -> int:
+        """Rows drawn and not taken yet (the next draw from the generator comes after them)."""
+        return len(self._rows) - self._next
+
+    def take(self, n: int) -> np.ndarray:
+        """The next n rows (n, width)."""
+        if self._next + n > len(self._rows):
+            blocks = [self._rows[self._next :]]
+            have = len(blocks[0])
+            while have < n:
+                blocks.append(self.rng.standard_normal((NORMAL_BLOCK, self.width)))
+                have += NORMAL_BLOCK
+            self._rows, self._next = np.concatenate(blocks), 0
+        out = self._rows[self._next : self._next + n]
+        self._next += n
+        return out
 
 
-def random_walk(
-    rng: np.random.Generator, n: int, density: float, rate: float, start: np.ndarray
-) -> np.ndarray:
-    """n samples of a random walk of ``density`` (unit/s/sqrt(Hz)) from ``start`` (the value before
-    the first sample), (n, dim)."""
-    steps = rng.standard_normal((n, start.shape[-1])) * (density / np.sqrt(rate))
-    return start + np.cumsum(steps, axis=0)
+def random_walk(normals: np.ndarray, density: float, rate: float, start: np.ndarray) -> np.ndarray:
+    """Samples of a random walk of ``density`` (unit/s/sqrt(Hz)) from ``start`` (the value before
+    the first sample), (n, dim), one step per row of standard ``normals`` (n, dim), added in order."""
+    steps = normals * (density / np.sqrt(rate))
+    return np.cumsum(np.concatenate([np.asarray(start, dtype=float)[None], steps]), axis=0)[1:]
 
 
-def gauss_markov(
-    rng: np.random.Generator, n: int, sigma: np.ndarray, tau: float, rate: float, start: np.ndarray
-) -> np.ndarray:
-    """n samples of a first-order Gauss-Markov process (exact discretisation) after ``start``."""
+def gauss_markov(normals: np.ndarray, sigma: np.ndarray, tau: float, rate: float, start: np.ndarray) -> np.ndarray:
+    """Samples of a first-order Gauss-Markov process (exact discretisation) after ``start``, one
+    drive per row of standard ``normals`` (n, dim)."""
     a = float(np.exp(-1.0 / (rate * tau)))
-    drive = rng.standard_normal((n, start.shape[-1])) * (np.asarray(sigma) * np.sqrt(1.0 - a * a))
-    out = np.empty((n, start.shape[-1]))
+    drive = normals * (np.asarray(sigma) * np.sqrt(1.0 - a * a))
+    out = np.empty(drive.shape)
     x = np.asarray(start, dtype=float)
-    for k in range(n):
+    for k in range(drive.shape[0]):
         x = a * x + drive[k]
         out[k] = x
     return out
@@ -76,44 +97,33 @@ class InertialErrors:
         self.walk = np.zeros(3)  # the random-walk part of the bias now
         self._walk_step = spec.bias_random_walk / np.sqrt(self.rate)
         self._white = spec.noise_density * np.sqrt(self.rate)
-        self._normals = np.empty((0, 6))  # drawn ahead in blocks: the same numbers however the samples come
-        self._next = 0
+        self.normals = Normals(rng, 6)  # per sample: 3 for the walk, 3 for the white noise
 
     @property
     def bias(self) -> np.ndarray:
         """The total bias now (turn-on plus walk)."""
         return self.bias0 + self.walk
 
-    def _draw(self, n: int) -> np.ndarray:
-        """n rows of 6 standard normals (3 for the walk, 3 for the white noise)."""
-        if self._next + n > len(self._normals):
-            rest = self._normals[self._next :]
-            self._normals = np.concatenate([rest, self.rng.standard_normal((max(NORMAL_BLOCK, n), 6))])
-            self._next = 0
-        out = self._normals[self._next : self._next + n]
-        self._next += n
-        return out
-
     def one(self, truth: np.ndarray) -> np.ndarray:
         """The measurement of one true value (3,): :meth:`apply` of one row, with less overhead."""
         if not self.enabled:
             return truth.copy()
-        z = self._draw(1)[0]
+        z = self.normals.take(1)[0]
         self.walk = self.walk + z[:3] * self._walk_step
         y = self.matrix @ truth + self.bias0 + self.walk + z[3:] * self._white
         return saturate_quantise(y, self.spec.range, self.spec.resolution)
 
     def apply(self, truth: np.ndarray) -> np.ndarray:
-        """Measurements of the true values (n, 3), in order."""
+        """Measurements of the true values (n, 3), in order: the numbers :meth:`one` gives them one by one."""
         truth = np.atleast_2d(np.asarray(truth, dtype=float))
         if not self.enabled:
             return truth.copy()
-        n = truth.shape[0]
         s = self.spec
-        z = self._draw(n)
-        walk = self.walk + np.cumsum(z[:, :3] * self._walk_step, axis=0)
+        z = self.normals.take(truth.shape[0])
+        walk = np.cumsum(np.concatenate([self.walk[None], z[:, :3] * self._walk_step]), axis=0)[1:]
         self.walk = walk[-1].copy()
-        y = truth @ self.matrix.T + self.bias0 + walk + z[:, 3:] * self._white
+        scaled = np.array([self.matrix @ t for t in truth]).reshape(-1, 3)  # the product of one(), row by row
+        y = scaled + self.bias0 + walk + z[:, 3:] * self._white
         return saturate_quantise(y, s.range, s.resolution)
 
 

@@ -27,6 +27,7 @@ from ..model.mounts import MJ_SENSORS
 from ..model.schema.sensors import SENSOR_KINDS
 from ..physics.engine import STATE_SPEC, Chunk
 from ..physics.forcemodel import USERDATA_T0, WIND_VALUES
+from ..physics.stepper import forward_rows
 from ..util.constants import GRAVITY
 from ..util.errors import InputError
 from ..util.rotations import euler_to_matrix, quat_to_matrix
@@ -62,6 +63,20 @@ class SensorProbe:
         """sensordata at step ``j`` of ``chunk`` (vehicle row ``b``: the probe's own model's)."""
         wind = None if chunk.wind is None else chunk.wind[b, j, 2]
         return self.read(chunk.states[b, j], chunk.omega2_cmd[b, j], wind)
+
+    def read_steps(self, chunk: Chunk, b: int, js: np.ndarray) -> np.ndarray:
+        """sensordata (len(js), nsensordata) at steps ``js`` of ``chunk``: :meth:`read_chunk` of each,
+        compiled (:func:`mjrotor.physics.stepper.forward_rows`)."""
+        m = self.model
+        rows = chunk.states[b, js]
+        userdata = None
+        if m.nuserdata >= 1 + WIND_VALUES:
+            userdata = np.zeros((len(js), m.nuserdata))
+            userdata[:, USERDATA_T0] = rows[:, 0]
+            if chunk.wind is not None:
+                userdata[:, 1 : 1 + WIND_VALUES] = np.tile(chunk.wind[b, js, 2], (1, 3))
+            self._windy = chunk.wind is not None
+        return forward_rows(m, self.data, rows, chunk.omega2_cmd[b, js], userdata)
 
     def read(self, row: np.ndarray, ctrl: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
         """sensordata at the state ``row`` (engine STATE_SPEC) under the command ``ctrl`` and the wind."""
@@ -167,23 +182,16 @@ class SensorSuite:
     def on_chunk(self, chunk: Chunk) -> None:
         b = self.vehicle if chunk.states.shape[0] > 1 else 0  # a one-vehicle engine: its only row
         k = chunk.states.shape[1]
-        due: dict[str, list[int]] = {}
-        for j in range(k):
-            step = chunk.start + j + 1  # the state after step j of the chunk is step number start + j + 1
-            for kind, p in self._periods:
-                if step % p == 0:
-                    due.setdefault(kind, []).append(j)
+        steps = chunk.start + 1 + np.arange(k)  # the state after step j of the chunk is step number start + j + 1
+        due = {kind: js for kind, p in self._periods if len(js := np.flatnonzero(steps % p == 0))}
         if not due:
             return
-        rows = sorted({j for js in due.values() for j in js})
-        data = {j: self.probe.read_chunk(chunk, b, j) for j in rows}
+        rows = np.unique(np.concatenate(list(due.values())))
+        data = self.probe.read_steps(chunk, b, rows)  # (len(rows), nsensordata), compiled
         t_index = chunk.layout.time
         for kind, js in due.items():
-            if len(js) == 1:  # the common case (a sample per control period): no stacking
-                row = data[js[0]]
-                exact = {field: row[sl][None, :] for field, sl in self._fields[kind]}
-            else:
-                exact = {field: np.stack([data[j][sl] for j in js]) for field, sl in self._fields[kind]}
+            at = np.searchsorted(rows, js)
+            exact = {field: data[at][:, sl] for field, sl in self._fields[kind]}
             measured = self.models[kind].measure(exact)
             truth_t = chunk.states[b, js, t_index].astype(float)
             stamps = truth_t + self.sections[kind].latency
