@@ -39,25 +39,23 @@ import numpy as np
 
 from ..physics import forcemodel as fm
 from ..physics.stepper import (
-    A_CTRL,
-    A_FIELDS,
+    A_B,
     A_J0,
     A_K,
-    A_KBUF,
     A_N,
-    A_NCON,
+    A_NSIM,
     A_PROGRAM,
     A_ROW,
     A_SIMS,
     A_SIZE,
-    A_VEHICLES,
-    F_SIZE,
-    V_SIZE,
+    A_STEP,
+    buffer_views,
+    data_views,
     read_row,
     step_sim,
 )
 from ..util.constants import MOTOR_OFF
-from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, njit
+from ..util.jit import address, address_of_double, address_of_int64, batch_callback, njit
 from . import inner
 from .outer import cascade_command
 
@@ -67,7 +65,8 @@ CONTROL, GIVEN = 0, 1  # a pilot's mode in a segment: the cascade, or commands g
 P_TICK, P_NTICK, P_TIMES, P_PILOT, P_CTL, P_REF, P_GIVEN, P_MODE = 0, 1, 2, 3, 4, 5, 6, 7
 P_CAP, P_OFF, P_FRAME, P_WATCH, P_OUT, P_LAST, P_DISARM, P_OMAX = 8, 9, 10, 11, 12, 13, 14, 15
 P_ENGINE_MODE, P_STATUS, P_STOP_ON_CONTACT, P_WORK, P_MEASURED, P_STRIDE, P_FIRST = 16, 17, 18, 19, 20, 21, 22
-P_SIZE = 23
+P_PILOTS = 23
+P_SIZE = 24
 # P_TIMES, P_REF and P_GIVEN hold every tick of the chunk (P_STRIDE per pilot); a call flies P_NTICK of them from
 # P_FIRST; P_MEASURED: its first tick reads the rotor speeds in P_LAST (what the engine reported before the call)
 # per vehicle: the frame (scenario origin in the world), the watch (ground phases), the outputs
@@ -230,7 +229,7 @@ class _Chunk:
         self.sampled = [False] * P
         self.ctl_addr = np.zeros(P, dtype=np.int64)
         self.program = program = np.zeros(P_SIZE, dtype=np.int64)
-        program[P_TICK], program[P_STRIDE] = loop.tick, T
+        program[P_TICK], program[P_STRIDE], program[P_PILOTS] = loop.tick, T, P
         for slot, array in ((P_TIMES, ticks), (P_PILOT, loop.pilot_of), (P_CTL, self.ctl_addr), (P_REF, self.ref),
                             (P_GIVEN, self.given), (P_MODE, self.mode), (P_CAP, self.cap), (P_OFF, self.off),
                             (P_FRAME, loop.frames), (P_WATCH, self.watch), (P_OUT, self.out), (P_LAST, loop.last),
@@ -277,7 +276,7 @@ class _Chunk:
         block[A_K] = j1 - block[A_J0]
         engine.stepping.batch.apply(closed_loop.address, block)
         status = self.status
-        flown = int(status[:, S_TICKS].min())
+        flown = int(status[0, S_TICKS]) if len(status) == 1 else int(status[:, S_TICKS].min())
         for p in loop.pilots:  # their outputs are ticks of the chunk
             for w in p.wrappers:
                 w.finish(p, self.ticks, self.out[p.index], self.watch[p.index])
@@ -353,22 +352,35 @@ def _landed(watch, t, z, vz, z_ref):
 
 
 @njit
-def _command(p, v, i, t, row, oa, s, u, cmd, work, n):  # i: the tick's index in the chunk
+def _program_views(a, p):
+    """The arrays of the program block ``p`` (call block ``a``): pilot (B,), ctl (P,) addresses, ref
+    (P, T, 11), given (P, T, N), mode (P,), cap, off (B, N), frame (B, FR_SIZE), watch (B, W_SIZE),
+    out (B, O_SIZE), last (B, N), disarm (B,), omax (B, N), status (nsim, S_SIZE), times (T,)."""
+    B, P, T, n = a[A_B], p[P_PILOTS], p[P_STRIDE], a[A_N]
+    return (address_of_int64(p[P_PILOT], B), address_of_int64(p[P_CTL], P), address_of_double(p[P_REF], (P, T, 11)),
+            address_of_double(p[P_GIVEN], (P, T, n)), address_of_int64(p[P_MODE], P),
+            address_of_double(p[P_CAP], (B, n)), address_of_int64(p[P_OFF], (B, n)),
+            address_of_double(p[P_FRAME], (B, FR_SIZE)), address_of_double(p[P_WATCH], (B, W_SIZE)),
+            address_of_int64(p[P_OUT], (B, O_SIZE)), address_of_double(p[P_LAST], (B, n)),
+            address_of_int64(p[P_DISARM], B), address_of_double(p[P_OMAX], (B, n)),
+            address_of_int64(p[P_STATUS], (a[A_NSIM], S_SIZE)), address_of_double(p[P_TIMES], T))
+
+
+@njit
+def _command(p, pv, v, i, t, row, oa, s, u, cmd, work):  # i: the tick's index in the chunk
     """Vehicle v's rotor commands ``cmd`` (N) at tick i (time t) from its state row: its pilot's mode,
     the ground phases' watch, the cascade, then the wrappers (rotors off, the battery's cap), a
     crashed vehicle disarmed, and the engine's clamp. Returns False for a non-finite command."""
-    pilot = address_of_int64(p[P_PILOT], v + 1)[v]
-    ntick = p[P_STRIDE]
-    out = address_of_int64(p[P_OUT] + 8 * O_SIZE * v, O_SIZE)
-    watch = address_of_double(p[P_WATCH] + 8 * W_SIZE * v, W_SIZE)
-    mode = address_of_int64(p[P_MODE] + 8 * pilot, 1)[0]
-    if mode == GIVEN or out[O_LANDED] >= 0:
-        g = address_of_double(p[P_GIVEN] + 8 * n * (pilot * ntick + i), n)
+    pilots, ctls, refs, given, modes, caps, offs, frames, watches, outs, lasts, disarm, omaxs = pv[:13]
+    n = cmd.shape[0]
+    pilot = pilots[v]
+    out, watch = outs[v], watches[v]
+    if modes[pilot] == GIVEN or out[O_LANDED] >= 0:
         for r in range(n):
-            cmd[r] = g[r] if out[O_LANDED] < 0 else 0.0
+            cmd[r] = given[pilot, i, r] if out[O_LANDED] < 0 else 0.0
     else:
-        _local_state(row, address_of_double(p[P_FRAME] + 8 * FR_SIZE * v, FR_SIZE), s)
-        ref = address_of_double(p[P_REF] + 8 * 11 * (pilot * ntick + i), 11)
+        _local_state(row, frames[v], s)
+        ref = refs[pilot, i]
         if watch[W_AIR] != 0.0 and out[O_AIRBORNE] < 0 and s[2] > watch[W_AIR_Z]:
             out[O_AIRBORNE] = i
         landed = watch[W_LAND] != 0.0 and _landed(watch, t, s[2], s[9], ref[2])
@@ -377,14 +389,13 @@ def _command(p, v, i, t, row, oa, s, u, cmd, work, n):  # i: the tick's index in
             for r in range(n):
                 cmd[r] = 0.0
         else:
-            at = address_of_int64(p[P_CTL] + 8 * pilot, 1)[0]
+            at = ctls[pilot]
             ctl = address_of_double(at, int(address_of_double(at + 8 * inner.C_LENGTH, 1)[0]))
             cascade_command(ctl, s, oa, ref, u, cmd, work)
-    off = address_of_int64(p[P_OFF] + 8 * n * v, n)
+    off, cap = offs[v], caps[v]
     for r in range(n):
         if off[r] != 0:
             cmd[r] = MOTOR_OFF
-    cap = address_of_double(p[P_CAP] + 8 * n * v, n)
     if out[O_CAP_ON] != 0 and out[O_THRUST] < 0:
         for r in range(n):
             if cmd[r] > cap[r] * (1.0 + 1e-12):
@@ -393,11 +404,10 @@ def _command(p, v, i, t, row, oa, s, u, cmd, work, n):  # i: the tick's index in
     for r in range(n):
         if not cmd[r] < 0.0 and cmd[r] > cap[r]:
             cmd[r] = cap[r]
-    if address_of_int64(p[P_DISARM] + 8 * v, 1)[0] != 0:
+    if disarm[v] != 0:
         for r in range(n):
             cmd[r] = 0.0
-    omax = address_of_double(p[P_OMAX] + 8 * n * v, n)
-    last = address_of_double(p[P_LAST] + 8 * n * v, n)
+    omax, last = omaxs[v], lasts[v]
     for r in range(n):
         c = cmd[r]
         if not math.isfinite(c):
@@ -412,50 +422,50 @@ def _command(p, v, i, t, row, oa, s, u, cmd, work, n):  # i: the tick's index in
 def _closed_loop(m, d, sim, block):
     a = address_of_int64(block, A_SIZE)
     p = address_of_int64(a[A_PROGRAM], P_SIZE)
-    fields = address_of_int64(a[A_FIELDS], F_SIZE)
-    sims = address_of_int64(a[A_SIMS] + 16 * sim, 2)
-    status = address_of_int64(p[P_STATUS] + 8 * S_SIZE * sim, S_SIZE)
-    n, kbuf, tick = a[A_N], a[A_KBUF], p[P_TICK]
+    pv = _program_views(a, p)
+    sims = address_of_int64(a[A_SIMS], (a[A_NSIM], 2))
+    first, last = sims[sim, 0], sims[sim, 1]
+    dv, bv = data_views(d, a, first, last), buffer_views(a)
+    ctrl, ncon = bv[1], bv[6]
+    lasts, status, times = pv[10], pv[13][sim], pv[14]
+    n, tick, step = a[A_N], p[P_TICK], a[A_STEP]
     j0, j1 = a[A_J0], a[A_J0] + a[A_K]
-    times = address_of_double(p[P_TIMES], p[P_STRIDE])
     size = a[A_ROW]
     row = np.empty(size)
     s, u = np.empty(13), np.empty(6)
     oa, cmd = np.empty(n), np.empty(n)
     work = np.empty(p[P_WORK])
-    i = p[P_FIRST]  # the tick, in the chunk
+    i0 = p[P_FIRST]
+    i = i0  # the tick, in the chunk
     j = j0
     while j < j1:
         k = min(tick, j1 - j)
-        for v in range(sims[0], sims[1]):
-            veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
-            read_row(d, fields, veh, row)
+        for v in range(first, last):
+            read_row(dv, bv[0][v], row)
             if row[0] != times[i]:  # MuJoCo reset the state (a bad acceleration): the engine's checks say so
-                status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_TIME, i - p[P_FIRST]
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i - i0, STOP_TIME, i - i0
                 return
-            mode = p[P_ENGINE_MODE] if i > p[P_FIRST] or p[P_MEASURED] == 0 else fm.MODE_DIRECT
-            _rotor_omega2(mode, row, size, n, address_of_double(p[P_LAST] + 8 * n * v, n), oa)
-            if not _command(p, v, i, times[i], row, oa, s, u, cmd, work, n):
-                status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_NONFINITE, i - p[P_FIRST]
-                c = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + j) * n), n)
+            mode = p[P_ENGINE_MODE] if i > i0 or p[P_MEASURED] == 0 else fm.MODE_DIRECT
+            _rotor_omega2(mode, row, size, n, lasts[v], oa)
+            if not _command(p, pv, v, i, times[i], row, oa, s, u, cmd, work):
+                status[S_TICKS], status[S_WHY], status[S_TICK] = i - i0, STOP_NONFINITE, i - i0
                 for r in range(n):
-                    c[r] = cmd[r]
+                    ctrl[v, j, r] = cmd[r]
                 return
             for jj in range(j, j + k):
-                c = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + jj) * n), n)
                 for r in range(n):
-                    c[r] = cmd[r]
+                    ctrl[v, jj, r] = cmd[r]
         touched = False
         for jj in range(j, j + k):
-            step_sim(m, d, sim, a, jj)
-            if p[P_STOP_ON_CONTACT] != 0 and address_of_int(a[A_NCON] + 4 * (sims[0] * kbuf + jj), 1)[0] > 0:
+            step_sim(step, m, d, first, last, jj, dv, bv)
+            if p[P_STOP_ON_CONTACT] != 0 and ncon[first, jj] > 0:
                 touched = True
         i += 1
         j += k
         if touched:
-            status[S_TICKS], status[S_WHY], status[S_TICK] = i - p[P_FIRST], STOP_CONTACT, i - p[P_FIRST]
+            status[S_TICKS], status[S_WHY], status[S_TICK] = i - i0, STOP_CONTACT, i - i0
             return
-    status[S_TICKS], status[S_WHY] = i - p[P_FIRST], STOP_NONE
+    status[S_TICKS], status[S_WHY] = i - i0, STOP_NONE
 
 
 @batch_callback

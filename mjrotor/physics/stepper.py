@@ -65,7 +65,10 @@ A_CTRL, A_WIND, A_DIST, A_STATES, A_NCON, A_FORCE = 10, 11, 12, 13, 14, 15  # bu
 A_PROGRAM = 17  # a closed loop's own block
 A_STARTS = 19  # the time each step of the buffers starts at (kbuf,): the wind's userdata stamp
 A_SUSPECT, A_BOUNDS = 20, 21  # per vehicle the first step whose state the engine must check (B,), the bounds
-A_SIZE = 22
+A_B, A_NSIM = 22, 23  # vehicles, simulations
+A_HAS = 24  # which of the optional buffers the call has (bits: H_*); an absent one points at _NOTHING
+A_SIZE = 25
+H_WIND, H_DIST, H_NCON, H_SUSPECT = 1, 2, 4, 8  # H_NCON: ncon and force; H_SUSPECT: suspect and bounds
 # the bounds a state is looked at against (the engine's checks.Bounds, a ground without contacts), and the time
 # of the state before the buffers' first step
 B_POSITION, B_SPEED, B_RATE, B_GROUND, B_BELOW, B_BEFORE = range(6)
@@ -382,13 +385,17 @@ class Call:
         b[A_FIELDS], b[A_VEHICLES], b[A_SIMS] = (stepping.fields.ctypes.data, stepping.vehicles.ctypes.data,
                                                  stepping.sims.ctypes.data)
         b[A_J0], b[A_K], b[A_KBUF], b[A_ROW], b[A_N] = j0, k, states.shape[1], stepping.row_size, stepping.n_rotors
+        b[A_B], b[A_NSIM] = stepping.n_vehicles, len(stepping.sims)
         b[A_CTRL], b[A_STATES] = ctrl.ctypes.data, states.ctypes.data
-        for slot, array in ((A_WIND, wind), (A_DIST, dist), (A_NCON, ncon), (A_FORCE, force)):
-            b[slot] = 0 if array is None else array.ctypes.data
+        for slot, array in ((A_WIND, wind), (A_DIST, dist), (A_NCON, ncon), (A_FORCE, force), (A_SUSPECT, suspect),
+                            (A_BOUNDS, bounds)):
+            b[slot] = _NOTHING.ctypes.data if array is None else array.ctypes.data
+        b[A_HAS] = ((H_WIND if wind is not None else 0) | (H_DIST if dist is not None else 0)
+                    | (H_NCON if ncon is not None and force is not None else 0)
+                    | (H_SUSPECT if suspect is not None and bounds is not None else 0))
         b[A_STARTS] = self.starts.ctypes.data
         if suspect is not None and bounds is not None:
             self.keep += [suspect, bounds]
-            b[A_SUSPECT], b[A_BOUNDS] = suspect.ctypes.data, bounds.ctypes.data
         self.block = b
 
     def set_program(self, program: np.ndarray) -> None:
@@ -397,29 +404,66 @@ class Call:
         self.block[A_PROGRAM] = program.ctypes.data
 
 
+_NOTHING = np.zeros(B_SIZE)  # what an absent buffer of a call points at (viewed empty; B_SIZE for the bounds)
+
+
 # --- the compiled part ---------------------------------------------------------------------------
 @njit
-def _array(d, fields, slot, offset, n):
-    """n float64 of the MjData array whose pointer sits at ``fields[slot]``, from element ``offset``."""
-    return address_of_double(address_of_int64(d + fields[slot], 1)[0] + 8 * offset, n)
+def _pointer(d, fields, slot):
+    """The address the mjData struct at ``d`` holds at ``fields[slot]`` (one of its arrays)."""
+    return address_of_int64(d + fields[slot], 1)[0]
 
 
 @njit
-def read_row(d, fields, veh, out):
-    """Vehicle ``veh`` (a row of Stepping.vehicles) of the MjData at ``d``: its state row
-    [time, qpos, qvel, rotor states] into ``out``."""
-    out[0] = address_of_double(d + fields[F_TIME], 1)[0]
+def data_views(d, a, first, last):
+    """The arrays of the MjData at ``d`` a step of its vehicles ``first`` .. ``last`` (rows of the
+    call block ``a``'s vehicles) touches, as long as those vehicles reach: time (1), qpos, qvel,
+    act, ctrl, qfrc_applied, userdata, ncon (1, int32), qfrc_constraint."""
+    f = address_of_int64(a[A_FIELDS], F_SIZE)
+    vehicles = address_of_int64(a[A_VEHICLES], (a[A_B], V_SIZE))
+    nq, nv, na, nu, nuser = 1, 6, 1, 1, 1
+    for v in range(first, last):
+        veh = vehicles[v]
+        nq, na = max(nq, veh[V_QPOS] + veh[V_NQ]), max(na, veh[V_ACT] + veh[V_NA])
+        nv = max(nv, veh[V_QVEL] + veh[V_NV], veh[V_DOF] + 6)
+        nu, nuser = max(nu, veh[V_CTRL] + a[A_N]), max(nuser, veh[V_WIND] + WIND_VALUES)
+    return (address_of_double(d + f[F_TIME], 1), address_of_double(_pointer(d, f, F_QPOS), nq),
+            address_of_double(_pointer(d, f, F_QVEL), nv), address_of_double(_pointer(d, f, F_ACT), na),
+            address_of_double(_pointer(d, f, F_CTRL), nu), address_of_double(_pointer(d, f, F_QFRC), nv),
+            address_of_double(_pointer(d, f, F_USER), nuser), address_of_int(d + f[F_NCON], 1),
+            address_of_double(_pointer(d, f, F_CONSTRAINT), nv))
+
+
+@njit
+def buffer_views(a):
+    """The chunk's buffers of the call block ``a`` as arrays (absent inputs: empty arrays): vehicles
+    (B, V_SIZE), ctrl (B, kbuf, N), states (B, kbuf, row), wind (B, kbuf, 9), dist (kbuf, 6),
+    starts (kbuf,), ncon (B, kbuf), force (B, kbuf, 6), suspect (B,), bounds (B_SIZE,)."""
+    B, kbuf, n, row, has = a[A_B], a[A_KBUF], a[A_N], a[A_ROW], a[A_HAS]
+    bw, bc, bs = (B if has & H_WIND else 0), (B if has & H_NCON else 0), (B if has & H_SUSPECT else 0)
+    wind = address_of_double(a[A_WIND], (bw, kbuf, WIND_VALUES))
+    dist = address_of_double(a[A_DIST], (kbuf if has & H_DIST else 0, 6))
+    ncon, force = address_of_int(a[A_NCON], (bc, kbuf)), address_of_double(a[A_FORCE], (bc, kbuf, 6))
+    suspect = address_of_int64(a[A_SUSPECT], bs)
+    bounds = address_of_double(a[A_BOUNDS], B_SIZE)
+    return (address_of_int64(a[A_VEHICLES], (B, V_SIZE)), address_of_double(a[A_CTRL], (B, kbuf, n)),
+            address_of_double(a[A_STATES], (B, kbuf, row)), wind, dist, address_of_double(a[A_STARTS], kbuf), ncon,
+            force, suspect, bounds)
+
+
+@njit
+def read_row(dv, veh, out):
+    """Vehicle ``veh`` (a row of Stepping.vehicles) of an MjData's arrays ``dv`` (:func:`data_views`):
+    its state row [time, qpos, qvel, rotor states] into ``out``."""
+    out[0] = dv[0][0]
     nq, nv, na = veh[V_NQ], veh[V_NV], veh[V_NA]
-    qpos = _array(d, fields, F_QPOS, veh[V_QPOS], nq)
+    q0, v0, a0 = veh[V_QPOS], veh[V_QVEL], veh[V_ACT]
     for i in range(nq):
-        out[1 + i] = qpos[i]
-    qvel = _array(d, fields, F_QVEL, veh[V_QVEL], nv)
+        out[1 + i] = dv[1][q0 + i]
     for i in range(nv):
-        out[1 + nq + i] = qvel[i]
-    if na > 0:
-        act = _array(d, fields, F_ACT, veh[V_ACT], na)
-        for i in range(na):
-            out[1 + nq + nv + i] = act[i]
+        out[1 + nq + i] = dv[2][v0 + i]
+    for i in range(na):
+        out[1 + nq + nv + i] = dv[3][a0 + i]
 
 
 @njit
@@ -444,75 +488,64 @@ def _suspect(row, before, bounds):
 
 
 @njit
-def step_sim(m, d, sim, a, j):
-    """One ``mj_step`` of simulation ``sim`` (its model at ``m``, its MjData at ``d``) as step ``j``
-    of the chunk buffers of the call block ``a``: each vehicle's command (``ctrl[v, j]``), the
-    disturbance (``dist[j]`` on its free joint) and the wind (``wind[v, j]``: its 9 stage values)
-    written before, its state row (``states[v, j]``) and, when asked, the contact count and its
-    free joint's constraint force written after."""
-    fields = address_of_int64(a[A_FIELDS], F_SIZE)
-    sims = address_of_int64(a[A_SIMS] + 16 * sim, 2)
-    kbuf, row, n = a[A_KBUF], a[A_ROW], a[A_N]
-    for v in range(sims[0], sims[1]):
-        veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
-        c = _array(d, fields, F_CTRL, veh[V_CTRL], n)
-        cmd = address_of_double(a[A_CTRL] + 8 * ((v * kbuf + j) * n), n)
+def step_sim(step, m, d, first, last, j, dv, bv):
+    """One ``mj_step`` (at address ``step``) of a simulation (its model at ``m``, its MjData at ``d``
+    with arrays ``dv``, its vehicles ``first`` .. ``last``) as step ``j`` of the chunk's buffers
+    ``bv`` (:func:`buffer_views`): each vehicle's command, the disturbance (on its free joint) and
+    the wind (its 9 stage values) written before, its state row and, where asked, the contact
+    count and its free joint's constraint force written after; a state the engine's checks must
+    look at marked."""
+    vehicles, ctrl, states, wind, dist, starts, ncon, force, suspect, bounds = bv
+    n = ctrl.shape[2]
+    for v in range(first, last):
+        veh = vehicles[v]
+        c0 = veh[V_CTRL]
         for i in range(n):
-            c[i] = cmd[i]
-        if a[A_DIST] != 0:
-            q = _array(d, fields, F_QFRC, veh[V_DOF], 6)
-            dist = address_of_double(a[A_DIST] + 8 * 6 * j, 6)
+            dv[4][c0 + i] = ctrl[v, j, i]
+        if dist.shape[0] > 0:
             for i in range(6):
-                q[i] = dist[i]
-        if a[A_WIND] != 0:
-            u = _array(d, fields, F_USER, 0, veh[V_WIND] + WIND_VALUES)
-            u[USERDATA_T0] = address_of_double(a[A_STARTS] + 8 * j, 1)[0]
-            w = address_of_double(a[A_WIND] + 8 * WIND_VALUES * (v * kbuf + j), WIND_VALUES)
+                dv[5][veh[V_DOF] + i] = dist[j, i]
+        if wind.shape[0] > 0:
+            dv[6][USERDATA_T0] = starts[j]
             for i in range(WIND_VALUES):
-                u[veh[V_WIND] + i] = w[i]
-    call_c(a[A_STEP], m, d)  # mj_step
-    for v in range(sims[0], sims[1]):
-        veh = address_of_int64(a[A_VEHICLES] + 8 * V_SIZE * v, V_SIZE)
-        out_row = address_of_double(a[A_STATES] + 8 * ((v * kbuf + j) * row), row)
-        read_row(d, fields, veh, out_row)
-        if a[A_SUSPECT] != 0:
-            suspect = address_of_int64(a[A_SUSPECT] + 8 * v, 1)
-            if suspect[0] < 0:
-                bounds = address_of_double(a[A_BOUNDS], B_SIZE)
-                before = address_of_double(a[A_STATES] + 8 * ((v * kbuf + j - 1) * row), 1)[0] if j > 0 else (
-                    bounds[B_BEFORE])
-                if _suspect(out_row, before, bounds):
-                    suspect[0] = j
-        if a[A_NCON] != 0:
-            address_of_int(a[A_NCON] + 4 * (v * kbuf + j), 1)[0] = address_of_int(d + fields[F_NCON], 1)[0]
-            f = _array(d, fields, F_CONSTRAINT, veh[V_DOF], 6)
-            out = address_of_double(a[A_FORCE] + 8 * 6 * (v * kbuf + j), 6)
+                dv[6][veh[V_WIND] + i] = wind[v, j, i]
+    call_c(step, m, d)  # mj_step
+    for v in range(first, last):
+        veh = vehicles[v]
+        row = states[v, j]
+        read_row(dv, veh, row)
+        if suspect.shape[0] > 0 and suspect[v] < 0:
+            before = states[v, j - 1, 0] if j > 0 else bounds[B_BEFORE]
+            if _suspect(row, before, bounds):
+                suspect[v] = j
+        if ncon.shape[0] > 0:
+            ncon[v, j] = dv[7][0]
             for i in range(6):
-                out[i] = f[i]
+                force[v, j, i] = dv[8][veh[V_DOF] + i]
 
 
 @njit
 def _forward_rows(forward, m, d, fields, rows, nq, nv, na, ctrl, userdata, out):
+    f = fields
+    time, qpos = address_of_double(d + f[F_TIME], 1), address_of_double(_pointer(d, f, F_QPOS), nq)
+    qvel, act = address_of_double(_pointer(d, f, F_QVEL), nv), address_of_double(_pointer(d, f, F_ACT), max(na, 1))
+    c = address_of_double(_pointer(d, f, F_CTRL), ctrl.shape[1])
+    u = address_of_double(_pointer(d, f, F_USER), max(userdata.shape[1], 1))
+    sensors = address_of_double(_pointer(d, f, F_SENSOR), max(out.shape[1], 1))
     for i in range(rows.shape[0]):
-        address_of_double(d + fields[F_TIME], 1)[0] = rows[i, 0]
-        qpos, qvel = _array(d, fields, F_QPOS, 0, nq), _array(d, fields, F_QVEL, 0, nv)
+        time[0] = rows[i, 0]
         for k in range(nq):
             qpos[k] = rows[i, 1 + k]
         for k in range(nv):
             qvel[k] = rows[i, 1 + nq + k]
-        if na > 0:
-            act = _array(d, fields, F_ACT, 0, na)
-            for k in range(na):
-                act[k] = rows[i, 1 + nq + nv + k]
-        c = _array(d, fields, F_CTRL, 0, ctrl.shape[1])
+        for k in range(na):
+            act[k] = rows[i, 1 + nq + nv + k]
         for k in range(ctrl.shape[1]):
             c[k] = ctrl[i, k]
         if userdata.shape[0] > 0:
-            u = _array(d, fields, F_USER, 0, userdata.shape[1])
             for k in range(userdata.shape[1]):
                 u[k] = userdata[i, k]
         call_c(forward, m, d)  # mj_forward
-        sensors = _array(d, fields, F_SENSOR, 0, out.shape[1])
         for k in range(out.shape[1]):
             out[i, k] = sensors[k]
 
@@ -534,8 +567,11 @@ def forward_rows(model: mujoco.MjModel, data: mujoco.MjData, rows: np.ndarray, c
 @njit
 def _open_loop(m, d, sim, block):
     a = address_of_int64(block, A_SIZE)
+    sims = address_of_int64(a[A_SIMS], (a[A_NSIM], 2))
+    first, last = sims[sim, 0], sims[sim, 1]
+    dv, bv = data_views(d, a, first, last), buffer_views(a)
     for j in range(a[A_J0], a[A_J0] + a[A_K]):
-        step_sim(m, d, sim, a, j)
+        step_sim(a[A_STEP], m, d, first, last, j, dv, bv)
 
 
 @batch_callback
@@ -548,4 +584,5 @@ def open_loop_address() -> int:
     return open_loop.address
 
 
-__all__ = ["Batch", "Call", "Stepping", "field_offsets", "library", "open_loop", "read_row", "step_sim"]
+__all__ = ["Batch", "Call", "Stepping", "buffer_views", "data_views", "field_offsets", "library", "open_loop",
+           "read_row", "step_sim"]

@@ -96,8 +96,7 @@ class Battery:
         if r == 0.0:
             return p / v_oc
         disc = v_oc**2 - 4.0 * r * p
-        with np.errstate(invalid="ignore"):
-            root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
+        root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))  # NaN in, NaN out: no invalid-value warning
         # (v - root) / 2r written as 2p / (v + root): no cancellation at small r p
         return 2.0 * p / (v_oc + root)
 

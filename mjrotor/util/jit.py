@@ -115,31 +115,36 @@ def batch_callback(fn: Callable[..., None]) -> Any:
 
 
 # --- memory that numpy does not own: MuJoCo's structs, reached from compiled code by address ------
-def address_of_double(address: int, n: int):
-    """The ``n`` float64 values at byte ``address`` as a (writable) array: a view, not a copy."""
-    import ctypes
+def _view(kind: Any, address: int, shape: Any):
+    import math
 
     import numpy as np
 
-    return np.ctypeslib.as_array((ctypes.c_double * n).from_address(address))
+    dims = (shape,) if isinstance(shape, int) else tuple(shape)
+    return np.ctypeslib.as_array((kind * max(math.prod(dims), 1)).from_address(address))[: math.prod(dims)].reshape(
+        dims)
 
 
-def address_of_int(address: int, n: int):
-    """The ``n`` int32 values at byte ``address`` as an array view."""
+def address_of_double(address: int, shape: Any):
+    """The float64 values at byte ``address`` as a (writable) array of ``shape`` (an int or a
+    tuple): a view, not a copy."""
     import ctypes
 
-    import numpy as np
-
-    return np.ctypeslib.as_array((ctypes.c_int32 * n).from_address(address))
+    return _view(ctypes.c_double, address, shape)
 
 
-def address_of_int64(address: int, n: int):
-    """The ``n`` int64 values at byte ``address`` as an array view."""
+def address_of_int(address: int, shape: Any):
+    """The int32 values at byte ``address`` as an array view of ``shape``."""
     import ctypes
 
-    import numpy as np
+    return _view(ctypes.c_int32, address, shape)
 
-    return np.ctypeslib.as_array((ctypes.c_int64 * n).from_address(address))
+
+def address_of_int64(address: int, shape: Any):
+    """The int64 values at byte ``address`` as an array view of ``shape``."""
+    import ctypes
+
+    return _view(ctypes.c_int64, address, shape)
 
 
 def address(pointer) -> int:
@@ -201,17 +206,17 @@ if _numba is not None:
         return lambda pointer: _ptrtoint(pointer)  # type: ignore[call-arg]
 
     @_overload(address_of_int64)
-    def _address_of_int64(address, n):
-        return lambda address, n: _numba.carray(_i64ptr(address), n)
+    def _address_of_int64(address, shape):
+        return lambda address, shape: _numba.carray(_i64ptr(address), shape)
 
     @_overload(call_c)
     def _call_c_overload(function, a, b):
         return lambda function, a, b: _call_c(function, a, b)  # type: ignore[call-arg]
 
     @_overload(address_of_double)
-    def _address_of_double(address, n):
-        return lambda address, n: _numba.carray(_f64ptr(address), n)
+    def _address_of_double(address, shape):
+        return lambda address, shape: _numba.carray(_f64ptr(address), shape)
 
     @_overload(address_of_int)
-    def _address_of_int(address, n):
-        return lambda address, n: _numba.carray(_i32ptr(address), n)
+    def _address_of_int(address, shape):
+        return lambda address, shape: _numba.carray(_i32ptr(address), shape)
