@@ -134,8 +134,8 @@ class Pilot:
 def cascade_pilot(controller: Any, engine: Any, vehicles: Sequence[int] | None, one: bool | None,
                   reference: Callable[[np.ndarray], np.ndarray] | None = None) -> Pilot | None:
     """A pilot of ``controller`` (a CascadeController), or None where the engine cannot fly it compiled
-    (the force model as Python callbacks)."""
-    if getattr(engine, "stepping", None) is None or engine.stepping.python:
+    (an engine without mjrotor's compiled stepping)."""
+    if getattr(engine, "stepping", None) is None:
         return None
     vs = list(range(engine.B)) if vehicles is None else list(vehicles)
     flies_one = (not engine.batched) if one is None else one

@@ -5,8 +5,8 @@ with the force model's parameters in it (:mod:`mjrotor.physics.forcemodel`), one
 vehicle; one vehicle is B = 1. A world (:class:`~mjrotor.world.compose.World`: a scene with one
 or many vehicles attached) is one simulation holding every vehicle, with contacts between them
 and with the scene; each vehicle's state row is laid out as a one-vehicle model's (time, free
-joint, rotor states), which is what the rest reads. mjrotor's physics callbacks
-(:mod:`mjrotor.physics.native`) evaluate every state-dependent force at every integrator stage.
+joint, rotor states), which is what the rest reads. mjrotor's compiled physics callbacks
+(:mod:`mjrotor.physics.forces`) evaluate every state-dependent force at every integrator stage.
 
 The steps run compiled (:mod:`mjrotor.physics.stepper`: a MuJoCo batch, ``mj_step`` called from
 a compiled loop), in chunks: ``OPEN_CHUNK_STEPS`` steps of commands given per step or held, up
@@ -37,7 +37,6 @@ from ..model.cas import cas_matrix
 from ..model.mjcf import MOTOR_OFF, ROOT_JOINT, build_model
 from ..types.commands import HeldCommands, Policy
 from ..types.state import VehicleState
-from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import InputError, SimulationError
 from ..world.compose import World, fill_parameters, overlaps
 from . import forcemodel as fm
@@ -45,7 +44,7 @@ from .checks import Bounds, describe_state, diverged, first_bad, steps_for, step
 from .contacts import CollisionWatch, ContactEvent
 from .disturbance import Disturbance
 from .forcemodel import ALL_EFFECTS, Effects
-from .native import Backend, install
+from .forces import install
 from .stepper import B_BEFORE, INTEGRATION, STATE_SPEC, Batch, Stepping
 from .wind import Wind, as_wind
 
@@ -206,7 +205,6 @@ class MujocoEngine:
         self.effects = effects
         self.ground = None if ground is None else float(ground)
         self.bounds = bounds or Bounds()
-        self.backend: Backend = install()
         distinct = list({id(a): a for a in self.airframes}.values())
         self.forces = {id(a): fm.vehicle_forces(a, effects) for a in distinct}
         modes = {f.mode for f in self.forces.values()}
@@ -225,6 +223,8 @@ class MujocoEngine:
         self.omega_max = np.stack([a.omega_max for a in self.airframes])  # (B, N)
         self.omega2_max = self.omega_max**2
         self.gammas = np.stack([cas_matrix(a) for a in self.airframes])  # (B, 6, N)
+        if self.world is None:  # the force model (compiled on first use), once every argument has been checked
+            install()  # (a world's at its first step: its inputs are checked around its engine, up to set_state)
         sims = 1 if self.world is not None else self.B
         threads = (1 if sims == 1 else 0) if nthread is None else nthread
         per_sim = None if self.world is not None or len(self.models) == 1 else self._vehicle_models
@@ -237,8 +237,7 @@ class MujocoEngine:
             m = self.model
             placements = [[(0, self.layout.dof, 0, m.na, 0, m.nu, 1)] for _ in range(self.B)]
         self.stepping = Stepping(self._batch, placements, whole=self.world is None,
-                                 models=[self.model] if self.world is not None else self._vehicle_models,
-                                 python=not self.backend.batch_capable)
+                                 models=[self.model] if self.world is not None else self._vehicle_models)
         if self.stepping.row_size != self.layout.size:
             raise InputError("a vehicle's state row differs from the engine's layout")  # a model mjrotor did not build
         self._scratch = mujoco.MjData(self.model)
@@ -420,8 +419,7 @@ class MujocoEngine:
         m = self.model
         d = mujoco.MjData(m)
         mujoco.mj_setState(m, d, full, STATE_SPEC)
-        with python_callbacks_suspended():
-            mujoco.mj_forward(m, d)
+        mujoco.mj_forward(m, d)
         found = overlaps(self.world, d)
         if found:
             worst = max(found, key=lambda o: o.depth_m)
@@ -513,6 +511,7 @@ class MujocoEngine:
         d.ctrl[:] = state.rotor_omega2 if omega2 is None else omega2
         if disturbance is not None:
             d.qfrc_applied[:] = disturbance
+        install()  # (a world's engine installs the force model at its first step)
         mujoco.mj_forward(m, d)
         return d.qacc.copy()
 
@@ -664,7 +663,7 @@ class MujocoEngine:
             states, ctrl = buf.states, buf.ctrl
             if k:
                 self._after(step, buf, k)
-                self._check(states, self._state, None if self.stepping.python else buf.suspect)
+                self._check(states, self._state, buf.suspect)
             if loop is not None and loop.failure is not None:
                 raise loop.failure  # a non-finite command, once the states are checked
             omega2 = self.rotor_omega2(states, ctrl)
@@ -707,7 +706,6 @@ class MujocoEngine:
             "n_steps": step,
             "record_every": every,
             "gyroscopic": bool(self.forces[id(self.airframes[0])].flags & fm.F_GYRO),
-            "force_model": self.backend.kind,
             "n_vehicles": B,
             "ground": self.ground,
             "contacts": self.contacts,
@@ -778,7 +776,7 @@ class MujocoEngine:
         buf = Buffers(buf.states.copy(), buf.ctrl.copy(), None if buf.ncon is None else buf.ncon.copy(),
                       None if buf.force is None else buf.force.copy(), buf.suspect, buf.bounds)  # the caller's own
         self._after(done, buf, k)
-        self._check(buf.states, self._state, None if self.stepping.python else buf.suspect)
+        self._check(buf.states, self._state, buf.suspect)
         self._steps_done += k
         if observers:
             ncon, force = self._contacts if self.contacts and self._contacts is not None else (None, None)

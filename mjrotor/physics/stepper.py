@@ -7,7 +7,7 @@ call: on each simulation MuJoCo runs a compiled callback (a numba ``@cfunc``) th
 step's inputs (the rotor commands, the disturbance, the wind at the step's RK4 stage times) into
 the MjData, calls ``mj_step`` through its function pointer, and copies every vehicle's state
 out after it. MuJoCo runs whatever physics callbacks are installed (the force model,
-:mod:`mjrotor.physics.native`) inside ``mj_step``, exactly as when Python calls it.
+:mod:`mjrotor.physics.forces`) inside ``mj_step``, exactly as when Python calls it.
 
 :func:`open_loop` is the callback for commands given per step; the closed loop
 (:mod:`mjrotor.control.loop`) has its own, which computes the commands at each control tick and
@@ -16,17 +16,15 @@ steps through the same :func:`step_sim`. A simulation holds one vehicle (free fl
 one vehicle: MuJoCo's own state with time, qpos, qvel and act).
 
 What the callbacks read is one block of int64 (:data:`A_*`: addresses and sizes), built per call
-by :class:`Call`; the MjData's fields are found through
-the byte offsets of their pointers in the mjData struct (:func:`field_offsets`, found once per
-MuJoCo version by looking for the arrays' addresses in the struct).
+by :class:`Call`; the MjData's arrays are reached through the byte offsets of their pointers in
+the mjData struct (:func:`field_offsets`, found once per process), as array views made once per
+call (:func:`data_views`, :func:`buffer_views`).
 """
 
 from __future__ import annotations
 
 import ctypes
-import json
 import math
-import os
 import sys
 from collections.abc import Sequence
 from functools import cache
@@ -36,11 +34,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ..util.atomic import atomic_write_text
-from ..util.callbacks import python_callbacks_suspended
 from ..util.errors import SimulationError
 from ..util.jit import address, address_of_double, address_of_int, address_of_int64, batch_callback, call_c, njit
 from .forcemodel import USERDATA_T0, WIND_VALUES
+from .forces import install
+from .mjstruct import data_offsets
 
 INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 # a vehicle's state row, and a simulation's of one vehicle: time, qpos, qvel, act
@@ -108,66 +106,37 @@ def function_address(name: str) -> int:
     return int(ctypes.cast(getattr(library(), name), ctypes.c_void_p).value or 0)
 
 
-_PROBES = (  # models whose MjData differ in the sizes of many arrays: an empty array's pointer aliases the next
-    """<mujoco><worldbody><geom type="plane" size="5 5 .1"/><body pos="0 0 .05"><freejoint name="j"/>
-    <geom type="box" size=".1 .1 .05"/></body><body pos="1 0 .5"><freejoint/><geom size=".1"/></body>
-    <site name="s"/></worldbody><actuator><general joint="j" dyntype="filter" dynprm="1"/></actuator>
-    <sensor><framepos objtype="site" objname="s"/></sensor><size nuserdata="2"/></mujoco>""",
-    """<mujoco><worldbody><body name="b"><freejoint/><geom size=".1"/><site name="s"/><body><joint/>
-    <geom size=".1" pos=".3 0 0"/></body></body><body mocap="true"><geom size=".1" contype="0"/></body></worldbody>
-    <equality><weld body1="b"/></equality><actuator><motor site="s" gear="0 0 1 0 0 0"/>
-    <general site="s" gear="1 0 0 0 0 0" dyntype="integrator"/><general site="s" dyntype="filter" dynprm="1"/>
-    </actuator><sensor><accelerometer site="s"/><gyro site="s"/></sensor><custom><numeric name="n" size="3"/>
-    </custom><size nuserdata="7"/></mujoco>""",
-)
+_CONTACTS = """<mujoco><worldbody><geom type="plane" size="5 5 .1"/>
+<body pos="0 0 .05"><freejoint/><geom type="box" size=".1 .1 .05"/></body>
+<body pos="1 0 .5"><freejoint/><geom size=".1"/></body></worldbody></mujoco>"""
+# poses (the box's and the ball's heights) whose contact counts differ from one to the next
+_CONTACT_POSES = ((0.3, 0.5), (0.05, 0.09), (-0.01, 0.5), (0.05, 2.0), (2.0, 0.5))
 
 
 @cache
 def field_offsets() -> np.ndarray:
-    """Byte offsets in mjData of the fields the callbacks touch (:data:`F_*`), found once per MuJoCo
-    version without parsing a header: where the struct holds the address of each array (as numpy
-    sees it) in MjData of models of different sizes, where it holds a time set to an unlikely
-    number, and where a contact count that changes from pose to pose of one MjData (its
-    maximum-use counter, which also holds a contact count, then differs). Kept in the cache folder
-    (``$MJROTOR_CACHE``, else ``$XDG_CACHE_HOME/mjrotor``, else ``~/.cache/mjrotor``) and checked
-    against a fresh MjData when read back."""
-    arrays = ((F_QPOS, "qpos"), (F_QVEL, "qvel"), (F_ACT, "act"), (F_CTRL, "ctrl"), (F_QFRC, "qfrc_applied"),
-              (F_USER, "userdata"), (F_CONSTRAINT, "qfrc_constraint"), (F_SENSOR, "sensordata"))
-    path = _cache_folder() / f"mjdata_offsets_{mujoco.__version__}_{sys.platform}.json"
-    with python_callbacks_suspended():  # a Python physics callback would raise in these models
-        try:
-            cached = np.array(json.loads(path.read_text()), dtype=np.int64)
-            if cached.shape == (F_SIZE,) and _offsets_hold(cached, arrays):
-                return cached
-        except (OSError, ValueError):
-            pass
-        out = _field_offsets(np.zeros(F_SIZE, dtype=np.int64), arrays)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, json.dumps(out.tolist()))
-    except OSError:  # a read-only cache: found again next time
-        pass
-    return out
-
-
-def _cache_folder() -> Path:
-    env = os.environ.get("MJROTOR_CACHE")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "mjrotor"
-
-
-def _offsets_hold(offsets: np.ndarray, arrays: tuple) -> bool:
-    """Whether ``offsets`` locate the fields in a fresh MjData of the first probe model."""
-    m = mujoco.MjModel.from_xml_string(_PROBES[0])
+    """Byte offsets in mjData of the fields the compiled stepping touches (:data:`F_*`): the arrays'
+    pointers and the time as :mod:`mjrotor.physics.mjstruct` locates them, and the contact count:
+    the one int32 of the struct that equals ``ncon`` in every pose of one MjData whose contact
+    count changes from pose to pose (the count of contacts ever used, which also holds one, then
+    differs). The struct is read only as far as its memory mapping reaches."""
+    out = np.zeros(F_SIZE, dtype=np.int64)
+    names = ("qpos", "qvel", "act", "ctrl", "qfrc_applied", "userdata", "qfrc_constraint", "sensordata", "time")
+    out[[F_QPOS, F_QVEL, F_ACT, F_CTRL, F_QFRC, F_USER, F_CONSTRAINT, F_SENSOR, F_TIME]] = data_offsets(*names)
+    m = mujoco.MjModel.from_xml_string(_CONTACTS)
     d = mujoco.MjData(m)
-    d.time = 0.25 * np.pi
-    mujoco.mj_forward(m, d)
-    words = address_of_int64(d._address, int(offsets.max()) // 8 + 1)
-    pointers = all(int(words[offsets[slot] // 8]) == getattr(d, name).ctypes.data for slot, name in arrays)
-    return (pointers and address_of_double(d._address + int(offsets[F_TIME]), 1)[0] == d.time
-            and address_of_int(d._address + int(offsets[F_NCON]), 1)[0] == d.ncon)
+    span = _readable(d._address, 1 << 22) // 4 * 4
+    candidates: set[int] | None = None
+    for z0, z1 in _CONTACT_POSES:
+        d.qpos[2], d.qpos[9] = z0, z1
+        mujoco.mj_forward(m, d)
+        ints = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int32)
+        hit = set((np.flatnonzero(ints == d.ncon) * 4).tolist())
+        candidates = hit if candidates is None else candidates & hit
+    if not candidates or len(candidates) != 1:
+        raise SimulationError(f"mujoco {mujoco.__version__}: mjData's contact count could not be located")
+    out[F_NCON] = next(iter(candidates))
+    return out
 
 
 def _readable(address: int, want: int) -> int:
@@ -182,40 +151,6 @@ def _readable(address: int, want: int) -> int:
     except (OSError, ValueError):
         pass
     return want
-
-
-def _field_offsets(out: np.ndarray, arrays: tuple) -> np.ndarray:
-    found: dict[int, set[int]] = {}
-    datas = []
-    span = 1 << 21  # the struct is about 160 KB in mujoco 4.2
-    for xml in _PROBES:
-        m = mujoco.MjModel.from_xml_string(xml)
-        d = mujoco.MjData(m)
-        datas.append((m, d))
-        span = _readable(d._address, span) // 8 * 8
-        words = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int64)
-        for slot, name in arrays:
-            hit = set((np.flatnonzero(words == getattr(d, name).ctypes.data) * 8).tolist())
-            found[slot] = hit if slot not in found else found[slot] & hit
-    for slot, name in arrays:  # two places that hold the same pointer in every probe are one array (an alias)
-        if not found[slot]:
-            raise OSError(f"mujoco {mujoco.__version__}: mjData's pointer to {name} was not found")
-        out[slot] = min(found[slot])
-    m, d = datas[0]
-    d.time = 0.1234567890123 * np.pi
-    doubles = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.float64)
-    times = np.flatnonzero(doubles == d.time)
-    candidates: set[int] | None = None
-    for z0, z1 in ((0.3, 0.5), (0.05, 0.09), (-0.01, 0.5), (0.05, 2.0), (2.0, 0.5)):
-        d.qpos[2], d.qpos[9] = z0, z1
-        mujoco.mj_forward(m, d)
-        ints = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int32)
-        hit = set((np.flatnonzero(ints == d.ncon) * 4).tolist())
-        candidates = hit if candidates is None else candidates & hit
-    if len(times) != 1 or not candidates or len(candidates) != 1:
-        raise OSError(f"mujoco {mujoco.__version__}: mjData's time and ncon could not be located")
-    out[F_TIME], out[F_NCON] = times[0] * 8, next(iter(candidates))
-    return out
 
 
 # --- the engine's simulations --------------------------------------------------------------------
@@ -262,6 +197,7 @@ class Batch:
     def apply(self, callback: int, block: np.ndarray) -> None:
         """Run the compiled callback at address ``callback`` on every simulation with ``block``
         (a :class:`Call`'s int64 block); the simulations' states are saved after it."""
+        install()  # the force model, at a world's first step (a free flight's engine installs it when made)
         failed = self._lib.mjb_apply(self._ptr, None, 0, callback, block.ctypes.data, 1)
         if failed:
             status = np.ctypeslib.as_array((ctypes.c_int * self.nsim).from_address(self._lib.mjb_status(self._ptr)))
@@ -285,11 +221,10 @@ class Stepping:
     is the simulation's state (time, qpos, qvel, act)."""
 
     def __init__(self, batch: Batch, placements: Sequence[Sequence[tuple[int, int, int, int, int, int, int]]],
-                 whole: bool, models: Sequence[mujoco.MjModel] | None = None, python: bool = False) -> None:
+                 whole: bool, models: Sequence[mujoco.MjModel] | None = None) -> None:
         m = batch.model
         self.batch = batch
         self.models = list(models) if models is not None else [m] * batch.nsim
-        self.python = python  # the force model runs as Python callbacks: MuJoCo's batch cannot run them
         sims: list[tuple[int, int]] = []
         vehicles: list[np.ndarray] = []
         for s, placed in enumerate(placements):
@@ -324,43 +259,7 @@ class Stepping:
 
     def advance(self, call: Call) -> None:
         """Step every simulation through the call's steps with the commands given per step."""
-        if self.python:
-            self._advance_python(call)
-        else:
-            self.batch.apply(open_loop_address(), call.block)
-
-    def _advance_python(self, call: Call) -> None:
-        """:meth:`advance` in Python, one MjData per simulation stepped by ``mujoco.mj_step``: for a
-        force model that runs as Python callbacks, which a MuJoCo batch refuses."""
-        ctrl, states, wind, dist, ncon, force = call.ctrl, call.states, call.wind, call.dist, call.ncon, call.force
-        j0, k = int(call.block[A_J0]), int(call.block[A_K])
-        if not hasattr(self, "_datas"):
-            self._datas = [mujoco.MjData(m) for m in self.models]
-        for s, (m, d) in enumerate(zip(self.models, self._datas, strict=True)):
-            mujoco.mj_setState(m, d, self.batch.state[s], INTEGRATION)
-            first, last = self.sims[s]
-            for j in range(j0, j0 + k):
-                for v in range(first, last):
-                    veh = self.vehicles[v]
-                    d.ctrl[veh[V_CTRL] : veh[V_CTRL] + veh[V_NU]] = ctrl[v, j]
-                    if dist is not None:
-                        d.qfrc_applied[veh[V_DOF] : veh[V_DOF] + 6] = dist[j]
-                    if wind is not None:
-                        d.userdata[USERDATA_T0] = call.starts[j]
-                        d.userdata[veh[V_WIND] : veh[V_WIND] + WIND_VALUES] = wind[v, j]
-                mujoco.mj_step(m, d)
-                for v in range(first, last):
-                    veh = self.vehicles[v]
-                    row = states[v, j]
-                    nq, nv, na = veh[V_NQ], veh[V_NV], veh[V_NA]
-                    row[0] = d.time
-                    row[1 : 1 + nq] = d.qpos[veh[V_QPOS] : veh[V_QPOS] + nq]
-                    row[1 + nq : 1 + nq + nv] = d.qvel[veh[V_QVEL] : veh[V_QVEL] + nv]
-                    row[1 + nq + nv : 1 + nq + nv + na] = d.act[veh[V_ACT] : veh[V_ACT] + na]
-                    if ncon is not None and force is not None:
-                        ncon[v, j] = d.ncon
-                        force[v, j] = d.qfrc_constraint[veh[V_DOF] : veh[V_DOF] + 6]
-            mujoco.mj_getState(m, d, self.batch.state[s], INTEGRATION)
+        self.batch.apply(open_loop_address(), call.block)
 
 
 class Call:

@@ -27,6 +27,7 @@ import numpy as np
 from ..control.battery import BatteryInLoop, BatteryState
 from ..estimation import EstimatedPolicy, fly_on_estimate
 from ..model.airframe import Airframe
+from ..model.paper import check_wind
 from ..physics.contacts import ContactEvents
 from ..physics.crosscheck import CrossCheck, StreamingCrossCheck
 from ..physics.engine import MujocoEngine
@@ -172,6 +173,7 @@ class FreeFlight:
     def fly(self) -> Flown:
         e, o, sc = self.engine, self.options, self.scenario
         observers: list = [c for c in self.cameras if c is not None] + [s for s in self.suites if s is not None]
+        check_wind(self.airframes, o.wind if o.wind is not None else self.setups[0].wind)
         if o.on_start is not None:  # everything checked and built: the flight starts now
             o.on_start()
         contacts = None

@@ -16,6 +16,7 @@ from ..control.battery import BatteryState
 from ..estimation import ESTIMATORS
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
+from ..model.paper import with_model
 from ..physics.checks import steps_for
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import CrossCheck
@@ -201,10 +202,15 @@ def fly(
     integrator: str | None = None,
     timestep: float | None = None,
     record_every: int | None = None,
+    model: str | None = None,
     **options: Any,
 ) -> FlightResult:
     """Build ``scenario`` for ``airframe`` (or fly ``setup``, one built already: a sweep point's),
     fly it in MuJoCo and compute its metrics.
+
+    ``model`` ``"paper"`` flies the paper's idealised model (no rotor aerodynamics, body drag or
+    ground effect), ``"full"`` (or None, the default) the airframe's own aerodynamics
+    (:mod:`mjrotor.model.paper`); a ``wind`` that would not act on the airframe is refused.
 
     With ``with_crosscheck`` the analytic model flies beside it on the same inputs (a streaming
     observer: nothing extra is kept) over the first ``crosscheck_seconds`` (all of it by default);
@@ -222,14 +228,16 @@ def fly(
     :class:`~mjrotor.scenarios.assembly.FlightOptions`' (``progress`` too); the flight is assembled
     by :mod:`mjrotor.scenarios.assembly`, as a sweep's points are."""
     start = time.perf_counter()
+    if model is not None:
+        airframe = with_model(airframe, model)
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     p = sc.params(params)
     dur = sc.duration if duration is None else duration
     opts = flight_options(with_crosscheck, options)
+    setup = setup if setup is not None else sc.build(airframe, p, dur)  # its inputs checked before anything compiles
     sim = simulator or Simulator(airframe, integrator=integrator, timestep=timestep, ground=world_of(airframe, sc))
     fp = plan(sc, airframe.n_rotors, dur, sim.dt, record_every, analytic=opts.crosscheck and opts.keep_analytic)
     opts.record_every = fp.record_every
-    setup = setup if setup is not None else sc.build(airframe, p, dur)
     if setup.info.get("needs_ground") and not sim.contacts:
         why = (f"the airframe {airframe.name!r} sets simulation.ground: false" if not airframe.simulation.ground
                else "the simulator given has no ground with contacts: Simulator(airframe, ground=0.0)")

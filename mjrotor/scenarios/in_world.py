@@ -46,6 +46,7 @@ from ..control.reference import Reference
 from ..estimation.errors import estimation_errors
 from ..model.airframe import Airframe
 from ..model.collision import lowest_collision_point
+from ..model.paper import check_wind, with_model
 from ..physics.checks import steps_for
 from ..physics.contacts import ContactEvent
 from ..physics.crosscheck import StreamingCrossCheck
@@ -316,17 +317,21 @@ def fly_in_world(
     integrator: str | None = None,
     timestep: float | None = None,
     record_every: int | None = None,
+    model: str | None = None,
     **options: Any,
 ) -> FlightResult:
     """Fly ``scenario`` with ``airframes[i]`` spawned at ``spawns[i]`` in ``scene`` (a shipped name,
     an MJCF path, or None for an empty world with contacts on; a spawn None: the scene's site
     ``spawn`` if it has one, else the origin); see the module docstring. ``setups``: the scenario
-    already built for each vehicle (a sweep point's, perturbed). The options are
+    already built for each vehicle (a sweep point's, perturbed). ``model``: as
+    :func:`~mjrotor.scenarios.flight.fly`'s. The options are
     :class:`~mjrotor.scenarios.assembly.FlightOptions`' (the flight assembled as
     :func:`~mjrotor.scenarios.flight.fly` assembles one)."""
     start = time.perf_counter()
     if len(airframes) < 1:
         raise InputError("a world needs at least one vehicle (N >= 1)")
+    if model is not None:
+        airframes = [with_model(a, model) for a in airframes]
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     if sc.on_ground and scene is None:
         raise InputError(f"scenario {sc.name!r} starts on the ground, and an empty world has none: give a scene "
@@ -435,6 +440,7 @@ class WorldFlight:
 
     def fly(self) -> Flown:
         e, o, sc = self.engine, self.options, self.scenario
+        check_wind(self.airframes, o.wind if o.wind is not None else self.setups[0].wind)
         if o.on_start is not None:  # everything checked and built: the flight starts now
             o.on_start()
         check = timed = None

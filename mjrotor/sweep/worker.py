@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..model.airframe import Airframe, parse_airframe
+from ..model.paper import check_wind, with_model
 from ..performance.design import analyze
 from ..physics.wind import parse_wind_argument
 from ..scenarios.registry import Scenario, ScenarioSetup, get_scenario
@@ -141,7 +142,8 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
     key = canonical_json(point.airframe_spec)
     if key not in cache:
         try:
-            af = parse_airframe(point.airframe_spec, source=point.airframe_source)
+            af = with_model(parse_airframe(point.airframe_spec, source=point.airframe_source,
+                                           allow_infeasible=point.allow_infeasible), point.model)
         except MjrotorError as exc:
             prep.errors.append(str(exc))
             prep.prepare_s = time.perf_counter() - prep.started
@@ -159,6 +161,7 @@ def _prepare(point: RunPoint, cache: dict[str, tuple[Airframe, dict]]) -> _Prepa
         prep.setup = sc.build(prep.airframe, sc.params(point.params), point.duration)
         if point.wind is not None:
             prep.setup.wind = parse_wind_argument(point.wind, seed=point.seed)
+            check_wind([prep.airframe], prep.setup.wind)
     except Exception as exc:  # noqa: BLE001 - recorded as the run's error
         prep.errors.append(_message(exc))
     prep.prepare_s = time.perf_counter() - prep.started
@@ -314,6 +317,9 @@ def analysis_columns(af: Airframe, errors: list[str]) -> dict:
         "max_roll_acceleration_rad_s2": acc[0],
         "max_pitch_acceleration_rad_s2": acc[1],
         "max_yaw_acceleration_rad_s2": acc[2],
+        **{f"hover_{axis}_margin_nm": m for axis, m in zip(("roll", "pitch", "yaw"),
+                                                            a.get("hover_margins_nm") or [None] * 3, strict=True)},
+        "infeasible": "; ".join(af.infeasible) or None,  # why it cannot hover (flown with allow_infeasible)
         "notes": "; ".join(a.get("notes") or []) or None,
     }
     return {f"analysis.{k}": _scalar(v) for k, v in cols.items()}
