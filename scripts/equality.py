@@ -65,7 +65,9 @@ def fly_everything(airframes: Path) -> dict[str, np.ndarray]:
         af = mjrotor.load_airframe(str(path))
         for scenario in OPEN_LOOP:
             keep(f"{path.stem} {scenario}", fly(af, scenario, with_crosscheck=False).trajectory)
-    for name in ("h6", "h6_aero"):
+    for name in ("h6", "h6_aero"):  # h6_aero: where the baseline ships it (later h6 has the aerodynamics)
+        if not (airframes / f"{name}.yaml").exists():
+            continue
         af = mjrotor.load_airframe(str(airframes / f"{name}.yaml"))
         for scenario in CLOSED_LOOP:
             wind = parse_wind_argument(WIND, seed=0) if scenario == "hover_hold" else None
