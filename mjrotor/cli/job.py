@@ -253,8 +253,9 @@ def progress_bar(label: str, airframe: Airframe, options: RunOptions) -> Iterato
 
 def import_in_background(name: str) -> None:
     """Import module ``name`` on a thread: Rerun's SDK takes a good part of a second to import, and a
-    run that records imports it while it flies (the flight's compiled stepping leaves the
-    interpreter free). The recorder's own import then finds it loaded, or waits for it."""
+    run that records imports it while it flies (from the moment MuJoCo steps: the compiled stepping
+    leaves the interpreter to the import, where the flight's set-up before it would share it).
+    The recorder's own import then finds it loaded, or waits for it."""
     if name not in sys.modules:
         threading.Thread(target=importlib.import_module, args=(name,), daemon=True,
                          name=f"mjrotor-import-{name}").start()
@@ -268,8 +269,6 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
     :class:`~mjrotor.util.errors.SimulationError` when the flight diverges.
     """
     start = time.perf_counter()
-    if options.record:
-        import_in_background("rerun")
     airframe = with_model(load_airframe(options.airframe, allow_infeasible=options.allow_infeasible), options.model)
     if options.sensors is not None or options.estimator != "truth":
         from ..sensors.presets import with_sensors
@@ -321,6 +320,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         cc_seconds = CROSSCHECK_SECONDS
 
     in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
+
+    def flying(what: str) -> None:  # everything checked and built: MuJoCo steps next
+        log(f"mjrotor: flying {what}, scenario {options.scenario} ...")
+        if options.record:
+            import_in_background("rerun")
+
     with progress_bar("flying", airframe, options) as bar:
         common = dict(
             duration=options.duration,
@@ -355,14 +360,14 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             where = f" in scene {scene}" if scene else ""
             result = fly_in_world(
                 scene, airframes, spawns, options.scenario,
-                on_start=lambda: log(f"mjrotor: flying {who}{where}, scenario {options.scenario} ..."),
+                on_start=lambda: flying(f"{who}{where}"),
                 **common,  # type: ignore[arg-type]
             )
         else:
             result = fly(
                 airframe,
                 options.scenario,
-                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                on_start=lambda: flying(airframe.name),
                 **common,  # type: ignore[arg-type]
             )
     traj = result.trajectory

@@ -109,8 +109,9 @@ def function_address(name: str) -> int:
 _CONTACTS = """<mujoco><worldbody><geom type="plane" size="5 5 .1"/>
 <body pos="0 0 .05"><freejoint/><geom type="box" size=".1 .1 .05"/></body>
 <body pos="1 0 .5"><freejoint/><geom size=".1"/></body></worldbody></mujoco>"""
-# poses (the box's and the ball's heights) whose contact counts differ from one to the next
-_CONTACT_POSES = ((0.3, 0.5), (0.05, 0.09), (-0.01, 0.5), (0.05, 2.0), (2.0, 0.5))
+# poses (the box's and the ball's heights) whose contact counts differ from one to the next (the first has some:
+# few of the struct's words hold its count)
+_CONTACT_POSES = ((0.05, 0.09), (0.3, 0.5), (-0.01, 0.5), (0.05, 2.0), (2.0, 0.5))
 
 
 @cache
@@ -119,23 +120,25 @@ def field_offsets() -> np.ndarray:
     pointers and the time as :mod:`mjrotor.physics.mjstruct` locates them, and the contact count:
     the one int32 of the struct that equals ``ncon`` in every pose of one MjData whose contact
     count changes from pose to pose (the count of contacts ever used, which also holds one, then
-    differs). The struct is read only as far as its memory mapping reaches."""
+    differs). The struct is read only up to the last of its array pointers (mjData declares its sizes
+    before them) and within its memory mapping."""
     out = np.zeros(F_SIZE, dtype=np.int64)
     names = ("qpos", "qvel", "act", "ctrl", "qfrc_applied", "userdata", "qfrc_constraint", "sensordata", "time")
     out[[F_QPOS, F_QVEL, F_ACT, F_CTRL, F_QFRC, F_USER, F_CONSTRAINT, F_SENSOR, F_TIME]] = data_offsets(*names)
     m = mujoco.MjModel.from_xml_string(_CONTACTS)
     d = mujoco.MjData(m)
-    span = _readable(d._address, 1 << 22) // 4 * 4
-    candidates: set[int] | None = None
+    # mjData declares its sizes (ncon among them) before its array pointers: read up to the last pointer located
+    span = min(_readable(d._address, int(out.max()) + 8), 1 << 22) // 4 * 4
+    candidates: np.ndarray | None = None
     for z0, z1 in _CONTACT_POSES:
         d.qpos[2], d.qpos[9] = z0, z1
         mujoco.mj_forward(m, d)
         ints = np.frombuffer(ctypes.string_at(d._address, span), dtype=np.int32)
-        hit = set((np.flatnonzero(ints == d.ncon) * 4).tolist())
-        candidates = hit if candidates is None else candidates & hit
-    if not candidates or len(candidates) != 1:
+        hit = np.flatnonzero(ints == d.ncon) * 4
+        candidates = hit if candidates is None else np.intersect1d(candidates, hit)
+    if candidates is None or len(candidates) != 1:
         raise SimulationError(f"mujoco {mujoco.__version__}: mjData's contact count could not be located")
-    out[F_NCON] = next(iter(candidates))
+    out[F_NCON] = int(candidates[0])
     return out
 
 
