@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import shutil
 import subprocess
 import sys
 import types
@@ -140,9 +141,9 @@ def test_bad_input_is_one_line_and_compiles_nothing(tmp_path, case):
     """A bad airframe file; a bad scenario parameter of a flight in a world (whose engine is built
     before the scenario is checked): one line, exit 2, and an empty numba cache."""
     bad = tmp_path / "bad.yaml"
-    text = (TESTS.parent / "airframes" / "x4.yaml").read_text()
-    bad.write_text(text.replace("\nmass: 0.5", "\nmass: -0.5", 1))
-    line = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("mass: 0.5"))
+    text = (TESTS.parent / "airframes" / "x4.yaml").read_text().replace("\nmass: 0.5", "\nmass: -0.5", 1)
+    bad.write_text(text)
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("mass: -0.5"))
     args, expected = {
         "airframe": ([str(bad)], f"bad.yaml:{line}: mass:"),
         "world": (["h6", "--scene", "room", "--scenario", "track", "--param", "waypoints=1,2"], "waypoint 1:"),
@@ -178,3 +179,34 @@ def test_an_environment_is_announced_as_the_learning_environment(capsys):
         jit._first_compile.announced = before
     what, seconds = next((w, s) for prefix, w, s in jit.FIRST_USE if prefix == "mjrotor.envs")
     assert capsys.readouterr().err.splitlines() == [jit.first_use_line(what, seconds)]
+
+
+
+def test_a_compiled_functions_cache_key_covers_the_modules_it_calls_into(tmp_path, monkeypatch):
+    """numba keys a cached function on its own file only; mjrotor's key adds every mjrotor module
+    that file imports (the environments' kernel carries control.inner's compiled loops inside it:
+    an edited inner.py must not leave a stale kernel in the cache)."""
+    from mjrotor.envs import kernel
+
+    stamp = kernel.step_chunk._cache._impl.locator.get_source_stamp()
+    assert stamp[1] == jit.source_digest(Path(kernel.__file__).resolve())
+
+    def digests(root: Path) -> tuple[str, str]:  # the kernel's and util/constants.py's, in a copy at root
+        monkeypatch.setattr(jit, "PACKAGE", root)
+        for f in (jit._imports, jit._source, jit.source_digest):
+            f.cache_clear()
+        return jit.source_digest(root / "envs" / "kernel.py"), jit.source_digest(root / "util" / "constants.py")
+
+    copy = tmp_path / "mjrotor"
+    shutil.copytree(jit.PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    try:
+        before = digests(copy)
+        assert before[0] == stamp[1]  # the digest does not depend on where the package lies
+        inner = copy / "control" / "inner.py"
+        inner.write_text(inner.read_text() + "\n# an edit\n")
+        after = digests(copy)
+        assert after[0] != before[0] and after[1] == before[1]  # constants.py imports nothing that changed
+    finally:
+        monkeypatch.undo()
+        for f in (jit._imports, jit._source, jit.source_digest):
+            f.cache_clear()

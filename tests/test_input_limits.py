@@ -552,3 +552,15 @@ def test_the_garbage_collector_is_back_on_after_a_load_good_or_bad():
         assert not gc.isenabled()
     finally:
         gc.enable()
+
+
+def test_a_sweep_refused_at_once_leaves_no_starting_worker_to_complain(tmp_path):
+    """The sweep's workers start while the spec is read; a spec refused before they are up
+    stops them (a spawned worker left starting after the driver exits prints a traceback)."""
+    spec = tmp_path / "big.yaml"
+    spec.write_text("airframes: [x4]\nscenarios: [hover]\n# " + "x" * 2_000_000 + "\n")
+    res = subprocess.run([sys.executable, "-m", "mjrotor", "sweep", str(spec), "--jobs", "2", "--out",
+                          str(tmp_path / "out")], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        f"error: {spec}: refused: the file is larger than the limit of 1,048,576 bytes (MJROTOR_SWEEP_MAX_BYTES)"]

@@ -9,7 +9,7 @@ own layer or lower ones; docs/architecture.md):
        types                 the data that flows between the layers: vehicle state, commands and policies, trajectories
     3  model                 airframe, layouts, CAS matrix, geometry, MJCF
     4  physics, interop,     engines, analytic model, cross-check; PX4/ArduPilot/RotorPy;
-       world                 scenes, vehicles attached into one world, its engine, collision events
+       world                 scenes, vehicles attached into one world (flown by the physics engine)
     5  control, performance  controller, allocator, gains, references; design analyses, endurance
     6  scenarios             scenario registry, open- and closed-loop scenarios, fly
        firmware              a flight controller's firmware in the loop (Betaflight SITL): build, link, bridge

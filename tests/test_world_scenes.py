@@ -12,23 +12,22 @@ import pytest
 from mjrotor.model.airframe import load_airframe
 from mjrotor.model.collision import collision_parts, gear_dimensions, lowest_collision_point
 from mjrotor.model.paper import with_model
-from mjrotor.physics.engine import Simulator
+from mjrotor.physics.engine import MujocoEngine, Simulator
 from mjrotor.scenarios.flight import fly
 from mjrotor.scenarios.in_world import (
     START_CLEARANCE_M,
     fly_in_world,
-    fly_setup_in_world,
     formation,
     start_lift,
     to_local,
     to_world,
+    trajectory_to_local,
 )
 from mjrotor.scenarios.registry import get_scenario, hover_omega2
 from mjrotor.types.commands import HeldCommands
 from mjrotor.types.state import VehicleState
 from mjrotor.util.errors import InputError
 from mjrotor.world.compose import compose
-from mjrotor.world.engine import WorldEngine
 from mjrotor.world.scene import Pose, Spawn, parse_spawn, shipped_scenes
 
 # the paper's idealised model: these tests time the world's events against straight paths and free fall
@@ -107,7 +106,7 @@ def test_frames_round_trip():
 def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
     """h6 flies at 2 m/s along +x at hover thrust toward the room's east wall (its face at
     x = 4 m): the first sample at which its reach touches the face is the collision's time."""
-    engine = WorldEngine(compose("room", [AF], [Pose()]))
+    engine = MujocoEngine(compose("room", [AF], [Pose()]))
     x0, v = 2.5, 2.0
     start = VehicleState.at_rest(6, position=(x0, 0.0, 1.2), velocity=(v, 0.0, 0.0), rotor_omega2=HOVER)
     engine.run(HeldCommands.constant(HOVER, 1.0), 1.0, start)
@@ -124,7 +123,7 @@ def test_flight_into_a_wall_reports_the_collision_when_the_path_reaches_it():
 
 
 def test_two_vehicles_flown_into_each_other_report_a_vehicle_vehicle_collision():
-    engine = WorldEngine(compose(None, [AF, AF], [Pose(), Pose()]))
+    engine = MujocoEngine(compose(None, [AF, AF], [Pose(), Pose()]))
     start = VehicleState(
         np.array([[-1.0, 0.0, 1.2], [1.0, 0.0, 1.2]]), np.array([[1.0, 0, 0, 0]] * 2),
         np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.zeros((2, 3)), np.tile(HOVER, (2, 1)),
@@ -269,10 +268,12 @@ def test_a_lifted_start_inside_an_obstacle_is_still_refused():
 
 
 def test_a_prepared_setup_in_a_scene_is_lifted_as_a_flight_is():
-    """The sweep's path (fly_setup_in_world) lifts a low free-flight start the same way."""
+    """A setup built already (a sweep point's) flown in a scene is lifted the same way."""
     sc = get_scenario("mission")
     setup = sc.build(AF, sc.params(None), 0.3)
-    flown = fly_setup_in_world(AF, setup, "field", None, 0.3)
-    assert flown.lift_m == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
-    assert flown.events == [] and flown.ended_at is None
-    assert flown.local.position[0] == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)  # the scenario's frame
+    flown = fly_in_world("field", [AF], [None], sc, duration=0.3, setups=[setup], with_crosscheck=False)
+    w = flown.world
+    assert w.lifts[0] == pytest.approx(gear_dimensions(AF)["height"] + START_CLEARANCE_M, abs=1e-12)
+    assert w.events == [] and w.ended_at is None
+    local = trajectory_to_local(w.trajectories[0], w.poses[0])
+    assert local.position[0] == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)  # the scenario's frame

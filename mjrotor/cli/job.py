@@ -11,12 +11,14 @@ folder and file name, seeding, progress bars, timings).
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import os
 import random
 import shlex
 import shutil
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -261,6 +263,14 @@ def _for_the_log(options: RunOptions, airframe: Airframe, period: float) -> Airf
         raise InputError(f"--log {options.log}: expected a file name ending in .csv (the neutral flight-log CSV)")
     writable_folder(options.log.parent)  # type: ignore[union-attr]
     return with_log_imu(airframe, period)
+def import_in_background(name: str) -> None:
+    """Import module ``name`` on a thread: Rerun's SDK takes a good part of a second to import, and a
+    run that records imports it while it flies (from the moment MuJoCo steps: the compiled stepping
+    leaves the interpreter to the import, where the flight's set-up before it would share it).
+    The recorder's own import then finds it loaded, or waits for it."""
+    if name not in sys.modules:
+        threading.Thread(target=importlib.import_module, args=(name,), daemon=True,
+                         name=f"mjrotor-import-{name}").start()
 
 
 def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[str, Any]:
@@ -324,6 +334,12 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
         cc_seconds = CROSSCHECK_SECONDS
 
     in_world = options.scene is not None or options.vehicles != 1 or options.spawn is not None
+
+    def flying(what: str) -> None:  # everything checked and built: MuJoCo steps next
+        log(f"mjrotor: flying {what}, scenario {options.scenario} ...")
+        if options.record:
+            import_in_background("rerun")
+
     with progress_bar("flying", airframe, options) as bar:
         common = dict(
             duration=options.duration,
@@ -358,14 +374,14 @@ def execute(options: RunOptions, log: Callable[[str], None] = _stderr) -> dict[s
             where = f" in scene {scene}" if scene else ""
             result = fly_in_world(
                 scene, airframes, spawns, options.scenario,
-                on_start=lambda: log(f"mjrotor: flying {who}{where}, scenario {options.scenario} ..."),
+                on_start=lambda: flying(f"{who}{where}"),
                 **common,  # type: ignore[arg-type]
             )
         else:
             result = fly(
                 airframe,
                 options.scenario,
-                on_start=lambda: log(f"mjrotor: flying {airframe.name}, scenario {options.scenario} ..."),
+                on_start=lambda: flying(airframe.name),
                 **common,  # type: ignore[arg-type]
             )
     traj = result.trajectory

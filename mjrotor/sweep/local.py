@@ -57,9 +57,14 @@ class LocalExecutor:
                 self._pool.submit(_warm_worker)
 
     def close(self) -> None:
+        """Stop workers that were started (warm) and never given a task: terminated, not left to
+        finish starting after the driver has gone (a spawned child then fails to reach its parent's
+        semaphores and prints a traceback)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+            pool, self._pool = self._pool, None
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
+                process.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def run(self, tasks: Sequence[Task], on_result: OnResult) -> None:
         if self.jobs == 1 or len(tasks) <= 1:
