@@ -5,8 +5,7 @@ Steps 5-8 of :mod:`mjrotor.control.position_cascade` (the rate loop, the saturat
 module-level functions of one vehicle, written in numba's nopython subset (:mod:`mjrotor.util.jit`):
 scalars, loops and indexing, so that numba compiles them into the learning environments' fused
 step (:mod:`mjrotor.envs.kernel`), the whole cascade (:mod:`mjrotor.control.outer`) and the
-closed loop flown inside the engine's stepping (:mod:`mjrotor.control.loop`); plain Python runs
-them unchanged without numba.
+closed loop flown inside the engine's stepping (:mod:`mjrotor.control.loop`).
 
 :meth:`CascadeController.rate_commands <mjrotor.control.position_cascade.CascadeController.rate_commands>`
 (and with it ``attitude_commands`` and the environments' ``ctbr`` and ``cta`` modes) calls
