@@ -28,7 +28,13 @@ The other families (``scripts/fuzz_families.py``, where a new reader adds its ge
 * ``env``: environment arguments (the accepted ranges' corners, and values beyond them or of the
   wrong type), seeds, and actions (uniform, bang-bang, far outside [-1, 1], complex, strings, a
   dict, NaN); up to 40 steps of a single or a vector environment, every observation, reward,
-  position error and final observation finite.
+  position error and final observation finite;
+* ``log_csv_valid``, ``log_csv_mutation``, ``log_csv_raw``, ``log_ulog``, ``log_special``: flight
+  logs (``scripts/fuzz_logs.py``), read, replayed over 0.1 s horizons and identified where they can be;
+* ``rc``: RC scripts of the firmware bridge (the shipped ones changed, flipped or cut; special
+  files), loaded and sampled over their duration (finite, sticks within -1..1);
+* ``packet``: the firmware's motor packets as the bridge reads them (flipped bytes, NaN and odd
+  floats, wrong sizes and motor counts): decoded into finite commands within 0-1, or named.
 
 Each ends in one outcome: ``accepted`` (flew 0.1 s, every metric, cross-check figure and final
 state finite), ``refused`` (a one-line MjrotorError naming the file, at most 400 characters),

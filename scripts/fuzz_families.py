@@ -3,7 +3,7 @@
 ``scripts/fuzz.py`` and ``tests/test_fuzz_properties.py`` draw from these. A family is a generator
 (``make(rnd, tmp, index)`` -> an example: a path, or a dict of arguments) and a checker
 (``check(example, timeout)`` -> ``(outcome, detail)``) registered in :data:`FAMILIES`; a reader
-added later (flight logs, a firmware bridge's RC scripts and packets) adds its pair there.
+added later adds its pair there.
 
 Outcomes: ``accepted`` (read, and what it describes runs with finite numbers), ``refused`` (one
 line, an MjrotorError naming the file where there is one, at most 400 characters), or a defect:
@@ -403,6 +403,115 @@ def check_env(example: dict[str, Any], timeout: float = 60.0) -> tuple[str, str]
     return guarded(run, timeout, None)
 
 
+# ---------------------------------------------------------------------------------------------
+# the firmware bridge: RC scripts and the firmware's motor packets
+
+
+def _rc_value(rnd: random.Random) -> Any:
+    return rnd.choice((0.0, 0.5, 1.0, -0.3, 1.7, 1e300, math.nan, math.inf, "hover+0.1", "hover-2", "hold 1.5",
+                       "hold -1", "hold 1e400", "ramp", True, False, None, [], {}, "acro", "angle", "x" * 300, 2**70))
+
+
+def make_rc(rnd: random.Random, tmp: Path, index: int) -> Path:
+    """An RC script: a shipped one with steps, keys and values changed, bytes flipped or cut; or a special file."""
+    from mjrotor.firmware.rc import shipped_scripts
+
+    roll = rnd.random()
+    if roll < 0.08:
+        return _special(rnd, tmp, index, ".yaml")
+    text = rnd.choice(sorted(shipped_scripts().values())).read_text()
+    p = tmp / f"rc{index}.yaml"
+    if roll < 0.35:
+        out = _flip(rnd, text.encode(), most=6) if rnd.random() < 0.7 else text.encode()[: rnd.randrange(len(text))]
+        p.write_bytes(out)
+        return p
+    import yaml
+
+    data = yaml.safe_load(text)
+    steps = data["steps"]
+    for _ in range(rnd.randint(1, 4)):
+        what = rnd.random()
+        if what < 0.45 and steps:
+            step = rnd.choice(steps)
+            key = rnd.choice(("at", "arm", "mode", "throttle", "roll", "pitch", "yaw", "ramp", "aux3", "foo"))
+            step[key] = _rc_value(rnd) if key != "at" else rnd.choice((-1.0, 1e9, math.nan, "1", 0.0, 5.5))
+        elif what < 0.6:
+            steps.append({"at": rnd.uniform(0, 30), rnd.choice(("throttle", "roll")): _rc_value(rnd)})
+        elif what < 0.7:
+            rnd.shuffle(steps)
+        elif what < 0.8:
+            data[rnd.choice(("duration", "hover", "description", "steps", "bar"))] = _odd(rnd)
+        elif what < 0.9 and len(steps) < 100:  # once: the list grows to at most some 3,000 steps
+            data["steps"] = steps = steps * rnd.choice((0, 2, 500))
+        else:
+            data.pop(rnd.choice(sorted(data)), None)
+    try:
+        p.write_text(yaml.safe_dump(data) if rnd.random() < 0.9 else json.dumps(data, default=str))
+    except yaml.YAMLError:  # a value PyYAML cannot write (a tuple): as JSON, which YAML reads
+        p.write_text(json.dumps(data, default=str))
+    return p
+
+
+def check_rc(path: Path, timeout: float = 10.0) -> tuple[str, str]:
+    def run() -> tuple[str, str]:
+        import numpy as np
+
+        from mjrotor.firmware.rc import load_script
+
+        script = load_script(path).resolved(0.4)
+        samples = [script.at(t) for t in np.linspace(0.0, script.duration, 50)]
+        if not (math.isfinite(script.duration) and all(np.isfinite(v).all() for v in samples)):
+            return "nan", "a non-finite channel value or duration accepted"
+        if any(((v[:4] < -1.0) | (v[:4] > 1.0)).any() for v in samples):
+            return "nan", "a stick outside -1..1 accepted"
+        return "accepted", ""
+
+    return guarded(run, timeout, str(path))
+
+
+def make_packet(rnd: random.Random, tmp: Path, index: int) -> dict[str, Any]:
+    """A motor packet the firmware might send: a good one with bytes flipped, cut or grown, odd
+    floats (NaN, inf, subnormal, huge) in the outputs, a motor count that is not the airframe's."""
+    import numpy as np
+
+    from mjrotor.firmware.betaflight import packets as P
+
+    n = rnd.choice((4, 6, 8))
+    values = [rnd.uniform(900.0, 2100.0) for _ in range(n)] + [0.0] * (16 - n)
+    raw = bytearray(P.MOTORS_RAW.pack(n if rnd.random() < 0.85 else rnd.randrange(65536), *values))
+    roll = rnd.random()
+    if roll < 0.3:
+        raw = bytearray(_flip(rnd, bytes(raw), most=4))
+    elif roll < 0.5:
+        struct.pack_into("<f", raw, 4 + 4 * rnd.randrange(n), rnd.choice(
+            (math.nan, math.inf, -math.inf, 1e-45, 3.4e38, -3.4e38, 0.0, -0.0)))
+    elif roll < 0.65:
+        raw = raw[: rnd.randrange(len(raw))] if rnd.random() < 0.5 else raw + bytes(rnd.randrange(1, 16))
+    size = len(raw)
+    reply = bytearray(P.MOTORS_RAW_SIZE + 16)  # the link's receive buffer
+    reply[: min(size, len(reply))] = raw[: len(reply)]
+    return {"reply": bytes(reply), "size": size, "n": n, "perm": np.array(rnd.sample(range(n), n))}
+
+
+def check_packet(example: dict[str, Any], timeout: float = 5.0) -> tuple[str, str]:
+    def run() -> tuple[str, str]:
+        import numpy as np
+
+        from mjrotor.firmware.betaflight.packets import motor_outputs
+
+        out = np.full(example["n"], 0.5)
+        wrong = motor_outputs(bytearray(example["reply"]), example["size"], example["n"], example["perm"], out)
+        if wrong is not None:
+            if "\n" in wrong or len(wrong) > MAX_MESSAGE:
+                return "bad_message", wrong[:300]
+            return ("refused", wrong) if (out == 0.5).all() else ("nan", f"{wrong}, and the outputs changed")
+        if not (np.isfinite(out).all() and ((out >= 0.0) & (out <= 1.0)).all()):
+            return "nan", f"outputs {out} from an accepted packet"
+        return "accepted", ""
+
+    return guarded(run, timeout, None)
+
+
 @dataclass(frozen=True)
 class Family:
     make: Callable[[random.Random, Path, int], Any]
@@ -424,6 +533,8 @@ FAMILIES: dict[str, Family] = {
     "ulog": Family(make_ulog, check_ulog, 10.0),
     "policy": Family(make_policy, check_policy, 30.0),
     "env": Family(make_env, check_env, 60.0),
+    "rc": Family(make_rc, check_rc, 10.0),  # the firmware bridge's RC scripts
+    "packet": Family(make_packet, check_packet, 5.0),  # the firmware's motor packets as the bridge reads them
     # the flight-log readers (the neutral CSV valid, mutated and raw; a PX4 ULog; special files)
     **{f"log_{name}": _log_family(name) for name in ("csv_valid", "csv_mutation", "csv_raw", "ulog", "special")},
 }

@@ -109,6 +109,26 @@ def test_custom_rows_of_a_skewed_layout_make_pure_torques():
 
 
 # --- rates, throttle, channels -----------------------------------------------------------------
+def test_a_motor_packet_is_read_in_rotor_order_and_a_bad_one_named():
+    """servo_packet_raw -> normalised commands: motor m to rotor rotor_of_motor[m], 1000-2000 us to
+    0-1 (clipped); a wrong size or motor count, or an output that is not finite, is named (a NaN
+    would pass the clip and reach the physics)."""
+    perm = np.array([2, 0, 3, 1])
+    reply = bytearray(packets.MOTORS_RAW.pack(4, 1000.0, 1250.0, 2500.0, 1500.0, *([0.0] * 12)))
+    out = np.zeros(4)
+    assert packets.motor_outputs(reply, len(reply), 4, perm, out) is None
+    assert out.tolist() == [0.25, 0.5, 0.0, 1.0]
+    assert packets.motor_outputs(reply, 60, 4, perm, out) == "a 60-byte motor packet on UDP 9001, expected 68"
+    assert packets.motor_outputs(reply, len(reply), 6, np.arange(6), np.zeros(6)) == (
+        "4 motors driven, where the airframe has 6 rotors")
+    for bad in (math.nan, math.inf):
+        struct.pack_into("<f", reply, 4 + 4 * 2, bad)
+        out[:] = 0.5
+        assert packets.motor_outputs(reply, len(reply), 4, perm, out) == (
+            f"motor 3's output {bad} us, not a number of microseconds")
+        assert (out == 0.5).all()  # nothing applied
+
+
 def test_the_actual_rate_curve():
     r = Rates()
     assert r.rate_deg_s(0, 0.0) == 0.0

@@ -417,13 +417,14 @@ def test_command_lines(capsys, monkeypatch, argv):
 
 
 # ---------------------------------------------------------------------------------------------
-# scenes, ULogs, policies, environments: the campaign's families (scripts/fuzz_families.py)
+# scenes, ULogs, policies, environments, RC scripts, motor packets: the campaign's families (scripts/fuzz_families.py)
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import fuzz_families  # noqa: E402
 
 
-@pytest.mark.parametrize("family, examples", [("scene", 40), ("ulog", 60), ("policy", 40), ("env", 40)])
+@pytest.mark.parametrize("family, examples", [("scene", 40), ("ulog", 60), ("policy", 40), ("env", 40), ("rc", 150),
+                                              ("packet", 200)])
 def test_fuzz_families(tmp_path, family, examples):
     """Each family's seeded examples end accepted or refused in one line: no crash, NaN, hang or
     unclear message (the same examples every run: a seeded generator per family)."""

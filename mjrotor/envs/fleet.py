@@ -4,8 +4,9 @@ Physics: the analytic model's equations (:mod:`mjrotor.physics.newton_euler`) in
 representation, classical RK4 at ``physics_hz`` (default 500 Hz; ``integrator="euler"``: MuJoCo's
 semi-implicit Euler, one evaluation a step), compiled by numba: a step is one call of the fused
 kernel :func:`mjrotor.envs.kernel.step_worlds` (the worlds in blocks of ``LANES``, structure of
-arrays, the physics vectorised across a block's worlds; runs of blocks on numba's threads), which also runs the ``ctbr`` inner loops, writes the observations
-and rewards and, for the vector environment, draws the next episode of a finished world. Each
+arrays, the physics vectorised across a block's worlds; runs of blocks on numba's threads),
+which also runs the ``ctbr`` inner loops, writes the observations and rewards and, for the vector
+environment, draws the next episode of a finished world. Each
 world has its own parameters, so domain randomisation changes mass, inertia, b, d (and with them
 Gamma_B) and the motors' time constants per world.
 

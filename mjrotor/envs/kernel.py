@@ -1,7 +1,8 @@
 """The environments' step, fused: one compiled call flies every world one action, scores it and
 starts the next episode of the worlds whose episode ended.
 
-:func:`step_worlds` is one ``numba.njit(parallel=True)`` kernel (:mod:`mjrotor.util.jit`) over the worlds, held in blocks of ``LANES`` worlds
+:func:`step_worlds` is one ``numba.njit(parallel=True)`` kernel (:mod:`mjrotor.util.jit`) over the worlds,
+held in blocks of ``LANES`` worlds
 (:mod:`mjrotor.physics.newton_euler`: structure of arrays, one row of lanes per quantity), a run
 of blocks per thread. For each block it runs, per control tick, world by world the action mapping
 and (``ctbr``) the cascade's inner loops for thrust and body rates

@@ -30,6 +30,7 @@ switches on AUX1 and AUX2).
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -331,10 +332,11 @@ def load_script(name_or_path: str | Path) -> RcScript:
     else:
         path = Path(text).expanduser()
         name = path.stem
-        if not path.is_file():
+        if not os.path.lexists(path):  # what exists but is no regular file is refused below, as what it is
             looks_like_a_path = "/" in text or text.endswith((".yaml", ".yml"))
             hint = "" if looks_like_a_path else suggest(text, shipped)
-            raise InputError(f"--rc {excerpt(repr(text))}: no such RC script{hint}; give a YAML file or one of "
+            shown = repr(text) if looks_like_a_path else excerpt(repr(text))  # a file named in full
+            raise InputError(f"--rc {shown}: no such RC script{hint}; give a YAML file or one of "
                              f"{', '.join(sorted(shipped))}")
     try:
         data, lines = read_yaml_file(path)

@@ -22,7 +22,6 @@ it) :meth:`receive` takes the newest motor packet, if any came.
 from __future__ import annotations
 
 import socket
-import struct
 import time
 from pathlib import Path
 
@@ -200,19 +199,11 @@ class BetaflightLink:
         return self._u
 
     def _apply(self, n: int) -> None:
-        if n != P.MOTORS_RAW_SIZE:
-            raise FirmwareError(f"Betaflight sent a {n}-byte motor packet on UDP {P.PORT_MOTORS_RAW}, expected "
-                                f"{P.MOTORS_RAW_SIZE}", time=self._last_time)
-        count = struct.unpack_from("<H", self._reply)[0]
-        if count != self.n_motors:
-            raise FirmwareError(f"Betaflight drives {count} motors, {self.airframe.name} has {self.n_motors} rotors: "
-                                f"its mixer is not the one configured ({self.mixer.name})", time=self._last_time)
-        raw = np.frombuffer(self._reply, dtype="<f4", count=count, offset=4)
-        u = self._u
-        u[self._perm] = raw
-        u -= P.PWM_STOP_US
-        u *= 1.0 / (P.PWM_FULL_US - P.PWM_STOP_US)
-        np.clip(u, 0.0, 1.0, out=u)
+        wrong = P.motor_outputs(self._reply, n, self.n_motors, self._perm, self._u)
+        if wrong is not None:
+            mismatch = "motors driven" in wrong
+            why = f": its mixer is not the one configured ({self.mixer.name})" if mismatch else ""
+            raise FirmwareError(f"Betaflight sent {wrong} ({self.airframe.name}){why}", time=self._last_time)
         self.replies += 1
 
     def _no_answer(self) -> FirmwareError:

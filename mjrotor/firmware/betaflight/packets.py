@@ -70,3 +70,25 @@ def unpack_motors(data: bytes) -> tuple[int, tuple[float, ...]]:
     """(motor count, the 16 raw outputs in us) of a ``servo_packet_raw``."""
     count, *values = MOTORS_RAW.unpack_from(data)
     return int(count), tuple(values)
+
+
+def motor_outputs(reply: bytes | bytearray | memoryview, size: int, n_motors: int, rotor_of_motor: np.ndarray,
+                  out: np.ndarray) -> str | None:
+    """The normalised rotor commands (0-1, in mjrotor's rotor order: ``out[rotor_of_motor[m]]`` is
+    motor m's) of the ``size`` bytes received in ``reply``; what is wrong with the packet instead
+    (None: nothing): its size, a motor count that is not the airframe's, an output that is not a
+    finite number (a NaN would pass the clip to 0-1 and reach the physics)."""
+    if size != MOTORS_RAW_SIZE:
+        return f"a {size}-byte motor packet on UDP {PORT_MOTORS_RAW}, expected {MOTORS_RAW_SIZE}"
+    count = struct.unpack_from("<H", reply)[0]
+    if count != n_motors:
+        return f"{count} motors driven, where the airframe has {n_motors} rotors"
+    raw = np.frombuffer(reply, dtype="<f4", count=count, offset=4)
+    if not np.isfinite(raw).all():
+        m = int(np.flatnonzero(~np.isfinite(raw))[0])
+        return f"motor {m + 1}'s output {float(raw[m])} us, not a number of microseconds"
+    out[rotor_of_motor] = raw
+    out -= PWM_STOP_US
+    out *= 1.0 / (PWM_FULL_US - PWM_STOP_US)
+    np.clip(out, 0.0, 1.0, out=out)
+    return None
