@@ -129,7 +129,7 @@ def _source_stamp(locator: Any) -> Any:
     return (stamp, source_digest(path)) if PACKAGE in path.parents else stamp
 
 
-_caching._SourceFileBackedLocatorMixin.get_source_stamp = _source_stamp  # type: ignore[method-assign]
+_caching._SourceFileBackedLocatorMixin.get_source_stamp = _source_stamp
 
 # (module prefix of the entry point that asks for the compile, what is compiled, its cold compile s)
 FIRST_USE = (
