@@ -24,7 +24,7 @@ The parameters live in the model (the custom numeric ``mjrotor`` that
 :func:`mjrotor.physics.forcemodel.parameter_block` writes, each rotor actuator's ``dynprm``); the
 wind at the three RK4 stage times of the current step lives in each MjData's ``userdata``. The
 functions read mjModel and mjData at byte offsets found at run time (:mod:`mjrotor.physics.mjstruct`)
-and are pure functions of (model, data): C function pointers that ``mujoco.batch`` and
+and are pure functions of (model, data): C function pointers that the engine's stepping and
 ``mujoco.rollout`` run on their threads. The offsets and the layout constants are the closure of
 :func:`_compile`, so that numba's disk cache keys the machine code on them (a cached copy built
 for another MuJoCo's struct layout, or another parameter layout, is never loaded). Models without
