@@ -228,3 +228,32 @@ def test_param_text_takes_the_default_type():
     assert coerce_param("s", "setpoint", "", "1") == "1"  # a string parameter stays a string
     assert coerce_param("s", "height", 1.0, "2.5") == "2.5"  # numbers: converted by Scenario.params
     assert coerce_param("s", "gains", None, "[1, 2]") == [1, 2]
+
+
+_SPY = """
+import os, sys, threading
+seen = []
+class Spy:
+    def find_spec(self, name, path=None, target=None):
+        if name == "rerun":
+            seen.append((os.environ.get("RUST_LOG"), threading.current_thread().name))
+        return None
+sys.meta_path.insert(0, Spy())
+from mjrotor.cli.main import main
+try:
+    main(["run", "x4", "--scenario", "hover", "--duration", "0.2", "--no-crosscheck", "--out", sys.argv[1]])
+except SystemExit:
+    pass
+print("SEEN", seen)
+"""
+
+
+def test_rerun_is_first_imported_with_its_rust_logger_quiet(tmp_path):
+    """Rerun reads RUST_LOG once, at its import; a recording run imports it on a thread while it
+    flies, and that first import must already see RUST_LOG=off (else a failed write prints Rerun's
+    own ERROR and WARN lines beside mjrotor's one-line error)."""
+    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}
+    res = subprocess.run([sys.executable, "-c", _SPY, str(tmp_path)], capture_output=True, text=True, env=env,
+                         timeout=300, cwd=tmp_path)
+    seen = next(line for line in res.stdout.splitlines() if line.startswith("SEEN"))
+    assert "('off'," in seen and "None" not in seen, (seen, res.stderr[-2000:])

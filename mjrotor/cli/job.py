@@ -40,6 +40,7 @@ from ..scenarios.registry import get_scenario
 from ..util.atomic import clean_stale_temporaries
 from ..util.errors import InputError
 from ..util.jsonable import jsonable, nonfinite
+from ..util.libwarnings import quiet_rerun_logs
 from ..util.outdir import writable_folder
 from ..util.progress import progress_bar as _bar
 from ..util.yamlio import excerpt
@@ -263,11 +264,15 @@ def _for_the_log(options: RunOptions, airframe: Airframe, period: float) -> Airf
         raise InputError(f"--log {options.log}: expected a file name ending in .csv (the neutral flight-log CSV)")
     writable_folder(options.log.parent)  # type: ignore[union-attr]
     return with_log_imu(airframe, period)
+
+
 def import_in_background(name: str) -> None:
     """Import module ``name`` on a thread: Rerun's SDK takes a good part of a second to import, and a
     run that records imports it while it flies (from the moment MuJoCo steps: the compiled stepping
     leaves the interpreter to the import, where the flight's set-up before it would share it).
     The recorder's own import then finds it loaded, or waits for it."""
+    if name == "rerun":
+        quiet_rerun_logs()  # Rerun reads RUST_LOG at its import, which this thread makes the first
     if name not in sys.modules:
         threading.Thread(target=importlib.import_module, args=(name,), daemon=True,
                          name=f"mjrotor-import-{name}").start()

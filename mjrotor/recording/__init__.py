@@ -10,10 +10,13 @@ Entity paths are in :mod:`mjrotor.recording.entities`; one module per part of th
 
 from __future__ import annotations
 
-from . import _quiet  # noqa: F401  (before anything imports rerun)
-from .entities import TIMELINE
-from .events import Event, flight_events
-from .flight import record_flight
-from .writer import APP_ID, recording_id_for, write_recording
+from ..util.libwarnings import quiet_rerun_logs
+
+quiet_rerun_logs()  # before anything imports rerun
+
+from .entities import TIMELINE  # noqa: E402
+from .events import Event, flight_events  # noqa: E402
+from .flight import record_flight  # noqa: E402
+from .writer import APP_ID, recording_id_for, write_recording  # noqa: E402
 
 __all__ = ["APP_ID", "TIMELINE", "Event", "flight_events", "record_flight", "recording_id_for", "write_recording"]

@@ -107,3 +107,13 @@ def mujoco_warnings_kept() -> Iterator[None]:
         mujoco.set_mju_user_warning(previous)
     for text in dict.fromkeys(said):
         warnings.warn(MujocoWarning(f"MuJoCo: {' '.join(text.split())}"), stacklevel=3)
+
+
+def quiet_rerun_logs() -> None:
+    """Keep Rerun's Rust logger quiet; call before anything imports rerun (it reads ``RUST_LOG``
+    once, at import). Rerun logs a failed write (a full disk) as ERROR and WARN lines on stderr;
+    mjrotor's writer reports the failure itself, in one line (:mod:`mjrotor.recording.writer`).
+    A ``RUST_LOG`` the user set is kept."""
+    import os
+
+    os.environ.setdefault("RUST_LOG", "off")
