@@ -205,8 +205,9 @@ class Batch:
         if failed:
             status = np.ctypeslib.as_array((ctypes.c_int * self.nsim).from_address(self._lib.mjb_status(self._ptr)))
             sim = int(np.flatnonzero(status)[0])
-            why = (self._lib.mjb_error(self._ptr, sim) or b"").decode(errors="replace")
-            raise SimulationError(f"MuJoCo failed in simulation {sim}: {why}")
+            why = " ".join((self._lib.mjb_error(self._ptr, sim) or b"").decode(errors="replace").split())
+            hint = " (a scene with many contacts may need <size memory=...>)" if "memory" in why.lower() else ""
+            raise SimulationError(f"MuJoCo failed in simulation {sim}: {why.split(' max =')[0][:200]}{hint}")
 
     def __del__(self) -> None:
         ptr = getattr(self, "_ptr", None)
