@@ -144,6 +144,24 @@ def constants(controller: Any) -> np.ndarray:
 
 
 @njit_inline
+def rotor_momentum(ctl, oa):
+    """The rotors' angular momentum h = G sqrt(Omega) (3; G the controller's gyroscopic rows) from
+    the measured Omega ``oa`` (N), each row summed in rotor order, its first term alone."""
+    n = int(ctl[C_N])
+    g = int(ctl[O_GYRO])
+    hx = hy = hz = 0.0
+    for i in range(n):
+        sq = math.sqrt(max(oa[i], 0.0))
+        if i == 0:
+            hx, hy, hz = ctl[g] * sq, ctl[g + n] * sq, ctl[g + 2 * n] * sq
+        else:
+            hx = hx + ctl[g + i] * sq
+            hy = hy + ctl[g + n + i] * sq
+            hz = hz + ctl[g + 2 * n + i] * sq
+    return hx, hy, hz
+
+
+@njit_inline
 def rate_torque(ctl, w0, w1, w2, s0, s1, s2, hx, hy, hz):
     """Step 5: the torque for the body rates w, their setpoint s and the rotors' momentum h."""
     kw0, kw1, kw2 = ctl[C_RATE_GAIN], ctl[C_RATE_GAIN + 1], ctl[C_RATE_GAIN + 2]
@@ -358,17 +376,7 @@ def rate_command(ctl, w0, w1, w2, thrust, s0, s1, s2, oa, u, out, work):
     Compiled once and called (not inlined) by the batch paths below and the environments' fused
     step: the steps inside it are inlined into it, and one call per vehicle and tick costs little
     beside them, where an inlined copy in every caller multiplied numba's compile time."""
-    n = int(ctl[C_N])
-    g = int(ctl[O_GYRO])
-    hx = hy = hz = 0.0
-    for i in range(n):  # h = G sqrt(Omega), each row summed in rotor order
-        sq = math.sqrt(max(oa[i], 0.0))
-        if i == 0:
-            hx, hy, hz = ctl[g] * sq, ctl[g + n] * sq, ctl[g + 2 * n] * sq
-        else:
-            hx = hx + ctl[g + i] * sq
-            hy = hy + ctl[g + n + i] * sq
-            hz = hz + ctl[g + 2 * n + i] * sq
+    hx, hy, hz = rotor_momentum(ctl, oa)
     tx, ty, tz = rate_torque(ctl, w0, w1, w2, s0, s1, s2, hx, hy, hz)
     u[0], u[1], u[2], u[3], u[4], u[5] = 0.0, 0.0, thrust, tx, ty, tz
     rotor_commands(ctl, u, oa, out, work)

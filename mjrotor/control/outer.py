@@ -30,15 +30,14 @@ from .inner import (
     C_LAW_XY,
     C_LAW_Z,
     C_MASS,
-    C_N,
     C_TAN_TILT,
     C_VEL_GAIN_XY,
     C_VEL_GAIN_Z,
     CF_FULL,
     O_DEAD,
-    O_GYRO,
     rate_torque,
     rotor_commands,
+    rotor_momentum,
 )
 
 EPS = 1e-12
@@ -101,17 +100,7 @@ def cascade_command(ctl, s, oa, ref, u, out, work):
     m, g = ctl[C_MASS], ctl[C_GRAVITY]
     px, py, pz, qw, qx, qy, qz = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
     vx, vy, vz, wx, wy, wz = s[7], s[8], s[9], s[10], s[11], s[12]
-    n = int(ctl[C_N])
-    gy = int(ctl[O_GYRO])
-    hx = hy = hz = 0.0
-    for i in range(n):  # the rotors' angular momentum h = G sqrt(Omega), each row in rotor order
-        sq = math.sqrt(max(oa[i], 0.0))
-        if i == 0:
-            hx, hy, hz = ctl[gy] * sq, ctl[gy + n] * sq, ctl[gy + 2 * n] * sq
-        else:
-            hx = hx + ctl[gy + i] * sq
-            hy = hy + ctl[gy + n + i] * sq
-            hz = hz + ctl[gy + 2 * n + i] * sq
+    hx, hy, hz = rotor_momentum(ctl, oa)  # the rotors' angular momentum
     yaw = ref[9]
     cy, sy = math.cos(yaw), math.sin(yaw)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation(qw, qx, qy, qz)

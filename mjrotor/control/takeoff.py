@@ -131,6 +131,15 @@ class GroundPhases:
         self.phase = phase
         self.log.append((t, phase))
 
+    def _advance_by_time(self, t: float) -> None:
+        """The phase changes due by ``t``: spin-up, flight, landing (each at its time, less a tick's rounding)."""
+        if self.phase == IDLE and t >= self.t_spinup - TICK:
+            self._enter(t, SPINUP)
+        if self.phase == SPINUP and t >= self.t_flight - TICK:
+            self._enter(t, FLIGHT)
+        if self.phase == FLIGHT and t >= self.t_land - TICK:
+            self._enter(t, LAND)
+
     def reference_at(self, t: float) -> ReferenceSample:
         """The controller's reference at ``t`` (flight or descent)."""
         if t >= self.t_land - TICK:
@@ -138,12 +147,7 @@ class GroundPhases:
         return self.flight.evaluate(max(t - self.t_flight, 0.0))
 
     def __call__(self, t: float, state: VehicleState) -> np.ndarray:
-        if self.phase == IDLE and t >= self.t_spinup - TICK:
-            self._enter(t, SPINUP)
-        if self.phase == SPINUP and t >= self.t_flight - TICK:
-            self._enter(t, FLIGHT)
-        if self.phase == FLIGHT and t >= self.t_land - TICK:
-            self._enter(t, LAND)
+        self._advance_by_time(t)
         z, vz = float(state.position[2]), float(state.velocity[2])
         if self.airborne_at is None and self.phase in (FLIGHT, LAND) and z > self.home[2] + self.liftoff_height:
             self.airborne_at = t
@@ -214,13 +218,7 @@ class _Phasing:
         return ahead if t < ahead - TICK else math.inf
 
     def at(self, t: float, rotor_omega2: np.ndarray) -> None:
-        g = self.g
-        if g.phase == IDLE and t >= g.t_spinup - TICK:
-            g._enter(t, SPINUP)
-        if g.phase == SPINUP and t >= g.t_flight - TICK:
-            g._enter(t, FLIGHT)
-        if g.phase == FLIGHT and t >= g.t_land - TICK:
-            g._enter(t, LAND)
+        self.g._advance_by_time(t)
 
     def prepare(self, pilot: Pilot, t: float) -> None:
         g = self.g
