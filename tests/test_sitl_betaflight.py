@@ -199,6 +199,34 @@ def test_a_port_another_program_holds_is_refused(binaries):
     assert link.process is None  # nothing was started
 
 
+def test_a_flight_firmware_that_cannot_bind_its_cli_port_at_once_is_started_again(binaries, monkeypatch):
+    """The configuring run's CLI connection can hold TCP 5761 for a moment after that firmware
+    exits; the flight's firmware then logs 'bind port 5761 for UART1 failed' and is started again
+    (three starts in all), not refused as if another program held the port."""
+    import mjrotor.firmware.betaflight.link as link_module
+    from mjrotor.firmware.betaflight.process import CliPortTaken, SitlProcess
+
+    real = SitlProcess.wait_for_cli
+    calls = {"n": 0}
+
+    def first_fails(self, timeout=5.0):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the flight's first start (the first call is the configuring run's)
+            raise CliPortTaken("Betaflight SITL could not listen on TCP 127.0.0.1:5761 (simulated)")
+        return real(self, timeout)
+
+    monkeypatch.setattr(SitlProcess, "wait_for_cli", first_fails)
+    monkeypatch.setattr(link_module, "CLI_BIND_RETRY_S", 0.05)
+    af = load_airframe("x4")
+    link = BetaflightLink(af, binaries[Variant()], Variant(), choose_mixer(af))
+    try:
+        link.start()
+        assert calls["n"] == 3 and link.process is not None and link.process.alive()
+    finally:
+        link.close()
+    check_ports()
+
+
 def _command() -> list[str]:
     script = Path(sys.executable).with_name("mjrotor")
     return [str(script)] if script.is_file() else [sys.executable, "-m", "mjrotor.cli.main"]

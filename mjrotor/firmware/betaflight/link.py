@@ -34,11 +34,23 @@ from . import config as bfconfig
 from . import packets as P
 from .build import Variant
 from .mixer import MixerChoice
-from .process import HOST, Cli, SitlProcess, bind_udp, check_ports, fresh_workdir, remove_workdir, wait_port_reusable
+from .process import (
+    HOST,
+    Cli,
+    CliPortTaken,
+    SitlProcess,
+    bind_udp,
+    check_ports,
+    fresh_workdir,
+    remove_workdir,
+    wait_port_reusable,
+)
 from .source import FIRMWARE_VERSION
 
 REPLY_TIMEOUT_S = 5.0
 CONFIG_REPLY_TIMEOUT_S = 0.5
+CLI_BIND_ATTEMPTS = 3  # starts of the flight's firmware when its CLI port is still held by the configuring run's
+CLI_BIND_RETRY_S = 0.5
 IDLE_STEP_S = 0.005  # the firmware clock's step per packet while its CLI is configured (not a flight)
 ARMED_OUTPUT = 0.02  # an output above this is a spinning (armed) motor; disarmed motors get exactly 0
 
@@ -85,10 +97,7 @@ class BetaflightLink:
         self.workdir = fresh_workdir()
         try:
             self._configure()
-            wait_port_reusable(P.PORT_CLI)
-            self.process = SitlProcess(self.binary, self.workdir)
-            self.process.start()
-            self.process.wait_for_cli().close()  # up and listening (in lock step it then waits for packets)
+            self._start_for_the_flight()
             if not self.lockstep:
                 self._realtime_preamble(0.0)
             self._drain()
@@ -98,6 +107,26 @@ class BetaflightLink:
             self.close()
             raise
 
+    def _start_for_the_flight(self, attempts: int = CLI_BIND_ATTEMPTS) -> None:
+        """Start the configured firmware and wait until it listens on its CLI port (in lock step it
+        then waits for packets). The configuring run's CLI connection can hold the port in the
+        kernel for a moment after that firmware exits, and the new one then fails to bind it: it is
+        started again, ``attempts`` times in all (a program that really holds the port was refused
+        by :func:`check_ports` before anything started)."""
+        assert self.workdir is not None
+        for attempt in range(attempts):
+            wait_port_reusable(P.PORT_CLI)
+            self.process = SitlProcess(self.binary, self.workdir)
+            self.process.start()
+            try:
+                self.process.wait_for_cli().close()
+                return
+            except CliPortTaken:
+                self.process.stop()
+                if attempt == attempts - 1:
+                    raise
+                time.sleep(CLI_BIND_RETRY_S)
+
     def _configure(self) -> None:
         assert self.workdir is not None
         proc = SitlProcess(self.binary, self.workdir)
@@ -105,6 +134,7 @@ class BetaflightLink:
         self.process = proc
         assert self._motors is not None
         self._motors.settimeout(CONFIG_REPLY_TIMEOUT_S)  # `save` ends the process: a lost answer is no wait
+        sock = None
         try:
             sock = proc.wait_for_cli()
             self._idle_time = 0.0
@@ -115,6 +145,8 @@ class BetaflightLink:
             cli.commands(self.cli_lines)
             cli.save()
         finally:
+            if sock is not None:  # our end closed at once: the firmware's end of it then leaves the port sooner
+                sock.close()
             proc.stop()
         if not (self.workdir / "eeprom.bin").is_file():
             raise FirmwareSetupError(f"Betaflight did not write its configuration (eeprom.bin) in {self.workdir}")

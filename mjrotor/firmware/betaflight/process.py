@@ -127,6 +127,10 @@ def bind_udp(port: int, timeout: float | None) -> socket.socket:
     return s
 
 
+class CliPortTaken(FirmwareSetupError):
+    """The firmware could not listen on its CLI port (it logged ``bind port 5761 for UART1 failed``)."""
+
+
 class SitlProcess:
     """The firmware ``binary`` running in ``workdir``; its output goes to ``workdir/betaflight.log``."""
 
@@ -202,7 +206,7 @@ class SitlProcess:
                 return socket.create_connection((HOST, PORT_CLI), timeout=0.2)
             except OSError:
                 if f"bind port {PORT_CLI} for UART1 failed" in self.tail(50):
-                    raise FirmwareSetupError(f"Betaflight SITL could not listen on TCP {HOST}:{PORT_CLI}: another "
+                    raise CliPortTaken(f"Betaflight SITL could not listen on TCP {HOST}:{PORT_CLI}: another "
                                              f"program holds the port (its log: {self.log_path})") from None
                 if time.monotonic() > deadline:
                     raise FirmwareSetupError(f"Betaflight SITL did not open its CLI port (TCP {HOST}:{PORT_CLI}) "
