@@ -58,11 +58,9 @@ import math
 import os
 import random
 import shutil
-import signal
 import sys
 import tempfile
 import time
-import traceback
 from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
@@ -78,11 +76,10 @@ if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY") and not os.
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import fuzz_families  # noqa: E402  (scripts/fuzz_families.py: the families beyond airframes)
+from fuzzguard import DEFECTS, guarded, special_path  # noqa: E402  (scripts/fuzzguard.py)
 
 AIRFRAME_FAMILIES = ("valid", "mutation", "raw", "special")
 FAMILIES = (*AIRFRAME_FAMILIES, *fuzz_families.FAMILIES)
-DEFECTS = ("crash", "nan", "hang", "bad_message")
-MAX_MESSAGE = 400  # characters: an error quotes at most a short excerpt of a file
 
 # ---------------------------------------------------------------------------------------------
 # generators (random.Random in, airframe data or text out)
@@ -309,67 +306,36 @@ def raw_text(rnd: random.Random) -> bytes:
     return yaml.safe_dump(rnd.choice(ODD_VALUES[:20]), allow_unicode=True).encode()
 
 
+_SPECIAL = ("dir", "fifo", "dev_zero", "dev_null", "loop", "missing", "empty", "proc_status", "etc_passwd",
+            "dangling", "sparse")
+
+
 def special_file(rnd: random.Random, tmp: Path) -> Path:
     """A path that is not a plain spec file."""
-    choice = rnd.randrange(11)
-    p = tmp / f"special{rnd.randrange(10**9)}.yaml"
-    if choice == 0:
-        p.mkdir()
-    elif choice == 1:
-        os.mkfifo(p)
-    elif choice == 2:
-        return Path("/dev/zero")
-    elif choice == 3:
-        return Path("/dev/null")
-    elif choice == 4:
-        os.symlink(p, p)
-    elif choice == 5:
-        pass  # missing
-    elif choice == 6:
-        p.write_bytes(b"")
-    elif choice == 7:
-        return Path("/proc/self/status")
-    elif choice == 8:
-        return Path("/etc/passwd")
-    elif choice == 9:
-        os.symlink(tmp / "nowhere", p)
-    else:
-        with open(p, "wb") as fh:  # sparse and large
-            fh.truncate(64 * 1024 * 1024)
-    return p
+    choice = rnd.randrange(len(_SPECIAL))
+    return special_path(_SPECIAL[choice], tmp / f"special{rnd.randrange(10**9)}.yaml", tmp)
 
 
 # ---------------------------------------------------------------------------------------------
 # the property
 
 
-class Hang(Exception):
-    pass
-
-
-def _alarm(signum, frame):  # pragma: no cover - signal handler
-    raise Hang()
-
-
 def check_airframe_file(path: Path, *, crosscheck: bool = True, timeout: float = 20.0) -> tuple[str, str]:
     """(outcome, detail) of one airframe file: load, CAS, MJCF, compile, fly 0.1 s."""
-    import numpy as np
 
-    from mjrotor import load_airframe
-    from mjrotor.model.cas import cas_matrix
-    from mjrotor.model.mjcf import to_mjcf
-    from mjrotor.scenarios.flight import fly
-    from mjrotor.util.errors import MjrotorError, SimulationError
-    from mjrotor.util.jsonable import nonfinite
+    def run() -> tuple[str, str]:
+        import numpy as np
 
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
-    try:
+        from mjrotor import load_airframe
+        from mjrotor.model.cas import cas_matrix
+        from mjrotor.model.mjcf import to_mjcf
+        from mjrotor.scenarios.flight import fly
+        from mjrotor.util.jsonable import nonfinite
+
         af = load_airframe(path)
         cas_matrix(af)
         to_mjcf(af)
         result = fly(af, "hover", duration=0.1, with_crosscheck=crosscheck)
-        signal.setitimer(signal.ITIMER_REAL, 0)
         traj = result.trajectory
         values = {
             "metrics": result.metrics,
@@ -380,24 +346,11 @@ def check_airframe_file(path: Path, *, crosscheck: bool = True, timeout: float =
         if bad or not np.isfinite(traj.position).all():
             return "nan", f"non-finite {[p for p, _ in bad][:5]}"
         return "accepted", ""
-    except Hang:
-        return "hang", f"over {timeout:g} s"
-    except MjrotorError as exc:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        msg = str(exc)
-        if isinstance(exc, SimulationError):  # the flight's own report (time and last good state): one line
-            return ("bad_message", msg[:300]) if "\n" in msg else ("diverged", msg[:160])
-        named = msg.startswith(str(path)) or msg.startswith(f"unknown airframe {str(path)!r}")
-        if "\n" in msg or len(msg) > MAX_MESSAGE or not named:
-            return "bad_message", msg[:300]
-        return "refused", msg[:160]
-    except Exception as exc:  # the defect this script looks for
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        tb = traceback.extract_tb(exc.__traceback__)[-1]
-        return "crash", f"{type(exc).__name__}: {str(exc)[:160]} ({Path(tb.filename).name}:{tb.lineno})"
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+
+    def named(msg: str) -> bool:
+        return msg.startswith(str(path)) or msg.startswith(f"unknown airframe {str(path)!r}")
+
+    return guarded(run, timeout, named, diverges=True)
 
 
 def warm_up(crosscheck: bool) -> None:

@@ -19,10 +19,8 @@ import math
 import os
 import pickle
 import random
-import signal
 import struct
-import traceback
-import warnings
+import sys
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,63 +28,26 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-MAX_MESSAGE = 400
-DEFECTS = ("crash", "nan", "hang", "bad_message")
-
-
-class Hang(Exception):
-    pass
-
-
-def _alarm(signum: int, frame: Any) -> None:  # pragma: no cover - signal handler
-    raise Hang()
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fuzzguard import MAX_MESSAGE, special_path  # noqa: E402  (scripts/fuzzguard.py)
+from fuzzguard import guarded as _guarded  # noqa: E402
 
 
 def guarded(run: Callable[[], tuple[str, str]], timeout: float, source: str | None) -> tuple[str, str]:
-    """Run ``run()`` under a SIGALRM time limit and classify what it raises (``source``: the text
-    a refusal must name, None when there is no file)."""
-    from mjrotor.util.errors import MjrotorError
+    """:func:`fuzzguard.guarded` as these families take it: warnings ignored, a refusal naming
+    ``source`` (None: no file), the source's length on top of the message limit."""
+    return _guarded(run, timeout, None if source is None else (lambda msg: source in msg),
+                    allowance=len(source or ""), quiet=True)
 
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return run()
-    except Hang:
-        return "hang", f"over {timeout:g} s"
-    except MjrotorError as exc:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        msg = str(exc)
-        if "\n" in msg or len(msg) > MAX_MESSAGE + len(source or "") or (source is not None and source not in msg):
-            return "bad_message", msg[:300]
-        return "refused", msg[:160]
-    except Exception as exc:  # the defect looked for
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        tb = traceback.extract_tb(exc.__traceback__)[-1]
-        return "crash", f"{type(exc).__name__}: {str(exc)[:160]} ({Path(tb.filename).name}:{tb.lineno})"
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+
+_SPECIAL = ("fifo", "dir", "zero", "null", "loop", "missing", "empty", "proc")
 
 
 def _special(rnd: random.Random, tmp: Path, index: int, suffix: str) -> Path:
     """A path that is not a plain file: a FIFO, a folder, a device, a link loop, a missing file."""
-    kind = rnd.choice(("fifo", "dir", "zero", "null", "loop", "missing", "empty", "proc"))
-    p = tmp / f"sp{index}{suffix}"
-    if kind == "fifo":
-        os.mkfifo(p)
-    elif kind == "dir":
-        p.mkdir()
-    elif kind in ("zero", "null"):
-        p.symlink_to(f"/dev/{kind}")
-    elif kind == "loop":
-        p.symlink_to(p)
-    elif kind == "empty":
-        p.write_bytes(b"")
-    elif kind == "proc":
-        p.symlink_to(rnd.choice(("/proc/self/environ", "/proc/self/maps", "/etc/passwd")))
-    return p
+    kind = rnd.choice(_SPECIAL)
+    kind = {"zero": "link_zero", "null": "link_null", "proc": "proc_link"}.get(kind, kind)
+    return special_path(kind, tmp / f"sp{index}{suffix}", tmp, rnd)
 
 
 def _flip(rnd: random.Random, raw: bytes, start: int = 0, most: int = 16) -> bytes:

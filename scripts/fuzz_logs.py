@@ -23,18 +23,18 @@ a SimulationError in one line), or a defect: ``crash``, ``nan``, ``hang``, ``bad
 from __future__ import annotations
 
 import math
-import os
 import random
-import signal
-import traceback
+import sys
 from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fuzzguard import guarded, special_path  # noqa: E402  (scripts/fuzzguard.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 ULOG = ROOT / "tests" / "data" / "px4" / "sample_px4_events.ulg"
 FAMILIES = ("csv_valid", "csv_mutation", "csv_raw", "ulog", "special")
-MAX_MESSAGE = 400
 GROUPS = {"position": "x,y,z", "quaternion": "qw,qx,qy,qz", "velocity": "vx,vy,vz", "omega_body": "wx,wy,wz",
           "accel": "ax,ay,az", "thrust": "thrust", "voltage": "voltage"}  # fmt: skip
 ODD = ["nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e-320", "", " ", "abc", "0x1F", "1,2", "--1", "1e",
@@ -160,22 +160,12 @@ def ulog(rnd: random.Random) -> bytes:
     return data[:start] + data[start + rnd.randrange(1, 1000):]
 
 
+_SPECIAL = ("dir", "fifo", "dev_zero", "dev_null", "loop", "empty", "missing")
+
+
 def special_file(rnd: random.Random, tmp: Path) -> Path:
-    choice = rnd.randrange(7)
-    p = tmp / f"special{rnd.randrange(10**9)}.csv"
-    if choice == 0:
-        p.mkdir()
-    elif choice == 1:
-        os.mkfifo(p)
-    elif choice == 2:
-        return Path("/dev/zero")
-    elif choice == 3:
-        return Path("/dev/null")
-    elif choice == 4:
-        os.symlink(p, p)
-    elif choice == 5:
-        p.write_bytes(b"")
-    return p
+    choice = rnd.randrange(len(_SPECIAL))
+    return special_path(_SPECIAL[choice], tmp / f"special{rnd.randrange(10**9)}.csv", tmp)
 
 
 def make_example(family: str, rnd: random.Random, tmp: Path, index: int) -> Path:
@@ -187,27 +177,17 @@ def make_example(family: str, rnd: random.Random, tmp: Path, index: int) -> Path
     return p
 
 
-class Hang(Exception):
-    pass
-
-
-def _alarm(signum, frame):  # pragma: no cover - signal handler
-    raise Hang()
-
-
 def check_log_file(path: Path, *, timeout: float = 20.0) -> tuple[str, str]:
     """(outcome, detail) of one log file: read, replay over 0.1 s horizons, identify when it can."""
-    from mjrotor.logs import read_log
-    from mjrotor.logs.identify import identify
-    from mjrotor.logs.reading import airframe_for_log
-    from mjrotor.logs.replay import ReplayOptions, replay
-    from mjrotor.model.airframe import load_airframe
-    from mjrotor.util.errors import MjrotorError, SimulationError
-    from mjrotor.util.jsonable import nonfinite
 
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
-    try:
+    def run() -> tuple[str, str]:
+        from mjrotor.logs import read_log
+        from mjrotor.logs.identify import identify
+        from mjrotor.logs.reading import airframe_for_log
+        from mjrotor.logs.replay import ReplayOptions, replay
+        from mjrotor.model.airframe import load_airframe
+        from mjrotor.util.jsonable import nonfinite
+
         log = read_log(path)
         arrays = {name: getattr(log, name) for name in ["time", *log.present()]}
         if any(not np.isfinite(a).all() for a in arrays.values()):
@@ -226,25 +206,9 @@ def check_log_file(path: Path, *, timeout: float = 20.0) -> tuple[str, str]:
             bad = [p for p, _ in nonfinite(ident["values"]) if not p.endswith("standard_error")]
             if bad:
                 return "nan", f"identify: non-finite {bad[:5]}"
-        signal.setitimer(signal.ITIMER_REAL, 0)
         return "accepted", ""
-    except Hang:
-        return "hang", f"over {timeout:g} s"
-    except MjrotorError as exc:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        msg = str(exc)
-        if isinstance(exc, SimulationError):
-            return ("bad_message", msg[:300]) if "\n" in msg else ("diverged", msg[:160])
-        if "\n" in msg or len(msg) > MAX_MESSAGE or not msg.startswith(str(path)):
-            return "bad_message", msg[:300]
-        return "refused", msg[:160]
-    except Exception as exc:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        tb = traceback.extract_tb(exc.__traceback__)[-1]
-        return "crash", f"{type(exc).__name__}: {str(exc)[:160]} ({Path(tb.filename).name}:{tb.lineno})"
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+
+    return guarded(run, timeout, lambda msg: msg.startswith(str(path)), diverges=True)
 
 
 def warm_up() -> None:

@@ -109,6 +109,7 @@ def test_generated_airframes_refused_in_one_line_or_flown_with_the_flag_without_
     sys.path.insert(0, str(ROOT / "scripts"))
     try:
         import fuzz
+        import fuzzguard
     finally:
         sys.path.pop(0)
     rnd = random.Random(2025)
@@ -121,7 +122,7 @@ def test_generated_airframes_refused_in_one_line_or_flown_with_the_flag_without_
             continue
         except MjrotorError as exc:
             msg = str(exc)
-            assert "\n" not in msg and len(msg) <= fuzz.MAX_MESSAGE and msg.startswith(str(path)), msg
+            assert "\n" not in msg and len(msg) <= fuzzguard.MAX_MESSAGE and msg.startswith(str(path)), msg
             if "cannot hold a hover" not in msg:
                 continue
         refused_for_hover += 1

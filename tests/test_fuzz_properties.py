@@ -421,6 +421,7 @@ def test_command_lines(capsys, monkeypatch, argv):
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import fuzz_families  # noqa: E402
+import fuzzguard  # noqa: E402
 
 
 @pytest.mark.parametrize("family, examples", [("scene", 40), ("ulog", 60), ("policy", 40), ("env", 40), ("rc", 150),
@@ -437,6 +438,6 @@ def test_fuzz_families(tmp_path, family, examples):
         example = fam.make(rnd, tmp_path, i)
         outcome, detail = fam.check(example, fam.timeout)
         outcomes[outcome] = outcomes.get(outcome, 0) + 1
-        assert outcome not in fuzz_families.DEFECTS, (family, i, outcome, detail, example)
+        assert outcome not in fuzzguard.DEFECTS, (family, i, outcome, detail, example)
     assert outcomes.get("accepted", 0) > 0 and outcomes.get("refused", 0) > 0, outcomes  # both sides reached
     assert not (tmp_path / "PAYLOAD_RAN").exists()
