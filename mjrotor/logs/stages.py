@@ -24,7 +24,7 @@ from ..util.errors import InputError
 from ..util.rotations import quat_to_matrix
 from . import grid
 from .lsq import BLOCKS, Fit, fit, select
-from .predict import Inputs, derivative, probe_row, rotor_speeds, wrenches
+from .predict import derivative, inputs_of, probe_row, wrenches
 from .regressors import BIAS_TERMS, TERMS, inertia_regressors, rigid_torque
 from .resample import interpolate, interpolate_quaternions
 
@@ -63,16 +63,6 @@ def grid_log(log: FlightLog, step: float) -> list[FlightLog]:
     return out
 
 
-def _inputs(part: FlightLog, base: Airframe, actuation: str, delay: float) -> Inputs:
-    assert part.quaternion is not None and part.velocity is not None
-    R = quat_to_matrix(part.quaternion)
-    vb = np.einsum("tji,tj->ti", R, part.velocity)
-    wb = part.omega_body if part.omega_body is not None else np.zeros_like(vb)
-    w = rotor_speeds(part, base, actuation, delay)
-    rate = derivative(part.time, w) if actuation != "thrust" else np.zeros_like(w)
-    return Inputs(part.time, R, part.velocity, vb, wb, w, rate)
-
-
 def gridded(parts: list[FlightLog], base: Airframe, actuation: str, rows: np.ndarray, delay: float,
             h: np.ndarray | None, torque: bool) -> Gridded:
     accel, W, psi, off, blocks = [], [], [], [], []
@@ -82,7 +72,7 @@ def gridded(parts: list[FlightLog], base: Airframe, actuation: str, rows: np.nda
         n = part.n_samples
         if h is not None and n < len(h) + 3:
             continue
-        inputs = _inputs(part, base, actuation, delay)
+        inputs = inputs_of(part, base, actuation, delay)
         assert part.accel is not None
         accel.append(grid.lowpass(part.accel, h))
         W.append(np.moveaxis(grid.lowpass(np.moveaxis(wrenches(rows, inputs), 0, 1), h), 1, 0))
@@ -289,6 +279,6 @@ def known_torque(parts: list[FlightLog], base: Airframe, actuation: str, delay: 
     for part in parts:
         if h is not None and part.n_samples < len(h) + 3:
             continue
-        w = wrenches(row, _inputs(part, base, actuation, delay))[0][:, 3:]
+        w = wrenches(row, inputs_of(part, base, actuation, delay))[0][:, 3:]
         out.append(grid.lowpass(w, h))
     return np.concatenate(out)
